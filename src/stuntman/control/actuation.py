@@ -1,0 +1,54 @@
+"""Writes a controller's ``Command`` to the character's actuators (and nothing else).
+
+Each hinge has one MuJoCo actuator of the affine "general" type: force = g * ctrl + b1 * q + b2 * qd,
+clamped to the strength table by ``forcerange``. PD mode sets g = kp, b1 = -kp, b2 = -kv and ctrl = the
+target angle (the servo runs at the physics rate inside MuJoCo); torque mode sets g = 1, b1 = b2 = 0 and
+ctrl = the torque. Gains are the controller's; they are written only when they change. The audit checks
+that the strength limits (``actuator_forcerange``) and everything physical stay untouched.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stuntman.control.controller import Command
+
+
+class ActuatorBank:
+    def __init__(self, model, data, character):
+        self.m, self.d = model, data
+        self.sl = character.act_slice
+        self.nu = character.nu
+        self._kp = np.full(self.nu, np.nan)
+        self._kv = np.full(self.nu, np.nan)
+        self._mode = None
+
+    def _set_gains(self, kp: np.ndarray, kv: np.ndarray) -> None:
+        if self._mode == "pd" and np.array_equal(kp, self._kp) and np.array_equal(kv, self._kv):
+            return
+        m, sl = self.m, self.sl
+        m.actuator_gainprm[sl, 0] = kp
+        m.actuator_biasprm[sl, 0] = 0.0
+        m.actuator_biasprm[sl, 1] = -kp
+        m.actuator_biasprm[sl, 2] = -kv
+        self._kp[:] = kp
+        self._kv[:] = kv
+        self._mode = "pd"
+
+    def _set_torque_mode(self) -> None:
+        if self._mode == "torque":
+            return
+        m, sl = self.m, self.sl
+        m.actuator_gainprm[sl, 0] = 1.0
+        m.actuator_biasprm[sl, :3] = 0.0
+        self._mode = "torque"
+
+    def apply(self, cmd: Command) -> None:
+        if cmd.mode == "pd":
+            self._set_gains(cmd.kp, cmd.kv)
+            self.d.ctrl[self.sl] = cmd.target
+        elif cmd.mode == "torque":
+            self._set_torque_mode()
+            self.d.ctrl[self.sl] = cmd.torque
+        else:
+            raise ValueError(f"unknown command mode {cmd.mode!r}; valid: pd, torque")

@@ -1,0 +1,186 @@
+"""Named, composable conditions (paper section 3.2-3.4).
+
+A condition is a predicate over the shared sensors (and the supervisor's goal) with a name and a kind:
+
+    ``C_b``      balance: COM and its velocity relative to the support polygon
+    ``C_e``      environment: contacts, ground, props
+    ``R(q)``     a region of the character's state space (posture, speeds)
+    ``R(q_t)``   a target region given by the user (a command)
+
+Conditions combine with ``&``, ``|`` and ``~``. ``holds`` is the fast path used every tick;
+``report`` evaluates every leaf and returns ``{"kind:name": bool}``, so a log line can say exactly which
+condition held or failed.
+
+Example::
+
+    slow = Condition("com_speed<0.3", "C_b", lambda s, g: s.com_speed < 0.3)
+    pre = slow & Condition("feet_on_ground", "C_e", lambda s, g: s.feet_on_ground)
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+KINDS = ("C_b", "C_e", "R(q)", "R(q_t)")
+
+Predicate = Callable[[Any, Any], bool]
+
+
+class Condition:
+    """A named leaf predicate ``fn(sensors, goal) -> bool``."""
+
+    def __init__(self, name: str, kind: str, fn: Predicate):
+        if kind not in KINDS:
+            raise ValueError(f"unknown condition kind {kind!r}; valid: {', '.join(KINDS)}")
+        self.name, self.kind, self.fn = name, kind, fn
+
+    @property
+    def label(self) -> str:
+        return f"{self.kind}:{self.name}"
+
+    def holds(self, s, goal=None) -> bool:
+        return bool(self.fn(s, goal))
+
+    def report(self, s, goal=None) -> dict[str, bool]:
+        return {self.label: self.holds(s, goal)}
+
+    def failed(self, s, goal=None) -> list[str]:
+        """Labels of the leaves that are false."""
+        return [k for k, v in self.report(s, goal).items() if not v]
+
+    def __and__(self, other: "Condition") -> "Condition":
+        return All(self, other)
+
+    def __or__(self, other: "Condition") -> "Condition":
+        return Any_(self, other)
+
+    def __invert__(self) -> "Condition":
+        return Not(self)
+
+    def __repr__(self) -> str:
+        return self.label
+
+
+class All(Condition):
+    """Conjunction; ``report`` lists every leaf (no short circuit), ``holds`` short-circuits."""
+
+    def __init__(self, *parts: Condition):
+        flat: list[Condition] = []
+        for p in parts:
+            flat.extend(p.parts if isinstance(p, All) else [p])
+        self.parts = tuple(flat)
+        self.kind, self.name = "all", " & ".join(p.label for p in self.parts)
+
+    @property
+    def label(self) -> str:
+        return "(" + self.name + ")"
+
+    def holds(self, s, goal=None) -> bool:
+        return all(p.holds(s, goal) for p in self.parts)
+
+    def report(self, s, goal=None) -> dict[str, bool]:
+        out: dict[str, bool] = {}
+        for p in self.parts:
+            out.update(p.report(s, goal))
+        return out
+
+    def failed(self, s, goal=None) -> list[str]:
+        return [k for p in self.parts if not p.holds(s, goal) for k in p.failed(s, goal)]
+
+
+class Any_(Condition):
+    """Disjunction (a union of condition instances, paper eq. 1)."""
+
+    def __init__(self, *parts: Condition):
+        flat: list[Condition] = []
+        for p in parts:
+            flat.extend(p.parts if isinstance(p, Any_) else [p])
+        self.parts = tuple(flat)
+        self.kind, self.name = "any", " | ".join(p.label for p in self.parts)
+
+    @property
+    def label(self) -> str:
+        return "(" + self.name + ")"
+
+    def holds(self, s, goal=None) -> bool:
+        return any(p.holds(s, goal) for p in self.parts)
+
+    def report(self, s, goal=None) -> dict[str, bool]:
+        out: dict[str, bool] = {}
+        for p in self.parts:
+            out.update(p.report(s, goal))
+        return out
+
+    def failed(self, s, goal=None) -> list[str]:
+        return [] if self.holds(s, goal) else [k for p in self.parts for k in p.failed(s, goal)]
+
+
+class Not(Condition):
+    def __init__(self, part: Condition):
+        self.part = part
+        self.kind, self.name = part.kind, "not " + part.label
+
+    @property
+    def label(self) -> str:
+        return self.name
+
+    def holds(self, s, goal=None) -> bool:
+        return not self.part.holds(s, goal)
+
+    def report(self, s, goal=None) -> dict[str, bool]:
+        return {self.label: self.holds(s, goal)}
+
+    def failed(self, s, goal=None) -> list[str]:
+        return [] if self.holds(s, goal) else [self.label]
+
+
+class Always(Condition):
+    """A condition that always holds (e.g. the fallback's pre-condition)."""
+
+    def __init__(self, name: str = "always", kind: str = "R(q)"):
+        super().__init__(name, kind, lambda s, g: True)
+
+
+# --- a small library of standard conditions --------------------------------------------------------------
+def com_in_support(margin_m: float = 0.0) -> Condition:
+    return Condition(f"com_in_support(margin>{margin_m:g}m)", "C_b", lambda s, g: s.support_margin > margin_m)
+
+
+def com_speed_below(v: float) -> Condition:
+    return Condition(f"|com_vel|<{v:g}m/s", "C_b", lambda s, g: s.com_speed < v)
+
+
+def com_acc_below(a: float) -> Condition:
+    return Condition(f"|com_acc|<{a:g}m/s2", "C_b", lambda s, g: s.com_acc_norm < a)
+
+
+def capture_point_in_support(margin_m: float = 0.0) -> Condition:
+    return Condition(f"capture_point_in_support(margin>{margin_m:g}m)", "C_b",
+                     lambda s, g: s.capture_margin > margin_m)
+
+
+def feet_on_ground() -> Condition:
+    return Condition("both_feet_on_ground", "C_e", lambda s, g: s.feet_on_ground)
+
+
+def only_feet_touch() -> Condition:
+    return Condition("only_feet_touch_ground", "C_e", lambda s, g: not s.non_foot_contact)
+
+
+def posture_near(pose: str, joints: tuple[str, ...], tol_rad: float) -> Condition:
+    return Condition(f"posture({pose};{','.join(joints)})<{tol_rad:g}rad", "R(q)",
+                     lambda s, g: s.posture_deviation(pose, joints) < tol_rad)
+
+
+def trunk_tilt_below(deg: float) -> Condition:
+    import math
+    rad = math.radians(deg)
+    return Condition(f"trunk_tilt<{deg:g}deg", "R(q)", lambda s, g: s.trunk_tilt < rad)
+
+
+def at_rest() -> Condition:
+    return Condition("at_rest", "R(q)", lambda s, g: s.at_rest)
+
+
+def commanded(name: str) -> Condition:
+    return Condition(f"command=={name}", "R(q_t)", lambda s, g: g is not None and g.command == name)

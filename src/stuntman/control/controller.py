@@ -1,0 +1,137 @@
+"""The controller contract (paper section 3, Fig. 2).
+
+A controller is a black box that answers four questions about the character, from the shared sensors:
+
+``preconditions(s, goal) -> int``
+    Suitability score. 0: unsuited to the current state. 1-10: can do something sensible. 10-20: can also
+    guarantee reaching the goal. The default is the paper's scheme: ``weight`` if the pre-condition
+    ``self.pre`` holds, else 0. Must be side-effect free and cheap (the supervisor polls it).
+``postconditions(s) -> bool``
+    True when the controller has succeeded (its target region ``self.post`` is reached). Judged from the
+    physical state only, never from a timer or the controller's own bookkeeping.
+``expected_performance(s, t) -> bool``
+    False as soon as failure is detected; ``t`` is the time (s) since activation. Default: ``self.perf``
+    holds and ``t`` is within ``time_budget_s``.
+``step(s) -> Command``
+    The action for this control tick: joint targets for the position servos (with gains), or joint
+    torques. Either way the actuators clamp the torque to the character's strength table.
+``on_activate(s)`` / ``on_deactivate(s)``
+    Reset or tidy internal state (FSM phase, timers). Called by the supervisor.
+
+A controller instance belongs to one character. Subclasses set ``name``, ``weight``, and the named
+conditions ``pre``, ``post``, ``perf`` (``stuntman.control.conditions``), and implement ``step``.
+"""
+
+from __future__ import annotations
+
+import abc
+import dataclasses
+from typing import ClassVar
+
+import numpy as np
+
+from stuntman.control.conditions import Always, Condition
+
+
+@dataclasses.dataclass
+class Goal:
+    """What the supervisor wants: the commanded controller name (if any) and its arguments."""
+
+    command: str | None = None
+    args: tuple[str, ...] = ()
+
+
+@dataclasses.dataclass
+class Command:
+    """The output of one control tick.
+
+    ``mode == "pd"``: ``target`` (rad) with per-joint ``kp`` (N m/rad) and ``kv`` (N m s/rad) for the
+    position servos. ``mode == "torque"``: ``torque`` (N m). Arrays are in actuator order.
+    """
+
+    mode: str
+    target: np.ndarray | None = None
+    kp: np.ndarray | None = None
+    kv: np.ndarray | None = None
+    torque: np.ndarray | None = None
+
+
+@dataclasses.dataclass(frozen=True)
+class GainRow:
+    joint: str  # hinge name without side suffix, or "*" for all others
+    kp_per_nm: float  # stiffness per N m of the joint's strength (N m / rad per N m)
+    kv_per_nm: float  # damping per N m of strength
+
+
+def gain_vectors(info, rows: tuple[GainRow, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Per-actuator kp, kv from a gain table scaled by each joint's strength."""
+    strength = np.maximum(info.torque_lo, info.torque_hi)
+    kp = np.zeros(info.nu)
+    kv = np.zeros(info.nu)
+    table = {r.joint: r for r in rows}
+    for i, name in enumerate(info.hinges):
+        base = name[:-2] if name[-2:] in ("_l", "_r") else name
+        r = table.get(name) or table.get(base) or table.get("*")
+        if r is None:
+            raise KeyError(f"gain table has no row for {name} and no '*' row")
+        kp[i] = r.kp_per_nm * strength[i]
+        kv[i] = r.kv_per_nm * strength[i]
+    return kp, kv
+
+
+class Controller(abc.ABC):
+    """Base class of every controller. See the module docstring for the contract."""
+
+    name: ClassVar[str] = "controller"
+    weight: ClassVar[int] = 10
+    time_budget_s: ClassVar[float] = float("inf")
+    characters: ClassVar[tuple[str, ...]] = ("skeleton3d", "terminator2d")
+
+    pre: Condition = Always()
+    post: Condition = Always("never", "R(q)")
+    perf: Condition = Always()
+
+    log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
+
+    def __init__(self, info):
+        if info.kind not in self.characters:
+            raise ValueError(f"controller {self.name!r} does not support {info.kind!r}; "
+                             f"it supports: {', '.join(self.characters)}")
+        self.info = info
+
+    # --- the four questions -----------------------------------------------------------------------
+    def preconditions(self, s, goal: Goal | None = None) -> int:
+        return self.weight if self.pre.holds(s, goal) else 0
+
+    def postconditions(self, s) -> bool:
+        return self.post.holds(s, None)
+
+    def expected_performance(self, s, t: float) -> bool:
+        return t <= self.time_budget_s and self.perf.holds(s, None)
+
+    @abc.abstractmethod
+    def step(self, s) -> Command:
+        """Action for this tick."""
+
+    def on_activate(self, s) -> None:  # noqa: B027 - optional hook
+        pass
+
+    def pre_tick(self, s, t: float) -> None:  # noqa: B027 - optional hook
+        """Called on the active controller each tick before its conditions are queried (composites
+        arbitrate among their children here)."""
+
+    def on_deactivate(self, s) -> None:  # noqa: B027 - optional hook
+        pass
+
+    # --- explanations for the log ----------------------------------------------------------------
+    def explain_pre(self, s, goal: Goal | None = None) -> dict[str, bool]:
+        return self.pre.report(s, goal)
+
+    def why_failed(self, s, t: float) -> str:
+        if t > self.time_budget_s:
+            return f"time budget {self.time_budget_s:g}s exceeded"
+        failed = self.perf.failed(s, None)
+        return "expected performance failed: " + (", ".join(failed) if failed else "unspecified")
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__} {self.name!r} on {self.info.kind}>"

@@ -1,0 +1,185 @@
+"""The supervisor: arbitration among a pool of controllers (paper section 3.1, Fig. 2; section 5.1.4).
+
+Rules, in the order they are checked on every control tick:
+
+1. A pending user command forces arbitration with the goal set to that command: every controller is
+   scored with ``preconditions(s, goal)``, and the commanded controller's score is raised by
+   ``COMMAND_BOOST`` if it is above 0. A commanded controller that scores 0 is refused (logged with the
+   conditions that failed) and the active controller continues. If the winner is not the active
+   controller, the active one is preempted.
+2. No active controller: arbitrate (highest score wins).
+3. The active controller's expected performance fails: log ``failure``, deactivate it, arbitrate with that
+   controller excluded (so a controller that just failed is not immediately re-chosen).
+4. Its post-conditions hold for the first time since activation: log ``success`` and arbitrate as if no
+   controller were active. If the winner is the same controller it keeps control, "holding" its
+   post-condition (balance and sit are such controllers; paper 3.5), and the supervisor keeps polling the
+   pool every ``POLL_INTERVAL_S`` while it holds; a different controller takes over only if it scores
+   strictly higher than the holder (which counts with at least its weight: it is running and has not
+   failed).
+
+Ties are broken by pool order (first wins), so runs are deterministic. If nothing scores above 0 the
+``fallback`` controller takes over. Every decision is logged with the time, all scores, the winner and
+the reason.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+from stuntman.control.controller import Command, Controller, Goal
+
+COMMAND_BOOST = 20
+POLL_INTERVAL_S = 0.1
+
+EventSink = Callable[[dict], None]
+
+
+def score_pool(pool: list[Controller], s, goal: Goal | None, exclude: set[str] = frozenset(),
+               boost: str | None = None) -> dict[str, int]:
+    """Scores of every controller (excluded ones score 0; the boosted one gets COMMAND_BOOST on top)."""
+    scores = {}
+    for c in pool:
+        v = 0 if c.name in exclude else int(c.preconditions(s, goal))
+        if boost is not None and c.name == boost and v > 0:
+            v += COMMAND_BOOST
+        scores[c.name] = v
+    return scores
+
+
+def pick(pool: list[Controller], scores: dict[str, int]) -> Controller | None:
+    """Highest score, ties broken by pool order; None if nothing scores above 0."""
+    best, best_v = None, 0
+    for c in pool:
+        if scores[c.name] > best_v:
+            best, best_v = c, scores[c.name]
+    return best
+
+
+class Supervisor:
+    """Arbitrates the controller pool of one character. Call ``tick(sensors)`` once per control tick."""
+
+    def __init__(self, character: str, pool: list[Controller], fallback: str = "default",
+                 sink: EventSink | None = None):
+        names = [c.name for c in pool]
+        if len(set(names)) != len(names):
+            raise ValueError(f"controller names in a pool must be unique: {names}")
+        if fallback not in names:
+            raise ValueError(f"fallback {fallback!r} is not in the pool ({', '.join(names)})")
+        self.character = character
+        self.pool = list(pool)
+        self.by_name = {c.name: c for c in pool}
+        self.fallback = self.by_name[fallback]
+        self.sink = sink or (lambda e: None)
+        for c in self.pool:
+            c.log = self._child_log
+        self.active: Controller | None = None
+        self.active_since = 0.0
+        self.goal = Goal()
+        self.succeeded = False
+        self._next_poll = 0.0
+        self._pending: Goal | None = None
+        self.sequence: list[str] = []
+
+    # --- commands ---------------------------------------------------------------------------------
+    @property
+    def controller_names(self) -> list[str]:
+        return [c.name for c in self.pool]
+
+    def command(self, name: str, args: tuple[str, ...] = ()) -> None:
+        """Queue a user command naming a controller; it takes effect on the next tick."""
+        if name not in self.by_name:
+            raise ValueError(f"unknown command {name!r} for {self.character}; valid: "
+                             f"{', '.join(self.controller_names)}")
+        self._pending = Goal(name, tuple(args))
+
+    # --- logging ----------------------------------------------------------------------------------
+    def _emit(self, t: float, event: str, controller: str | None, reason: str,
+              scores: dict[str, int] | None = None, **extra) -> None:
+        e = {"t": round(t, 4), "character": self.character, "event": event, "controller": controller,
+             "scores": scores, "reason": reason}
+        e.update(extra)
+        self.sink(e)
+
+    def _child_log(self, t: float, event: str, controller: str, reason: str, scores=None) -> None:
+        self._emit(t, event, controller, reason, scores)
+
+    # --- the arbitration step ---------------------------------------------------------------------
+    def _activate(self, c: Controller, s, scores: dict[str, int], reason: str) -> None:
+        self.active = c
+        self.active_since = s.t
+        self.succeeded = False
+        self.sequence.append(c.name)
+        c.on_activate(s)
+        self._emit(s.t, "activate", c.name, reason, scores)
+
+    def _deactivate(self, s) -> None:
+        if self.active is not None:
+            self.active.on_deactivate(s)
+            if self.goal.command == self.active.name:
+                self.goal = Goal()
+        self.active = None
+
+    def _arbitrate(self, s, reason: str, exclude: set[str] = frozenset(), boost: str | None = None) -> None:
+        scores = score_pool(self.pool, s, self.goal, exclude, boost)
+        winner = pick(self.pool, scores)
+        if winner is None:
+            winner, reason = self.fallback, reason + "; no controller scored above 0: fallback"
+        self._activate(winner, s, scores, reason)
+
+    def tick(self, s) -> Command:
+        t = s.t
+        if self._pending is not None:
+            self._handle_command(s, self._pending)
+            self._pending = None
+        if self.active is None:
+            self._arbitrate(s, "no active controller")
+        a = self.active
+        a.pre_tick(s, t - self.active_since)
+        if not a.expected_performance(s, t - self.active_since):
+            self._emit(t, "failure", a.name, a.why_failed(s, t - self.active_since))
+            self._deactivate(s)
+            self._arbitrate(s, f"after failure of {a.name}", exclude={a.name})
+        elif not self.succeeded and a.postconditions(s):
+            self.succeeded = True
+            self._emit(t, "success", a.name, "post-conditions hold: " + ", ".join(a.post.report(s, None)))
+            self._poll(s, f"after success of {a.name}")
+        elif self.succeeded and t >= self._next_poll:
+            self._poll(s, f"poll while {a.name} holds its post-condition")
+        return self.active.step(s)
+
+    def _poll(self, s, reason: str) -> None:
+        """Arbitrate as if no controller were active; the holder keeps control unless beaten."""
+        self._next_poll = s.t + POLL_INTERVAL_S
+        holder = self.active
+        scores = score_pool(self.pool, s, self.goal)
+        winner = pick(self.pool, scores)
+        if winner is None or winner is holder:
+            return
+        # The holder is running and has not failed, so it counts with its full weight even if its
+        # pre-conditions dip (e.g. during an absorbed push); only a strictly better controller wins.
+        if scores[winner.name] <= max(scores[holder.name], holder.weight):
+            return
+        self._deactivate(s)
+        self._activate(winner, s, scores, reason)
+
+    def _handle_command(self, s, goal: Goal) -> None:
+        name = goal.command
+        target = self.by_name[name]
+        if self.active is target:
+            self._emit(s.t, "command", name, "already active")
+            return
+        scores = score_pool(self.pool, s, goal, boost=name)
+        if scores[name] <= 0:
+            failed = target.pre.failed(s, goal)
+            self._emit(s.t, "command", name, "refused: pre-conditions failed: " + ", ".join(failed), scores)
+            return
+        self._emit(s.t, "command", name, "accepted", scores)
+        self.goal = goal
+        winner = pick(self.pool, scores)
+        if winner is self.active:
+            return
+        if self.active is not None:
+            self._emit(s.t, "preempt", self.active.name, f"command {name}", scores)
+            self._deactivate(s)
+            self.goal = goal
+        self._activate(winner, s, scores, f"command {name}")

@@ -1,0 +1,238 @@
+"""Runs a scenario: the control loop of Fig. 2, once per control tick of ``CONTROL_DT_S``.
+
+    world --(SensorSuite.update)--> sensors --(Supervisor.tick)--> active controller.step --> Command
+          --(ActuatorBank.apply)--> actuators --(mj_step x STEPS_PER_TICK)--> world --> record + audit
+
+Timed commands and perturbations are dispatched at the start of the tick whose time reaches them. The
+record is written as the run goes (events) and at the end (summary, trajectory, model, timeline, video);
+an unstable run stops cleanly, keeps what it recorded and reports ``status: "unstable"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import math
+import os
+import time
+from pathlib import Path
+from typing import Iterable
+
+import mujoco
+import numpy as np
+
+from stuntman.control.actuation import ActuatorBank
+from stuntman.control.commands import PERTURBATION_VERBS, CommandError, TimedCommand, parse
+from stuntman.control.supervisor import Supervisor
+from stuntman.controllers import registry as controller_registry
+from stuntman.scenarios import registry as scenario_registry
+from stuntman.scenarios.base import Scenario
+from stuntman.sim.audit import Audit
+from stuntman.sim.perturb import DEFAULT_PUSH_DURATION_S, Perturbations, Push, parse_direction
+from stuntman.sim.record import EventLog, Trajectory, write_json
+from stuntman.sim.sensors import SensorSuite
+from stuntman.sim.world import World
+
+CONTROL_DT_S = 0.01
+RUNS_DIR = Path("runs")
+
+
+class RunDirError(ValueError):
+    pass
+
+
+@dataclasses.dataclass
+class Run:
+    """The result of a run, with the same data as its run directory."""
+
+    scenario: str
+    seed: int
+    out_dir: Path | None
+    status: str  # "ok" or "unstable"
+    events: list[dict]
+    summary: dict
+    trajectory: dict[str, np.ndarray]
+    world: World
+
+    @property
+    def ok(self) -> bool:
+        return self.status == "ok"
+
+    def sequence(self, character: str | None = None) -> list[str]:
+        c = character or next(iter(self.summary["characters"]))
+        return self.summary["characters"][c]["sequence"]
+
+
+def _prepare_out(out: str | Path | None, scenario: str, seed: int) -> Path:
+    if out is None:
+        stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
+        path = RUNS_DIR / f"{scenario}-seed{seed}-{stamp}"
+    else:
+        path = Path(out)
+        if path.exists() and (not path.is_dir() or any(path.iterdir())):
+            raise RunDirError(f"output directory {str(path)!r} exists and is not empty; choose another --out "
+                              "(runs are never overwritten)")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _pools(sc: Scenario, world: World) -> dict[str, list]:
+    pools = {}
+    for ch in world.characters:
+        names = sc.pools.get(ch.name) or controller_registry.names(ch.info.kind)
+        pools[ch.name] = [controller_registry.make(n, ch.info) for n in names]
+    return pools
+
+
+def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) -> list[TimedCommand]:
+    out = []
+    first = world.characters[0].name
+    for c in cmds:
+        who = c.character or first
+        if who not in pools:
+            raise CommandError(f"unknown character {who!r} in command {c.text()!r}; valid: {', '.join(pools)}")
+        valid = [x.name for x in pools[who]] + list(PERTURBATION_VERBS)
+        if c.verb not in valid:
+            raise CommandError(f"unknown command {c.verb!r} in {c.text()!r}; valid: {', '.join(valid)}")
+        if c.verb == "push":
+            planar = world.character(who).info.planar
+            if len(c.args) not in (2, 3):
+                raise CommandError(f"malformed push {c.text()!r}: expected 'push MAGNITUDE_N DIRECTION [DURATION_S]'")
+            try:
+                float(c.args[0])
+                if len(c.args) == 3:
+                    float(c.args[2])
+                parse_direction(c.args[1], planar)
+            except ValueError as e:
+                raise CommandError(f"malformed push {c.text()!r}: {e}") from None
+        out.append(dataclasses.replace(c, character=who))
+    return sorted(out, key=lambda c: c.t)
+
+
+def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
+        commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
+        write: bool = True, progress: bool = False) -> Run:
+    """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
+
+    ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script.
+    Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
+    """
+    sc = scenario_registry.get(scenario) if isinstance(scenario, str) else scenario
+    rng = np.random.default_rng(seed)
+    for cfg in sc.characters:
+        cfg.joint_noise_rad = sc.joint_noise_rad
+    world = World(sc.characters, sc.props)
+    pools = _pools(sc, world)
+    jitter = float(rng.uniform(0.0, sc.command_jitter_s)) if sc.command_jitter_s > 0 else 0.0
+    script = [parse(line, f"{sc.name} script") for line in sc.script]
+    script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
+    extra = [c if isinstance(c, TimedCommand) else parse(c, "--command") for c in commands]
+    queue = _validate(script + extra, world, pools)
+    out_dir = _prepare_out(out, sc.name, seed) if write else None
+
+    world.reset(rng)
+    m, d = world.model, world.data
+    log = EventLog(out_dir / "events.jsonl" if out_dir else None)
+    sensors = SensorSuite(world)
+    sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, log) for ch in world.characters]
+    banks = [ActuatorBank(m, d, ch) for ch in world.characters]
+    perturb = Perturbations(world)
+    steps_per_tick = max(1, int(round(CONTROL_DT_S / m.opt.timestep)))
+    dur = float(duration if duration is not None else sc.duration_s)
+    n_ticks = int(math.ceil(dur / (steps_per_tick * m.opt.timestep) - 1e-9))
+    names = {ch.name: [c.name for c in pools[ch.name]] for ch in world.characters}
+    index = {ch.name: {n: i for i, n in enumerate(names[ch.name])} for ch in world.characters}
+    traj = Trajectory(m.nq, m.nv, n_ticks + 1, [ch.name for ch in world.characters], names)
+    sensors.update()
+    audit = Audit(world)
+    status, reason = "ok", ""
+    step_time = 0.0
+    wall0 = time.perf_counter()
+    qi = 0
+    try:
+        for tick in range(n_ticks + 1):
+            t = float(d.time)
+            while qi < len(queue) and queue[qi].t <= t + 1e-9:
+                _dispatch(queue[qi], world, sups, perturb, sensors, log, t)
+                qi += 1
+            perturb.apply(t)
+            ss = sensors.update()
+            for sup, bank, s in zip(sups, banks, ss):
+                bank.apply(sup.tick(s))
+            i = traj.append(t, d.qpos, d.qvel)
+            for ch, sup, s in zip(world.characters, sups, ss):
+                traj.active[ch.name][i] = index[ch.name][sup.active.name.split("/")[0]]
+                traj.com[ch.name][i] = s.com
+            if tick == n_ticks:
+                break
+            audit.before_step(perturb.expected)
+            t0 = time.perf_counter()
+            mujoco.mj_step(m, d, steps_per_tick)
+            step_time += time.perf_counter() - t0
+            if not audit.after_step():
+                status, reason = "unstable", audit.unstable_reason
+                break
+    finally:
+        wall = time.perf_counter() - wall0
+        log.close()
+    ss = sensors.update() if status == "ok" else sensors.sensors
+    rep = audit.report()
+    summary = {
+        "scenario": sc.name, "seed": seed, "status": status, "reason": reason,
+        "sim_time": round(float(d.time), 4), "wall_time": round(wall, 4),
+        "steps": int(round(float(d.time) / m.opt.timestep)),
+        "speed": {"real_time_factor": round(float(d.time) / wall, 3) if wall > 0 else None,
+                  "wall_over_mj_step": round(wall / step_time, 3) if step_time > 0 else None,
+                  "control_dt_s": CONTROL_DT_S, "timestep_s": m.opt.timestep},
+        "characters": {},
+        "commands": [c.text() for c in queue],
+    }
+    for ch, sup, s in zip(world.characters, sups, ss):
+        summary["characters"][ch.name] = {
+            "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
+            "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
+        }
+    result = Run(sc.name, seed, out_dir, status, log.events, summary, traj.arrays(), world)
+    if out_dir is not None:
+        _write(result, traj, world, video)
+    return result
+
+
+def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, sensors: SensorSuite, log, t: float):
+    ci = [ch.name for ch in world.characters].index(c.character)
+    if c.verb == "push":
+        planar = world.characters[ci].info.planar
+        push = Push(c.character, t, float(c.args[0]), parse_direction(c.args[1], planar),
+                    float(c.args[2]) if len(c.args) == 3 else DEFAULT_PUSH_DURATION_S)
+        heading = sensors.sensors[ci].heading
+        perturb.add_push(push, heading)
+        log({"t": round(t, 4), "character": c.character, "event": "push", "controller": sups[ci].active.name
+             if sups[ci].active else None, "scores": None, "reason": push.describe(),
+             "force_n": [round(float(v), 3) for v in push.force_world], "duration_s": push.duration_s})
+    else:
+        log({"t": round(t, 4), "character": c.character, "event": "command", "controller": c.verb,
+             "scores": None, "reason": f"received {' '.join((c.verb,) + c.args)!r}"})
+        sups[ci].command(c.verb, c.args)
+
+
+def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
+    from stuntman.render import controller_segments, plot_timeline
+
+    out = result.out_dir
+    traj.save(out / "trajectory.npz")
+    (out / "model.xml").write_text(world.to_xml())
+    write_json(out / "summary.json", result.summary)
+    sim_time = result.summary["sim_time"]
+    segs = controller_segments(result.events, sim_time)
+    plot_timeline(segs, result.events, sim_time, out / "timeline.png")
+    if video:
+        from stuntman.render import render_video
+
+        track = [ch.root_body for ch in world.characters]
+        info = render_video(world.model, traj.time[:traj.n], traj.qpos[:traj.n], out / "video.mp4",
+                            captions=segs, track_bodies=track)
+        result.summary["video"] = {"frames": info["frames"], "fps_render": round(info["fps_render"], 1)}
+        write_json(out / "summary.json", result.summary)
+
+
+os.environ.setdefault("MUJOCO_GL", "egl")

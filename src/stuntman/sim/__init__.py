@@ -1,0 +1,1 @@
+"""The simulated world, shared sensors, perturbations, the honesty audit and run records."""

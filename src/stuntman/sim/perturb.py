@@ -1,0 +1,82 @@
+"""Declared perturbations: the only external forces a run ever applies. Each one is a logged event.
+
+``Push``: a constant force on the pelvis (applied at its centre of mass) with a magnitude (N), a
+horizontal direction relative to the character's heading at the push's start (0 deg forward, 90 deg to
+its left), and a duration (s).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+DIRECTIONS_DEG = {"forward": 0.0, "front": 0.0, "back": 180.0, "backward": 180.0, "left": 90.0,
+                  "right": -90.0}
+DEFAULT_PUSH_DURATION_S = 0.2
+MAX_PUSH_FORCE_N = 5000.0
+
+
+def parse_direction(word: str, planar: bool) -> float:
+    """Direction word or angle in degrees -> degrees relative to heading."""
+    w = word.lower()
+    if w in DIRECTIONS_DEG:
+        deg = DIRECTIONS_DEG[w]
+    else:
+        try:
+            deg = float(w)
+        except ValueError:
+            raise ValueError(f"bad push direction {word!r}; valid: {', '.join(DIRECTIONS_DEG)} "
+                             "or an angle in degrees (0 forward, 90 left)") from None
+    if planar and not (math.isclose(deg % 180.0, 0.0, abs_tol=1e-9)):
+        raise ValueError(f"push direction {word!r} is out of the plane of the planar character; "
+                         "valid: forward, back (or 0, 180)")
+    return deg
+
+
+@dataclasses.dataclass
+class Push:
+    character: str
+    t_start: float
+    magnitude_n: float
+    direction_deg: float
+    duration_s: float = DEFAULT_PUSH_DURATION_S
+    force_world: np.ndarray | None = None  # fixed at the start from the heading then
+
+    @property
+    def t_end(self) -> float:
+        return self.t_start + self.duration_s
+
+    def describe(self) -> str:
+        return (f"push {self.magnitude_n:g} N at {self.direction_deg:g} deg from heading for "
+                f"{self.duration_s:g} s on the pelvis")
+
+
+class Perturbations:
+    """Holds declared perturbations and writes their forces into ``xfrc_applied`` each control tick."""
+
+    def __init__(self, world):
+        self.world = world
+        self.expected = np.zeros_like(world.data.xfrc_applied)  # what the audit expects to find
+        self.active: list[Push] = []
+        self.log: list[Push] = []
+
+    def add_push(self, push: Push, heading_rad: float) -> None:
+        if not (0 < push.magnitude_n <= MAX_PUSH_FORCE_N and push.duration_s > 0):
+            raise ValueError(f"push magnitude must be in (0, {MAX_PUSH_FORCE_N:g}] N and duration > 0")
+        a = heading_rad + math.radians(push.direction_deg)
+        push.force_world = push.magnitude_n * np.array([math.cos(a), math.sin(a), 0.0])
+        self.active.append(push)
+        self.log.append(push)
+
+    def apply(self, t: float) -> None:
+        self.expected[:] = 0.0
+        keep = []
+        for p in self.active:
+            if t < p.t_end - 1e-9:
+                body = self.world.character(p.character).root_body
+                self.expected[body, :3] += p.force_world
+                keep.append(p)
+        self.active = keep
+        np.copyto(self.world.data.xfrc_applied, self.expected)

@@ -1,0 +1,265 @@
+"""Shared sensor values, computed once per control tick for every character (paper section 5.1.3).
+
+Controllers never see ``MjData``: they read a ``Sensors`` object whose arrays are read-only views. The
+suite fills them from the model in one pass: contacts are scanned once for all characters.
+
+Values (world frame, SI units):
+    t                      simulation time (s)
+    q, qd                  hinge angles (rad) and rates (rad/s), actuator order
+    root_pos, heading      pelvis position (m) and heading yaw (rad; 0 for the planar character)
+    com, com_vel, com_acc  centre of mass, its velocity and (low-pass filtered) acceleration
+    support                convex hull (k, 2) of foot-ground contact points in the ground plane; for the
+                           planar character the support *interval* (lo, hi) along x is ``support_interval``
+    com_in_support         whether the COM's vertical projection is inside the support
+    support_margin         signed distance (m) of that projection to the support boundary (+ inside)
+    capture_margin         the same for the instantaneous capture point com + com_vel / omega0
+    body_contact           (nbody,) bool: the body touches something that is not the character itself
+    foot_contact           {"l": bool, "r": bool}
+    trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
+    trunk_tilt             angle of the torso's long axis from vertical (rad)
+    orientation            "upright", "supine", "prone", "side" or "inverted"
+    head_height, pelvis_height (m); ankle_mid: midpoint of the two ankle joints
+    posture_deviation(pose, joints)  mean |q - q_pose| over the named joints (rad), cached per tick
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from stuntman.sim.geometry import convex_hull, interval_signed_distance, signed_distance
+from stuntman.sim.world import Character, World
+
+GRAVITY = 9.81
+COM_ACC_FILTER_S = 0.05  # time constant of the low-pass filter on the finite-difference COM acceleration
+UPRIGHT_TILT_RAD = math.radians(45.0)  # torso within this of vertical -> "upright"
+LYING_FACE_COS = 0.5  # |anterior axis . z| above this -> supine / prone
+STANDING_TILT_RAD = math.radians(20.0)
+STANDING_PELVIS_FRAC = 0.85  # of the standing pelvis height
+STANDING_COM_SPEED = 0.3  # m/s
+AT_REST_COM_SPEED = 0.05  # m/s
+AT_REST_JOINT_SPEED = 0.3  # rad/s, mean |qd|
+
+
+class Sensors:
+    """Sensor values of one character. Updated in place by ``SensorSuite.update``."""
+
+    def __init__(self, world: World, ch: Character):
+        self.character = ch
+        self.info = ch.info
+        self.planar = ch.info.planar
+        self.t = 0.0
+        self.q = np.zeros(ch.nu)
+        self.qd = np.zeros(ch.nu)
+        self.root_pos = np.zeros(3)
+        self.heading = 0.0
+        self.com = np.zeros(3)
+        self.com_vel = np.zeros(3)
+        self.com_acc = np.zeros(3)
+        self.support = np.zeros((0, 2))
+        self.support_interval = (np.inf, -np.inf)
+        self.com_in_support = False
+        self.support_margin = -np.inf
+        self.capture_margin = -np.inf
+        self.body_contact = np.zeros(len(ch.body_ids), dtype=bool)
+        self.foot_contact = {"l": False, "r": False}
+        self.trunk_up = np.array([0.0, 0.0, 1.0])
+        self.trunk_fwd = np.array([1.0, 0.0, 0.0])
+        self.trunk_tilt = 0.0
+        self.orientation = "upright"
+        self.head_height = 0.0
+        self.pelvis_height = 0.0
+        self.ankle_mid = np.zeros(3)
+        self._posture_cache: dict = {}
+        self._pose_cache: dict = {}
+        self._foot_body_idx = {s: ch.body_index[f"foot_{s}"] for s in ("l", "r")}
+        self._has_prev = False
+        self._prev_vel = np.zeros(3)
+        self._prev_t = 0.0
+
+    # --- derived predicates -----------------------------------------------------------------------
+    @property
+    def com_speed(self) -> float:
+        return float(np.linalg.norm(self.com_vel if not self.planar else self.com_vel[[0, 2]]))
+
+    @property
+    def com_acc_norm(self) -> float:
+        return float(np.linalg.norm(self.com_acc if not self.planar else self.com_acc[[0, 2]]))
+
+    @property
+    def feet_on_ground(self) -> bool:
+        return self.foot_contact["l"] and self.foot_contact["r"]
+
+    @property
+    def non_foot_contact(self) -> bool:
+        """A body other than the feet touches the environment."""
+        c = self.body_contact.copy()
+        c[list(self._foot_body_idx.values())] = False
+        return bool(c.any())
+
+    @property
+    def standing(self) -> bool:
+        """Feet on the ground, COM over the support, trunk within 20 deg of vertical, pelvis near its
+        standing height, COM speed small and nothing but the feet touching the environment."""
+        return (self.feet_on_ground and self.com_in_support and self.trunk_tilt < STANDING_TILT_RAD
+                and self.pelvis_height > STANDING_PELVIS_FRAC * self.info.standing_pelvis_height_m
+                and self.com_speed < STANDING_COM_SPEED and not self.non_foot_contact)
+
+    @property
+    def at_rest(self) -> bool:
+        return self.com_speed < AT_REST_COM_SPEED and float(np.mean(np.abs(self.qd))) < AT_REST_JOINT_SPEED
+
+    @property
+    def lying(self) -> bool:
+        """Trunk roughly horizontal and resting on the ground."""
+        return (self.orientation in ("supine", "prone", "side") and self.trunk_tilt > UPRIGHT_TILT_RAD
+                and bool(self.body_contact[[self.character.body_index["torso"],
+                                            self.character.body_index["pelvis"]]].any()))
+
+    def pose(self, name: str) -> np.ndarray:
+        v = self._pose_cache.get(name)
+        if v is None:
+            v = self._pose_cache[name] = self.info.pose_vector(name)
+        return v
+
+    def joint_indices(self, joints: tuple[str, ...]) -> np.ndarray:
+        key = ("idx",) + tuple(joints)
+        v = self._pose_cache.get(key)
+        if v is None:
+            names = self.info.hinges
+            idx = [i for i, n in enumerate(names) if n in joints or n[:-2] in joints]
+            if not idx:
+                raise KeyError(f"no joint of {self.info.kind} matches {joints}; valid: {', '.join(names)}")
+            v = self._pose_cache[key] = np.array(idx)
+        return v
+
+    def posture_deviation(self, pose: str, joints: tuple[str, ...]) -> float:
+        """Mean absolute deviation (rad) of the named joints from a named pose (Appendix A's posture term;
+        the normalisation n is the number of joints)."""
+        key = (pose, joints)
+        v = self._posture_cache.get(key)
+        if v is None:
+            idx = self.joint_indices(joints)
+            v = self._posture_cache[key] = float(np.mean(np.abs(self.q[idx] - self.pose(pose)[idx])))
+        return v
+
+    def as_dict(self) -> dict:
+        """JSON-friendly snapshot (for logs and summaries)."""
+        return {
+            "t": round(self.t, 4), "standing": bool(self.standing), "lying": bool(self.lying),
+            "at_rest": bool(self.at_rest), "orientation": self.orientation,
+            "head_height": round(self.head_height, 4), "pelvis_height": round(self.pelvis_height, 4),
+            "com": [round(float(v), 4) for v in self.com],
+            "com_vel": [round(float(v), 4) for v in self.com_vel],
+            "com_acc": [round(float(v), 4) for v in self.com_acc],
+            "com_in_support": bool(self.com_in_support),
+            "support_margin": None if not np.isfinite(self.support_margin) else round(self.support_margin, 4),
+            "trunk_tilt_deg": round(math.degrees(self.trunk_tilt), 2),
+            "feet_on_ground": bool(self.feet_on_ground),
+            "bodies_in_contact": [self.character.body_names[i] for i in np.flatnonzero(self.body_contact)],
+        }
+
+
+class SensorSuite:
+    """Computes every character's ``Sensors`` from the world, once per control tick."""
+
+    def __init__(self, world: World):
+        self.world = world
+        m = world.model
+        self.sensors = [Sensors(world, ch) for ch in world.characters]
+        # geom -> (owner character index or -1, body index within the character)
+        self.geom_owner = np.full(m.ngeom, -1, dtype=np.int64)
+        self.geom_body = np.full(m.ngeom, -1, dtype=np.int64)
+        self.geom_is_foot = np.zeros(m.ngeom, dtype=bool)
+        body_to_local = {}
+        for ci, ch in enumerate(world.characters):
+            for li, bid in enumerate(ch.body_ids):
+                body_to_local[int(bid)] = (ci, li)
+            for gs in ch.foot_geoms.values():
+                self.geom_is_foot[gs] = True
+        for g in range(m.ngeom):
+            owner = body_to_local.get(int(m.geom_bodyid[g]))
+            if owner is not None:
+                self.geom_owner[g], self.geom_body[g] = owner
+        self.foot_side = np.full(m.ngeom, -1, dtype=np.int64)  # 0 left, 1 right
+        for ch in world.characters:
+            self.foot_side[ch.foot_geoms["l"]] = 0
+            self.foot_side[ch.foot_geoms["r"]] = 1
+
+    def update(self) -> list[Sensors]:
+        m, d = self.world.model, self.world.data
+        ncon = d.ncon
+        if ncon:
+            geoms = d.contact.geom[:ncon]
+            pos = d.contact.pos[:ncon]
+            owner = self.geom_owner[geoms]  # (ncon, 2)
+        for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
+            t = float(d.time)
+            s.t = t
+            s._posture_cache.clear()
+            np.copyto(s.q, d.qpos[ch.hinge_qadr])
+            np.copyto(s.qd, d.qvel[ch.hinge_dadr])
+            np.copyto(s.com, d.sensordata[ch.com_sensor:ch.com_sensor + 3])
+            np.copyto(s.com_vel, d.sensordata[ch.com_vel_sensor:ch.com_vel_sensor + 3])
+            if s._has_prev and t > s._prev_t:
+                dt = t - s._prev_t
+                raw = (s.com_vel - s._prev_vel) / dt
+                alpha = dt / (COM_ACC_FILTER_S + dt)
+                s.com_acc += alpha * (raw - s.com_acc)
+            else:
+                s.com_acc[:] = 0.0
+            s._prev_vel[:] = s.com_vel
+            s._prev_t = t
+            s._has_prev = True
+            np.copyto(s.root_pos, d.xpos[ch.root_body])
+            R = d.xmat[ch.torso_body].reshape(3, 3)
+            s.trunk_up = R[:, 2].copy()
+            s.trunk_fwd = R[:, 0].copy()
+            s.trunk_tilt = math.acos(max(-1.0, min(1.0, s.trunk_up[2])))
+            if s.trunk_tilt < UPRIGHT_TILT_RAD:
+                s.orientation = "upright"
+            elif s.trunk_tilt > math.pi - UPRIGHT_TILT_RAD:
+                s.orientation = "inverted"
+            elif s.trunk_fwd[2] > LYING_FACE_COS:
+                s.orientation = "supine"
+            elif s.trunk_fwd[2] < -LYING_FACE_COS:
+                s.orientation = "prone"
+            else:
+                s.orientation = "side"
+            Rp = d.xmat[ch.root_body].reshape(3, 3)
+            s.heading = 0.0 if s.planar else math.atan2(Rp[1, 0], Rp[0, 0])
+            s.head_height = float(d.xipos[ch.head_body, 2])
+            s.pelvis_height = float(d.xpos[ch.root_body, 2])
+            s.ankle_mid[:] = 0.5 * (d.xpos[ch.foot_bodies["l"]] + d.xpos[ch.foot_bodies["r"]])
+            # contacts
+            s.body_contact[:] = False
+            s.foot_contact["l"] = s.foot_contact["r"] = False
+            pts = []
+            if ncon:
+                for k in np.flatnonzero((owner[:, 0] == ci) ^ (owner[:, 1] == ci)):
+                    side = 0 if owner[k, 0] == ci else 1
+                    g = geoms[k, side]
+                    s.body_contact[self.geom_body[g]] = True
+                    if self.geom_is_foot[g]:
+                        s.foot_contact["l" if self.foot_side[g] == 0 else "r"] = True
+                        pts.append(pos[k, :2])
+            if s.planar:
+                if pts:
+                    xs = [p[0] for p in pts]
+                    s.support_interval = (min(xs), max(xs))
+                else:
+                    s.support_interval = (np.inf, -np.inf)
+                lo, hi = s.support_interval
+                s.support = np.array([[lo, 0.0], [hi, 0.0]]) if pts else np.zeros((0, 2))
+                s.support_margin = interval_signed_distance(lo, hi, s.com[0])
+                omega = math.sqrt(GRAVITY / max(s.com[2], 0.05))
+                s.capture_margin = interval_signed_distance(lo, hi, s.com[0] + s.com_vel[0] / omega)
+            else:
+                s.support = convex_hull(np.array(pts)) if pts else np.zeros((0, 2))
+                s.support_margin = signed_distance(s.support, s.com[:2])
+                omega = math.sqrt(GRAVITY / max(s.com[2], 0.05))
+                s.capture_margin = signed_distance(s.support, s.com[:2] + s.com_vel[:2] / omega)
+            s.com_in_support = s.support_margin > 0.0
+        return self.sensors

@@ -1,0 +1,229 @@
+"""The world: one MuJoCo model holding the ground, optional props and one or more characters.
+
+Each character is built as its own spec and attached with a name prefix (``"<name>/"``), so several
+characters (each later driven by its own supervisor) live in one model from day one. Props are static
+(chair, stairs) or free (ball) bodies. The world also places each character in its initial state; after
+that nothing in the package writes to the state again (see ``sim.audit``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import mujoco
+import numpy as np
+
+from stuntman.characters import CharacterInfo, build_character
+from stuntman.characters.build import BIT_WORLD, COLLIDES_WITH, CONTACT_SOLIMP, CONTACT_SOLREF
+
+TIMESTEP_S = 0.002
+GROUND_FRICTION = 1.0
+GROUND_HALF_SIZE_M = 50.0
+PROPS = ("chair", "stairs", "ball")
+INITIAL_FOOT_PENETRATION_M = 0.0005
+LEG_JOINT_PREFIXES = ("hip", "knee", "ankle")  # feet start this far into the floor, so contacts exist at t = 0
+
+
+@dataclasses.dataclass
+class CharacterConfig:
+    """Where and how a character starts. ``pose`` names an entry of ``characters.POSES_DEG``."""
+
+    kind: str
+    name: str = "c0"
+    height_m: float = 1.74
+    mass_kg: float = 73.0
+    x: float = 0.0
+    y: float = 0.0
+    yaw_deg: float = 0.0
+    pose: str = "stand"
+    joint_noise_rad: float = 0.0  # uniform noise added to the initial joint angles (seeded)
+
+
+@dataclasses.dataclass
+class PropConfig:
+    kind: str  # one of PROPS
+    x: float = 0.0
+    y: float = 0.0
+    yaw_deg: float = 0.0
+
+
+class Character:
+    """Index maps of one attached character inside the compiled world model."""
+
+    def __init__(self, model: mujoco.MjModel, name: str, info: CharacterInfo, config: CharacterConfig):
+        self.name, self.info, self.config = name, info, config
+        self.prefix = f"{name}/"
+        pid = lambda kind, n: mujoco.mj_name2id(model, kind, self.prefix + n)  # noqa: E731
+        self.root_body = pid(mujoco.mjtObj.mjOBJ_BODY, "pelvis")
+        self.body_ids = np.array([pid(mujoco.mjtObj.mjOBJ_BODY, b) for b in info.bodies])
+        self.body_names = info.bodies
+        self.body_index = {b: i for i, b in enumerate(info.bodies)}
+        jids = [pid(mujoco.mjtObj.mjOBJ_JOINT, j) for j in info.hinges]
+        self.hinge_qadr = model.jnt_qposadr[jids].copy()
+        self.hinge_dadr = model.jnt_dofadr[jids].copy()
+        root_j = [pid(mujoco.mjtObj.mjOBJ_JOINT, j) for j in info.root_joints]
+        q0 = model.jnt_qposadr[root_j[0]]
+        d0 = model.jnt_dofadr[root_j[0]]
+        self.root_qslice = slice(q0, q0 + (7 if not info.planar else 3))
+        self.root_dslice = slice(d0, d0 + (6 if not info.planar else 3))
+        # all qpos/dof addresses of the character (root first)
+        self.qadr = np.concatenate([np.arange(self.root_qslice.start, self.root_qslice.stop), self.hinge_qadr])
+        self.dadr = np.concatenate([np.arange(self.root_dslice.start, self.root_dslice.stop), self.hinge_dadr])
+        self.actuator_ids = np.array([pid(mujoco.mjtObj.mjOBJ_ACTUATOR, j) for j in info.hinges])
+        assert np.all(np.diff(self.actuator_ids) == 1), "actuators of a character must be contiguous"
+        self.act_slice = slice(int(self.actuator_ids[0]), int(self.actuator_ids[-1]) + 1)
+        self.foot_geoms = {s: np.array([pid(mujoco.mjtObj.mjOBJ_GEOM, g) for g in gs])
+                           for s, gs in info.foot_geoms.items()}
+        self.torso_body = pid(mujoco.mjtObj.mjOBJ_BODY, "torso")
+        self.head_body = pid(mujoco.mjtObj.mjOBJ_BODY, "head")
+        self.foot_bodies = {s: pid(mujoco.mjtObj.mjOBJ_BODY, f"foot_{s}") for s in ("l", "r")}
+        self.com_sensor = model.sensor_adr[pid(mujoco.mjtObj.mjOBJ_SENSOR, "com")]
+        self.com_vel_sensor = model.sensor_adr[pid(mujoco.mjtObj.mjOBJ_SENSOR, "com_vel")]
+        self.mass = float(model.body_subtreemass[self.root_body])
+        self.torque_limit_hi = info.torque_hi
+        self.torque_limit_lo = info.torque_lo
+
+    @property
+    def nu(self) -> int:
+        return self.info.nu
+
+
+def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int) -> None:
+    yaw = math.radians(prop.yaw_deg)
+    quat = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+    wb = spec.worldbody
+
+    def geom(body, name, size, pos, rgba=(0.55, 0.42, 0.3, 1.0), gtype=mujoco.mjtGeom.mjGEOM_BOX):
+        g = body.add_geom(name=name, type=gtype, size=list(size) + [0] * (3 - len(size)), pos=list(pos))
+        g.contype, g.conaffinity = BIT_WORLD, COLLIDES_WITH[BIT_WORLD]
+        g.friction = [GROUND_FRICTION, 0.005, 0.0001]
+        g.solref, g.solimp = list(CONTACT_SOLREF), list(CONTACT_SOLIMP)
+        g.rgba = list(rgba)
+        return g
+
+    name = f"{prop.kind}{index}"
+    if prop.kind == "chair":  # seat top 0.45 m, seat 0.45 x 0.45 m, backrest behind (-x)
+        b = wb.add_body(name=name, pos=[prop.x, prop.y, 0], quat=quat)
+        geom(b, f"{name}/seat", [0.22, 0.22, 0.03], [0, 0, 0.42])
+        geom(b, f"{name}/back", [0.02, 0.22, 0.25], [-0.22, 0, 0.70])
+        for i, (sx, sy) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+            geom(b, f"{name}/leg{i}", [0.02, 0.02, 0.195], [0.2 * sx, 0.2 * sy, 0.195])
+    elif prop.kind == "stairs":  # five steps going down in +x, 0.17 m rise, 0.3 m run, top at 0.85 m
+        b = wb.add_body(name=name, pos=[prop.x, prop.y, 0], quat=quat)
+        rise, run, n = 0.17, 0.30, 5
+        geom(b, f"{name}/landing", [0.6, 1.0, rise * n / 2], [-0.6, 0, rise * n / 2])
+        for i in range(n - 1):
+            h = rise * (n - 1 - i)
+            geom(b, f"{name}/step{i}", [run / 2, 1.0, h / 2], [run * (i + 0.5), 0, h / 2])
+    elif prop.kind == "ball":  # 5 kg, 0.11 m radius ball resting on the floor
+        b = wb.add_body(name=name, pos=[prop.x, prop.y, 0.11])
+        b.add_freejoint(name=f"{name}/free")
+        g = geom(b, f"{name}/geom", [0.11], [0, 0, 0], rgba=(0.8, 0.1, 0.1, 1), gtype=mujoco.mjtGeom.mjGEOM_SPHERE)
+        g.mass = 5.0
+    else:
+        raise ValueError(f"unknown prop {prop.kind!r}; valid: {', '.join(PROPS)}")
+
+
+def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] = ()) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
+    """Assemble floor, light, props and characters into one spec."""
+    names = [c.name for c in characters]
+    if len(set(names)) != len(names):
+        raise ValueError(f"character names must be unique, got {names}")
+    spec = mujoco.MjSpec()
+    spec.modelname = "stuntman_world"
+    spec.compiler.degree = False
+    spec.option.timestep = TIMESTEP_S
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.iterations = 50
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET  # instability stops the run
+    spec.visual.global_.offwidth = 1280
+    spec.visual.global_.offheight = 720
+    spec.visual.quality.shadowsize = 0
+    tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                           builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=512, height=512,
+                           rgb1=[0.82, 0.82, 0.80], rgb2=[0.70, 0.70, 0.68])
+    mat = spec.add_material(name="grid")
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    mat.texrepeat = [GROUND_HALF_SIZE_M, GROUND_HALF_SIZE_M]
+    del tex
+    wb = spec.worldbody
+    floor = wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
+                        size=[GROUND_HALF_SIZE_M, GROUND_HALF_SIZE_M, 0.1], material="grid")
+    floor.contype, floor.conaffinity = BIT_WORLD, COLLIDES_WITH[BIT_WORLD]
+    floor.friction = [GROUND_FRICTION, 0.005, 0.0001]
+    floor.solref, floor.solimp = list(CONTACT_SOLREF), list(CONTACT_SOLIMP)
+    wb.add_light(name="sun", pos=[0, 0, 6], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=0, diffuse=[0.8, 0.8, 0.8])
+    for i, p in enumerate(props):
+        _add_prop(spec, p, i)
+    infos = []
+    for c in characters:
+        cspec, info = build_character(c.kind, c.height_m, c.mass_kg)
+        frame = wb.add_frame(pos=[0, 0, 0])
+        frame.attach_body(cspec.body("pelvis"), f"{c.name}/", "")
+        infos.append(info)
+    return spec, infos
+
+
+class World:
+    """Compiled model + data + per-character index maps."""
+
+    def __init__(self, characters: list[CharacterConfig], props: list[PropConfig] = ()):
+        self.character_configs = list(characters)
+        self.prop_configs = list(props)
+        self.spec, infos = build_world_spec(self.character_configs, self.prop_configs)
+        self.model = self.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.characters = [Character(self.model, c.name, info, c)
+                           for c, info in zip(self.character_configs, infos)]
+
+    def character(self, name: str) -> Character:
+        for c in self.characters:
+            if c.name == name:
+                return c
+        raise KeyError(f"unknown character {name!r}; valid: {', '.join(c.name for c in self.characters)}")
+
+    def to_xml(self) -> str:
+        return self.spec.to_xml()
+
+    # --- initial state (the only state writes a run ever makes) -------------------------------------
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        rng = rng if rng is not None else np.random.default_rng(0)
+        for ch in self.characters:
+            cfg = ch.config
+            q = ch.info.pose_vector(cfg.pose)
+            if cfg.joint_noise_rad > 0:
+                noise = rng.uniform(-cfg.joint_noise_rad, cfg.joint_noise_rad, size=q.shape)
+                # the legs get mirrored noise so both feet stay at one height (both on the floor at t=0)
+                for i, n in enumerate(ch.info.hinges):
+                    if n.endswith("_r") and n.split("_")[0] in LEG_JOINT_PREFIXES:
+                        noise[i] = noise[ch.info.hinges.index(n[:-2] + "_l")]
+                q = np.clip(q + noise, ch.info.range_rad[:, 0], ch.info.range_rad[:, 1])
+            d.qpos[ch.hinge_qadr] = q
+            yaw = math.radians(cfg.yaw_deg)
+            if ch.info.planar:
+                d.qpos[ch.root_qslice] = [cfg.x, 0.0, 0.0]
+            else:
+                d.qpos[ch.root_qslice] = [cfg.x, cfg.y, 0.0, math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+        mujoco.mj_kinematics(m, d)
+        for _ in range(3):  # level the soles: cancel each foot's pitch (and roll) with its ankle joints
+            for ch in self.characters:
+                for side in ("l", "r"):
+                    R = d.xmat[ch.foot_bodies[side]].reshape(3, 3)
+                    pitch = math.asin(max(-1.0, min(1.0, R[2, 0])))  # > 0: toes up
+                    d.qpos[ch.hinge_qadr[ch.info.hinges.index(f"ankle_dorsiflexion_{side}")]] -= pitch
+                    if not ch.info.planar:
+                        roll = math.asin(max(-1.0, min(1.0, R[2, 1])))  # sole tilt about the foot long axis
+                        j = ch.info.hinges.index(f"ankle_inversion_{side}")
+                        axis_x = m.jnt_axis[m.dof_jntid[ch.hinge_dadr[j]]][0]
+                        d.qpos[ch.hinge_qadr[j]] -= roll * axis_x
+            mujoco.mj_kinematics(m, d)
+        for ch in self.characters:  # lower each character until its lowest foot sphere touches the floor
+            geoms = np.concatenate(list(ch.foot_geoms.values()))
+            lowest = np.min(d.geom_xpos[geoms, 2] - m.geom_size[geoms, 0])
+            zadr = ch.root_qslice.start + (1 if ch.info.planar else 2)
+            d.qpos[zadr] -= lowest + INITIAL_FOOT_PENETRATION_M
+        mujoco.mj_forward(m, d)
