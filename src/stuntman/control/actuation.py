@@ -3,7 +3,8 @@
 Each hinge has one MuJoCo actuator of the affine "general" type: force = g * ctrl + b1 * q + b2 * qd,
 clamped to the strength table by ``forcerange``. PD mode sets g = kp, b1 = -kp, b2 = -kv and ctrl = the
 target angle (the servo runs at the physics rate inside MuJoCo); torque mode sets g = 1, b1 = b2 = 0 and
-ctrl = the torque. Gains are the controller's; they are written only when they change. The audit checks
+ctrl = the torque. Gains are the controller's; they are written only when they change: read-only gain
+arrays (as ``gain_vectors`` returns) are compared by identity, writable ones are rewritten every tick. The audit checks
 that the strength limits (``actuator_forcerange``) and everything physical stay untouched.
 """
 
@@ -22,10 +23,12 @@ class ActuatorBank:
         self._kp = np.full(self.nu, np.nan)
         self._kv = np.full(self.nu, np.nan)
         self._mode = None
+        self._kp_src = self._kv_src = None
 
     def _set_gains(self, kp: np.ndarray, kv: np.ndarray) -> None:
-        if self._mode == "pd" and np.array_equal(kp, self._kp) and np.array_equal(kv, self._kv):
-            return
+        if self._mode == "pd" and kp is self._kp_src and kv is self._kv_src and not kp.flags.writeable \
+                and not kv.flags.writeable:
+            return  # the same read-only gain arrays as last tick: nothing to write
         m, sl = self.m, self.sl
         m.actuator_gainprm[sl, 0] = kp
         m.actuator_biasprm[sl, 0] = 0.0
@@ -33,6 +36,7 @@ class ActuatorBank:
         m.actuator_biasprm[sl, 2] = -kv
         self._kp[:] = kp
         self._kv[:] = kv
+        self._kp_src, self._kv_src = kp, kv
         self._mode = "pd"
 
     def _set_torque_mode(self) -> None:
@@ -42,6 +46,7 @@ class ActuatorBank:
         m.actuator_gainprm[sl, 0] = 1.0
         m.actuator_biasprm[sl, :3] = 0.0
         self._mode = "torque"
+        self._kp_src = self._kv_src = None
 
     def apply(self, cmd: Command) -> None:
         if cmd.mode == "pd":

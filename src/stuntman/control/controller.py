@@ -76,6 +76,8 @@ def gain_vectors(info, rows: tuple[GainRow, ...]) -> tuple[np.ndarray, np.ndarra
             raise KeyError(f"gain table has no row for {name} and no '*' row")
         kp[i] = r.kp_per_nm * strength[i]
         kv[i] = r.kv_per_nm * strength[i]
+    kp.setflags(write=False)  # read-only: the actuator bank then skips rewriting unchanged gains
+    kv.setflags(write=False)
     return kp, kv
 
 

@@ -1,7 +1,8 @@
 """Runs a scenario: the control loop of Fig. 2, once per control tick of ``CONTROL_DT_S``.
 
     world --(SensorSuite.update)--> sensors --(Supervisor.tick)--> active controller.step --> Command
-          --(ActuatorBank.apply)--> actuators --(mj_step x STEPS_PER_TICK)--> world --> record + audit
+          --(ActuatorBank.apply)--> actuators --(mj_step, 2 chunks of RECORD_DT_S)--> world
+          --> record (after each chunk) + audit (around the tick's steps)
 
 Timed commands and perturbations are dispatched at the start of the tick whose time reaches them. The
 record is written as the run goes (events) and at the end (summary, trajectory, model, timeline, video);
@@ -33,7 +34,8 @@ from stuntman.sim.record import EventLog, Trajectory, write_json
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import World
 
-CONTROL_DT_S = 0.01
+CONTROL_DT_S = 0.02  # supervisor + controllers at 50 Hz; the PD servos run at the 500 Hz physics rate
+RECORD_DT_S = 0.01  # trajectory samples at 100 Hz (two per control tick)
 RUNS_DIR = Path("runs")
 
 
@@ -137,12 +139,13 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
     sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, log) for ch in world.characters]
     banks = [ActuatorBank(m, d, ch) for ch in world.characters]
     perturb = Perturbations(world)
-    steps_per_tick = max(1, int(round(CONTROL_DT_S / m.opt.timestep)))
+    steps_per_chunk = max(1, int(round(RECORD_DT_S / m.opt.timestep)))
+    chunks_per_tick = max(1, int(round(CONTROL_DT_S / RECORD_DT_S)))
     dur = float(duration if duration is not None else sc.duration_s)
-    n_ticks = int(math.ceil(dur / (steps_per_tick * m.opt.timestep) - 1e-9))
+    n_ticks = int(math.ceil(dur / (steps_per_chunk * chunks_per_tick * m.opt.timestep) - 1e-9))
     names = {ch.name: [c.name for c in pools[ch.name]] for ch in world.characters}
     index = {ch.name: {n: i for i, n in enumerate(names[ch.name])} for ch in world.characters}
-    traj = Trajectory(m.nq, m.nv, n_ticks + 1, [ch.name for ch in world.characters], names)
+    traj = Trajectory(m.nq, m.nv, n_ticks * chunks_per_tick + 1, [ch.name for ch in world.characters], names)
     sensors.update()
     audit = Audit(world)
     status, reason = "ok", ""
@@ -159,16 +162,17 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
             ss = sensors.update()
             for sup, bank, s in zip(sups, banks, ss):
                 bank.apply(sup.tick(s))
-            i = traj.append(t, d.qpos, d.qvel)
-            for ch, sup, s in zip(world.characters, sups, ss):
-                traj.active[ch.name][i] = index[ch.name][sup.active.name.split("/")[0]]
-                traj.com[ch.name][i] = s.com
+            active = [index[ch.name][sup.active.name.split("/")[0]] for ch, sup in zip(world.characters, sups)]
+            _record(traj, t, d, world, ss, active)
             if tick == n_ticks:
                 break
             audit.before_step(perturb.expected)
-            t0 = time.perf_counter()
-            mujoco.mj_step(m, d, steps_per_tick)
-            step_time += time.perf_counter() - t0
+            for k in range(chunks_per_tick):
+                t0 = time.perf_counter()
+                mujoco.mj_step(m, d, steps_per_chunk)
+                step_time += time.perf_counter() - t0
+                if k < chunks_per_tick - 1:
+                    _record(traj, float(d.time), d, world, None, active)
             if not audit.after_step():
                 status, reason = "unstable", audit.unstable_reason
                 break
@@ -183,7 +187,7 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         "steps": int(round(float(d.time) / m.opt.timestep)),
         "speed": {"real_time_factor": round(float(d.time) / wall, 3) if wall > 0 else None,
                   "wall_over_mj_step": round(wall / step_time, 3) if step_time > 0 else None,
-                  "control_dt_s": CONTROL_DT_S, "timestep_s": m.opt.timestep},
+                  "control_dt_s": CONTROL_DT_S, "record_dt_s": RECORD_DT_S, "timestep_s": m.opt.timestep},
         "characters": {},
         "commands": [c.text() for c in queue],
     }
@@ -196,6 +200,16 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
     if out_dir is not None:
         _write(result, traj, world, video)
     return result
+
+
+def _record(traj: Trajectory, t: float, d, world: World, ss, active: list[int]) -> None:
+    """Append one trajectory sample (COMs from the sensors on control ticks, from MuJoCo in between)."""
+    i = traj.append(t, d.qpos, d.qvel)
+    if i < 0:
+        return
+    for j, ch in enumerate(world.characters):
+        traj.active[ch.name][i] = active[j]
+        traj.com[ch.name][i] = ss[j].com if ss is not None else d.subtree_com[ch.root_body]
 
 
 def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, sensors: SensorSuite, log, t: float):

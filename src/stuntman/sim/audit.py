@@ -6,8 +6,8 @@ Checked on every control tick, reported in ``summary.json``:
   per character (<= 1 means every torque stayed within the strength table);
 * ``external_force_outside_perturbations``: largest |xfrc_applied - declared perturbation force| and
   |qfrc_applied| seen (must be 0);
-* ``state_writes``: number of ticks at which a character's qpos/qvel differed from what the last
-  ``mj_step`` left (must be 0; the scenario's initial state is set before the audit starts);
+* ``state_writes``: number of ticks at which qpos/qvel differed from what the last ``mj_step`` left
+  (must be 0; the scenario's initial state is set before the audit starts);
 * ``model_changes``: physical model parameters (gravity, time step, masses, inertias, friction, strength
   limits, joint limits, armature, damping, gear, equality constraints, mocap) that differ from the start;
 * ``equality_constraints`` and ``mocap_bodies`` in the model (must be 0: nothing holds the body);
@@ -44,46 +44,51 @@ class Audit:
         self.m, self.d = m, d
         self._invariants = {k: _get(m, k) for k in _PHYSICAL}
         chars = world.characters
-        self._qadr = np.concatenate([c.qadr for c in chars])
-        self._dadr = np.concatenate([c.dadr for c in chars])
-        self._q_after = d.qpos[self._qadr].copy()
-        self._v_after = d.qvel[self._dadr].copy()
+        self._q_bytes = d.qpos.tobytes()  # the state as the last mj_step left it
+        self._v_bytes = d.qvel.tobytes()
         self.state_writes = 0
         self.max_external = 0.0
-        self.peak_ratio = {c.name: 0.0 for c in chars}
-        self._limits = [(c.name, c.act_slice, c.torque_limit_lo, c.torque_limit_hi) for c in chars]
+        # 1 / limit per actuator and direction, for the peak |torque| / limit ratio
+        self._slices = {c.name: c.act_slice for c in chars}
+        self._inv_hi = np.zeros(m.nu)
+        self._neg_inv_lo = np.zeros(m.nu)
+        for c in chars:
+            self._inv_hi[c.act_slice] = 1.0 / c.torque_limit_hi
+            self._neg_inv_lo[c.act_slice] = -1.0 / c.torque_limit_lo
+        self._peak = np.zeros(m.nu)
+        self._tmp = np.zeros((2, m.nu))
         self.unstable = False
         self.unstable_reason = ""
 
     def before_step(self, expected_xfrc: np.ndarray) -> None:
+        """Check that nothing wrote the state or applied an undeclared force since the last step."""
         d = self.d
-        if not (np.array_equal(d.qpos[self._qadr], self._q_after)
-                and np.array_equal(d.qvel[self._dadr], self._v_after)):
+        if d.qpos.tobytes() != self._q_bytes or d.qvel.tobytes() != self._v_bytes:
             self.state_writes += 1
-        ext = float(np.max(np.abs(d.xfrc_applied - expected_xfrc), initial=0.0))
-        ext = max(ext, float(np.max(np.abs(d.qfrc_applied), initial=0.0)))
-        if ext > self.max_external:
-            self.max_external = ext
+        if not np.array_equal(d.xfrc_applied, expected_xfrc) or d.qfrc_applied.any():
+            ext = max(float(np.abs(d.xfrc_applied - expected_xfrc).max()), float(np.abs(d.qfrc_applied).max()))
+            self.max_external = max(self.max_external, ext)
 
     def after_step(self) -> bool:
         """Record the post-step state; return False if the simulation went unstable."""
         d = self.d
-        self._q_after = d.qpos[self._qadr]
-        self._v_after = d.qvel[self._dadr]
+        self._q_bytes = d.qpos.tobytes()
+        self._v_bytes = d.qvel.tobytes()
         f = d.actuator_force
-        for name, sl, lo, hi in self._limits:
-            fc = f[sl]
-            r = float(np.max(np.where(fc >= 0, fc / hi, -fc / lo)))
-            if r > self.peak_ratio[name]:
-                self.peak_ratio[name] = r
-        if not (np.all(np.isfinite(self._q_after)) and np.all(np.isfinite(self._v_after))):
-            self.unstable, self.unstable_reason = True, "NaN or Inf in the state"
-        else:
-            for w in _INSTABILITY_WARNINGS:
-                if d.warning[w].number > 0:
-                    self.unstable, self.unstable_reason = True, f"MuJoCo warning {w.name}"
-                    break
+        np.multiply(f, self._inv_hi, out=self._tmp[0])
+        np.multiply(f, self._neg_inv_lo, out=self._tmp[1])
+        np.fmax(self._tmp[0], self._tmp[1], out=self._tmp[0])
+        np.maximum(self._peak, self._tmp[0], out=self._peak)
+        # MuJoCo checks qpos/qvel/qacc for NaN, Inf and huge values on every step and counts warnings
+        for w in _INSTABILITY_WARNINGS:
+            if d.warning[w].number > 0:
+                self.unstable, self.unstable_reason = True, f"MuJoCo warning {w.name}"
+                break
         return not self.unstable
+
+    @property
+    def peak_ratio(self) -> dict[str, float]:
+        return {n: float(self._peak[sl].max()) if sl.stop > sl.start else 0.0 for n, sl in self._slices.items()}
 
     def warnings(self) -> dict[str, int]:
         out = {}
@@ -103,12 +108,13 @@ class Audit:
         warnings = self.warnings()
         n_eq = int(np.sum(self.m.eq_active0)) if self.m.neq else 0
         n_mocap = int(self.m.nmocap)
+        peak = self.peak_ratio
         clean = (self.max_external == 0.0 and self.state_writes == 0 and not changes and not warnings
                  and not self.unstable and n_eq == 0 and n_mocap == 0
-                 and all(r <= 1.0 + 1e-9 for r in self.peak_ratio.values()))
+                 and all(r <= 1.0 + 1e-9 for r in peak.values()))
         return {
             "clean": bool(clean),
-            "peak_torque_ratio": {k: round(v, 4) for k, v in self.peak_ratio.items()},
+            "peak_torque_ratio": {k: round(v, 4) for k, v in peak.items()},
             "external_force_outside_perturbations": self.max_external,
             "state_writes": self.state_writes,
             "model_changes": changes,

@@ -1,70 +1,80 @@
-"""Small, allocation-light 2D geometry for support polygons (a handful of points per tick)."""
+"""Small 2D geometry for support polygons.
+
+Support polygons have a handful of vertices (at most 8 foot spheres per character), so these functions
+work on plain Python floats: at that size they are several times faster than numpy, which matters because
+they run every control tick.
+"""
 
 from __future__ import annotations
 
+import math
+from typing import Sequence
+
 import numpy as np
 
+Point = tuple[float, float]
 
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of (n, 2) points (Andrew's monotone chain); collinear points dropped.
 
-    Returns (k, 2); k is 0, 1 or 2 for degenerate input (empty, a point, a segment).
+def _cross(o: Point, a: Point, b: Point) -> float:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def convex_hull(points: Sequence[Sequence[float]] | np.ndarray) -> list[Point]:
+    """Counter-clockwise convex hull (Andrew's monotone chain); collinear and duplicate points dropped.
+
+    Points are (x, y) pairs. Returns a list of (x, y) vertices; 0, 1 or 2 of them for degenerate input
+    (empty, point, segment).
     """
-    if len(points) == 0:
-        return np.zeros((0, 2))
-    pts = sorted(set(map(tuple, np.round(points, 9))))
+    pts = sorted(set(map(tuple, points.tolist() if isinstance(points, np.ndarray) else points)))
     if len(pts) <= 2:
-        return np.array(pts, dtype=float)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
+        return pts
+    lower: list[Point] = []
     for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+        while len(lower) >= 2 and _cross(lower[-2], lower[-1], p) <= 0:
             lower.pop()
         lower.append(p)
-    upper: list = []
+    upper: list[Point] = []
     for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+        while len(upper) >= 2 and _cross(upper[-2], upper[-1], p) <= 0:
             upper.pop()
         upper.append(p)
-    hull = lower[:-1] + upper[:-1]
-    return np.array(hull, dtype=float)
+    return lower[:-1] + upper[:-1]
 
 
-def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    denom = float(ab @ ab)
-    s = 0.0 if denom == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / denom))
-    return float(np.linalg.norm(p - (a + s * ab)))
+def _seg_dist(px: float, py: float, a: Point, b: Point) -> float:
+    abx, aby = b[0] - a[0], b[1] - a[1]
+    denom = abx * abx + aby * aby
+    s = 0.0 if denom == 0.0 else min(1.0, max(0.0, ((px - a[0]) * abx + (py - a[1]) * aby) / denom))
+    return math.hypot(px - (a[0] + s * abx), py - (a[1] + s * aby))
 
 
-def signed_distance(hull: np.ndarray, p: np.ndarray) -> float:
-    """Signed distance from point p to the boundary of a CCW convex polygon: > 0 inside, < 0 outside.
+def signed_distance(hull: Sequence[Point], p: Sequence[float]) -> float:
+    """Signed distance from p to the boundary of a CCW convex polygon: > 0 inside, < 0 outside.
 
     A degenerate hull (point or segment) has no interior: the result is minus the distance to it.
     An empty hull gives -inf.
     """
     k = len(hull)
+    px, py = float(p[0]), float(p[1])
     if k == 0:
-        return -np.inf
+        return -math.inf
     if k == 1:
-        return -float(np.linalg.norm(p - hull[0]))
+        return -math.hypot(px - hull[0][0], py - hull[0][1])
     if k == 2:
-        return -_point_segment_distance(p, hull[0], hull[1])
-    edges = np.roll(hull, -1, axis=0) - hull
-    rel = p - hull
-    cross = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
-    lengths = np.hypot(edges[:, 0], edges[:, 1])
-    inside_dist = cross / lengths  # distance to each edge's line, positive on the inner side
-    if np.all(inside_dist >= 0):
-        return float(inside_dist.min())
-    return -min(_point_segment_distance(p, hull[i], hull[(i + 1) % k]) for i in range(k))
+        return -_seg_dist(px, py, hull[0], hull[1])
+    inside = math.inf
+    for i in range(k):
+        a, b = hull[i], hull[(i + 1) % k]
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        dist = (ex * (py - a[1]) - ey * (px - a[0])) / math.hypot(ex, ey)
+        if dist < 0.0:  # outside this edge: the answer is minus the distance to the boundary
+            return -min(_seg_dist(px, py, hull[j], hull[(j + 1) % k]) for j in range(k))
+        inside = min(inside, dist)
+    return inside
 
 
 def interval_signed_distance(lo: float, hi: float, x: float) -> float:
     """1-D version for the planar character: > 0 inside [lo, hi], < 0 outside."""
     if lo > hi:
-        return -np.inf
+        return -math.inf
     return float(min(x - lo, hi - x))

@@ -61,6 +61,7 @@ class Perturbations:
         self.expected = np.zeros_like(world.data.xfrc_applied)  # what the audit expects to find
         self.active: list[Push] = []
         self.log: list[Push] = []
+        self._applied = False  # whether the last apply() wrote a non-zero force
 
     def add_push(self, push: Push, heading_rad: float) -> None:
         if not (0 < push.magnitude_n <= MAX_PUSH_FORCE_N and push.duration_s > 0):
@@ -71,6 +72,8 @@ class Perturbations:
         self.log.append(push)
 
     def apply(self, t: float) -> None:
+        if not self.active and not self._applied:
+            return
         self.expected[:] = 0.0
         keep = []
         for p in self.active:
@@ -79,4 +82,5 @@ class Perturbations:
                 self.expected[body, :3] += p.force_world
                 keep.append(p)
         self.active = keep
+        self._applied = bool(keep)
         np.copyto(self.world.data.xfrc_applied, self.expected)

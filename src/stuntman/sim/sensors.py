@@ -8,7 +8,7 @@ Values (world frame, SI units):
     q, qd                  hinge angles (rad) and rates (rad/s), actuator order
     root_pos, heading      pelvis position (m) and heading yaw (rad; 0 for the planar character)
     com, com_vel, com_acc  centre of mass, its velocity and (low-pass filtered) acceleration
-    support                convex hull (k, 2) of foot-ground contact points in the ground plane; for the
+    support                CCW convex hull [(x, y), ...] of the foot contact points in the ground plane; for the
                            planar character the support *interval* (lo, hi) along x is ``support_interval``
     com_in_support         whether the COM's vertical projection is inside the support
     support_margin         signed distance (m) of that projection to the support boundary (+ inside)
@@ -26,11 +26,10 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 
 from stuntman.sim.geometry import convex_hull, interval_signed_distance, signed_distance
-from stuntman.sim.world import Character, World
+from stuntman.sim.world import Character, World  # noqa: F401
 
 GRAVITY = 9.81
 COM_ACC_FILTER_S = 0.05  # time constant of the low-pass filter on the finite-difference COM acceleration
@@ -58,7 +57,7 @@ class Sensors:
         self.com = np.zeros(3)
         self.com_vel = np.zeros(3)
         self.com_acc = np.zeros(3)
-        self.support = np.zeros((0, 2))
+        self.support: list[tuple[float, float]] = []
         self.support_interval = (np.inf, -np.inf)
         self.com_in_support = False
         self.support_margin = -np.inf
@@ -172,13 +171,10 @@ class SensorSuite:
         # geom -> (owner character index or -1, body index within the character)
         self.geom_owner = np.full(m.ngeom, -1, dtype=np.int64)
         self.geom_body = np.full(m.ngeom, -1, dtype=np.int64)
-        self.geom_is_foot = np.zeros(m.ngeom, dtype=bool)
         body_to_local = {}
         for ci, ch in enumerate(world.characters):
             for li, bid in enumerate(ch.body_ids):
                 body_to_local[int(bid)] = (ci, li)
-            for gs in ch.foot_geoms.values():
-                self.geom_is_foot[gs] = True
         for g in range(m.ngeom):
             owner = body_to_local.get(int(m.geom_bodyid[g]))
             if owner is not None:
@@ -187,79 +183,98 @@ class SensorSuite:
         for ch in world.characters:
             self.foot_side[ch.foot_geoms["l"]] = 0
             self.foot_side[ch.foot_geoms["r"]] = 1
+        # plain-list copies: the per-contact loop indexes them with Python ints (faster than numpy)
+        self._owner = self.geom_owner.tolist()
+        self._body = self.geom_body.tolist()
+        self._side = self.foot_side.tolist()
 
     def update(self) -> list[Sensors]:
-        m, d = self.world.model, self.world.data
-        ncon = d.ncon
-        if ncon:
-            geoms = d.contact.geom[:ncon]
-            pos = d.contact.pos[:ncon]
-            owner = self.geom_owner[geoms]  # (ncon, 2)
+        d = self.world.data
+        t = float(d.time)
+        contact = d.contact
+        # one pass over the contacts for all characters: (body index, foot side, point) per character
+        touches: list[list] = [[] for _ in self.sensors]
+        if len(contact.geom):
+            owner, body, side = self._owner, self._body, self._side
+            for (g0, g1), p in zip(contact.geom.tolist(), contact.pos.tolist()):
+                o0, o1 = owner[g0], owner[g1]
+                if o0 == o1:
+                    continue  # world-world, or a character's self-contact
+                if o0 >= 0:
+                    touches[o0].append((body[g0], side[g0], p))
+                if o1 >= 0:
+                    touches[o1].append((body[g1], side[g1], p))
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
-            t = float(d.time)
             s.t = t
             s._posture_cache.clear()
-            np.copyto(s.q, d.qpos[ch.hinge_qadr])
-            np.copyto(s.qd, d.qvel[ch.hinge_dadr])
-            np.copyto(s.com, d.sensordata[ch.com_sensor:ch.com_sensor + 3])
-            np.copyto(s.com_vel, d.sensordata[ch.com_vel_sensor:ch.com_vel_sensor + 3])
+            d.qpos.take(ch.hinge_qadr, out=s.q)
+            d.qvel.take(ch.hinge_dadr, out=s.qd)
+            sd = d.sensordata
+            s.com[:] = sd[ch.com_sensor:ch.com_sensor + 3]
+            s.com_vel[:] = sd[ch.com_vel_sensor:ch.com_vel_sensor + 3]
             if s._has_prev and t > s._prev_t:
                 dt = t - s._prev_t
-                raw = (s.com_vel - s._prev_vel) / dt
                 alpha = dt / (COM_ACC_FILTER_S + dt)
-                s.com_acc += alpha * (raw - s.com_acc)
+                s.com_acc += alpha * ((s.com_vel - s._prev_vel) / dt - s.com_acc)
             else:
                 s.com_acc[:] = 0.0
             s._prev_vel[:] = s.com_vel
             s._prev_t = t
             s._has_prev = True
-            np.copyto(s.root_pos, d.xpos[ch.root_body])
-            R = d.xmat[ch.torso_body].reshape(3, 3)
-            s.trunk_up = R[:, 2].copy()
-            s.trunk_fwd = R[:, 0].copy()
-            s.trunk_tilt = math.acos(max(-1.0, min(1.0, s.trunk_up[2])))
+            s.root_pos[:] = d.xpos[ch.root_body]
+            R = d.xmat[ch.torso_body]
+            s.trunk_up = R[2::3].copy()  # third column of the row-major 3x3
+            s.trunk_fwd = R[0::3].copy()
+            up_z, fwd_z = float(R[8]), float(R[6])
+            s.trunk_tilt = math.acos(max(-1.0, min(1.0, up_z)))
             if s.trunk_tilt < UPRIGHT_TILT_RAD:
                 s.orientation = "upright"
             elif s.trunk_tilt > math.pi - UPRIGHT_TILT_RAD:
                 s.orientation = "inverted"
-            elif s.trunk_fwd[2] > LYING_FACE_COS:
+            elif fwd_z > LYING_FACE_COS:
                 s.orientation = "supine"
-            elif s.trunk_fwd[2] < -LYING_FACE_COS:
+            elif fwd_z < -LYING_FACE_COS:
                 s.orientation = "prone"
             else:
                 s.orientation = "side"
-            Rp = d.xmat[ch.root_body].reshape(3, 3)
-            s.heading = 0.0 if s.planar else math.atan2(Rp[1, 0], Rp[0, 0])
+            if not s.planar:
+                Rp = d.xmat[ch.root_body]
+                s.heading = math.atan2(float(Rp[3]), float(Rp[0]))
             s.head_height = float(d.xipos[ch.head_body, 2])
-            s.pelvis_height = float(d.xpos[ch.root_body, 2])
-            s.ankle_mid[:] = 0.5 * (d.xpos[ch.foot_bodies["l"]] + d.xpos[ch.foot_bodies["r"]])
-            # contacts
+            s.pelvis_height = float(s.root_pos[2])
+            s.ankle_mid[:] = d.xpos[ch.foot_bodies["l"]]
+            s.ankle_mid += d.xpos[ch.foot_bodies["r"]]
+            s.ankle_mid *= 0.5
+            # contacts between this character and anything else (world, props, other characters)
             s.body_contact[:] = False
-            s.foot_contact["l"] = s.foot_contact["r"] = False
-            pts = []
-            if ncon:
-                for k in np.flatnonzero((owner[:, 0] == ci) ^ (owner[:, 1] == ci)):
-                    side = 0 if owner[k, 0] == ci else 1
-                    g = geoms[k, side]
-                    s.body_contact[self.geom_body[g]] = True
-                    if self.geom_is_foot[g]:
-                        s.foot_contact["l" if self.foot_side[g] == 0 else "r"] = True
-                        pts.append(pos[k, :2])
+            pts: list = []
+            left = right = False
+            for b, side_, p in touches[ci]:
+                s.body_contact[b] = True
+                if side_ >= 0:
+                    pts.append((p[0], p[1]))
+                    if side_ == 0:
+                        left = True
+                    else:
+                        right = True
+            s.foot_contact["l"], s.foot_contact["r"] = left, right
+            cx, cy = float(s.com[0]), float(s.com[1])
+            omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
             if s.planar:
                 if pts:
                     xs = [p[0] for p in pts]
-                    s.support_interval = (min(xs), max(xs))
+                    lo, hi = min(xs), max(xs)
+                    s.support = [(lo, 0.0), (hi, 0.0)]
                 else:
-                    s.support_interval = (np.inf, -np.inf)
-                lo, hi = s.support_interval
-                s.support = np.array([[lo, 0.0], [hi, 0.0]]) if pts else np.zeros((0, 2))
-                s.support_margin = interval_signed_distance(lo, hi, s.com[0])
-                omega = math.sqrt(GRAVITY / max(s.com[2], 0.05))
-                s.capture_margin = interval_signed_distance(lo, hi, s.com[0] + s.com_vel[0] / omega)
+                    lo, hi = math.inf, -math.inf
+                    s.support = []
+                s.support_interval = (lo, hi)
+                s.support_margin = interval_signed_distance(lo, hi, cx)
+                s.capture_margin = interval_signed_distance(lo, hi, cx + float(s.com_vel[0]) / omega)
             else:
-                s.support = convex_hull(np.array(pts)) if pts else np.zeros((0, 2))
-                s.support_margin = signed_distance(s.support, s.com[:2])
-                omega = math.sqrt(GRAVITY / max(s.com[2], 0.05))
-                s.capture_margin = signed_distance(s.support, s.com[:2] + s.com_vel[:2] / omega)
+                s.support = convex_hull(pts) if pts else []
+                s.support_margin = signed_distance(s.support, (cx, cy))
+                s.capture_margin = signed_distance(
+                    s.support, (cx + float(s.com_vel[0]) / omega, cy + float(s.com_vel[1]) / omega))
             s.com_in_support = s.support_margin > 0.0
         return self.sensors

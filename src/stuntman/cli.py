@@ -1,0 +1,112 @@
+"""The ``stuntman`` command line. Thin: it parses arguments and calls the public API.
+
+Exit codes: 0 success; 2 bad input (unknown scenario, controller, command, malformed file, existing
+output directory); 3 the run went unstable (its record is kept).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+
+import json  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import List, Optional  # noqa: E402
+
+import typer  # noqa: E402
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="stuntman: composable controllers for physics-based character animation.")
+
+EXIT_BAD_INPUT = 2
+EXIT_UNSTABLE = 3
+
+
+def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(code)
+
+
+@app.command("list")
+def list_(as_json: bool = typer.Option(False, "--json", help="Machine-readable output.")) -> None:
+    """List characters, controllers and scenarios."""
+    from stuntman.characters import KINDS
+    from stuntman.controllers import registry as creg
+    from stuntman.scenarios import registry as sreg
+
+    ctrls = creg.registry()
+    scens = sreg.registry()
+    data = {
+        "characters": list(KINDS),
+        "controllers": [{"name": n, "package": pkg, "characters": list(c.characters),
+                         "summary": (c.__doc__ or "").strip().splitlines()[0] if c.__doc__ else ""}
+                        for n, (c, pkg) in sorted(ctrls.items())],
+        "scenarios": [{"name": n, "package": pkg, "description": f().description}
+                      for n, (f, pkg) in sorted(scens.items())],
+    }
+    if as_json:
+        typer.echo(json.dumps(data, indent=2))
+        return
+    typer.echo("characters:")
+    for k in data["characters"]:
+        typer.echo(f"  {k}")
+    typer.echo("controllers:")
+    for c in data["controllers"]:
+        typer.echo(f"  {c['name']:<14} [{c['package']}] ({', '.join(c['characters'])}) {c['summary']}")
+    typer.echo("scenarios:")
+    for s in data["scenarios"]:
+        typer.echo(f"  {s['name']:<14} [{s['package']}] {s['description']}")
+
+
+@app.command()
+def run(
+    scenario: str = typer.Argument(..., help="Scenario name (see `stuntman list`)."),
+    seed: int = typer.Option(0, help="Seed: varies the initial posture and command times."),
+    out: Optional[Path] = typer.Option(None, help="Run directory (must not exist or be empty). "
+                                                  "Default: runs/<scenario>-seed<N>-<time>."),
+    video: bool = typer.Option(False, "--video", help="Render video.mp4 from the record after simulating."),
+    commands: Optional[Path] = typer.Option(None, "--commands", help="Timed command script (lines 'T CMD')."),
+    command: Optional[List[str]] = typer.Option(None, "--command", help="A timed command, e.g. '2.0 sit'. Repeatable."),
+    duration: Optional[float] = typer.Option(None, help="Override the scenario's duration (s)."),
+) -> None:
+    """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
+    timeline.png, and video.mp4 with --video)."""
+    import stuntman
+    from stuntman.control.commands import CommandError, load_script, parse
+    from stuntman.scenarios.runner import RunDirError
+
+    try:
+        cmds = list(load_script(commands)) if commands is not None else []
+        cmds += [parse(c, "--command") for c in (command or [])]
+        if duration is not None and duration <= 0:
+            raise CommandError("--duration must be positive")
+        r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration)
+    except (KeyError, CommandError, RunDirError, ValueError) as e:
+        msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
+        _fail(str(msg))
+        return
+    s = r.summary
+    for name, c in s["characters"].items():
+        a = c["audit"]
+        typer.echo(f"{name}: {' -> '.join(c['sequence'])}; standing={c['final']['standing']}; "
+                   f"audit clean={a['clean']} (peak torque {a['peak_torque_ratio']:.2f} of limit, "
+                   f"external force {a['external_force_outside_perturbations']:g} N, state writes {a['state_writes']})")
+    typer.echo(f"{s['sim_time']:.2f} s simulated in {s['wall_time']:.2f} s "
+               f"({s['speed']['real_time_factor']}x real time); record in {r.out_dir}")
+    if r.status != "ok":
+        typer.echo(f"error: run went unstable at t={s['sim_time']:.3f} s: {s['reason']}; record kept in {r.out_dir}",
+                   err=True)
+        raise typer.Exit(EXIT_UNSTABLE)
+
+
+def main() -> None:
+    try:
+        app()
+    except KeyboardInterrupt:
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()
