@@ -1,11 +1,15 @@
 """``balance`` [StandInPlace]: quiet standing by the inverted-pendulum ankle strategy.
 
 Description
-    Holds the ``stand`` pose with stiff position servos and moves the body like an inverted pendulum
-    about the ankles (paper 6.1.1, after Fitzpatrick et al. 1992): the ankle pitch targets are offset by
-    a PD law on the COM's horizontal offset from a reference point just ahead of the ankles and on the
-    COM velocity. On the 3D skeleton the same law on the lateral offset drives the hip ab/adduction
-    targets (a hip strategy in the frontal plane) and keeps the feet flat with the ankle inversion joints.
+    Holds the ``stand`` pose with stiff position servos and balances the body like an inverted pendulum
+    on the ankles (paper 6.1.1, after Fitzpatrick et al. 1992). Each tick it chooses where the centre of
+    pressure (COP) under the feet should be: at the COM's projection (which holds the body still) plus a
+    PD term on the COM's offset from a reference point just ahead of the ankles and on the COM velocity
+    (which pushes the body back toward the reference). The COP is clamped inside the feet with a margin,
+    so the ankle torque never rolls the feet onto their heels or toes; the ankle torque that puts the COP
+    there is M g (COP - ankle), shared by both ankles, and is realised by the ankle servos. On the 3D
+    skeleton the frontal plane gets the same treatment: hip ab/adduction shifts the pelvis over the feet
+    and the inversion joints place a clamped lateral COP under each foot.
 
 Pre-conditions (Appendix A)
     ``C_b``: |COM acceleration| < 0.1 m/s^2, |COM velocity| < 0.3 m/s, COM projection inside the support
@@ -18,13 +22,14 @@ Post-conditions (Appendix A)
 
 Expected performance (failure test)
     Fails when the capture point (COM + velocity / omega0) leaves the support polygon by more than
-    ``CAPTURE_TOLERANCE_M`` (the ankle strategy cannot stop the body inside it any more), when the COM
-    projection leaves it, when a body other than the feet touches the ground, or when the trunk tilts
-    more than ``FAIL_TILT_DEG``.
+    ``CAPTURE_TOLERANCE_M`` (the ankles cannot stop the body inside it any more: a step is needed), when
+    the COM projection leaves it, when a body other than the feet touches the ground, or when the trunk
+    tilts more than ``FAIL_TILT_DEG``.
 
 Parameters
-    ``GAINS`` (servo gains per N m of strength), ``SAGITTAL_KX`` / ``SAGITTAL_KV`` (ankle offset per m and
-    per m/s), ``LATERAL_KY`` / ``LATERAL_KV``, ``ANKLE_REF_AHEAD_M``.
+    ``GAINS`` (servo gains per N m of strength), ``COP_KX`` / ``COP_KV`` (COP offset per m of COM offset
+    and per m/s of COM velocity), ``COP_MARGIN_M``, ``LATERAL_KY`` / ``LATERAL_KV`` (hips), ``LATERAL_COP_KY`` / ``LATERAL_COP_KV`` /
+    ``LATERAL_COP_MAX_M`` (inversion), ``REF_AHEAD_M``.
 
 Source
     Paper section 6.1.1 and Appendix A.
@@ -41,17 +46,21 @@ from stuntman.control.controller import Command, Controller, GainRow, gain_vecto
 
 GAINS = (
     GainRow("*", 4.0, 0.15),
-    GainRow("ankle_dorsiflexion", 4.0, 0.20),
+    GainRow("ankle_dorsiflexion", 2.0, 0.10),
     GainRow("ankle_inversion", 2.0, 0.10),
 )
 POSTURE_JOINTS = ("hip_flexion", "knee_flexion", "waist_flexion")  # Appendix A: thigh, knee, waist
 POSTURE_TOL_RAD = 0.1
-ANKLE_REF_AHEAD_M = 0.04  # COM reference point ahead of the ankle joints (m)
-SAGITTAL_KX = 2.0  # ankle pitch target offset per m of COM offset (rad/m)
-SAGITTAL_KV = 0.8  # per m/s of COM velocity (rad s/m)
+GRAVITY = 9.81
+REF_AHEAD_M = 0.04  # COM reference point ahead of the ankle joints (m)
+COP_KX = 1.5  # COP offset beyond the COM per m of COM offset from the reference (m/m)
+COP_KV = 0.35  # per m/s of COM velocity (s)
+COP_MARGIN_M = 0.015  # keep the COP this far inside the heel and toe contact lines
 LATERAL_KY = 3.0  # hip ab/adduction target offset per m of lateral COM offset (rad/m)
 LATERAL_KV = 0.8
-MAX_ANKLE_OFFSET_RAD = 0.35
+LATERAL_COP_KY = 2.0  # lateral COP offset beyond the COM per m of lateral COM offset (m/m)
+LATERAL_COP_KV = 0.5  # per m/s (s)
+LATERAL_COP_MAX_M = 0.03  # the lateral COP under each foot stays within this of the ankle
 MAX_HIP_OFFSET_RAD = 0.25
 CAPTURE_TOLERANCE_M = 0.03
 FAIL_TILT_DEG = 30.0
@@ -76,39 +85,43 @@ class Balance(Controller):
         self.q_stand = info.pose_vector("stand")
         self.target = self.q_stand.copy()
         idx = {n: i for i, n in enumerate(info.hinges)}
-        self.i_ankle = np.array([idx["ankle_dorsiflexion_l"], idx["ankle_dorsiflexion_r"]])
+        self.i_ankle = [idx["ankle_dorsiflexion_l"], idx["ankle_dorsiflexion_r"]]
         self.planar = info.planar
         if not self.planar:
-            self.i_abd = np.array([idx["hip_abduction_l"], idx["hip_abduction_r"]])
-            self.i_inv = np.array([idx["ankle_inversion_l"], idx["ankle_inversion_r"]])
+            self.i_abd = [idx["hip_abduction_l"], idx["hip_abduction_r"]]
+            self.i_inv = [idx["ankle_inversion_l"], idx["ankle_inversion_r"]]
+        self.weight_n = info.mass_kg * GRAVITY
+        self.cop_lo = info.foot_heel_x + COP_MARGIN_M  # relative to the ankle, along the heading
+        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
+        self.cop_y_max = LATERAL_COP_MAX_M
         self._cmd = Command("pd", self.target, self.kp, self.kv)
-        self._ref_xy = np.zeros(2)
-
-    def _reference(self, s) -> np.ndarray:
-        """Point ANKLE_REF_AHEAD_M ahead of the mean ankle position, in the ground plane."""
-        d = s.ankle_mid
-        c, sn = math.cos(s.heading), math.sin(s.heading)
-        self._ref_xy[0] = d[0] + ANKLE_REF_AHEAD_M * c
-        self._ref_xy[1] = d[1] + ANKLE_REF_AHEAD_M * sn
-        return self._ref_xy
 
     def step(self, s) -> Command:
-        ref = self._reference(s)
         c, sn = math.cos(s.heading), math.sin(s.heading)
-        ex, ey = s.com[0] - ref[0], s.com[1] - ref[1]
-        dx, dy = c * ex + sn * ey, -sn * ex + c * ey  # heading frame: forward, left
-        vx = c * s.com_vel[0] + sn * s.com_vel[1]
-        vy = -sn * s.com_vel[0] + c * s.com_vel[1]
+        ax, ay = float(s.ankle_mid[0]), float(s.ankle_mid[1])
+        ex, ey = float(s.com[0]) - ax, float(s.com[1]) - ay
+        dx, dy = c * ex + sn * ey, -sn * ex + c * ey  # COM relative to the ankles, heading frame
+        vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
+        vy = -sn * float(s.com_vel[0]) + c * float(s.com_vel[1])
         t = self.target
         t[:] = self.q_stand
-        u = -(SAGITTAL_KX * dx + SAGITTAL_KV * vx)  # COM ahead -> plantarflex (negative dorsiflexion)
-        t[self.i_ankle] += max(-MAX_ANKLE_OFFSET_RAD, min(MAX_ANKLE_OFFSET_RAD, u))
+        # desired COP (ahead of the ankles), clamped inside the feet
+        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * vx
+        cop = max(self.cop_lo, min(self.cop_hi, cop))
+        tau_dorsi = -0.5 * self.weight_n * cop  # per ankle: a COP ahead of the ankle needs plantarflexion
+        for i in self.i_ankle:
+            t[i] = s.q[i] + (tau_dorsi + self.kv[i] * s.qd[i]) / self.kp[i]
         if not self.planar:
+            # frontal plane: hip ab/adduction moves the pelvis over the feet ...
             w = LATERAL_KY * dy + LATERAL_KV * vy  # COM to the left -> shift the pelvis right
             w = max(-MAX_HIP_OFFSET_RAD, min(MAX_HIP_OFFSET_RAD, w))
             t[self.i_abd[0]] += w
             t[self.i_abd[1]] -= w
-            t[self.i_inv[0]] += w  # keep the soles flat while the legs tilt
-            t[self.i_inv[1]] -= w
+            # ... and the inversion joints place the lateral COP under each foot, clamped inside it
+            cop_y = dy + LATERAL_COP_KY * dy + LATERAL_COP_KV * vy
+            cop_y = max(-self.cop_y_max, min(self.cop_y_max, cop_y))
+            tau = 0.5 * self.weight_n * cop_y
+            for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):
+                t[i] = s.q[i] + (sign * tau + self.kv[i] * s.qd[i]) / self.kp[i]
         np.clip(t, self.info.range_rad[:, 0], self.info.range_rad[:, 1], out=t)
         return self._cmd
