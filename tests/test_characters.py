@@ -321,10 +321,7 @@ def test_noisy_stand_all_foot_spheres_touch(kind, seed):
 
 
 @pytest.mark.parametrize("kind", [
-    pytest.param("skeleton3d", marks=pytest.mark.xfail(
-        reason="BUG: the stand pose leaves only 3.6 mm between forearm and abdomen capsules "
-               "(poses.py 'stand' shoulder_abduction 8 deg), so 0.02 rad initial joint noise makes the "
-               "forearm start inside the abdomen (seeds 1 and 3)", strict=True)),
+    "skeleton3d",
     "terminator2d",
 ])
 def test_noisy_stand_has_no_contact_besides_the_feet(kind):
@@ -357,6 +354,33 @@ def test_balance_keeps_foot_penetration_small(kind):
             c = d.contact[i]
             assert feet & {int(c.geom[0]), int(c.geom[1])}, "only the feet may touch"
             max_pen = max(max_pen, -float(c.dist))
-    assert 0.0 < max_pen < MAX_FOOT_PENETRATION_M
+    assert max_pen < MAX_FOOT_PENETRATION_M
     s = suite.update()[0]
     assert s.standing and s.feet_on_ground
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_contact_forces_act_only_at_touch(kind):
+    """Physical honesty: a contact that carries normal force has (numerically) touching surfaces."""
+    w = _standing_world(kind)
+    m, d = w.model, w.data
+    ch = w.characters[0]
+    suite = SensorSuite(w)
+    ctrl = stuntman.controllers.make("balance", ch.info)
+    bank = ActuatorBank(m, d, ch)
+    f6 = np.zeros(6)
+    worst_gap, loaded = -np.inf, 0.0
+    while d.time < 1.0 - 1e-9:
+        bank.apply(ctrl.step(suite.update()[0]))
+        mujoco.mj_step(m, d, CONTROL_STEPS)
+        for i in range(d.ncon):
+            mujoco.mj_contactForce(m, d, i, f6)
+            if f6[0] > 1e-6:  # normal force in the contact frame
+                loaded += f6[0]
+                worst_gap = max(worst_gap, float(d.contact[i].dist))
+    assert loaded > 0.0  # the floor carries the body
+    assert worst_gap <= 0.0005  # no force across a gap wider than 0.5 mm
+    # and the soles rest on the floor: lowest foot-sphere point within 0.5 mm of z = 0
+    geoms = np.concatenate(list(ch.foot_geoms.values()))
+    bottoms = d.geom_xpos[geoms, 2] - m.geom_size[geoms, 0]
+    assert np.all(bottoms < 0.0005)

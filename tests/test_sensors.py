@@ -271,9 +271,6 @@ def test_com_acceleration_first_order_filter():
     assert s2.com_acc_norm == pytest.approx(10.0 / 6.0, rel=1e-9)
 
 
-@pytest.mark.xfail(reason="BUG: SensorSuite.update() zeroes the filtered com_acc when called twice at the "
-                          "same d.time (the 'else' branch also fires for t == prev_t); the runner does this at "
-                          "the end of every run, so summary 'final.com_acc' is always 0", strict=True)
 def test_repeated_update_at_same_time_keeps_com_acc():
     w, suite, ch = _world("skeleton3d")
     d = w.data
@@ -350,9 +347,6 @@ def test_airborne_character_has_no_support(kind):
     assert not s.standing and not s.body_contact.any()
 
 
-@pytest.mark.xfail(reason="BUG: sensors.py docstring promises controllers read-only arrays, but "
-                          "Sensors.q/qd/com/com_vel are plain writable arrays (a controller can corrupt "
-                          "the shared sensors of the tick)", strict=True)
 def test_sensor_arrays_are_read_only():
     w, suite, _ = _world("terminator2d")
     s = suite.update()[0]

@@ -95,8 +95,7 @@ def _sup(rig, pool, fallback):
 # --- conditions -----------------------------------------------------------------------------------
 def test_condition_composition_report_and_failed(rig):
     s = rig.sense(0.0)
-    a = Condition("standing", "C_b", lambda s, g: s.standing)
-    b = Condition("lying", "C_e", lambda s, g: s.lying)
+    a, b = STANDING, LYING
     c = Condition("slow", "R(q)", lambda s, g: s.com_speed < 0.1)
     assert a.label == "C_b:standing" and b.label == "C_e:lying"
     assert a.holds(s) and not b.holds(s) and c.holds(s)
@@ -350,9 +349,6 @@ def test_holder_counts_with_its_weight_when_its_precondition_dips(rig):
 
 
 # --- the default post-condition ---------------------------------------------------------------------
-@pytest.mark.xfail(reason="BUG: Controller.post defaults to Always('never', ...), a condition that always "
-                          "holds, so a controller without its own post-condition 'succeeds' on its first tick "
-                          "(controller.py, class Controller)", strict=True)
 def test_controller_without_postcondition_never_succeeds(rig):
     class Plain(Controller):
         name = "plain"
@@ -420,10 +416,6 @@ def test_composite_child_failure_switches_child_then_composite_fails(rig):
     assert rig.kinds(4) == [("failure", "combo/y"), ("activate", "combo/x")]
 
 
-@pytest.mark.xfail(reason="BUG: Supervisor._activate calls on_activate() before emitting 'activate', so a "
-                          "composite's first child ('combo/x') is logged before the composite itself; the "
-                          "timeline (render.timeline.controller_segments) then shows 'combo' instead of the "
-                          "child for the whole first segment", strict=True)
 def test_composite_activation_is_logged_before_its_first_child(rig):
     combo, x, y = _composite(rig)
     fb = rig.toy("fb", 1)

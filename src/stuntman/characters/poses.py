@@ -11,7 +11,7 @@ POSES_DEG: dict[str, dict[str, float]] = {
     # Quiet upright stance: shank inclined 5 deg forward, thigh and trunk vertical, arms at the sides.
     "stand": {
         "ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
-        "shoulder_abduction": 8.0, "elbow_flexion": 12.0,
+        "shoulder_abduction": 11.0, "elbow_flexion": 12.0,
     },
     # Protective relaxed posture of the `default` controller: flexed, arms forward, chin tucked.
     "relaxed": {

@@ -8,6 +8,7 @@ the character's controllers plus the perturbation verbs (``push MAGNITUDE_N DIRE
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 
 PERTURBATION_VERBS = ("push",)
@@ -32,17 +33,18 @@ class TimedCommand:
 
 def parse(line: str, source: str = "") -> TimedCommand:
     where = f" ({source})" if source else ""
+    fmt = "expected 'T [CHARACTER:] VERB [ARGS]', e.g. '2.0 sit' or '4.0 push 300 back 0.2'"
     body = line.split("#", 1)[0].strip()
     parts = body.split()
     if len(parts) < 2:
-        raise CommandError(f"malformed command {line.strip()!r}{where}: expected 'T [CHARACTER:] VERB [ARGS]', "
-                           "e.g. '2.0 sit' or '4.0 push 300 back 0.2'")
+        raise CommandError(f"malformed command {line.strip()!r}{where}: {fmt}")
     try:
         t = float(parts[0])
     except ValueError:
-        raise CommandError(f"malformed command {line.strip()!r}{where}: the time {parts[0]!r} is not a number") from None
-    if t < 0:
-        raise CommandError(f"malformed command {line.strip()!r}{where}: negative time")
+        raise CommandError(f"malformed command {line.strip()!r}{where}: the time {parts[0]!r} is not a number; "
+                           f"{fmt}") from None
+    if not math.isfinite(t) or t < 0:
+        raise CommandError(f"malformed command {line.strip()!r}{where}: negative or non-finite time; {fmt}")
     rest = parts[1:]
     character = None
     if rest[0].endswith(":"):
@@ -51,7 +53,7 @@ def parse(line: str, source: str = "") -> TimedCommand:
         character, first = rest[0].split(":", 1)
         rest = [first] + rest[1:]
     if not rest or not rest[0]:
-        raise CommandError(f"malformed command {line.strip()!r}{where}: no verb")
+        raise CommandError(f"malformed command {line.strip()!r}{where}: no verb; {fmt}")
     return TimedCommand(t, rest[0].lower(), tuple(rest[1:]), character, source)
 
 

@@ -90,6 +90,9 @@ class CompositeController(Controller):
     def postconditions(self, s) -> bool:
         return self._succeeded
 
+    def explain_post(self, s) -> str:
+        return f"{self.name}/{self.active.name} succeeded and no other child scores higher"
+
     def expected_performance(self, s, t: float) -> bool:
         return not self._failed
 

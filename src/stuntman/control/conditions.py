@@ -141,6 +141,13 @@ class Always(Condition):
         super().__init__(name, kind, lambda s, g: True)
 
 
+class Never(Condition):
+    """A condition that never holds (e.g. the post-condition of a controller that only sustains)."""
+
+    def __init__(self, name: str = "never", kind: str = "R(q)"):
+        super().__init__(name, kind, lambda s, g: False)
+
+
 # --- a small library of standard conditions --------------------------------------------------------------
 def com_in_support(margin_m: float = 0.0) -> Condition:
     return Condition(f"com_in_support(margin>{margin_m:g}m)", "C_b", lambda s, g: s.support_margin > margin_m)

@@ -30,7 +30,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from stuntman.control.conditions import Always, Condition
+from stuntman.control.conditions import Always, Condition, Never
 
 
 @dataclasses.dataclass
@@ -90,7 +90,7 @@ class Controller(abc.ABC):
     characters: ClassVar[tuple[str, ...]] = ("skeleton3d", "terminator2d")
 
     pre: Condition = Always()
-    post: Condition = Always("never", "R(q)")
+    post: Condition = Never()
     perf: Condition = Always()
 
     log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
@@ -128,6 +128,10 @@ class Controller(abc.ABC):
     # --- explanations for the log ----------------------------------------------------------------
     def explain_pre(self, s, goal: Goal | None = None) -> dict[str, bool]:
         return self.pre.report(s, goal)
+
+    def explain_post(self, s) -> str:
+        """Why the post-conditions hold, for the success log line."""
+        return "post-conditions hold: " + ", ".join(self.post.report(s, None))
 
     def why_failed(self, s, t: float) -> str:
         if t > self.time_budget_s:

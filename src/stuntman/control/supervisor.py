@@ -109,8 +109,8 @@ class Supervisor:
         self.active_since = s.t
         self.succeeded = False
         self.sequence.append(c.name)
+        self._emit(s.t, "activate", c.name, reason, scores)  # before on_activate: composites log children
         c.on_activate(s)
-        self._emit(s.t, "activate", c.name, reason, scores)
 
     def _deactivate(self, s) -> None:
         if self.active is not None:
@@ -141,7 +141,7 @@ class Supervisor:
             self._arbitrate(s, f"after failure of {a.name}", exclude={a.name})
         elif not self.succeeded and a.postconditions(s):
             self.succeeded = True
-            self._emit(t, "success", a.name, "post-conditions hold: " + ", ".join(a.post.report(s, None)))
+            self._emit(t, "success", a.name, a.explain_post(s))
             self._poll(s, f"after success of {a.name}")
         elif self.succeeded and t >= self._next_poll:
             self._poll(s, f"poll while {a.name} holds its post-condition")

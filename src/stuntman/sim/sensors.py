@@ -8,8 +8,10 @@ Values (world frame, SI units):
     q, qd                  hinge angles (rad) and rates (rad/s), actuator order
     root_pos, heading      pelvis position (m) and heading yaw (rad; 0 for the planar character)
     com, com_vel, com_acc  centre of mass, its velocity and (low-pass filtered) acceleration
-    support                CCW convex hull [(x, y), ...] of the foot contact points in the ground plane; for the
+    support                CCW convex hull [(x, y), ...] of the foot contact points in the ground plane (with
+                           FOOT_CONTACT_TOLERANCE_M for the spheres of a foot in contact); for the
                            planar character the support *interval* (lo, hi) along x is ``support_interval``
+    com_speed, com_acc_norm  |com_vel| and |com_acc| (in the plane for the planar character)
     com_in_support         whether the COM's vertical projection is inside the support
     support_margin         signed distance (m) of that projection to the support boundary (+ inside)
     capture_margin         the same for the instantaneous capture point com + com_vel / omega0
@@ -40,37 +42,49 @@ STANDING_PELVIS_FRAC = 0.85  # of the standing pelvis height
 STANDING_COM_SPEED = 0.3  # m/s
 AT_REST_COM_SPEED = 0.05  # m/s
 AT_REST_JOINT_SPEED = 0.3  # rad/s, mean |qd|
+# A foot sphere within this distance of the surface under its own foot (the plane of one of that foot's
+# contacts) counts toward the support polygon, so the polygon does not flicker when a heel or toe rises
+# by a fraction of a millimetre. It only widens the polygon of a foot that is already in contact.
+FOOT_CONTACT_TOLERANCE_M = 0.003
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
 
 
 class Sensors:
-    """Sensor values of one character. Updated in place by ``SensorSuite.update``."""
+    """Sensor values of one character. Updated in place by ``SensorSuite.update``; the support-polygon
+    values are derived on first use in a tick and cached until the next update."""
 
     def __init__(self, world: World, ch: Character):
         self.character = ch
         self.info = ch.info
         self.planar = ch.info.planar
         self.t = 0.0
-        self.q = np.zeros(ch.nu)
-        self.qd = np.zeros(ch.nu)
-        self.root_pos = np.zeros(3)
+        # private buffers written by the suite; controllers get read-only views of them
+        self._q, self._qd = np.zeros(ch.nu), np.zeros(ch.nu)
+        self._root_pos, self._com, self._com_vel, self._com_acc = (np.zeros(3) for _ in range(4))
+        self._ankle_mid = np.zeros(3)
+        self.q, self.qd = _readonly(self._q), _readonly(self._qd)
+        self.root_pos, self.com = _readonly(self._root_pos), _readonly(self._com)
+        self.com_vel, self.com_acc = _readonly(self._com_vel), _readonly(self._com_acc)
+        self.ankle_mid = _readonly(self._ankle_mid)
         self.heading = 0.0
-        self.com = np.zeros(3)
-        self.com_vel = np.zeros(3)
-        self.com_acc = np.zeros(3)
-        self.support: list[tuple[float, float]] = []
-        self.support_interval = (np.inf, -np.inf)
-        self.com_in_support = False
-        self.support_margin = -np.inf
-        self.capture_margin = -np.inf
+        self.com_speed = 0.0
+        self.com_acc_norm = 0.0
+        self._foot_pts: list[tuple[float, float]] = []
+        self._support = None
+        self._support_margin = None
+        self._capture_margin = None
         self.body_contact = np.zeros(len(ch.body_ids), dtype=bool)
         self.foot_contact = {"l": False, "r": False}
-        self.trunk_up = np.array([0.0, 0.0, 1.0])
-        self.trunk_fwd = np.array([1.0, 0.0, 0.0])
+        self._trunk_R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
         self.trunk_tilt = 0.0
         self.orientation = "upright"
         self.head_height = 0.0
         self.pelvis_height = 0.0
-        self.ankle_mid = np.zeros(3)
         self._posture_cache: dict = {}
         self._pose_cache: dict = {}
         self._foot_body_idx = {s: ch.body_index[f"foot_{s}"] for s in ("l", "r")}
@@ -78,14 +92,57 @@ class Sensors:
         self._prev_vel = np.zeros(3)
         self._prev_t = 0.0
 
-    # --- derived predicates -----------------------------------------------------------------------
+    # --- support geometry (derived lazily from the foot contacts, cached for the tick) ----------------
     @property
-    def com_speed(self) -> float:
-        return float(np.linalg.norm(self.com_vel if not self.planar else self.com_vel[[0, 2]]))
+    def support(self) -> list[tuple[float, float]]:
+        """CCW convex hull of the foot contact points; for the planar character [(lo, 0), (hi, 0)]."""
+        if self._support is None:
+            pts = self._foot_pts
+            if self.planar:
+                self._support = [(min(p[0] for p in pts), 0.0), (max(p[0] for p in pts), 0.0)] if pts else []
+            else:
+                self._support = convex_hull(pts) if pts else []
+        return self._support
 
     @property
-    def com_acc_norm(self) -> float:
-        return float(np.linalg.norm(self.com_acc if not self.planar else self.com_acc[[0, 2]]))
+    def support_interval(self) -> tuple[float, float]:
+        """Planar character: (lo, hi) of the foot contacts along x; (inf, -inf) without contact."""
+        sup = self.support
+        return (sup[0][0], sup[-1][0]) if sup else (math.inf, -math.inf)
+
+    def _margin(self, x: float, y: float) -> float:
+        if self.planar:
+            lo, hi = self.support_interval
+            return interval_signed_distance(lo, hi, x)
+        return signed_distance(self.support, (x, y))
+
+    @property
+    def support_margin(self) -> float:
+        if self._support_margin is None:
+            self._support_margin = self._margin(float(self.com[0]), float(self.com[1]))
+        return self._support_margin
+
+    @property
+    def com_in_support(self) -> bool:
+        return self.support_margin > 0.0
+
+    @property
+    def capture_margin(self) -> float:
+        if self._capture_margin is None:
+            omega = math.sqrt(GRAVITY / max(float(self.com[2]), 0.05))
+            self._capture_margin = self._margin(float(self.com[0]) + float(self.com_vel[0]) / omega,
+                                                float(self.com[1]) + float(self.com_vel[1]) / omega)
+        return self._capture_margin
+
+    @property
+    def trunk_up(self) -> np.ndarray:
+        R = self._trunk_R
+        return np.array([R[2], R[5], R[8]])
+
+    @property
+    def trunk_fwd(self) -> np.ndarray:
+        R = self._trunk_R
+        return np.array([R[0], R[3], R[6]])
 
     @property
     def feet_on_ground(self) -> bool:
@@ -183,6 +240,10 @@ class SensorSuite:
         for ch in world.characters:
             self.foot_side[ch.foot_geoms["l"]] = 0
             self.foot_side[ch.foot_geoms["r"]] = 1
+        # per character and foot side: [(sphere geom id, radius)]
+        self._foot_spheres = [{0: [(int(g), float(m.geom_size[g, 0])) for g in ch.foot_geoms["l"]],
+                               1: [(int(g), float(m.geom_size[g, 0])) for g in ch.foot_geoms["r"]]}
+                              for ch in world.characters]
         # plain-list copies: the per-contact loop indexes them with Python ints (faster than numpy)
         self._owner = self.geom_owner.tolist()
         self._body = self.geom_body.tolist()
@@ -192,40 +253,45 @@ class SensorSuite:
         d = self.world.data
         t = float(d.time)
         contact = d.contact
-        # one pass over the contacts for all characters: (body index, foot side, point) per character
+        # one pass over the contacts for all characters: (body index, foot side, point, geom, normal)
         touches: list[list] = [[] for _ in self.sensors]
         if len(contact.geom):
             owner, body, side = self._owner, self._body, self._side
-            for (g0, g1), p in zip(contact.geom.tolist(), contact.pos.tolist()):
+            for (g0, g1), p, fr in zip(contact.geom.tolist(), contact.pos.tolist(), contact.frame.tolist()):
                 o0, o1 = owner[g0], owner[g1]
                 if o0 == o1:
                     continue  # world-world, or a character's self-contact
                 if o0 >= 0:
-                    touches[o0].append((body[g0], side[g0], p))
+                    touches[o0].append((body[g0], side[g0], p, g0, fr))
                 if o1 >= 0:
-                    touches[o1].append((body[g1], side[g1], p))
+                    touches[o1].append((body[g1], side[g1], p, g1, fr))
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
             s.t = t
             s._posture_cache.clear()
-            d.qpos.take(ch.hinge_qadr, out=s.q)
-            d.qvel.take(ch.hinge_dadr, out=s.qd)
+            d.qpos.take(ch.hinge_qadr, out=s._q)
+            d.qvel.take(ch.hinge_dadr, out=s._qd)
             sd = d.sensordata
-            s.com[:] = sd[ch.com_sensor:ch.com_sensor + 3]
-            s.com_vel[:] = sd[ch.com_vel_sensor:ch.com_vel_sensor + 3]
-            if s._has_prev and t > s._prev_t:
+            s._com[:] = sd[ch.com_sensor:ch.com_sensor + 3]
+            s._com_vel[:] = sd[ch.com_vel_sensor:ch.com_vel_sensor + 3]
+            vx, vy, vz = s.com_vel.tolist()
+            s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if s.planar else vy * vy))
+            if not s._has_prev or t < s._prev_t:  # first update (or time went back): no acceleration yet
+                s._com_acc[:] = 0.0
+                s._prev_vel[:] = s.com_vel
+                s._prev_t = t
+                s._has_prev = True
+            elif t > s._prev_t:  # a repeated update at the same time keeps the previous estimate
                 dt = t - s._prev_t
                 alpha = dt / (COM_ACC_FILTER_S + dt)
-                s.com_acc += alpha * ((s.com_vel - s._prev_vel) / dt - s.com_acc)
-            else:
-                s.com_acc[:] = 0.0
-            s._prev_vel[:] = s.com_vel
-            s._prev_t = t
-            s._has_prev = True
-            s.root_pos[:] = d.xpos[ch.root_body]
+                s._com_acc += alpha * ((s.com_vel - s._prev_vel) / dt - s._com_acc)
+                s._prev_vel[:] = s.com_vel
+                s._prev_t = t
+            ax_, ay_, az_ = s._com_acc.tolist()
+            s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if s.planar else ay_ * ay_))
+            s._root_pos[:] = d.xpos[ch.root_body]
             R = d.xmat[ch.torso_body]
-            s.trunk_up = R[2::3].copy()  # third column of the row-major 3x3
-            s.trunk_fwd = R[0::3].copy()
-            up_z, fwd_z = float(R[8]), float(R[6])
+            s._trunk_R = R.tolist()  # row-major 3x3
+            up_z, fwd_z = s._trunk_R[8], s._trunk_R[6]
             s.trunk_tilt = math.acos(max(-1.0, min(1.0, up_z)))
             if s.trunk_tilt < UPRIGHT_TILT_RAD:
                 s.orientation = "upright"
@@ -242,39 +308,39 @@ class SensorSuite:
                 s.heading = math.atan2(float(Rp[3]), float(Rp[0]))
             s.head_height = float(d.xipos[ch.head_body, 2])
             s.pelvis_height = float(s.root_pos[2])
-            s.ankle_mid[:] = d.xpos[ch.foot_bodies["l"]]
-            s.ankle_mid += d.xpos[ch.foot_bodies["r"]]
-            s.ankle_mid *= 0.5
+            am = s._ankle_mid
+            am[:] = d.xpos[ch.foot_bodies["l"]]
+            am += d.xpos[ch.foot_bodies["r"]]
+            am *= 0.5
             # contacts between this character and anything else (world, props, other characters)
             s.body_contact[:] = False
             pts: list = []
             left = right = False
-            for b, side_, p in touches[ci]:
+            planes = {}  # foot side -> (point, upward normal) of one of its contacts
+            touching = set()
+            for b, side_, p, g, fr in touches[ci]:
                 s.body_contact[b] = True
                 if side_ >= 0:
                     pts.append((p[0], p[1]))
+                    touching.add(g)
+                    if side_ not in planes:
+                        n = fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]]
+                        planes[side_] = (p, n)
                     if side_ == 0:
                         left = True
                     else:
                         right = True
+            # a foot sphere within FOOT_CONTACT_TOLERANCE_M of the surface its foot stands on also counts
+            for side_, (p, n) in planes.items():
+                for g, r in self._foot_spheres[ci][side_]:
+                    if g in touching:
+                        continue
+                    c = d.geom_xpos[g]
+                    h = (c[0] - p[0]) * n[0] + (c[1] - p[1]) * n[1] + (c[2] - p[2]) * n[2] - r
+                    if h < FOOT_CONTACT_TOLERANCE_M:
+                        pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
-            cx, cy = float(s.com[0]), float(s.com[1])
-            omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-            if s.planar:
-                if pts:
-                    xs = [p[0] for p in pts]
-                    lo, hi = min(xs), max(xs)
-                    s.support = [(lo, 0.0), (hi, 0.0)]
-                else:
-                    lo, hi = math.inf, -math.inf
-                    s.support = []
-                s.support_interval = (lo, hi)
-                s.support_margin = interval_signed_distance(lo, hi, cx)
-                s.capture_margin = interval_signed_distance(lo, hi, cx + float(s.com_vel[0]) / omega)
-            else:
-                s.support = convex_hull(pts) if pts else []
-                s.support_margin = signed_distance(s.support, (cx, cy))
-                s.capture_margin = signed_distance(
-                    s.support, (cx + float(s.com_vel[0]) / omega, cy + float(s.com_vel[1]) / omega))
-            s.com_in_support = s.support_margin > 0.0
+            s._foot_pts = pts
+            s._support = None  # support geometry is derived lazily, at most once per tick
+            s._support_margin = s._capture_margin = None
         return self.sensors
