@@ -3,8 +3,7 @@
 Prints, for ``stand-3d`` (and ``stand-2d``):
   * the real-time factor of the supervised run (simulated s per wall s, one core);
   * the ratio of its wall time to the time spent inside ``mj_step`` (framework overhead; 1.0 = none);
-  * the real-time factor of a bare ``mj_step`` loop on the same model and the same number of steps,
-    with the controls held fixed (the engine alone).
+  * the real-time factor of the engine alone on the same steps (simulated time / time inside mj_step).
 Aims (issue 2): 3D at 2 ms steps >= 20x real time on one core; overhead ratio <= 1.25.
 """
 
@@ -12,22 +11,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import mujoco  # noqa: E402
-
 import stuntman  # noqa: E402
-
-
-def bare_engine(world, steps: int) -> float:
-    m, d = world.model, world.data
-    world.reset()
-    mujoco.mj_step(m, d)
-    t0 = time.perf_counter()
-    mujoco.mj_step(m, d, steps)
-    return time.perf_counter() - t0
 
 
 def main() -> None:
@@ -44,12 +31,12 @@ def main() -> None:
                 best = (sp, r)
         sp, r = best
         steps = r.summary["steps"]
-        engine = bare_engine(r.world, steps)
+        engine = r.summary["wall_time"] / sp["wall_over_mj_step"]  # seconds inside mj_step
         print(f"{name}: {a.duration:g} s simulated, {steps} steps of {sp['timestep_s'] * 1e3:g} ms, "
               f"control every {sp['control_dt_s'] * 1e3:g} ms")
         print(f"  supervised run      : {sp['real_time_factor']:.1f}x real time")
         print(f"  wall / time in mj_step: {sp['wall_over_mj_step']:.3f}")
-        print(f"  bare mj_step loop   : {r.summary['sim_time'] / engine:.1f}x real time "
+        print(f"  mj_step alone       : {r.summary['sim_time'] / engine:.1f}x real time "
               f"({engine / steps * 1e6:.1f} us/step)")
 
 

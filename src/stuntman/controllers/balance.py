@@ -39,8 +39,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, gain_vectors
 
@@ -94,6 +92,7 @@ class Balance(Controller):
         self.cop_lo = info.foot_heel_x + COP_MARGIN_M  # relative to the ankle, along the heading
         self.cop_hi = info.foot_toe_x - COP_MARGIN_M
         self.cop_y_max = LATERAL_COP_MAX_M
+        self.lo, self.hi = info.range_rad[:, 0].tolist(), info.range_rad[:, 1].tolist()
         self._cmd = Command("pd", self.target, self.kp, self.kv)
 
     def step(self, s) -> Command:
@@ -109,19 +108,19 @@ class Balance(Controller):
         cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * vx
         cop = max(self.cop_lo, min(self.cop_hi, cop))
         tau_dorsi = -0.5 * self.weight_n * cop  # per ankle: a COP ahead of the ankle needs plantarflexion
+        lo, hi = self.lo, self.hi
         for i in self.i_ankle:
-            t[i] = s.q[i] + (tau_dorsi + self.kv[i] * s.qd[i]) / self.kp[i]
+            t[i] = min(hi[i], max(lo[i], s.q[i] + (tau_dorsi + self.kv[i] * s.qd[i]) / self.kp[i]))
         if not self.planar:
             # frontal plane: hip ab/adduction moves the pelvis over the feet ...
             w = LATERAL_KY * dy + LATERAL_KV * vy  # COM to the left -> shift the pelvis right
             w = max(-MAX_HIP_OFFSET_RAD, min(MAX_HIP_OFFSET_RAD, w))
-            t[self.i_abd[0]] += w
-            t[self.i_abd[1]] -= w
+            for sign, i in ((1.0, self.i_abd[0]), (-1.0, self.i_abd[1])):
+                t[i] = min(hi[i], max(lo[i], t[i] + sign * w))
             # ... and the inversion joints place the lateral COP under each foot, clamped inside it
             cop_y = dy + LATERAL_COP_KY * dy + LATERAL_COP_KV * vy
             cop_y = max(-self.cop_y_max, min(self.cop_y_max, cop_y))
             tau = 0.5 * self.weight_n * cop_y
             for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):
-                t[i] = s.q[i] + (sign * tau + self.kv[i] * s.qd[i]) / self.kp[i]
-        np.clip(t, self.info.range_rad[:, 0], self.info.range_rad[:, 1], out=t)
+                t[i] = min(hi[i], max(lo[i], s.q[i] + (sign * tau + self.kv[i] * s.qd[i]) / self.kp[i]))
         return self._cmd

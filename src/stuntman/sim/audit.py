@@ -28,6 +28,7 @@ _PHYSICAL = ("opt.gravity", "opt.timestep", "opt.wind", "opt.density", "opt.visc
 
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                          mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+_INSTABILITY_IDX = np.array([int(w) for w in _INSTABILITY_WARNINGS])
 
 
 def _get(m, path):
@@ -80,10 +81,10 @@ class Audit:
         np.fmax(self._tmp[0], self._tmp[1], out=self._tmp[0])
         np.maximum(self._peak, self._tmp[0], out=self._peak)
         # MuJoCo checks qpos/qvel/qacc for NaN, Inf and huge values on every step and counts warnings
-        for w in _INSTABILITY_WARNINGS:
-            if d.warning[w].number > 0:
-                self.unstable, self.unstable_reason = True, f"MuJoCo warning {w.name}"
-                break
+        counts = d.warning.number
+        if counts[_INSTABILITY_IDX].any():
+            w = next(w for w in _INSTABILITY_WARNINGS if counts[int(w)] > 0)
+            self.unstable, self.unstable_reason = True, f"MuJoCo warning {w.name}"
         return not self.unstable
 
     @property

@@ -89,7 +89,8 @@ class Sensors:
         self._pose_cache: dict = {}
         self._foot_body_idx = {s: ch.body_index[f"foot_{s}"] for s in ("l", "r")}
         self._has_prev = False
-        self._prev_vel = np.zeros(3)
+        self._non_foot_contact = False
+        self._prev_vel = (0.0, 0.0, 0.0)
         self._prev_t = 0.0
 
     # --- support geometry (derived lazily from the foot contacts, cached for the tick) ----------------
@@ -151,9 +152,7 @@ class Sensors:
     @property
     def non_foot_contact(self) -> bool:
         """A body other than the feet touches the environment."""
-        c = self.body_contact.copy()
-        c[list(self._foot_body_idx.values())] = False
-        return bool(c.any())
+        return self._non_foot_contact
 
     @property
     def standing(self) -> bool:
@@ -277,14 +276,19 @@ class SensorSuite:
             s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if s.planar else vy * vy))
             if not s._has_prev or t < s._prev_t:  # first update (or time went back): no acceleration yet
                 s._com_acc[:] = 0.0
-                s._prev_vel[:] = s.com_vel
+                s._prev_vel = (vx, vy, vz)
                 s._prev_t = t
                 s._has_prev = True
             elif t > s._prev_t:  # a repeated update at the same time keeps the previous estimate
                 dt = t - s._prev_t
                 alpha = dt / (COM_ACC_FILTER_S + dt)
-                s._com_acc += alpha * ((s.com_vel - s._prev_vel) / dt - s._com_acc)
-                s._prev_vel[:] = s.com_vel
+                a = s._com_acc
+                px, py, pz = s._prev_vel
+                a0, a1, a2 = a.tolist()
+                a[0] = a0 + alpha * ((vx - px) / dt - a0)
+                a[1] = a1 + alpha * ((vy - py) / dt - a1)
+                a[2] = a2 + alpha * ((vz - pz) / dt - a2)
+                s._prev_vel = (vx, vy, vz)
                 s._prev_t = t
             ax_, ay_, az_ = s._com_acc.tolist()
             s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if s.planar else ay_ * ay_))
@@ -318,9 +322,12 @@ class SensorSuite:
             left = right = False
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
             touching = set()
+            non_foot = False
             for b, side_, p, g, fr in touches[ci]:
                 s.body_contact[b] = True
-                if side_ >= 0:
+                if side_ < 0:
+                    non_foot = True
+                else:
                     pts.append((p[0], p[1]))
                     touching.add(g)
                     if side_ not in planes:
@@ -340,6 +347,7 @@ class SensorSuite:
                     if h < FOOT_CONTACT_TOLERANCE_M:
                         pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
+            s._non_foot_contact = non_foot
             s._foot_pts = pts
             s._support = None  # support geometry is derived lazily, at most once per tick
             s._support_margin = s._capture_margin = None
