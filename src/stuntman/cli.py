@@ -101,6 +101,16 @@ def run(
         raise typer.Exit(EXIT_UNSTABLE)
 
 
+def _register_extensions() -> None:
+    """Commands that live in their own modules (kept out of this file so they can grow separately)."""
+    from stuntman import cli_view
+
+    cli_view.register(app)
+
+
+_register_extensions()
+
+
 def main() -> None:
     try:
         app()

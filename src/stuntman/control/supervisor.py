@@ -30,6 +30,7 @@ from stuntman.control.controller import Command, Controller, Goal
 
 COMMAND_BOOST = 20
 POLL_INTERVAL_S = 0.1
+SCORE_SAMPLE_S = 0.1  # every controller's score is sampled this often for the record (score plots)
 
 EventSink = Callable[[dict], None]
 
@@ -79,6 +80,9 @@ class Supervisor:
         self._next_poll = 0.0
         self._pending: Goal | None = None
         self.sequence: list[str] = []
+        self.score_times: list[float] = []
+        self.score_history: list[list[int]] = []  # rows in pool order, sampled every SCORE_SAMPLE_S
+        self._next_sample = 0.0
 
     # --- commands ---------------------------------------------------------------------------------
     @property
@@ -145,6 +149,11 @@ class Supervisor:
             self._poll(s, f"after success of {a.name}")
         elif self.succeeded and t >= self._next_poll:
             self._poll(s, f"poll while {a.name} holds its post-condition")
+        if t >= self._next_sample:
+            self._next_sample = t + SCORE_SAMPLE_S - 1e-9
+            scores = score_pool(self.pool, s, self.goal)
+            self.score_times.append(t)
+            self.score_history.append([scores[c.name] for c in self.pool])
         return self.active.step(s)
 
     def _poll(self, s, reason: str) -> None:

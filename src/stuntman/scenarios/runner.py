@@ -196,6 +196,8 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
             "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
             "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
         }
+    for ch, sup in zip(world.characters, sups):
+        traj.scores[ch.name] = (np.array(sup.score_times), np.array(sup.score_history, dtype=np.int16))
     result = Run(sc.name, seed, out_dir, status, log.events, summary, traj.arrays(), world)
     if out_dir is not None:
         _write(result, traj, world, video)

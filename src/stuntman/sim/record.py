@@ -8,8 +8,10 @@ Files in the run directory:
 ``summary.json``   ``scenario``, ``seed``, ``sim_time``, ``wall_time``, ``steps``, ``status``, and per
                    character its ``sequence`` (controllers in activation order), ``final`` sensor values
                    (``standing``, ``head_height``, ...) and ``audit``; plus ``speed`` figures.
-``trajectory.npz`` ``time`` (N,), ``qpos`` (N, nq), ``qvel`` (N, nv) at the control rate (100 Hz), and per
-                   character ``active_<name>`` (index into ``controllers_<name>``), ``com_<name>``.
+``trajectory.npz`` ``time`` (N,), ``qpos`` (N, nq), ``qvel`` (N, nv) at 100 Hz, and per character
+                   ``active_<name>`` (index into ``controllers_<name>``), ``com_<name>`` (N, 3), and every
+                   controller's score sampled at 10 Hz: ``score_time_<name>`` (K,), ``scores_<name>``
+                   (K, n_controllers, columns in ``controllers_<name>`` order).
 ``model.xml``      the compiled world (``MjSpec.to_xml()``), loadable in MuJoCo's viewer.
 ``timeline.png``   which controller was active when, per character; ``video.mp4`` with ``--video``.
 """
@@ -51,6 +53,7 @@ class Trajectory:
         self.controller_names = controller_names
         self.active = {c: np.full(n_max, -1, dtype=np.int16) for c in characters}
         self.com = {c: np.zeros((n_max, 3)) for c in characters}
+        self.scores: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # name -> (times, (k, n_controllers))
         self.n = 0
 
     def append(self, t: float, qpos: np.ndarray, qvel: np.ndarray) -> int:
@@ -71,6 +74,8 @@ class Trajectory:
             out[f"active_{c}"] = self.active[c][:n]
             out[f"controllers_{c}"] = np.array(self.controller_names[c])
             out[f"com_{c}"] = self.com[c][:n]
+            if c in self.scores:
+                out[f"score_time_{c}"], out[f"scores_{c}"] = self.scores[c]
         return out
 
     def save(self, path: Path) -> None:
