@@ -42,6 +42,17 @@ class Goal:
 
 
 @dataclasses.dataclass
+class StartSpec:
+    """A controller's nominal start: the character's initial configuration, the props it needs, the pose
+    the PD servos hold while the perturbation process runs, and the goal (command) it is started with."""
+
+    character: "object"  # stuntman.sim.world.CharacterConfig
+    props: list = dataclasses.field(default_factory=list)  # stuntman.sim.world.PropConfig
+    hold_pose: str | None = None  # default: the character's initial pose
+    goal: Goal | None = None
+
+
+@dataclasses.dataclass
 class Command:
     """The output of one control tick.
 
@@ -94,6 +105,15 @@ class Controller(abc.ABC):
     perf: Condition = Always()
 
     log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
+    eval_horizon_s: ClassVar[float] = 5.0  # evaluation: success must come within this (s) of the start
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> "StartSpec":
+        """The designer's nominal initial state for this controller (paper 4.2.2), used by
+        ``stuntman evaluate`` and pre-condition sampling. Default: standing in the ``stand`` pose."""
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0"))
 
     def __init__(self, info):
         if info.kind not in self.characters:

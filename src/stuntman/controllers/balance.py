@@ -23,8 +23,8 @@ Post-conditions (Appendix A)
 Expected performance (failure test)
     Fails when the capture point (COM + velocity / omega0) leaves the support polygon by more than
     ``CAPTURE_TOLERANCE_M`` (the ankles cannot stop the body inside it any more: a step is needed), when
-    the COM projection leaves it, when a body other than the feet touches the ground, or when the trunk
-    tilts more than ``FAIL_TILT_DEG``.
+    the COM projection is more than ``COM_TOLERANCE_M`` outside it, when a body other than the feet
+    touches the ground, or when the trunk tilts more than ``FAIL_TILT_DEG``.
 
 Parameters
     ``GAINS`` (servo gains per N m of strength), ``COP_KX`` / ``COP_KV`` (COP offset per m of COM offset
@@ -61,6 +61,7 @@ LATERAL_COP_KV = 0.5  # per m/s (s)
 LATERAL_COP_MAX_M = 0.03  # the lateral COP under each foot stays within this of the ankle
 MAX_HIP_OFFSET_RAD = 0.25
 CAPTURE_TOLERANCE_M = 0.03
+COM_TOLERANCE_M = 0.03  # the polygon shrinks for a moment when a foot edge rocks; that alone is no failure
 FAIL_TILT_DEG = 30.0
 
 
@@ -74,7 +75,7 @@ class Balance(Controller):
            & C.feet_on_ground() & C.only_feet_touch())
     post = (C.com_acc_below(0.01) & C.com_speed_below(0.05) & C.com_in_support()
             & C.posture_near("stand", POSTURE_JOINTS, POSTURE_TOL_RAD))
-    perf = (C.capture_point_in_support(-CAPTURE_TOLERANCE_M) & C.com_in_support()
+    perf = (C.capture_point_in_support(-CAPTURE_TOLERANCE_M) & C.com_in_support(-COM_TOLERANCE_M)
             & C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG))
 
     def __init__(self, info):

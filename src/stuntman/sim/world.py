@@ -22,7 +22,10 @@ GROUND_FRICTION = 1.0
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")
 INITIAL_FOOT_PENETRATION_M = 0.0005
-LEG_JOINT_PREFIXES = ("hip", "knee", "ankle")  # feet start this far into the floor, so contacts exist at t = 0
+LEG_JOINT_PREFIXES = ("hip", "knee", "ankle")
+# "stand": soles levelled, feet on the floor. "ground": the root orientation as given and the lowest
+# collision geom on the floor (lying, kneeling). "seat": pelvis and thighs on the chair's seat.
+PLACEMENTS = ("stand", "ground", "seat")  # feet start this far into the floor, so contacts exist at t = 0
 
 
 @dataclasses.dataclass
@@ -38,6 +41,9 @@ class CharacterConfig:
     yaw_deg: float = 0.0
     pose: str = "stand"
     joint_noise_rad: float = 0.0  # uniform noise added to the initial joint angles (seeded)
+    placement: str = "stand"  # how World.reset puts the body down: one of PLACEMENTS
+    pitch_deg: float = 0.0  # root orientation for "ground"/"seat": +90 lies prone, -90 supine
+    roll_deg: float = 0.0  # (3D) +-90 lies on a side
 
 
 @dataclasses.dataclass
@@ -81,6 +87,11 @@ class Character:
         self.com_sensor = model.sensor_adr[pid(mujoco.mjtObj.mjOBJ_SENSOR, "com")]
         self.com_vel_sensor = model.sensor_adr[pid(mujoco.mjtObj.mjOBJ_SENSOR, "com_vel")]
         self.mass = float(model.body_subtreemass[self.root_body])
+        own = set(int(b) for b in self.body_ids)
+        self.collision_geoms = np.array([g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in own
+                                         and model.geom_contype[g] != 0])
+        seat_bodies = {self.root_body} | {pid(mujoco.mjtObj.mjOBJ_BODY, f"thigh_{s}") for s in ("l", "r")}
+        self.seat_geoms = np.array([g for g in self.collision_geoms if int(model.geom_bodyid[g]) in seat_bodies])
         self.torque_limit_hi = info.torque_hi
         self.torque_limit_lo = info.torque_lo
 
@@ -189,11 +200,14 @@ class World:
 
     # --- initial state (the only state writes a run ever makes) -------------------------------------
     def reset(self, rng: np.random.Generator | None = None) -> None:
+        """Put every character in its initial state (see ``CharacterConfig.placement``)."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         rng = rng if rng is not None else np.random.default_rng(0)
         for ch in self.characters:
             cfg = ch.config
+            if cfg.placement not in PLACEMENTS:
+                raise ValueError(f"unknown placement {cfg.placement!r}; valid: {', '.join(PLACEMENTS)}")
             q = ch.info.pose_vector(cfg.pose)
             if cfg.joint_noise_rad > 0:
                 noise = rng.uniform(-cfg.joint_noise_rad, cfg.joint_noise_rad, size=q.shape)
@@ -203,14 +217,17 @@ class World:
                         noise[i] = noise[ch.info.hinges.index(n[:-2] + "_l")]
                 q = np.clip(q + noise, ch.info.range_rad[:, 0], ch.info.range_rad[:, 1])
             d.qpos[ch.hinge_qadr] = q
-            yaw = math.radians(cfg.yaw_deg)
+            yaw, pitch, roll = (math.radians(a) for a in (cfg.yaw_deg, cfg.pitch_deg, cfg.roll_deg))
             if ch.info.planar:
-                d.qpos[ch.root_qslice] = [cfg.x, 0.0, 0.0]
+                d.qpos[ch.root_qslice] = [cfg.x, 0.0, pitch]
             else:
-                d.qpos[ch.root_qslice] = [cfg.x, cfg.y, 0.0, math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
+                quat = np.zeros(4)
+                mujoco.mju_euler2Quat(quat, np.array([roll, pitch, yaw]), "XYZ")  # extrinsic x, y, z
+                d.qpos[ch.root_qslice] = [cfg.x, cfg.y, 0.0, *quat]
         mujoco.mj_kinematics(m, d)
+        standing = [ch for ch in self.characters if ch.config.placement == "stand"]
         for _ in range(3):  # level the soles: cancel each foot's pitch (and roll) with its ankle joints
-            for ch in self.characters:
+            for ch in standing:
                 for side in ("l", "r"):
                     R = d.xmat[ch.foot_bodies[side]].reshape(3, 3)
                     pitch = math.asin(max(-1.0, min(1.0, R[2, 0])))  # > 0: toes up
@@ -221,9 +238,43 @@ class World:
                         axis_x = m.jnt_axis[m.dof_jntid[ch.hinge_dadr[j]]][0]
                         d.qpos[ch.hinge_qadr[j]] -= roll * axis_x
             mujoco.mj_kinematics(m, d)
-        for ch in self.characters:  # lower each character until its lowest foot sphere touches the floor
-            geoms = np.concatenate(list(ch.foot_geoms.values()))
-            lowest = np.min(d.geom_xpos[geoms, 2] - m.geom_size[geoms, 0])
+        for ch in self.characters:
             zadr = ch.root_qslice.start + (1 if ch.info.planar else 2)
-            d.qpos[zadr] -= lowest + INITIAL_FOOT_PENETRATION_M
+            if ch.config.placement == "stand":  # lowest foot sphere just touches the floor
+                geoms = np.concatenate(list(ch.foot_geoms.values()))
+                lift = -(np.min(d.geom_xpos[geoms, 2] - m.geom_size[geoms, 0]) + INITIAL_FOOT_PENETRATION_M)
+            else:  # lowest collision geom on the floor; for "seat" the pelvis and thighs on the chair seat
+                lift = -(_lowest_point(m, d, ch.collision_geoms) + INITIAL_FOOT_PENETRATION_M)
+                if ch.config.placement == "seat":
+                    seat = _chair_seat_height(self)
+                    lift = max(lift, seat - _lowest_point(m, d, ch.seat_geoms) - INITIAL_FOOT_PENETRATION_M)
+            d.qpos[zadr] += lift
         mujoco.mj_forward(m, d)
+
+
+def _lowest_point(m: mujoco.MjModel, d: mujoco.MjData, geoms: np.ndarray) -> float:
+    """Lowest world z over sphere, capsule and box geoms (exact for these shapes)."""
+    low = math.inf
+    for g in geoms:
+        z = d.geom_xpos[g, 2]
+        size = m.geom_size[g]
+        R = d.geom_xmat[g]  # row-major; row 2 holds the z components of the local axes
+        t = m.geom_type[g]
+        if t == mujoco.mjtGeom.mjGEOM_SPHERE:
+            zl = z - size[0]
+        elif t == mujoco.mjtGeom.mjGEOM_CAPSULE:
+            zl = z - abs(R[8]) * size[1] - size[0]
+        elif t == mujoco.mjtGeom.mjGEOM_BOX:
+            zl = z - abs(R[6]) * size[0] - abs(R[7]) * size[1] - abs(R[8]) * size[2]
+        else:
+            continue
+        low = min(low, zl)
+    return low
+
+
+def _chair_seat_height(world: "World") -> float:
+    m = world.model
+    gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "chair0/seat")
+    if gid < 0:
+        raise ValueError("placement 'seat' needs a chair prop (PropConfig('chair'))")
+    return float(world.data.geom_xpos[gid, 2] + m.geom_size[gid, 2])
