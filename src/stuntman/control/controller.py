@@ -106,6 +106,7 @@ class Controller(abc.ABC):
 
     log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
     eval_horizon_s: ClassVar[float] = 5.0  # evaluation: success must come within this (s) of the start
+    accepts: ClassVar[tuple[str, ...]] = ()  # command words this controller takes while active (e.g. "stop")
 
     @classmethod
     def nominal_start(cls, kind: str) -> "StartSpec":
@@ -137,6 +138,9 @@ class Controller(abc.ABC):
 
     def on_activate(self, s) -> None:  # noqa: B027 - optional hook
         pass
+
+    def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:  # noqa: B027 - optional hook
+        """A command word from ``accepts`` arrived while this controller is active (e.g. walk's "stop")."""
 
     def pre_tick(self, s, t: float) -> None:  # noqa: B027 - optional hook
         """Called on the active controller each tick before its conditions are queried (composites

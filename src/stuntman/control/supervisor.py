@@ -89,11 +89,20 @@ class Supervisor:
     def controller_names(self) -> list[str]:
         return [c.name for c in self.pool]
 
+    @property
+    def command_words(self) -> list[str]:
+        """Controller names plus the words some controller accepts while active (e.g. "stop")."""
+        words = list(self.controller_names)
+        for c in self.pool:
+            words += [w for w in c.accepts if w not in words]
+        return words
+
     def command(self, name: str, args: tuple[str, ...] = ()) -> None:
-        """Queue a user command naming a controller; it takes effect on the next tick."""
-        if name not in self.by_name:
+        """Queue a user command naming a controller (or a word the active controller accepts); it takes
+        effect on the next tick."""
+        if name not in self.command_words:
             raise ValueError(f"unknown command {name!r} for {self.character}; valid: "
-                             f"{', '.join(self.controller_names)}")
+                             f"{', '.join(self.command_words)}")
         self._pending = Goal(name, tuple(args))
 
     # --- logging ----------------------------------------------------------------------------------
@@ -173,6 +182,14 @@ class Supervisor:
 
     def _handle_command(self, s, goal: Goal) -> None:
         name = goal.command
+        if name not in self.by_name:  # a message for the active controller
+            if self.active is not None and name in self.active.accepts:
+                self._emit(s.t, "command", self.active.name, f"{name!r} passed to the active controller")
+                self.active.on_command(name, goal.args)
+            else:
+                self._emit(s.t, "command", None, f"refused: {name!r} is not accepted by the active controller "
+                           f"({self.active.name if self.active else 'none'})")
+            return
         target = self.by_name[name]
         if self.active is target:
             self._emit(s.t, "command", name, "already active")

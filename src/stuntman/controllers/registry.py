@@ -1,20 +1,41 @@
 """The controller registry: names -> classes, with errors that list what exists.
 
-Built-in controllers register here; third-party packages register through the entry-point group
+Built-in controllers are found automatically: every concrete ``Controller`` subclass defined in a module
+of ``stuntman.controllers`` (set ``builtin = False`` on a helper class to keep it out). Third-party packages register through the entry-point group
 ``stuntman.controllers`` (each entry point names a ``Controller`` subclass).
 """
 
 from __future__ import annotations
 
+import importlib
+import inspect
+import pkgutil
 from importlib import metadata
 
+import stuntman.controllers as _pkg
 from stuntman.control.controller import Controller
-from stuntman.controllers.balance import Balance
-from stuntman.controllers.default import Default
 
 ENTRY_POINT_GROUP = "stuntman.controllers"
 
-_BUILTIN: dict[str, type[Controller]] = {c.name: c for c in (Balance, Default)}
+
+def _discover() -> dict[str, type[Controller]]:
+    """Every concrete Controller subclass defined in a module of this package (one file per controller
+    family), keyed by its ``name``."""
+    found: dict[str, type[Controller]] = {}
+    for mod in sorted(pkgutil.iter_modules(_pkg.__path__), key=lambda m: m.name):
+        if mod.name in ("registry",) or mod.name.startswith("_"):
+            continue
+        module = importlib.import_module(f"{_pkg.__name__}.{mod.name}")
+        for _, obj in inspect.getmembers(module, inspect.isclass):
+            if (issubclass(obj, Controller) and obj.__module__ == module.__name__
+                    and not inspect.isabstract(obj) and getattr(obj, "builtin", True)):
+                if obj.name in found and found[obj.name] is not obj:
+                    raise RuntimeError(f"two controllers are named {obj.name!r}: {found[obj.name]} and {obj}")
+                found[obj.name] = obj
+    return found
+
+
+_BUILTIN: dict[str, type[Controller]] = _discover()
 
 
 def _plugins() -> dict[str, tuple[type[Controller], str]]:

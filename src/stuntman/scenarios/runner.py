@@ -93,7 +93,8 @@ def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) ->
         who = c.character or first
         if who not in pools:
             raise CommandError(f"unknown character {who!r} in command {c.text()!r}; valid: {', '.join(pools)}")
-        valid = [x.name for x in pools[who]] + list(PERTURBATION_VERBS)
+        valid = [x.name for x in pools[who]]
+        valid += [w for x in pools[who] for w in x.accepts if w not in valid] + list(PERTURBATION_VERBS)
         if c.verb not in valid:
             raise CommandError(f"unknown command {c.verb!r} in {c.text()!r}; valid: {', '.join(valid)}")
         if c.verb == "push":
