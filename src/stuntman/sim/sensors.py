@@ -22,12 +22,15 @@ Values (world frame, SI units):
     orientation            "upright", "supine", "prone", "side" or "inverted"
     head_height, pelvis_height (m); ankle_mid: midpoint of the two ankle joints
     posture_deviation(pose, joints)  mean |q - q_pose| over the named joints (rad), cached per tick
+    props                  the scene's props (``PropInfo``: kind, position, chair seat height and front edge)
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
+import mujoco
 import numpy as np
 
 from stuntman.sim.geometry import convex_hull, interval_signed_distance, signed_distance
@@ -63,6 +66,7 @@ class Sensors:
         self.info = ch.info
         self.planar = ch.info.planar
         self.t = 0.0
+        self.props: tuple = ()
         # private buffers written by the suite; controllers get read-only views of them
         self._q, self._qd = np.zeros(ch.nu), np.zeros(ch.nu)
         self._root_pos, self._com, self._com_vel, self._com_acc = (np.zeros(3) for _ in range(4))
@@ -217,6 +221,18 @@ class Sensors:
         }
 
 
+@dataclasses.dataclass(frozen=True)
+class PropInfo:
+    """A prop as the characters perceive it (static props do not move; the ball's start is given)."""
+
+    kind: str
+    x: float
+    y: float
+    yaw_deg: float
+    seat_height_m: float | None = None  # chairs: height of the seat's top surface
+    seat_front_x: float | None = None  # chairs: world x of the seat's front edge (chair facing +x)
+
+
 class SensorSuite:
     """Computes every character's ``Sensors`` from the world, once per control tick."""
 
@@ -224,6 +240,16 @@ class SensorSuite:
         self.world = world
         m = world.model
         self.sensors = [Sensors(world, ch) for ch in world.characters]
+        props = []
+        for i, p in enumerate(world.prop_configs):
+            seat_h = front = None
+            if p.kind == "chair":
+                g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"chair{i}/seat")
+                seat_h = float(m.geom_pos[g, 2] + m.geom_size[g, 2])
+                front = float(p.x + math.cos(math.radians(p.yaw_deg)) * m.geom_size[g, 0])
+            props.append(PropInfo(p.kind, p.x, p.y, p.yaw_deg, seat_h, front))
+        for s in self.sensors:
+            s.props = tuple(props)
         # geom -> (owner character index or -1, body index within the character)
         self.geom_owner = np.full(m.ngeom, -1, dtype=np.int64)
         self.geom_body = np.full(m.ngeom, -1, dtype=np.int64)
