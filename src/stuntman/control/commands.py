@@ -2,7 +2,8 @@
 
 A timed command is ``T [CHARACTER:]VERB [ARGS...]``, e.g. ``2.0 sit``, ``3.5 c1: walk`` or
 ``4.0 push 300 back 0.2``. Script files hold one per line; ``#`` starts a comment. Verbs are the names of
-the character's controllers plus the perturbation verbs (``push MAGNITUDE_N DIRECTION [DURATION_S]``).
+the character's controllers plus the perturbation verbs (``push MAGNITUDE_N DIRECTION [DURATION_S]`` and ``throw SPEED_MPS [DISTANCE_M
+[HEIGHT_OFFSET_M]]``, which needs a ball prop in the scene).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import dataclasses
 import math
 from pathlib import Path
 
-PERTURBATION_VERBS = ("push",)
+PERTURBATION_VERBS = ("push", "throw")
 
 
 class CommandError(ValueError):

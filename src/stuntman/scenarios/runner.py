@@ -29,7 +29,7 @@ from stuntman.controllers import registry as controller_registry
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.audit import Audit
-from stuntman.sim.perturb import DEFAULT_PUSH_DURATION_S, Perturbations, Push, parse_direction
+from stuntman.sim.perturb import DEFAULT_PUSH_DURATION_S, Perturbations, Push, Throw, launch, parse_direction
 from stuntman.sim.record import EventLog, Trajectory, write_json
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import World
@@ -97,6 +97,16 @@ def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) ->
         valid += [w for x in pools[who] for w in x.accepts if w not in valid] + list(PERTURBATION_VERBS)
         if c.verb not in valid:
             raise CommandError(f"unknown command {c.verb!r} in {c.text()!r}; valid: {', '.join(valid)}")
+        if c.verb == "throw":
+            if not any(p.kind == "ball" for p in world.prop_configs):
+                raise CommandError(f"'throw' in {c.text()!r} needs a ball in the scene; this scenario has props: "
+                                   f"{', '.join(p.kind for p in world.prop_configs) or 'none'}")
+            try:
+                if not 1 <= len(c.args) <= 3:
+                    raise ValueError("expected 'throw SPEED_MPS [DISTANCE_M [HEIGHT_OFFSET_M]]'")
+                [float(a) for a in c.args]
+            except ValueError as e:
+                raise CommandError(f"malformed throw {c.text()!r}: {e}") from None
         if c.verb == "push":
             planar = world.character(who).info.planar
             if len(c.args) not in (2, 3):
@@ -157,7 +167,7 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         for tick in range(n_ticks + 1):
             t = float(d.time)
             while qi < len(queue) and queue[qi].t <= t + 1e-9:
-                _dispatch(queue[qi], world, sups, perturb, sensors, log, t)
+                _dispatch(queue[qi], world, sups, perturb, sensors, log, t, audit)
                 qi += 1
             perturb.apply(t)
             ss = sensors.update()
@@ -215,8 +225,25 @@ def _record(traj: Trajectory, t: float, d, world: World, ss, active: list[int]) 
         traj.com[ch.name][i] = ss[j].com if ss is not None else d.subtree_com[ch.root_body]
 
 
-def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, sensors: SensorSuite, log, t: float):
+def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, sensors: SensorSuite, log, t: float,
+              audit: Audit):
     ci = [ch.name for ch in world.characters].index(c.character)
+    if c.verb == "throw":
+        m, d = world.model, world.data
+        ball = next(i for i, p in enumerate(world.prop_configs) if p.kind == "ball")
+        body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"ball{ball}")
+        args = [float(a) for a in c.args]
+        throw = Throw(c.character, t, *args)
+        ch = world.characters[ci]
+        p0, v0 = launch(m, d, body, d.xipos[ch.head_body].copy(), sensors.sensors[ci].heading, throw)
+        jnt = m.body_jntadr[body]
+        qa, da = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
+        audit.accept_declared_write(np.arange(qa, qa + 7), np.arange(da, da + 6))
+        mujoco.mj_forward(m, d)
+        log({"t": round(t, 4), "character": c.character, "event": "throw", "controller": sups[ci].active.name
+             if sups[ci].active else None, "scores": None, "reason": throw.describe(),
+             "ball_pos": [round(float(v), 3) for v in p0], "ball_vel": [round(float(v), 3) for v in v0]})
+        return
     if c.verb == "push":
         planar = world.characters[ci].info.planar
         push = Push(c.character, t, float(c.args[0]), parse_direction(c.args[1], planar),

@@ -48,6 +48,7 @@ class Audit:
         self._q_bytes = d.qpos.tobytes()  # the state as the last mj_step left it
         self._v_bytes = d.qvel.tobytes()
         self.state_writes = 0
+        self.declared_writes = 0  # thrown-ball launches (declared perturbations)
         self.max_external = 0.0
         # 1 / limit per actuator and direction, for the peak |torque| / limit ratio
         self._slices = {c.name: c.act_slice for c in chars}
@@ -60,6 +61,22 @@ class Audit:
         self._tmp = np.zeros((2, m.nu))
         self.unstable = False
         self.unstable_reason = ""
+
+    def accept_declared_write(self, qadr: np.ndarray, dadr: np.ndarray) -> None:
+        """A declared perturbation (a thrown ball) has just written these state entries: accept them, but
+        count a state write if anything else changed since the last step."""
+        d = self.d
+        q_prev = np.frombuffer(self._q_bytes)
+        v_prev = np.frombuffer(self._v_bytes)
+        q_mask = np.ones(len(q_prev), bool)
+        q_mask[qadr] = False
+        v_mask = np.ones(len(v_prev), bool)
+        v_mask[dadr] = False
+        if not (np.array_equal(d.qpos[q_mask], q_prev[q_mask]) and np.array_equal(d.qvel[v_mask], v_prev[v_mask])):
+            self.state_writes += 1
+        self._q_bytes = d.qpos.tobytes()
+        self._v_bytes = d.qvel.tobytes()
+        self.declared_writes += 1
 
     def before_step(self, expected_xfrc: np.ndarray) -> None:
         """Check that nothing wrote the state or applied an undeclared force since the last step."""
@@ -118,6 +135,7 @@ class Audit:
             "peak_torque_ratio": {k: round(v, 4) for k, v in peak.items()},
             "external_force_outside_perturbations": self.max_external,
             "state_writes": self.state_writes,
+            "declared_prop_launches": self.declared_writes,
             "model_changes": changes,
             "equality_constraints": n_eq,
             "mocap_bodies": n_mocap,

@@ -15,7 +15,8 @@ Values (world frame, SI units):
     com_in_support         whether the COM's vertical projection is inside the support
     support_margin         signed distance (m) of that projection to the support boundary (+ inside)
     capture_margin         the same for the instantaneous capture point com + com_vel / omega0
-    body_contact           (nbody,) bool: the body touches something that is not the character itself
+    body_contact           (nbody,) bool: the body touches the ground, a static prop or another character
+    object_contact         names of the bodies touching a loose object (a thrown ball) this tick
     foot_contact           {"l": bool, "r": bool}
     trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
     trunk_tilt             angle of the torso's long axis from vertical (rad)
@@ -49,6 +50,7 @@ AT_REST_JOINT_SPEED = 0.3  # rad/s, mean |qd|
 # contacts) counts toward the support polygon, so the polygon does not flicker when a heel or toe rises
 # by a fraction of a millimetre. It only widens the polygon of a foot that is already in contact.
 FOOT_CONTACT_TOLERANCE_M = 0.003
+LOOSE_OBJECT = -2  # owner code of geoms on free props (balls): they strike, they do not support
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -94,6 +96,7 @@ class Sensors:
         self._foot_body_idx = {s: ch.body_index[f"foot_{s}"] for s in ("l", "r")}
         self._has_prev = False
         self._non_foot_contact = False
+        self.object_contact: tuple[str, ...] = ()
         self._prev_vel = (0.0, 0.0, 0.0)
         self._prev_t = 0.0
 
@@ -218,6 +221,7 @@ class Sensors:
             "trunk_tilt_deg": round(math.degrees(self.trunk_tilt), 2),
             "feet_on_ground": bool(self.feet_on_ground),
             "bodies_in_contact": [self.character.body_names[i] for i in np.flatnonzero(self.body_contact)],
+            "struck_by_object": list(self.object_contact),
         }
 
 
@@ -257,10 +261,14 @@ class SensorSuite:
         for ci, ch in enumerate(world.characters):
             for li, bid in enumerate(ch.body_ids):
                 body_to_local[int(bid)] = (ci, li)
+        loose = {int(b) for b in range(1, m.nbody) if int(b) not in body_to_local
+                 and m.body_jntnum[b] > 0 and m.jnt_type[m.body_jntadr[b]] == mujoco.mjtJoint.mjJNT_FREE}
         for g in range(m.ngeom):
             owner = body_to_local.get(int(m.geom_bodyid[g]))
             if owner is not None:
                 self.geom_owner[g], self.geom_body[g] = owner
+            elif int(m.geom_bodyid[g]) in loose:
+                self.geom_owner[g] = LOOSE_OBJECT  # a free prop such as a thrown ball
         self.foot_side = np.full(m.ngeom, -1, dtype=np.int64)  # 0 left, 1 right
         for ch in world.characters:
             self.foot_side[ch.foot_geoms["l"]] = 0
@@ -280,12 +288,19 @@ class SensorSuite:
         contact = d.contact
         # one pass over the contacts for all characters: (body index, foot side, point, geom, normal)
         touches: list[list] = [[] for _ in self.sensors]
+        struck: list[set] = [set() for _ in self.sensors]
         if len(contact.geom):
             owner, body, side = self._owner, self._body, self._side
             for (g0, g1), p, fr in zip(contact.geom.tolist(), contact.pos.tolist(), contact.frame.tolist()):
                 o0, o1 = owner[g0], owner[g1]
                 if o0 == o1:
                     continue  # world-world, or a character's self-contact
+                if o0 == LOOSE_OBJECT or o1 == LOOSE_OBJECT:  # struck by / holding a loose object
+                    if o0 >= 0:
+                        struck[o0].add(body[g0])
+                    if o1 >= 0:
+                        struck[o1].add(body[g1])
+                    continue
                 if o0 >= 0:
                     touches[o0].append((body[g0], side[g0], p, g0, fr))
                 if o1 >= 0:
@@ -374,6 +389,7 @@ class SensorSuite:
                         pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
             s._non_foot_contact = non_foot
+            s.object_contact = tuple(ch.body_names[b] for b in struck[ci])
             s._foot_pts = pts
             s._support = None  # support geometry is derived lazily, at most once per tick
             s._support_margin = s._capture_margin = None
