@@ -146,9 +146,10 @@ def evaluate(
 
 def _register_extensions() -> None:
     """Commands that live in their own modules (kept out of this file so they can grow separately)."""
-    from stuntman import cli_view
+    from stuntman import cli_learn, cli_view
 
     cli_view.register(app)
+    cli_learn.register(app)
 
 
 _register_extensions()

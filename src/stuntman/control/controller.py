@@ -106,7 +106,9 @@ class Controller(abc.ABC):
 
     log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
     eval_horizon_s: ClassVar[float] = 5.0  # evaluation: success must come within this (s) of the start
-    accepts: ClassVar[tuple[str, ...]] = ()  # command words this controller takes while active (e.g. "stop")
+    accepts: ClassVar[tuple[str, ...]] = ()
+    # perturbation bounds for pre-condition sampling: large enough that both outcomes occur
+    sampling_bounds: ClassVar["object"] = None  # a learn.episode.PerturbationBounds; None: the default below  # command words this controller takes while active (e.g. "stop")
 
     @classmethod
     def nominal_start(cls, kind: str) -> "StartSpec":
@@ -115,6 +117,11 @@ class Controller(abc.ABC):
         from stuntman.sim.world import CharacterConfig
 
         return StartSpec(CharacterConfig(kind=kind, name="c0"))
+
+    @classmethod
+    def start_variants(cls, kind: str) -> dict[str, "StartSpec"]:
+        """Named alternative starts (e.g. a get-up controller's "prone" and "supine"); default none."""
+        return {}
 
     def __init__(self, info):
         if info.kind not in self.characters:

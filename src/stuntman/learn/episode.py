@@ -73,12 +73,23 @@ class HoldPose(Controller):
         return self._cmd
 
 
+def start_spec(cls, kind: str, variant: str | None = None):
+    """The controller's nominal start, or one of its named start variants."""
+    if variant is None:
+        return cls.nominal_start(kind)
+    variants = cls.start_variants(kind)
+    if variant not in variants:
+        raise KeyError(f"controller {cls.name!r} has no start variant {variant!r}; valid: "
+                       f"{', '.join(variants) or 'none'}")
+    return variants[variant]
+
+
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
-                bounds: PerturbationBounds = PerturbationBounds()) -> Episode:
+                bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> Episode:
     cls = creg.registry()[controller][0] if controller in creg.registry() else None
     if cls is None:
         raise KeyError(f"unknown controller {controller!r}; valid: {', '.join(creg.names())}")
-    spec = cls.nominal_start(kind)
+    spec = start_spec(cls, kind, variant)
     cfg = dataclasses.replace(spec.character, name="c0")
     world = World([cfg], spec.props)
     world.reset(rng)
@@ -143,10 +154,10 @@ def run_episode(controller: str, kind: str, rng: np.random.Generator,
 
 
 def evaluate(controller: str, kind: str, trials: int = 20, seed: int = 0,
-             bounds: PerturbationBounds = PerturbationBounds()) -> list[Episode]:
+             bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> list[Episode]:
     """``trials`` independent episodes; trial i uses ``SeedSequence(seed).spawn`` stream i."""
     streams = np.random.SeedSequence(seed).spawn(trials)
-    return [run_episode(controller, kind, np.random.default_rng(ss), bounds) for ss in streams]
+    return [run_episode(controller, kind, np.random.default_rng(ss), bounds, variant) for ss in streams]
 
 
 def summarize(episodes: list[Episode]) -> dict:

@@ -1,0 +1,231 @@
+"""Sampling controller outcomes at scale (paper 4.2.2), written to disk in chunks as they are made.
+
+A dataset is a directory:
+
+``dataset.json``          the manifest: controller, character, feature spec version and names, perturbation
+                          bounds, seed, n, chunk size, package versions. A run with the same directory and
+                          different arguments is refused.
+``chunk_NNNNN.npz``       episodes ``[k * chunk_size, (k + 1) * chunk_size)``: ``index`` (int64), ``X``
+                          (float64, features at hand-over), ``y`` (+1 success / -1 failure), ``t_handover``,
+                          ``duration`` (s of controller time until the label was known), ``push_n``,
+                          ``push_dir_deg``, ``audit_clean``; written atomically (temporary file + rename).
+
+Episode ``i`` draws all its randomness from ``SeedSequence(seed).spawn(n)[i]``, so which worker runs it and
+in what order does not matter: a run that is killed and started again with the same arguments skips the
+complete chunks, makes the missing ones, and ends with the same dataset an uninterrupted run makes.
+
+Execution: a local process pool by default (``workers``); ``ray="auto"`` or an address runs the same chunks
+as Ray tasks on a cluster (Ray must be installed; nothing else changes).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stuntman.learn.episode import PerturbationBounds, run_episode
+from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
+
+DEFAULT_CHUNK = 50
+# The paper's process with bounds wide enough that both success and failure occur for most controllers.
+DEFAULT_SAMPLING_BOUNDS = PerturbationBounds(force_max_n=150.0, duration_s=0.3, target_offset_rad=0.08)
+
+
+class DatasetError(ValueError):
+    pass
+
+
+def _versions() -> dict:
+    import mujoco
+    import sklearn
+
+    import stuntman
+
+    return {"stuntman": stuntman.__version__, "mujoco": mujoco.__version__, "numpy": np.__version__,
+            "scikit-learn": sklearn.__version__, "python": platform.python_version()}
+
+
+def _manifest(controller, kind, n, seed, bounds, chunk, variant=None) -> dict:
+    from stuntman.controllers import registry as creg
+    from stuntman.sim.world import CharacterConfig, World
+
+    cls = creg.registry()[controller][0]
+    info = World([CharacterConfig(kind)]).characters[0].info
+    return {"format": "stuntman-dataset/1", "controller": controller, "controller_class": cls.__qualname__,
+            "character": kind, "start_variant": variant, "feature_spec": FEATURE_SPEC_VERSION, "feature_names": feature_names(info),
+            "n": n, "seed": seed, "chunk_size": chunk, "bounds": dataclasses.asdict(bounds),
+            "versions": _versions()}
+
+
+_IDENTITY = ("format", "controller", "character", "start_variant", "feature_spec", "n", "seed", "chunk_size",
+             "bounds")
+
+
+def _chunk_path(out: Path, k: int) -> Path:
+    return out / f"chunk_{k:05d}.npz"
+
+
+def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int, bounds: dict,
+              variant: str | None = None) -> dict:
+    """Episodes of chunk k (a pure function of its arguments; runs in a worker)."""
+    streams = np.random.SeedSequence(seed).spawn(n)
+    b = PerturbationBounds(**bounds)
+    rows = []
+    for i in range(k * chunk, min(n, (k + 1) * chunk)):
+        e = run_episode(controller, kind, np.random.default_rng(streams[i]), b, variant)
+        rows.append((i, e))
+    return {
+        "index": np.array([i for i, _ in rows], dtype=np.int64),
+        "X": np.array([e.features for _, e in rows]),
+        "y": np.array([e.label for _, e in rows], dtype=np.int8),
+        "t_handover": np.array([e.t_handover for _, e in rows]),
+        "duration": np.array([e.t_end - e.t_handover for _, e in rows]),
+        "push_n": np.array([e.push_n for _, e in rows]),
+        "push_dir_deg": np.array([e.push_dir_deg for _, e in rows]),
+        "audit_clean": np.array([e.audit_clean for _, e in rows]),
+    }
+
+
+def _save_chunk(out: Path, k: int, arrays: dict) -> None:
+    tmp = out / f".chunk_{k:05d}.tmp.npz"
+    np.savez(tmp, **arrays)
+    os.replace(tmp, _chunk_path(out, k))
+
+
+@dataclasses.dataclass
+class SampleReport:
+    out: Path
+    n: int
+    made: int  # episodes made by this call (the rest were resumed from disk)
+    seconds: float
+    workers: int
+
+    @property
+    def episodes_per_s(self) -> float:
+        return self.made / self.seconds if self.seconds > 0 else float("nan")
+
+
+def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
+           bounds: PerturbationBounds | None = None, workers: int | None = None, chunk: int = DEFAULT_CHUNK,
+           ray: str | None = None, progress: bool = False, variant: str | None = None) -> SampleReport:
+    """Make (or complete) a dataset of ``n`` labelled episodes in ``out``."""
+    from stuntman.controllers import registry as creg
+
+    reg = creg.registry()
+    if controller not in reg:
+        raise DatasetError(f"unknown controller {controller!r}; valid: {', '.join(sorted(reg))}")
+    cls = reg[controller][0]
+    if kind not in cls.characters:
+        raise DatasetError(f"controller {controller!r} does not support {kind!r}; it supports: {', '.join(cls.characters)}")
+    if n <= 0 or chunk <= 0:
+        raise DatasetError("n and chunk must be positive")
+    bounds = bounds or cls.sampling_bounds or DEFAULT_SAMPLING_BOUNDS
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    man = _manifest(controller, kind, n, seed, bounds, chunk, variant)
+    mpath = out / "dataset.json"
+    if mpath.exists():
+        old = json.loads(mpath.read_text())
+        diff = [k for k in _IDENTITY if old.get(k) != man.get(k)]
+        if diff:
+            raise DatasetError(f"{out} holds a dataset made with other arguments ({', '.join(diff)} differ); "
+                               "use another directory or the same arguments to resume")
+    else:
+        mpath.write_text(json.dumps(man, indent=2) + "\n")
+    n_chunks = (n + chunk - 1) // chunk
+    todo = [k for k in range(n_chunks) if not _chunk_path(out, k).exists()]
+    made = sum(min(n, (k + 1) * chunk) - k * chunk for k in todo)
+    workers = max(1, workers or (os.cpu_count() or 1))
+    args = (controller, kind, seed, n)
+    cb = man["bounds"]
+    t0 = time.perf_counter()
+    bar = _progress(progress, made)
+    if ray is not None:
+        _run_ray(ray, out, todo, args, chunk, cb, variant, bar)
+    elif workers == 1 or len(todo) <= 1:
+        for k in todo:
+            res = run_chunk(*args, k, chunk, cb, variant)
+            _save_chunk(out, k, res)
+            _advance(bar, len(res["y"]))
+    else:
+        with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant): k for k in todo}
+            for f in cf.as_completed(futs):
+                res = f.result()
+                _save_chunk(out, futs[f], res)
+                _advance(bar, len(res["y"]))
+    if bar is not None:
+        bar.close()
+    return SampleReport(out, n, made, time.perf_counter() - t0, workers)
+
+
+def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise DatasetError("--ray needs the 'ray' package (pip install 'ray[default]')") from None
+    ray.init(address=None if address == "local" else address, ignore_reinit_error=True, log_to_driver=False)
+    remote = ray.remote(run_chunk)
+    refs = {remote.remote(*args, k, chunk, bounds, variant): k for k in todo}
+    pending = list(refs)
+    while pending:
+        done, pending = ray.wait(pending, num_returns=1)
+        for r in done:
+            res = ray.get(r)
+            _save_chunk(out, refs[r], res)
+            _advance(bar, len(res["y"]))
+
+
+def _progress(enabled: bool, total: int):
+    if not enabled or total == 0:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="episode", smoothing=0.1)
+
+
+def _advance(bar, k: int) -> None:
+    if bar is not None:
+        bar.update(k)
+
+
+@dataclasses.dataclass
+class Dataset:
+    manifest: dict
+    X: np.ndarray
+    y: np.ndarray
+    index: np.ndarray
+    duration: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.y)
+
+
+def load(out: str | Path) -> Dataset:
+    """All chunks of a dataset, in episode order. Raises DatasetError if it is incomplete or malformed."""
+    out = Path(out)
+    mpath = out / "dataset.json"
+    if not mpath.is_file():
+        raise DatasetError(f"{out} is not a dataset directory (no dataset.json)")
+    try:
+        man = json.loads(mpath.read_text())
+    except json.JSONDecodeError as e:
+        raise DatasetError(f"{mpath} is not valid JSON: {e}") from None
+    if man.get("format") != "stuntman-dataset/1":
+        raise DatasetError(f"{mpath} is not a stuntman dataset manifest")
+    n_chunks = (man["n"] + man["chunk_size"] - 1) // man["chunk_size"]
+    missing = [k for k in range(n_chunks) if not _chunk_path(out, k).exists()]
+    if missing:
+        raise DatasetError(f"{out} is incomplete: {len(missing)} of {n_chunks} chunks missing; run the same "
+                           "sample command again to resume")
+    parts = [np.load(_chunk_path(out, k)) for k in range(n_chunks)]
+    return Dataset(man, np.concatenate([p["X"] for p in parts]), np.concatenate([p["y"] for p in parts]),
+                   np.concatenate([p["index"] for p in parts]), np.concatenate([p["duration"] for p in parts]))
