@@ -144,6 +144,22 @@ def evaluate(
             typer.echo(f"{n:<16} {kind:<13} {r['successes']:>3}/{r['trials']:<4} {100 * r['rate']:>5.0f}%  {why}{audit}")
 
 
+@app.command()
+def explain(
+    run_dir: Path = typer.Argument(..., help="A run directory."),
+    t: Optional[float] = typer.Option(None, "--t", help="Time (s): explain the arbitration nearest to it "
+                                                        "(default: the last one)."),
+    character: Optional[str] = typer.Option(None, help="Character (default: any)."),
+) -> None:
+    """Every controller's score and named conditions at an arbitration, and why the winner won."""
+    from stuntman.explain import ExplainError, explain_text, nearest
+
+    try:
+        typer.echo(explain_text(nearest(run_dir, t, character)))
+    except ExplainError as e:
+        _fail(str(e))
+
+
 def _register_extensions() -> None:
     """Commands that live in their own modules (kept out of this file so they can grow separately)."""
     from stuntman import cli_learn, cli_view

@@ -122,8 +122,10 @@ class Supervisor:
         self.active_since = s.t
         self.succeeded = False
         self.sequence.append(c.name)
-        self._emit(s.t, "activate", c.name, reason, scores)  # before on_activate: composites log children
-        c.on_activate(s)
+        # every controller's named pre-conditions at this decision, so `stuntman explain` can say why
+        conditions = {x.name: x.explain_pre(s, self.goal) for x in self.pool}
+        self._emit(s.t, "activate", c.name, reason, scores, conditions=conditions)
+        c.on_activate(s)  # after the event: composites log their first child after themselves
 
     def _deactivate(self, s) -> None:
         if self.active is not None:
