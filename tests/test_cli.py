@@ -28,7 +28,7 @@ def test_list_json_names_everything():
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["run", "no-such-scenario"], "valid: stand-2d, stand-3d"),
+    (["run", "no-such-scenario"], "valid: "),
     (["run", "stand-2d", "--command", "1.0 fly"], "valid: balance, default, push"),
     (["run", "stand-2d", "--command", "soon sit"], "not a number"),
     (["run", "stand-2d", "--command", "1.0 push 100 left"], "valid: forward, back"),

@@ -70,6 +70,7 @@ def run(
     commands: Optional[Path] = typer.Option(None, "--commands", help="Timed command script (lines 'T CMD')."),
     command: Optional[List[str]] = typer.Option(None, "--command", help="A timed command, e.g. '2.0 sit'. Repeatable."),
     duration: Optional[float] = typer.Option(None, help="Override the scenario's duration (s)."),
+    n: Optional[int] = typer.Option(None, "--n", help="Number of characters, for scenarios that take it (crowd)."),
 ) -> None:
     """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
     timeline.png, and video.mp4 with --video)."""
@@ -82,13 +83,20 @@ def run(
         cmds += [parse(c, "--command") for c in (command or [])]
         if duration is not None and duration <= 0:
             raise CommandError("--duration must be positive")
-        r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration)
+        r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
+                         params={"n": n} if n is not None else None)
     except (KeyError, CommandError, RunDirError, ValueError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
         _fail(str(msg))
         return
     s = r.summary
-    for name, c in s["characters"].items():
+    shown = list(s["characters"].items())
+    if len(shown) > 6:
+        standing = sum(c["final"]["standing"] for _, c in shown)
+        clean = all(c["audit"]["clean"] for _, c in shown)
+        typer.echo(f"{len(shown)} characters: {standing} standing at the end; audit clean={clean}")
+        shown = []
+    for name, c in shown:
         a = c["audit"]
         typer.echo(f"{name}: {' -> '.join(c['sequence'])}; standing={c['final']['standing']}; "
                    f"audit clean={a['clean']} (peak torque {a['peak_torque_ratio']:.2f} of limit, "

@@ -8,7 +8,9 @@ A controller is a black box that answers four questions about the character, fro
     ``self.pre`` holds, else 0. Must be side-effect free and cheap (the supervisor polls it).
 ``postconditions(s) -> bool``
     True when the controller has succeeded (its target region ``self.post`` is reached). Judged from the
-    physical state only, never from a timer or the controller's own bookkeeping.
+    physical state only, never from a timer or the controller's own bookkeeping. On success a
+    ``sustaining`` controller keeps control and holds that state; a transition controller
+    (``sustaining = False``) hands over.
 ``expected_performance(s, t) -> bool``
     False as soon as failure is detected; ``t`` is the time (s) since activation. Default: ``self.perf``
     holds and ``t`` is within ``time_budget_s``.
@@ -106,7 +108,10 @@ class Controller(abc.ABC):
 
     log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
     eval_horizon_s: ClassVar[float] = 5.0  # evaluation: success must come within this (s) of the start
-    accepts: ClassVar[tuple[str, ...]] = ()
+    accepts: ClassVar[tuple[str, ...]] = ()  # command words this controller takes while active (e.g. "stop")
+    # True: on success it keeps control, holding its post-condition (balance, sit, default). False: a
+    # transition controller that hands over on success (fall, step-to-stand, rise, get-ups).
+    sustaining: ClassVar[bool] = True
     # perturbation bounds for pre-condition sampling: large enough that both outcomes occur
     sampling_bounds: ClassVar["object"] = None  # a learn.episode.PerturbationBounds; None: the default below  # command words this controller takes while active (e.g. "stop")
 

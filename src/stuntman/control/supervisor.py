@@ -9,13 +9,16 @@ Rules, in the order they are checked on every control tick:
    controller, the active one is preempted.
 2. No active controller: arbitrate (highest score wins).
 3. The active controller's expected performance fails: log ``failure``, deactivate it, arbitrate with that
-   controller excluded (so a controller that just failed is not immediately re-chosen).
-4. Its post-conditions hold for the first time since activation: log ``success`` and arbitrate as if no
-   controller were active. If the winner is the same controller it keeps control, "holding" its
-   post-condition (balance and sit are such controllers; paper 3.5), and the supervisor keeps polling the
-   pool every ``POLL_INTERVAL_S`` while it holds; a different controller takes over only if it scores
-   strictly higher than the holder (which counts with at least its weight: it is running and has not
-   failed).
+   controller excluded. A controller that ended (failed, or finished a transition) becomes eligible
+   again only after its pre-conditions have lapsed once, so nothing flaps between it and the fallback.
+4. Its post-conditions hold for the first time since activation: log ``success``. A *transition*
+   controller (``sustaining = False``: a fall, a step, a get-up) is then done: it is deactivated and the
+   pool arbitrates without it. A *sustaining* controller (balance, sit: paper 3.5) keeps control,
+   "holding" its post-condition, and the supervisor polls the pool every ``POLL_INTERVAL_S`` while it
+   holds; a different controller takes over only if it scores strictly higher than the holder (which
+   counts with at least its weight: it is running and has not failed).
+5. While the fallback is active the pool is polled too, so a controller whose pre-conditions come to
+   hold (a protective fall once the body tips far enough) takes over from it.
 
 Ties are broken by pool order (first wins), so runs are deterministic. If nothing scores above 0 the
 ``fallback`` controller takes over. Every decision is logged with the time, all scores, the winner and
@@ -78,6 +81,7 @@ class Supervisor:
         self.goal = Goal()
         self.succeeded = False
         self._next_poll = 0.0
+        self._ended: set[str] = set()  # ended controllers not yet eligible again (see _poll)
         self._pending: Goal | None = None
         self.sequence: list[str] = []
         self.score_times: list[float] = []
@@ -153,13 +157,20 @@ class Supervisor:
         if not a.expected_performance(s, t - self.active_since):
             self._emit(t, "failure", a.name, a.why_failed(s, t - self.active_since))
             self._deactivate(s)
-            self._arbitrate(s, f"after failure of {a.name}", exclude={a.name})
+            self._ended.add(a.name)
+            self._arbitrate(s, f"after failure of {a.name}", exclude=set(self._ended))
         elif not self.succeeded and a.postconditions(s):
             self.succeeded = True
             self._emit(t, "success", a.name, a.explain_post(s))
-            self._poll(s, f"after success of {a.name}")
-        elif self.succeeded and t >= self._next_poll:
-            self._poll(s, f"poll while {a.name} holds its post-condition")
+            if a.sustaining:
+                self._poll(s, f"after success of {a.name}")
+            else:  # a transition controller is done: hand over, as if it were not in the pool
+                self._deactivate(s)
+                self._ended.add(a.name)
+                self._arbitrate(s, f"after success of {a.name}", exclude=set(self._ended))
+        elif (self.succeeded or a is self.fallback) and t >= self._next_poll:
+            what = "holds its post-condition" if self.succeeded else "is the fallback"
+            self._poll(s, f"poll while {a.name} {what}")
         if t >= self._next_sample:
             self._next_sample = t + SCORE_SAMPLE_S - 1e-9
             scores = score_pool(self.pool, s, self.goal)
@@ -172,6 +183,13 @@ class Supervisor:
         self._next_poll = s.t + POLL_INTERVAL_S
         holder = self.active
         scores = score_pool(self.pool, s, self.goal)
+        # a controller that just ended (failed, or finished a transition) is eligible again only once its
+        # pre-conditions have lapsed: no flapping between a controller and the fallback
+        for name in list(self._ended):
+            if scores[name] == 0:
+                self._ended.discard(name)
+            else:
+                scores[name] = 0
         winner = pick(self.pool, scores)
         if winner is None or winner is holder:
             return

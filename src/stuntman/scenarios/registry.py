@@ -5,12 +5,15 @@ from __future__ import annotations
 from importlib import metadata
 from typing import Callable
 
+import inspect
+
 from stuntman.scenarios.base import Scenario
+from stuntman.scenarios.crowd import crowd
 from stuntman.scenarios.stand import stand_2d, stand_3d
 
 ENTRY_POINT_GROUP = "stuntman.scenarios"
 
-_BUILTIN: dict[str, Callable[[], Scenario]] = {"stand-2d": stand_2d, "stand-3d": stand_3d}
+_BUILTIN: dict[str, Callable[..., Scenario]] = {"stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd}
 
 
 def registry() -> dict[str, tuple[Callable[[], Scenario], str]]:
@@ -24,8 +27,19 @@ def names() -> list[str]:
     return sorted(registry())
 
 
-def get(name: str) -> Scenario:
+def parameters(name: str) -> list[str]:
+    """Keyword parameters a scenario factory takes (e.g. crowd's ``n``)."""
+    f = registry()[name][0]
+    return [p for p in inspect.signature(f).parameters]
+
+
+def get(name: str, **params) -> Scenario:
     reg = registry()
     if name not in reg:
         raise KeyError(f"unknown scenario {name!r}; valid: {', '.join(sorted(reg))}")
-    return reg[name][0]()
+    params = {k: v for k, v in params.items() if v is not None}
+    allowed = parameters(name)
+    bad = [k for k in params if k not in allowed]
+    if bad:
+        raise KeyError(f"scenario {name!r} takes no parameter {', '.join(bad)}; it takes: {', '.join(allowed) or 'none'}")
+    return reg[name][0](**params)

@@ -124,13 +124,14 @@ def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) ->
 
 def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
-        write: bool = True, progress: bool = False) -> Run:
+        write: bool = True, progress: bool = False, params: dict | None = None) -> Run:
     """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
 
-    ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script.
+    ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script; ``params`` are
+    passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``).
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
     """
-    sc = scenario_registry.get(scenario) if isinstance(scenario, str) else scenario
+    sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
     rng = np.random.default_rng(seed)
     for cfg in sc.characters:
         cfg.joint_noise_rad = sc.joint_noise_rad

@@ -18,6 +18,7 @@ Values (world frame, SI units):
     body_contact           (nbody,) bool: the body touches the ground, a static prop or another character
     object_contact         names of the bodies touching a loose object (a thrown ball) this tick
     foot_contact           {"l": bool, "r": bool}
+    hand_contact           {"l": bool, "r": bool}: the hand geom itself touches the environment
     trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
     trunk_tilt             angle of the torso's long axis from vertical (rad)
     orientation            "upright", "supine", "prone", "side" or "inverted"
@@ -97,6 +98,7 @@ class Sensors:
         self._has_prev = False
         self._non_foot_contact = False
         self.object_contact: tuple[str, ...] = ()
+        self.hand_contact = {"l": False, "r": False}
         self._prev_vel = (0.0, 0.0, 0.0)
         self._prev_t = 0.0
 
@@ -281,6 +283,13 @@ class SensorSuite:
         self._owner = self.geom_owner.tolist()
         self._body = self.geom_body.tolist()
         self._side = self.foot_side.tolist()
+        hand_side = [-1] * m.ngeom  # hand geoms (on the forearm body of the planar character)
+        for ch in world.characters:
+            for k, side in enumerate(("l", "r")):
+                g = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{ch.prefix}hand_{side}_geom")
+                if g >= 0:
+                    hand_side[g] = k
+        self._hand_side = hand_side
 
     def update(self) -> list[Sensors]:
         d = self.world.data
@@ -289,6 +298,8 @@ class SensorSuite:
         # one pass over the contacts for all characters: (body index, foot side, point, geom, normal)
         touches: list[list] = [[] for _ in self.sensors]
         struck: list[set] = [set() for _ in self.sensors]
+        hands = [[False, False] for _ in self.sensors]
+        hand_side = self._hand_side
         if len(contact.geom):
             owner, body, side = self._owner, self._body, self._side
             for (g0, g1), p, fr in zip(contact.geom.tolist(), contact.pos.tolist(), contact.frame.tolist()):
@@ -303,8 +314,12 @@ class SensorSuite:
                     continue
                 if o0 >= 0:
                     touches[o0].append((body[g0], side[g0], p, g0, fr))
+                    if hand_side[g0] >= 0:
+                        hands[o0][hand_side[g0]] = True
                 if o1 >= 0:
                     touches[o1].append((body[g1], side[g1], p, g1, fr))
+                    if hand_side[g1] >= 0:
+                        hands[o1][hand_side[g1]] = True
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
             s.t = t
             s._posture_cache.clear()
@@ -389,6 +404,7 @@ class SensorSuite:
                         pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
             s._non_foot_contact = non_foot
+            s.hand_contact["l"], s.hand_contact["r"] = hands[ci][0], hands[ci][1]
             s.object_contact = tuple(ch.body_names[b] for b in struck[ci])
             s._foot_pts = pts
             s._support = None  # support geometry is derived lazily, at most once per tick

@@ -1,0 +1,328 @@
+"""Getting up via kneeling on the planar ``terminator2d``: ``kneel``.
+
+Implemented: ``kneel`` from prone. Not yet implemented: ``kneel`` from supine (LyingOnBackToKneel)
+and ``kneel-to-stand`` (KneelToStand). The controller is a closed-loop finite state machine whose
+transitions are triggered by sensed contacts, angles and the COM relative to the current support
+(knees, feet, hands); elapsed time is only a safeguard (``time_budget_s``). It uses a small planar
+forward-kinematics helper (``_Planar``) that turns the hinge angles, the pelvis position and the trunk
+orientation into joint positions (hips, knees, ankles, shoulders, hands): proprioception, read from
+``Sensors`` only.
+
+The arms are driven as force sources where they carry weight: the hand force that would hold the
+shoulders at a height (and over the hands) is mapped to shoulder and elbow torques through the arm's
+Jacobian transpose and realised by the servos (target = q + (tau + kv qd) / kp, as ``balance`` does for
+the ankles). Every torque is clamped by the actuators to the strength table.
+
+Source: paper Table 1 (LyingOnBellyToKneel), Fig. 4 and
+section 6.1 (getting-up controllers whose post-conditions feed the next controller's pre-conditions).
+"""
+
+from __future__ import annotations
+
+import math
+
+from stuntman.characters import anthropometry as anth
+from stuntman.control import conditions as C
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
+
+CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
+
+# --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
+# Lying face down at rest: arms along the trunk, feet pointed (instep on the floor).
+PRONE_LYING_DEG = {"ankle_dorsiflexion": -40.0, "elbow_flexion": 10.0}
+# Push-up hand placement: elbows up and back, hands on the floor beside the chest.
+HANDS_DEG = dict(PRONE_LYING_DEG, shoulder_flexion=-60.0, elbow_flexion=145.0)
+# Leg targets while the arms lift the chest: hips and knees fully folded so the pelvis rises over the
+# knees and travels back over the heels ("child's pose" on straight arms).
+TUCK_DEG = dict(PRONE_LYING_DEG, hip_flexion=125.0, knee_flexion=140.0, waist_flexion=20.0)
+# Upright kneeling (the arms hang relaxed in front): the base targets of the rise and of the hold.
+KNEEL_DEG = {"hip_flexion": 6.0, "knee_flexion": 104.0, "ankle_dorsiflexion": -40.0,
+             "shoulder_flexion": 20.0, "elbow_flexion": 20.0}
+
+# --- gains (per N m of strength) --------------------------------------------------------------------
+STIFF = (GainRow("*", 4.0, 0.15),)
+SOFT = (GainRow("*", 1.0, 0.10),)
+
+# --- kneel: push-up and tuck ------------------------------------------------------------------------
+HANDS_MIN_S = 0.3  # the arms need this long to fold before the hands can be judged placed
+SHOULDER_HEIGHT_M = 0.60  # shoulder height the arms servo to while they carry the chest
+ARM_FZ_BIAS_N = 250.0  # vertical hand force (both hands) before feedback
+ARM_KZ_N_PER_M = 1500.0  # per m of shoulder height error
+ARM_DZ_NS_PER_M = 150.0  # per m/s of shoulder vertical speed
+ARM_FZ_MAX_N = 500.0
+ARM_KX_N_PER_M = 1500.0  # horizontal: shoulders toward a point HANDS_AHEAD_M behind the hands
+ARM_DX_NS_PER_M = 150.0
+HANDS_AHEAD_M = 0.15  # the hands stay this far ahead of the shoulders (the arms push the body back)
+ARM_FRICTION_USE = 0.6  # |Fx| <= this x Fz (floor friction is 1.0)
+TUCK_HIP_BEHIND_KNEE_M = 0.20  # pelvis this far behind the knees: the tuck is done
+TUCK_DONE_COM_SPEED = 0.1  # m/s
+
+# --- kneel: rise and hold on the knees ---------------------------------------------------------------
+RISE_RATE_RAD_S = 1.0  # the desired trunk pitch goes to upright at this rate
+COM_BEHIND_KNEE_M = 0.05  # reference: the COM this far behind the knee joints (inside knee..toes)
+KNEE_KX_RAD_PER_M = 2.0  # knee target offset per m of COM error (COM too far back -> extend)
+KNEE_KV_RAD_S_PER_M = 0.5  # per m/s of COM velocity
+KNEE_MIN_DEG, KNEE_MAX_DEG = 85.0, 140.0
+RISE_ARM_KZ_N_PER_M = 1500.0  # the arms only push while the shoulders are below SHOULDER_HEIGHT_M
+HANDS_OFF_COM_BEHIND_KNEE_M = 0.02  # release the hands once the COM is this far behind the knees ...
+HANDS_OFF_TRUNK_DEG = 40.0  # ... and the trunk is within this of vertical
+
+# --- kneel: conditions -------------------------------------------------------------------------------
+LYING_PELVIS_MAX_M = 0.35  # pelvis below this (with the head or trunk down) counts as lying
+KNEEL_TILT_DEG = 20.0
+KNEEL_COM_SPEED = 0.1  # m/s
+FAIL_TILT_DEG = 75.0  # on the knees (after the hands left), the trunk falls beyond this: failure
+
+
+class _Planar:
+    """Planar forward kinematics of ``terminator2d`` from the sensors (segment lengths from the
+    anthropometric table scaled to the character's height). ``points(s)`` returns x, z of the hips,
+    knees, ankles, shoulder, elbows and hands and the trunk pitch (rad, + forward)."""
+
+    def __init__(self, info):
+        sh = info.height_m / anth.REFERENCE_HEIGHT_M
+        seg = anth.SEGMENTS
+        self.thigh = seg["thigh"].length_m * sh
+        self.shank = seg["shank"].length_m * sh
+        self.upper_arm = seg["upper_arm"].length_m * sh
+        self.forearm = (seg["forearm"].length_m + 0.9 * seg["hand"].length_m) * sh  # to the palm
+        self.omph = seg["lower_trunk"].length_m * sh
+        self.shoulder = (seg["mid_trunk"].length_m + seg["upper_trunk"].length_m) * sh \
+            - anth.SHOULDER_DROP_FRAC * info.height_m
+        self.idx = {n: i for i, n in enumerate(info.hinges)}
+
+    def trunk_pitch(self, s) -> float:
+        up = s.trunk_up
+        return math.atan2(float(up[0]), float(up[2]))
+
+    def points(self, s) -> dict:
+        q, i = s.q, self.idx
+        pt = self.trunk_pitch(s)
+        p = pt - float(q[i["waist_flexion"]])
+        hx, hz = float(s.root_pos[0]), float(s.root_pos[2])
+        out = {"hip": (hx, hz), "trunk_pitch": pt}
+        ox, oz = hx + self.omph * math.sin(p), hz + self.omph * math.cos(p)
+        sx, sz = ox + self.shoulder * math.sin(pt), oz + self.shoulder * math.cos(pt)
+        out["shoulder"] = (sx, sz)
+        for side in "lr":
+            a = p - float(q[i[f"hip_flexion_{side}"]])
+            kx, kz = hx - self.thigh * math.sin(a), hz - self.thigh * math.cos(a)
+            b = a + float(q[i[f"knee_flexion_{side}"]])
+            out[f"knee_{side}"] = (kx, kz)
+            out[f"ankle_{side}"] = (kx - self.shank * math.sin(b), kz - self.shank * math.cos(b))
+            u = pt - float(q[i[f"shoulder_flexion_{side}"]])
+            ex, ez = sx - self.upper_arm * math.sin(u), sz - self.upper_arm * math.cos(u)
+            f = u - float(q[i[f"elbow_flexion_{side}"]])
+            out[f"hand_{side}"] = (ex - self.forearm * math.sin(f), ez - self.forearm * math.cos(f))
+        out["knee_x"] = 0.5 * (out["knee_l"][0] + out["knee_r"][0])
+        return out
+
+    def arm_torques(self, s, fx: float, fz: float) -> list[tuple[int, float]]:
+        """Shoulder and elbow torques that make the two hands push the body with (fx, fz) in total
+        (N, world frame, acting on the body): tau = J^T f_hand with f_hand = -(fx, fz) / 2 per hand."""
+        pt = self.trunk_pitch(s)
+        out = []
+        hx, hz = -0.5 * fx, -0.5 * fz
+        for side in "lr":
+            ish, iel = self.idx[f"shoulder_flexion_{side}"], self.idx[f"elbow_flexion_{side}"]
+            u = pt - float(s.q[ish])
+            f = u - float(s.q[iel])
+            j_el = (self.forearm * math.cos(f), -self.forearm * math.sin(f))
+            j_sh = (self.upper_arm * math.cos(u) + j_el[0], -self.upper_arm * math.sin(u) + j_el[1])
+            out.append((ish, j_sh[0] * hx + j_sh[1] * hz))
+            out.append((iel, j_el[0] * hx + j_el[1] * hz))
+        return out
+
+
+def _body(s, name: str) -> bool:
+    return bool(s.body_contact[s.character.body_index[name]])
+
+
+def _knees_down(s) -> bool:
+    return _body(s, "shank_l") and _body(s, "shank_r")
+
+
+def _hands_down(s) -> bool:
+    return _body(s, "forearm_l") or _body(s, "forearm_r")
+
+
+def _head_or_trunk_down(s) -> bool:
+    return _body(s, "head") or _body(s, "torso")
+
+
+def _nothing_in_the_way(s) -> bool:
+    """No prop within reach of the body (the getting-up motions sweep about 1 m around the pelvis)."""
+    x = float(s.root_pos[0])
+    return all(abs(p.x - x) > 1.5 for p in s.props)
+
+
+def _lying_down(s) -> bool:
+    """Prone on the ground: ``Sensors.lying``, or (e.g. curled up in ``default``'s relaxed posture)
+    trunk beyond 45 deg from vertical with the pelvis low and the head or trunk on the ground. (The
+    supine branch, LyingOnBackToKneel, is not implemented yet, so supine does not qualify.)"""
+    if s.orientation != "prone":
+        return False
+    low = s.pelvis_height < LYING_PELVIS_MAX_M
+    return s.lying or (low and (_head_or_trunk_down(s) or _body(s, "pelvis")))
+
+
+LYING_DOWN = C.Condition("lying_prone", "C_e", lambda s, g: _lying_down(s))
+NOTHING_IN_THE_WAY = C.Condition("no_prop_within_1.5m", "C_e", lambda s, g: _nothing_in_the_way(s))
+KNEES_DOWN = C.Condition("both_knees_on_ground", "C_e", lambda s, g: _knees_down(s))
+HANDS_OFF = C.Condition("hands_off_ground", "C_e", lambda s, g: not _hands_down(s))
+HEAD_TRUNK_OFF = C.Condition("head_and_torso_off_ground", "C_e", lambda s, g: not _head_or_trunk_down(s))
+
+
+class Kneel(Controller):
+    """``kneel`` [LyingOnBellyToKneel; LyingOnBackToKneel not yet]: from lying prone at rest to kneeling.
+
+    Description
+        From prone: the arms fold into a push-up (elbows up, hands beside the chest); then the arms lift
+        the chest (hand forces through the Jacobian transpose hold the shoulders at
+        ``SHOULDER_HEIGHT_M``, HANDS_AHEAD_M behind the hands) while the hips and knees fold fully:
+        the pelvis rises over the knees and travels back over the heels (on straight arms). Once the
+        pelvis is ``TUCK_HIP_BEHIND_KNEE_M`` behind the knees and the body is slow, the rise starts:
+        the desired trunk pitch goes to upright at ``RISE_RATE_RAD_S`` (hip servos), the knees keep
+        the COM ``COM_BEHIND_KNEE_M`` behind the knee joints (inside the knee-to-toe support), and the
+        arms push only while the shoulders are low; once the COM is behind the knees and the trunk is
+        within ``HANDS_OFF_TRUNK_DEG`` of vertical the hands leave the floor and the same balance law
+        holds the kneel.
+
+    Pre-conditions
+        ``C_e``: lying prone (``Sensors.lying``, or curled with the pelvis below
+        ``LYING_PELVIS_MAX_M`` and the head or trunk on the ground), nothing within 1.5 m.
+        ``R(q)``: at rest.
+
+    Post-conditions
+        ``C_e``: both knees on the ground (shank contacts), hands off the ground, head and torso off.
+        ``R(q)``: trunk within ``KNEEL_TILT_DEG`` of vertical. ``C_b``: |COM velocity| <
+        ``KNEEL_COM_SPEED``.
+
+    Expected performance (failure test)
+        Fails once the hands have left the floor (phase "up", a physical event) when the trunk tilts
+        beyond ``FAIL_TILT_DEG`` or the head or torso touches the ground, or when the knees leave the
+        ground; and when ``time_budget_s`` passes before the hands have left the floor (holding the
+        kneel afterwards has no time limit).
+
+    Parameters
+        Poses ``HANDS_DEG``, ``TUCK_DEG``, ``KNEEL_DEG``; gains ``STIFF``/``SOFT``; arm force law
+        ``ARM_*``; rise law ``RISE_RATE_RAD_S``, ``COM_BEHIND_KNEE_M``, ``KNEE_K*``.
+
+    Source
+        Paper Table 1 (LyingOnBellyToKneel), Fig. 4.
+    """
+
+    name = "kneel"
+    weight = 12
+    characters = ("terminator2d",)
+    time_budget_s = 8.0
+    eval_horizon_s = 8.0
+
+    pre = LYING_DOWN & NOTHING_IN_THE_WAY & C.at_rest()
+    post = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
+            & C.com_speed_below(KNEEL_COM_SPEED))
+    perf_kneeling = KNEES_DOWN & HEAD_TRUNK_OFF & C.trunk_tilt_below(FAIL_TILT_DEG)
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(PRONE_LYING_DEG), placement="ground",
+                                         pitch_deg=90.0), goal=Goal("kneel"))
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.kin = _Planar(info)
+        self.kp, self.kv = gain_vectors(info, STIFF)
+        self.kp_soft, self.kv_soft = gain_vectors(info, SOFT)
+        self.q_hands = info.pose_vector(HANDS_DEG)
+        self.q_tuck = info.pose_vector(TUCK_DEG)
+        self.q_kneel = info.pose_vector(KNEEL_DEG)
+        idx = self.kin.idx
+        self.i_hip = [idx["hip_flexion_l"], idx["hip_flexion_r"]]
+        self.i_knee = [idx["knee_flexion_l"], idx["knee_flexion_r"]]
+        self.knee_lo, self.knee_hi = math.radians(KNEE_MIN_DEG), math.radians(KNEE_MAX_DEG)
+        self.phase = "hands"
+        # once on the knees (phase "up") the physical failure tests apply
+        on_knees = C.Condition("hands_left_floor(phase=up)", "R(q)", lambda s, g: self.phase == "up")
+        self.perf = ~on_knees | self.perf_kneeling
+        self._reset()
+
+    def _reset(self) -> None:
+        self.phase = "hands"
+        self.t_phase = None
+        self.prev_sh = None
+        self.pitch_des = 0.0
+
+    def on_activate(self, s) -> None:
+        self._reset()
+        self.t_phase = s.t
+
+    def expected_performance(self, s, t: float) -> bool:
+        # the time budget bounds the getting-up; once on the knees (hands off: a physical event) the
+        # controller may hold the kneel indefinitely while the physical tests keep passing
+        return (t <= self.time_budget_s or self.phase == "up") and self.perf.holds(s, None)
+
+    def why_failed(self, s, t: float) -> str:
+        if t > self.time_budget_s and self.phase != "up":
+            return f"time budget {self.time_budget_s:g}s exceeded before kneeling"
+        failed = self.perf.failed(s, None)
+        return "expected performance failed: " + (", ".join(failed) if failed else "unspecified")
+
+    def _go(self, phase: str, s) -> None:
+        self.phase = phase
+        self.t_phase = s.t
+
+    def _arms(self, s, P, target, fx, fz) -> None:
+        for i, tau in self.kin.arm_torques(s, fx, fz):
+            target[i] = s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i]
+
+    def _balance_knees(self, s, P, target) -> None:
+        """Hips: trunk pitch toward ``pitch_des``; knees: COM toward COM_BEHIND_KNEE_M behind the knees."""
+        pt = P["trunk_pitch"]
+        for i in self.i_hip:
+            target[i] = s.q[i] + (self.pitch_des - pt)
+        err = float(s.com[0]) - (P["knee_x"] - COM_BEHIND_KNEE_M)
+        for i in self.i_knee:
+            target[i] = min(self.knee_hi, max(self.knee_lo, s.q[i] + KNEE_KX_RAD_PER_M * err
+                                              + KNEE_KV_RAD_S_PER_M * float(s.com_vel[0])))
+
+    def step(self, s) -> Command:
+        if self.t_phase is None:
+            self.t_phase = s.t
+        P = self.kin.points(s)
+        sx, sz = P["shoulder"]
+        vx, vz = (0.0, 0.0) if self.prev_sh is None else ((sx - self.prev_sh[0]) / CONTROL_DT_S,
+                                                          (sz - self.prev_sh[1]) / CONTROL_DT_S)
+        self.prev_sh = (sx, sz)
+        t = s.t - self.t_phase
+        if self.phase == "hands":
+            if t > HANDS_MIN_S and _body(s, "forearm_l") and _body(s, "forearm_r") and s.at_rest:
+                self._go("tuck", s)
+            else:
+                return Command("pd", self.q_hands, self.kp_soft, self.kv_soft)
+        hand_x = 0.5 * (P["hand_l"][0] + P["hand_r"][0])
+        if self.phase == "tuck":
+            if (P["hip"][0] < P["knee_x"] - TUCK_HIP_BEHIND_KNEE_M and s.com_speed < TUCK_DONE_COM_SPEED
+                    and _knees_down(s)):
+                self._go("rise", s)
+                self.pitch_des = P["trunk_pitch"]
+            else:
+                target = self.q_tuck.copy()
+                fz = min(ARM_FZ_MAX_N, max(0.0, ARM_FZ_BIAS_N + ARM_KZ_N_PER_M * (SHOULDER_HEIGHT_M - sz)
+                                           - ARM_DZ_NS_PER_M * vz))
+                fx = ARM_KX_N_PER_M * (hand_x - HANDS_AHEAD_M - sx) - ARM_DX_NS_PER_M * vx
+                fx = max(-ARM_FRICTION_USE * fz, min(ARM_FRICTION_USE * fz, fx))
+                self._arms(s, P, target, fx, fz)
+                return Command("pd", target, self.kp, self.kv)
+        target = self.q_kneel.copy()
+        self.pitch_des = max(0.0, self.pitch_des - RISE_RATE_RAD_S * CONTROL_DT_S)
+        self._balance_knees(s, P, target)
+        if self.phase == "rise":
+            if (float(s.com[0]) < P["knee_x"] - HANDS_OFF_COM_BEHIND_KNEE_M
+                    and P["trunk_pitch"] < math.radians(HANDS_OFF_TRUNK_DEG)):
+                self._go("up", s)
+            else:
+                fz = min(ARM_FZ_MAX_N, max(0.0, RISE_ARM_KZ_N_PER_M * (SHOULDER_HEIGHT_M - sz)))
+                self._arms(s, P, target, 0.0, fz)
+        return Command("pd", target, self.kp, self.kv)

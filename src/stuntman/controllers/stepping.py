@@ -1,0 +1,635 @@
+"""The stepping family for ``terminator2d``: protective and voluntary single steps, and the return to a
+feet-together stance (paper Table 1: StandToStep, StepToStand; section 6.3's terminator sequence:
+balance -> step-forward -> step-to-stand -> balance -> step-back -> step-to-stand -> balance).
+
+All four controllers share one planar leg model (``_Legs``): the pelvis origin is the hip joint, so the
+sensed pelvis position, the trunk's pitch (from ``trunk_up``) and the hinge angles give every ankle's
+position by forward kinematics, and a two-link inverse kinematics turns a desired ankle position
+(relative to the hip) into hip and knee targets with a level sole. Angles in the world frame follow the
+model's conventions: a positive pitch tips the body forward (+x); a leg angle is positive when the foot
+is ahead of the hip.
+
+``stand-to-step``
+    Description: a protective step. The leg that steps is the left one for a forward fall and the right
+    one for a backward fall (both legs share the sagittal plane, so the choice is cosmetic). SWING: the
+    swing ankle follows a lift-and-reach path to a target re-planned every tick at the capture point
+    (COM + v / omega0) plus ``CATCH_BEYOND_M`` in the direction of the fall (at least ``MIN_STEP_M`` from
+    the stance ankle, at most ``MAX_STEP_M``); the stance hip holds the pelvis upright, the stance
+    ankle presses its centre of pressure toward the falling edge of the foot. Touch-down is the swing
+    foot's ground contact (after it has left the ground), not a time. CATCH: both legs hold a hip
+    position between the feet by inverse kinematics (the spread legs form a stiff frame that absorbs the
+    remaining momentum); the trunk is held upright by the hip targets.
+    Pre-conditions: ``C_b`` capture point outside the support, but less than ``REACH_M`` beyond it;
+    ``R(q)`` trunk within ``PRE_TILT_DEG`` of vertical; ``C_e`` a foot on the ground and nothing else
+    touching.
+    Post-conditions: both feet on the ground, ankles more than ``FEET_APART_M`` apart along x, COM
+    projection inside the support interval, |COM velocity| < ``POST_SPEED`` m/s, trunk within
+    ``POST_TILT_DEG`` of vertical, nothing but the feet touching (this is inside step-to-stand's
+    pre-condition).
+    Expected performance: fails if anything but the feet touches, the trunk tilts beyond
+    ``FAIL_TILT_DEG``, the pelvis drops below ``FAIL_PELVIS_FRAC`` of its standing height, after
+    touch-down (both feet on the ground) the capture point leaves the support by more than
+    ``CAPTURE_TOLERANCE_M`` (one step was not enough), or ``time_budget_s`` passes.
+
+``step-to-stand``
+    Description: from a step stance back to feet together. SHIFT: with both feet down, the hip is moved
+    by inverse kinematics over the stance foot (the one nearer the COM); LIFT/SWING: when the COM is over
+    the stance foot the other foot is lifted and carried next to it, the stance ankle balancing the COM
+    over its own foot (the ankle strategy of ``balance`` with the full body weight); LOWER: the swing
+    foot is lowered until it touches (contact-triggered); SETTLE: both legs go to the ``stand`` pose with
+    ankle balance until ``balance``'s pre-conditions hold.
+    Pre-conditions (shared contract with ``walk``): both feet on the ground, COM projection inside the
+    support interval, |COM velocity| < 0.5 m/s, trunk within 25 deg of vertical, only the feet touching,
+    ankles more than ``FEET_APART_M`` apart along x.
+    Post-conditions: exactly ``balance``'s pre-conditions (Appendix A), so balance (weight 15) takes over.
+    Expected performance: fails if anything but the feet touches, the trunk tilts beyond
+    ``FAIL_TILT_DEG``, the pelvis drops below ``FAIL_PELVIS_FRAC`` of standing height, the COM leaves the
+    support by more than ``COM_TOLERANCE_M`` while a foot is down, or ``time_budget_s`` passes.
+
+``step-forward`` / ``step-back``
+    Description: a voluntary single step on command: LEAN: the ankles put the centre of pressure at the
+    heels (forward) or the toes (back), so the body starts to fall in the stepping direction; as soon as
+    the capture point passes ``LEAN_TRIGGER_M`` beyond the support (a sensed state, time is only the
+    safeguard ``LEAN_MAX_S``) the protective step above takes over with a step of at least
+    ``VOLUNTARY_STEP_M``.
+    Pre-conditions: commanded (``R(q_t)``) and standing balanced (``Sensors.standing`` and trunk
+    within 20 deg).
+    Post-conditions: stand-to-step's post-conditions (a stable step stance, inside step-to-stand's
+    pre-conditions).
+    Expected performance: as stand-to-step.
+
+Parameters
+    Poses: ``SWING_KNEE_DEG`` (knee bend that lifts the swing foot), ``LIFT_M`` (foot clearance),
+    ``SWING_TIME_S`` (reach time), ``CATCH_BEYOND_M`` / ``MIN_STEP_M`` / ``MAX_STEP_M`` (foot placement),
+    ``PITCH_KP`` / ``PITCH_KD`` (pelvis pitch servo through the stance hip), ``COP_*`` (ankle strategy),
+    gain tables ``STIFF_GAINS``, ``SWING_GAINS``, ``SETTLE_GAINS``.
+
+Source
+    Paper section 6.1 (balance, protective stepping), Table 1 (StandToStep, StepToStand), Fig. 12 and the
+    terminator sequence of section 6.3; foot placement at the capture point after Pratt et al. 2006.
+"""
+
+from __future__ import annotations
+
+import math
+
+from stuntman.characters import anthropometry as anth
+from stuntman.control import conditions as C
+from stuntman.control.conditions import Condition
+from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
+from stuntman.controllers import balance as B
+
+GRAVITY = 9.81
+
+# --- poses (degrees) ------------------------------------------------------------------------------------
+STAND_DEG = {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0, "elbow_flexion": 12.0}
+# the nominal start of step-to-stand: a step stance, left foot ahead (sole levelled by the world)
+STEP_STANCE_DEG = {"hip_flexion_l": 20.0, "knee_flexion_l": 12.0, "ankle_dorsiflexion_l": -8.0,
+                   "hip_flexion_r": -14.0, "knee_flexion_r": 8.0, "ankle_dorsiflexion_r": 22.0,
+                   "elbow_flexion": 12.0}
+ARM_SWING_DEG = 25.0  # shoulders swing opposite to the stepping leg (cosmetic, small momentum)
+
+# --- gains (per N m of strength) ------------------------------------------------------------------------
+STIFF_GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
+               GainRow("shoulder_flexion", 1.0, 0.08), GainRow("elbow_flexion", 1.0, 0.08))
+SWING_GAINS = STIFF_GAINS
+SETTLE_GAINS = STIFF_GAINS
+
+# --- geometry and foot placement -------------------------------------------------------------------------
+LEG_REACH_FRAC = 0.999  # inverse kinematics never asks for more than this fraction of full leg length
+LIFT_M = 0.05  # swing foot clearance at mid-swing (m)
+SWING_TIME_S = 0.2  # the swing ankle's path from lift-off to the target (s)
+LOWER_SPEED_M_S = 0.3  # after the path, the target sinks at this speed until touch-down (m/s) ...
+MAX_PRESS_M = 0.03  # ... down to this depth below the floor at most (m)
+SWING_KNEE_DEG = 25.0  # minimum knee bend of the swing leg at mid-swing
+STEP_GAIN = 1.6  # step length per m of capture point offset from the stance ankle (the COM then stops
+CATCH_BEYOND_M = 0.02  # between the feet), plus this (m)
+MAX_BACK_STEP_M = 0.5  # a longer backward step cannot land with a flat rear sole (20 deg dorsiflexion)
+MIN_STEP_M = 0.18  # ankle-to-ankle step length, at least (m)
+MAX_STEP_M = 0.5  # and at most (m)
+VOLUNTARY_STEP_M = 0.30  # step-forward / step-back length, at least (m)
+CATCH_HIP_DROP_M = 0.005  # in the catch stance the hip sits this much below full reach (m)
+CATCH_MID_BAND_M = 0.03  # catch stance: the hip stops at the capture point, within this of the midpoint
+# between the ankles (both legs nearly straight, so the rear sole can stay flat) (m)
+HIP_TARGET_RATE_M_S = 0.5  # the hip target moves toward its goal at most this fast (m/s)
+
+# --- trunk and ankle feedback ---------------------------------------------------------------------------
+PITCH_KP = 900.0  # stance hip torque per rad of pelvis pitch error (N m/rad)
+PITCH_KD = 90.0  # per rad/s (N m s/rad)
+COP_MARGIN_M = 0.02  # the commanded centre of pressure stays this far inside heel and toe
+COP_KX = 1.5  # as balance: COP offset per m of COM offset from the reference (m/m)
+COP_KV = 0.35  # per m/s (s)
+REF_AHEAD_M = 0.04  # COM reference ahead of the stance ankle (m)
+
+# --- conditions -----------------------------------------------------------------------------------------
+REACH_M = 0.7  # stand-to-step: the capture point at most this far beyond the support (m)
+PRE_TILT_DEG = 30.0
+FEET_APART_M = 0.1  # a step stance: ankles at least this far apart along x (m)
+POST_SPEED = 0.3  # m/s
+POST_TILT_DEG = 20.0
+S2S_PRE_SPEED = 0.5  # step-to-stand pre (shared contract with walk)
+S2S_PRE_TILT_DEG = 25.0
+FAIL_TILT_DEG = 40.0
+FAIL_PELVIS_FRAC = 0.7
+CAPTURE_TOLERANCE_M = 0.04
+COM_TOLERANCE_M = 0.03
+
+# --- step-to-stand phases -------------------------------------------------------------------------------
+SHIFT_IN_FOOT_M = 0.03  # COM and capture point this far inside the stance foot before the other lifts (m)
+SHIFT_MAX_S = 1.5  # safeguard: lift anyway after this long
+SHIFT_STANCE_REACH_FRAC = 0.99  # the stance leg nearly straight under the hip in the shift
+ROLL_MAX_DEG = 50.0  # the other foot may roll this far onto its toes (or heel) to keep reaching
+ROLL_STEPS = 25
+TOGETHER_TOL_M = 0.03  # swing ankle placed this close to the stance ankle along x (m)
+S2S_SWING_TIME_S = 0.45
+
+# --- voluntary steps -------------------------------------------------------------------------------------
+LEAN_TRIGGER_M = 0.01  # the step starts when the capture point is this far beyond the support (m)
+LEAN_MAX_S = 1.5  # safeguard: step anyway after this long in the lean
+
+
+def _pitch(s) -> float:
+    """Forward pitch of the trunk (rad): the long axis tilted toward +x is positive."""
+    up = s.trunk_up
+    return math.atan2(float(up[0]), float(up[2]))
+
+
+class _Legs:
+    """Planar leg kinematics of one terminator2d from its sensors (not a controller)."""
+
+    def __init__(self, info):
+        sh = info.height_m / anth.REFERENCE_HEIGHT_M
+        self.l_th = anth.SEGMENTS["thigh"].length_m * sh
+        self.l_sh = anth.SEGMENTS["shank"].length_m * sh
+        self.ankle_h = float(info.foot_sole_z)
+        self.heel, self.toe = float(info.foot_heel_x), float(info.foot_toe_x)
+        idx = {n: i for i, n in enumerate(info.hinges)}
+        self.idx = idx
+        self.waist = idx["waist_flexion"]
+        self.hip = {k: idx[f"hip_flexion_{k}"] for k in "lr"}
+        self.knee = {k: idx[f"knee_flexion_{k}"] for k in "lr"}
+        self.ankle = {k: idx[f"ankle_dorsiflexion_{k}"] for k in "lr"}
+        self.shoulder = {k: idx[f"shoulder_flexion_{k}"] for k in "lr"}
+        self.lo, self.hi = info.range_rad[:, 0].tolist(), info.range_rad[:, 1].tolist()
+
+    def pelvis_pitch(self, s) -> float:
+        return _pitch(s) - float(s.q[self.waist])
+
+    def ankle_rel(self, s, side: str, pp: float | None = None) -> tuple[float, float]:
+        """Ankle position relative to the hip (x, z) by forward kinematics."""
+        pp = self.pelvis_pitch(s) if pp is None else pp
+        a_th = float(s.q[self.hip[side]]) - pp
+        a_sh = a_th - float(s.q[self.knee[side]])
+        return (self.l_th * math.sin(a_th) + self.l_sh * math.sin(a_sh),
+                -self.l_th * math.cos(a_th) - self.l_sh * math.cos(a_sh))
+
+    def ankle_x(self, s, side: str) -> float:
+        return float(s.root_pos[0]) + self.ankle_rel(s, side)[0]
+
+    def ik(self, dx: float, dz: float) -> tuple[float, float, float]:
+        """(leg angle of the thigh, knee flexion, ankle dorsiflexion for a level sole) putting the ankle
+        at (dx, dz) from the hip; an out-of-reach target is pulled in to ``LEG_REACH_FRAC``."""
+        lt, ls = self.l_th, self.l_sh
+        d = math.hypot(dx, dz)
+        dmax = LEG_REACH_FRAC * (lt + ls)
+        if d > dmax:
+            dx, dz, d = dx * dmax / d, dz * dmax / d, dmax
+        d = max(d, abs(lt - ls) + 1e-3)
+        beta = math.atan2(dx, -dz)
+        cos_int = (lt * lt + ls * ls - d * d) / (2 * lt * ls)
+        knee = math.pi - math.acos(max(-1.0, min(1.0, cos_int)))
+        cos_g = (lt * lt + d * d - ls * ls) / (2 * lt * d)
+        a_th = beta + math.acos(max(-1.0, min(1.0, cos_g)))
+        return a_th, knee, knee - a_th
+
+    def set_leg(self, t, s, side: str, dx: float, dz: float, pp: float) -> None:
+        """Targets of one leg for an ankle at (dx, dz) from the hip, the pelvis pitched ``pp``; the ankle
+        levels the sole for the leg's current shank angle."""
+        a_th, knee, _ = self.ik(dx, dz)
+        self.clamp(t, self.hip[side], a_th + pp)
+        self.clamp(t, self.knee[side], knee)
+        self.level_sole(t, s, side)
+
+    def level_sole(self, t, s, side: str) -> None:
+        pp = self.pelvis_pitch(s)
+        a_sh = float(s.q[self.hip[side]]) - pp - float(s.q[self.knee[side]])
+        self.clamp(t, self.ankle[side], -a_sh)
+
+    def clamp(self, t, i: int, v: float) -> None:
+        t[i] = min(self.hi[i], max(self.lo[i], v))
+
+    def feet_apart(self, s) -> float:
+        pp = self.pelvis_pitch(s)
+        return abs(self.ankle_rel(s, "l", pp)[0] - self.ankle_rel(s, "r", pp)[0])
+
+
+_LEGS_CACHE: dict = {}
+
+
+def _legs(s) -> _Legs:
+    key = id(s.info)
+    v = _LEGS_CACHE.get(key)
+    if v is None:
+        v = _LEGS_CACHE[key] = _Legs(s.info)
+    return v
+
+
+def _feet_apart(s) -> float:
+    return _legs(s).feet_apart(s)
+
+
+def _soles(s) -> tuple[float, float]:
+    """The interval along x spanned by both soles as if they were flat (forward kinematics): a foot that
+    rocks onto its toes still counts with its heel."""
+    L = _legs(s)
+    pp = L.pelvis_pitch(s)
+    hx = float(s.root_pos[0])
+    xs = [hx + L.ankle_rel(s, k, pp)[0] for k in "lr"]
+    return min(xs) + L.heel, max(xs) + L.toe
+
+
+def _capture_in_feet(s) -> float:
+    """Signed distance (m, + inside) of the capture point to ``_soles``."""
+    lo, hi = _soles(s)
+    omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
+    cp = float(s.com[0]) + float(s.com_vel[0]) / omega
+    return min(cp - lo, hi - cp)
+
+
+def _com_in_feet(s) -> float:
+    """Signed distance (m, + inside) of the COM projection to ``_soles``."""
+    lo, hi = _soles(s)
+    return min(float(s.com[0]) - lo, hi - float(s.com[0]))
+
+
+# --- named conditions -----------------------------------------------------------------------------------
+one_foot_down = Condition("a_foot_on_ground", "C_e", lambda s, g: s.foot_contact["l"] or s.foot_contact["r"])
+capture_outside = Condition("capture_point_outside_support", "C_b", lambda s, g: s.capture_margin < 0.0)
+capture_reachable = Condition(f"capture_point<{REACH_M:g}m_beyond_support", "C_b",
+                              lambda s, g: s.capture_margin > -REACH_M)
+feet_apart = Condition(f"ankles_apart>{FEET_APART_M:g}m", "R(q)", lambda s, g: _feet_apart(s) > FEET_APART_M)
+pelvis_up = Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
+                      lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
+standing = Condition("standing", "C_b", lambda s, g: s.standing)
+
+STEP_STANCE = (C.feet_on_ground() & feet_apart & C.com_in_support() & C.com_speed_below(POST_SPEED)
+               & C.trunk_tilt_below(POST_TILT_DEG) & C.only_feet_touch())
+STEP_PERF = C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
+
+
+class _StepEngine:
+    """The protective-step FSM shared by stand-to-step, step-forward and step-back."""
+
+    def __init__(self, info):
+        self.legs = _Legs(info)
+        self.kp, self.kv = gain_vectors(info, STIFF_GAINS)
+        self.q_stand = info.pose_vector(STAND_DEG)
+        self.target = self.q_stand.copy()
+        self.cmd = Command("pd", self.target, self.kp, self.kv)
+        self.weight_n = info.mass_kg * GRAVITY
+        self.reset(None, 1.0, MIN_STEP_M)
+
+    def reset(self, s, direction: float, min_step: float) -> None:
+        self.dir = direction  # +1 forward, -1 back
+        self.min_step = min_step
+        self.swing = "l" if direction > 0 else "r"
+        self.stance = "r" if direction > 0 else "l"
+        self.phase = "swing"
+        self.t0 = s.t if s is not None else 0.0
+        self.lifted = False
+        self.landed = False
+        self.start_rel = None
+        self.hip_goal = None
+        self.prev_pp = None
+        self.prev_t = None
+
+    def _pp_rate(self, s, pp: float) -> float:
+        rate = 0.0
+        if self.prev_pp is not None and s.t > self.prev_t:
+            rate = (pp - self.prev_pp) / (s.t - self.prev_t)
+        self.prev_pp, self.prev_t = pp, s.t
+        return rate
+
+    def capture_x(self, s) -> float:
+        omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
+        return float(s.com[0]) + float(s.com_vel[0]) / omega
+
+    def step(self, s) -> Command:
+        L = self.legs
+        t = self.target
+        t[:] = self.q_stand
+        pp = L.pelvis_pitch(s)
+        rate = self._pp_rate(s, pp)
+        hip_x, hip_z = float(s.root_pos[0]), float(s.root_pos[2])
+        sw, st = self.swing, self.stance
+        if self.phase == "swing":
+            if not s.foot_contact[sw]:
+                self.lifted = True
+            el = s.t - self.t0
+            if self.start_rel is None:
+                self.start_rel = L.ankle_rel(s, sw, pp)
+            st_x = hip_x + L.ankle_rel(s, st, pp)[0]
+            step = STEP_GAIN * self.dir * (self.capture_x(s) - st_x) + CATCH_BEYOND_M
+            step = min(MAX_STEP_M if self.dir > 0 else MAX_BACK_STEP_M, max(self.min_step, step))
+            goal_rel_x = st_x + self.dir * step - hip_x
+            u = min(1.0, el / SWING_TIME_S)
+            blend = 0.5 - 0.5 * math.cos(math.pi * u)
+            x0 = self.start_rel[0]
+            dx = x0 + (goal_rel_x - x0) * blend
+            ground_rel = L.ankle_h - hip_z  # the ankle's height on the ground, relative to the hip
+            if u < 1.0:
+                dz = ground_rel + LIFT_M * math.sin(math.pi * u)
+            else:
+                dz = ground_rel - min(MAX_PRESS_M, LOWER_SPEED_M_S * (el - SWING_TIME_S))
+            a_th, knee, ankle = L.ik(dx, dz)
+            if u < 0.6:
+                knee = max(knee, math.radians(SWING_KNEE_DEG) * math.sin(math.pi * u / 0.6))
+                # keep the ankle where the bent knee puts it: rotate the thigh forward to compensate
+            L.clamp(t, L.hip[sw], a_th + pp)
+            L.clamp(t, L.knee[sw], knee)
+            L.clamp(t, L.ankle[sw], knee - a_th)
+            # stance hip: pelvis upright (a torque through the servo)
+            i = L.hip[st]
+            tau = -PITCH_KP * pp - PITCH_KD * rate
+            L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+            # stance ankle: centre of pressure toward the falling edge
+            self._ankle_cop(s, st, hip_x + L.ankle_rel(s, st, pp)[0], 1.0)
+            for k, sgn in ((sw, -1.0), (st, 1.0)):
+                L.clamp(t, L.shoulder[k], math.radians(sgn * ARM_SWING_DEG) * blend)
+            if self.lifted and s.foot_contact[sw] and u > 0.5:
+                self.phase = "catch"
+                self.landed = True
+                self.hip_goal = hip_x
+                self.hip_z_goal = hip_z - L.ankle_h
+                x_a, x_b = hip_x + L.ankle_rel(s, st, pp)[0], hip_x + L.ankle_rel(s, sw, pp)[0]
+                rear, front = min(x_a, x_b), max(x_a, x_b)
+                mid = 0.5 * (rear + front)
+                self.hip_stop = min(mid + CATCH_MID_BAND_M, max(mid - CATCH_MID_BAND_M, self.capture_x(s)))
+                self.feet_x = (hip_x + L.ankle_rel(s, st, pp)[0], hip_x + L.ankle_rel(s, sw, pp)[0])
+        if self.phase == "catch":
+            # hold the touch-down configuration: the spread legs form a stiff frame that takes up the
+            # remaining momentum; the pelvis is held upright (hip targets for pitch 0); a foot that lost
+            # contact reaches back down to the floor from where the hip really is
+            for k, xa in zip((st, sw), self.feet_x):
+                if s.foot_contact[k]:
+                    L.set_leg(t, s, k, xa - self.hip_goal, -self.hip_z_goal, 0.0)
+                else:
+                    L.set_leg(t, s, k, xa - hip_x, L.ankle_h - hip_z - MAX_PRESS_M, 0.0)
+        return self.cmd
+
+    def _ankle_cop(self, s, side: str, ankle_x: float, share: float) -> None:
+        """Ankle strategy on one foot carrying ``share`` of the weight (as balance does)."""
+        L = self.legs
+        dx = float(s.com[0]) - ankle_x
+        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * float(s.com_vel[0])
+        cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
+        tau = -share * self.weight_n * cop
+        i = L.ankle[side]
+        L.clamp(self.target, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+
+
+class StandToStep(Controller):
+    __doc__ = __doc__
+    name = "stand-to-step"
+    weight = 10  # above default (1) and below step-to-stand (11), which must take over from its hold
+    characters = ("terminator2d",)
+    time_budget_s = 2.5
+    eval_horizon_s = 2.5
+    # evaluate with a push that needs a step: ``stuntman evaluate stand-to-step --force-max 300``
+
+    pre = (capture_outside & capture_reachable & C.trunk_tilt_below(PRE_TILT_DEG) & one_foot_down
+           & C.only_feet_touch())
+    post = STEP_STANCE
+    perf = STEP_PERF
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.engine = _StepEngine(info)
+        eng = self.engine
+        self.perf = STEP_PERF & Condition(
+            f"after_touchdown:capture_point_within_soles(margin>-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
+            lambda s, g: not eng.landed or _capture_in_feet(s) > -CAPTURE_TOLERANCE_M)
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.sim.world import CharacterConfig
+        return StartSpec(CharacterConfig(kind=kind, name="c0"))
+
+    def _direction(self, s) -> float:
+        lo, hi = s.support_interval
+        cp = self.engine.capture_x(s)
+        return 1.0 if cp - 0.5 * (lo + hi) >= 0.0 else -1.0
+
+    def on_activate(self, s) -> None:
+        self.engine.reset(s, self._direction(s), MIN_STEP_M)
+
+    def step(self, s) -> Command:
+        return self.engine.step(s)
+
+
+class _VoluntaryStep(Controller):
+    """Lean, then the protective step (shared by step-forward and step-back)."""
+
+    characters = ("terminator2d",)
+    weight = 10
+    time_budget_s = 4.0
+    eval_horizon_s = 4.0
+    direction = 1.0
+    post = STEP_STANCE
+    perf = STEP_PERF
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.engine = _StepEngine(info)
+        eng = self.engine
+        self.perf = STEP_PERF & Condition(
+            f"after_touchdown:capture_point_within_soles(margin>-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
+            lambda s, g: not eng.landed or _capture_in_feet(s) > -CAPTURE_TOLERANCE_M)
+        self.leaning = True
+        self.t0 = 0.0
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.control.controller import Goal
+        from stuntman.sim.world import CharacterConfig
+        return StartSpec(CharacterConfig(kind=kind, name="c0"), goal=Goal(cls.name))
+
+    def on_activate(self, s) -> None:
+        self.leaning = True
+        self.t0 = s.t
+        self.engine.reset(s, self.direction, VOLUNTARY_STEP_M)
+
+    def step(self, s) -> Command:
+        eng = self.engine
+        if self.leaning:
+            margin = s.capture_margin
+            lo, hi = s.support_interval
+            cp = eng.capture_x(s)
+            beyond = (cp - hi) if self.direction > 0 else (lo - cp)
+            if (margin < 0 and beyond > LEAN_TRIGGER_M) or s.t - self.t0 > LEAN_MAX_S:
+                self.leaning = False
+                eng.reset(s, self.direction, VOLUNTARY_STEP_M)
+            else:
+                t = eng.target
+                t[:] = eng.q_stand
+                L = eng.legs
+                # centre of pressure at the heels (to fall forward) or the toes (to fall back)
+                cop = (L.heel + COP_MARGIN_M) if self.direction > 0 else (L.toe - COP_MARGIN_M)
+                tau = -0.5 * eng.weight_n * cop
+                for k in "lr":
+                    i = L.ankle[k]
+                    L.clamp(t, i, float(s.q[i]) + (tau + eng.kv[i] * float(s.qd[i])) / eng.kp[i])
+                return eng.cmd
+        return eng.step(s)
+
+
+class StepForward(_VoluntaryStep):
+    __doc__ = __doc__
+    name = "step-forward"
+    direction = 1.0
+    pre = C.commanded("step-forward") & standing & C.trunk_tilt_below(20.0)
+
+
+class StepBack(_VoluntaryStep):
+    __doc__ = __doc__
+    name = "step-back"
+    direction = -1.0
+    pre = C.commanded("step-back") & standing & C.trunk_tilt_below(20.0)
+
+
+class StepToStand(Controller):
+    __doc__ = __doc__
+    name = "step-to-stand"
+    weight = 11  # below balance (15), which takes over at success
+    characters = ("terminator2d",)
+    time_budget_s = 5.0
+    eval_horizon_s = 5.0
+
+    pre = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(S2S_PRE_SPEED)
+           & C.trunk_tilt_below(S2S_PRE_TILT_DEG) & C.only_feet_touch() & feet_apart)
+    post = B.Balance.pre
+    perf = (C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
+            & Condition(f"com_within_soles(margin>-{COM_TOLERANCE_M:g}m)", "C_b",
+                        lambda s, g: _com_in_feet(s) > -COM_TOLERANCE_M)
+            & Condition("a_foot_on_ground", "C_e", lambda s, g: s.foot_contact["l"] or s.foot_contact["r"]))
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.sim.world import CharacterConfig
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=STEP_STANCE_DEG))
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.legs = _Legs(info)
+        self.kp, self.kv = gain_vectors(info, STIFF_GAINS)
+        self.q_stand = info.pose_vector(STAND_DEG)
+        self.target = self.q_stand.copy()
+        self._cmd = Command("pd", self.target, self.kp, self.kv)
+        self.weight_n = info.mass_kg * GRAVITY
+        self.phase = "shift"
+
+    def on_activate(self, s) -> None:
+        L = self.legs
+        pp = L.pelvis_pitch(s)
+        xl = float(s.root_pos[0]) + L.ankle_rel(s, "l", pp)[0]
+        xr = float(s.root_pos[0]) + L.ankle_rel(s, "r", pp)[0]
+        com = float(s.com[0])
+        self.stance = "l" if abs(com - xl) <= abs(com - xr) else "r"
+        self.swing = "r" if self.stance == "l" else "l"
+        self.phase = "shift"
+        self.t_phase = s.t
+        self.hip_goal = float(s.root_pos[0])
+        self.lifted = False
+        self.start_rel = None
+        self.prev_pp, self.prev_t = None, None
+
+    def _rate(self, s, pp):
+        rate = 0.0
+        if self.prev_pp is not None and s.t > self.prev_t:
+            rate = (pp - self.prev_pp) / (s.t - self.prev_t)
+        self.prev_pp, self.prev_t = pp, s.t
+        return rate
+
+    def _ankle_cop(self, s, side, ankle_x, share):
+        L = self.legs
+        dx = float(s.com[0]) - ankle_x
+        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * float(s.com_vel[0])
+        cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
+        tau = -share * self.weight_n * cop
+        i = L.ankle[side]
+        L.clamp(self.target, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+
+    def step(self, s) -> Command:
+        L = self.legs
+        t = self.target
+        t[:] = self.q_stand
+        pp = L.pelvis_pitch(s)
+        rate = self._rate(s, pp)
+        hip_x, hip_z = float(s.root_pos[0]), float(s.root_pos[2])
+        st, sw = self.stance, self.swing
+        x_st = hip_x + L.ankle_rel(s, st, pp)[0]
+        x_sw = hip_x + L.ankle_rel(s, sw, pp)[0]
+        el = s.t - self.t_phase
+        com = float(s.com[0])
+        if self.phase == "shift":
+            # move the hip (and so the COM) over the stance foot, both feet down; the other foot may
+            # roll onto its toes (rear) or heel (front) to keep reaching the floor
+            goal = x_st + REF_AHEAD_M
+            dt = 0.02
+            self.hip_goal += max(-HIP_TARGET_RATE_M_S * dt, min(HIP_TARGET_RATE_M_S * dt, goal - self.hip_goal))
+            reach = LEG_REACH_FRAC * (L.l_th + L.l_sh)
+            dxs = x_st - self.hip_goal
+            hz = math.sqrt(max(0.0, (SHIFT_STANCE_REACH_FRAC * reach) ** 2 - dxs * dxs))
+            L.set_leg(t, s, st, dxs, -hz, 0.0)
+            rear = x_sw < x_st
+            pivot = x_sw + (L.toe if rear else L.heel)
+            r = math.hypot(pivot - x_sw, L.ankle_h)
+            phi0 = math.atan2(L.ankle_h, x_sw - pivot)  # direction pivot -> ankle with the sole flat
+            roll = 0.0
+            ax, az = x_sw, L.ankle_h
+            for k in range(ROLL_STEPS + 1):
+                roll = math.radians(ROLL_MAX_DEG) * k / ROLL_STEPS
+                ang = phi0 - roll if rear else phi0 + roll
+                ax, az = pivot + r * math.cos(ang), r * math.sin(ang)
+                if math.hypot(ax - self.hip_goal, az - (L.ankle_h + hz)) <= reach:
+                    break
+            a_th, knee, _ = L.ik(ax - self.hip_goal, az - L.ankle_h - hz)
+            L.clamp(t, L.hip[sw], a_th)
+            L.clamp(t, L.knee[sw], knee)
+            L.clamp(t, L.ankle[sw], knee - a_th + (-roll if rear else roll))
+            omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
+            cp = com + float(s.com_vel[0]) / omega
+            lo, hi = x_st + L.heel + SHIFT_IN_FOOT_M, x_st + L.toe - SHIFT_IN_FOOT_M
+            if (lo < com < hi and lo < cp < hi) or el > SHIFT_MAX_S:
+                self.phase, self.t_phase = "swing", s.t
+                self.start_rel = L.ankle_rel(s, sw, pp)
+                el = 0.0
+        if self.phase == "swing":
+            if not s.foot_contact[sw]:
+                self.lifted = True
+            u = min(1.0, el / S2S_SWING_TIME_S)
+            blend = 0.5 - 0.5 * math.cos(math.pi * u)
+            goal_rel = x_st - hip_x
+            x0 = self.start_rel[0]
+            dx = x0 + (goal_rel - x0) * blend
+            ground_rel = L.ankle_h - hip_z
+            if u < 1.0:
+                dz = ground_rel + LIFT_M * math.sin(math.pi * min(1.0, 1.3 * u))
+            else:
+                dz = ground_rel - 0.5 * LOWER_SPEED_M_S * (el - S2S_SWING_TIME_S)
+            a_th, knee, ankle = L.ik(dx, dz)
+            L.clamp(t, L.hip[sw], a_th + pp)
+            L.clamp(t, L.knee[sw], knee)
+            L.clamp(t, L.ankle[sw], knee - a_th)
+            i = L.hip[st]
+            tau = -PITCH_KP * pp - PITCH_KD * rate
+            L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+            self._ankle_cop(s, st, x_st, 1.0)
+            if self.lifted and s.foot_contact[sw] and u > 0.5:
+                self.phase, self.t_phase = "settle", s.t
+        if self.phase == "settle":
+            # both feet down: the stand pose with the ankle strategy of balance on both feet
+            mid = 0.5 * (x_st + x_sw)
+            for k in "lr":
+                self._ankle_cop(s, k, mid, 0.5)
+        return self._cmd

@@ -1,0 +1,125 @@
+"""fall and dive (controllers/falling.py) on terminator2d: chains, physical outcomes, failure tests."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import stuntman
+from stuntman.learn.episode import run_episode
+from stuntman.scenarios.base import Scenario
+from stuntman.sim.world import CharacterConfig
+
+POOL = ["balance", "fall", "dive", "default"]
+PASSIVE = ["balance", "default"]
+GROUPS = {"hand": ("hand",), "arm": ("forearm", "upper_arm"), "head": ("head", "neck"),
+          "trunk": ("chest", "abdomen", "pelvis")}
+
+
+def _run(script, pool=POOL, seed=0, duration=5.5):
+    sc = Scenario(name="falling-probe", description="probe", characters=[CharacterConfig("terminator2d", "c0")],
+                  duration_s=duration, pools={"c0": pool}, script=list(script))
+    return stuntman.run(sc, seed=seed, write=False)
+
+
+def _impacts(r, t_from=2.0):
+    """Replays the record into a scratch MjData: first ground contact per body group, and the head's
+    downward speed when the head (or, if it never lands, the trunk) first touches the ground."""
+    m = r.world.model
+    d = mujoco.MjData(m)
+    group = {}
+    for g in range(m.ngeom):
+        name = (mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or "").removeprefix("c0/")
+        for k, keys in GROUPS.items():
+            if any(name.startswith(p) for p in keys):
+                group[g] = k
+    head = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "c0/head")
+    first, vz, vel = {}, [], np.zeros(6)
+    tr = r.trajectory
+    for i, t in enumerate(tr["time"]):
+        d.qpos[:], d.qvel[:] = tr["qpos"][i], tr["qvel"][i]
+        mujoco.mj_forward(m, d)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, head, vel, 0)
+        vz.append(vel[5])
+        if t >= t_from:
+            for c in d.contact[:d.ncon]:
+                for g, o in ((c.geom1, c.geom2), (c.geom2, c.geom1)):
+                    if int(g) in group and int(o) not in group:
+                        first.setdefault(group[int(g)], float(t))
+    times, vz = tr["time"], np.array(vz)
+    t_hit = first.get("head", first.get("trunk"))
+    win = (times >= t_hit - 0.1) & (times <= t_hit + 0.02)
+    return first, float(-vz[win].min())
+
+
+def _events(r):
+    return [(e["event"], e["controller"]) for e in r.events if e["event"] in ("activate", "success", "failure")]
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_forward_push_balance_fall_default_hands_first(seed):
+    r = _run(["2.0 push 500 forward 0.2"], seed=seed)
+    c0 = r.summary["characters"]["c0"]
+    assert r.sequence() == ["balance", "fall", "default"], r.events
+    assert ("success", "fall") in _events(r)  # lying (trunk/pelvis on the ground) and at rest
+    assert c0["audit"]["clean"]
+    f = c0["final"]
+    assert not f["standing"] and f["orientation"] == "prone" and f["pelvis_height"] < 0.35
+    first, _ = _impacts(r)
+    assert first["hand"] < first.get("head", np.inf) and first["hand"] < first["trunk"], first
+
+
+def test_backward_push_protects_the_head_compared_with_a_passive_fall():
+    r = _run(["2.0 push 500 back 0.2"])
+    passive = _run(["2.0 push 500 back 0.2"], pool=PASSIVE)
+    assert r.sequence() == ["balance", "fall", "default"], r.events
+    assert ("success", "fall") in _events(r)
+    c0 = r.summary["characters"]["c0"]
+    assert c0["audit"]["clean"] and c0["final"]["lying"] and c0["final"]["orientation"] == "supine"
+    first, v_head = _impacts(r)
+    first_p, v_head_p = _impacts(passive)
+    assert first["hand"] < first["trunk"] and first.get("head", np.inf) > first["trunk"], first
+    assert v_head <= 0.7 * v_head_p, (v_head, v_head_p)  # >= 30 % slower head impact than the relaxed body
+
+
+def test_dive_on_command_ends_prone_and_default_holds():
+    r = _run(["2.0 dive"], duration=6.5)
+    assert r.sequence() == ["balance", "dive", "default"], r.events
+    assert ("success", "dive") in _events(r)  # prone, lying, at rest
+    c0 = r.summary["characters"]["c0"]
+    assert c0["audit"]["clean"]
+    f = c0["final"]
+    assert f["orientation"] == "prone" and not f["standing"] and f["pelvis_height"] < 0.35
+    first, _ = _impacts(r)
+    assert first["hand"] < first["trunk"] and first.get("head", np.inf) > first["hand"], first
+
+
+@pytest.mark.parametrize("name", ["fall", "dive"])
+def test_succeeds_from_nominal_start(name):
+    for seed in (0, 1, 2):
+        e = run_episode(name, "terminator2d", np.random.default_rng(seed))
+        assert e.label == 1, (name, seed, e.reason)
+        assert e.audit_clean and e.pre_held
+
+
+@pytest.mark.parametrize("direction", ["forward", "back"])
+def test_fall_reports_failure_when_thrown(direction):
+    r = _run([f"2.0 push 3000 {direction} 0.2"], duration=3.0)
+    fail = [e for e in r.events if e["event"] == "failure" and e["controller"] == "fall"]
+    assert fail and "|com_vel|<" in fail[0]["reason"], r.events
+    assert r.sequence()[-1] == "default"
+
+
+def test_dive_reports_failure_when_pushed_back_and_fall_takes_over():
+    r = _run(["2.0 dive", "2.5 push 400 back 0.3"], duration=4.0)
+    fail = [e for e in r.events if e["event"] == "failure" and e["controller"] == "dive"]
+    assert fail and "trunk_back_lean" in fail[0]["reason"], r.events
+    assert r.sequence()[:3] == ["balance", "dive", "fall"]
+
+
+def test_fall_does_not_claim_quiet_standing_and_dive_needs_the_command():
+    r = _run([], duration=1.0)
+    assert r.sequence() == ["balance"]
+    refused = _run(["0.5 push 500 forward 0.2", "0.8 dive"], duration=1.2)
+    assert "dive" not in refused.sequence()
