@@ -19,6 +19,9 @@ Values (world frame, SI units):
     object_contact         names of the bodies touching a loose object (a thrown ball) this tick
     foot_contact           {"l": bool, "r": bool}
     hand_contact           {"l": bool, "r": bool}: the hand geom itself touches the environment
+    contact_points         {body name: [[x, y, z], ...]}: where each body touches the environment
+    ankle_pos              {"l": [x, y, z], "r": [x, y, z]}: the ankle joints in the world
+    root_pitch, root_pitch_rate  planar character only: the pelvis pitch (rad, + forward) and its rate
     trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
     trunk_tilt             angle of the torso's long axis from vertical (rad)
     orientation            "upright", "supine", "prone", "side" or "inverted"
@@ -99,6 +102,10 @@ class Sensors:
         self._non_foot_contact = False
         self.object_contact: tuple[str, ...] = ()
         self.hand_contact = {"l": False, "r": False}
+        self.contact_points: dict[str, list] = {}
+        self.ankle_pos = {"l": [0.0, 0.0, 0.0], "r": [0.0, 0.0, 0.0]}
+        self.root_pitch = 0.0
+        self.root_pitch_rate = 0.0
         self._prev_vel = (0.0, 0.0, 0.0)
         self._prev_t = 0.0
 
@@ -368,10 +375,13 @@ class SensorSuite:
                 s.heading = math.atan2(float(Rp[3]), float(Rp[0]))
             s.head_height = float(d.xipos[ch.head_body, 2])
             s.pelvis_height = float(s.root_pos[2])
+            al, ar = d.xpos[ch.foot_bodies["l"]].tolist(), d.xpos[ch.foot_bodies["r"]].tolist()
+            s.ankle_pos = {"l": al, "r": ar}
             am = s._ankle_mid
-            am[:] = d.xpos[ch.foot_bodies["l"]]
-            am += d.xpos[ch.foot_bodies["r"]]
-            am *= 0.5
+            am[0], am[1], am[2] = 0.5 * (al[0] + ar[0]), 0.5 * (al[1] + ar[1]), 0.5 * (al[2] + ar[2])
+            if s.planar:
+                s.root_pitch = float(d.qpos[ch.root_qslice.start + 2])
+                s.root_pitch_rate = float(d.qvel[ch.root_dslice.start + 2])
             # contacts between this character and anything else (world, props, other characters)
             s.body_contact[:] = False
             pts: list = []
@@ -379,8 +389,10 @@ class SensorSuite:
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
             touching = set()
             non_foot = False
+            cps: dict = {}
             for b, side_, p, g, fr in touches[ci]:
                 s.body_contact[b] = True
+                cps.setdefault(ch.body_names[b], []).append(p)
                 if side_ < 0:
                     non_foot = True
                 else:
@@ -404,6 +416,7 @@ class SensorSuite:
                         pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
             s._non_foot_contact = non_foot
+            s.contact_points = cps
             s.hand_contact["l"], s.hand_contact["r"] = hands[ci][0], hands[ci][1]
             s.object_contact = tuple(ch.body_names[b] for b in struck[ci])
             s._foot_pts = pts
