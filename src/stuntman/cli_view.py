@@ -1,9 +1,71 @@
-"""CLI commands for looking at runs: ``stuntman view`` and ``stuntman graph`` (issue 7)."""
+"""CLI commands for looking at runs: ``stuntman view`` and ``stuntman graph`` (issue 7).
+
+``stuntman view RUN_DIR [--open] [--out FILE]`` writes the self-contained replay page (default
+``RUN_DIR/replay.html``) and prints its path; ``--open`` opens it in the default browser.
+``stuntman graph RUN_DIR... [--out STEM]`` draws the controller transition graph of one run or
+aggregated over several to ``STEM.svg`` and ``STEM.png`` (default ``transition_graph`` in the first
+RUN_DIR) and prints both paths.
+
+Bad input (not a run directory, a missing record file) is one line ``error: ...`` on stderr naming
+what is missing, exit code 2.
+"""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import List, Optional
+
 import typer
+
+EXIT_BAD_INPUT = 2
+DEFAULT_GRAPH_STEM = "transition_graph"
+
+
+def _fail(msg: str) -> None:
+    typer.echo(f"error: {msg}", err=True)
+    raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def register(app: typer.Typer) -> None:
-    """Add this module's commands to the main app (none yet)."""
+    """Add ``view`` and ``graph`` to the main app."""
+
+    @app.command()
+    def view(
+        run_dir: Path = typer.Argument(..., help="A run directory (from `stuntman run`)."),
+        open_: bool = typer.Option(False, "--open", help="Open the page in the default web browser."),
+        out: Optional[Path] = typer.Option(None, "--out", help="HTML file to write (default RUN_DIR/replay.html)."),
+    ) -> None:
+        """Write a self-contained HTML page replaying the run in 3D (works offline, from the file alone)."""
+        from stuntman.render.replay import RunDirError, write_replay
+
+        try:
+            path = write_replay(run_dir, out)
+        except (RunDirError, ValueError, OSError) as e:
+            _fail(str(e))
+            return
+        typer.echo(str(path))
+        if open_:
+            import webbrowser
+
+            if not webbrowser.open(path.resolve().as_uri()):
+                typer.echo(f"warning: no web browser could be opened; open {path} yourself", err=True)
+
+    @app.command()
+    def graph(
+        run_dirs: List[Path] = typer.Argument(..., help="One or more run directories (aggregated)."),
+        out: Optional[Path] = typer.Option(None, "--out", help="Output stem: writes STEM.svg and STEM.png "
+                                                               "(default transition_graph in the first RUN_DIR)."),
+    ) -> None:
+        """Draw the controller transition graph (edges: cause and count) of one or many runs."""
+        from stuntman.render.graph import draw_graph, transition_graph
+        from stuntman.render.replay import RunDirError
+
+        try:
+            g = transition_graph(run_dirs)
+            stem = out if out is not None else Path(run_dirs[0]) / DEFAULT_GRAPH_STEM
+            svg, png = draw_graph(g, stem)
+        except (RunDirError, ValueError, OSError) as e:
+            _fail(str(e))
+            return
+        typer.echo(str(svg))
+        typer.echo(str(png))

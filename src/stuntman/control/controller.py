@@ -107,6 +107,7 @@ class Controller(abc.ABC):
     perf: Condition = Always()
 
     log = None  # set by the supervisor: log(t, event, controller, reason, scores=None)
+    goal: Goal | None = None  # set by the supervisor on activation: the goal (command and args) it was chosen for
     eval_horizon_s: ClassVar[float] = 5.0  # evaluation: success must come within this (s) of the start
     accepts: ClassVar[tuple[str, ...]] = ()  # command words this controller takes while active (e.g. "stop")
     # True: on success it keeps control, holding its post-condition (balance, sit, default). False: a

@@ -129,6 +129,7 @@ class Supervisor:
         # every controller's named pre-conditions at this decision, so `stuntman explain` can say why
         conditions = {x.name: x.explain_pre(s, self.goal) for x in self.pool}
         self._emit(s.t, "activate", c.name, reason, scores, conditions=conditions)
+        c.goal = self.goal  # the command (and its arguments, e.g. "walk 20") the controller was chosen for
         c.on_activate(s)  # after the event: composites log their first child after themselves
 
     def _deactivate(self, s) -> None:

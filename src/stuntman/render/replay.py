@@ -247,7 +247,7 @@ def replay_data(run_dir: str | Path) -> dict:
              for e in events if e.get("event") in MARKED_EVENTS and "t" in e]
     return {
         "scenario": summary.get("scenario", ""), "seed": summary.get("seed"), "status": summary.get("status", ""),
-        "run_dir": run_dir.name, "duration": max(sim_time, float(frame_times[-1])),
+        "run_dir": run_dir.name, "duration": round(max(sim_time, float(frame_times[-1])), 6),
         "characters": list(segments),
         "segments": {c: [[float(a), float(b), n] for a, b, n in segs] for c, segs in segments.items()},
         "colors": colours, "events": marks,
@@ -263,9 +263,16 @@ def _asset(name: str) -> str:
     return resources.files(__package__).joinpath(ASSETS, name).read_text(encoding="utf-8")
 
 
-def _script_safe(text: str) -> str:
-    """Text that can sit inside a <script> element (no '</script' or '<!--' can end it early)."""
-    return text.replace("</", "<\\/").replace("<!--", "<\\!--")
+def _json_for_script(obj) -> str:
+    """JSON that can sit inside a <script> element: every '<' escaped (no '</script' or '<!--')."""
+    return json.dumps(obj, separators=(",", ":")).replace("<", "\\u003c")
+
+
+def _inlinable(name: str) -> str:
+    text = _asset(name)
+    if "</script" in text.lower() or "<!--" in text:
+        raise RuntimeError(f"{name} contains '</script' or '<!--' and cannot be inlined in a <script>")
+    return text
 
 
 def write_replay(run_dir: str | Path, out_html: str | Path | None = None) -> Path:
@@ -277,16 +284,13 @@ def write_replay(run_dir: str | Path, out_html: str | Path | None = None) -> Pat
     data = replay_data(run_dir)
     run_dir = Path(run_dir)
     out = Path(out_html) if out_html is not None else run_dir / "replay.html"
-    three = _asset(THREE_ASSET)
-    if "</script" in three.lower():
-        raise RuntimeError(f"{THREE_ASSET} contains '</script' and cannot be inlined")
     title = f"stuntman replay: {data['scenario'] or run_dir.name}" + (
         f" (seed {data['seed']})" if data["seed"] is not None else "")
     parts = {
         "TITLE": title.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;"),
-        "DATA": _script_safe(json.dumps(data, separators=(",", ":"))),
-        "THREE": three,
-        "APP": _script_safe(_asset(APP_ASSET)),
+        "DATA": _json_for_script(data),
+        "THREE": _inlinable(THREE_ASSET),
+        "APP": _inlinable(APP_ASSET),
     }
     html = re.sub(r"\{\{(TITLE|DATA|THREE|APP)\}\}", lambda mt: parts[mt.group(1)], _asset(TEMPLATE_ASSET))
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -270,6 +270,9 @@ def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
     sim_time = result.summary["sim_time"]
     segs = controller_segments(result.events, sim_time)
     plot_timeline(segs, result.events, sim_time, out / "timeline.png")
+    from stuntman.render.plots import write_run_plots
+
+    write_run_plots(out)
     if video:
         from stuntman.render import render_video
 

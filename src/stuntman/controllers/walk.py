@@ -1,0 +1,456 @@
+"""``walk`` [Table 1 Walk]: a planar SIMBICON-style walking gait for the 2D terminator, with a stop.
+
+Description
+    A pose-control finite-state machine with balance feedback (Yin, Loken and van de Panne 2007). Each
+    step has a stance leg and a swing leg and two states: LIFT (the swing knee folds and the swing thigh
+    is driven forward) and STRIKE (the swing knee extends and the foot reaches for the ground). LIFT ends
+    when the swing ankle has passed the stance ankle (state-triggered; a time limit is the safeguard);
+    STRIKE ends on sensed swing-foot contact after a minimum time, and the legs swap roles. The swing
+    thigh's *world* angle (from vertical, + forward) is servoed to
+
+        theta_d = theta_0 + c_d * d + c_v * v
+
+    where d is the horizontal distance from the stance ankle to the COM and v the COM velocity: a body
+    that runs ahead puts its foot further forward, which is what keeps the gait stable. The trunk pitch
+    is held in the world frame by the stance hip: its torque is tau_stance = tau_torso - tau_swing (hip
+    flexion torques act on the pelvis with a + pitch sign here; this is SIMBICON's -tau_torso - tau_swing
+    written for torques on the thigh), realised through the position servo with the target trick
+    q + (tau + kv qd) / kp. The stance ankle pushes off late in stance; the arms swing opposite to the
+    legs. From standing, a LAUNCH state lets the body tip forward over the feet (COP at the heels) until
+    the COM moves fast enough, then the right leg takes the first step.
+
+    ``stop`` (``accepts``): the following steps brake (the foot is placed further ahead, the trunk comes
+    upright) until the COM is slower than ``STOP_SPEED_MPS`` at a foot strike or ``STOP_MAX_STEPS`` steps
+    have been taken; then both feet stay on the ground (DOUBLE: stiff legs in the current configuration,
+    trunk held by both hips, ankles placing the COP to bring the COM to rest between the feet).
+    A goal with an integer argument (``Goal("walk", ("20",))``, as ``nominal_start`` uses) means "walk
+    that many steps, then stop": the stop is issued by the step counter, which counts sensed swing-foot
+    strikes (foot-contact events), not time.
+
+Pre-conditions
+    ``R(q_t)``: the user commanded ``walk``. ``C_b``/``C_e``/``R(q)``: balanced standing
+    (``Sensors.standing``: both feet down, COM over the support, trunk < 20 deg, pelvis > 85 % of its
+    standing height, |COM vel| < 0.3 m/s, only the feet touching).
+
+Post-conditions (checked only after ``stop`` was received; the pre-condition of ``step-to-stand``)
+    Both feet on the ground, COM projection inside the support interval, |COM vel| < ``POST_SPEED_MPS``
+    (0.3 m/s: inside step-to-stand's 0.5 m/s, so the hand-over is calm), trunk within 25 deg of vertical,
+    only the feet touching, ankles more than 0.1 m apart along x (ankle positions from the joint angles,
+    trunk pitch and pelvis position). ``walk`` is a transition controller (``sustaining = False``): on
+    success it hands over, to ``step-to-stand`` where that is in the pool. Evaluation
+    success (``stuntman evaluate walk``): from the nominal start the goal asks for ``EVAL_STEPS`` steps;
+    success is reaching this stance after those steps (counted from foot-contact events) and the stop.
+
+Expected performance (failure test)
+    Fails when the trunk tilts more than ``FAIL_TILT_DEG``, when a body other than the feet touches the
+    ground, when the pelvis drops below ``FAIL_PELVIS_FRAC`` of its standing height, or when the COM is
+    beyond recovery: its capture point (COM + v / omega0) more than ``FAIL_CAPTURE_BACK_M`` behind the
+    rearmost ankle, or more than ``FAIL_CAPTURE_AHEAD_M`` ahead of the foremost ankle (further than a
+    step can reach).
+
+Parameters
+    ``WALK_GAIT`` and ``BRAKE_GAIT`` (``Gait`` tables: keyframes and the theta_0, c_d, c_v of each state),
+    ``GAINS_BASE`` / ``SWING_*_GAINS`` / ``STANCE_ANKLE_GAINS`` (servo gains per N m of strength),
+    ``TORSO_*`` (trunk PD in the world frame), ``LAUNCH_*``, ``STOP_*``, ``DOUBLE_*``, ``T_*`` (state
+    time limits), ``ARM_SWING``; all named below with units.
+
+Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, balance, default)
+    1.20 m/s (1.18-1.22), steps 0.48 m every 0.40 s, 36-39 steps before the stop; all ten stop and
+    chain walk -> step-to-stand -> balance. ``evaluate`` (20 trials, small perturbations): 20/20.
+    Survives 0.2 s pelvis pushes mid-gait of about 100 N forward (4 of 5 seeds) and 400 N back (2 of
+    5); 150 N forward or more is reported as a failure.
+
+Source
+    Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from stuntman.characters import anthropometry as anth
+from stuntman.control import conditions as C
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
+
+GRAVITY = 9.81
+
+# --- servo gains (per N m of the joint's strength) --------------------------------------------------
+GAINS_BASE = (
+    GainRow("*", 4.0, 0.15),
+    GainRow("shoulder_flexion", 1.0, 0.08),
+    GainRow("elbow_flexion", 1.0, 0.06),
+    GainRow("neck_flexion", 2.0, 0.10),
+    GainRow("head_flexion", 2.0, 0.10),
+    GainRow("ankle_dorsiflexion", 2.0, 0.10),
+)
+SWING_HIP_GAINS = (1.6, 0.10)  # swing hip kp, kv per N m
+SWING_KNEE_GAINS = (1.0, 0.06)
+SWING_ANKLE_GAINS = (1.0, 0.05)
+STANCE_ANKLE_GAINS = (2.0, 0.10)
+TORSO_KP_NM_PER_RAD = 900.0  # trunk pitch PD realised by the stance hip (N m / rad, N m s / rad)
+TORSO_KV_NMS_PER_RAD = 90.0
+
+# --- upper body (degrees; joints not listed are 0) -----------------------------------------------------
+POSE_UPPER = {"waist_flexion": 0.0, "neck_flexion": 0.0, "head_flexion": 0.0,
+              "shoulder_flexion": 0.0, "elbow_flexion": 15.0}
+ARM_SWING = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
+
+
+@dataclasses.dataclass(frozen=True)
+class Gait:
+    """One gait's keyframes and feedback gains (angles in degrees unless the name says rad)."""
+
+    lift: tuple[float, float, float]  # LIFT swing-thigh theta_0 (rad), c_d (rad/m), c_v (rad s/m)
+    strike: tuple[float, float, float]  # the same in STRIKE
+    lift_knee_deg: float  # swing knee in LIFT
+    strike_knee_deg: float  # swing knee in STRIKE
+    stance_knee_deg: float
+    stance_ankle_deg: float
+    lean_deg: float  # trunk pitch target (+ forward)
+    pushoff_nm: float  # plantarflexion torque added to the stance ankle in STRIKE
+    t_lift_max_s: float  # LIFT safeguard duration
+    lift_pass_m: float  # LIFT ends when the swing ankle is this far ahead of the stance ankle
+
+
+# Found by random search (a throwaway numpy script) over seeds, scored by speed, step length and
+# step time from foot-contact events; then by surviving pushes mid-gait.
+WALK_GAIT = Gait(lift=(0.331, 0.0, 0.274), strike=(-0.022, 0.943, 0.153), lift_knee_deg=61.5,
+                 strike_knee_deg=0.0, stance_knee_deg=9.6, stance_ankle_deg=7.8, lean_deg=10.1,
+                 pushoff_nm=0.0, t_lift_max_s=0.283, lift_pass_m=0.091)
+# Braking steps after "stop": the foot lands further ahead of the COM and the trunk comes upright.
+BRAKE_GAIT = Gait(lift=(0.498, 0.0, 0.123), strike=(0.168, 0.31, 0.023), lift_knee_deg=63.2,
+                  strike_knee_deg=0.0, stance_knee_deg=16.2, stance_ankle_deg=4.7, lean_deg=-5.0,
+                  pushoff_nm=0.0, t_lift_max_s=0.283, lift_pass_m=0.091)
+LIFT_SWING_ANKLE_DEG = 15.0  # swing sole pitched toe-up by this in LIFT ...
+STRIKE_SWING_ANKLE_DEG = 5.0  # ... and in STRIKE
+SWING_MAX_RAD = 1.0  # swing thigh target clamp (rad from vertical)
+
+# --- state machine ------------------------------------------------------------------------------------
+T_LIFT_MIN_S = 0.10  # LIFT lasts at least this long
+T_STEP_MIN_S = 0.20  # a swing-foot contact counts as a strike only after this long in the step
+
+# --- launch from standing -----------------------------------------------------------------------------
+LAUNCH_COP_M = -0.02  # COP under the feet during LAUNCH, relative to the ankles (m; behind them)
+LAUNCH_SPEED_MPS = 0.35  # LAUNCH ends when the COM moves forward this fast ...
+LAUNCH_AHEAD_M = 0.14  # ... or is this far ahead of the ankles
+T_LAUNCH_MAX_S = 1.5  # safeguard
+
+# --- stop ---------------------------------------------------------------------------------------------
+STOP_SPEED_MPS = 0.44  # a strike below this COM speed (after "stop") ends the walk in DOUBLE stance
+STOP_MAX_STEPS = 4  # at most this many braking steps
+DOUBLE_TORSO_DEG = -3.5  # trunk pitch target in DOUBLE
+DOUBLE_COP_KX = 1.0  # DOUBLE: COP offset beyond the COM per m of COM offset from the feet's midpoint
+DOUBLE_COP_KV = 0.5  # per m/s (s)
+DOUBLE_COP_FRAC = 0.8  # each foot's COP stays within this fraction of its heel/toe distance
+COP_MARGIN_M = 0.015
+EVAL_STEPS = 20  # steps the evaluation goal asks for
+
+# --- conditions ---------------------------------------------------------------------------------------
+POST_SPEED_MPS = 0.3  # stricter than step-to-stand's 0.5 m/s: a calmer hand-over
+POST_TILT_DEG = 25.0
+POST_FEET_APART_M = 0.1
+FAIL_TILT_DEG = 35.0
+FAIL_PELVIS_FRAC = 0.75
+FAIL_CAPTURE_BACK_M = 0.12
+FAIL_CAPTURE_AHEAD_M = 1.0
+
+LEFT, RIGHT = "l", "r"
+OTHER = {LEFT: RIGHT, RIGHT: LEFT}
+
+
+# --- kinematics from the sensors (planar character) ---------------------------------------------------
+def _leg_lengths(info) -> tuple[float, float]:
+    scale = info.height_m / anth.REFERENCE_HEIGHT_M
+    return anth.SEGMENTS["thigh"].length_m * scale, anth.SEGMENTS["shank"].length_m * scale
+
+
+def trunk_pitch(s) -> float:
+    """World pitch of the torso (rad, + forward), from its long axis."""
+    up = s.trunk_up
+    return math.atan2(float(up[0]), float(up[2]))
+
+
+def ankle_x(s) -> dict[str, float]:
+    """World x of both ankle joints, from the pelvis position, trunk pitch and leg joint angles."""
+    idx = {n: i for i, n in enumerate(s.info.hinges)}
+    lt, ls = _leg_lengths(s.info)
+    p = trunk_pitch(s) - s.q[idx["waist_flexion"]]
+    x0 = float(s.root_pos[0])
+    out = {}
+    for side in (LEFT, RIGHT):
+        a = s.q[idx[f"hip_flexion_{side}"]] - p
+        out[side] = x0 + lt * math.sin(a) + ls * math.sin(a - s.q[idx[f"knee_flexion_{side}"]])
+    return out
+
+
+def _omega(s) -> float:
+    return math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
+
+
+def _capture_x(s) -> float:
+    return float(s.com[0]) + float(s.com_vel[0]) / _omega(s)
+
+
+def _feet_apart(s) -> float:
+    a = ankle_x(s)
+    return abs(a[LEFT] - a[RIGHT])
+
+
+STANDING = C.Condition("standing", "C_b", lambda s, g: s.standing)
+STOPPED_STANCE = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(POST_SPEED_MPS)
+                  & C.trunk_tilt_below(POST_TILT_DEG) & C.only_feet_touch()
+                  & C.Condition(f"feet_apart_x>{POST_FEET_APART_M:g}m", "R(q)",
+                                lambda s, g: _feet_apart(s) > POST_FEET_APART_M))
+NOT_FALLING_BACK = C.Condition(f"capture_point_behind_rear_ankle<{FAIL_CAPTURE_BACK_M:g}m", "C_b",
+                               lambda s, g: _capture_x(s) > min(ankle_x(s).values()) - FAIL_CAPTURE_BACK_M)
+NOT_FALLING_AHEAD = C.Condition(f"capture_point_ahead_of_front_ankle<{FAIL_CAPTURE_AHEAD_M:g}m", "C_b",
+                                lambda s, g: _capture_x(s) < max(ankle_x(s).values()) + FAIL_CAPTURE_AHEAD_M)
+PELVIS_UP = C.Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
+                        lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
+
+
+def _gain_pair(info, base: tuple[GainRow, ...], overrides: dict[str, tuple[float, float]]):
+    rows = tuple(base) + tuple(GainRow(j, kp, kv) for j, (kp, kv) in overrides.items())
+    return gain_vectors(info, rows)
+
+
+class Walk(Controller):
+    __doc__ = __doc__
+    name = "walk"
+    weight = 12
+    characters = ("terminator2d",)
+    accepts = ("stop",)
+    sustaining = False  # a transition: on success it hands over (to step-to-stand, whose pre it meets)
+    eval_horizon_s = 15.0
+
+    pre = C.commanded("walk") & STANDING
+    post = STOPPED_STANCE
+    perf = (C.trunk_tilt_below(FAIL_TILT_DEG) & C.only_feet_touch() & PELVIS_UP
+            & NOT_FALLING_BACK & NOT_FALLING_AHEAD)
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0"), hold_pose="stand",
+                         goal=Goal("walk", (str(EVAL_STEPS),)))
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.idx = {n: i for i, n in enumerate(info.hinges)}
+        ix = self.idx
+        self.i_waist = ix["waist_flexion"]
+        self.i_hip = {s: ix[f"hip_flexion_{s}"] for s in (LEFT, RIGHT)}
+        self.i_knee = {s: ix[f"knee_flexion_{s}"] for s in (LEFT, RIGHT)}
+        self.i_ankle = {s: ix[f"ankle_dorsiflexion_{s}"] for s in (LEFT, RIGHT)}
+        self.i_shoulder = {s: ix[f"shoulder_flexion_{s}"] for s in (LEFT, RIGHT)}
+        self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
+        self.t_lo, self.t_hi = info.torque_lo, info.torque_hi
+        self.q_upper = info.pose_vector(POSE_UPPER)
+        self.q_stand = info.pose_vector("stand")
+        self.weight_n = info.mass_kg * GRAVITY
+        self.cop_lo = info.foot_heel_x + COP_MARGIN_M
+        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
+        strength = np.maximum(info.torque_lo, info.torque_hi)
+        # gains per stance side (read-only arrays, built once): stance hip = trunk PD gains
+        self.gains = {}
+        for st in (LEFT, RIGHT):
+            sw = OTHER[st]
+            kp, kv = gain_vectors(info, GAINS_BASE)
+            kp, kv = kp.copy(), kv.copy()
+            kp[self.i_hip[st]] = TORSO_KP_NM_PER_RAD
+            kv[self.i_hip[st]] = TORSO_KV_NMS_PER_RAD
+            for i, (a, b) in ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_knee[sw], SWING_KNEE_GAINS),
+                              (self.i_ankle[sw], SWING_ANKLE_GAINS), (self.i_ankle[st], STANCE_ANKLE_GAINS)):
+                kp[i], kv[i] = a * strength[i], b * strength[i]
+            kp.setflags(write=False)
+            kv.setflags(write=False)
+            self.gains[st] = (kp, kv)
+        self.gains_double = gain_vectors(info, GAINS_BASE)
+        self.target = np.zeros(info.nu)
+        self.goal = None
+        self._reset()
+
+    # --- bookkeeping --------------------------------------------------------------------------------
+    def _reset(self) -> None:
+        self.phase = "launch"
+        self.gait = WALK_GAIT
+        self.stance = LEFT
+        self.t_phase = 0.0
+        self.t_step = 0.0
+        self.steps = 0
+        self.stop_requested = False
+        self.braking_steps = 0
+        self.step_goal = None
+        self._prev_pitch = None
+        self._prev_t = None
+        self.double_target = None
+        self.strike_times: list[float] = []
+        self.strike_x: list[float] = []
+
+    def on_activate(self, s) -> None:
+        self._reset()
+        g = self.goal
+        if g is not None and g.args:
+            try:
+                self.step_goal = int(g.args[0])
+            except ValueError:
+                self.step_goal = None
+        self.t_phase = self.t_step = s.t
+
+    def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:
+        if word == "stop":
+            self.stop_requested = True
+
+    def postconditions(self, s) -> bool:
+        return self.stop_requested and self.post.holds(s, None)
+
+    def explain_post(self, s) -> str:
+        return "stop received; " + super().explain_post(s)
+
+    # --- control ------------------------------------------------------------------------------------
+    def step(self, s) -> Command:
+        t = s.t
+        pitch = trunk_pitch(s)
+        if self._prev_pitch is None or t <= self._prev_t:
+            pitch_rate = 0.0
+        else:
+            pitch_rate = (pitch - self._prev_pitch) / (t - self._prev_t)
+        self._prev_pitch, self._prev_t = pitch, t
+        ax = ankle_x(s)
+        com_x, v = float(s.com[0]), float(s.com_vel[0])
+        q, qd = s.q, s.qd
+        tgt = self.target
+        tgt[:] = self.q_upper
+
+        if self.phase == "launch":
+            return self._launch(s, ax, com_x, v, pitch, pitch_rate)
+        if self.phase == "double":
+            return self._double(s, ax, com_x, v, pitch, pitch_rate)
+
+        st, sw = self.stance, OTHER[self.stance]
+        g = self.gait
+        # --- transitions ---
+        if self.phase == "lift":
+            passed = ax[sw] - ax[st] > g.lift_pass_m
+            if (t - self.t_phase >= T_LIFT_MIN_S and passed) or t - self.t_phase >= g.t_lift_max_s:
+                self.phase, self.t_phase = "strike", t
+        elif self.phase == "strike":
+            dt_step = t - self.t_step
+            if s.foot_contact[sw] and dt_step >= T_STEP_MIN_S and ax[sw] > ax[st]:
+                self._on_strike(s, ax, v)
+                if self.phase == "double":
+                    return self._double(s, ax, com_x, v, pitch, pitch_rate)
+                st, sw = self.stance, OTHER[self.stance]
+                g = self.gait
+
+        # --- swing leg ---
+        d = com_x - ax[st]
+        th0, cd, cv = g.lift if self.phase == "lift" else g.strike
+        theta = max(-SWING_MAX_RAD, min(SWING_MAX_RAD, th0 + cd * d + cv * v))
+        p_pelvis = pitch - q[self.i_waist]
+        ih, ik, ia = self.i_hip[sw], self.i_knee[sw], self.i_ankle[sw]
+        tgt[ih] = theta + p_pelvis
+        lift = self.phase == "lift"
+        tgt[ik] = math.radians(g.lift_knee_deg if lift else g.strike_knee_deg)
+        # swing ankle: sole level with the ground plus a toe-up angle
+        a_thigh = q[ih] - p_pelvis
+        shank = a_thigh - q[ik]
+        tgt[ia] = -shank + math.radians(LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG)
+        # --- stance leg ---
+        kp, kv = self.gains[st]
+        tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
+        ja = self.i_ankle[st]
+        tgt[ja] = math.radians(g.stance_ankle_deg)
+        if not lift and g.pushoff_nm > 0:
+            tau = kp[ja] * (tgt[ja] - q[ja]) - kv[ja] * qd[ja] - g.pushoff_nm
+            tgt[ja] = q[ja] + (tau + kv[ja] * qd[ja]) / kp[ja]
+        # trunk: stance hip torque = tau_torso - tau_swing
+        lean = math.radians(g.lean_deg)
+        tau_torso = TORSO_KP_NM_PER_RAD * (lean - pitch) - TORSO_KV_NMS_PER_RAD * pitch_rate
+        tau_sw = kp[ih] * (tgt[ih] - q[ih]) - kv[ih] * qd[ih]
+        tau_sw = max(-self.t_lo[ih], min(self.t_hi[ih], tau_sw))
+        js = self.i_hip[st]
+        tau_st = tau_torso - tau_sw
+        tgt[js] = q[js] + (tau_st + kv[js] * qd[js]) / kp[js]
+        # arms swing opposite to the legs
+        for side in (LEFT, RIGHT):
+            a_opp = q[self.i_hip[OTHER[side]]] - p_pelvis
+            tgt[self.i_shoulder[side]] = ARM_SWING * a_opp
+        np.clip(tgt, self.lo, self.hi, out=tgt)
+        return Command("pd", tgt, kp, kv)
+
+    def _on_strike(self, s, ax, v) -> None:
+        self.steps += 1
+        self.strike_times.append(s.t)
+        self.strike_x.append(ax[OTHER[self.stance]])
+        if self.step_goal is not None and self.steps >= self.step_goal:
+            self.stop_requested = True
+        if self.stop_requested:
+            if abs(v) < STOP_SPEED_MPS or self.braking_steps >= STOP_MAX_STEPS:
+                self.phase, self.t_phase = "double", s.t
+                self.double_target = s.q.copy()
+                p_pelvis = trunk_pitch(s) - s.q[self.i_waist]
+                self.double_thigh = {sd: float(s.q[self.i_hip[sd]]) - p_pelvis for sd in (LEFT, RIGHT)}
+                return
+            self.braking_steps += 1
+            self.gait = BRAKE_GAIT
+        self.stance = OTHER[self.stance]
+        self.phase, self.t_phase, self.t_step = "lift", s.t, s.t
+
+    def _sole_pitch(self, q, side: str, p_pelvis: float) -> float:
+        """Pitch of a foot's sole from level (rad, + toes up), from the leg's joint angles."""
+        shank = q[self.i_hip[side]] - p_pelvis - q[self.i_knee[side]]
+        return shank + q[self.i_ankle[side]]
+
+    def _launch(self, s, ax, com_x, v, pitch, pitch_rate) -> Command:
+        tgt = self.target
+        t = s.t
+        mid = 0.5 * (ax[LEFT] + ax[RIGHT])
+        stand = self.q_stand
+        for side in (LEFT, RIGHT):
+            for i in (self.i_hip[side], self.i_knee[side]):
+                tgt[i] = stand[i]
+        kp, kv = self.gains_double
+        for side in (LEFT, RIGHT):
+            ja = self.i_ankle[side]
+            tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, LAUNCH_COP_M))
+            tgt[ja] = s.q[ja] + (tau + kv[ja] * s.qd[ja]) / kp[ja]
+        if v > LAUNCH_SPEED_MPS or com_x - mid > LAUNCH_AHEAD_M or t - self.t_phase > T_LAUNCH_MAX_S:
+            self.stance, self.phase, self.t_phase, self.t_step = LEFT, "lift", t, t
+        np.clip(tgt, self.lo, self.hi, out=tgt)
+        return Command("pd", tgt, kp, kv)
+
+    def _double(self, s, ax, com_x, v, pitch, pitch_rate) -> Command:
+        tgt = self.target
+        q, qd = s.q, s.qd
+        kp, kv = self.gains_double
+        for side in (LEFT, RIGHT):
+            tgt[self.i_knee[side]] = self.double_target[self.i_knee[side]]
+        # legs rigid: each thigh keeps its world angle from the final strike, the pelvis (and with it the
+        # trunk) is brought upright; both hips realise this directly through their stiff servos
+        p_pelvis = pitch - q[self.i_waist]
+        p_goal = math.radians(DOUBLE_TORSO_DEG) - tgt[self.i_waist]
+        for side in (LEFT, RIGHT):
+            j = self.i_hip[side]
+            tgt[j] = self.double_thigh[side] + p_goal
+        # ankles: share the total ankle torque that puts the COP at com + offset by the lever-rule loads
+        mid = 0.5 * (ax[LEFT] + ax[RIGHT])
+        span = max(abs(ax[LEFT] - ax[RIGHT]), 1e-3)
+        front = LEFT if ax[LEFT] > ax[RIGHT] else RIGHT
+        lam_front = max(0.0, min(1.0, (com_x - min(ax.values())) / span))
+        offset = DOUBLE_COP_KX * (com_x - mid) + DOUBLE_COP_KV * v
+        for side in (LEFT, RIGHT):
+            ja = self.i_ankle[side]
+            lam = lam_front if side == front else 1.0 - lam_front
+            if not s.foot_contact[side]:  # an unloaded foot: keep its sole level, ready to land
+                tgt[ja] = q[ja] - self._sole_pitch(q, side, p_pelvis)
+                continue
+            c = max(DOUBLE_COP_FRAC * self.cop_lo, min(DOUBLE_COP_FRAC * self.cop_hi, offset))
+            tau = -lam * self.weight_n * c
+            tgt[ja] = q[ja] + (tau + kv[ja] * qd[ja]) / kp[ja]
+        np.clip(tgt, self.lo, self.hi, out=tgt)
+        return Command("pd", tgt, kp, kv)

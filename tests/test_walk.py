@@ -1,0 +1,133 @@
+"""The walk controller on the 2D terminator: a fast planar gait, a stop that ends in double stance,
+failure detection under a hard push, and its evaluation episode. Physical outcomes only: steps are foot
+strikes found from the recorded states (a foot sphere reaching the floor), speeds from positions."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+import stuntman
+from stuntman.controllers import registry as creg
+from stuntman.learn.episode import run_episode
+from stuntman.scenarios.base import Scenario
+from stuntman.sim.world import CharacterConfig
+
+POOL = ["walk", "balance", "default"]
+FLOOR_TOL_M = 0.003  # a foot sphere this close to the floor touches it
+
+
+def _scenario(script, duration):
+    return Scenario(name="walk-probe", description="walk probe",
+                    characters=[CharacterConfig("terminator2d", "c0")], duration_s=duration,
+                    pools={"c0": POOL}, script=list(script))
+
+
+def _feet(r):
+    """Per recorded sample: ankle x of each foot and whether it touches the floor."""
+    m = r.world.model
+    d = mujoco.MjData(m)
+    ch = r.world.characters[0]
+    n = len(r.trajectory["time"])
+    ax = {s: np.zeros(n) for s in "lr"}
+    down = {s: np.zeros(n, dtype=bool) for s in "lr"}
+    for i, q in enumerate(r.trajectory["qpos"]):
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        for s in "lr":
+            g = ch.foot_geoms[s]
+            down[s][i] = np.min(d.geom_xpos[g, 2] - m.geom_size[g, 0]) < FLOOR_TOL_M
+            ax[s][i] = d.xpos[ch.foot_bodies[s], 0]
+    return ax, down
+
+
+def _strikes(r, t_from):
+    """(time, x) of every foot landing after t_from, in time order."""
+    t = r.trajectory["time"]
+    ax, down = _feet(r)
+    out = []
+    for s in "lr":
+        on = np.flatnonzero(down[s][1:] & ~down[s][:-1]) + 1
+        out += [(t[i], ax[s][i]) for i in on if t[i] > t_from]
+    return sorted(out)
+
+
+def _t(r, event, controller):
+    return next(e["t"] for e in r.events if e["event"] == event and e["controller"] == controller)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_walks_at_least_0_8_mps_for_20_steps(seed):
+    r = stuntman.run(_scenario(["1.0 walk"], 14.0), seed=seed, write=False)
+    c0 = r.summary["characters"]["c0"]
+    assert r.sequence() == ["balance", "walk"], r.events
+    assert not [e for e in r.events if e["event"] == "failure"]
+    assert c0["audit"]["clean"]
+    st = _strikes(r, _t(r, "activate", "walk"))
+    assert len(st) >= 22
+    (t0, x0), (t1, x1) = st[2], st[22]  # 20 steps once under way
+    speed = (x1 - x0) / (t1 - t0)
+    assert speed >= 0.8, speed
+    steps = np.diff([x for _, x in st[2:23]])
+    assert np.all(steps > 0.2)  # every step goes forward by a real step length
+    f = c0["final"]
+    assert f["orientation"] == "upright" and f["trunk_tilt_deg"] < 35 and f["bodies_in_contact"]
+    assert set(f["bodies_in_contact"]) <= {"foot_l", "foot_r"}
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_stop_ends_in_double_stance(seed):
+    r = stuntman.run(_scenario(["1.0 walk", "7.0 stop"], 10.0), seed=seed, write=False)
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+    assert not [e for e in r.events if e["event"] == "failure" and e["controller"] == "walk"], r.events
+    t_stop = next(e["t"] for e in r.events if e["event"] == "command" and "stop" in e["reason"])
+    t_ok = _t(r, "success", "walk")
+    assert t_stop < t_ok < t_stop + 4.0  # a few braking steps
+    # the stance walk hands over in (step-to-stand's pre-condition), from the recorded state
+    time = r.trajectory["time"]
+    i = int(np.searchsorted(time, t_ok - 1e-6))
+    ax, down = _feet(r)
+    assert down["l"][i] and down["r"][i]
+    assert abs(ax["l"][i] - ax["r"][i]) > 0.1
+    com = r.trajectory["com_c0"]
+    v = (com[i + 1] - com[i - 1]) / (time[i + 1] - time[i - 1])
+    assert np.hypot(v[0], v[2]) < 0.5
+    lo, hi = sorted((ax["l"][i], ax["r"][i]))
+    assert lo - 0.05 < com[i, 0] < hi + 0.17  # between the heel of the rear foot and the front toes
+
+
+@pytest.mark.skipif("step-to-stand" not in creg.names(), reason="step-to-stand is not registered")
+def test_walk_stop_chains_into_step_to_stand_and_balance():
+    sc = _scenario(["1.0 walk", "7.0 stop"], 10.0)
+    sc.pools = {"c0": ["walk", "step-to-stand", "balance", "default"]}
+    r = stuntman.run(sc, seed=0, write=False)
+    assert r.sequence() == ["balance", "walk", "step-to-stand", "balance"], r.events
+    assert r.summary["characters"]["c0"]["final"]["standing"]
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+@pytest.mark.parametrize("push", ["300 forward 0.2", "1000 back 0.2"])
+def test_hard_push_mid_gait_is_reported_as_failure(push):
+    r = stuntman.run(_scenario(["1.0 walk", f"6.0 push {push}"], 9.0), seed=0, write=False)
+    fail = [e for e in r.events if e["event"] == "failure" and e["controller"] == "walk"]
+    assert fail, r.events
+    t_push = next(e["t"] for e in r.events if e["event"] == "push")
+    assert t_push < fail[0]["t"] < t_push + 1.0  # detected while falling, not after landing
+    assert r.sequence()[-1] == "default"
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_evaluation_episode_from_the_nominal_start_succeeds():
+    for i, ss in enumerate(np.random.SeedSequence(0).spawn(2)):
+        ep = run_episode("walk", "terminator2d", np.random.default_rng(ss))
+        assert ep.pre_held and ep.audit_clean, ep
+        assert ep.label == 1, ep.reason
+
+
+def test_refused_when_not_standing():
+    # commanded while falling after a hard push, walk's pre-condition (balanced standing) fails
+    r = stuntman.run(_scenario(["1.0 push 450 back 0.2", "1.3 walk"], 2.0), seed=0, write=False)
+    cmd = [e for e in r.events if e["event"] == "command" and e["controller"] == "walk"]
+    assert any(e["reason"].startswith("refused") and "standing" in e["reason"] for e in cmd), cmd
+    assert "walk" not in r.sequence()
