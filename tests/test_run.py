@@ -118,7 +118,7 @@ class _Cheat(Controller):
 def _cheat_run(how, monkeypatch, tmp_path=None):
     import stuntman.scenarios.runner as runner_mod
 
-    monkeypatch.setitem(creg._BUILTIN, "cheat", _Cheat)
+    monkeypatch.setitem(creg._BUILTIN, "cheat", [_Cheat])
     monkeypatch.setattr(_Cheat, "how", how)
     orig_world = runner_mod.World
 

@@ -94,16 +94,16 @@ def _compatible(version: str) -> str:
 
 
 def export_bundle(controller: str, path: str | Path, model: str | Path | None = None, author: str = "",
-                  version: str = "1.0", description: str | None = None) -> Path:
+                  version: str = "1.0", description: str | None = None, character: str | None = None) -> Path:
     from stuntman.controllers import registry as creg
     from stuntman.learn.modelfile import load_model
 
     import stuntman
 
-    reg = creg.registry()
-    if controller not in reg:
-        raise BundleError(f"unknown controller {controller!r}; valid: {', '.join(sorted(reg))}")
-    cls, _ = reg[controller]
+    try:
+        cls, _ = creg.lookup(controller, character)
+    except KeyError as e:
+        raise BundleError(e.args[0]) from None
     dist, dist_version = _distribution_of(cls)
     manifest = {
         "format": FORMAT, "controller": controller, "characters": list(cls.characters),
@@ -201,7 +201,11 @@ def check_compatible(manifest: dict) -> list[str]:
     reg = creg.registry()
     if ctrl not in reg:
         raise BundleError(f"controller {ctrl!r} is not available (installed: {', '.join(sorted(reg))})")
-    cls = reg[ctrl][0]
+    chars = manifest.get("characters") or [None]
+    try:
+        cls = creg.get_class(ctrl, chars[0])
+    except KeyError as e:
+        raise BundleError(e.args[0]) from None
     want = manifest.get("class", {})
     if (cls.__module__, cls.__qualname__) != (want.get("module"), want.get("qualname")):
         raise BundleError(f"controller {ctrl!r} is provided here by {cls.__module__}.{cls.__qualname__}, the bundle "

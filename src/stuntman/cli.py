@@ -42,7 +42,7 @@ def list_(as_json: bool = typer.Option(False, "--json", help="Machine-readable o
         "characters": list(KINDS),
         "controllers": [{"name": n, "package": pkg, "characters": list(c.characters),
                          "summary": (c.__doc__ or "").strip().splitlines()[0] if c.__doc__ else ""}
-                        for n, (c, pkg) in sorted(ctrls.items())],
+                        for n, entries in sorted(ctrls.items()) for c, pkg in entries],
         "scenarios": [{"name": n, "package": pkg, "description": f().description}
                       for n, (f, pkg) in sorted(scens.items())],
     }
@@ -132,6 +132,7 @@ def evaluate(
     for n in names:
         if n not in reg:
             _fail(f"unknown controller {n!r}; valid: all, {', '.join(sorted(reg))}")
+    supported = {n: sorted({k for c, _ in reg[n] for k in c.characters}) for n in names}
     if character is not None and character not in KINDS:
         _fail(f"unknown character {character!r}; valid: {', '.join(KINDS)}")
     if trials <= 0 or force_max < 0 or offset_max < 0 or duration <= 0:
@@ -141,10 +142,11 @@ def evaluate(
                f"PD target offsets U[-{offset_max:g}, {offset_max:g}] rad; {trials} trials, seed {seed}")
     typer.echo(f"{'controller':<16} {'character':<13} {'success':>8} {'rate':>6}  main failure")
     for n in names:
-        cls = reg[n][0]
-        for kind in ([character] if character else [k for k in KINDS if k in cls.characters]):
-            if kind not in cls.characters:
-                _fail(f"controller {n!r} does not support {kind!r}; it supports: {', '.join(cls.characters)}")
+        for kind in ([character] if character else [k for k in KINDS if k in supported[n]]):
+            if kind not in supported[n]:
+                if controller == "all":
+                    continue
+                _fail(f"controller {n!r} does not support {kind!r}; it supports: {', '.join(supported[n])}")
             r = summarize(run_eval(n, kind, trials, seed, bounds))
             main = next(iter(r["failures"].items()), None)
             why = f"{main[1]}x {main[0]}" if main else "-"

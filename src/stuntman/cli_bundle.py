@@ -22,13 +22,14 @@ def export_cmd(
     model: Optional[Path] = typer.Option(None, help="A learned pre-condition model (.skops) to include."),
     author: str = typer.Option("", help="Author, for the metadata."),
     version: str = typer.Option("1.0", help="The bundle's own version."),
+    character: Optional[str] = typer.Option(None, help="Character kind, where the controller has several."),
 ) -> None:
     """Write a bundle: parameters, learned pre-condition, character and feature spec, metadata."""
     from stuntman.bundle import BundleError, export_bundle
     from stuntman.learn.modelfile import ModelFileError
 
     try:
-        p = export_bundle(controller, file, model=model, author=author, version=version)
+        p = export_bundle(controller, file, model=model, author=author, version=version, character=character)
     except (BundleError, ModelFileError) as e:
         _fail(str(e))
         return

@@ -18,10 +18,14 @@ from stuntman.control.controller import Controller
 ENTRY_POINT_GROUP = "stuntman.controllers"
 
 
-def _discover() -> dict[str, type[Controller]]:
+Entry = tuple[type[Controller], str]  # (class, providing distribution)
+
+
+def _discover() -> dict[str, list[type[Controller]]]:
     """Every concrete Controller subclass defined in a module of this package (one file per controller
-    family), keyed by its ``name``."""
-    found: dict[str, type[Controller]] = {}
+    family), keyed by its ``name``. One name may have one implementation per character kind (``fall``
+    for the terminator and for the skeleton), never two for the same kind."""
+    found: dict[str, list[type[Controller]]] = {}
     for mod in sorted(pkgutil.iter_modules(_pkg.__path__), key=lambda m: m.name):
         if mod.name in ("registry",) or mod.name.startswith("_"):
             continue
@@ -29,38 +33,60 @@ def _discover() -> dict[str, type[Controller]]:
         for _, obj in inspect.getmembers(module, inspect.isclass):
             if (issubclass(obj, Controller) and obj.__module__ == module.__name__
                     and not inspect.isabstract(obj) and getattr(obj, "builtin", True)):
-                if obj.name in found and found[obj.name] is not obj:
-                    raise RuntimeError(f"two controllers are named {obj.name!r}: {found[obj.name]} and {obj}")
-                found[obj.name] = obj
+                same = found.setdefault(obj.name, [])
+                clash = [c for c in same if set(c.characters) & set(obj.characters)]
+                if clash:
+                    raise RuntimeError(f"two controllers named {obj.name!r} support the same character: "
+                                       f"{clash[0].__qualname__} and {obj.__qualname__}")
+                same.append(obj)
     return found
 
 
-_BUILTIN: dict[str, type[Controller]] = _discover()
+_BUILTIN: dict[str, list[type[Controller]]] = _discover()
 
 
-def _plugins() -> dict[str, tuple[type[Controller], str]]:
-    found = {}
+def _plugins() -> dict[str, list[Entry]]:
+    found: dict[str, list[Entry]] = {}
     for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
         cls = ep.load()
-        found[cls.name] = (cls, ep.dist.name if ep.dist else ep.value)
+        found.setdefault(cls.name, []).append((cls, ep.dist.name if ep.dist else ep.value))
     return found
 
 
-def registry() -> dict[str, tuple[type[Controller], str]]:
-    """name -> (class, providing package)."""
-    out = {n: (c, "stuntman") for n, c in _BUILTIN.items()}
-    for n, v in _plugins().items():
-        out.setdefault(n, v)
+def registry() -> dict[str, list[Entry]]:
+    """name -> [(class, providing package), ...] (one entry per supported character set)."""
+    out = {n: [(c, "stuntman") for c in (cs if isinstance(cs, list) else [cs])] for n, cs in _BUILTIN.items()}
+    for n, entries in _plugins().items():
+        have = out.setdefault(n, [])
+        for cls, pkg in entries:
+            if not any(set(c.characters) & set(cls.characters) for c, _ in have):
+                have.append((cls, pkg))
     return out
 
 
 def names(kind: str | None = None) -> list[str]:
-    reg = registry()
-    return sorted(n for n, (c, _) in reg.items() if kind is None or kind in c.characters)
+    return sorted(n for n, entries in registry().items()
+                  if kind is None or any(kind in c.characters for c, _ in entries))
 
 
-def make(name: str, info) -> Controller:
+def lookup(name: str, kind: str | None = None) -> Entry:
+    """The implementation of ``name`` for character ``kind`` (or the only/first one if kind is None)."""
     reg = registry()
     if name not in reg:
         raise KeyError(f"unknown controller {name!r}; valid: {', '.join(sorted(reg))}")
-    return reg[name][0](info)
+    entries = reg[name]
+    if kind is None:
+        return entries[0]
+    for cls, pkg in entries:
+        if kind in cls.characters:
+            return cls, pkg
+    kinds = sorted({k for c, _ in entries for k in c.characters})
+    raise KeyError(f"controller {name!r} does not support {kind!r}; it supports: {', '.join(kinds)}")
+
+
+def get_class(name: str, kind: str | None = None) -> type[Controller]:
+    return lookup(name, kind)[0]
+
+
+def make(name: str, info) -> Controller:
+    return get_class(name, info.kind)(info)

@@ -143,6 +143,20 @@ ROLL_STEPS = 25
 TOGETHER_TOL_M = 0.03  # swing ankle placed this close to the stance ankle along x (m)
 S2S_SWING_TIME_S = 0.45
 
+# --- step-to-stand shift geometry (new) -------------------------------------------------------------------
+CONTROL_DT_S = 0.02  # the control tick (s)
+S2S_REACH_FRAC = 0.985  # in the shift no leg is asked for more than this fraction of its full length
+S2S_HIP_RATE_M_S = 0.35  # the hip target moves over the stance foot at most this fast (m/s)
+S2S_HIP_Z_RATE_M_S = 0.3  # and up or down at most this fast (m/s)
+S2S_ANKLE_MARGIN_DEG = 3.0  # ankle targets stay this far inside the joint's range (deg)
+S2S_ROLL_MAX_DEG = 40.0  # the other foot rolls at most this far onto its toes / heel (deg)
+S2S_ROLL_STEP_DEG = 2.5  # search step of that roll (deg)
+S2S_Z_STEP_M = 0.005  # search step of the hip height (m)
+S2S_MIN_HIP_FRAC = 0.82  # the hip drops at most to this fraction of its standing height above the ankles
+S2S_FRONT_BIAS = 0.35  # stance = front foot when the capture point is past this fraction of the stance
+S2S_PLACE_OFFSET_M = 0.0  # the swing ankle lands this far ahead of the stance ankle (m)
+S2S_KNEE_LIFT_U = 0.6  # the swing knee is bent over this first fraction of the swing
+
 # --- voluntary steps -------------------------------------------------------------------------------------
 LEAN_TRIGGER_M = 0.01  # the step starts when the capture point is this far beyond the support (m)
 LEAN_MAX_S = 1.5  # safeguard: step anyway after this long in the lean
@@ -504,6 +518,7 @@ class StepToStand(Controller):
     characters = ("terminator2d",)
     time_budget_s = 5.0
     eval_horizon_s = 5.0
+    sustaining = False  # a transition: on success balance takes over
 
     pre = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(S2S_PRE_SPEED)
            & C.trunk_tilt_below(S2S_PRE_TILT_DEG) & C.only_feet_touch() & feet_apart)
@@ -526,34 +541,75 @@ class StepToStand(Controller):
         self.target = self.q_stand.copy()
         self._cmd = Command("pd", self.target, self.kp, self.kv)
         self.weight_n = info.mass_kg * GRAVITY
+        L = self.legs
+        self.reach = S2S_REACH_FRAC * (L.l_th + L.l_sh)
+        self.z_stand = info.standing_pelvis_height_m - L.ankle_h  # hip above the ankles, standing
+        m = math.radians(S2S_ANKLE_MARGIN_DEG)
+        self.ank_lo = L.lo[L.ankle["l"]] + m
+        self.ank_hi = L.hi[L.ankle["l"]] - m
         self.phase = "shift"
 
-    def on_activate(self, s) -> None:
+    # --- shift geometry -----------------------------------------------------------------------------
+    def _leg_ok(self, dx: float, dz: float, roll: float) -> bool:
+        """Whether an ankle at (dx, dz) from the hip is reachable with the sole rolled ``roll`` rad
+        (+: heel up, toe pivot; -: toes up, heel pivot) and the ankle inside its range."""
         L = self.legs
-        pp = L.pelvis_pitch(s)
-        xl = float(s.root_pos[0]) + L.ankle_rel(s, "l", pp)[0]
-        xr = float(s.root_pos[0]) + L.ankle_rel(s, "r", pp)[0]
-        com = float(s.com[0])
-        self.stance = "l" if abs(com - xl) <= abs(com - xr) else "r"
+        if math.hypot(dx, dz) > self.reach:
+            return False
+        a_th, knee, ankle = L.ik(dx, dz)
+        return self.ank_lo <= ankle - roll <= self.ank_hi
+
+    def _rolled(self, x_o: float, roll: float, rear: bool) -> tuple[float, float]:
+        """World (x, z) of a foot's ankle that rolls ``roll`` rad about its toe (rear) or heel (front)."""
+        L = self.legs
+        px = x_o + (L.toe if rear else L.heel)
+        r = math.hypot(px - x_o, L.ankle_h)
+        phi0 = math.atan2(L.ankle_h, x_o - px)
+        ang = phi0 - roll if rear else phi0 + roll
+        return px + r * math.cos(ang), r * math.sin(ang)
+
+    def _shift_pose(self, xh: float, x_st: float, x_o: float):
+        """Highest hip height (above the floor) for a hip at ``xh`` with the stance foot flat at ``x_st``
+        and the other foot at ``x_o`` rolled as little as possible; returns (z, roll)."""
+        L = self.legs
+        rear = x_o < x_st
+        sign = 1.0 if rear else -1.0
+        z = L.ankle_h + self.z_stand
+        z_min = L.ankle_h + S2S_MIN_HIP_FRAC * self.z_stand
+        n_roll = int(S2S_ROLL_MAX_DEG / S2S_ROLL_STEP_DEG)
+        best = None
+        while z >= z_min:
+            if self._leg_ok(x_st - xh, L.ankle_h - z, 0.0):
+                for k in range(n_roll + 1):
+                    roll = sign * math.radians(k * S2S_ROLL_STEP_DEG)
+                    ax, az = self._rolled(x_o, abs(roll), rear)
+                    if self._leg_ok(ax - xh, az - z, roll):
+                        return z, roll
+            best = best or (z, 0.0)
+            z -= S2S_Z_STEP_M
+        return z_min, sign * math.radians(S2S_ROLL_MAX_DEG)
+
+    def on_activate(self, s) -> None:
+        xl, xr = float(s.ankle_pos["l"][0]), float(s.ankle_pos["r"][0])
+        front, rear = ("l", "r") if xl >= xr else ("r", "l")
+        x_f, x_r = max(xl, xr), min(xl, xr)
+        omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
+        cp = float(s.com[0]) + float(s.com_vel[0]) / omega
+        # the stance foot: the front one unless the COM (and its capture point) stay near the rear foot
+        self.stance = front if cp >= x_r + S2S_FRONT_BIAS * (x_f - x_r) else rear
         self.swing = "r" if self.stance == "l" else "l"
         self.phase = "shift"
         self.t_phase = s.t
-        self.hip_goal = float(s.root_pos[0])
+        self.hip_cmd = float(s.root_pos[0])
+        self.z_cmd = float(s.root_pos[2])
         self.lifted = False
-        self.start_rel = None
-        self.prev_pp, self.prev_t = None, None
+        self.start = None
+        self.knee_hold = None
 
-    def _rate(self, s, pp):
-        rate = 0.0
-        if self.prev_pp is not None and s.t > self.prev_t:
-            rate = (pp - self.prev_pp) / (s.t - self.prev_t)
-        self.prev_pp, self.prev_t = pp, s.t
-        return rate
-
-    def _ankle_cop(self, s, side, ankle_x, share):
+    def _ankle_cop(self, s, side, ankle_x, share, ref=REF_AHEAD_M):
         L = self.legs
         dx = float(s.com[0]) - ankle_x
-        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * float(s.com_vel[0])
+        cop = dx + COP_KX * (dx - ref) + COP_KV * float(s.com_vel[0])
         cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
         tau = -share * self.weight_n * cop
         i = L.ankle[side]
@@ -563,67 +619,63 @@ class StepToStand(Controller):
         L = self.legs
         t = self.target
         t[:] = self.q_stand
-        pp = L.pelvis_pitch(s)
-        rate = self._rate(s, pp)
+        pp = float(s.root_pitch)
+        rate = float(s.root_pitch_rate)
         hip_x, hip_z = float(s.root_pos[0]), float(s.root_pos[2])
         st, sw = self.stance, self.swing
-        x_st = hip_x + L.ankle_rel(s, st, pp)[0]
-        x_sw = hip_x + L.ankle_rel(s, sw, pp)[0]
+        x_st, x_sw = float(s.ankle_pos[st][0]), float(s.ankle_pos[sw][0])
         el = s.t - self.t_phase
         com = float(s.com[0])
+        omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
+        cp = com + float(s.com_vel[0]) / omega
+        dt = CONTROL_DT_S
         if self.phase == "shift":
-            # move the hip (and so the COM) over the stance foot, both feet down; the other foot may
-            # roll onto its toes (rear) or heel (front) to keep reaching the floor
-            goal = x_st + REF_AHEAD_M
-            dt = 0.02
-            self.hip_goal += max(-HIP_TARGET_RATE_M_S * dt, min(HIP_TARGET_RATE_M_S * dt, goal - self.hip_goal))
-            reach = LEG_REACH_FRAC * (L.l_th + L.l_sh)
-            dxs = x_st - self.hip_goal
-            hz = math.sqrt(max(0.0, (SHIFT_STANCE_REACH_FRAC * reach) ** 2 - dxs * dxs))
-            L.set_leg(t, s, st, dxs, -hz, 0.0)
+            # hip (and so the COM) over the stance foot, both feet down; the other foot rolls onto its
+            # toes (rear) or heel (front) as far as it must to keep reaching the floor within its range
+            goal = x_st + REF_AHEAD_M - (com - hip_x)
+            step_x = S2S_HIP_RATE_M_S * dt
+            self.hip_cmd += max(-step_x, min(step_x, goal - self.hip_cmd))
+            z, roll = self._shift_pose(self.hip_cmd, x_st, x_sw)
+            step_z = S2S_HIP_Z_RATE_M_S * dt
+            self.z_cmd += max(-step_z, min(step_z, z - self.z_cmd))
+            a_th, knee, ankle = L.ik(x_st - self.hip_cmd, L.ankle_h - self.z_cmd)
+            L.clamp(t, L.hip[st], a_th)
+            L.clamp(t, L.knee[st], knee)
+            L.clamp(t, L.ankle[st], ankle)
+            self.knee_hold = knee
             rear = x_sw < x_st
-            pivot = x_sw + (L.toe if rear else L.heel)
-            r = math.hypot(pivot - x_sw, L.ankle_h)
-            phi0 = math.atan2(L.ankle_h, x_sw - pivot)  # direction pivot -> ankle with the sole flat
-            roll = 0.0
-            ax, az = x_sw, L.ankle_h
-            for k in range(ROLL_STEPS + 1):
-                roll = math.radians(ROLL_MAX_DEG) * k / ROLL_STEPS
-                ang = phi0 - roll if rear else phi0 + roll
-                ax, az = pivot + r * math.cos(ang), r * math.sin(ang)
-                if math.hypot(ax - self.hip_goal, az - (L.ankle_h + hz)) <= reach:
-                    break
-            a_th, knee, _ = L.ik(ax - self.hip_goal, az - L.ankle_h - hz)
+            ax, az = self._rolled(x_sw, abs(roll), rear)
+            a_th, knee, ankle = L.ik(ax - self.hip_cmd, az - self.z_cmd)
             L.clamp(t, L.hip[sw], a_th)
             L.clamp(t, L.knee[sw], knee)
-            L.clamp(t, L.ankle[sw], knee - a_th + (-roll if rear else roll))
-            omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-            cp = com + float(s.com_vel[0]) / omega
+            L.clamp(t, L.ankle[sw], ankle - roll)
             lo, hi = x_st + L.heel + SHIFT_IN_FOOT_M, x_st + L.toe - SHIFT_IN_FOOT_M
             if (lo < com < hi and lo < cp < hi) or el > SHIFT_MAX_S:
                 self.phase, self.t_phase = "swing", s.t
-                self.start_rel = L.ankle_rel(s, sw, pp)
+                a = s.ankle_pos[sw]
+                self.start = (float(a[0]), float(a[2]))
                 el = 0.0
         if self.phase == "swing":
             if not s.foot_contact[sw]:
                 self.lifted = True
             u = min(1.0, el / S2S_SWING_TIME_S)
             blend = 0.5 - 0.5 * math.cos(math.pi * u)
-            goal_rel = x_st - hip_x
-            x0 = self.start_rel[0]
-            dx = x0 + (goal_rel - x0) * blend
-            ground_rel = L.ankle_h - hip_z
+            x0, z0 = self.start
+            ax = x0 + (x_st + S2S_PLACE_OFFSET_M - x0) * blend
             if u < 1.0:
-                dz = ground_rel + LIFT_M * math.sin(math.pi * min(1.0, 1.3 * u))
+                az = z0 + (L.ankle_h - z0) * blend + LIFT_M * math.sin(math.pi * u)
             else:
-                dz = ground_rel - 0.5 * LOWER_SPEED_M_S * (el - S2S_SWING_TIME_S)
-            a_th, knee, ankle = L.ik(dx, dz)
+                az = L.ankle_h - min(MAX_PRESS_M, 0.5 * LOWER_SPEED_M_S * (el - S2S_SWING_TIME_S))
+            a_th, knee, ankle = L.ik(ax - hip_x, az - hip_z)
+            if u < S2S_KNEE_LIFT_U:
+                knee = max(knee, math.radians(SWING_KNEE_DEG) * math.sin(math.pi * u / S2S_KNEE_LIFT_U))
             L.clamp(t, L.hip[sw], a_th + pp)
             L.clamp(t, L.knee[sw], knee)
             L.clamp(t, L.ankle[sw], knee - a_th)
             i = L.hip[st]
             tau = -PITCH_KP * pp - PITCH_KD * rate
             L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+            L.clamp(t, L.knee[st], self.knee_hold if self.knee_hold is not None else t[L.knee[st]])
             self._ankle_cop(s, st, x_st, 1.0)
             if self.lifted and s.foot_contact[sw] and u > 0.5:
                 self.phase, self.t_phase = "settle", s.t

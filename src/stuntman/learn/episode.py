@@ -86,9 +86,7 @@ def start_spec(cls, kind: str, variant: str | None = None):
 
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
                 bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> Episode:
-    cls = creg.registry()[controller][0] if controller in creg.registry() else None
-    if cls is None:
-        raise KeyError(f"unknown controller {controller!r}; valid: {', '.join(creg.names())}")
+    cls = creg.get_class(controller, kind)
     spec = start_spec(cls, kind, variant)
     cfg = dataclasses.replace(spec.character, name="c0")
     world = World([cfg], spec.props)

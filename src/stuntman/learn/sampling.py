@@ -56,7 +56,7 @@ def _manifest(controller, kind, n, seed, bounds, chunk, variant=None) -> dict:
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
 
-    cls = creg.registry()[controller][0]
+    cls = creg.get_class(controller, kind)
     info = World([CharacterConfig(kind)]).characters[0].info
     return {"format": "stuntman-dataset/1", "controller": controller, "controller_class": cls.__qualname__,
             "character": kind, "start_variant": variant, "feature_spec": FEATURE_SPEC_VERSION, "feature_names": feature_names(info),
@@ -118,12 +118,10 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     """Make (or complete) a dataset of ``n`` labelled episodes in ``out``."""
     from stuntman.controllers import registry as creg
 
-    reg = creg.registry()
-    if controller not in reg:
-        raise DatasetError(f"unknown controller {controller!r}; valid: {', '.join(sorted(reg))}")
-    cls = reg[controller][0]
-    if kind not in cls.characters:
-        raise DatasetError(f"controller {controller!r} does not support {kind!r}; it supports: {', '.join(cls.characters)}")
+    try:
+        cls = creg.get_class(controller, kind)
+    except KeyError as e:
+        raise DatasetError(e.args[0]) from None
     if n <= 0 or chunk <= 0:
         raise DatasetError("n and chunk must be positive")
     bounds = bounds or cls.sampling_bounds or DEFAULT_SAMPLING_BOUNDS

@@ -59,7 +59,7 @@ def run_table1(out: str | Path, scale: float = 1.0, workers: int | None = None, 
         if rows and paper_name not in rows:
             continue
         n_tr_s, n_te_s = max(20, int(round(n_tr * scale))), max(20, int(round(n_te * scale)))
-        if ctrl not in reg:
+        if ctrl not in reg or not any(KIND in c.characters for c, _ in reg[ctrl]):
             results.append(Row(paper_name, ctrl, n_tr_s, n_te_s, math.nan, math.nan, math.nan, math.nan, p_nn, p_svm,
                                f"controller {ctrl!r} not available"))
             continue

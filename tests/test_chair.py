@@ -1,0 +1,111 @@
+"""The chair family (paper 6.1.3, 6.3) on terminator2d: sit, lean-forward, rise, and their chain.
+
+Every assertion is about the physical state (contacts, heights, COM, trunk tilt) and the supervisor's log,
+never about a trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import stuntman
+from stuntman.learn.episode import evaluate, summarize
+from stuntman.scenarios.base import Scenario
+from stuntman.sim.world import CharacterConfig, PropConfig
+
+KIND = "terminator2d"
+POOL = ["balance", "sit", "lean-forward", "rise", "default"]
+SEAT_TOP_M = 0.45  # the chair prop's seat height
+
+
+def _scene(script, duration, pool=POOL):
+    return Scenario(name="chair-probe", description="chair probe", characters=[CharacterConfig(KIND, "c0")],
+                    props=[PropConfig("chair", x=-0.35)], duration_s=duration, pools={"c0": list(pool)},
+                    script=list(script))
+
+
+def _events(r, kind):
+    return [e for e in r.events if e["event"] == kind]
+
+
+def _seated(final):
+    bodies = set(final["bodies_in_contact"])
+    return bool(bodies & {"pelvis", "thigh_l", "thigh_r"}) and SEAT_TOP_M < final["pelvis_height"] < SEAT_TOP_M + 0.2
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_sit_reaches_and_holds_the_seated_posture(seed):
+    r = stuntman.run(_scene(["1.0 sit"], 6.0, ["balance", "sit", "default"]), seed=seed, write=False)
+    c0 = r.summary["characters"]["c0"]
+    assert c0["audit"]["clean"]
+    assert r.sequence() == ["balance", "sit"], r.events
+    assert any(e["controller"] == "sit" for e in _events(r, "success"))
+    assert not _events(r, "failure")
+    f = c0["final"]
+    assert _seated(f), f
+    assert f["trunk_tilt_deg"] < 30.0 and math.hypot(*f["com_vel"]) < 0.1
+    assert not {"head", "torso"} & set(f["bodies_in_contact"])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_chain_sit_lean_forward_rise_balance(seed):
+    r = stuntman.run(_scene(["1.0 sit", "5.0 lean-forward"], 11.0), seed=seed, write=False)
+    c0 = r.summary["characters"]["c0"]
+    assert c0["audit"]["clean"]
+    assert r.sequence() == ["balance", "sit", "lean-forward", "rise", "balance"], r.events
+    assert not _events(r, "failure")
+    succ = [e["controller"] for e in _events(r, "success")]
+    assert {"sit", "lean-forward", "rise"} <= set(succ)
+    # rise took over on its own (no command) right after lean-forward succeeded
+    act_rise = next(e for e in _events(r, "activate") if e["controller"] == "rise")
+    assert "success of lean-forward" in act_rise["reason"]
+    f = c0["final"]
+    assert f["standing"] and f["feet_on_ground"] and f["com_in_support"], f
+    assert set(f["bodies_in_contact"]) <= {"foot_l", "foot_r"}
+
+
+@pytest.mark.parametrize("name", ["sit", "lean-forward", "rise"])
+def test_nominal_start_under_small_perturbations(name):
+    r = summarize(evaluate(name, KIND, trials=4, seed=0))
+    assert r["rate"] >= 0.75, r
+    assert r["audit_clean"]
+
+
+def test_sit_reports_failure_when_pushed_forward_off_its_feet():
+    r = stuntman.run(_scene(["1.0 sit", "1.8 push 300 forward 0.3"], 3.5), seed=0, write=False)
+    fail = [e for e in _events(r, "failure") if e["controller"] == "sit"]
+    assert fail, r.events
+    assert "C_b:" in fail[0]["reason"]  # the capture point ran ahead of the toes
+    assert 1.8 < fail[0]["t"] < 2.5  # detected while falling, before hitting the floor
+    assert not any(e["controller"] == "sit" for e in _events(r, "success"))
+
+
+def test_lean_forward_reports_failure_when_pushed_off_the_chair():
+    r = stuntman.run(_scene(["1.0 sit", "5.0 lean-forward", "5.3 push 600 forward 0.3"], 7.0), seed=0,
+                     write=False)
+    fail = [e for e in _events(r, "failure") if e["controller"] == "lean-forward"]
+    assert fail, r.events
+    assert "rise" not in r.sequence()
+
+
+@pytest.mark.parametrize("direction", ["forward", "back"])
+def test_rise_reports_failure_when_pushed_hard(direction):
+    r = stuntman.run(_scene(["1.0 sit", "5.0 lean-forward", f"7.0 push 300 {direction} 0.3"], 8.5), seed=0,
+                     write=False)
+    fail = [e for e in _events(r, "failure") if e["controller"] == "rise"]
+    assert fail, r.events
+    assert "C_b:" in fail[0]["reason"]
+    assert 7.0 < fail[0]["t"] < 7.8
+    assert r.sequence()[-1] != "balance"
+    assert not r.summary["characters"]["c0"]["final"]["standing"]
+
+
+def test_sit_is_refused_without_a_chair_behind():
+    sc = Scenario(name="no-chair", description="x", characters=[CharacterConfig(KIND, "c0")], duration_s=2.0,
+                  pools={"c0": ["balance", "sit", "default"]}, script=["1.0 sit"])
+    r = stuntman.run(sc, seed=0, write=False)
+    cmd = [e for e in _events(r, "command") if e["controller"] == "sit"]
+    assert cmd and "refused" in cmd[-1]["reason"] and "chair_behind" in cmd[-1]["reason"]
+    assert r.sequence() == ["balance"]
