@@ -1,7 +1,7 @@
 """The controller registry: names -> classes, with errors that list what exists.
 
 Built-in controllers are found automatically: every concrete ``Controller`` subclass defined in a module
-of ``stuntman.controllers`` (set ``builtin = False`` on a helper class to keep it out). Third-party packages register through the entry-point group
+of ``stuntman.controllers`` (private classes, ``_Name``, and those with ``builtin = False`` are left out). Third-party packages register through the entry-point group
 ``stuntman.controllers`` (each entry point names a ``Controller`` subclass).
 """
 
@@ -32,7 +32,8 @@ def _discover() -> dict[str, list[type[Controller]]]:
         module = importlib.import_module(f"{_pkg.__name__}.{mod.name}")
         for _, obj in inspect.getmembers(module, inspect.isclass):
             if (issubclass(obj, Controller) and obj.__module__ == module.__name__
-                    and not inspect.isabstract(obj) and getattr(obj, "builtin", True)):
+                    and not inspect.isabstract(obj) and not obj.__name__.startswith("_")
+                    and getattr(obj, "builtin", True)):
                 same = found.setdefault(obj.name, [])
                 clash = [c for c in same if set(c.characters) & set(obj.characters)]
                 if clash:

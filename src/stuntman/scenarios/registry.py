@@ -10,10 +10,14 @@ import inspect
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.crowd import crowd
 from stuntman.scenarios.stand import stand_2d, stand_3d
+from stuntman.scenarios.terminator import terminator, terminator_ball
 
 ENTRY_POINT_GROUP = "stuntman.scenarios"
 
-_BUILTIN: dict[str, Callable[..., Scenario]] = {"stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd}
+_BUILTIN: dict[str, Callable[..., Scenario]] = {
+    "stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd,
+    "terminator": terminator, "terminator-ball": terminator_ball,
+}
 
 
 def registry() -> dict[str, tuple[Callable[[], Scenario], str]]:
