@@ -172,9 +172,10 @@ def explain(
 
 def _register_extensions() -> None:
     """Commands that live in their own modules (kept out of this file so they can grow separately)."""
-    from stuntman import cli_bundle, cli_learn, cli_view
+    from stuntman import cli_bundle, cli_learn, cli_play, cli_view
 
     cli_view.register(app)
+    cli_play.register(app)
     cli_learn.register(app)
     cli_bundle.register(app)
 

@@ -122,6 +122,133 @@ def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) ->
     return sorted(out, key=lambda c: c.t)
 
 
+class Session:
+    """A run in progress: set up from a scenario, advanced one control tick at a time, finished into a
+    ``Run`` (and its record). ``run()`` drives it to the end; ``stuntman play`` drives it in real time and
+    feeds it typed commands with ``submit``."""
+
+    def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
+                 commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
+                 params: dict | None = None):
+        sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
+        self.scenario, self.seed = sc, seed
+        rng = np.random.default_rng(seed)
+        for cfg in sc.characters:
+            cfg.joint_noise_rad = sc.joint_noise_rad
+        self.world = world = World(sc.characters, sc.props)
+        self.pools = pools = _pools(sc, world)
+        jitter = float(rng.uniform(0.0, sc.command_jitter_s)) if sc.command_jitter_s > 0 else 0.0
+        script = [parse(line, f"{sc.name} script") for line in sc.script]
+        script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
+        extra = [c if isinstance(c, TimedCommand) else parse(c, "--command") for c in commands]
+        self.queue = _validate(script + extra, world, pools)
+        self.out_dir = _prepare_out(out, sc.name, seed) if write else None
+
+        world.reset(rng)
+        m, d = self.m, self.d = world.model, world.data
+        self.log = EventLog(self.out_dir / "events.jsonl" if self.out_dir else None)
+        self.sensors = SensorSuite(world)
+        self.sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, self.log) for ch in world.characters]
+        self.banks = [ActuatorBank(m, d, ch) for ch in world.characters]
+        self.perturb = Perturbations(world)
+        self.steps_per_chunk = max(1, int(round(RECORD_DT_S / m.opt.timestep)))
+        self.chunks_per_tick = max(1, int(round(CONTROL_DT_S / RECORD_DT_S)))
+        self.duration = float(duration if duration is not None else sc.duration_s)
+        self.n_ticks = int(math.ceil(self.duration / (self.steps_per_chunk * self.chunks_per_tick * m.opt.timestep)
+                                     - 1e-9))
+        names = {ch.name: [c.name for c in pools[ch.name]] for ch in world.characters}
+        self.index = {ch.name: {n: i for i, n in enumerate(names[ch.name])} for ch in world.characters}
+        self.traj = Trajectory(m.nq, m.nv, self.n_ticks * self.chunks_per_tick + 1,
+                               [ch.name for ch in world.characters], names)
+        self.sensors.update()
+        self.audit = Audit(world)
+        self.status, self.reason = "ok", ""
+        self.step_time = 0.0
+        self.wall = 0.0
+        self._tick = 0
+        self._qi = 0
+        self.done = False
+
+    @property
+    def t(self) -> float:
+        return float(self.d.time)
+
+    def submit(self, text: str, character: str | None = None) -> TimedCommand:
+        """Queue a command (``"sit"``, ``"c1: push 200 left"``) for the next control tick; returns it with
+        the exact time at which it will act (so a saved session replays exactly)."""
+        c = parse(f"{self.t!r} {text}", "console")
+        if character is not None and c.character is None:
+            c = dataclasses.replace(c, character=character)
+        (c,) = _validate([c], self.world, self.pools)
+        self.queue.insert(self._qi, c)  # acts before any later scripted command
+        self.queue[self._qi:] = sorted(self.queue[self._qi:], key=lambda x: x.t)
+        return c
+
+    def tick(self) -> bool:
+        """One control tick; False when the run is over (duration reached or unstable)."""
+        if self.done:
+            return False
+        w0 = time.perf_counter()
+        m, d, world = self.m, self.d, self.world
+        t = float(d.time)
+        queue = self.queue
+        while self._qi < len(queue) and queue[self._qi].t <= t + 1e-9:
+            _dispatch(queue[self._qi], world, self.sups, self.perturb, self.sensors, self.log, t, self.audit)
+            self._qi += 1
+        self.perturb.apply(t)
+        ss = self.sensors.update()
+        for sup, bank, s in zip(self.sups, self.banks, ss):
+            bank.apply(sup.tick(s))
+        active = [self.index[ch.name][sup.active.name.split("/")[0]] for ch, sup in zip(world.characters, self.sups)]
+        _record(self.traj, t, d, world, ss, active)
+        if self._tick == self.n_ticks:
+            self.done = True
+            self.wall += time.perf_counter() - w0
+            return False
+        self.audit.before_step(self.perturb.expected)
+        for k in range(self.chunks_per_tick):
+            t0 = time.perf_counter()
+            mujoco.mj_step(m, d, self.steps_per_chunk)
+            self.step_time += time.perf_counter() - t0
+            if k < self.chunks_per_tick - 1:
+                _record(self.traj, float(d.time), d, world, None, active)
+        self._tick += 1
+        if not self.audit.after_step():
+            self.status, self.reason = "unstable", self.audit.unstable_reason
+            self.done = True
+        self.wall += time.perf_counter() - w0
+        return not self.done
+
+    def finish(self, video: bool = False) -> Run:
+        """Summarise, write the record (if any) and return the ``Run``."""
+        self.log.close()
+        m, d, world, sups = self.m, self.d, self.world, self.sups
+        sc, wall, step_time, traj = self.scenario, self.wall, self.step_time, self.traj
+        ss = self.sensors.update() if self.status == "ok" else self.sensors.sensors
+        rep = self.audit.report()
+        summary = {
+            "scenario": sc.name, "seed": self.seed, "status": self.status, "reason": self.reason,
+            "sim_time": round(float(d.time), 4), "wall_time": round(wall, 4),
+            "steps": int(round(float(d.time) / m.opt.timestep)),
+            "speed": {"real_time_factor": round(float(d.time) / wall, 3) if wall > 0 else None,
+                      "wall_over_mj_step": round(wall / step_time, 3) if step_time > 0 else None,
+                      "control_dt_s": CONTROL_DT_S, "record_dt_s": RECORD_DT_S, "timestep_s": m.opt.timestep},
+            "characters": {},
+            "commands": [c.text() for c in self.queue],
+        }
+        for ch, sup, s in zip(world.characters, sups, ss):
+            summary["characters"][ch.name] = {
+                "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
+                "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
+            }
+        for ch, sup in zip(world.characters, sups):
+            traj.scores[ch.name] = (np.array(sup.score_times), np.array(sup.score_history, dtype=np.int16))
+        result = Run(sc.name, self.seed, self.out_dir, self.status, self.log.events, summary, traj.arrays(), world)
+        if self.out_dir is not None:
+            _write(result, traj, world, video)
+        return result
+
+
 def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
         write: bool = True, progress: bool = False, params: dict | None = None) -> Run:
@@ -131,88 +258,12 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
     passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``).
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
     """
-    sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
-    rng = np.random.default_rng(seed)
-    for cfg in sc.characters:
-        cfg.joint_noise_rad = sc.joint_noise_rad
-    world = World(sc.characters, sc.props)
-    pools = _pools(sc, world)
-    jitter = float(rng.uniform(0.0, sc.command_jitter_s)) if sc.command_jitter_s > 0 else 0.0
-    script = [parse(line, f"{sc.name} script") for line in sc.script]
-    script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
-    extra = [c if isinstance(c, TimedCommand) else parse(c, "--command") for c in commands]
-    queue = _validate(script + extra, world, pools)
-    out_dir = _prepare_out(out, sc.name, seed) if write else None
-
-    world.reset(rng)
-    m, d = world.model, world.data
-    log = EventLog(out_dir / "events.jsonl" if out_dir else None)
-    sensors = SensorSuite(world)
-    sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, log) for ch in world.characters]
-    banks = [ActuatorBank(m, d, ch) for ch in world.characters]
-    perturb = Perturbations(world)
-    steps_per_chunk = max(1, int(round(RECORD_DT_S / m.opt.timestep)))
-    chunks_per_tick = max(1, int(round(CONTROL_DT_S / RECORD_DT_S)))
-    dur = float(duration if duration is not None else sc.duration_s)
-    n_ticks = int(math.ceil(dur / (steps_per_chunk * chunks_per_tick * m.opt.timestep) - 1e-9))
-    names = {ch.name: [c.name for c in pools[ch.name]] for ch in world.characters}
-    index = {ch.name: {n: i for i, n in enumerate(names[ch.name])} for ch in world.characters}
-    traj = Trajectory(m.nq, m.nv, n_ticks * chunks_per_tick + 1, [ch.name for ch in world.characters], names)
-    sensors.update()
-    audit = Audit(world)
-    status, reason = "ok", ""
-    step_time = 0.0
-    wall0 = time.perf_counter()
-    qi = 0
+    session = Session(scenario, seed, out, commands, duration, write, params)
     try:
-        for tick in range(n_ticks + 1):
-            t = float(d.time)
-            while qi < len(queue) and queue[qi].t <= t + 1e-9:
-                _dispatch(queue[qi], world, sups, perturb, sensors, log, t, audit)
-                qi += 1
-            perturb.apply(t)
-            ss = sensors.update()
-            for sup, bank, s in zip(sups, banks, ss):
-                bank.apply(sup.tick(s))
-            active = [index[ch.name][sup.active.name.split("/")[0]] for ch, sup in zip(world.characters, sups)]
-            _record(traj, t, d, world, ss, active)
-            if tick == n_ticks:
-                break
-            audit.before_step(perturb.expected)
-            for k in range(chunks_per_tick):
-                t0 = time.perf_counter()
-                mujoco.mj_step(m, d, steps_per_chunk)
-                step_time += time.perf_counter() - t0
-                if k < chunks_per_tick - 1:
-                    _record(traj, float(d.time), d, world, None, active)
-            if not audit.after_step():
-                status, reason = "unstable", audit.unstable_reason
-                break
+        while session.tick():
+            pass
     finally:
-        wall = time.perf_counter() - wall0
-        log.close()
-    ss = sensors.update() if status == "ok" else sensors.sensors
-    rep = audit.report()
-    summary = {
-        "scenario": sc.name, "seed": seed, "status": status, "reason": reason,
-        "sim_time": round(float(d.time), 4), "wall_time": round(wall, 4),
-        "steps": int(round(float(d.time) / m.opt.timestep)),
-        "speed": {"real_time_factor": round(float(d.time) / wall, 3) if wall > 0 else None,
-                  "wall_over_mj_step": round(wall / step_time, 3) if step_time > 0 else None,
-                  "control_dt_s": CONTROL_DT_S, "record_dt_s": RECORD_DT_S, "timestep_s": m.opt.timestep},
-        "characters": {},
-        "commands": [c.text() for c in queue],
-    }
-    for ch, sup, s in zip(world.characters, sups, ss):
-        summary["characters"][ch.name] = {
-            "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
-            "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
-        }
-    for ch, sup in zip(world.characters, sups):
-        traj.scores[ch.name] = (np.array(sup.score_times), np.array(sup.score_history, dtype=np.int16))
-    result = Run(sc.name, seed, out_dir, status, log.events, summary, traj.arrays(), world)
-    if out_dir is not None:
-        _write(result, traj, world, video)
+        result = session.finish(video)
     return result
 
 
