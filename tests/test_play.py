@@ -19,7 +19,7 @@ def test_scripted_play_session_replays_to_the_same_trajectory(tmp_path):
     session = (out / "session.txt").read_text().splitlines()
     assert len([ln for ln in session if not ln.startswith("#")]) == 2
     events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
-    assert sum(e["event"] == "push" for e in events) == 2
+    assert sum(e["event"] == "push" for e in events) == 3  # two typed + the scenario's own at ~2 s
     r = subprocess.run([sys.executable, "-m", "stuntman.cli", "run", "stand-2d", "--seed", "0", "--duration", "3",
                         "--commands", str(out / "session.txt"), "--out", str(replay)], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
