@@ -139,3 +139,12 @@ def test_ray_path_on_a_local_instance(tmp_path, datasets):
     sample(CTRL, KIND, 160, tmp_path / "ray", seed=1, chunk=40, ray="local")
     a, b = load(tmp_path / "ray"), load(datasets / "train")
     assert np.array_equal(a.X, b.X) and np.array_equal(a.y, b.y)
+
+
+def test_active_sampling_runs_and_shares_the_initial_batch():
+    from stuntman.learn.active import learning_curves
+
+    c = learning_curves(CTRL, KIND, [20, 40], test_size=40, seed=3, batch=10)
+    assert c.budgets == [20, 40] and c.uniform[0] == c.active[0]  # the same first uniform batch
+    assert all(0.0 <= v <= 1.0 for v in c.uniform + c.active if v == v)
+    assert c.screened == 4 * 20  # candidates screened for the 20 actively chosen episodes

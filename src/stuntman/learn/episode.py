@@ -84,71 +84,85 @@ def start_spec(cls, kind: str, variant: str | None = None):
     return variants[variant]
 
 
+class PerturbedStart:
+    """An episode after the perturbation process, at the moment of hand-over (its ``features`` are known;
+    ``finish()`` runs the controller). Lets active sampling look at many starts and finish only some."""
+
+    def __init__(self, controller: str, kind: str, rng: np.random.Generator, bounds: PerturbationBounds,
+                 variant: str | None = None):
+        self.controller, self.kind = controller, kind
+        self.cls = cls = creg.get_class(controller, kind)
+        self.spec = spec = start_spec(cls, kind, variant)
+        cfg = dataclasses.replace(spec.character, name="c0")
+        self.world = world = World([cfg], spec.props)
+        world.reset(rng)
+        self.m, self.d = world.model, world.data
+        self.ch = ch = world.characters[0]
+        self.suite = SensorSuite(world)
+        self.bank = ActuatorBank(self.m, self.d, ch)
+        self.perturb = Perturbations(world)
+        offsets = rng.uniform(-bounds.target_offset_rad, bounds.target_offset_rad, size=ch.nu)
+        hold = HoldPose(ch.info, spec.hold_pose or cfg.pose, offsets)
+        self.magnitude = float(rng.uniform(0.0, bounds.force_max_n))
+        self.direction = float(rng.choice([0.0, 180.0])) if ch.info.planar else float(rng.uniform(-180.0, 180.0))
+        s = self.suite.update()[0]
+        if self.magnitude > 0:
+            self.perturb.add_push(Push("c0", 0.0, self.magnitude, self.direction, bounds.duration_s), s.heading)
+        self.audit = Audit(world)
+        self.unstable = ""
+        try:
+            for _ in range(int(round(bounds.duration_s / CONTROL_DT_S))):
+                self.suite.update()
+                self._tick(hold)
+        except FloatingPointError as e:
+            self.unstable = str(e)
+        self.s = self.suite.update()[0]
+        self.features = features(self.s)
+
+    def _tick(self, cmd_source) -> None:
+        d = self.d
+        self.perturb.apply(float(d.time))
+        self.bank.apply(cmd_source.step(self.suite.sensors[0]))
+        self.audit.before_step(self.perturb.expected)
+        mujoco.mj_step(self.m, d, TIMESTEP_STEPS)
+        if not self.audit.after_step():
+            raise FloatingPointError(self.audit.unstable_reason)
+
+    def finish(self) -> Episode:
+        s, spec, cls = self.s, self.spec, self.cls
+        t0 = s.t
+        label, reason, pre_held = -1, f"unstable: {self.unstable}", False
+        if not self.unstable:
+            try:
+                ctrl = creg.make(self.controller, self.ch.info)
+                if spec.goal is not None:
+                    ctrl.goal = spec.goal
+                pre_held = ctrl.preconditions(s, spec.goal) > 0
+                ctrl.on_activate(s)
+                horizon = cls.eval_horizon_s
+                while True:
+                    elapsed = s.t - t0
+                    ctrl.pre_tick(s, elapsed)
+                    if not ctrl.expected_performance(s, elapsed):
+                        label, reason = -1, ctrl.why_failed(s, elapsed)
+                        break
+                    if ctrl.postconditions(s):
+                        label, reason = 1, "post-conditions hold"
+                        break
+                    if elapsed >= horizon:
+                        label, reason = -1, f"post-conditions not reached within {horizon:g} s"
+                        break
+                    self._tick(ctrl)
+                    s = self.suite.update()[0]
+            except FloatingPointError as e:
+                label, reason = -1, f"unstable: {e}"
+        return Episode(self.controller, self.kind, label, reason, t0, float(self.d.time), self.features,
+                       self.magnitude, self.direction, bool(self.audit.report()["clean"]), bool(pre_held))
+
+
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
                 bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> Episode:
-    cls = creg.get_class(controller, kind)
-    spec = start_spec(cls, kind, variant)
-    cfg = dataclasses.replace(spec.character, name="c0")
-    world = World([cfg], spec.props)
-    world.reset(rng)
-    m, d = world.model, world.data
-    ch = world.characters[0]
-    suite = SensorSuite(world)
-    bank = ActuatorBank(m, d, ch)
-    perturb = Perturbations(world)
-    offsets = rng.uniform(-bounds.target_offset_rad, bounds.target_offset_rad, size=ch.nu)
-    hold = HoldPose(ch.info, spec.hold_pose or cfg.pose, offsets)
-    magnitude = float(rng.uniform(0.0, bounds.force_max_n))
-    direction = float(rng.choice([0.0, 180.0])) if ch.info.planar else float(rng.uniform(-180.0, 180.0))
-    s = suite.update()[0]
-    if magnitude > 0:
-        perturb.add_push(Push("c0", 0.0, magnitude, direction, bounds.duration_s), s.heading)
-    audit = Audit(world)
-
-    def tick(cmd_source) -> None:
-        perturb.apply(float(d.time))
-        bank.apply(cmd_source.step(suite.sensors[0]))
-        audit.before_step(perturb.expected)
-        mujoco.mj_step(m, d, TIMESTEP_STEPS)
-        if not audit.after_step():
-            raise FloatingPointError(audit.unstable_reason)
-
-    label, reason = -1, ""
-    try:
-        n_hold = int(round(bounds.duration_s / CONTROL_DT_S))
-        for _ in range(n_hold):
-            suite.update()
-            tick(hold)
-        s = suite.update()[0]
-        t0 = s.t
-        feats = features(s)
-        ctrl = creg.make(controller, ch.info)
-        if spec.goal is not None:
-            ctrl.goal = spec.goal
-        pre_held = ctrl.preconditions(s, spec.goal) > 0
-        ctrl.on_activate(s)
-        horizon = cls.eval_horizon_s
-        while True:
-            elapsed = s.t - t0
-            ctrl.pre_tick(s, elapsed)
-            if not ctrl.expected_performance(s, elapsed):
-                label, reason = -1, ctrl.why_failed(s, elapsed)
-                break
-            if ctrl.postconditions(s):
-                label, reason = 1, "post-conditions hold"
-                break
-            if elapsed >= horizon:
-                label, reason = -1, f"post-conditions not reached within {horizon:g} s"
-                break
-            tick(ctrl)
-            s = suite.update()[0]
-    except FloatingPointError as e:
-        label, reason = -1, f"unstable: {e}"
-        feats = features(suite.sensors[0])
-        t0 = float(d.time)
-        pre_held = False
-    return Episode(controller, kind, label, reason, t0, float(d.time), feats, magnitude, direction,
-                   bool(audit.report()["clean"]), bool(pre_held))
+    return PerturbedStart(controller, kind, rng, bounds, variant).finish()
 
 
 def evaluate(controller: str, kind: str, trials: int = 20, seed: int = 0,
