@@ -1,5 +1,6 @@
 """Getting up via kneeling on terminator2d: ``kneel`` from prone, its chain from ``default`` and its
-failure test on the knees. (Supine and ``kneel-to-stand`` are not implemented yet.)"""
+failure test on the knees; the first half of the work-in-progress ``kneel-to-stand`` (kneeling to a
+hands-and-feet crouch). (Supine ``kneel`` and the rest of ``kneel-to-stand`` are not implemented yet.)"""
 
 from __future__ import annotations
 
@@ -8,11 +9,18 @@ import math
 import numpy as np
 import pytest
 
+import mujoco
+
 import stuntman
-from stuntman.controllers.kneeling import PRONE_LYING_DEG
+from stuntman.control.actuation import ActuatorBank
+from stuntman.controllers.kneeling import PRONE_LYING_DEG, KneelToStand, _on_hands_and_feet
+from stuntman.learn.episode import HoldPose
+from stuntman.sim.audit import Audit
+from stuntman.sim.perturb import Perturbations, Push
+from stuntman.sim.sensors import SensorSuite
 from stuntman.learn.episode import run_episode
 from stuntman.scenarios.base import Scenario
-from stuntman.sim.world import CharacterConfig
+from stuntman.sim.world import CharacterConfig, World
 
 
 def _lying(pitch_deg, script=(), duration=6.0, pool=("balance", "kneel", "default")):
@@ -52,3 +60,43 @@ def test_kneel_reports_failure_when_pushed_hard_on_its_knees():
     assert "expected performance failed" in fail[0]["reason"]  # a physical test, not the time budget
     f = r.summary["characters"]["c0"]["final"]
     assert f["trunk_tilt_deg"] > 20.0 or "forearm_l" in f["bodies_in_contact"]  # it really went down
+
+
+def _run_unregistered(cls, seed, duration_s, push_n=None, until=None):
+    """Nominal start, 0.3 s of the evaluation's perturbation process, then ``cls`` for ``duration_s``
+    (stopping early when ``until(sensors)`` holds). Returns (sensors, controller, audit clean)."""
+    rng = np.random.default_rng(seed)
+    spec = cls.nominal_start("terminator2d")
+    world = World([spec.character], spec.props)
+    world.reset(rng)
+    m, d = world.model, world.data
+    ch = world.characters[0]
+    suite, bank, perturb = SensorSuite(world), ActuatorBank(m, d, ch), Perturbations(world)
+    hold = HoldPose(ch.info, spec.character.pose, rng.uniform(-0.03, 0.03, size=ch.nu))
+    s = suite.update()[0]
+    perturb.add_push(Push("c0", 0.0, float(rng.uniform(0, 40)) if push_n is None else push_n,
+                          float(rng.choice([0.0, 180.0])), 0.3), s.heading)
+    audit = Audit(world)
+    ctrl = cls(ch.info)
+    for k in range(int(round((0.3 + duration_s) / 0.02))):
+        s = suite.update()[0]
+        if k == 15:
+            ctrl.on_activate(s)
+        if k >= 15 and until is not None and until(s):
+            break
+        perturb.apply(float(d.time))
+        bank.apply((ctrl if k >= 15 else hold).step(s))
+        audit.before_step(perturb.expected)
+        mujoco.mj_step(m, d, 10)
+        assert audit.after_step()
+    return suite.update()[0], ctrl, bool(audit.report()["clean"])
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_kneel_to_stand_wip_reaches_hands_and_feet(seed):
+    """Work in progress: from the kneel, all fours, then both feet brought forward under the body."""
+    s, ctrl, clean = _run_unregistered(KneelToStand, seed, 4.0, until=lambda s: _on_hands_and_feet(s))
+    assert clean
+    assert _on_hands_and_feet(s), sorted(s.contact_points)
+    assert s.feet_on_ground and not ({"shank_l", "shank_r", "head", "torso"} & set(s.contact_points))
+    assert ctrl.expected_performance(s, 1.0)

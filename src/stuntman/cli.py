@@ -71,6 +71,8 @@ def run(
     command: Optional[List[str]] = typer.Option(None, "--command", help="A timed command, e.g. '2.0 sit'. Repeatable."),
     duration: Optional[float] = typer.Option(None, help="Override the scenario's duration (s)."),
     n: Optional[int] = typer.Option(None, "--n", help="Number of characters, for scenarios that take it (crowd)."),
+    learned: Optional[Path] = typer.Option(None, "--learned", help="Directory of learned pre-condition models "
+                                           "(<controller>-<kind>.skops, e.g. from `stuntman learn table1`)."),
 ) -> None:
     """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
     timeline.png, and video.mp4 with --video)."""
@@ -84,7 +86,7 @@ def run(
         if duration is not None and duration <= 0:
             raise CommandError("--duration must be positive")
         r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
-                         params={"n": n} if n is not None else None)
+                         params={"n": n} if n is not None else None, learned=learned)
     except (KeyError, CommandError, RunDirError, ValueError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
         _fail(str(msg))

@@ -128,7 +128,13 @@ class Supervisor:
         self.sequence.append(c.name)
         # every controller's named pre-conditions at this decision, so `stuntman explain` can say why
         conditions = {x.name: x.explain_pre(s, self.goal) for x in self.pool}
-        self._emit(s.t, "activate", c.name, reason, scores, conditions=conditions)
+        extra = {}
+        learned = [{"controller": x.name, "analytic": q[1], "learned": q[2], "margin": round(float(q[3]), 3)}
+                   for x in self.pool if (q := getattr(x, "last_query", None)) is not None and q[0] == s.t
+                   and q[1] != q[2]]
+        if learned:  # the SVM refined the analytic answer at this decision (paper 6.3)
+            extra["learned_disagreements"] = learned
+        self._emit(s.t, "activate", c.name, reason, scores, conditions=conditions, **extra)
         c.goal = self.goal  # the command (and its arguments, e.g. "walk 20") the controller was chosen for
         c.on_activate(s)  # after the event: composites log their first child after themselves
 

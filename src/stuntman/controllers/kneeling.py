@@ -1,7 +1,8 @@
 """Getting up via kneeling on the planar ``terminator2d``: ``kneel``.
 
-Implemented: ``kneel`` from prone. Not yet implemented: ``kneel`` from supine (LyingOnBackToKneel)
-and ``kneel-to-stand`` (KneelToStand). The controller is a closed-loop finite state machine whose
+Implemented: ``kneel`` from prone. Work in progress (class present, not registered: ``builtin =
+False``): ``kneel-to-stand`` (KneelToStand), which so far reaches a hands-and-feet crouch from the
+kneel. Not yet implemented: ``kneel`` from supine (LyingOnBackToKneel). The controller is a closed-loop finite state machine whose
 transitions are triggered by sensed contacts, angles and the COM relative to the current support
 (knees, feet, hands); elapsed time is only a safeguard (``time_budget_s``). It uses a small planar
 forward-kinematics helper (``_Planar``) that turns the hinge angles, the pelvis position and the trunk
@@ -154,6 +155,12 @@ def _nothing_in_the_way(s) -> bool:
     """No prop within reach of the body (the getting-up motions sweep about 1 m around the pelvis)."""
     x = float(s.root_pos[0])
     return all(abs(p.x - x) > 1.5 for p in s.props)
+
+
+def _on_hands_and_feet(s) -> bool:
+    """Both feet and at least one hand on the ground, knees, head and trunk off it."""
+    return (s.feet_on_ground and _hands_down(s) and not _body(s, "shank_l") and not _body(s, "shank_r")
+            and not _head_or_trunk_down(s))
 
 
 def _lying_down(s) -> bool:
@@ -326,3 +333,260 @@ class Kneel(Controller):
                 fz = min(ARM_FZ_MAX_N, max(0.0, RISE_ARM_KZ_N_PER_M * (SHOULDER_HEIGHT_M - sz)))
                 self._arms(s, P, target, 0.0, fz)
         return Command("pd", target, self.kp, self.kv)
+
+
+# ======================================================================================================
+# kneel-to-stand [KneelToStand]
+# ======================================================================================================
+# --- kneel-to-stand: poses (degrees) ----------------------------------------------------------------
+# Reaching down from the kneel: arms forward and down, elbows almost straight.
+REACH_DEG = {"shoulder_flexion": 60.0, "elbow_flexion": 10.0}
+# --- kneel-to-stand: all fours ------------------------------------------------------------------------
+K2S_LEAN_PITCH_DEG = 65.0  # trunk pitch the hips lean to (and hold on all fours)
+K2S_LEAN_RATE_RAD_S = 1.2  # rate of the desired trunk pitch
+K2S_FOURS_SHOULDER_M = 0.62  # shoulder height the arms hold on all fours
+K2S_HANDS_AHEAD_M = 0.10  # hands this far ahead of the shoulders (the arms push the body back)
+K2S_FOURS_MIN_S = 0.3  # settle on all fours at least this long ...
+K2S_FOURS_REST_SPEED = 0.15  # ... and until the COM is slower than this (m/s)
+# --- kneel-to-stand: bringing each foot forward (left, then right) -------------------------------------
+K2S_FOLD_KNEE_DEG = 135.0  # the knee folds to lift the shank off the floor
+K2S_FOLD_RATE_RAD_S = 3.0
+K2S_FOLDED_KNEE_DEG = 115.0  # folded enough (with no shank or foot contact) to swing
+K2S_SWING_HIP_DEG = 118.0  # the hip swings the folded leg forward to this
+K2S_SWING_RATE_RAD_S = 2.0
+K2S_ANKLE_TOES_DEG = 20.0  # ankle dorsiflexed (its limit): the foot lands on its ball
+K2S_PLANT_KNEE_DEG = 70.0  # the knee opens toward this until the foot touches
+K2S_PLANT_RATE_RAD_S = 1.5
+# --- kneel-to-stand: pike (work in progress) ------------------------------------------------------------
+K2S_PIKE_HIP_BEHIND_M = 0.12  # hip goal: this far behind the ankles ...
+K2S_PIKE_HIP_Z_M = 0.80  # ... at this height
+K2S_PIKE_SPEED_M_S = 0.3  # speed of the hip goal
+K2S_PIKE_WAIST_DEG = 45.0  # waist flexion in the pike (room for the hip flexion limit)
+K2S_PIKE_RATE_RAD_S = 1.0
+K2S_PIKE_KNEE_DEG = 15.0  # the pike counts as reached below this + 10 deg of knee flexion
+K2S_SHOULDER_DAMP_FRAC = 0.5  # straight arms: the shoulder servo only damps (fraction of kv)
+K2S_GATE_M = 0.03  # the hands may leave once the COM is this far inside the feet
+
+
+class KneelToStand(Controller):
+    """``kneel-to-stand`` [KneelToStand], WORK IN PROGRESS (``builtin = False``: not registered).
+
+    Description
+        Route through all fours and a hands-and-feet crouch. Implemented and working (9/10 seeds from
+        the kneeling nominal start reach the crouch): "lean": the hips pitch the trunk toward
+        ``K2S_LEAN_PITCH_DEG`` with the arms reaching down (``REACH_DEG``) until a hand touches;
+        "fours": the arms carry the chest (hand force through the arm Jacobian transpose, shoulders
+        held at ``K2S_FOURS_SHOULDER_M``, ``K2S_HANDS_AHEAD_M`` behind the hands) while the hips
+        point both thighs vertical; "fold"/"swing"/"plant": the left knee folds until the shank is
+        off the floor, the left hip swings to ``K2S_SWING_HIP_DEG`` and the knee opens until the left
+        foot touches (on its ball, ankle ``K2S_ANKLE_TOES_DEG``); "fold_r"/"swing_r"/"plant_r": the
+        same for the right leg; state: both feet and the hands down, knees, head and trunk off the
+        floor. Not working yet: "pike": leg inverse kinematics drive the hips up and back toward
+        ``K2S_PIKE_HIP_BEHIND_M`` behind the ankles with straight arms as struts; the hip flexion
+        limit (125 deg) and the hands landing about 0.8 m ahead of the feet keep the COM about 0.3 m
+        ahead of the toes, so the hands never unload; "rollup" (hands off, trunk up with the ankle
+        COP law, then ``balance``'s pre-conditions) is not written.
+
+    Pre-conditions
+        ``kneel``'s post-condition (both knees down, hands, head and torso off the ground, trunk
+        within 20 deg of vertical, |COM vel| < 0.1 m/s).
+
+    Post-conditions
+        ``balance``'s pre-conditions (Appendix A), so that ``balance`` takes over.
+
+    Expected performance (failure test)
+        Fails when the head or torso touches the ground or after ``time_budget_s``.
+
+    Parameters
+        ``REACH_DEG``, ``K2S_*`` (phase targets, rates, heights), arm force law ``ARM_*`` shared with
+        ``kneel``; gains ``STIFF``.
+
+    Source
+        Paper Table 1 (KneelToStand), section 6.1.
+    """
+
+    name = "kneel-to-stand"
+    builtin = False  # not registered until it reaches standing (see the description)
+    weight = 13
+    sustaining = False
+    characters = ("terminator2d",)
+    time_budget_s = 12.0
+    eval_horizon_s = 12.0
+
+    pre = Kneel.post
+    post = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_support()
+            & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), 0.1)
+            & C.trunk_tilt_below(20.0) & C.feet_on_ground() & C.only_feet_touch())
+    perf = HEAD_TRUNK_OFF
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        """Kneeling upright, as ``kneel`` leaves the body."""
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(KNEEL_DEG, hip_flexion=0.0),
+                                         placement="ground", pitch_deg=0.0), goal=Goal("kneel-to-stand"))
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.kin = _Planar(info)
+        self.kp, self.kv = gain_vectors(info, STIFF)
+        self.q_kneel = info.pose_vector(KNEEL_DEG)
+        self.q_reach = info.pose_vector(dict(KNEEL_DEG, **REACH_DEG))
+        idx = self.kin.idx
+        self.ix = idx
+        self.phase = "lean"
+        self._reset()
+
+    def _reset(self) -> None:
+        self.phase = "lean"
+        self.t_phase = None
+        self.prev_sh = None
+        self.pitch_des = 0.0
+        self.target = None
+        self.hip_des = (0.0, 0.0)
+
+    def on_activate(self, s) -> None:
+        self._reset()
+        self.t_phase = s.t
+        self.pitch_des = self.kin.trunk_pitch(s)
+        self.target = self.q_kneel.copy()
+
+    def _go(self, phase: str, s) -> None:
+        self.phase = phase
+        self.t_phase = s.t
+
+    def _arms(self, s, target, fx, fz) -> None:
+        for i, tau in self.kin.arm_torques(s, fx, fz):
+            target[i] = s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i]
+
+    def _hip_pitch(self, s, target, P, sides="lr") -> None:
+        for side in sides:
+            i = self.ix[f"hip_flexion_{side}"]
+            target[i] = s.q[i] + (self.pitch_des - P["trunk_pitch"])
+
+    def _thigh_abs(self, s, target, side, thigh_deg) -> None:
+        """Hip target that points the thigh ``thigh_deg`` from vertical (+: knee behind the hip)."""
+        target[self.ix[f"hip_flexion_{side}"]] = s.root_pitch - math.radians(thigh_deg)
+
+    def _arm_support(self, s, P, target, vx, vz) -> None:
+        sx, sz = P["shoulder"]
+        hand_x = 0.5 * (P["hand_l"][0] + P["hand_r"][0])
+        fz = min(ARM_FZ_MAX_N, max(0.0, ARM_FZ_BIAS_N + ARM_KZ_N_PER_M * (K2S_FOURS_SHOULDER_M - sz)
+                                   - ARM_DZ_NS_PER_M * vz))
+        fx = ARM_KX_N_PER_M * (hand_x - K2S_HANDS_AHEAD_M - sx) - ARM_DX_NS_PER_M * vx
+        fx = max(-ARM_FRICTION_USE * fz, min(ARM_FRICTION_USE * fz, fx))
+        self._arms(s, target, fx, fz)
+
+    def _ramp(self, target, name, goal_deg, rate, s):
+        i = self.ix[name]
+        g = math.radians(goal_deg)
+        cur = target[i]
+        step = rate * CONTROL_DT_S
+        target[i] = cur + max(-step, min(step, g - cur))
+        return abs(target[i] - g) < 1e-6
+
+    def step(self, s) -> Command:
+        if self.t_phase is None:
+            self.on_activate(s)
+        P = self.kin.points(s)
+        sx, sz = P["shoulder"]
+        vx, vz = (0.0, 0.0) if self.prev_sh is None else ((sx - self.prev_sh[0]) / CONTROL_DT_S,
+                                                          (sz - self.prev_sh[1]) / CONTROL_DT_S)
+        self.prev_sh = (sx, sz)
+        T = self.target
+        ix = self.ix
+        if self.phase == "lean":
+            self.pitch_des = min(math.radians(K2S_LEAN_PITCH_DEG), self.pitch_des + K2S_LEAN_RATE_RAD_S * CONTROL_DT_S)
+            T[:] = self.q_reach
+            self._hip_pitch(s, T, P)
+            if s.hand_contact["l"] or s.hand_contact["r"]:
+                self._go("fours", s)
+            return Command("pd", T, self.kp, self.kv)
+        # on the hands from here on
+        T[ix["shoulder_flexion_l"]] = T[ix["shoulder_flexion_r"]] = 0.0
+        if self.phase == "fours":
+            self.pitch_des = min(math.radians(K2S_LEAN_PITCH_DEG), self.pitch_des + K2S_LEAN_RATE_RAD_S * CONTROL_DT_S)
+            for side in "lr":
+                self._thigh_abs(s, T, side, 0.0)
+            self._arm_support(s, P, T, vx, vz)
+            if s.t - self.t_phase > K2S_FOURS_MIN_S and s.com_speed < K2S_FOURS_REST_SPEED:
+                self._go("fold", s)
+            return Command("pd", T, self.kp, self.kv)
+        if self.phase not in ("pike", "rollup"):
+            self._arm_support(s, P, T, vx, vz)
+        if self.phase in ("fold", "swing", "plant"):
+            self._thigh_abs(s, T, "r", 0.0)
+        if self.phase == "fold":
+            self._ramp(T, "knee_flexion_l", K2S_FOLD_KNEE_DEG, K2S_FOLD_RATE_RAD_S, s)
+            self._ramp(T, "ankle_dorsiflexion_l", K2S_ANKLE_TOES_DEG, K2S_FOLD_RATE_RAD_S, s)
+            if (not (_body(s, "shank_l") or _body(s, "foot_l"))
+                    and s.q[ix["knee_flexion_l"]] > math.radians(K2S_FOLDED_KNEE_DEG)):
+                self._go("swing", s)
+        elif self.phase == "swing":
+            if self._ramp(T, "hip_flexion_l", K2S_SWING_HIP_DEG, K2S_SWING_RATE_RAD_S, s):
+                self._go("plant", s)
+        elif self.phase == "plant":
+            self._ramp(T, "knee_flexion_l", K2S_PLANT_KNEE_DEG, K2S_PLANT_RATE_RAD_S, s)
+            if s.foot_contact["l"]:
+                self._go("fold_r", s)
+        elif self.phase == "fold_r":
+            self._ramp(T, "knee_flexion_r", K2S_FOLD_KNEE_DEG, K2S_FOLD_RATE_RAD_S, s)
+            self._ramp(T, "ankle_dorsiflexion_r", K2S_ANKLE_TOES_DEG, K2S_FOLD_RATE_RAD_S, s)
+            if (not (_body(s, "shank_r") or _body(s, "foot_r"))
+                    and s.q[ix["knee_flexion_r"]] > math.radians(K2S_FOLDED_KNEE_DEG)):
+                self._go("swing_r", s)
+        elif self.phase == "swing_r":
+            if self._ramp(T, "hip_flexion_r", K2S_SWING_HIP_DEG, K2S_SWING_RATE_RAD_S, s):
+                self._go("plant_r", s)
+        elif self.phase == "plant_r":
+            self._ramp(T, "knee_flexion_r", K2S_PLANT_KNEE_DEG, K2S_PLANT_RATE_RAD_S, s)
+            if s.foot_contact["r"]:
+                self._go("crouch", s)
+        elif self.phase in ("crouch", "pike"):
+            if self.phase == "crouch":
+                self.phase = "pike"
+                self.hip_des = P["hip"]
+            ax = float(s.ankle_mid[0])
+            goal = (ax - K2S_PIKE_HIP_BEHIND_M, K2S_PIKE_HIP_Z_M)
+            hx, hz = self.hip_des
+            dx, dz = goal[0] - hx, goal[1] - hz
+            dist = math.hypot(dx, dz)
+            stp = min(dist, K2S_PIKE_SPEED_M_S * CONTROL_DT_S)
+            if dist > 1e-9:
+                self.hip_des = (hx + dx * stp / dist, hz + dz * stp / dist)
+            self._ramp(T, "waist_flexion", K2S_PIKE_WAIST_DEG, K2S_PIKE_RATE_RAD_S, s)
+            for side in "lr":  # straight arms, free shoulders: the arms are struts from the hands
+                T[ix[f"elbow_flexion_{side}"]] = 0.0
+                i = ix[f"shoulder_flexion_{side}"]
+                T[i] = s.q[i] + self.kv[i] * s.qd[i] / self.kp[i] * K2S_SHOULDER_DAMP_FRAC
+            for side in "lr":
+                self._leg_ik(s, T, side, self.hip_des, s.ankle_pos[side])
+            heel = float(s.ankle_mid[0]) + self.info.foot_heel_x
+            toe = float(s.ankle_mid[0]) + self.info.foot_toe_x
+            if (s.q[ix["knee_flexion_l"]] < math.radians(K2S_PIKE_KNEE_DEG + 10) and s.feet_on_ground
+                    and heel + K2S_GATE_M < float(s.com[0]) < toe - K2S_GATE_M):
+                self._go("rollup", s)
+                self.pitch_des = P["trunk_pitch"]
+        return Command("pd", T, self.kp, self.kv)
+
+    def _leg_ik(self, s, target, side, hip, ankle) -> None:
+        """Hip and knee targets that put the ankle joint at ``ankle`` (x, z) from the hip at ``hip``,
+        knee forward; the ankle keeps the sole flat (within its range)."""
+        l1, l2 = self.kin.thigh, self.kin.shank
+        dx, dz = float(ankle[0]) - hip[0], float(ankle[-1]) - hip[1]
+        d = min(l1 + l2 - 1e-3, max(abs(l1 - l2) + 1e-3, math.hypot(dx, dz)))
+        phi = math.atan2(-dx, -dz)
+        gam = math.acos(max(-1.0, min(1.0, (l1 * l1 + l2 * l2 - d * d) / (2 * l1 * l2))))
+        alp = math.acos(max(-1.0, min(1.0, (l1 * l1 + d * d - l2 * l2) / (2 * l1 * d))))
+        a = phi - alp
+        knee = math.pi - gam
+        ix = self.ix
+        target[ix[f"hip_flexion_{side}"]] = s.root_pitch - a
+        target[ix[f"knee_flexion_{side}"]] = knee
+        target[ix[f"ankle_dorsiflexion_{side}"]] = min(math.radians(K2S_ANKLE_TOES_DEG), a + knee)
+
+    def _shank_angle(self, P, side) -> float:
+        kx, kz = P[f"knee_{side}"]
+        ax, az = P[f"ankle_{side}"]
+        return math.atan2(kx - ax, kz - az)

@@ -49,6 +49,25 @@ def margin_score(weight: int, margin: float) -> int:
     return max(1, min(weight, int(math.ceil(weight * min(1.0, margin)))))
 
 
+def model_path(directory, controller: str, kind: str):
+    """Where ``--learned DIR`` looks for a controller's model: DIR/<controller>-<kind>.skops."""
+    from pathlib import Path
+
+    return Path(directory) / f"{controller}-{kind}.skops"
+
+
+def attach_learned(pool: list, info, directory) -> list[str]:
+    """Give every controller in ``pool`` that has a model in ``directory`` its learned pre-condition;
+    returns the names that got one."""
+    done = []
+    for c in pool:
+        path = model_path(directory, c.name, info.kind)
+        if path.is_file():
+            use_learned(c, LearnedCondition.from_file(path, c.name, info))
+            done.append(c.name)
+    return done
+
+
 def use_learned(controller, condition: LearnedCondition, disagreements: list | None = None) -> None:
     """Make ``controller`` score with analytic pre-conditions AND the learned condition; the learned margin
     sets the score. Queries where the two answers differ are appended to ``disagreements`` as
@@ -59,6 +78,7 @@ def use_learned(controller, condition: LearnedCondition, disagreements: list | N
     def preconditions(s, goal=None):
         a = analytic.holds(s, goal)
         m = condition.margin(s)
+        controller.last_query = (s.t, a, m > 0, m)  # the supervisor logs disagreements at its decisions
         if disagreements is not None and a != (m > 0):
             disagreements.append((round(s.t, 3), a, m > 0, round(m, 3)))
         return margin_score(weight, m) if a else 0

@@ -129,7 +129,7 @@ class Session:
 
     def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
                  commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
-                 params: dict | None = None):
+                 params: dict | None = None, learned: str | Path | None = None):
         sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
         self.scenario, self.seed = sc, seed
         rng = np.random.default_rng(seed)
@@ -137,6 +137,14 @@ class Session:
             cfg.joint_noise_rad = sc.joint_noise_rad
         self.world = world = World(sc.characters, sc.props)
         self.pools = pools = _pools(sc, world)
+        self.learned: dict[str, list[str]] = {}
+        if learned is not None:
+            from stuntman.learn.online import attach_learned
+
+            if not Path(learned).is_dir():
+                raise RunDirError(f"--learned {str(learned)!r} is not a directory of model files")
+            for ch in world.characters:
+                self.learned[ch.name] = attach_learned(pools[ch.name], ch.info, learned)
         jitter = float(rng.uniform(0.0, sc.command_jitter_s)) if sc.command_jitter_s > 0 else 0.0
         script = [parse(line, f"{sc.name} script") for line in sc.script]
         script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
@@ -235,6 +243,7 @@ class Session:
                       "control_dt_s": CONTROL_DT_S, "record_dt_s": RECORD_DT_S, "timestep_s": m.opt.timestep},
             "characters": {},
             "commands": [c.text() for c in self.queue],
+            "learned_preconditions": self.learned,
         }
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
@@ -251,14 +260,16 @@ class Session:
 
 def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
-        write: bool = True, progress: bool = False, params: dict | None = None) -> Run:
+        write: bool = True, progress: bool = False, params: dict | None = None,
+        learned: str | Path | None = None) -> Run:
     """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
 
     ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script; ``params`` are
-    passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``).
+    passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``); ``learned`` is a directory of
+    pre-condition models (``<controller>-<kind>.skops``) that refine the analytic pre-conditions.
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
     """
-    session = Session(scenario, seed, out, commands, duration, write, params)
+    session = Session(scenario, seed, out, commands, duration, write, params, learned)
     try:
         while session.tick():
             pass
