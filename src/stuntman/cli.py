@@ -20,13 +20,8 @@ import typer  # noqa: E402
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="stuntman: composable controllers for physics-based character animation.")
 
-EXIT_BAD_INPUT = 2
-EXIT_UNSTABLE = 3
-
-
-def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(code)
+from stuntman.cli_common import EXIT_BAD_INPUT, EXIT_UNSTABLE  # noqa: E402,F401
+from stuntman.cli_common import fail as _fail  # noqa: E402
 
 
 @app.command("list")

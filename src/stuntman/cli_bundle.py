@@ -7,12 +7,9 @@ from typing import Optional
 
 import typer
 
+from stuntman.cli_common import fail as _fail
+
 bundle_app = typer.Typer(no_args_is_help=True, help="Controller bundles: export and import.")
-
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(2)
 
 
 @bundle_app.command("export")

@@ -9,12 +9,9 @@ from typing import Optional
 
 import typer
 
+from stuntman.cli_common import fail as _fail
+
 learn_app = typer.Typer(no_args_is_help=True, help="Learned pre-conditions (paper section 4.2).")
-
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(2)
 
 
 @learn_app.command("sample")

@@ -61,55 +61,49 @@ class Condition:
         return self.label
 
 
-class All(Condition):
-    """Conjunction; ``report`` lists every leaf (no short circuit), ``holds`` short-circuits."""
+class _Compound(Condition):
+    """A combination of conditions (flattened); ``report`` lists every leaf without short-circuiting."""
+
+    symbol = ""
+    kind_name = ""
 
     def __init__(self, *parts: Condition):
         flat: list[Condition] = []
         for p in parts:
-            flat.extend(p.parts if isinstance(p, All) else [p])
+            flat.extend(p.parts if isinstance(p, type(self)) else [p])
         self.parts = tuple(flat)
-        self.kind, self.name = "all", " & ".join(p.label for p in self.parts)
+        self.kind, self.name = self.kind_name, f" {self.symbol} ".join(p.label for p in self.parts)
 
     @property
     def label(self) -> str:
         return "(" + self.name + ")"
-
-    def holds(self, s, goal=None) -> bool:
-        return all(p.holds(s, goal) for p in self.parts)
 
     def report(self, s, goal=None) -> dict[str, bool]:
         out: dict[str, bool] = {}
         for p in self.parts:
             out.update(p.report(s, goal))
         return out
+
+
+class All(_Compound):
+    """Conjunction; ``holds`` short-circuits."""
+
+    symbol, kind_name = "&", "all"
+
+    def holds(self, s, goal=None) -> bool:
+        return all(p.holds(s, goal) for p in self.parts)
 
     def failed(self, s, goal=None) -> list[str]:
         return [k for p in self.parts if not p.holds(s, goal) for k in p.failed(s, goal)]
 
 
-class Any_(Condition):
+class Any_(_Compound):
     """Disjunction (a union of condition instances, paper eq. 1)."""
 
-    def __init__(self, *parts: Condition):
-        flat: list[Condition] = []
-        for p in parts:
-            flat.extend(p.parts if isinstance(p, Any_) else [p])
-        self.parts = tuple(flat)
-        self.kind, self.name = "any", " | ".join(p.label for p in self.parts)
-
-    @property
-    def label(self) -> str:
-        return "(" + self.name + ")"
+    symbol, kind_name = "|", "any"
 
     def holds(self, s, goal=None) -> bool:
         return any(p.holds(s, goal) for p in self.parts)
-
-    def report(self, s, goal=None) -> dict[str, bool]:
-        out: dict[str, bool] = {}
-        for p in self.parts:
-            out.update(p.report(s, goal))
-        return out
 
     def failed(self, s, goal=None) -> list[str]:
         return [] if self.holds(s, goal) else [k for p in self.parts for k in p.failed(s, goal)]
