@@ -18,7 +18,7 @@ from stuntman.learn.sampling import load, sample
 # paper name: (our controller, start variant or None, train size, test size, paper NN %, paper SVM %)
 PAPER_TABLE1 = {
     "StepToStand": ("step-to-stand", None, 8999, 9110, 80.97, 87.29),
-    "LyingOnBellyToKneel": ("kneel", "prone", 4200, 4223, 93.27, 94.46),
+    "LyingOnBellyToKneel": ("kneel", None, 4200, 4223, 93.27, 94.46),  # kneel's nominal start is prone
     "LyingOnBackToKneel": ("kneel", "supine", 2234, 1879, 100.0, 100.0),
     "BendToStand": ("rise", None, 6926, 14272, 98.05, 99.77),
     "StandInPlace": ("balance", None, 17317, 20393, 83.63, 87.67),
@@ -64,10 +64,15 @@ def run_table1(out: str | Path, scale: float = 1.0, workers: int | None = None, 
                                f"controller {ctrl!r} not available"))
             continue
         tag = ctrl + (f"-{variant}" if variant else "")
-        sample(ctrl, KIND, n_tr_s, out / f"{tag}-train", seed=TRAIN_SEED, workers=workers, progress=progress,
-               variant=variant)
-        sample(ctrl, KIND, n_te_s, out / f"{tag}-test", seed=TEST_SEED, workers=workers, progress=progress,
-               variant=variant)
+        try:
+            sample(ctrl, KIND, n_tr_s, out / f"{tag}-train", seed=TRAIN_SEED, workers=workers, progress=progress,
+                   variant=variant)
+            sample(ctrl, KIND, n_te_s, out / f"{tag}-test", seed=TEST_SEED, workers=workers, progress=progress,
+                   variant=variant)
+        except KeyError as e:  # e.g. a start variant the controller does not offer yet
+            results.append(Row(paper_name, ctrl, n_tr_s, n_te_s, math.nan, math.nan, math.nan, math.nan, p_nn, p_svm,
+                               str(e.args[0] if e.args else e)))
+            continue
         tr, te = load(out / f"{tag}-train"), load(out / f"{tag}-test")
         frac = float((tr.y > 0).mean())
         try:
