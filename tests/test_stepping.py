@@ -10,15 +10,15 @@ import pytest
 
 import stuntman
 from stuntman.scenarios.base import Scenario
-from stuntman.sim.world import CharacterConfig
+from stuntman.sim.world import CharacterConfig, PropConfig
 
 POOL = ["balance", "stand-to-step", "step-to-stand", "step-forward", "step-back", "default"]
 
 
-def _run(script, seed=0, duration=5.5):
+def _run(script, seed=0, duration=5.5, props=()):
     sc = Scenario(name="stepping-probe", description="stepping probe",
                   characters=[CharacterConfig("terminator2d", "c0")], duration_s=duration,
-                  pools={"c0": POOL}, script=list(script))
+                  props=list(props), pools={"c0": POOL}, script=list(script))
     return stuntman.run(sc, seed=seed, write=False)
 
 
@@ -38,9 +38,17 @@ def test_push_protective_step_then_back_to_balance(direction, seed):
     _ends_standing(r)
 
 
-def test_step_back_on_command_chains_to_balance():
-    r = _run(["2.0 step-back"], seed=0)
-    assert r.sequence() == ["balance", "step-back", "step-to-stand", "balance"], r.sequence()
+@pytest.mark.parametrize("name,seed", [("step-back", 0), ("step-forward", 0), ("step-forward", 3)])
+def test_voluntary_step_on_command_chains_to_balance(name, seed):
+    r = _run([f"2.0 {name}"], seed=seed, duration=6.5)
+    assert r.sequence() == ["balance", name, "step-to-stand", "balance"], r.sequence()
+    _ends_standing(r)
+
+
+def test_thrown_ball_protective_step_then_back_to_balance():
+    """Paper Fig. 12: a 5 kg ball at the head (5 m/s) -> a protective step -> feet together -> balance."""
+    r = _run(["2.0 throw 5"], seed=0, duration=7.0, props=[PropConfig("ball", x=4, y=1.0)])
+    assert r.sequence() == ["balance", "stand-to-step", "step-to-stand", "balance"], r.sequence()
     _ends_standing(r)
 
 
@@ -63,6 +71,12 @@ def _episodes(name, seeds, bounds=None):
 @pytest.mark.parametrize("name", ["step-forward", "step-back"])
 def test_voluntary_step_reaches_a_step_stance_from_its_nominal_start(name):
     for e in _episodes(name, (0, 1, 2)):
+        assert e.label == 1, e.reason
+        assert e.audit_clean
+
+
+def test_step_to_stand_reaches_feet_together_from_its_nominal_start():
+    for e in _episodes("step-to-stand", (0, 1, 2)):
         assert e.label == 1, e.reason
         assert e.audit_clean
 

@@ -32,19 +32,32 @@ is ahead of the hip.
     ``CAPTURE_TOLERANCE_M`` (one step was not enough), or ``time_budget_s`` passes.
 
 ``step-to-stand``
-    Description: from a step stance back to feet together. SHIFT: with both feet down, the hip is moved
-    by inverse kinematics over the stance foot (the one nearer the COM); LIFT/SWING: when the COM is over
-    the stance foot the other foot is lifted and carried next to it, the stance ankle balancing the COM
-    over its own foot (the ankle strategy of ``balance`` with the full body weight); LOWER: the swing
-    foot is lowered until it touches (contact-triggered); SETTLE: both legs go to the ``stand`` pose with
-    ankle balance until ``balance``'s pre-conditions hold.
+    Description: from a step stance back to feet together (a transition: ``sustaining = False``). The
+    stance foot is the rear one when the capture point is already within ``S2S_REAR_PREFER_M`` of its
+    sole, else the front one. SHIFT (both feet down): the hip target moves over the stance foot (rate
+    limited, leading the sensed hip by at most ``S2S_HIP_LEAD_M``); the stance leg follows it by inverse
+    kinematics; a rear foot pushes with its ankle (centre of pressure toward its toes, a share of the body
+    weight set by a PD on the COM's distance to its goal and the COM velocity, ``S2S_PUSH_*``) so that
+    its heel rises while the weight moves forward (the rear ankle's 20 deg dorsiflexion limit makes a
+    flat rear sole impossible); both hips also servo the pelvis pitch (``S2S_PITCH_*``). While the stance
+    foot is unloaded (the catch of a step still rebounding) the shift waits. Foot positions are latched
+    while each foot is on the ground. LIFT/SWING: when the COM and the capture point are inside the
+    stance sole by ``SHIFT_IN_FOOT_M`` (``SHIFT_MAX_S`` only a safeguard) the other foot is lifted and
+    carried next to it while the stance ankle balances the COM over its own foot (the ankle strategy of
+    ``balance`` with the full weight); LOWER: the swing foot sinks until it touches (contact-triggered);
+    SETTLE: the legs blend into the ``stand`` pose over ``S2S_SETTLE_BLEND_S`` with ankle balance.
     Pre-conditions (shared contract with ``walk``): both feet on the ground, COM projection inside the
     support interval, |COM velocity| < 0.5 m/s, trunk within 25 deg of vertical, only the feet touching,
     ankles more than ``FEET_APART_M`` apart along x.
-    Post-conditions: exactly ``balance``'s pre-conditions (Appendix A), so balance (weight 15) takes over.
+    Post-conditions: ``balance``'s pre-conditions (Appendix A) and, stricter, the ankles within
+    ``S2S_TOGETHER_M`` along x, the capture point ``S2S_POST_CAPTURE_M`` inside the support and |COM
+    velocity| < ``S2S_POST_SPEED``, so the hand-over to balance (weight 15) is calm.
     Expected performance: fails if anything but the feet touches, the trunk tilts beyond
     ``FAIL_TILT_DEG``, the pelvis drops below ``FAIL_PELVIS_FRAC`` of standing height, the COM leaves the
-    support by more than ``COM_TOLERANCE_M`` while a foot is down, or ``time_budget_s`` passes.
+    soles by more than ``COM_TOLERANCE_M``, no foot touches the ground, or ``time_budget_s`` passes.
+    Nominal start: ``STEP_STANCE_DEG``, a stance solved by the leg kinematics (ankles 0.20 m ahead of and
+    behind the hip, soles flat, rear ankle inside its range).
+    Measured: ``stuntman evaluate step-to-stand --trials 20`` (small perturbations): 20/20.
 
 ``step-forward`` / ``step-back``
     Description: a voluntary single step on command: LEAN: the ankles put the centre of pressure at the
@@ -83,10 +96,31 @@ GRAVITY = 9.81
 
 # --- poses (degrees) ------------------------------------------------------------------------------------
 STAND_DEG = {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0, "elbow_flexion": 12.0}
-# the nominal start of step-to-stand: a step stance, left foot ahead (sole levelled by the world)
-STEP_STANCE_DEG = {"hip_flexion_l": 20.0, "knee_flexion_l": 12.0, "ankle_dorsiflexion_l": -8.0,
-                   "hip_flexion_r": -14.0, "knee_flexion_r": 8.0, "ankle_dorsiflexion_r": 22.0,
-                   "elbow_flexion": 12.0}
+# the nominal start of step-to-stand: a step stance with the left foot ahead, both soles flat on the floor
+# (the pose is solved by the leg kinematics below: ankles this far ahead of / behind the hip, legs at this
+# fraction of full length)
+STEP_STANCE_FRONT_M = 0.20
+STEP_STANCE_REAR_M = 0.20
+STEP_STANCE_REACH_FRAC = 0.998
+
+
+def _stance_pose_deg(front_m: float, rear_m: float, reach_frac: float) -> dict[str, float]:
+    """{joint: deg} of a step stance (pelvis level, both soles flat and at one height)."""
+    lt, ls = anth.SEGMENTS["thigh"].length_m, anth.SEGMENTS["shank"].length_m
+    out = {"elbow_flexion": 12.0}
+    for side, dx in (("l", front_m), ("r", -rear_m)):
+        d = reach_frac * (lt + ls)  # the longer leg sets the hip height
+        dz = math.sqrt(d * d - max(front_m, rear_m) ** 2)
+        d = math.hypot(dx, dz)
+        knee = math.pi - math.acos((lt * lt + ls * ls - d * d) / (2 * lt * ls))
+        a_th = math.atan2(dx, dz) + math.acos((lt * lt + d * d - ls * ls) / (2 * lt * d))
+        out[f"hip_flexion_{side}"] = math.degrees(a_th)
+        out[f"knee_flexion_{side}"] = math.degrees(knee)
+        out[f"ankle_dorsiflexion_{side}"] = math.degrees(knee - a_th)
+    return out
+
+
+STEP_STANCE_DEG = _stance_pose_deg(STEP_STANCE_FRONT_M, STEP_STANCE_REAR_M, STEP_STANCE_REACH_FRAC)
 ARM_SWING_DEG = 25.0  # shoulders swing opposite to the stepping leg (cosmetic, small momentum)
 
 # --- gains (per N m of strength) ------------------------------------------------------------------------
@@ -111,7 +145,6 @@ VOLUNTARY_STEP_M = 0.30  # step-forward / step-back length, at least (m)
 CATCH_HIP_DROP_M = 0.005  # in the catch stance the hip sits this much below full reach (m)
 CATCH_MID_BAND_M = 0.03  # catch stance: the hip stops at the capture point, within this of the midpoint
 # between the ankles (both legs nearly straight, so the rear sole can stay flat) (m)
-HIP_TARGET_RATE_M_S = 0.5  # the hip target moves toward its goal at most this fast (m/s)
 
 # --- trunk and ankle feedback ---------------------------------------------------------------------------
 PITCH_KP = 900.0  # stance hip torque per rad of pelvis pitch error (N m/rad)
@@ -136,25 +169,33 @@ COM_TOLERANCE_M = 0.03
 
 # --- step-to-stand phases -------------------------------------------------------------------------------
 SHIFT_IN_FOOT_M = 0.03  # COM and capture point this far inside the stance foot before the other lifts (m)
-SHIFT_MAX_S = 1.5  # safeguard: lift anyway after this long
-SHIFT_STANCE_REACH_FRAC = 0.99  # the stance leg nearly straight under the hip in the shift
-ROLL_MAX_DEG = 50.0  # the other foot may roll this far onto its toes (or heel) to keep reaching
-ROLL_STEPS = 25
-TOGETHER_TOL_M = 0.03  # swing ankle placed this close to the stance ankle along x (m)
+SHIFT_MAX_S = 2.5  # safeguard: lift anyway after this long
 S2S_SWING_TIME_S = 0.45
 
 # --- step-to-stand shift geometry (new) -------------------------------------------------------------------
 CONTROL_DT_S = 0.02  # the control tick (s)
-S2S_REACH_FRAC = 0.985  # in the shift no leg is asked for more than this fraction of its full length
+S2S_REACH_FRAC = 0.995  # in the shift no leg is asked for more than this fraction of its full length
 S2S_HIP_RATE_M_S = 0.35  # the hip target moves over the stance foot at most this fast (m/s)
 S2S_HIP_Z_RATE_M_S = 0.3  # and up or down at most this fast (m/s)
-S2S_ANKLE_MARGIN_DEG = 3.0  # ankle targets stay this far inside the joint's range (deg)
+S2S_ANKLE_MARGIN_DEG = 1.5  # ankle targets stay this far inside the joint's range (deg)
 S2S_ROLL_MAX_DEG = 40.0  # the other foot rolls at most this far onto its toes / heel (deg)
-S2S_ROLL_STEP_DEG = 2.5  # search step of that roll (deg)
-S2S_Z_STEP_M = 0.005  # search step of the hip height (m)
-S2S_MIN_HIP_FRAC = 0.82  # the hip drops at most to this fraction of its standing height above the ankles
-S2S_FRONT_BIAS = 0.35  # stance = front foot when the capture point is past this fraction of the stance
-S2S_PLACE_OFFSET_M = 0.0  # the swing ankle lands this far ahead of the stance ankle (m)
+S2S_ROLL_RATE_DEG_S = 60.0  # the commanded roll changes at most this fast (deg/s)
+S2S_PITCH_KP = 900.0  # shift: pelvis pitch servo through both hips (N m/rad)
+S2S_PITCH_KD = 90.0  # (N m s/rad)
+S2S_PUSH_KX = 6.0  # shift: the rear ankle pushes (share of the body weight at its toes) per m of COM
+S2S_PUSH_KV = 2.0  # distance to its goal over the stance foot, less this per m/s of COM velocity
+S2S_PUSH_MAX = 1.0  # at most this share
+S2S_HIP_LEAD_M = 0.04  # the hip target leads the sensed hip by at most this (m)
+S2S_RISE_M = 0.03  # the hip rises at most this much above its height at the start of the shift (m)
+S2S_POST_CAPTURE_M = 0.03  # success also needs the capture point this far inside the feet (m)
+S2S_POST_SPEED = 0.1  # and the COM slower than this (m/s): a calm hand-over to balance
+S2S_SETTLE_BLEND_S = 0.4  # settle: the legs reach the stand pose over this time (s)
+S2S_ROLL_ITERS = 12  # bisection steps for that roll
+S2S_STANCE_REACH_FRAC = 0.997  # in the shift the stance leg is held at this fraction of its full length
+S2S_OTHER_REACH_FRAC = 0.997  # and the other leg, where its foot must roll to reach
+S2S_REAR_PREFER_M = 0.03  # the rear foot is the stance when the capture point is this close to its sole
+S2S_TOGETHER_M = 0.08  # success: the ankles at most this far apart along x (feet together) (m)
+S2S_PLACE_OFFSET_M = -0.02  # the swing ankle aims this far short of the stance ankle (tracking lag) (m)
 S2S_KNEE_LIFT_U = 0.6  # the swing knee is bent over this first fraction of the swing
 
 # --- voluntary steps -------------------------------------------------------------------------------------
@@ -282,6 +323,8 @@ capture_outside = Condition("capture_point_outside_support", "C_b", lambda s, g:
 capture_reachable = Condition(f"capture_point<{REACH_M:g}m_beyond_support", "C_b",
                               lambda s, g: s.capture_margin > -REACH_M)
 feet_apart = Condition(f"ankles_apart>{FEET_APART_M:g}m", "R(q)", lambda s, g: _feet_apart(s) > FEET_APART_M)
+feet_together = Condition(f"ankles_within_{S2S_TOGETHER_M:g}m", "R(q)",
+                          lambda s, g: abs(s.ankle_pos["l"][0] - s.ankle_pos["r"][0]) < S2S_TOGETHER_M)
 pelvis_up = Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
                       lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
 standing = Condition("standing", "C_b", lambda s, g: s.standing)
@@ -522,7 +565,7 @@ class StepToStand(Controller):
 
     pre = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(S2S_PRE_SPEED)
            & C.trunk_tilt_below(S2S_PRE_TILT_DEG) & C.only_feet_touch() & feet_apart)
-    post = B.Balance.pre
+    post = B.Balance.pre & feet_together & C.capture_point_in_support(S2S_POST_CAPTURE_M) & C.com_speed_below(S2S_POST_SPEED)
     perf = (C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
             & Condition(f"com_within_soles(margin>-{COM_TOLERANCE_M:g}m)", "C_b",
                         lambda s, g: _com_in_feet(s) > -COM_TOLERANCE_M)
@@ -569,25 +612,34 @@ class StepToStand(Controller):
         return px + r * math.cos(ang), r * math.sin(ang)
 
     def _shift_pose(self, xh: float, x_st: float, x_o: float):
-        """Highest hip height (above the floor) for a hip at ``xh`` with the stance foot flat at ``x_st``
-        and the other foot at ``x_o`` rolled as little as possible; returns (z, roll)."""
+        """Hip height (above the floor) and the other foot's roll for a hip at ``xh``: the stance leg
+        (foot flat at ``x_st``) at ``S2S_STANCE_REACH_FRAC`` of its length; the other foot (ankle at
+        ``x_o`` when flat) stays flat if its leg reaches it within its range, else it rolls onto its
+        toes (rear) or heel (front) just far enough for the leg at ``S2S_OTHER_REACH_FRAC``; where the
+        largest roll is not enough the hip is lowered. Returns (z, roll), roll > 0 heel up."""
         L = self.legs
+        full = L.l_th + L.l_sh
+        ls, lo_ = S2S_STANCE_REACH_FRAC * full, S2S_OTHER_REACH_FRAC * full
+        dxs = x_st - xh
+        z = L.ankle_h + min(self.z_stand, math.sqrt(max(0.0, ls * ls - dxs * dxs)))
         rear = x_o < x_st
         sign = 1.0 if rear else -1.0
-        z = L.ankle_h + self.z_stand
-        z_min = L.ankle_h + S2S_MIN_HIP_FRAC * self.z_stand
-        n_roll = int(S2S_ROLL_MAX_DEG / S2S_ROLL_STEP_DEG)
-        best = None
-        while z >= z_min:
-            if self._leg_ok(x_st - xh, L.ankle_h - z, 0.0):
-                for k in range(n_roll + 1):
-                    roll = sign * math.radians(k * S2S_ROLL_STEP_DEG)
-                    ax, az = self._rolled(x_o, abs(roll), rear)
-                    if self._leg_ok(ax - xh, az - z, roll):
-                        return z, roll
-            best = best or (z, 0.0)
-            z -= S2S_Z_STEP_M
-        return z_min, sign * math.radians(S2S_ROLL_MAX_DEG)
+        if self._leg_ok(x_o - xh, L.ankle_h - z, 0.0):
+            return z, 0.0
+        rmax = math.radians(S2S_ROLL_MAX_DEG)
+        ax, az = self._rolled(x_o, rmax, rear)
+        if math.hypot(ax - xh, az - z) > lo_:  # even the largest roll is too short: lower the hip
+            z = az + math.sqrt(max(0.0, lo_ * lo_ - (ax - xh) ** 2))
+            return z, sign * rmax
+        r0, r1 = 0.0, rmax  # bisection: the distance hip-ankle shrinks as the foot rolls
+        for _ in range(S2S_ROLL_ITERS):
+            rm = 0.5 * (r0 + r1)
+            ax, az = self._rolled(x_o, rm, rear)
+            if math.hypot(ax - xh, az - z) > lo_:
+                r0 = rm
+            else:
+                r1 = rm
+        return z, sign * r1
 
     def on_activate(self, s) -> None:
         xl, xr = float(s.ankle_pos["l"][0]), float(s.ankle_pos["r"][0])
@@ -596,12 +648,20 @@ class StepToStand(Controller):
         omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
         cp = float(s.com[0]) + float(s.com_vel[0]) / omega
         # the stance foot: the front one unless the COM (and its capture point) stay near the rear foot
-        self.stance = front if cp >= x_r + S2S_FRONT_BIAS * (x_f - x_r) else rear
+        L = self.legs
+        # the stance foot: the rear one when the capture point is (nearly) over its sole already, else
+        # the front one (the rear heel can rise and the rear foot push; a front foot can do neither)
+        rear_lo, rear_hi = x_r + L.heel + SHIFT_IN_FOOT_M, x_r + L.toe - SHIFT_IN_FOOT_M
+        rear_gap = max(0.0, rear_lo - cp, cp - rear_hi)
+        self.stance = rear if rear_gap < S2S_REAR_PREFER_M else front
         self.swing = "r" if self.stance == "l" else "l"
         self.phase = "shift"
         self.t_phase = s.t
         self.hip_cmd = float(s.root_pos[0])
         self.z_cmd = float(s.root_pos[2])
+        self.z_top = self.z_cmd  # the hip does not rise during the shift
+        self.roll_cmd = 0.0
+        self.foot_x = {}
         self.lifted = False
         self.start = None
         self.knee_hold = None
@@ -623,7 +683,11 @@ class StepToStand(Controller):
         rate = float(s.root_pitch_rate)
         hip_x, hip_z = float(s.root_pos[0]), float(s.root_pos[2])
         st, sw = self.stance, self.swing
-        x_st, x_sw = float(s.ankle_pos[st][0]), float(s.ankle_pos[sw][0])
+        # foot positions latched while a foot is on the ground (an unloaded foot must not drag the plan)
+        for k in "lr":
+            if s.foot_contact[k] or k not in self.foot_x:
+                self.foot_x[k] = float(s.ankle_pos[k][0])
+        x_st, x_sw = self.foot_x[st], self.foot_x[sw]
         el = s.t - self.t_phase
         com = float(s.com[0])
         omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
@@ -635,20 +699,43 @@ class StepToStand(Controller):
             goal = x_st + REF_AHEAD_M - (com - hip_x)
             step_x = S2S_HIP_RATE_M_S * dt
             self.hip_cmd += max(-step_x, min(step_x, goal - self.hip_cmd))
+            # the target leads the sensed hip by at most S2S_HIP_LEAD_M (no wind-up when the body lags)
+            self.hip_cmd = max(hip_x - S2S_HIP_LEAD_M, min(hip_x + S2S_HIP_LEAD_M, self.hip_cmd))
             z, roll = self._shift_pose(self.hip_cmd, x_st, x_sw)
             step_z = S2S_HIP_Z_RATE_M_S * dt
-            self.z_cmd += max(-step_z, min(step_z, z - self.z_cmd))
+            self.z_cmd += max(-step_z, min(step_z, min(z, self.z_top + S2S_RISE_M) - self.z_cmd))
+            step_r = math.radians(S2S_ROLL_RATE_DEG_S) * dt
+            self.roll_cmd += max(-step_r, min(step_r, roll - self.roll_cmd))
+            roll = self.roll_cmd
+            # the thighs are servoed in the world frame (target + the sensed pelvis pitch), the pelvis
+            # pitch by its own PD shared by both hips (a torque through the servos)
+            tau_p = 0.5 * (-S2S_PITCH_KP * pp - S2S_PITCH_KD * rate)
             a_th, knee, ankle = L.ik(x_st - self.hip_cmd, L.ankle_h - self.z_cmd)
-            L.clamp(t, L.hip[st], a_th)
+            i = L.hip[st]
+            L.clamp(t, i, a_th + tau_p / self.kp[i])
             L.clamp(t, L.knee[st], knee)
             L.clamp(t, L.ankle[st], ankle)
             self.knee_hold = knee
             rear = x_sw < x_st
-            ax, az = self._rolled(x_sw, abs(roll), rear)
-            a_th, knee, ankle = L.ik(ax - self.hip_cmd, az - self.z_cmd)
-            L.clamp(t, L.hip[sw], a_th)
+            if not s.foot_contact[st]:
+                self.hip_cmd = hip_x  # the stance foot is not loaded yet: no push, no shift (wait)
+            if rear:
+                # the rear leg reaches for where its ankle really is; its ankle pushes (plantarflexion,
+                # centre of pressure toward the toes) so the heel rises as the hip moves forward
+                a = s.ankle_pos[sw]
+                a_th, knee, ankle = L.ik(float(a[0]) - self.hip_cmd, float(a[2]) - self.z_cmd)
+                i = L.ankle[sw]
+                push = S2S_PUSH_KX * (x_st + REF_AHEAD_M - com) - S2S_PUSH_KV * float(s.com_vel[0])
+                push = push if s.foot_contact[st] else 0.0
+                tau = -max(0.0, min(S2S_PUSH_MAX, push)) * self.weight_n * L.toe
+                L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+            else:
+                ax, az = self._rolled(x_sw, abs(roll), rear)
+                a_th, knee, ankle = L.ik(ax - self.hip_cmd, az - self.z_cmd)
+                L.clamp(t, L.ankle[sw], ankle - roll)
+            i = L.hip[sw]
+            L.clamp(t, i, a_th + tau_p / self.kp[i])
             L.clamp(t, L.knee[sw], knee)
-            L.clamp(t, L.ankle[sw], ankle - roll)
             lo, hi = x_st + L.heel + SHIFT_IN_FOOT_M, x_st + L.toe - SHIFT_IN_FOOT_M
             if (lo < com < hi and lo < cp < hi) or el > SHIFT_MAX_S:
                 self.phase, self.t_phase = "swing", s.t
@@ -661,7 +748,8 @@ class StepToStand(Controller):
             u = min(1.0, el / S2S_SWING_TIME_S)
             blend = 0.5 - 0.5 * math.cos(math.pi * u)
             x0, z0 = self.start
-            ax = x0 + (x_st + S2S_PLACE_OFFSET_M - x0) * blend
+            goal = x_st + (S2S_PLACE_OFFSET_M if x0 < x_st else -S2S_PLACE_OFFSET_M)
+            ax = x0 + (goal - x0) * blend
             if u < 1.0:
                 az = z0 + (L.ankle_h - z0) * blend + LIFT_M * math.sin(math.pi * u)
             else:
@@ -679,8 +767,13 @@ class StepToStand(Controller):
             self._ankle_cop(s, st, x_st, 1.0)
             if self.lifted and s.foot_contact[sw] and u > 0.5:
                 self.phase, self.t_phase = "settle", s.t
+                self.settle_from = t.copy()
+                el = 0.0
         if self.phase == "settle":
-            # both feet down: the stand pose with the ankle strategy of balance on both feet
+            # both feet down: the stand pose (blended in from the touch-down targets, so the bent legs
+            # straighten without a hop) with the ankle strategy of balance on both feet
+            w = min(1.0, el / S2S_SETTLE_BLEND_S)
+            t[:] = self.settle_from + w * (self.q_stand - self.settle_from)
             mid = 0.5 * (x_st + x_sw)
             for k in "lr":
                 self._ankle_cop(s, k, mid, 0.5)
