@@ -68,6 +68,8 @@ def run(
     n: Optional[int] = typer.Option(None, "--n", help="Number of characters, for scenarios that take it (crowd)."),
     learned: Optional[Path] = typer.Option(None, "--learned", help="Directory of learned pre-condition models "
                                            "(<controller>-<kind>.skops, e.g. from `stuntman learn table1`)."),
+    param: Optional[List[str]] = typer.Option(None, "--param", help="NAME=VALUE for a parametrised scenario "
+                                              "(e.g. falls: direction=left). Repeatable."),
 ) -> None:
     """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
     timeline.png, and video.mp4 with --video)."""
@@ -80,8 +82,14 @@ def run(
         cmds += [parse(c, "--command") for c in (command or [])]
         if duration is not None and duration <= 0:
             raise CommandError("--duration must be positive")
+        params = {"n": n} if n is not None else {}
+        for p in param or []:
+            if "=" not in p:
+                raise CommandError(f"--param {p!r} must look like NAME=VALUE")
+            k, v = p.split("=", 1)
+            params[k.strip()] = v.strip()
         r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
-                         params={"n": n} if n is not None else None, learned=learned)
+                         params=params or None, learned=learned)
     except (KeyError, CommandError, RunDirError, ValueError) as e:
         msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
         _fail(str(msg))

@@ -9,6 +9,7 @@ import inspect
 
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.crowd import crowd
+from stuntman.scenarios.falls import falls
 from stuntman.scenarios.stand import stand_2d, stand_3d
 from stuntman.scenarios.terminator import terminator, terminator_ball
 
@@ -16,7 +17,7 @@ ENTRY_POINT_GROUP = "stuntman.scenarios"
 
 _BUILTIN: dict[str, Callable[..., Scenario]] = {
     "stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd,
-    "terminator": terminator, "terminator-ball": terminator_ball,
+    "terminator": terminator, "terminator-ball": terminator_ball, "falls": falls,
 }
 
 

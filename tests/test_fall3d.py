@@ -1,0 +1,116 @@
+"""fall on skeleton3d (controllers/fall3d.py) and the falls scenario: chains, physical outcomes, failure tests."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+import pytest
+
+import stuntman
+from stuntman.learn.episode import PerturbationBounds, run_episode
+from stuntman.scenarios.falls import falls, falls_report, impact_measures, summarize_report
+
+STANDING_PELVIS_M = 0.92
+
+
+@functools.lru_cache(maxsize=None)
+def _run(direction: str, seed: int = 0, passive: bool = False, script: tuple[str, ...] | None = None):
+    sc = falls(direction)
+    if passive:
+        sc.pools = {"c0": ["balance", "default"]}
+    if script is not None:
+        sc.script = list(script)
+    return stuntman.run(sc, seed=seed, write=False)
+
+
+def _events(r):
+    return [(e["event"], e["controller"]) for e in r.events if e["event"] in ("activate", "success", "failure")]
+
+
+@pytest.mark.parametrize("direction", ["forward", "left", "back"])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_push_balance_fall_default_ends_lying_at_rest(direction, seed):
+    r = _run(direction, seed)
+    c0 = r.summary["characters"]["c0"]
+    assert r.ok and c0["audit"]["clean"], c0["audit"]
+    # fall wins the arbitration right after balance's failure and hands over to default on success
+    assert r.sequence() == ["balance", "fall", "default"], r.events
+    ev = _events(r)
+    assert ev.index(("failure", "balance")) + 1 == ev.index(("activate", "fall"))
+    assert ("success", "fall") in ev and ("failure", "fall") not in ev
+    succ = next(e for e in r.events if e["event"] == "success" and e["controller"] == "fall")
+    assert "C_e:lying" in succ["reason"] and succ["t"] < 2.0 + 5.0
+    f = c0["final"]  # default holds the body on the ground afterwards (it may prop itself on the forearms)
+    assert f["at_rest"] and not f["standing"]
+    assert f["pelvis_height"] < 0.35 * STANDING_PELVIS_M and max(abs(v) for v in f["com_vel"]) < 0.08
+    expected = {"forward": ("prone",), "back": ("supine",), "left": ("side", "supine", "prone")}[direction]
+    assert f["orientation"] in expected, f["orientation"]
+
+
+@pytest.mark.parametrize("direction", ["forward", "left", "right", "45", "-45"])
+def test_hands_land_before_head_and_trunk_in_forward_and_sideways_falls(direction):
+    m = impact_measures(_run(direction))
+    g = m["first_group"]
+    assert m["arms_first"], g
+    assert g["hands"] < g.get("head", math.inf) and g["hands"] < g.get("trunk", math.inf), g
+    assert set(m["first_bodies"]) <= {"hand_l", "hand_r"}, m["first_bodies"]
+    assert not m["head_touched"] or g["head"] > g["trunk"], g  # the head never strikes first
+
+
+@pytest.mark.parametrize("direction", ["forward", "left", "back"])
+def test_head_lands_slower_than_a_passive_body(direction):
+    active = impact_measures(_run(direction))
+    passive = impact_measures(_run(direction, passive=True))
+    assert passive["head_touched"]  # the relaxed body strikes its head
+    assert active["head_impact_speed"] < 0.7 * passive["head_impact_speed"], (active, passive)
+    assert active["head_peak_decel"] < passive["head_peak_decel"], (active, passive)
+
+
+def test_falls_to_the_side_turns_toward_the_fall():
+    """The left push topples it to its left: the left hand lands first, the body ends on its side or back."""
+    m = impact_measures(_run("left"))
+    assert m["first_bodies"] == ["hand_l"], m
+    com = _run("left").summary["characters"]["c0"]["final"]["com"]
+    assert com[1] > 0.3  # it fell toward +y (its left at yaw 0)
+
+
+def test_absurd_push_fails_expected_performance():
+    r = _run("forward", script=("2.0 push 4000 forward 0.2",))
+    fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "fall"]
+    assert fails, r.events
+    assert "|com_vel|<" in fails[0]["reason"]
+    assert ("success", "fall") not in _events(r)
+    assert r.sequence()[:2] == ["balance", "fall"] and r.sequence()[-1] == "default"
+
+
+def test_not_applicable_while_balanced_or_already_down():
+    r = _run("forward")
+    first = next(e for e in r.events if e["event"] == "activate")
+    assert first["controller"] == "balance" and first["scores"]["fall"] == 0
+    # on the ground at the end (default active, the body at rest): fall does not score (pool order: balance,
+    # fall, default)
+    assert r.trajectory["scores_c0"][-1][1] == 0
+
+
+@pytest.mark.parametrize("variant", [None, "back", "left"])
+def test_evaluate_nominal_start_and_variants(variant):
+    for seed in (0, 1):
+        ep = run_episode("fall", "skeleton3d", np.random.default_rng(seed), variant=variant)
+        assert ep.label == 1, (variant, seed, ep.reason)
+        assert ep.pre_held and ep.audit_clean
+
+
+def test_large_perturbation_episode_reports_failure():
+    ep = run_episode("fall", "skeleton3d", np.random.default_rng(0),
+                     PerturbationBounds(force_max_n=5000.0, duration_s=0.3))
+    assert ep.push_n > 1500.0  # seed 0 draws a 1.9 kN push for 0.3 s
+    assert ep.label == -1 and "|com_vel|<" in ep.reason and ep.audit_clean
+
+
+def test_falls_report_rows_and_summary():
+    rows = falls_report(seeds=(0,), directions=(90,))
+    assert {r["mode"] for r in rows} == {"fall", "passive"}
+    s = summarize_report(rows)
+    assert s["fall"]["arms_first_fwd_side"] == 1.0 and s["head_speed_reduction"] >= 0.3
