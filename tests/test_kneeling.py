@@ -1,4 +1,4 @@
-"""Getting up via kneeling on terminator2d: ``kneel`` from prone, its chain from ``default`` and its
+"""Getting up via kneeling on terminator2d: ``kneel`` from prone, its chain from ``dive`` / ``default`` and its
 failure test on the knees; the first half of the work-in-progress ``kneel-to-stand`` (kneeling to a
 hands-and-feet crouch). (Supine ``kneel`` and the rest of ``kneel-to-stand`` are not implemented yet.)"""
 
@@ -100,3 +100,43 @@ def test_kneel_to_stand_wip_reaches_hands_and_feet(seed):
     assert _on_hands_and_feet(s), sorted(s.contact_points)
     assert s.feet_on_ground and not ({"shank_l", "shank_r", "head", "torso"} & set(s.contact_points))
     assert ctrl.expected_performance(s, 1.0)
+
+
+def _dive_scenario(pool, duration):
+    cfg = CharacterConfig("terminator2d", "c0")
+    return Scenario(name="probe-dive-kneel", description="dive, then get up via kneeling", characters=[cfg],
+                    duration_s=duration, pools={"c0": list(pool)}, script=["2.0 dive"])
+
+
+def test_kneel_pre_holds_where_default_leaves_the_body_after_dive():
+    """After ``dive`` and ``default``'s relaxed posture the body rests prone, propped on forearms and
+    thighs with head, torso and pelvis off the floor: ``kneel``'s pre-condition must hold there."""
+    from stuntman.controllers.kneeling import Kneel
+
+    r = stuntman.run(_dive_scenario(("balance", "dive", "default"), 7.0), seed=0, write=False)
+    assert r.sequence()[-1] == "default" and "dive" in r.sequence()
+    f = r.summary["characters"]["c0"]["final"]
+    assert f["orientation"] == "prone" and f["pelvis_height"] < 0.35
+    assert not {"head", "torso", "pelvis"} & set(f["bodies_in_contact"])  # the case Sensors.lying misses
+    # rebuild the final state in a fresh world (a test-side probe only) and evaluate the predicate
+    world = World([CharacterConfig("terminator2d", "c0")])
+    world.data.qpos[:] = r.trajectory["qpos"][-1]
+    world.data.qvel[:] = r.trajectory["qvel"][-1]
+    mujoco.mj_forward(world.model, world.data)
+    s = SensorSuite(world).update()[0]
+    ctrl = Kneel(world.characters[0].info)
+    assert ctrl.preconditions(s) > 0, ctrl.pre.failed(s)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_dive_then_kneel_chain(seed):
+    """balance -> dive -> (default) -> kneel: kneel takes over from the prone rest that dive leaves."""
+    r = stuntman.run(_dive_scenario(("balance", "dive", "kneel", "default"), 10.0), seed=seed, write=False)
+    seq = r.sequence()
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+    assert seq[:2] == ["balance", "dive"] and "kneel" in seq and seq.index("kneel") > 1, seq
+    assert set(seq[2:seq.index("kneel")]) <= {"default"}, seq
+    assert ("success", "kneel") in [(e["event"], e["controller"]) for e in r.events]
+    f = r.summary["characters"]["c0"]["final"]
+    assert {"shank_l", "shank_r"} <= set(f["bodies_in_contact"]) and f["trunk_tilt_deg"] < 20.0
+    assert not {"forearm_l", "forearm_r", "head", "torso"} & set(f["bodies_in_contact"])

@@ -70,6 +70,8 @@ HANDS_OFF_TRUNK_DEG = 40.0  # ... and the trunk is within this of vertical
 
 # --- kneel: conditions -------------------------------------------------------------------------------
 LYING_PELVIS_MAX_M = 0.35  # pelvis below this (with the head or trunk down) counts as lying
+PROP_BODIES = ("forearm_l", "forearm_r", "thigh_l", "thigh_r", "shank_l", "shank_r")  # non-foot supports
+PROPPED_COM_SPEED = 0.1  # m/s: propped on the limbs, the body counts as at rest below this COM speed
 KNEEL_TILT_DEG = 20.0
 KNEEL_COM_SPEED = 0.1  # m/s
 FAIL_TILT_DEG = 75.0  # on the knees (after the hands left), the trunk falls beyond this: failure
@@ -173,7 +175,17 @@ def _lying_down(s) -> bool:
     return s.lying or (low and (_head_or_trunk_down(s) or _body(s, "pelvis")))
 
 
+def _prone_propped(s) -> bool:
+    """Prone and low, propped on forearms, thighs or knees (as ``default``'s relaxed posture leaves the
+    body after ``dive``): head, torso and pelvis may be off the ground; the feet alone do not count."""
+    if s.orientation != "prone" or s.pelvis_height >= LYING_PELVIS_MAX_M:
+        return False
+    return any(_body(s, b) for b in PROP_BODIES)
+
+
 LYING_DOWN = C.Condition("lying_prone", "C_e", lambda s, g: _lying_down(s))
+PRONE_PROPPED = C.Condition(f"prone_propped_on_limbs(pelvis<{LYING_PELVIS_MAX_M:g}m)", "C_e",
+                            lambda s, g: _prone_propped(s))
 NOTHING_IN_THE_WAY = C.Condition("no_prop_within_1.5m", "C_e", lambda s, g: _nothing_in_the_way(s))
 KNEES_DOWN = C.Condition("both_knees_on_ground", "C_e", lambda s, g: _knees_down(s))
 HANDS_OFF = C.Condition("hands_off_ground", "C_e", lambda s, g: not _hands_down(s))
@@ -196,9 +208,12 @@ class Kneel(Controller):
         holds the kneel.
 
     Pre-conditions
-        ``C_e``: lying prone (``Sensors.lying``, or curled with the pelvis below
-        ``LYING_PELVIS_MAX_M`` and the head or trunk on the ground), nothing within 1.5 m.
-        ``R(q)``: at rest.
+        ``C_e``: nothing within 1.5 m, and either lying prone (``Sensors.lying``, or curled with the
+        pelvis below ``LYING_PELVIS_MAX_M`` and the head or trunk on the ground) at rest (``R(q)``), or
+        prone and propped on the limbs: pelvis below ``LYING_PELVIS_MAX_M`` with forearms, thighs or
+        shanks (``PROP_BODIES``) on the ground, head, torso and pelvis possibly off it (the state
+        ``dive`` and ``default``'s relaxed posture leave), with |COM vel| < ``PROPPED_COM_SPEED``
+        (``C_b``).
 
     Post-conditions
         ``C_e``: both knees on the ground (shank contacts), hands off the ground, head and torso off.
@@ -225,7 +240,8 @@ class Kneel(Controller):
     time_budget_s = 8.0
     eval_horizon_s = 8.0
 
-    pre = LYING_DOWN & NOTHING_IN_THE_WAY & C.at_rest()
+    pre = NOTHING_IN_THE_WAY & ((LYING_DOWN & C.at_rest())
+                                | (PRONE_PROPPED & C.com_speed_below(PROPPED_COM_SPEED)))
     post = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
             & C.com_speed_below(KNEEL_COM_SPEED))
     perf_kneeling = KNEES_DOWN & HEAD_TRUNK_OFF & C.trunk_tilt_below(FAIL_TILT_DEG)
@@ -366,6 +382,7 @@ K2S_PIKE_RATE_RAD_S = 1.0
 K2S_PIKE_KNEE_DEG = 15.0  # the pike counts as reached below this + 10 deg of knee flexion
 K2S_SHOULDER_DAMP_FRAC = 0.5  # straight arms: the shoulder servo only damps (fraction of kv)
 K2S_GATE_M = 0.03  # the hands may leave once the COM is this far inside the feet
+K2S_PRE_COM_SPEED = 0.2  # m/s: kneel-to-stand also starts from a slightly moving kneel
 
 
 class KneelToStand(Controller):
@@ -385,11 +402,22 @@ class KneelToStand(Controller):
         ``K2S_PIKE_HIP_BEHIND_M`` behind the ankles with straight arms as struts; the hip flexion
         limit (125 deg) and the hands landing about 0.8 m ahead of the feet keep the COM about 0.3 m
         ahead of the toes, so the hands never unload; "rollup" (hands off, trunk up with the ankle
-        COP law, then ``balance``'s pre-conditions) is not written.
+        COP law, then ``balance``'s pre-conditions) is not written. Further findings (second attempt,
+        not kept): straightening the legs about the toes drives the hips forward over the hands (a
+        dive onto the head); leg IK toward a hip goal behind the ankles saturates hip flexion (125
+        deg) because the planted feet are on their balls and the knees stay bent forward; the trunk
+        collides with the thighs once hip + waist flexion exceeds about 165 deg, so rounding the back
+        does not free the hips and bear-stepping the feet forward under the hips is blocked; with the
+        hands about 0.85 m ahead of the ankles the hip-to-hand distance needed for a fold over the
+        flat feet (about 1.26 m) exceeds the reach (pelvis-to-shoulder 0.50 m + arm 0.63 m), so the
+        hands must walk back first, and walking them back from the low crouch (hips at 0.46 m, one
+        straight arm as a strut with a free shoulder) collapses. Next: raise the hips to about 0.75 m
+        over the balls of the feet first (leg IK; reached 0.74 m on seed 0), then walk the hands back with
+        the carrying arm held by the Jacobian-transpose force law rather than a free strut.
 
     Pre-conditions
-        ``kneel``'s post-condition (both knees down, hands, head and torso off the ground, trunk
-        within 20 deg of vertical, |COM vel| < 0.1 m/s).
+        ``kneel``'s post-condition with the speed relaxed: both knees down, hands, head and torso off
+        the ground, trunk within 20 deg of vertical, |COM vel| < ``K2S_PRE_COM_SPEED``.
 
     Post-conditions
         ``balance``'s pre-conditions (Appendix A), so that ``balance`` takes over.
@@ -413,7 +441,8 @@ class KneelToStand(Controller):
     time_budget_s = 12.0
     eval_horizon_s = 12.0
 
-    pre = Kneel.post
+    pre = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
+           & C.com_speed_below(K2S_PRE_COM_SPEED))
     post = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_support()
             & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), 0.1)
             & C.trunk_tilt_below(20.0) & C.feet_on_ground() & C.only_feet_touch())

@@ -48,6 +48,7 @@ LYING_FACE_COS = 0.5  # |anterior axis . z| above this -> supine / prone
 STANDING_TILT_RAD = math.radians(20.0)
 STANDING_PELVIS_FRAC = 0.85  # of the standing pelvis height
 STANDING_COM_SPEED = 0.3  # m/s
+LYING_PELVIS_FRAC = 0.35  # a horizontal trunk held this low by limbs on the ground counts as lying
 AT_REST_COM_SPEED = 0.05  # m/s
 AT_REST_JOINT_SPEED = 0.3  # rad/s, mean |qd|
 # A foot sphere within this distance of the surface under its own foot (the plane of one of that foot's
@@ -184,10 +185,16 @@ class Sensors:
 
     @property
     def lying(self) -> bool:
-        """Trunk roughly horizontal and resting on the ground."""
-        return (self.orientation in ("supine", "prone", "side") and self.trunk_tilt > UPRIGHT_TILT_RAD
-                and bool(self.body_contact[[self.character.body_index["torso"],
-                                            self.character.body_index["pelvis"]]].any()))
+        """Trunk roughly horizontal and on the ground: resting on it, or held just above it by limbs that
+        touch it (a body curled on its forearms and thighs, pelvis below ``LYING_PELVIS_FRAC`` of its
+        standing height)."""
+        if not (self.orientation in ("supine", "prone", "side") and self.trunk_tilt > UPRIGHT_TILT_RAD):
+            return False
+        idx = self.character.body_index
+        if self.body_contact[idx["torso"]] or self.body_contact[idx["pelvis"]]:
+            return True
+        return (self._non_foot_contact
+                and self.pelvis_height < LYING_PELVIS_FRAC * self.info.standing_pelvis_height_m)
 
     def pose(self, name: str) -> np.ndarray:
         v = self._pose_cache.get(name)
