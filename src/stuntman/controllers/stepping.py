@@ -445,6 +445,9 @@ class _StepEngine:
         L.clamp(self.target, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
 
 
+NOMINAL_START_SPEED_MPS = 0.35  # stand-to-step's nominal start: moving backward this fast (a step is needed)
+
+
 class StandToStep(Controller):
     __doc__ = __doc__
     name = "stand-to-step"
@@ -469,8 +472,10 @@ class StandToStep(Controller):
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
+        """Standing, just pushed: the whole body moving backward at NOMINAL_START_SPEED_MPS, so the capture
+        point is outside the support and a step is needed (a push the ankles cannot absorb)."""
         from stuntman.sim.world import CharacterConfig
-        return StartSpec(CharacterConfig(kind=kind, name="c0"))
+        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=(-NOMINAL_START_SPEED_MPS, 0.0)))
 
     def _direction(self, s) -> float:
         lo, hi = s.support_interval

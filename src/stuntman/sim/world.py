@@ -44,6 +44,9 @@ class CharacterConfig:
     placement: str = "stand"  # how World.reset puts the body down: one of PLACEMENTS
     pitch_deg: float = 0.0  # root orientation for "ground"/"seat": +90 lies prone, -90 supine
     roll_deg: float = 0.0  # (3D) +-90 lies on a side
+    # initial horizontal velocity of the whole body (m/s, heading frame: forward, left), e.g. a start "just
+    # pushed"; part of the initial state like the posture
+    velocity: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclasses.dataclass
@@ -249,6 +252,13 @@ class World:
                     seat = _chair_seat_height(self)
                     lift = max(lift, seat - _lowest_point(m, d, ch.seat_geoms) - INITIAL_FOOT_PENETRATION_M)
             d.qpos[zadr] += lift
+            vf, vl = ch.config.velocity
+            if vf or vl:
+                yaw = math.radians(ch.config.yaw_deg)
+                vx, vy = vf * math.cos(yaw) - vl * math.sin(yaw), vf * math.sin(yaw) + vl * math.cos(yaw)
+                d.qvel[ch.root_dslice.start] = vx
+                if not ch.info.planar:
+                    d.qvel[ch.root_dslice.start + 1] = vy
         mujoco.mj_forward(m, d)
 
 
