@@ -159,6 +159,9 @@ class Supervisor:
             self._pending = None
         if self.active is None:
             self._arbitrate(s, "no active controller")
+        if self._ended:  # an ended controller becomes eligible again once its pre-conditions have lapsed
+            for name in [n for n in self._ended if self.by_name[n].preconditions(s, self.goal) == 0]:
+                self._ended.discard(name)
         a = self.active
         a.pre_tick(s, t - self.active_since)
         if not a.expected_performance(s, t - self.active_since):
@@ -191,12 +194,9 @@ class Supervisor:
         holder = self.active
         scores = score_pool(self.pool, s, self.goal)
         # a controller that just ended (failed, or finished a transition) is eligible again only once its
-        # pre-conditions have lapsed: no flapping between a controller and the fallback
-        for name in list(self._ended):
-            if scores[name] == 0:
-                self._ended.discard(name)
-            else:
-                scores[name] = 0
+        # pre-conditions have lapsed (checked every tick, see tick()): no flapping with the fallback
+        for name in self._ended:
+            scores[name] = 0
         winner = pick(self.pool, scores)
         if winner is None or winner is holder:
             return

@@ -1,0 +1,59 @@
+"""The 3D protective step (skeleton3d): balance -> protective-step -> balance after a pelvis push.
+
+Physics is asserted, not trajectories: who took over, that the step's post-condition (balance's
+pre-conditions) was reached, that the character ends standing with a clean audit, and that the expected
+performance reports failure when the push is beyond one step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stuntman
+from stuntman.scenarios.base import Scenario
+from stuntman.sim.world import CharacterConfig
+
+POOL = ["balance", "protective-step", "default"]
+
+
+def _run(script, seed=0, duration=4.5):
+    sc = Scenario(name="step3d-probe", description="3D protective step probe",
+                  characters=[CharacterConfig("skeleton3d", "c0")], duration_s=duration,
+                  pools={"c0": POOL}, script=list(script))
+    return stuntman.run(sc, seed=seed, write=False)
+
+
+@pytest.mark.parametrize("direction,magnitude", [("forward", 230), ("back", 160)])
+def test_push_protective_step_then_back_to_balance(direction, magnitude):
+    for seed in (0, 1):
+        r = _run([f"1.0 push {magnitude} {direction} 0.2"], seed=seed)
+        seq = r.sequence()
+        assert seq == ["balance", "protective-step", "balance"], (direction, seed, seq)
+        ok = {(e["event"], e["controller"]) for e in r.events}
+        assert ("success", "protective-step") in ok, r.events
+        c0 = r.summary["characters"]["c0"]
+        assert c0["audit"]["clean"]
+        f = c0["final"]
+        assert f["standing"] and f["feet_on_ground"] and f["bodies_in_contact"] == ["foot_l", "foot_r"], f
+        step = next(e for e in r.events if e["event"] == "activate" and e["controller"] == "protective-step")
+        assert step["t"] > 1.0  # taken over after the push began, not before
+
+
+def test_protective_step_reports_failure_beyond_one_step():
+    r = _run(["1.0 push 450 forward 0.2"], seed=0, duration=3.5)
+    fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "protective-step"]
+    assert fails, r.events
+    assert "expected performance failed" in fails[0]["reason"]
+    assert r.sequence()[-1] == "default"
+    f = r.summary["characters"]["c0"]["final"]
+    assert not f["standing"]
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+@pytest.mark.xfail(reason="known gap: from the lean-and-release nominal start (12 deg, held 0.3 s) the "
+                          "step lands too far and the catch fails (0/20 in evaluate)", strict=True)
+def test_nominal_lean_start_recovers():
+    from stuntman.learn.episode import run_episode
+    e = run_episode("protective-step", "skeleton3d", np.random.default_rng(0))
+    assert e.label == 1, e.reason
