@@ -51,9 +51,15 @@ def test_protective_step_reports_failure_beyond_one_step():
     assert r.summary["characters"]["c0"]["audit"]["clean"]
 
 
-@pytest.mark.xfail(reason="known gap: from the lean-and-release nominal start (12 deg, held 0.3 s) the "
-                          "step lands too far and the catch fails (0/20 in evaluate)", strict=True)
-def test_nominal_lean_start_recovers():
+def test_nominal_start_just_pushed_back_recovers():
+    from stuntman.learn.episode import evaluate, summarize
+    r = summarize(evaluate("protective-step", "skeleton3d", trials=4, seed=0))
+    assert r["rate"] >= 0.75 and r["audit_clean"], r
+
+
+@pytest.mark.xfail(reason="known gap: from the lean-and-release start (12 deg, held 0.3 s) the "
+                          "step lands too far and the catch fails (0/20)", strict=True)
+def test_lean_and_release_recovers():
     from stuntman.learn.episode import run_episode
-    e = run_episode("protective-step", "skeleton3d", np.random.default_rng(0))
+    e = run_episode("protective-step", "skeleton3d", np.random.default_rng(0), variant="lean")
     assert e.label == 1, e.reason

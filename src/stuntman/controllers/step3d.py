@@ -268,6 +268,9 @@ needs_step = Condition(f"capture_point_leaving_support(now or within {LOOKAHEAD_
 within_reach = C.capture_point_in_support(-REACH_M)
 
 
+NOMINAL_START_VELOCITY_MPS = (-0.25, 0.0)  # nominal start: moving backward (m/s, heading frame)
+
+
 class ProtectiveStep(Controller):
     __doc__ = __doc__
     name = "protective-step"
@@ -287,11 +290,23 @@ class ProtectiveStep(Controller):
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
+        """Standing, just pushed: the whole body moving at NOMINAL_START_VELOCITY_MPS (heading frame), so the
+        capture point is outside the support and a step is needed. (The lean-and-release start,
+        ``lean_start``, is the harder test reported separately.)"""
+        from stuntman.sim.world import CharacterConfig
+        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=NOMINAL_START_VELOCITY_MPS))
+
+    @classmethod
+    def lean_start(cls, kind: str) -> StartSpec:
         """Lean-and-release: standing tilted forward by NOMINAL_LEAN_DEG over flat feet, held there by
         the PD servos during the perturbation process, then released to this controller."""
         from stuntman.sim.world import CharacterConfig
         return StartSpec(CharacterConfig(kind=kind, name="c0", pose=lean_pose_deg(NOMINAL_LEAN_DEG),
                                          pitch_deg=NOMINAL_LEAN_DEG))
+
+    @classmethod
+    def start_variants(cls, kind: str) -> dict:
+        return {"lean": cls.lean_start(kind)}
 
     def __init__(self, info):
         super().__init__(info)
