@@ -4,6 +4,9 @@ Usage::
 
     .venv/bin/python benchmarks/optimise_getup3d.py rollover --gens 25 --pop 12 --seeds 3
     .venv/bin/python benchmarks/optimise_getup3d.py trace rollover --seed 0
+    .venv/bin/python benchmarks/optimise_getup3d.py allfours --gens 20 --pop 12 --seeds 3
+    .venv/bin/python benchmarks/optimise_getup3d.py lunge --gens 16 --pop 10 --seeds 3 --sigma 8 --horizon 6
+    MUJOCO_GL=egl .venv/bin/python benchmarks/optimise_getup3d.py snap prone-to-standing --times 2,2.5,3
 
 Each candidate is scored by episodes like ``stuntman evaluate`` (the controller's nominal start, 0.3 s of
 the paper's perturbation process, then the controller until its post-conditions hold, its expected
@@ -230,7 +233,7 @@ PHASE_RANK = {"hands": 0, "push": 1, "squat": 2, "stoop": 3, "rise": 4}
 
 
 def push_score(s, ctrl):
-    sc = 25.0 * PHASE_RANK[ctrl.phase] + 20.0 * min(s.pelvis_height, 0.5 if ctrl.phase == "push" else 0.8)
+    sc = 25.0 * PHASE_RANK.get(ctrl.phase, 2) + 20.0 * min(s.pelvis_height, 0.5 if ctrl.phase == "push" else 0.8)
     if G._trunk_down(s):
         sc -= 10.0
     if ctrl.phase == "push":
@@ -243,8 +246,8 @@ def push_score(s, ctrl):
 def opt_push(args):
     """Stage 1 (prone -> all fours): CMA-ES over the hands and push keyframes, scored by
     prone-to-all-fours' post-condition (+150) or the shaped progress ``push_score``."""
-    cls = G.ProneToAllFours if args.what == "allfours" else G.ProneToStanding
-    dicts = [G.PTS_HANDS_DEG, G.PTS_PUSH_DEG] + ([] if cls is G.ProneToAllFours else [G.PTS_SQUAT_DEG])
+    cls = G.ProneToAllFours
+    dicts = [G.PTS_HANDS_DEG, G.PTS_PUSH_DEG]
     keys, x0 = flatten(dicts)
     seeds = list(range(args.first_seed, args.first_seed + args.seeds))
 
@@ -260,13 +263,62 @@ def opt_push(args):
     xb, fb = cma(f, x0, args.sigma, args.gens, args.pop)
     unflatten(keys, xb, dicts)
     print(f"best {fb:.2f} in {time.time() - t:.0f} s")
-    for name, dct in zip(("PTS_HANDS_DEG", "PTS_PUSH_DEG", "PTS_SQUAT_DEG"), dicts):
+    for name, dct in zip(("PTS_HANDS_DEG", "PTS_PUSH_DEG"), dicts):
         print(name, "=", json.dumps({k: round(v, 1) for k, v in dct.items()}))
 
 
-class Stoop(G.ProneToStanding):
-    """The last stage alone, from the "stoop" start variant."""
-    variant = "stoop"
+# --- prone-to-standing, part 2: the half-kneel (lunge) route from hands and knees ---------------------------
+LUNGE_RANK = {"hands": 0, "push": 1, "lean": 2, "step": 3, "plant": 4, "kneel": 5, "rise": 6, "gather": 7,
+              "settle": 8}
+
+
+def lunge_score(s, ctrl):
+    """Shaped progress along the lunge route: phase reached, then how far the right foot came forward of the
+    left knee (step, plant) or how far the COM is inside the support (kneel and later)."""
+    sc = 30.0 * LUNGE_RANK[ctrl.phase]
+    if G._trunk_down(s):
+        sc -= 20.0
+    fwd = np.array(ctrl._fwd(s))
+    knee = ctrl._knee_l(s)
+    ref = knee if knee is not None else np.asarray(s.root_pos[:2])
+    if ctrl.phase in ("lean", "step", "plant"):
+        # only an honest quadruped counts: both hands and the left knee down, trunk level (no rolling)
+        if not ctrl._quad_ok(s) or abs(float(s.trunk_up[2])) > 0.6 or abs(float(s.trunk_fwd[2])) < 0.5:
+            return sc - 30.0
+        ahead = float(np.dot(fwd, np.asarray(s.ankle_pos["r"][:2]) - np.asarray(s.root_pos[:2])))
+        sc += 60.0 * ahead - (15.0 if s.ankle_pos["r"][2] > 0.2 else 0.0)
+        if ctrl.phase == "lean":
+            sc += 100.0 * min(0.05, ctrl._hull_margin(s, ("hand_l", "hand_r", "forearm_l", "forearm_r", "shank_l")))
+    if ctrl.phase in ("kneel", "rise"):
+        sc += 50.0 * max(-0.3, min(0.05, ctrl._hull_margin(s, ("foot_r", "shank_l", "foot_l"))))
+    if ctrl.phase in ("rise", "gather", "settle"):
+        sc += 30.0 * ctrl.p + 20.0 * s.pelvis_height
+    return sc
+
+
+def opt_lunge(args):
+    """CMA-ES over the lean/step/plant(/kneel) keyframes, scored by ``lunge_score`` over several seeds."""
+    names = ["LUNGE_LEAN_DEG", "LUNGE_STEP_DEG", "LUNGE_PLANT_DEG"] + (["LUNGE_KNEEL_DEG"] if args.name == "kneel"
+                                                                      else [])
+    dicts = [getattr(G, n) for n in names]
+    keys, x0 = flatten(dicts)
+    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+    G.ProneToStanding.retreat_on_failure = False  # score the route itself: stop at its first failed test
+
+    def f(x):
+        unflatten(keys, x, dicts)
+        tot = 0.0
+        for sd in seeds:
+            ok, best, reason, t = episode(G.ProneToStanding, sd, score_fn=lunge_score, horizon=args.horizon)
+            tot += 400.0 if ok else best
+        return -tot / len(seeds)
+
+    t = time.time()
+    xb, fb = cma(f, x0, args.sigma, args.gens, args.pop)
+    unflatten(keys, xb, dicts)
+    print(f"best {fb:.2f} in {time.time() - t:.0f} s")
+    for name, dct in zip(names, dicts):
+        print(name, "=", json.dumps({k: round(v, 1) for k, v in dct.items()}))
 
 
 def main(argv=None):
@@ -280,17 +332,20 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--first-seed", type=int, default=200)
     ap.add_argument("--times", default="0,0.5,1,1.5,2,3")
+    ap.add_argument("--horizon", type=float, default=7.0)
     args = ap.parse_args(argv)
     if args.what == "trace":
-        cls = {"rollover": G.Rollover, "prone-to-standing": G.ProneToStanding, "stoop": Stoop}[args.name]
+        cls = {"rollover": G.Rollover, "prone-to-standing": G.ProneToStanding, }[args.name]
         print(episode(cls, args.seed, trace=show))
     elif args.what == "snap":
-        cls = {"rollover": G.Rollover, "prone-to-standing": G.ProneToStanding, "stoop": Stoop}[args.name]
+        cls = {"rollover": G.Rollover, "prone-to-standing": G.ProneToStanding, }[args.name]
         print(snapshot(cls, args.seed, [float(t) for t in args.times.split(",")], "/tmp/snap.png"))
     elif args.what == "rollover":
         opt_rollover(args)
     elif args.what in ("push", "allfours"):
         opt_push(args)
+    elif args.what == "lunge":
+        opt_lunge(args)
 
 
 if __name__ == "__main__":

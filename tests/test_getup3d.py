@@ -1,7 +1,9 @@
 """3D getting up (``stuntman.controllers.getup3d``): ``rollover`` (supine -> prone) and the first stage of
-``prone-to-standing`` (``prone-to-all-fours``: prone -> hands and knees/toes), their failure tests, and the
-chain default/rollover -> prone-to-all-fours from lying supine. (``prone-to-standing`` does not reach
-standing yet: its test checks that it fails honestly, by its expected performance, not by a false success.)
+``prone-to-standing`` (``prone-to-all-fours``: prone -> hands and knees/toes, then held), their failure
+tests, the chain default/rollover -> prone-to-all-fours from lying supine, and the paper's Fig. 1 chain.
+(``prone-to-standing`` does not reach standing yet: its tests check that it fails honestly, by its expected
+performance after lowering the body back down, never by a false success, and that the pool does not loop
+from all fours.)
 """
 
 from __future__ import annotations
@@ -91,3 +93,40 @@ def test_prone_to_standing_fails_honestly():
     assert ep.pre_held
     assert ep.label == -1 and "expected performance failed" in ep.reason
     assert ep.audit_clean
+
+
+def test_prone_to_standing_fails_after_lowering_the_body():
+    # on a failed lunge route it lowers the body toward prone and reports failure only once lying still
+    r = stuntman.run(_lying(90.0, duration=9.0, pool=["prone-to-standing", "default"]), seed=1, write=False)
+    fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "prone-to-standing"]
+    assert fails, r.events
+    assert ("success", "prone-to-standing") not in [(e["event"], e["controller"]) for e in r.events]
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+    i = int(np.searchsorted(r.trajectory["time"], fails[0]["t"]))
+    assert r.trajectory["qpos"][i, 2] < 0.35  # the pelvis is back down at the failure
+
+
+def test_all_fours_is_held_and_the_pool_does_not_loop():
+    # prone-to-all-fours is sustaining: once on all fours it holds, nothing re-starts from the floor
+    r = stuntman.run(_lying(90.0, duration=9.0, pool=["balance", "prone-to-all-fours", "default"]), seed=0,
+                     write=False)
+    assert r.sequence() == ["prone-to-all-fours"], r.sequence()
+    kinds = [(e["event"], e["controller"]) for e in r.events]
+    assert ("success", "prone-to-all-fours") in kinds and ("failure", "prone-to-all-fours") not in kinds
+    f = r.summary["characters"]["c0"]["final"]
+    assert f["pelvis_height"] > 0.38 and not f["lying"]
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_fig1_chain_push_fall_rollover_getup_attempt():
+    # paper Fig. 1: a hard push back -> fall -> (rollover) -> prone-to-standing attempt; no false success
+    pool = ["balance", "fall", "rollover", "prone-to-all-fours", "prone-to-standing", "default"]
+    sc = Scenario(name="fig1-3d", description="fig1", characters=[CharacterConfig(KIND, "c0")], duration_s=12.0,
+                  pools={"c0": pool}, script=["2.0 push 450 back 0.2"])
+    r = stuntman.run(sc, seed=0, write=False)
+    seq = r.sequence()
+    assert seq[:2] == ["balance", "fall"], seq
+    assert "prone-to-standing" in seq, seq
+    kinds = [(e["event"], e["controller"]) for e in r.events]
+    assert ("success", "prone-to-standing") not in kinds
+    assert r.summary["characters"]["c0"]["audit"]["clean"]

@@ -435,7 +435,7 @@ def test_composite_fails_when_no_child_can_continue(rig):
     rig.flags["y_pre"] = False
     cmd = sup.tick(rig.sense(DT))
     assert rig.kinds(2) == [("failure", "combo/x"), ("failure", "combo"), ("activate", "other")]
-    assert rig.events[3]["reason"] == "no child of combo can continue"
+    assert rig.events[3]["reason"].startswith("no child of combo can continue after x: ")
     assert rig.events[4]["scores"]["combo"] == 0
     assert sup.active is other and cmd is other.cmd
     assert x.deactivations == 1  # the composite tidied up its active child

@@ -29,6 +29,7 @@ class CompositeController(Controller):
         self.active: Controller | None = None
         self._since = 0.0
         self._failed = False
+        self._failure = ""
         self._succeeded = False
         self._child_done = False
 
@@ -64,10 +65,12 @@ class CompositeController(Controller):
         elapsed = s.t - self._since
         a.pre_tick(s, elapsed)
         if not a.expected_performance(s, elapsed):
-            self._say(s.t, "failure", a.name, a.why_failed(s, elapsed))
+            why = a.why_failed(s, elapsed)
+            self._say(s.t, "failure", a.name, why)
             winner, scores = self._choose(s, exclude={a.name})
             if winner is None:
                 self._failed = True
+                self._failure = f"{a.name}: {why}"
                 return
             self._switch(s, winner, scores, f"after failure of {a.name}")
         elif not self._child_done and a.postconditions(s):
@@ -97,7 +100,7 @@ class CompositeController(Controller):
         return not self._failed
 
     def why_failed(self, s, t: float) -> str:
-        return f"no child of {self.name} can continue"
+        return f"no child of {self.name} can continue after {self._failure}"
 
     def step(self, s) -> Command:
         return self.active.step(s)

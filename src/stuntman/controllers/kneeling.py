@@ -1,8 +1,8 @@
 """Getting up via kneeling on the planar ``terminator2d``: ``kneel``.
 
-Implemented: ``kneel`` from prone. Work in progress (class present, not registered: ``builtin =
-False``): ``kneel-to-stand`` (KneelToStand), which so far reaches a hands-and-feet crouch from the
-kneel. Not yet implemented: ``kneel`` from supine (LyingOnBackToKneel). The controller is a closed-loop finite state machine whose
+Implemented: ``kneel`` from prone and ``kneel-to-stand`` (KneelToStand, a dynamic lunge through the
+half-kneel into a step stance for ``step-to-stand``). Not yet implemented: ``kneel`` from supine
+(LyingOnBackToKneel). The controller is a closed-loop finite state machine whose
 transitions are triggered by sensed contacts, angles and the COM relative to the current support
 (knees, feet, hands); elapsed time is only a safeguard (``time_budget_s``). It uses a small planar
 forward-kinematics helper (``_Planar``) that turns the hinge angles, the pelvis position and the trunk
@@ -24,6 +24,7 @@ import math
 
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
+from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
 
 CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
@@ -157,12 +158,6 @@ def _nothing_in_the_way(s) -> bool:
     """No prop within reach of the body (the getting-up motions sweep about 1 m around the pelvis)."""
     x = float(s.root_pos[0])
     return all(abs(p.x - x) > 1.5 for p in s.props)
-
-
-def _on_hands_and_feet(s) -> bool:
-    """Both feet and at least one hand on the ground, knees, head and trunk off it."""
-    return (s.feet_on_ground and _hands_down(s) and not _body(s, "shank_l") and not _body(s, "shank_r")
-            and not _head_or_trunk_down(s))
 
 
 def _lying_down(s) -> bool:
@@ -352,270 +347,437 @@ class Kneel(Controller):
 
 
 # ======================================================================================================
-# kneel-to-stand [KneelToStand]
+# kneel-to-stand [KneelToStand]: the dynamic lunge (half-kneel, lean, drive up)
 # ======================================================================================================
-# --- kneel-to-stand: poses (degrees) ----------------------------------------------------------------
-# Reaching down from the kneel: arms forward and down, elbows almost straight.
-REACH_DEG = {"shoulder_flexion": 60.0, "elbow_flexion": 10.0}
-# --- kneel-to-stand: all fours ------------------------------------------------------------------------
-K2S_LEAN_PITCH_DEG = 65.0  # trunk pitch the hips lean to (and hold on all fours)
-K2S_LEAN_RATE_RAD_S = 1.2  # rate of the desired trunk pitch
-K2S_FOURS_SHOULDER_M = 0.62  # shoulder height the arms hold on all fours
-K2S_HANDS_AHEAD_M = 0.10  # hands this far ahead of the shoulders (the arms push the body back)
-K2S_FOURS_MIN_S = 0.3  # settle on all fours at least this long ...
-K2S_FOURS_REST_SPEED = 0.15  # ... and until the COM is slower than this (m/s)
-# --- kneel-to-stand: bringing each foot forward (left, then right) -------------------------------------
-K2S_FOLD_KNEE_DEG = 135.0  # the knee folds to lift the shank off the floor
-K2S_FOLD_RATE_RAD_S = 3.0
-K2S_FOLDED_KNEE_DEG = 115.0  # folded enough (with no shank or foot contact) to swing
-K2S_SWING_HIP_DEG = 118.0  # the hip swings the folded leg forward to this
-K2S_SWING_RATE_RAD_S = 2.0
-K2S_ANKLE_TOES_DEG = 20.0  # ankle dorsiflexed (its limit): the foot lands on its ball
-K2S_PLANT_KNEE_DEG = 70.0  # the knee opens toward this until the foot touches
-K2S_PLANT_RATE_RAD_S = 1.5
-# --- kneel-to-stand: pike (work in progress) ------------------------------------------------------------
-K2S_PIKE_HIP_BEHIND_M = 0.12  # hip goal: this far behind the ankles ...
-K2S_PIKE_HIP_Z_M = 0.80  # ... at this height
-K2S_PIKE_SPEED_M_S = 0.3  # speed of the hip goal
-K2S_PIKE_WAIST_DEG = 45.0  # waist flexion in the pike (room for the hip flexion limit)
-K2S_PIKE_RATE_RAD_S = 1.0
-K2S_PIKE_KNEE_DEG = 15.0  # the pike counts as reached below this + 10 deg of knee flexion
-K2S_SHOULDER_DAMP_FRAC = 0.5  # straight arms: the shoulder servo only damps (fraction of kv)
-K2S_GATE_M = 0.03  # the hands may leave once the COM is this far inside the feet
+K2S_FRONT, K2S_REAR = "l", "r"  # the left leg swings forward, the right knee stays down
+K2S_START_HIP_DEG, K2S_START_KNEE_DEG, K2S_START_PITCH_DEG = 24.0, 116.0, 8.0  # nominal start (deg)
+# --- kneel-to-stand: poses (degrees) -------------------------------------------------------------------
+K2S_ARMS_BACK_DEG = {"shoulder_flexion": -20.0, "elbow_flexion": 10.0}  # arms a little back throughout (COM back;
+# arms forward in the lean was tried and lowered the success rate)
+# The tall kneel as ``kneel`` leaves it (measured at its success over seeds): pelvis pitched a little
+# forward, thighs forward of vertical, so the COM is behind the knees.
+K2S_START_DEG = dict(KNEEL_DEG, hip_flexion=K2S_START_HIP_DEG, knee_flexion=K2S_START_KNEE_DEG)
+# --- kneel-to-stand: swinging the front leg into the half-kneel ----------------------------------------
+K2S_FOLD_KNEE_DEG = 140.0  # the front knee folds (shank off the floor) ...
+K2S_FOLD_RATE_RAD_S = 4.0
+K2S_FOLD_MIN_S = 0.16  # the fold lasts at least this long (the foot is pointed before the swing)
+K2S_FOLDED_KNEE_DEG = 136.0  # ... folded this far with no shank or foot contact: swing
+K2S_SWING_ANKLE_DEG = -32.9  # the swinging foot pointed (toes back): it clears the floor
+K2S_SWING_THIGH_DEG = 110.0  # "swing": the folded front thigh swings up to this (deg forward of down) ...
+K2S_SWING_RATE_RAD_S = 13.7  # ... at this rate (fast: the pointed foot skims past the floor)
+K2S_SWING_TOL_DEG = 15.0  # the swing ends once the thigh is within this of K2S_SWING_THIGH_DEG
+K2S_DORSI_THIGH_DEG = 90.0  # the foot stays pointed until the thigh passes this, then dorsiflexes
+K2S_ANKLE_UP_DEG = 20.0  # (its range limit)
+K2S_FOOT_AHEAD_M = 0.609  # "plant": then to this far ahead of the rear knee ...
+K2S_PRESS_M = 0.02  # ... this far below its standing height (presses the foot down) ...
+K2S_PLANT_SPEED_M_S = 0.8  # ... at this speed, the sole level once the ankle is ahead of the hip
+K2S_PLANT_RATE_RAD_S = 2.0
+K2S_PLANT_AHEAD_M = 0.25  # the front foot counts as planted only this far ahead of the rear knee
+K2S_KNEEL_PITCH_DEG = -3.189  # trunk pitch held while on one knee (slightly back: the swing leg goes forward)
+K2S_COM_BEHIND_KNEE_M = 0.069  # the rear knee servo keeps the COM this far behind the rear knee
+K2S_SHIFT_RATE_M_S = 0.1  # "shift": kneel's knee law moves the COM reference back at this rate ...
+K2S_SHIFT_TOL_M = 0.015  # ... until the COM is within this of it ...
+K2S_SHIFT_SPEED = 0.08  # ... and slower than this (m/s)
+K2S_SHIFT_MAX_S = 2.0  # safeguard
+# --- kneel-to-stand: lean and drive ---------------------------------------------------------------------
+K2S_SETTLE_S = 0.124  # the planted foot settles this long (safeguard) before the lean
+K2S_LEAN_PITCH_DEG = 18.8  # trunk pitch of the lean over the front thigh
+K2S_LEAN_RATE_RAD_S = 3.121
+K2S_LEAN_HIP_AHEAD_M = 0.572  # the hip goal moves to this far ahead of the rear knee in the lean
+K2S_HIP_SPEED_M_S = 0.5  # speed of the hip goal in the lean (m/s)
+K2S_DRIVE_COM_BEHIND_M = 0.302  # the drive starts when the COM is within this of the front ankle
+K2S_DRIVE_HIP_AHEAD_M = 0.104  # drive: hip goal this far ahead of the front ankle ...
+K2S_DRIVE_HIP_Z_FRAC = 0.929  # ... at this fraction of the standing hip height above the ankle
+K2S_DRIVE_SPEED_M_S = 0.889  # speed of the hip goal in the drive
+K2S_DRIVE_PITCH_RATE_RAD_S = 1.723  # the trunk comes upright at this rate
+K2S_GATHER_PELVIS_FRAC = 0.834  # "gather": once the pelvis is this high (fraction of standing) ...
+K2S_GATHER_MARGIN_M = 0.068  # ... and the COM this far inside the front foot, the rear foot swings ...
+K2S_GATHER_BEHIND_M = 0.288  # ... to this far behind the front ankle ...
+K2S_GATHER_LIFT_M = 0.071  # ... lifting this high (ankle above its standing height) ...
+K2S_GATHER_SPEED_M_S = 0.3  # ... at this speed
+K2S_GATHER_HIP_AHEAD_M = 0.062  # the hip goal over the front foot meanwhile (ahead of its ankle)
+K2S_PT_TOL_M = 0.02  # the lifted rear ankle target counts as reached within this (m)
+K2S_REAR_ANKLE_DEG = 18.7  # drive: rear ankle target (dorsiflexed: the toes tuck under and push off)
+# front ankle COP law (as balance): COP offset beyond the COM projection per m of COM offset from the
+# reference and per m/s of COM velocity; the random search drove both to 0 (COP under the COM, clamped
+# inside the foot: the ankle holds the body still rather than pushing it back)
+K2S_FRONT_COP_KX = 0.0  # (m/m)
+K2S_FRONT_COP_KV = 0.0  # (s)
+K2S_FRONT_REF_AHEAD_M = 0.04  # COM reference ahead of the front ankle (m)
+K2S_COP_MARGIN_M = 0.02  # the COP stays this far inside heel and toe (m)
+K2S_ANKLE_GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
+# --- kneel-to-stand: conditions -----------------------------------------------------------------------
 K2S_PRE_COM_SPEED = 0.2  # m/s: kneel-to-stand also starts from a slightly moving kneel
+K2S_FEET_APART_M = 0.1  # step stance: ankles at least this far apart along x ...
+K2S_FEET_APART_MAX_M = 0.45  # ... and at most this (a stance step-to-stand can close)
+K2S_POST_SPEED = 0.3  # m/s (step-to-stand allows 0.5)
+# a calm hand-over, not a pass through a step stance on the way up:
+K2S_POST_MARGIN_M = 0.03  # COM and capture point this far inside the support (m)
+K2S_POST_ACC = 1.0  # |COM acc| below this (m/s^2)
+K2S_POST_QD_RAD_S = 0.5  # mean |qd| of the hinges and |pelvis pitch rate| below this (rad/s)
+K2S_POST_HOLD_S = 0.3  # all of the step stance holds this long without a break (s)
+K2S_POST_TILT_DEG = 25.0  # trunk within this of vertical (step-to-stand's pre)
+K2S_POST_PELVIS_FRAC = 0.75  # pelvis above this fraction of the standing height: really up
+K2S_FAIL_TILT_DEG = 70.0  # expected performance: trunk beyond this from vertical is a fall
+GRAVITY = 9.81
 
 
-class KneelToStand(Controller):
-    """``kneel-to-stand`` [KneelToStand], WORK IN PROGRESS (``builtin = False``: not registered).
+def _feet_apart_x(s) -> float:
+    return abs(float(s.ankle_pos["l"][0]) - float(s.ankle_pos["r"][0]))
+
+
+K2S_STEP_STANCE = (C.feet_on_ground() & C.com_in_support(K2S_POST_MARGIN_M)
+                   & C.capture_point_in_support(K2S_POST_MARGIN_M) & C.com_speed_below(K2S_POST_SPEED)
+                   & C.com_acc_below(K2S_POST_ACC) & C.Condition(f"mean|qd|<{K2S_POST_QD_RAD_S:g}rad/s", "R(q)",
+                                                                  lambda s, g: float(abs(s.qd).mean()) < K2S_POST_QD_RAD_S)
+                   & C.Condition(f"|pelvis_pitch_rate|<{K2S_POST_QD_RAD_S:g}rad/s", "R(q)",
+                                 lambda s, g: abs(s.root_pitch_rate) < K2S_POST_QD_RAD_S)
+                   & C.trunk_tilt_below(K2S_POST_TILT_DEG) & C.only_feet_touch()
+                   & C.Condition(f"ankles_apart>{K2S_FEET_APART_M:g}m", "R(q)",
+                                 lambda s, g: _feet_apart_x(s) > K2S_FEET_APART_M)
+                   & C.Condition(f"ankles_apart<{K2S_FEET_APART_MAX_M:g}m", "R(q)",
+                                 lambda s, g: _feet_apart_x(s) < K2S_FEET_APART_MAX_M)
+                   & C.Condition(f"pelvis>{K2S_POST_PELVIS_FRAC:g}*standing", "R(q)",
+                                 lambda s, g: s.pelvis_height > K2S_POST_PELVIS_FRAC
+                                 * s.info.standing_pelvis_height_m))
+HANDS_HEAD_TRUNK_OFF = HANDS_OFF & HEAD_TRUNK_OFF
+
+
+class KneelToStandLunge(Controller):
+    """``kneel-to-stand`` [KneelToStand]: from kneeling upright to a step stance by a dynamic lunge.
 
     Description
-        Route through all fours and a hands-and-feet crouch. Implemented and working (9/10 seeds from
-        the kneeling nominal start reach the crouch): "lean": the hips pitch the trunk toward
-        ``K2S_LEAN_PITCH_DEG`` with the arms reaching down (``REACH_DEG``) until a hand touches;
-        "fours": the arms carry the chest (hand force through the arm Jacobian transpose, shoulders
-        held at ``K2S_FOURS_SHOULDER_M``, ``K2S_HANDS_AHEAD_M`` behind the hands) while the hips
-        point both thighs vertical; "fold"/"swing"/"plant": the left knee folds until the shank is
-        off the floor, the left hip swings to ``K2S_SWING_HIP_DEG`` and the knee opens until the left
-        foot touches (on its ball, ankle ``K2S_ANKLE_TOES_DEG``); "fold_r"/"swing_r"/"plant_r": the
-        same for the right leg; state: both feet and the hands down, knees, head and trunk off the
-        floor. Not working yet: "pike": leg inverse kinematics drive the hips up and back toward
-        ``K2S_PIKE_HIP_BEHIND_M`` behind the ankles with straight arms as struts; the hip flexion
-        limit (125 deg) and the hands landing about 0.8 m ahead of the feet keep the COM about 0.3 m
-        ahead of the toes, so the hands never unload; "rollup" (hands off, trunk up with the ankle
-        COP law, then ``balance``'s pre-conditions) is not written. Further findings (second attempt,
-        not kept): straightening the legs about the toes drives the hips forward over the hands (a
-        dive onto the head); leg IK toward a hip goal behind the ankles saturates hip flexion (125
-        deg) because the planted feet are on their balls and the knees stay bent forward; the trunk
-        collides with the thighs once hip + waist flexion exceeds about 165 deg, so rounding the back
-        does not free the hips and bear-stepping the feet forward under the hips is blocked; with the
-        hands about 0.85 m ahead of the ankles the hip-to-hand distance needed for a fold over the
-        flat feet (about 1.26 m) exceeds the reach (pelvis-to-shoulder 0.50 m + arm 0.63 m), so the
-        hands must walk back first, and walking them back from the low crouch (hips at 0.46 m, one
-        straight arm as a strut with a free shoulder) collapses. Next: raise the hips to about 0.75 m
-        over the balls of the feet first (leg IK; reached 0.74 m on seed 0), then walk the hands back with
-        the carrying arm held by the Jacobian-transpose force law rather than a free strut.
+        A closed-loop FSM (transitions on sensed contacts, COM and joint angles; time only as a
+        safeguard). "shift": ``kneel``'s knee balance law moves the COM back to
+        ``K2S_COM_BEHIND_KNEE_M`` behind the knees (reference moving at ``K2S_SHIFT_RATE_M_S``) so the
+        rear (right) shank alone can carry the body. "fold": the front (left) knee folds fully with the
+        foot pointed until the shank is off the floor. "swing": the folded thigh swings up in front
+        fast (``K2S_SWING_RATE_RAD_S``: the pointed foot skims past the floor, dorsiflexing once the
+        thigh passes ``K2S_DORSI_THIGH_DEG``); the rear hip holds the trunk upright meanwhile. "plant":
+        leg inverse kinematics moves the front ankle to ``K2S_FOOT_AHEAD_M`` ahead of the rear knee, the
+        sole level, until the front foot touches there: the half-kneel. "lean": the trunk pitches to
+        ``K2S_LEAN_PITCH_DEG`` over the front thigh and the hip goal moves forward
+        (``K2S_LEAN_HIP_AHEAD_M``); "drive" (once the COM is within ``K2S_DRIVE_COM_BEHIND_M`` of the
+        front ankle): the hip goal rises over the front foot (both legs by inverse kinematics, the rear
+        one extending and pushing off its tucked toes), the trunk comes upright and the front ankle
+        places the centre of pressure by ``balance``'s COP law (the search set its gains to 0: COP under the
+        COM, clamped inside the foot), arresting the forward motion.
+        "gather" (pelvis above ``K2S_GATHER_PELVIS_FRAC`` of standing, COM inside the front foot):
+        the rear foot swings up and forward to ``K2S_GATHER_BEHIND_M`` behind the front ankle. (In
+        practice the drive alone already ends in the step stance: the rear leg, held at full reach
+        toward its own ankle while the hip goal moves forward, lifts the rear foot and carries it
+        forward; "gather" did not trigger in the 20 evaluation trials and is kept as a fallback.) The
+        result is a narrow step stance that ``step-to-stand`` closes (then ``balance``). The drive and
+        gather numbers come from a random search over seeds (benchmarks kept in /tmp).
 
     Pre-conditions
         ``kneel``'s post-condition with the speed relaxed: both knees down, hands, head and torso off
         the ground, trunk within 20 deg of vertical, |COM vel| < ``K2S_PRE_COM_SPEED``.
 
     Post-conditions
-        ``balance``'s pre-conditions (Appendix A), so that ``balance`` takes over.
+        A step stance within ``step-to-stand``'s pre-condition: both feet down, COM inside the
+        support, |COM vel| < ``K2S_POST_SPEED``, trunk within ``K2S_POST_TILT_DEG``, only the feet
+        touch, ankles between ``K2S_FEET_APART_M`` and ``K2S_FEET_APART_MAX_M`` apart; and the pelvis
+        above ``K2S_POST_PELVIS_FRAC`` of its standing height; calm: COM and capture point
+        ``K2S_POST_MARGIN_M`` inside the support, |COM acc| < ``K2S_POST_ACC``, mean |qd| and the pelvis
+        pitch rate below ``K2S_POST_QD_RAD_S``; all of it held without a break for ``K2S_POST_HOLD_S``
+        (so that ``step-to-stand`` takes over a settled stance, not a pass through one on the way up).
 
     Expected performance (failure test)
-        Fails when the head or torso touches the ground or after ``time_budget_s``.
+        Fails when the hands, head or torso touch the ground, when the trunk tilts beyond
+        ``K2S_FAIL_TILT_DEG``, or after ``time_budget_s``.
 
     Parameters
-        ``REACH_DEG``, ``K2S_*`` (phase targets, rates, heights), arm force law ``ARM_*`` shared with
-        ``kneel``; gains ``STIFF``.
+        ``K2S_START_DEG`` (nominal kneel), ``K2S_*`` (shift, swing and plant targets and rates, lean,
+        drive goal and speeds, COP law, gather step), gains ``K2S_ANKLE_GAINS``.
 
     Source
-        Paper Table 1 (KneelToStand), section 6.1.
+        Paper Table 1 (KneelToStand), section 6.1; the human half-kneel rise.
     """
 
-    name = "kneel-to-stand"
-    builtin = False  # not registered until it reaches standing (see the description)
+    name = "kneel-to-stand-lunge"
     weight = 13
     sustaining = False
     characters = ("terminator2d",)
-    time_budget_s = 12.0
-    eval_horizon_s = 12.0
+    time_budget_s = 6.0
+    eval_horizon_s = 6.0
 
     pre = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
            & C.com_speed_below(K2S_PRE_COM_SPEED))
-    post = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_support()
-            & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), 0.1)
-            & C.trunk_tilt_below(20.0) & C.feet_on_ground() & C.only_feet_touch())
-    perf = HEAD_TRUNK_OFF
+    post_stance = K2S_STEP_STANCE
+    post = K2S_STEP_STANCE  # each instance adds "held for K2S_POST_HOLD_S" (see __init__)
+    perf = HANDS_HEAD_TRUNK_OFF & C.trunk_tilt_below(K2S_FAIL_TILT_DEG)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
         """Kneeling upright, as ``kneel`` leaves the body."""
         from stuntman.sim.world import CharacterConfig
 
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(KNEEL_DEG, hip_flexion=0.0),
-                                         placement="ground", pitch_deg=0.0), goal=Goal("kneel-to-stand"))
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(K2S_START_DEG),
+                                         placement="ground", pitch_deg=K2S_START_PITCH_DEG),
+                         goal=Goal("kneel-to-stand"))
 
     def __init__(self, info):
         super().__init__(info)
         self.kin = _Planar(info)
-        self.kp, self.kv = gain_vectors(info, STIFF)
-        self.q_kneel = info.pose_vector(KNEEL_DEG)
-        self.q_reach = info.pose_vector(dict(KNEEL_DEG, **REACH_DEG))
-        idx = self.kin.idx
-        self.ix = idx
-        self.phase = "lean"
+        self.kp, self.kv = gain_vectors(info, K2S_ANKLE_GAINS)
+        self.q_base = info.pose_vector(dict(KNEEL_DEG, **K2S_ARMS_BACK_DEG))
+        self.ix = self.kin.idx
+        self.lo, self.hi = info.range_rad[:, 0].tolist(), info.range_rad[:, 1].tolist()
+        self.weight_n = info.mass_kg * GRAVITY
+        self.ankle_h = info.standing_pelvis_height_m - (self.kin.thigh + self.kin.shank)
+        # the step stance must hold without a break for K2S_POST_HOLD_S (sensed each tick in ``step``)
+        self.post = self.post_stance & C.Condition(f"step_stance_held>{K2S_POST_HOLD_S:g}s", "R(q_t)",
+                                                   lambda s, g: self._stance_time(s) >= K2S_POST_HOLD_S)
         self._reset()
 
     def _reset(self) -> None:
-        self.phase = "lean"
+        self.phase = "shift"
         self.t_phase = None
-        self.prev_sh = None
         self.pitch_des = 0.0
         self.target = None
         self.hip_des = (0.0, 0.0)
+        self.rear_knee_x = 0.0
+        self.rear_knee_q = 0.0
+        self.swing_pt = (0.0, 0.0)
+        self.gather_lifted = False
+        self.stance_since = None
+        self.stance_t = None
+        self.com_ref_behind = 0.0
+        self.front_ankle = (0.0, 0.0)
 
     def on_activate(self, s) -> None:
         self._reset()
         self.t_phase = s.t
         self.pitch_des = self.kin.trunk_pitch(s)
-        self.target = self.q_kneel.copy()
+        self.target = self.q_base.copy()
+        self.rear_knee_x = self.kin.points(s)[f"knee_{K2S_REAR}"][0]
+        self.rear_knee_q = float(s.q[self._j("knee_flexion", K2S_REAR)])
+        self.com_ref_behind = self.rear_knee_x - float(s.com[0])
 
     def _go(self, phase: str, s) -> None:
         self.phase = phase
         self.t_phase = s.t
 
-    def _arms(self, s, target, fx, fz) -> None:
-        for i, tau in self.kin.arm_torques(s, fx, fz):
-            target[i] = s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i]
+    def _stance_time(self, s) -> float:
+        """How long (s) the step stance has held without a break, up to this tick."""
+        if s.t != self.stance_t:
+            self.stance_t = s.t
+            if self.post_stance.holds(s):
+                if self.stance_since is None:
+                    self.stance_since = s.t
+            else:
+                self.stance_since = None
+        return 0.0 if self.stance_since is None else s.t - self.stance_since
 
-    def _hip_pitch(self, s, target, P, sides="lr") -> None:
-        for side in sides:
-            i = self.ix[f"hip_flexion_{side}"]
-            target[i] = s.q[i] + (self.pitch_des - P["trunk_pitch"])
+    def _j(self, name, side=None) -> int:
+        return self.ix[name if side is None else f"{name}_{side}"]
 
-    def _thigh_abs(self, s, target, side, thigh_deg) -> None:
-        """Hip target that points the thigh ``thigh_deg`` from vertical (+: knee behind the hip)."""
-        target[self.ix[f"hip_flexion_{side}"]] = s.root_pitch - math.radians(thigh_deg)
-
-    def _arm_support(self, s, P, target, vx, vz) -> None:
-        sx, sz = P["shoulder"]
-        hand_x = 0.5 * (P["hand_l"][0] + P["hand_r"][0])
-        fz = min(ARM_FZ_MAX_N, max(0.0, ARM_FZ_BIAS_N + ARM_KZ_N_PER_M * (K2S_FOURS_SHOULDER_M - sz)
-                                   - ARM_DZ_NS_PER_M * vz))
-        fx = ARM_KX_N_PER_M * (hand_x - K2S_HANDS_AHEAD_M - sx) - ARM_DX_NS_PER_M * vx
-        fx = max(-ARM_FRICTION_USE * fz, min(ARM_FRICTION_USE * fz, fx))
-        self._arms(s, target, fx, fz)
-
-    def _ramp(self, target, name, goal_deg, rate, s):
-        i = self.ix[name]
-        g = math.radians(goal_deg)
-        cur = target[i]
+    def _ramp(self, T, i, goal_rad, rate) -> bool:
         step = rate * CONTROL_DT_S
-        target[i] = cur + max(-step, min(step, g - cur))
-        return abs(target[i] - g) < 1e-6
+        T[i] = T[i] + max(-step, min(step, goal_rad - T[i]))
+        return abs(T[i] - goal_rad) < 1e-6
 
-    def step(self, s) -> Command:
-        if self.t_phase is None:
-            self.on_activate(s)
-        P = self.kin.points(s)
-        sx, sz = P["shoulder"]
-        vx, vz = (0.0, 0.0) if self.prev_sh is None else ((sx - self.prev_sh[0]) / CONTROL_DT_S,
-                                                          (sz - self.prev_sh[1]) / CONTROL_DT_S)
-        self.prev_sh = (sx, sz)
-        T = self.target
-        ix = self.ix
-        if self.phase == "lean":
-            self.pitch_des = min(math.radians(K2S_LEAN_PITCH_DEG), self.pitch_des + K2S_LEAN_RATE_RAD_S * CONTROL_DT_S)
-            T[:] = self.q_reach
-            self._hip_pitch(s, T, P)
-            if s.hand_contact["l"] or s.hand_contact["r"]:
-                self._go("fours", s)
-            return Command("pd", T, self.kp, self.kv)
-        # on the hands from here on
-        T[ix["shoulder_flexion_l"]] = T[ix["shoulder_flexion_r"]] = 0.0
-        if self.phase == "fours":
-            self.pitch_des = min(math.radians(K2S_LEAN_PITCH_DEG), self.pitch_des + K2S_LEAN_RATE_RAD_S * CONTROL_DT_S)
-            for side in "lr":
-                self._thigh_abs(s, T, side, 0.0)
-            self._arm_support(s, P, T, vx, vz)
-            if s.t - self.t_phase > K2S_FOURS_MIN_S and s.com_speed < K2S_FOURS_REST_SPEED:
-                self._go("fold", s)
-            return Command("pd", T, self.kp, self.kv)
-        if self.phase not in ("pike", "rollup"):
-            self._arm_support(s, P, T, vx, vz)
-        if self.phase in ("fold", "swing", "plant"):
-            self._thigh_abs(s, T, "r", 0.0)
-        if self.phase == "fold":
-            self._ramp(T, "knee_flexion_l", K2S_FOLD_KNEE_DEG, K2S_FOLD_RATE_RAD_S, s)
-            self._ramp(T, "ankle_dorsiflexion_l", K2S_ANKLE_TOES_DEG, K2S_FOLD_RATE_RAD_S, s)
-            if (not (_body(s, "shank_l") or _body(s, "foot_l"))
-                    and s.q[ix["knee_flexion_l"]] > math.radians(K2S_FOLDED_KNEE_DEG)):
-                self._go("swing", s)
-        elif self.phase == "swing":
-            if self._ramp(T, "hip_flexion_l", K2S_SWING_HIP_DEG, K2S_SWING_RATE_RAD_S, s):
-                self._go("plant", s)
-        elif self.phase == "plant":
-            self._ramp(T, "knee_flexion_l", K2S_PLANT_KNEE_DEG, K2S_PLANT_RATE_RAD_S, s)
-            if s.foot_contact["l"]:
-                self._go("fold_r", s)
-        elif self.phase == "fold_r":
-            self._ramp(T, "knee_flexion_r", K2S_FOLD_KNEE_DEG, K2S_FOLD_RATE_RAD_S, s)
-            self._ramp(T, "ankle_dorsiflexion_r", K2S_ANKLE_TOES_DEG, K2S_FOLD_RATE_RAD_S, s)
-            if (not (_body(s, "shank_r") or _body(s, "foot_r"))
-                    and s.q[ix["knee_flexion_r"]] > math.radians(K2S_FOLDED_KNEE_DEG)):
-                self._go("swing_r", s)
-        elif self.phase == "swing_r":
-            if self._ramp(T, "hip_flexion_r", K2S_SWING_HIP_DEG, K2S_SWING_RATE_RAD_S, s):
-                self._go("plant_r", s)
-        elif self.phase == "plant_r":
-            self._ramp(T, "knee_flexion_r", K2S_PLANT_KNEE_DEG, K2S_PLANT_RATE_RAD_S, s)
-            if s.foot_contact["r"]:
-                self._go("crouch", s)
-        elif self.phase in ("crouch", "pike"):
-            if self.phase == "crouch":
-                self.phase = "pike"
-                self.hip_des = P["hip"]
-            ax = float(s.ankle_mid[0])
-            goal = (ax - K2S_PIKE_HIP_BEHIND_M, K2S_PIKE_HIP_Z_M)
-            hx, hz = self.hip_des
-            dx, dz = goal[0] - hx, goal[1] - hz
-            dist = math.hypot(dx, dz)
-            stp = min(dist, K2S_PIKE_SPEED_M_S * CONTROL_DT_S)
-            if dist > 1e-9:
-                self.hip_des = (hx + dx * stp / dist, hz + dz * stp / dist)
-            self._ramp(T, "waist_flexion", K2S_PIKE_WAIST_DEG, K2S_PIKE_RATE_RAD_S, s)
-            for side in "lr":  # straight arms, free shoulders: the arms are struts from the hands
-                T[ix[f"elbow_flexion_{side}"]] = 0.0
-                i = ix[f"shoulder_flexion_{side}"]
-                T[i] = s.q[i] + self.kv[i] * s.qd[i] / self.kp[i] * K2S_SHOULDER_DAMP_FRAC
-            for side in "lr":
-                self._leg_ik(s, T, side, self.hip_des, s.ankle_pos[side])
-            heel = float(s.ankle_mid[0]) + self.info.foot_heel_x
-            toe = float(s.ankle_mid[0]) + self.info.foot_toe_x
-            if (s.q[ix["knee_flexion_l"]] < math.radians(K2S_PIKE_KNEE_DEG + 10) and s.feet_on_ground
-                    and heel + K2S_GATE_M < float(s.com[0]) < toe - K2S_GATE_M):
-                self._go("rollup", s)
-                self.pitch_des = P["trunk_pitch"]
-        return Command("pd", T, self.kp, self.kv)
+    def _thigh_fwd(self, P, side) -> float:
+        """Thigh angle forward of vertical (rad, + knee ahead of the hip)."""
+        hx, hz = P["hip"]
+        kx, kz = P[f"knee_{side}"]
+        return math.atan2(kx - hx, hz - kz)
 
-    def _leg_ik(self, s, target, side, hip, ankle) -> None:
-        """Hip and knee targets that put the ankle joint at ``ankle`` (x, z) from the hip at ``hip``,
-        knee forward; the ankle keeps the sole flat (within its range)."""
+    def _leg_ik(self, s, T, side, hip, ankle, flat=True) -> None:
+        """Hip and knee targets that put the ankle joint at ``ankle`` from the hip at ``hip`` (knee
+        forward); with ``flat`` the ankle keeps the sole level (within its range)."""
         l1, l2 = self.kin.thigh, self.kin.shank
-        dx, dz = float(ankle[0]) - hip[0], float(ankle[-1]) - hip[1]
+        dx, dz = ankle[0] - hip[0], ankle[1] - hip[1]
         d = min(l1 + l2 - 1e-3, max(abs(l1 - l2) + 1e-3, math.hypot(dx, dz)))
         phi = math.atan2(-dx, -dz)
         gam = math.acos(max(-1.0, min(1.0, (l1 * l1 + l2 * l2 - d * d) / (2 * l1 * l2))))
         alp = math.acos(max(-1.0, min(1.0, (l1 * l1 + d * d - l2 * l2) / (2 * l1 * d))))
         a = phi - alp
         knee = math.pi - gam
-        ix = self.ix
-        target[ix[f"hip_flexion_{side}"]] = s.root_pitch - a
-        target[ix[f"knee_flexion_{side}"]] = knee
-        target[ix[f"ankle_dorsiflexion_{side}"]] = min(math.radians(K2S_ANKLE_TOES_DEG), a + knee)
+        self._set(T, self._j("hip_flexion", side), s.root_pitch - a)
+        self._set(T, self._j("knee_flexion", side), knee)
+        if flat:
+            self._set(T, self._j("ankle_dorsiflexion", side), a + knee)
 
-    def _shank_angle(self, P, side) -> float:
-        kx, kz = P[f"knee_{side}"]
-        ax, az = P[f"ankle_{side}"]
-        return math.atan2(kx - ax, kz - az)
+    def _set(self, T, i, v) -> None:
+        T[i] = min(self.hi[i], max(self.lo[i], v))
+
+    def _trunk_by_hip(self, s, T, P, side) -> None:
+        i = self._j("hip_flexion", side)
+        self._set(T, i, s.q[i] + (self.pitch_des - P["trunk_pitch"]))
+
+    def _front_cop(self, s, T) -> None:
+        """Front ankle: centre of pressure by ``balance``'s law, about the front ankle, inside the foot."""
+        i = self._j("ankle_dorsiflexion", K2S_FRONT)
+        ax = float(s.ankle_pos[K2S_FRONT][0])
+        dx = float(s.com[0]) - ax
+        cop = dx + K2S_FRONT_COP_KX * (dx - K2S_FRONT_REF_AHEAD_M) + K2S_FRONT_COP_KV * float(s.com_vel[0])
+        cop = max(self.info.foot_heel_x + K2S_COP_MARGIN_M, min(self.info.foot_toe_x - K2S_COP_MARGIN_M, cop))
+        tau = -self.weight_n * cop
+        self._set(T, i, s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i])
+
+    def _move_pt(self, goal, speed) -> float:
+        """Moves the swing ankle target toward ``goal`` at ``speed``; returns the remaining distance."""
+        x, z = self.swing_pt
+        dx, dz = goal[0] - x, goal[1] - z
+        dist = math.hypot(dx, dz)
+        stp = min(dist, speed * CONTROL_DT_S)
+        if dist > 1e-9:
+            self.swing_pt = (x + dx * stp / dist, z + dz * stp / dist)
+        return dist - stp
+
+    def _move_hip(self, goal, speed) -> None:
+        hx, hz = self.hip_des
+        dx, dz = goal[0] - hx, goal[1] - hz
+        dist = math.hypot(dx, dz)
+        stp = min(dist, speed * CONTROL_DT_S)
+        if dist > 1e-9:
+            self.hip_des = (hx + dx * stp / dist, hz + dz * stp / dist)
+
+    def step(self, s) -> Command:
+        if self.t_phase is None:
+            self.on_activate(s)
+        self._stance_time(s)
+        P = self.kin.points(s)
+        T = self.target
+        F, R = K2S_FRONT, K2S_REAR
+        if self.phase in ("shift", "fold", "swing", "plant"):
+            # weight on the rear knee: the rear hip holds the trunk, the rear knee the COM
+            self.pitch_des = math.radians(0.0 if self.phase == "shift" else K2S_KNEEL_PITCH_DEG)
+            self._trunk_by_hip(s, T, P, R)
+            self._set(T, self._j("knee_flexion", R), self.rear_knee_q)
+            if self.phase == "shift":
+                # kneel's balance law on both knees, with the COM reference moving back gradually
+                self.com_ref_behind = min(K2S_COM_BEHIND_KNEE_M, self.com_ref_behind + K2S_SHIFT_RATE_M_S * CONTROL_DT_S)
+                self._trunk_by_hip(s, T, P, R)
+                self._trunk_by_hip(s, T, P, F)
+                err = float(s.com[0]) - (P["knee_x"] - self.com_ref_behind)
+                for side in "lr":
+                    ik = self._j("knee_flexion", side)
+                    self._set(T, ik, min(math.radians(KNEE_MAX_DEG), max(math.radians(KNEE_MIN_DEG), s.q[ik]
+                              + KNEE_KX_RAD_PER_M * err + KNEE_KV_RAD_S_PER_M * float(s.com_vel[0]))))
+                if ((abs(err) < K2S_SHIFT_TOL_M and self.com_ref_behind >= K2S_COM_BEHIND_KNEE_M
+                        and s.com_speed < K2S_SHIFT_SPEED) or s.t - self.t_phase > K2S_SHIFT_MAX_S):
+                    self._go("fold", s)
+                    self.rear_knee_q = float(s.q[self._j("knee_flexion", R)])
+                return Command("pd", T, self.kp, self.kv)
+            ihf, ikf, iaf = self._j("hip_flexion", F), self._j("knee_flexion", F), self._j("ankle_dorsiflexion", F)
+            if self.phase == "fold":
+                self._ramp(T, ikf, math.radians(K2S_FOLD_KNEE_DEG), K2S_FOLD_RATE_RAD_S)
+                self._ramp(T, iaf, math.radians(K2S_SWING_ANKLE_DEG), K2S_FOLD_RATE_RAD_S)
+                if (not (_body(s, f"shank_{F}") or _body(s, f"foot_{F}"))
+                        and s.q[ikf] > math.radians(K2S_FOLDED_KNEE_DEG)
+                        and s.t - self.t_phase >= K2S_FOLD_MIN_S):
+                    self._go("swing", s)
+                    self.swing_pt = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
+            elif self.phase == "swing":
+                # knee folded, the thigh swings up in front (the knee rises above the hip)
+                self._ramp(T, ikf, math.radians(K2S_FOLD_KNEE_DEG), K2S_FOLD_RATE_RAD_S)
+                goal = s.root_pitch + math.radians(K2S_SWING_THIGH_DEG)
+                thigh = self._thigh_fwd(P, F)
+                self._set(T, iaf, math.radians(K2S_SWING_ANKLE_DEG if thigh < math.radians(K2S_DORSI_THIGH_DEG)
+                                               else K2S_ANKLE_UP_DEG))
+                if self._ramp(T, ihf, goal, K2S_SWING_RATE_RAD_S) and thigh > math.radians(K2S_SWING_THIGH_DEG - K2S_SWING_TOL_DEG):
+                    self._go("plant", s)
+                    self.swing_pt = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
+            else:
+                # the foot reaches forward and down to the half-kneel point, the sole levelling
+                goal = (self.rear_knee_x + K2S_FOOT_AHEAD_M, self.ankle_h - K2S_PRESS_M)
+                self._move_pt(goal, K2S_PLANT_SPEED_M_S)
+                self._leg_ik(s, T, F, P["hip"], self.swing_pt)
+                if s.foot_contact[F] and float(s.ankle_pos[F][0]) > P[f"knee_{R}"][0] + K2S_PLANT_AHEAD_M:
+                    self._go("lean", s)
+                    self.hip_des = P["hip"]
+                    self.front_ankle = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
+            return Command("pd", T, self.kp, self.kv)
+        ax = self.front_ankle[0]
+        if self.phase == "lean":
+            self._ramp_pitch(math.radians(K2S_LEAN_PITCH_DEG), K2S_LEAN_RATE_RAD_S)
+            self._move_hip((self.rear_knee_x + K2S_LEAN_HIP_AHEAD_M, self.hip_des[1]), K2S_HIP_SPEED_M_S)
+            if (s.t - self.t_phase > K2S_SETTLE_S
+                    and float(s.com[0]) > ax - K2S_DRIVE_COM_BEHIND_M):
+                self._go("drive", s)
+        if self.phase in ("drive", "gather"):
+            self._ramp_pitch(0.0, K2S_DRIVE_PITCH_RATE_RAD_S)
+            z = self.front_ankle[1] + K2S_DRIVE_HIP_Z_FRAC * (self.kin.thigh + self.kin.shank)
+            ahead = K2S_DRIVE_HIP_AHEAD_M if self.phase == "drive" else K2S_GATHER_HIP_AHEAD_M
+            self._move_hip((ax + ahead, z), K2S_DRIVE_SPEED_M_S)
+        if self.phase == "drive":
+            heel, toe = ax + self.info.foot_heel_x, ax + self.info.foot_toe_x
+            if (s.pelvis_height > K2S_GATHER_PELVIS_FRAC * self.info.standing_pelvis_height_m
+                    and heel + K2S_GATHER_MARGIN_M < float(s.com[0]) < toe - K2S_GATHER_MARGIN_M):
+                self._go("gather", s)
+                ra = s.ankle_pos[R]
+                self.swing_pt = (float(ra[0]), float(ra[2]))
+                self.gather_lifted = False
+        # waist: trunk pitch relative to the pelvis (the hips carry the pelvis by leg IK)
+        iw = self._j("waist_flexion")
+        self._set(T, iw, s.q[iw] + (self.pitch_des - P["trunk_pitch"]))
+        self._leg_ik(s, T, F, self.hip_des, self.front_ankle)
+        if self.phase == "drive":
+            self._front_cop(s, T)
+            ra = s.ankle_pos[R]
+            self._leg_ik(s, T, R, self.hip_des, (float(ra[0]), float(ra[2])), flat=False)
+            self._ramp(T, self._j("ankle_dorsiflexion", R), math.radians(K2S_REAR_ANKLE_DEG), K2S_PLANT_RATE_RAD_S)
+        elif self.phase == "gather":
+            # the rear foot swings up and forward to K2S_GATHER_BEHIND_M behind the front ankle
+            self._front_cop(s, T)
+            gx = ax - K2S_GATHER_BEHIND_M
+            if not self.gather_lifted:
+                if self._move_pt((gx, self.ankle_h + K2S_GATHER_LIFT_M), K2S_GATHER_SPEED_M_S) < K2S_PT_TOL_M:
+                    self.gather_lifted = True
+            else:
+                self._move_pt((gx, self.ankle_h - K2S_PRESS_M), K2S_GATHER_SPEED_M_S)
+            self._leg_ik(s, T, R, P["hip"], self.swing_pt)
+        else:
+            rk = P[f"knee_{R}"]
+            ih = self._j("hip_flexion", R)
+            thigh_back = math.atan2(self.hip_des[0] - rk[0], self.hip_des[1] - rk[1])
+            self._set(T, ih, s.root_pitch - thigh_back)
+        return Command("pd", T, self.kp, self.kv)
+
+    def _ramp_pitch(self, goal, rate) -> None:
+        step = rate * CONTROL_DT_S
+        self.pitch_des += max(-step, min(step, goal - self.pitch_des))
+
+
+class KneelToStand(CompositeController):
+    """``kneel-to-stand`` [KneelToStand]: from kneeling to a balanced stance, one controller to the supervisor.
+
+    Description
+        A composite (paper 3.1) of ``kneel-to-stand-lunge`` (kneel -> half-kneel -> dynamic rise into a narrow
+        step stance) and ``step-to-stand`` (feet together, balanced). Child transitions are logged as
+        ``kneel-to-stand/<child>``.
+    Pre-conditions
+        Those of the lunge (kneeling: both knees down, hands, head and trunk off the ground, trunk upright,
+        slow); the composite does not bid for a plain step stance, which belongs to ``step-to-stand``.
+    Post-conditions
+        ``step-to-stand`` has succeeded: balance's pre-conditions hold, so ``balance`` takes over.
+    Expected performance (failure test)
+        A child fails and no other child can continue.
+    Parameters
+        Those of the children.
+    Source
+        Paper 6.3 (the terminator sequence: kneel -> kneel to stand -> balance), 3.1 (composites).
+    """
+
+    name = "kneel-to-stand"
+    characters = ("terminator2d",)
+    sustaining = False
+    eval_horizon_s = KneelToStandLunge.eval_horizon_s + 5.0
+    time_budget_s = float("inf")
+
+    def __init__(self, info):
+        from stuntman.controllers.stepping import StepToStand
+
+        self.lunge = KneelToStandLunge(info)
+        super().__init__(info, "kneel-to-stand", [self.lunge, StepToStand(info)], weight=KneelToStandLunge.weight)
+        self.pre = self.lunge.pre
+
+    def preconditions(self, s, goal=None) -> int:
+        return self.lunge.preconditions(s, goal)
+
+    @classmethod
+    def nominal_start(cls, kind: str):
+        return KneelToStandLunge.nominal_start(kind)

@@ -155,7 +155,8 @@ COP_KV = 0.35  # per m/s (s)
 REF_AHEAD_M = 0.04  # COM reference ahead of the stance ankle (m)
 
 # --- conditions -----------------------------------------------------------------------------------------
-REACH_M = 0.7  # stand-to-step: the capture point at most this far beyond the support (m)
+REACH_M = 0.5  # stand-to-step: the capture point at most this far beyond the support (m); beyond: a fall
+S2S_MAX_AIRBORNE_S = 0.1  # step-to-stand tolerates a rebound with both feet briefly off the ground
 PRE_TILT_DEG = 30.0
 FEET_APART_M = 0.1  # a step stance: ankles at least this far apart along x (m)
 POST_SPEED = 0.3  # m/s
@@ -574,7 +575,8 @@ class StepToStand(Controller):
     perf = (C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
             & Condition(f"com_within_soles(margin>-{COM_TOLERANCE_M:g}m)", "C_b",
                         lambda s, g: _com_in_feet(s) > -COM_TOLERANCE_M)
-            & Condition("a_foot_on_ground", "C_e", lambda s, g: s.foot_contact["l"] or s.foot_contact["r"]))
+            & Condition(f"feet_off_ground<{S2S_MAX_AIRBORNE_S:g}s", "C_e",
+                        lambda s, g: s.airborne_time < S2S_MAX_AIRBORNE_S))
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:

@@ -24,7 +24,7 @@ TERMINATOR_SEQUENCE = ["balance", "sit", "lean-forward", "rise", "balance", "wal
                        "balance", "step-back", "step-to-stand", "balance", "fall", "default"]
 CHAIR_X_M = -0.35  # the chair stands behind the terminator, its seat's front edge just behind the heels
 COMMAND_JITTER_S = 0.2
-TERMINATOR_DURATION_S = 52.0
+TERMINATOR_DURATION_S = 63.0
 BALL_SPEED_MPS = 5.0
 
 

@@ -23,6 +23,7 @@ Values (world frame, SI units):
     ankle_pos              {"l": [x, y, z], "r": [x, y, z]}: the ankle joints in the world
     root_pitch, root_pitch_rate  planar character only: the pelvis pitch (rad, + forward) and its rate
     rest_time              seconds the character has been continuously at rest (``at_rest``)
+    airborne_time          seconds since a foot last touched the ground (0 while one does)
     trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
     trunk_tilt             angle of the torso's long axis from vertical (rad)
     orientation            "upright", "supine", "prone", "side" or "inverted"
@@ -109,6 +110,8 @@ class Sensors:
         self.root_pitch = 0.0
         self.root_pitch_rate = 0.0
         self.rest_time = 0.0
+        self.airborne_time = 0.0
+        self._air_t = 0.0
         self._was_rest = False
         self._rest_t = 0.0
         self._prev_vel = (0.0, 0.0, 0.0)
@@ -433,6 +436,9 @@ class SensorSuite:
             else:
                 s.rest_time = 0.0
             s._was_rest, s._rest_t = s.at_rest, t
+            # how long neither foot has touched (a hop or a rebound), from the same clock
+            s.airborne_time = 0.0 if (left or right) else s.airborne_time + max(0.0, t - s._air_t)
+            s._air_t = t
             s.contact_points = cps
             s.hand_contact["l"], s.hand_contact["r"] = hands[ci][0], hands[ci][1]
             s.object_contact = tuple(ch.body_names[b] for b in struck[ci])
