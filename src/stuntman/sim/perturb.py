@@ -20,7 +20,7 @@ import numpy as np
 DIRECTIONS_DEG = {"forward": 0.0, "front": 0.0, "back": 180.0, "backward": 180.0, "left": 90.0,
                   "right": -90.0}
 DEFAULT_PUSH_DURATION_S = 0.2
-MAX_PUSH_FORCE_N = 5000.0
+MAX_PUSH_FORCE_N = 10000.0  # a 20 ms shove of this size is a collision-like knock-down (200 N s)
 DEFAULT_THROW_DISTANCE_M = 3.0
 MAX_THROW_SPEED_MPS = 40.0
 
