@@ -446,6 +446,13 @@ class _StepEngine:
         L.clamp(self.target, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
 
 
+def _step_perf(engine) -> Condition:
+    """A step's expected performance: STEP_PERF, and after touch-down the capture point within the soles."""
+    return STEP_PERF & Condition(
+        f"after_touchdown:capture_point_within_soles(margin>-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
+        lambda s, g: not engine.landed or _capture_in_feet(s) > -CAPTURE_TOLERANCE_M)
+
+
 NOMINAL_START_SPEED_MPS = 0.35  # stand-to-step's nominal start: moving backward this fast (a step is needed)
 
 
@@ -456,7 +463,6 @@ class StandToStep(Controller):
     characters = ("terminator2d",)
     time_budget_s = 2.5
     eval_horizon_s = 2.5
-    # evaluate with a push that needs a step: ``stuntman evaluate stand-to-step --force-max 300``
 
     pre = (capture_outside & capture_reachable & C.trunk_tilt_below(PRE_TILT_DEG) & one_foot_down
            & C.only_feet_touch())
@@ -466,10 +472,7 @@ class StandToStep(Controller):
     def __init__(self, info):
         super().__init__(info)
         self.engine = _StepEngine(info)
-        eng = self.engine
-        self.perf = STEP_PERF & Condition(
-            f"after_touchdown:capture_point_within_soles(margin>-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
-            lambda s, g: not eng.landed or _capture_in_feet(s) > -CAPTURE_TOLERANCE_M)
+        self.perf = _step_perf(self.engine)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
@@ -504,10 +507,7 @@ class _VoluntaryStep(Controller):
     def __init__(self, info):
         super().__init__(info)
         self.engine = _StepEngine(info)
-        eng = self.engine
-        self.perf = STEP_PERF & Condition(
-            f"after_touchdown:capture_point_within_soles(margin>-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
-            lambda s, g: not eng.landed or _capture_in_feet(s) > -CAPTURE_TOLERANCE_M)
+        self.perf = _step_perf(self.engine)
         self.leaning = True
         self.t0 = 0.0
 
