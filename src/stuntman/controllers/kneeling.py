@@ -444,7 +444,7 @@ HANDS_HEAD_TRUNK_OFF = HANDS_OFF & HEAD_TRUNK_OFF
 
 
 class KneelToStandLunge(Controller):
-    """``kneel-to-stand`` [KneelToStand]: from kneeling upright to a step stance by a dynamic lunge.
+    """``kneel-to-stand-lunge``: from kneeling upright to a step stance by a dynamic lunge (the first child of the composite ``kneel-to-stand``).
 
     Description
         A closed-loop FSM (transitions on sensed contacts, COM and joint angles; time only as a
