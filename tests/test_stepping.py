@@ -85,3 +85,25 @@ def test_step_to_stand_reports_failure_when_pushed_hard():
     from stuntman.learn.episode import PerturbationBounds
     eps = _episodes("step-to-stand", (0, 1), PerturbationBounds(force_max_n=600.0, duration_s=0.3))
     assert any(e.label == -1 and "expected performance failed" in e.reason for e in eps), [e.reason for e in eps]
+
+
+def _staggered_pose(hip_offset_deg):
+    """The stand pose with the feet staggered by a few millimetres (one hip flexed, the other extended by
+    ``hip_offset_deg``: 0.1 deg is about 3 mm between the ankles), as after kneel-to-stand in the
+    terminator sequence."""
+    return {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0, "elbow_flexion": 12.0,
+            "hip_flexion_l": hip_offset_deg, "hip_flexion_r": -hip_offset_deg}
+
+
+@pytest.mark.parametrize("hip_offset_deg,seed", [(0.1, 0), (-0.1, 2), (0.2, 0), (0.3, 1)])
+def test_step_forward_chain_from_a_staggered_stance(hip_offset_deg, seed):
+    """Regression (terminator seeds 3, 4, 6): a stagger of a few mm must not decide the step-to-stand."""
+    sc = Scenario(name="stepping-staggered", description="step-forward from a slightly staggered stance",
+                  characters=[CharacterConfig("terminator2d", "c0", pose=_staggered_pose(hip_offset_deg))],
+                  duration_s=6.5, pools={"c0": POOL}, script=["2.0 step-forward"])
+    r = stuntman.run(sc, seed=seed, write=False)
+    assert r.sequence() == ["balance", "step-forward", "step-to-stand", "balance"], r.sequence()
+    ok = {(e["event"], e["controller"]) for e in r.events}
+    assert ("success", "step-forward") in ok and ("success", "step-to-stand") in ok
+    assert not any(e["event"] == "failure" for e in r.events), r.events
+    _ends_standing(r)

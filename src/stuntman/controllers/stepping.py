@@ -33,14 +33,19 @@ is ahead of the hip.
 
 ``step-to-stand``
     Description: from a step stance back to feet together (a transition: ``sustaining = False``). The
-    stance foot is the rear one when the capture point is already within ``S2S_REAR_PREFER_M`` of its
-    sole, else the front one. SHIFT (both feet down): the hip target moves over the stance foot (rate
+    stance foot is the rear one only when the capture point is already (within ``S2S_REAR_PREFER_M``)
+    over the inner part of its sole, else the front one (a step-forward ends with its catch rebounding
+    backward; a few mm of stagger in the stance it started from must not flip this choice). SHIFT (both feet down): the hip target moves over the stance foot (rate
     limited, leading the sensed hip by at most ``S2S_HIP_LEAD_M``); the stance leg follows it by inverse
     kinematics; a rear foot pushes with its ankle (centre of pressure toward its toes, a share of the body
     weight set by a PD on the COM's distance to its goal and the COM velocity, ``S2S_PUSH_*``) so that
     its heel rises while the weight moves forward (the rear ankle's 20 deg dorsiflexion limit makes a
     flat rear sole impossible); both hips also servo the pelvis pitch (``S2S_PITCH_*``). While the stance
-    foot is unloaded (the catch of a step still rebounding) the shift waits. Foot positions are latched
+    foot is unloaded (the catch of a step still rebounding; a contact lost for less than
+    ``S2S_LOAD_GRACE_S`` still counts as loaded, so a flickering light contact neither stalls nor resets
+    the shift) the shift waits with the hip target held where it was (not dragged along with the sensed
+    hip) and a rear foot, ankle included, holding it as a stiff frame (a limp rear ankle let the body
+    balance on the rear toes and drift back until it fell: terminator seeds 3, 4, 6). Foot positions are latched
     while each foot is on the ground. LIFT/SWING: when the COM and the capture point are inside the
     stance sole by ``SHIFT_IN_FOOT_M`` (``SHIFT_MAX_S`` only a safeguard) the other foot is lifted and
     carried next to it while the stance ankle balances the COM over its own foot (the ankle strategy of
@@ -57,7 +62,9 @@ is ahead of the hip.
     soles by more than ``COM_TOLERANCE_M``, no foot touches the ground, or ``time_budget_s`` passes.
     Nominal start: ``STEP_STANCE_DEG``, a stance solved by the leg kinematics (ankles 0.20 m ahead of and
     behind the hip, soles flat, rear ankle inside its range).
-    Measured: ``stuntman evaluate step-to-stand --trials 20`` (small perturbations): 20/20.
+    Measured: ``stuntman evaluate step-to-stand --trials 20`` (small perturbations): 20/20; the chain
+    step-forward -> step-to-stand -> balance from stances staggered by up to ~8 mm (hips +-0.25 deg,
+    knees +-0.05 deg, seeds 3-5): 30/30 (was 12/30).
 
 ``step-forward`` / ``step-back``
     Description: a voluntary single step on command: LEAN: the ankles put the centre of pressure at the
@@ -194,10 +201,14 @@ S2S_SETTLE_BLEND_S = 0.4  # settle: the legs reach the stand pose over this time
 S2S_ROLL_ITERS = 12  # bisection steps for that roll
 S2S_STANCE_REACH_FRAC = 0.997  # in the shift the stance leg is held at this fraction of its full length
 S2S_OTHER_REACH_FRAC = 0.997  # and the other leg, where its foot must roll to reach
-S2S_REAR_PREFER_M = 0.03  # the rear foot is the stance when the capture point is this close to its sole
+S2S_REAR_PREFER_M = 0.01  # the rear foot is the stance when the capture point is this close to its sole
+# (its inner part, SHIFT_IN_FOOT_M in from heel and toe) (m); small, so that a step-forward that ends with
+# the usual backward rebound of its catch always takes the front foot, whatever a few mm of stagger say
 S2S_TOGETHER_M = 0.08  # success: the ankles at most this far apart along x (feet together) (m)
 S2S_PLACE_OFFSET_M = -0.02  # the swing ankle aims this far short of the stance ankle (tracking lag) (m)
 S2S_KNEE_LIFT_U = 0.6  # the swing knee is bent over this first fraction of the swing
+S2S_LOAD_GRACE_S = 0.1  # shift: the stance foot counts as loaded until it has been off the ground this
+# long (a flickering contact of a lightly loaded foot must not stall or reset the shift) (s)
 
 # --- voluntary steps -------------------------------------------------------------------------------------
 LEAN_TRIGGER_M = 0.01  # the step starts when the capture point is this far beyond the support (m)
@@ -672,6 +683,8 @@ class StepToStand(Controller):
         self.lifted = False
         self.start = None
         self.knee_hold = None
+        self.hold_x = self.hip_cmd
+        self.t_loaded = s.t  # the stance foot is given S2S_LOAD_GRACE_S to take the weight
 
     def _ankle_cop(self, s, side, ankle_x, share, ref=REF_AHEAD_M):
         L = self.legs
@@ -717,6 +730,9 @@ class StepToStand(Controller):
             # the thighs are servoed in the world frame (target + the sensed pelvis pitch), the pelvis
             # pitch by its own PD shared by both hips (a torque through the servos)
             tau_p = 0.5 * (-S2S_PITCH_KP * pp - S2S_PITCH_KD * rate)
+            if s.foot_contact[st]:
+                self.t_loaded = s.t
+            loaded = s.t - self.t_loaded < S2S_LOAD_GRACE_S
             a_th, knee, ankle = L.ik(x_st - self.hip_cmd, L.ankle_h - self.z_cmd)
             i = L.hip[st]
             L.clamp(t, i, a_th + tau_p / self.kp[i])
@@ -724,8 +740,10 @@ class StepToStand(Controller):
             L.clamp(t, L.ankle[st], ankle)
             self.knee_hold = knee
             rear = x_sw < x_st
-            if not s.foot_contact[st]:
-                self.hip_cmd = hip_x  # the stance foot is not loaded yet: no push, no shift (wait)
+            if not loaded:  # the stance foot is not loaded yet: no push, no shift (wait), the hip held
+                self.hip_cmd = max(hip_x - S2S_HIP_LEAD_M, min(hip_x + S2S_HIP_LEAD_M, self.hold_x))
+            else:
+                self.hold_x = self.hip_cmd
             if rear:
                 # the rear leg reaches for where its ankle really is; its ankle pushes (plantarflexion,
                 # centre of pressure toward the toes) so the heel rises as the hip moves forward
@@ -733,9 +751,14 @@ class StepToStand(Controller):
                 a_th, knee, ankle = L.ik(float(a[0]) - self.hip_cmd, float(a[2]) - self.z_cmd)
                 i = L.ankle[sw]
                 push = S2S_PUSH_KX * (x_st + REF_AHEAD_M - com) - S2S_PUSH_KV * float(s.com_vel[0])
-                push = push if s.foot_contact[st] else 0.0
-                tau = -max(0.0, min(S2S_PUSH_MAX, push)) * self.weight_n * L.toe
-                L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+                if loaded:
+                    tau = -max(0.0, min(S2S_PUSH_MAX, push)) * self.weight_n * L.toe
+                    L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+                else:
+                    # the stance foot is still off the floor, the rear foot carries the body: the rear
+                    # leg, ankle included, holds the hip where it is commanded (a stiff frame; a limp
+                    # ankle would let the body balance on the rear toes and drift back)
+                    L.clamp(t, i, ankle)
             else:
                 ax, az = self._rolled(x_sw, abs(roll), rear)
                 a_th, knee, ankle = L.ik(ax - self.hip_cmd, az - self.z_cmd)
