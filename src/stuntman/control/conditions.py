@@ -183,10 +183,5 @@ def at_rest() -> Condition:
     return Condition("at_rest", "R(q)", lambda s, g: s.at_rest)
 
 
-def settled(seconds: float) -> Condition:
-    """At rest without a break for at least ``seconds`` (a get-up waits until the body has come to rest)."""
-    return Condition(f"at_rest_for>{seconds:g}s", "R(q)", lambda s, g: s.rest_time >= seconds)
-
-
 def commanded(name: str) -> Condition:
     return Condition(f"command=={name}", "R(q_t)", lambda s, g: g is not None and g.command == name)

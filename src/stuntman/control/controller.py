@@ -94,6 +94,12 @@ def gain_vectors(info, rows: tuple[GainRow, ...]) -> tuple[np.ndarray, np.ndarra
     return kp, kv
 
 
+def torque_target(q: float, qd: float, tau: float, kp: float, kv: float) -> float:
+    """The position-servo target that makes the servo apply torque ``tau`` now (N m): with force
+    ``kp (target - q) - kv qd``, target = q + (tau + kv qd) / kp. The strength limit still clamps it."""
+    return float(q) + (tau + kv * float(qd)) / kp
+
+
 class Controller(abc.ABC):
     """Base class of every controller. See the module docstring for the contract."""
 

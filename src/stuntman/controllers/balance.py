@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 
 from stuntman.control import conditions as C
-from stuntman.control.controller import Command, Controller, GainRow, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, gain_vectors, torque_target
 
 GAINS = (
     GainRow("*", 4.0, 0.15),
@@ -111,7 +111,7 @@ class Balance(Controller):
         tau_dorsi = -0.5 * self.weight_n * cop  # per ankle: a COP ahead of the ankle needs plantarflexion
         lo, hi = self.lo, self.hi
         for i in self.i_ankle:
-            t[i] = min(hi[i], max(lo[i], s.q[i] + (tau_dorsi + self.kv[i] * s.qd[i]) / self.kp[i]))
+            t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], tau_dorsi, self.kp[i], self.kv[i])))
         if not self.planar:
             # frontal plane: hip ab/adduction moves the pelvis over the feet ...
             w = LATERAL_KY * dy + LATERAL_KV * vy  # COM to the left -> shift the pelvis right
@@ -123,5 +123,5 @@ class Balance(Controller):
             cop_y = max(-self.cop_y_max, min(self.cop_y_max, cop_y))
             tau = 0.5 * self.weight_n * cop_y
             for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):
-                t[i] = min(hi[i], max(lo[i], s.q[i] + (sign * tau + self.kv[i] * s.qd[i]) / self.kp[i]))
+                t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], sign * tau, self.kp[i], self.kv[i])))
         return self._cmd

@@ -25,7 +25,7 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 
 CHARACTERS = ("terminator2d",)
 GRAVITY = 9.81
@@ -259,7 +259,7 @@ class _ChairController(Controller):
         tau = -0.5 * self.weight_n * cop
         kp, kv = self.stiff
         for i in self.i_ankle:
-            self.target[i] = min(self.hi[i], max(self.lo[i], s.q[i] + (tau + kv[i] * s.qd[i]) / kp[i]))
+            self.target[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, kp[i], kv[i])))
 
     def _hip_strategy(self, s, ref: float) -> None:
         """Lean the trunk further forward (hip flexion) when the COM falls behind its reference."""

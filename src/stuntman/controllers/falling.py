@@ -16,7 +16,7 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.controllers.balance import CAPTURE_TOLERANCE_M, COP_KV, COP_KX, FAIL_TILT_DEG, REF_AHEAD_M
 
 # --- shared sensing -----------------------------------------------------------------------------------------
@@ -415,7 +415,7 @@ class Dive(_Phased):
         tau = -0.5 * self.info.mass_kg * GRAVITY * cop  # per ankle; a COP ahead of the ankle needs plantarflexion
         kp, kv = self._gains(rows)
         for i in self.i_ankle:
-            t[i] = s.q[i] + (tau + kv[i] * s.qd[i]) / kp[i]
+            t[i] = torque_target(s.q[i], s.qd[i], tau, kp[i], kv[i])
 
     def step(self, s) -> Command:
         self._transitions(s)

@@ -29,7 +29,7 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.sim.geometry import convex_hull, signed_distance
 
 CHARACTERS = ("skeleton3d",)
@@ -575,7 +575,7 @@ class ProneToStanding(_KeyframeFSM):
         tau = -self.weight_n * cop / len(sides)
         for x in sides:
             i = self.idx[f"ankle_dorsiflexion_{x}"]
-            t[i] = min(self.hi[i], max(self.lo[i], s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i]))
+            t[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])))
             j = self.idx[f"hip_flexion_{x}"]
             t[j] = min(self.hi[j], max(self.lo[j], t[j] + PTS_HIP_KX * err + PTS_HIP_KV * vx))
 

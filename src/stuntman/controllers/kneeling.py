@@ -25,7 +25,7 @@ import math
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 
 CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
 
@@ -293,7 +293,7 @@ class Kneel(Controller):
 
     def _arms(self, s, P, target, fx, fz) -> None:
         for i, tau in self.kin.arm_torques(s, fx, fz):
-            target[i] = s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i]
+            target[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
 
     def _balance_knees(self, s, P, target) -> None:
         """Hips: trunk pitch toward ``pitch_des``; knees: COM toward COM_BEHIND_KNEE_M behind the knees."""
@@ -615,7 +615,7 @@ class KneelToStandLunge(Controller):
         cop = dx + K2S_FRONT_COP_KX * (dx - K2S_FRONT_REF_AHEAD_M) + K2S_FRONT_COP_KV * float(s.com_vel[0])
         cop = max(self.info.foot_heel_x + K2S_COP_MARGIN_M, min(self.info.foot_toe_x - K2S_COP_MARGIN_M, cop))
         tau = -self.weight_n * cop
-        self._set(T, i, s.q[i] + (tau + self.kv[i] * s.qd[i]) / self.kp[i])
+        self._set(T, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
     def _move_pt(self, goal, speed) -> float:
         """Moves the swing ankle target toward ``goal`` at ``speed``; returns the remaining distance."""

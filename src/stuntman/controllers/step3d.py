@@ -70,7 +70,7 @@ import numpy as np
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.controllers import balance as B
 from stuntman.sim.geometry import signed_distance
 
@@ -397,12 +397,12 @@ class ProtectiveStep(Controller):
         t = self.target
         j = L.j[side]
         i = j["ankle_dorsiflexion"]
-        t[i] = float(s.q[i]) + (-self.weight_n * cop + self.kv[i] * float(s.qd[i])) / self.kp[i]
+        t[i] = torque_target(s.q[i], s.qd[i], -self.weight_n * cop, self.kp[i], self.kv[i])
         cy = dy + COP_LAT_KY * dy + COP_LAT_KV * vy
         cy = max(-COP_LAT_MAX_M, min(COP_LAT_MAX_M, cy))
         i = j["ankle_inversion"]
         tau = self.weight_n * cy * (1.0 if side == "l" else -1.0)
-        t[i] = float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i]
+        t[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
 
     def _stance_hip_ff(self, side) -> None:
         """Single support: the stance hip abductors carry the pelvis and trunk on the other side (a

@@ -96,7 +96,7 @@ import math
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.controllers import balance as B
 
 GRAVITY = 9.81
@@ -420,7 +420,7 @@ class _StepEngine:
             # stance hip: pelvis upright (a torque through the servo)
             i = L.hip[st]
             tau = -PITCH_KP * pp - PITCH_KD * rate
-            L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+            L.clamp(t, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
             # stance ankle: centre of pressure toward the falling edge
             self._ankle_cop(s, st, hip_x + L.ankle_rel(s, st, pp)[0], 1.0)
             for k, sgn in ((sw, -1.0), (st, 1.0)):
@@ -454,7 +454,7 @@ class _StepEngine:
         cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
         tau = -share * self.weight_n * cop
         i = L.ankle[side]
-        L.clamp(self.target, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+        L.clamp(self.target, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
 
 def _step_perf(engine) -> Condition:
@@ -693,7 +693,7 @@ class StepToStand(Controller):
         cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
         tau = -share * self.weight_n * cop
         i = L.ankle[side]
-        L.clamp(self.target, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+        L.clamp(self.target, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
     def step(self, s) -> Command:
         L = self.legs
@@ -753,7 +753,7 @@ class StepToStand(Controller):
                 push = S2S_PUSH_KX * (x_st + REF_AHEAD_M - com) - S2S_PUSH_KV * float(s.com_vel[0])
                 if loaded:
                     tau = -max(0.0, min(S2S_PUSH_MAX, push)) * self.weight_n * L.toe
-                    L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+                    L.clamp(t, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
                 else:
                     # the stance foot is still off the floor, the rear foot carries the body: the rear
                     # leg, ankle included, holds the hip where it is commanded (a stiff frame; a limp
@@ -792,7 +792,7 @@ class StepToStand(Controller):
             L.clamp(t, L.ankle[sw], knee - a_th)
             i = L.hip[st]
             tau = -PITCH_KP * pp - PITCH_KD * rate
-            L.clamp(t, i, float(s.q[i]) + (tau + self.kv[i] * float(s.qd[i])) / self.kp[i])
+            L.clamp(t, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
             L.clamp(t, L.knee[st], self.knee_hold if self.knee_hold is not None else t[L.knee[st]])
             self._ankle_cop(s, st, x_st, 1.0)
             if self.lifted and s.foot_contact[sw] and u > 0.5:

@@ -73,7 +73,7 @@ import numpy as np
 
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 
 GRAVITY = 9.81
 
@@ -367,7 +367,7 @@ class Walk(Controller):
         tgt[ja] = math.radians(g.stance_ankle_deg)
         if not lift and g.pushoff_nm > 0:
             tau = kp[ja] * (tgt[ja] - q[ja]) - kv[ja] * qd[ja] - g.pushoff_nm
-            tgt[ja] = q[ja] + (tau + kv[ja] * qd[ja]) / kp[ja]
+            tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
         # trunk: stance hip torque = tau_torso - tau_swing
         lean = math.radians(g.lean_deg)
         tau_torso = TORSO_KP_NM_PER_RAD * (lean - pitch) - TORSO_KV_NMS_PER_RAD * pitch_rate
@@ -375,7 +375,7 @@ class Walk(Controller):
         tau_sw = max(-self.t_lo[ih], min(self.t_hi[ih], tau_sw))
         js = self.i_hip[st]
         tau_st = tau_torso - tau_sw
-        tgt[js] = q[js] + (tau_st + kv[js] * qd[js]) / kp[js]
+        tgt[js] = torque_target(q[js], qd[js], tau_st, kp[js], kv[js])
         # arms swing opposite to the legs
         for side in (LEFT, RIGHT):
             a_opp = q[self.i_hip[OTHER[side]]] - p_pelvis
@@ -418,7 +418,7 @@ class Walk(Controller):
         for side in (LEFT, RIGHT):
             ja = self.i_ankle[side]
             tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, LAUNCH_COP_M))
-            tgt[ja] = s.q[ja] + (tau + kv[ja] * s.qd[ja]) / kp[ja]
+            tgt[ja] = torque_target(s.q[ja], s.qd[ja], tau, kp[ja], kv[ja])
         if v > LAUNCH_SPEED_MPS or com_x - mid > LAUNCH_AHEAD_M or t - self.t_phase > T_LAUNCH_MAX_S:
             self.stance, self.phase, self.t_phase, self.t_step = LEFT, "lift", t, t
         np.clip(tgt, self.lo, self.hi, out=tgt)
@@ -451,6 +451,6 @@ class Walk(Controller):
                 continue
             c = max(DOUBLE_COP_FRAC * self.cop_lo, min(DOUBLE_COP_FRAC * self.cop_hi, offset))
             tau = -lam * self.weight_n * c
-            tgt[ja] = q[ja] + (tau + kv[ja] * qd[ja]) / kp[ja]
+            tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
         np.clip(tgt, self.lo, self.hi, out=tgt)
         return Command("pd", tgt, kp, kv)

@@ -22,7 +22,6 @@ Values (world frame, SI units):
     contact_points         {body name: [[x, y, z], ...]}: where each body touches the environment
     ankle_pos              {"l": [x, y, z], "r": [x, y, z]}: the ankle joints in the world
     root_pitch, root_pitch_rate  planar character only: the pelvis pitch (rad, + forward) and its rate
-    rest_time              seconds the character has been continuously at rest (``at_rest``)
     airborne_time          seconds since a foot last touched the ground (0 while one does)
     trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
     trunk_tilt             angle of the torso's long axis from vertical (rad)
@@ -109,11 +108,8 @@ class Sensors:
         self.ankle_pos = {"l": [0.0, 0.0, 0.0], "r": [0.0, 0.0, 0.0]}
         self.root_pitch = 0.0
         self.root_pitch_rate = 0.0
-        self.rest_time = 0.0
         self.airborne_time = 0.0
         self._air_t = 0.0
-        self._was_rest = False
-        self._rest_t = 0.0
         self._prev_vel = (0.0, 0.0, 0.0)
         self._prev_t = 0.0
 
@@ -430,12 +426,6 @@ class SensorSuite:
                         pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
             s._non_foot_contact = non_foot
-            # how long the body has been at rest without a break (paper 6.1.5: "no movement of the COM")
-            if s.at_rest:
-                s.rest_time = s.rest_time + (t - s._rest_t) if s._was_rest else 0.0
-            else:
-                s.rest_time = 0.0
-            s._was_rest, s._rest_t = s.at_rest, t
             # how long neither foot has touched (a hop or a rebound), from the same clock
             s.airborne_time = 0.0 if (left or right) else s.airborne_time + max(0.0, t - s._air_t)
             s._air_t = t
