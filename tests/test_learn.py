@@ -148,3 +148,24 @@ def test_active_sampling_runs_and_shares_the_initial_batch():
     assert c.budgets == [20, 40] and c.uniform[0] == c.active[0]  # the same first uniform batch
     assert all(0.0 <= v <= 1.0 for v in c.uniform + c.active if v == v)
     assert c.screened == 4 * 20  # candidates screened for the 20 actively chosen episodes
+
+
+def test_learned_condition_says_no_outside_the_sampled_domain(datasets, tmp_path):
+    """A standing controller's model must not 'predict success' for a body lying on the floor: outside the
+    box of its training starts the learned answer is no, with a negative margin."""
+    from stuntman.sim.sensors import SensorSuite
+    from stuntman.sim.world import CharacterConfig, World
+
+    path, _ = _model(datasets, tmp_path)
+    lying = World([CharacterConfig(KIND, placement="ground", pitch_deg=90.0)])
+    lying.reset()
+    s = SensorSuite(lying).update()[0]
+    cond = LearnedCondition.from_file(path, CTRL, lying.characters[0].info)
+    assert not cond.holds(s, None) and cond.last_margin < 0 and not cond.in_domain
+    standing = World([CharacterConfig(KIND)])
+    standing.reset()
+    s = SensorSuite(standing).update()[0]
+    cond.holds(s, None)
+    assert cond.in_domain  # the nominal start itself is inside the sampled domain
+    cond.outside = "abstain"  # combined with analytic pre-conditions (use_learned) it abstains out there
+    assert cond.holds(SensorSuite(lying).update()[0], None)
