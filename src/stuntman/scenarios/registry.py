@@ -8,10 +8,12 @@ from typing import Callable
 import inspect
 
 from stuntman.scenarios.base import Scenario
+from stuntman.scenarios.chair3d import chair
 from stuntman.scenarios.crowd import crowd
 from stuntman.scenarios.falls import falls
 from stuntman.scenarios.fig1 import fig1, fig1_repush
 from stuntman.scenarios.stand import stand_2d, stand_3d
+from stuntman.scenarios.stunts import stairs_dive
 from stuntman.scenarios.terminator import terminator, terminator_ball
 
 ENTRY_POINT_GROUP = "stuntman.scenarios"
@@ -19,7 +21,7 @@ ENTRY_POINT_GROUP = "stuntman.scenarios"
 _BUILTIN: dict[str, Callable[..., Scenario]] = {
     "stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd,
     "terminator": terminator, "terminator-ball": terminator_ball, "falls": falls,
-    "fig1": fig1, "fig1-repush": fig1_repush,
+    "fig1": fig1, "fig1-repush": fig1_repush, "chair": chair, "stairs-dive": stairs_dive,
 }
 
 

@@ -47,6 +47,8 @@ class CharacterConfig:
     # initial horizontal velocity of the whole body (m/s, heading frame: forward, left), e.g. a start "just
     # pushed"; part of the initial state like the posture
     velocity: tuple[float, float] = (0.0, 0.0)
+    # height of the surface the character starts on (m): 0 is the floor; e.g. 0.85 on the stairs' top landing
+    z: float = 0.0
 
 
 @dataclasses.dataclass
@@ -251,7 +253,7 @@ class World:
                 if ch.config.placement == "seat":
                     seat = _chair_seat_height(self)
                     lift = max(lift, seat - _lowest_point(m, d, ch.seat_geoms) - INITIAL_FOOT_PENETRATION_M)
-            d.qpos[zadr] += lift
+            d.qpos[zadr] += lift + ch.config.z
             vf, vl = ch.config.velocity
             if vf or vl:
                 yaw = math.radians(ch.config.yaw_deg)
