@@ -86,7 +86,7 @@ def test_backward_push_protects_the_head_compared_with_a_passive_fall():
 def test_dive_on_command_ends_prone_and_default_holds():
     r = _run(["2.0 dive"], duration=6.5)
     assert r.sequence() == ["balance", "dive", "default"], r.events
-    assert ("success", "dive") in _events(r)  # prone, lying, at rest
+    assert ("success", "dive") in _events(r)  # landed: hands took the impact, body down, prone
     c0 = r.summary["characters"]["c0"]
     assert c0["audit"]["clean"]
     f = c0["final"]

@@ -1,7 +1,7 @@
 """Getting up via kneeling on terminator2d: ``kneel`` from prone, its chain from ``dive`` / ``default`` and its
 failure test on the knees; ``kneel-to-stand`` (the dynamic lunge: half-kneel, lean, drive up, gather the rear
 foot) from its nominal start, its chain kneel-to-stand -> step-to-stand -> balance and its failure test.
-(Supine ``kneel`` is not implemented yet.)"""
+(Supine ``kneel`` is not implemented: its pre-conditions must reject a supine body.)"""
 
 from __future__ import annotations
 
@@ -91,16 +91,68 @@ def test_kneel_pre_holds_where_default_leaves_the_body_after_dive():
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_dive_then_kneel_chain(seed):
-    """balance -> dive -> (default) -> kneel: kneel takes over from the prone rest that dive leaves."""
+    """balance -> dive -> default -> kneel: the dive succeeds once landed (not yet at rest), default relaxes
+    the body while it comes to rest, and kneel takes over from that prone rest at its first attempt."""
     r = stuntman.run(_dive_scenario(("balance", "dive", "kneel", "default"), 10.0), seed=seed, write=False)
     seq = r.sequence()
     assert r.summary["characters"]["c0"]["audit"]["clean"]
-    assert seq[:2] == ["balance", "dive"] and "kneel" in seq and seq.index("kneel") > 1, seq
-    assert set(seq[2:seq.index("kneel")]) <= {"default"}, seq
+    assert seq == ["balance", "dive", "default", "kneel"], seq
+    assert not [e for e in r.events if e["event"] == "failure"]
     assert ("success", "kneel") in [(e["event"], e["controller"]) for e in r.events]
     f = r.summary["characters"]["c0"]["final"]
     assert {"shank_l", "shank_r"} <= set(f["bodies_in_contact"]) and f["trunk_tilt_deg"] < 20.0
     assert not {"forearm_l", "forearm_r", "head", "torso"} & set(f["bodies_in_contact"])
+
+
+DIVE_CHAIN = ["balance", "dive", "default", "kneel", "kneel-to-stand", "balance"]
+
+
+@pytest.mark.parametrize("seed", [3, 7])
+def test_dive_default_kneel_kneel_to_stand_balance_chain(seed):
+    """The terminator's get-up, end to end from standing: dive -> default -> kneel -> kneel-to-stand ->
+    balance, exactly, with no failure and a clean audit; the body ends standing."""
+    pool = ("balance", "step-to-stand", "stand-to-step", "dive", "fall", "kneel", "kneel-to-stand", "default")
+    r = stuntman.run(_dive_scenario(pool, 16.0), seed=seed, write=False)
+    c0 = r.summary["characters"]["c0"]
+    assert r.sequence() == DIVE_CHAIN, r.sequence()
+    assert not [e for e in r.events if e["event"] == "failure"]
+    assert c0["audit"]["clean"] and c0["final"]["standing"]
+
+
+# resting prone states as ``default`` leaves them: the body is placed prone in a pose, default (the only
+# other controller that applies) relaxes it until kneel's pre-conditions hold; kneel must succeed at once
+RESTING_PRONE_POSES = {
+    "relaxed": "relaxed",
+    "straight": {},
+    "arms_forward": {"shoulder_flexion": 150.0, "elbow_flexion": 30.0, "ankle_dorsiflexion": -30.0},
+    "curled": {"hip_flexion": 40.0, "knee_flexion": 60.0, "shoulder_flexion": 90.0, "elbow_flexion": 60.0},
+}
+
+
+@pytest.mark.parametrize("pose", sorted(RESTING_PRONE_POSES))
+def test_kneel_from_resting_prone_states_that_default_leaves(pose):
+    cfg = CharacterConfig("terminator2d", "c0", pose=RESTING_PRONE_POSES[pose], placement="ground", pitch_deg=90.0)
+    sc = Scenario(name="probe-kneel-rest", description="probe", characters=[cfg], duration_s=9.0,
+                  pools={"c0": ["balance", "kneel", "default"]}, script=[], joint_noise_rad=0.05)
+    r = stuntman.run(sc, seed=1, write=False)
+    ends = [(e["event"], e["controller"]) for e in r.events if e["controller"] == "kneel"
+            and e["event"] in ("success", "failure")]
+    assert ends and ends[0] == ("success", "kneel"), (r.sequence(), ends)
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_kneel_pre_rejects_supine_and_sampling_gives_both_outcomes():
+    """No supine branch: a supine body at rest does not satisfy kneel's pre-conditions. The sampling bounds
+    (hard shoves along the floor) make some starts fail kneel's physical test (|COM velocity|), others succeed."""
+    from stuntman.controllers.kneeling import Kneel
+    from stuntman.learn.episode import evaluate
+
+    r = stuntman.run(_lying(-90.0, duration=3.0), seed=0, write=False)
+    assert "kneel" not in r.sequence(), r.sequence()
+    eps = evaluate("kneel", "terminator2d", trials=8, seed=5, bounds=Kneel.sampling_bounds)
+    labels = [e.label for e in eps]
+    assert 1 in labels and -1 in labels, [(e.label, e.reason) for e in eps]
+    assert all("com_vel" in e.reason for e in eps if e.label < 0)
 
 
 # --- kneel-to-stand ---------------------------------------------------------------------------------------

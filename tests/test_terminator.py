@@ -3,18 +3,22 @@
 from __future__ import annotations
 
 import stuntman
+import pytest
+
 from stuntman.scenarios.terminator import TERMINATOR_SEQUENCE
 
-DIVE_DEFAULT = TERMINATOR_SEQUENCE.index("dive") + 1  # the 'default' between dive and kneel
 
-
-def test_terminator_sequence_seed_0():
-    r = stuntman.run("terminator", seed=0, write=False)
-    seq = r.sequence()
-    # Known deviation (see the issue note): the dive ends at rest and kneel takes over directly, without the
-    # paper's intermediate 'default'. Everything else must match the paper's list exactly.
-    expected_without = TERMINATOR_SEQUENCE[:DIVE_DEFAULT] + TERMINATOR_SEQUENCE[DIVE_DEFAULT + 1:]
-    assert seq in (TERMINATOR_SEQUENCE, expected_without), seq
+@pytest.mark.parametrize("seed", [0, 1])
+def test_terminator_sequence_exact(seed):
+    """The paper's list exactly, including the 'default' between dive (landed on the hands, body down) and
+    kneel (prone at rest), with no failure before the final push (balance's failure there starts the fall)."""
+    r = stuntman.run("terminator", seed=seed, write=False)
+    assert r.sequence() == TERMINATOR_SEQUENCE, r.sequence()
+    t_push = next(e["t"] for e in r.events if e["event"] == "push")
+    early = [(e["t"], e["controller"], e["reason"]) for e in r.events if e["event"] == "failure" and e["t"] < t_push]
+    assert not early, early
+    dive_ok = [e for e in r.events if e["event"] == "success" and e["controller"] == "dive"]
+    assert dive_ok and "hands_took_the_impact" in dive_ok[0]["reason"]
     c0 = r.summary["characters"]["c0"]
     assert c0["audit"]["clean"], c0["audit"]
     assert c0["final"]["lying"] and not c0["final"]["standing"]  # the final push knocked it down

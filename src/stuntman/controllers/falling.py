@@ -1,7 +1,9 @@
 """Falling and diving on the planar terminator: ``fall`` (protective fall) and ``dive`` (lunge onto the hands).
 
-Both are short state-triggered FSMs that end with the body lying on the ground at rest; the supervisor then
-hands over to ``default`` (and from there to a get-up controller such as ``kneel``). Every phase change is
+Both are short state-triggered FSMs: ``fall`` ends with the body lying on the ground at rest, ``dive`` once it
+has landed (the hands took the impact, the body is down, prone, no longer sinking); the supervisor then hands
+over to ``default``, which relaxes the body while it comes to rest, and from there to a get-up controller such
+as ``kneel`` once that one's pre-conditions (prone, at rest) hold. Every phase change is
 triggered by a sensed contact, angle or COM state; time only bounds a phase as a safeguard.
 
 Sign conventions (``characters.joints``): positive = the named anatomical motion; ``neck_flexion`` > 0
@@ -302,7 +304,8 @@ standing = Condition("standing", "C_b", lambda s, g: s.standing)
 not_falling_back = Condition(f"trunk_back_lean<{DIVE_MAX_BACK_TILT_DEG:g}deg", "R(q)",
                              lambda s, g: _trunk_pitch(s) > -math.radians(DIVE_MAX_BACK_TILT_DEG)
                              and s.orientation != "supine")
-prone_at_rest = Condition("prone", "R(q)", lambda s, g: s.orientation == "prone") & lying_at_rest
+LANDED_MAX_SINK_SPEED = 0.3  # m/s: the COM no longer drops faster than this: the impact has been absorbed
+LANDED_MAX_PELVIS_FRAC = 0.5  # of the standing pelvis height: the body is down, not still on its knees or feet
 
 
 class Dive(_Phased):
@@ -323,9 +326,12 @@ class Dive(_Phased):
         feet touching); paper 6.3: "an upright position and little movement of the center of mass".
 
     Post-conditions
-        Prone (face down), lying (trunk or pelvis on the ground) and at rest (|COM velocity| <
-        ``REST_COM_SPEED``, mean joint speed < ``REST_JOINT_SPEED``). Then ``default`` holds until a get-up
-        controller (``kneel``) takes over.
+        Landed (paper Fig. 4: dive -> default -> kneel): prone (face down) and lying (``Sensors.lying``); the
+        hands took the impact (the forearms touched the ground in flight before trunk or head did: the FSM
+        recorded that sensed contact); the trunk or pelvis is on the ground; the pelvis is below
+        ``LANDED_MAX_PELVIS_FRAC`` of its standing height; and the COM no longer sinks faster than
+        ``LANDED_MAX_SINK_SPEED`` (the impact has been absorbed). The body need not be at rest yet: ``default``
+        relaxes it while it comes to rest, and ``kneel`` takes over once lying prone at rest.
 
     Expected performance (failure test)
         Fails if the trunk leans back more than ``DIVE_MAX_BACK_TILT_DEG`` or the body ends supine (pushed
@@ -334,7 +340,8 @@ class Dive(_Phased):
 
     Parameters
         Keyframes ``DIVE_*_DEG``, gain tables ``DIVE_*_GAINS``, phase triggers ``CROUCH_KNEE_DEG``,
-        ``LAUNCH_TILT_DEG``, ``REACH_AHEAD_DEG`` and the ``*_SAFEGUARD_S`` times.
+        ``LAUNCH_TILT_DEG``, ``REACH_AHEAD_DEG``, the ``*_SAFEGUARD_S`` times; landing test
+        ``LANDED_MAX_SINK_SPEED``, ``LANDED_MAX_PELVIS_FRAC``.
 
     Source
         Paper section 6.3 (dive; Fig. 10) and Fig. 4 / section 7 (balance -> dive -> default -> kneel).
@@ -345,7 +352,6 @@ class Dive(_Phased):
     time_budget_s = DIVE_TIME_BUDGET_S
     eval_horizon_s = DIVE_TIME_BUDGET_S
     pre = C.commanded("dive") & standing
-    post = prone_at_rest
     perf = not_falling_back & no_head_first_impact & not_inverted
 
     @classmethod
@@ -363,10 +369,24 @@ class Dive(_Phased):
         self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
         self.i_ankle = [self.idx["ankle_dorsiflexion_l"], self.idx["ankle_dorsiflexion_r"]]
         self._target = np.zeros(info.nu)
+        self.hands_first = False  # the hands (forearms) touched the ground before trunk, head or legs
+        # landed (paper Fig. 4: dive -> default): the hands took the impact, then the trunk came down
+        # and the fall is arrested; ``default`` then relaxes the body while it comes to rest
+        hands_took_impact = Condition("hands_took_the_impact", "C_e", lambda s, g: self.hands_first)
+        self.post = (Condition("prone", "R(q)", lambda s, g: s.orientation == "prone")
+                     & Condition("lying", "C_e", lambda s, g: s.lying)
+                     & hands_took_impact
+                     & Condition("trunk_or_pelvis_on_ground", "C_e", lambda s, g: _touching(s, TRUNK_BODIES))
+                     & Condition(f"pelvis<{LANDED_MAX_PELVIS_FRAC:g}xstanding", "R(q)",
+                                 lambda s, g: s.pelvis_height < LANDED_MAX_PELVIS_FRAC
+                                 * s.info.standing_pelvis_height_m)
+                     & Condition(f"com_sink_speed<{LANDED_MAX_SINK_SPEED:g}m/s", "C_b",
+                                 lambda s, g: float(s.com_vel[2]) > -LANDED_MAX_SINK_SPEED))
 
     def on_activate(self, s) -> None:
         super().on_activate(s)
         self._q0 = np.array(s.q)
+        self.hands_first = False
         self._enter(s, "crouch", "dive commanded")
 
     def _transitions(self, s) -> None:
@@ -394,6 +414,7 @@ class Dive(_Phased):
                 self._enter(s, "flight", "safeguard")
         if self.phase == "flight":
             if _touching(s, ARM_BODIES):
+                self.hands_first = not _touching(s, TRUNK_BODIES + HEAD_BODIES)
                 self._enter(s, "land", "hands on the ground")
             elif _touching(s, TRUNK_BODIES + HEAD_BODIES + LEG_BODIES):
                 self._enter(s, "settle", "body on the ground")

@@ -1,8 +1,11 @@
 """Getting up via kneeling on the planar ``terminator2d``: ``kneel``.
 
 Implemented: ``kneel`` from prone and ``kneel-to-stand`` (KneelToStand, a dynamic lunge through the
-half-kneel into a step stance for ``step-to-stand``). Not yet implemented: ``kneel`` from supine
-(LyingOnBackToKneel). The controller is a closed-loop finite state machine whose
+half-kneel into a step stance for ``step-to-stand``). Not implemented: ``kneel`` from supine
+(LyingOnBackToKneel): a sit-up propped on the elbows works, but neither the forward route (tucked sit
+-> over the feet: with 20 deg of ankle dorsiflexion the COM stays about 0.33 m behind the ankles) nor a
+planar backward roll (it stalls at about 165 deg of rotation, pivoting on the head) reached the knees in
+the attempts made, so the pre-conditions do not accept a supine body. The controller is a closed-loop finite state machine whose
 transitions are triggered by sensed contacts, angles and the COM relative to the current support
 (knees, feet, hands); elapsed time is only a safeguard (``time_budget_s``). It uses a small planar
 forward-kinematics helper (``_Planar``) that turns the hinge angles, the pelvis position and the trunk
@@ -26,6 +29,7 @@ from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.learn.episode import PerturbationBounds
 
 CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
 
@@ -58,6 +62,8 @@ HANDS_AHEAD_M = 0.15  # the hands stay this far ahead of the shoulders (the arms
 ARM_FRICTION_USE = 0.6  # |Fx| <= this x Fz (floor friction is 1.0)
 TUCK_HIP_BEHIND_KNEE_M = 0.20  # pelvis this far behind the knees: the tuck is done
 TUCK_DONE_COM_SPEED = 0.1  # m/s
+TUCK_RATE_RAD_S = 3.0  # hip and knee targets move from the sensed angles toward TUCK_DEG at this rate (the
+# knees slide in under the pelvis instead of throwing it up over the hands)
 
 # --- kneel: rise and hold on the knees ---------------------------------------------------------------
 RISE_RATE_RAD_S = 1.0  # the desired trunk pitch goes to upright at this rate
@@ -74,8 +80,17 @@ LYING_PELVIS_MAX_M = 0.35  # pelvis below this (with the head or trunk down) cou
 PROP_BODIES = ("forearm_l", "forearm_r", "thigh_l", "thigh_r", "shank_l", "shank_r")  # non-foot supports
 PROPPED_COM_SPEED = 0.1  # m/s: propped on the limbs, the body counts as at rest below this COM speed
 KNEEL_TILT_DEG = 20.0
-KNEEL_COM_SPEED = 0.1  # m/s
+KNEEL_COM_SPEED = 0.05  # m/s (settled: kneel-to-stand starts from a calm kneel)
 FAIL_TILT_DEG = 75.0  # on the knees (after the hands left), the trunk falls beyond this: failure
+# the get-up is a controlled motion (its own COM peaks at about 0.9 m/s in the tuck): a body sliding or
+# thrown faster than this is out of the controller's competence (e.g. shoved along the floor)
+FAIL_COM_SPEED = 1.3  # m/s
+# pre-condition sampling (paper 4.2.2): shoves along the floor big enough that some starts slide or
+# bounce beyond FAIL_COM_SPEED, and posture offsets that put arms and legs in varied places, so that the
+# sampled starts give both outcomes (the default bounds never make kneel fail)
+SAMPLING_FORCE_MAX_N = 1500.0
+SAMPLING_DURATION_S = 0.3
+SAMPLING_TARGET_OFFSET_RAD = 0.3
 
 
 class _Planar:
@@ -188,13 +203,16 @@ HEAD_TRUNK_OFF = C.Condition("head_and_torso_off_ground", "C_e", lambda s, g: no
 
 
 class Kneel(Controller):
-    """``kneel`` [LyingOnBellyToKneel; LyingOnBackToKneel not yet]: from lying prone at rest to kneeling.
+    """``kneel`` [LyingOnBellyToKneel; LyingOnBackToKneel not implemented]: from lying prone at rest to kneeling.
 
     Description
         From prone: the arms fold into a push-up (elbows up, hands beside the chest); then the arms lift
         the chest (hand forces through the Jacobian transpose hold the shoulders at
         ``SHOULDER_HEIGHT_M``, HANDS_AHEAD_M behind the hands) while the hips and knees fold fully:
-        the pelvis rises over the knees and travels back over the heels (on straight arms). Once the
+        the pelvis rises over the knees and travels back over the heels (on straight arms); the hip and
+        knee targets move from the sensed angles toward ``TUCK_DEG`` at ``TUCK_RATE_RAD_S`` so the knees
+        slide in under the pelvis instead of throwing it up over the hands (which, from the curled states
+        ``default`` leaves after ``dive``, could leave the body crouched on its toes). Once the
         pelvis is ``TUCK_HIP_BEHIND_KNEE_M`` behind the knees and the body is slow, the rise starts:
         the desired trunk pitch goes to upright at ``RISE_RATE_RAD_S`` (hip servos), the knees keep
         the COM ``COM_BEHIND_KNEE_M`` behind the knee joints (inside the knee-to-toe support), and the
@@ -213,17 +231,22 @@ class Kneel(Controller):
     Post-conditions
         ``C_e``: both knees on the ground (shank contacts), hands off the ground, head and torso off.
         ``R(q)``: trunk within ``KNEEL_TILT_DEG`` of vertical. ``C_b``: |COM velocity| <
-        ``KNEEL_COM_SPEED``.
+        ``KNEEL_COM_SPEED`` (a settled kneel: ``kneel-to-stand`` starts from a calm state; handing over
+        at 0.1 m/s, still rising, made the lunge fail in one of ten terminator seeds).
 
     Expected performance (failure test)
         Fails once the hands have left the floor (phase "up", a physical event) when the trunk tilts
         beyond ``FAIL_TILT_DEG`` or the head or torso touches the ground, or when the knees leave the
         ground; and when ``time_budget_s`` passes before the hands have left the floor (holding the
-        kneel afterwards has no time limit).
+        kneel afterwards has no time limit). Throughout: the COM moves faster than ``FAIL_COM_SPEED``
+        (the get-up itself peaks near 0.9 m/s; faster, the body is sliding or thrown, not getting up).
+        ``sampling_bounds`` (``SAMPLING_*``: shoves along the floor, posture offsets) give sampled starts
+        of both outcomes for pre-condition learning (about 60-70 % successes).
 
     Parameters
         Poses ``HANDS_DEG``, ``TUCK_DEG``, ``KNEEL_DEG``; gains ``STIFF``/``SOFT``; arm force law
-        ``ARM_*``; rise law ``RISE_RATE_RAD_S``, ``COM_BEHIND_KNEE_M``, ``KNEE_K*``.
+        ``ARM_*``; tuck ramp ``TUCK_RATE_RAD_S``; rise law ``RISE_RATE_RAD_S``, ``COM_BEHIND_KNEE_M``,
+        ``KNEE_K*``; failure speed ``FAIL_COM_SPEED``; sampling bounds ``SAMPLING_*``.
 
     Source
         Paper Table 1 (LyingOnBellyToKneel), Fig. 4.
@@ -240,6 +263,8 @@ class Kneel(Controller):
     post = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
             & C.com_speed_below(KNEEL_COM_SPEED))
     perf_kneeling = KNEES_DOWN & HEAD_TRUNK_OFF & C.trunk_tilt_below(FAIL_TILT_DEG)
+    perf_controlled = C.Condition(f"|com_vel|<{FAIL_COM_SPEED:g}m/s", "C_b", lambda s, g: s.com_speed < FAIL_COM_SPEED)
+    sampling_bounds = PerturbationBounds(SAMPLING_FORCE_MAX_N, SAMPLING_DURATION_S, SAMPLING_TARGET_OFFSET_RAD)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
@@ -263,7 +288,7 @@ class Kneel(Controller):
         self.phase = "hands"
         # once on the knees (phase "up") the physical failure tests apply
         on_knees = C.Condition("hands_left_floor(phase=up)", "R(q)", lambda s, g: self.phase == "up")
-        self.perf = ~on_knees | self.perf_kneeling
+        self.perf = self.perf_controlled & (~on_knees | self.perf_kneeling)
         self._reset()
 
     def _reset(self) -> None:
@@ -271,6 +296,7 @@ class Kneel(Controller):
         self.t_phase = None
         self.prev_sh = None
         self.pitch_des = 0.0
+        self.leg_target = {}
 
     def on_activate(self, s) -> None:
         self._reset()
@@ -317,6 +343,7 @@ class Kneel(Controller):
         if self.phase == "hands":
             if t > HANDS_MIN_S and _body(s, "forearm_l") and _body(s, "forearm_r") and s.at_rest:
                 self._go("tuck", s)
+                self.leg_target = {i: float(s.q[i]) for i in self.i_hip + self.i_knee}
             else:
                 return Command("pd", self.q_hands, self.kp_soft, self.kv_soft)
         hand_x = 0.5 * (P["hand_l"][0] + P["hand_r"][0])
@@ -327,6 +354,10 @@ class Kneel(Controller):
                 self.pitch_des = P["trunk_pitch"]
             else:
                 target = self.q_tuck.copy()
+                step = TUCK_RATE_RAD_S * CONTROL_DT_S
+                for i, v in self.leg_target.items():
+                    v += max(-step, min(step, float(self.q_tuck[i]) - v))
+                    self.leg_target[i] = target[i] = v
                 fz = min(ARM_FZ_MAX_N, max(0.0, ARM_FZ_BIAS_N + ARM_KZ_N_PER_M * (SHOULDER_HEIGHT_M - sz)
                                            - ARM_DZ_NS_PER_M * vz))
                 fx = ARM_KX_N_PER_M * (hand_x - HANDS_AHEAD_M - sx) - ARM_DX_NS_PER_M * vx
@@ -354,8 +385,11 @@ K2S_START_HIP_DEG, K2S_START_KNEE_DEG, K2S_START_PITCH_DEG = 24.0, 116.0, 8.0  #
 # --- kneel-to-stand: poses (degrees) -------------------------------------------------------------------
 K2S_ARMS_BACK_DEG = {"shoulder_flexion": -20.0, "elbow_flexion": 10.0}  # arms a little back throughout (COM back;
 # arms forward in the lean was tried and lowered the success rate)
-# The tall kneel as ``kneel`` leaves it (measured at its success over seeds): pelvis pitched a little
-# forward, thighs forward of vertical, so the COM is behind the knees.
+# The tall kneel as ``kneel`` left it when it handed over at 0.1 m/s (measured at its success over seeds):
+# pelvis pitched a little forward, thighs forward of vertical, so the COM is behind the knees. (Since kneel
+# hands over settled, at KNEEL_COM_SPEED, it ends nearer hip 12 / knee 108 / pitch 2 deg; a placed start at
+# those angles gave the lunge 13/20 against 20/20 here, while the chain from kneel's real end states
+# succeeded in 20/20 dive chains and 10/10 terminator seeds, so the nominal start was kept.)
 K2S_START_DEG = dict(KNEEL_DEG, hip_flexion=K2S_START_HIP_DEG, knee_flexion=K2S_START_KNEE_DEG)
 # --- kneel-to-stand: swinging the front leg into the half-kneel ----------------------------------------
 K2S_FOLD_KNEE_DEG = 140.0  # the front knee folds (shank off the floor) ...
