@@ -14,6 +14,7 @@ from stuntman.scenarios.falls import falls
 from stuntman.scenarios.fig1 import fig1, fig1_repush
 from stuntman.scenarios.stand import stand_2d, stand_3d
 from stuntman.scenarios.stunts import stairs_dive
+from stuntman.scenarios.walk3d import walk_3d
 from stuntman.scenarios.terminator import terminator, terminator_ball
 
 ENTRY_POINT_GROUP = "stuntman.scenarios"
@@ -22,6 +23,7 @@ _BUILTIN: dict[str, Callable[..., Scenario]] = {
     "stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd,
     "terminator": terminator, "terminator-ball": terminator_ball, "falls": falls,
     "fig1": fig1, "fig1-repush": fig1_repush, "chair": chair, "stairs-dive": stairs_dive,
+    "walk-3d": walk_3d,
 }
 
 
