@@ -19,7 +19,7 @@ from stuntman.learn.sampling import load, sample
 PAPER_TABLE1 = {
     "StepToStand": ("step-to-stand", None, 8999, 9110, 80.97, 87.29),
     "LyingOnBellyToKneel": ("kneel", None, 4200, 4223, 93.27, 94.46),  # kneel's nominal start is prone
-    "LyingOnBackToKneel": ("kneel", "supine", 2234, 1879, 100.0, 100.0),
+    "LyingOnBackToKneel": ("kneel-from-back", None, 2234, 1879, 100.0, 100.0),
     "BendToStand": ("rise", None, 6926, 14272, 98.05, 99.77),
     "StandInPlace": ("balance", None, 17317, 20393, 83.63, 87.67),
     "Walk": ("walk", None, 11020, 8658, 92.78, 97.73),

@@ -21,7 +21,7 @@ Values (world frame, SI units):
     hand_contact           {"l": bool, "r": bool}: the hand geom itself touches the environment
     contact_points         {body name: [[x, y, z], ...]}: where each body touches the environment
     ankle_pos              {"l": [x, y, z], "r": [x, y, z]}: the ankle joints in the world
-    root_pitch, root_pitch_rate  planar character only: the pelvis pitch (rad, + forward) and its rate
+    root_pitch, root_pitch_rate  planar character only: the pelvis pitch (rad, + forward, wrapped to [-pi, pi]) and its rate
     airborne_time          seconds since a foot last touched the ground (0 while one does)
     trunk_up, trunk_fwd    the torso's long (up) and anterior axes in the world frame
     trunk_tilt             angle of the torso's long axis from vertical (rad)
@@ -390,7 +390,7 @@ class SensorSuite:
             am = s._ankle_mid
             am[0], am[1], am[2] = 0.5 * (al[0] + ar[0]), 0.5 * (al[1] + ar[1]), 0.5 * (al[2] + ar[2])
             if s.planar:
-                s.root_pitch = float(d.qpos[ch.root_qslice.start + 2])
+                s.root_pitch = math.remainder(float(d.qpos[ch.root_qslice.start + 2]), 2.0 * math.pi)
                 s.root_pitch_rate = float(d.qvel[ch.root_dslice.start + 2])
             # contacts between this character and anything else (world, props, other characters)
             s.body_contact[:] = False

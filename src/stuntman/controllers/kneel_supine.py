@@ -1,0 +1,259 @@
+"""Getting up from lying on the back to kneeling on the planar ``terminator2d``: ``kneel-from-back``.
+
+The paper's LyingOnBackToKneel (Table 1). A planar body cannot turn over sideways, and the forward route
+(tucked sit -> over the feet) is statically out of reach (with 20 deg of ankle dorsiflexion the COM stays
+about 0.33 m behind the ankles), so the controller rolls over backwards: the legs swing up over the chest,
+the body rolls back onto the shoulders and up into a brief headstand on head and hands, the hands planted
+beside the head pushing the floor so the hips pass over it (without the push the roll stalls in a "candle"
+on the head), and the legs come down beyond the head onto the shins. It comes down prone, lets the body
+settle softly on the belly until the prone ``kneel``'s (``stuntman.controllers.kneeling.Kneel``)
+pre-condition holds, and then hands the push-up, tuck and rise to an internal ``Kneel`` instance (composition,
+no copy), so the kneeling end state is exactly the one ``kneel-to-stand`` is built to take over.
+
+Known framework issue (not fixable here): ``Sensors.root_pitch`` is the raw, unwrapped root hinge angle.
+After the backward roll it reads about -360 deg plus the pitch, and ``kneel-to-stand-lunge`` (which sets
+hip targets from ``s.root_pitch``) stalls in its swing phase. This controller itself only uses the
+*change* of the pelvis pitch (unwrapped here), so it works either way; with ``root_pitch`` wrapped to
+(-pi, pi] in ``SensorSuite.update`` the chain kneel-from-back -> kneel-to-stand -> balance succeeds.
+
+Source: paper Table 1 (LyingOnBackToKneel), Fig. 4, section 6.1 (getting-up controllers whose
+post-conditions feed the next controller's pre-conditions).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from stuntman.control import conditions as C
+from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.controllers.kneeling import HANDS_DEG, NOTHING_IN_THE_WAY, SOFT, Kneel, _Planar, _body
+from stuntman.learn.episode import PerturbationBounds
+
+CONTROL_DT_S = 0.02  # supervisor tick (s)
+
+# --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
+# Lying on the back at rest: arms along the trunk, elbows a little bent, feet relaxed (pointed a little).
+SUPINE_LYING_DEG = {"elbow_flexion": 10.0, "ankle_dorsiflexion": -20.0}
+# "swing": the half-bent legs swing up over the chest (hips fully flexed), the trunk curls, chin to chest,
+# the arms reach up beside the head.
+SWING_DEG = {"waist_flexion": 88.5, "neck_flexion": 45.0, "shoulder_flexion": 40.4, "elbow_flexion": 85.5,
+             "hip_flexion": 125.0, "knee_flexion": 75.5, "ankle_dorsiflexion": -40.0}
+# "roll": over the shoulders; the hips open and the legs extend up over the head (headstand), the hands are
+# planted beside the head (shoulders flexed about 90 deg relative to the trunk, elbows almost straight) and push.
+ROLL_DEG = {"waist_flexion": 82.1, "neck_flexion": 45.0, "shoulder_flexion": 91.6, "elbow_flexion": 15.4,
+            "hip_flexion": 52.2, "knee_flexion": 15.6, "ankle_dorsiflexion": -40.0}
+# "land": the knees fold and the waist stays curled so the shins land beyond the head (the head lifts).
+LAND_DEG = {"waist_flexion": 64.2, "neck_flexion": 0.0, "shoulder_flexion": 91.6, "elbow_flexion": 15.4,
+            "hip_flexion": 40.0, "knee_flexion": 86.1, "ankle_dorsiflexion": -40.0}
+
+# --- gains (per N m of strength) --------------------------------------------------------------------
+STIFF = (GainRow("*", 4.0, 0.15),)  # the roll (the landing settle uses kneel's SOFT gains, toward its HANDS_DEG)
+
+# --- the roll (numbers from a random search over perturbed starts: benchmarks/kneel_supine_search.py) --
+SWING_RATE_RAD_S = 3.8  # joint targets move toward SWING_DEG at this rate (the legs swing up)
+ROLL_RATE_RAD_S = 6.8  # ... toward ROLL_DEG / LAND_DEG at this rate
+ROLL_AT_DEG = 156.8  # pelvis rotated this far backward from standing (supine = 90): start the roll phase
+LAND_AT_DEG = 197.1  # ... this far (past inverted, 180): open the hips, fold the knees
+ROLL_PUSH_FX_N = 314.3  # hand force on the body while the hands touch in "roll" (x: along the roll)
+ROLL_PUSH_FZ_N = 247.2  # ... and up (both hands together; shoulder/elbow torques by J^T)
+LAND_PUSH_FZ_N = 97.0  # in "land": the hands keep pushing up a little
+LANDED_MIN_DEG = 230.0  # landed: rotated past this (prone is 270) ...
+LANDED_COM_SPEED = 0.2  # ... prone, with the COM slower than this (m/s): settle, then the rise
+# --- safeguards and failure tests --------------------------------------------------------------------
+SWING_MAX_S = 2.0  # each phase of the roll must end within this (s)
+ROLL_MAX_S = 1.5
+LAND_MAX_S = 2.5
+SETTLE_MAX_S = 2.0
+ROLLED_BACK_DEG = 60.0  # rotation fell this far back from its peak before landing: rolled back onto the back
+# the roll itself peaks near 1.9 m/s; faster, the body is thrown, not rolling
+FAIL_COM_SPEED = 2.6  # m/s
+SUPINE_PELVIS_MAX_M = 0.35  # lying: pelvis below this
+# pre-condition sampling (paper 4.2.2): shoves along the floor and posture offsets large enough that
+# sampled starts give both outcomes
+SAMPLING_FORCE_MAX_N = 1500.0
+SAMPLING_DURATION_S = 0.3
+SAMPLING_TARGET_OFFSET_RAD = 0.3
+
+
+def _lying_supine(s) -> bool:
+    return s.orientation == "supine" and s.pelvis_height < SUPINE_PELVIS_MAX_M and s.lying
+
+
+LYING_SUPINE = C.Condition(f"lying_supine(pelvis<{SUPINE_PELVIS_MAX_M:g}m)", "C_e", lambda s, g: _lying_supine(s))
+
+
+class KneelFromBack(Controller):
+    """``kneel-from-back`` [LyingOnBackToKneel]: from lying on the back at rest to kneeling, by a backward roll.
+
+    Description
+        A closed-loop FSM on the pelvis rotation (the unwrapped pelvis pitch, sensed: 90 deg lying on the back,
+        180 inverted, 270 prone) and contacts; time is only a safeguard. "swing": the legs swing up over the
+        chest (hips to 125 deg at ``SWING_RATE_RAD_S``), the trunk curls, the arms reach up beside the head: the
+        body rocks up and rolls back onto the shoulders. "roll" (rotation past ``ROLL_AT_DEG``): the hips open
+        (the legs go up into a brief headstand), the hands are planted beside the head and, while they touch,
+        push the floor with ``ROLL_PUSH_F*_N`` (shoulder and elbow torques by the arm Jacobian transpose,
+        clamped by the strength table) so the head is unloaded and the hips pass over it. "land" (past
+        ``LAND_AT_DEG``): the knees fold so the shins come down beyond the head; the arms keep pushing
+        (``LAND_PUSH_FZ_N``). "settle" (rotation past ``LANDED_MIN_DEG``, orientation prone, COM slower than
+        ``LANDED_COM_SPEED``): soft gains toward ``kneel``'s push-up pose (``HANDS_DEG``) let the body come down
+        on the belly until the prone ``kneel``'s pre-condition holds (lying or propped prone, slow). "rise": an
+        internal prone ``kneel`` takes over from its start (hands placed, arms lift the chest while hips and
+        knees fold, rise on the knees, hands off) to the balanced kneel. The roll numbers come from a random
+        search over perturbed supine starts (``benchmarks/kneel_supine_search.py``).
+
+    Pre-conditions
+        ``C_e``: lying on the back (orientation supine, ``Sensors.lying``, pelvis below
+        ``SUPINE_PELVIS_MAX_M``), nothing within 1.5 m; ``R(q)``: at rest.
+
+    Post-conditions
+        Those of the prone ``kneel``: ``C_e`` both knees on the ground, hands, head and torso off it;
+        ``R(q)`` trunk within 20 deg of vertical; ``C_b`` |COM velocity| < 0.05 m/s (``kneel-to-stand``'s
+        pre-condition holds there).
+
+    Expected performance (failure test)
+        Fails when a phase of the roll outlasts its safeguard (``SWING_MAX_S``, ``ROLL_MAX_S``,
+        ``LAND_MAX_S``, ``SETTLE_MAX_S``, then ``kneel``'s own budget for the rise), when the COM moves
+        faster than ``FAIL_COM_SPEED`` (thrown), when the rotation falls ``ROLLED_BACK_DEG`` back from its peak
+        before landing (rolled back onto the back), and in the rise by ``kneel``'s tests (on the knees:
+        knees leave the ground, head or torso down, trunk beyond 75 deg). ``sampling_bounds``
+        (``SAMPLING_*``) give sampled starts of both outcomes.
+
+    Parameters
+        Poses ``SWING_DEG``, ``ROLL_DEG``, ``LAND_DEG``; gains ``STIFF``; rates ``*_RATE_RAD_S``; triggers
+        ``ROLL_AT_DEG``, ``LAND_AT_DEG``, ``LANDED_*``; hand pushes ``*_PUSH_F*_N``; safeguards ``*_MAX_S``,
+        ``ROLLED_BACK_DEG``, ``FAIL_COM_SPEED``; sampling bounds ``SAMPLING_*`` (about 60 % successes
+        over 30 sampled starts); the rise uses ``kneel``'s parameters.
+
+    Source
+        Paper Table 1 (LyingOnBackToKneel), Fig. 4, section 6.1.
+    """
+
+    name = "kneel-from-back"
+    weight = 12
+    characters = ("terminator2d",)
+    time_budget_s = SWING_MAX_S + ROLL_MAX_S + LAND_MAX_S + SETTLE_MAX_S + Kneel.time_budget_s
+    eval_horizon_s = 10.0
+
+    pre = NOTHING_IN_THE_WAY & LYING_SUPINE & C.at_rest()
+    post = Kneel.post
+    perf_controlled = C.Condition(f"|com_vel|<{FAIL_COM_SPEED:g}m/s", "C_b",
+                                  lambda s, g: s.com_speed < FAIL_COM_SPEED)
+    sampling_bounds = PerturbationBounds(SAMPLING_FORCE_MAX_N, SAMPLING_DURATION_S, SAMPLING_TARGET_OFFSET_RAD)
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
+                                         pitch_deg=-90.0), goal=Goal("kneel-from-back"))
+
+    def __init__(self, info):
+        super().__init__(info)
+        self.kin = _Planar(info)
+        self.kp, self.kv = gain_vectors(info, STIFF)
+        self.q_swing = info.pose_vector(SWING_DEG)
+        self.q_roll = info.pose_vector(ROLL_DEG)
+        self.q_land = info.pose_vector(LAND_DEG)
+        self.kp_soft, self.kv_soft = gain_vectors(info, SOFT)
+        self.q_settle = info.pose_vector(HANDS_DEG)
+        self.kneel = Kneel(info)  # the prone get-up, reused for the last stage
+        phase_ok = C.Condition("roll_phase_within_safeguard", "R(q)", lambda s, g: self._phase_in_time(s))
+        not_back = C.Condition(f"not_rolled_back(<{ROLLED_BACK_DEG:g}deg)", "R(q)",
+                               lambda s, g: not self._rolled_back())
+        in_rise = C.Condition("rising(phase=rise)", "R(q)", lambda s, g: self.phase == "rise")
+        kneel_ok = C.Condition("kneel_performance", "R(q)",
+                               lambda s, g: self.kneel.expected_performance(s, s.t - self.t_rise))
+        self.perf_roll = phase_ok & not_back
+        self.perf = self.perf_controlled & ((~in_rise & self.perf_roll) | (in_rise & kneel_ok))
+        self._reset()
+
+    def _reset(self) -> None:
+        self.phase = "swing"
+        self.t_phase = None
+        self.t_rise = 0.0
+        self.target = None
+        self.rot = None  # unwrapped pelvis rotation backward from upright (rad)
+        self.rot_peak = 0.0
+        self.prev_pitch = None
+
+    def on_activate(self, s) -> None:
+        self._reset()
+        self.t_phase = s.t
+        self._track(s)
+
+    def expected_performance(self, s, t: float) -> bool:
+        # the phases carry their own safeguards; the rise is bounded by kneel's budget
+        return self.perf.holds(s, None)
+
+    def why_failed(self, s, t: float) -> str:
+        failed = self.perf_controlled.failed(s, None)
+        if self.phase == "rise":
+            if not failed:
+                return "in the rise (kneel): " + self.kneel.why_failed(s, s.t - self.t_rise)
+        else:
+            failed += self.perf_roll.failed(s, None)
+        return (f"expected performance failed in phase {self.phase}: "
+                + (", ".join(failed) if failed else "unspecified"))
+
+    def _phase_in_time(self, s) -> bool:
+        limit = {"swing": SWING_MAX_S, "roll": ROLL_MAX_S, "land": LAND_MAX_S,
+                 "settle": SETTLE_MAX_S}.get(self.phase, math.inf)
+        return self.t_phase is None or s.t - self.t_phase <= limit
+
+    def _rolled_back(self) -> bool:
+        return self.rot is not None and self.rot < self.rot_peak - math.radians(ROLLED_BACK_DEG)
+
+    def _track(self, s) -> None:
+        """Unwraps the pelvis pitch into a rotation that grows as the body rolls backward."""
+        p = float(s.root_pitch)
+        if self.prev_pitch is None:
+            self.rot = -math.remainder(p, 2 * math.pi)  # (the root hinge angle may carry earlier turns)
+        else:
+            self.rot -= (p - self.prev_pitch + math.pi) % (2 * math.pi) - math.pi
+        self.prev_pitch = p
+        self.rot_peak = max(self.rot_peak, self.rot)
+
+    def _go(self, phase: str, s) -> None:
+        self.phase = phase
+        self.t_phase = s.t
+
+    def _start_rise(self, s) -> None:
+        """Hands the settled prone body to the internal ``kneel``, from its start (hands phase)."""
+        k = self.kneel
+        k.on_activate(s)
+        self.t_rise = s.t
+        self._go("rise", s)
+
+    def step(self, s) -> Command:
+        if self.t_phase is None:
+            self.on_activate(s)
+        self._track(s)
+        if self.target is None:
+            self.target = np.array(s.q, dtype=float)
+        deg = math.degrees(self.rot)
+        if self.phase == "swing" and deg > ROLL_AT_DEG:
+            self._go("roll", s)
+        if self.phase == "roll" and deg > LAND_AT_DEG:
+            self._go("land", s)
+        if (self.phase == "land" and deg > LANDED_MIN_DEG and s.orientation == "prone"
+                and s.com_speed < LANDED_COM_SPEED):
+            self._go("settle", s)
+        if self.phase == "settle":
+            if self.kneel.preconditions(s) > 0:
+                self._start_rise(s)
+            else:
+                return Command("pd", self.q_settle, self.kp_soft, self.kv_soft)
+        if self.phase == "rise":
+            return self.kneel.step(s)
+        goal, rate = {"swing": (self.q_swing, SWING_RATE_RAD_S), "roll": (self.q_roll, ROLL_RATE_RAD_S),
+                      "land": (self.q_land, ROLL_RATE_RAD_S)}[self.phase]
+        stp = rate * CONTROL_DT_S
+        self.target += np.clip(goal - self.target, -stp, stp)
+        T = self.target.copy()
+        if self.phase in ("roll", "land") and (_body(s, "forearm_l") or _body(s, "forearm_r")):
+            fx, fz = (ROLL_PUSH_FX_N, ROLL_PUSH_FZ_N) if self.phase == "roll" else (0.0, LAND_PUSH_FZ_N)
+            for i, tau in self.kin.arm_torques(s, fx, fz):
+                T[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
+        return Command("pd", T, self.kp, self.kv)
