@@ -5,8 +5,10 @@ Usage::
     .venv/bin/python benchmarks/optimise_getup3d.py rollover --gens 25 --pop 12 --seeds 3
     .venv/bin/python benchmarks/optimise_getup3d.py trace rollover --seed 0
     .venv/bin/python benchmarks/optimise_getup3d.py allfours --gens 20 --pop 12 --seeds 3
-    .venv/bin/python benchmarks/optimise_getup3d.py lunge --gens 16 --pop 10 --seeds 3 --sigma 8 --horizon 6
     MUJOCO_GL=egl .venv/bin/python benchmarks/optimise_getup3d.py snap prone-to-standing --times 2,2.5,3
+
+(The squat route of ``prone-to-standing`` after all fours: ``benchmarks/getup3d_squat_probe.py``; an earlier
+half-kneel "lunge" route and its optimiser were removed: it never got past planting the front foot.)
 
 Each candidate is scored by episodes like ``stuntman evaluate`` (the controller's nominal start, 0.3 s of
 the paper's perturbation process, then the controller until its post-conditions hold, its expected
@@ -228,8 +230,8 @@ def snapshot(cls, seed, times, path, bounds=PerturbationBounds()):
     return out
 
 
-# --- prone-to-standing, part 1: prone -> hands and knees -> onto the feet (the stoop) -----------------------
-PHASE_RANK = {"hands": 0, "push": 1, "squat": 2, "stoop": 3, "rise": 4}
+# --- prone-to-standing, part 1: prone -> hands and knees ---------------------------------------------------
+PHASE_RANK = {"hands": 0, "push": 1, "hold": 2, "tuck": 2}
 
 
 def push_score(s, ctrl):
@@ -238,8 +240,6 @@ def push_score(s, ctrl):
         sc -= 10.0
     if ctrl.phase == "push":
         sc += 4.0 * (G._body(s, "shank_l") + G._body(s, "shank_r") + s.hand_contact["l"] + s.hand_contact["r"])
-    if ctrl.phase in ("stoop", "rise"):
-        sc += 20.0 * max(-0.5, min(0.05, s.support_margin))
     return sc
 
 
@@ -267,60 +267,6 @@ def opt_push(args):
         print(name, "=", json.dumps({k: round(v, 1) for k, v in dct.items()}))
 
 
-# --- prone-to-standing, part 2: the half-kneel (lunge) route from hands and knees ---------------------------
-LUNGE_RANK = {"hands": 0, "push": 1, "lean": 2, "step": 3, "plant": 4, "kneel": 5, "rise": 6, "gather": 7,
-              "settle": 8}
-
-
-def lunge_score(s, ctrl):
-    """Shaped progress along the lunge route: phase reached, then how far the right foot came forward of the
-    left knee (step, plant) or how far the COM is inside the support (kneel and later)."""
-    sc = 30.0 * LUNGE_RANK[ctrl.phase]
-    if G._trunk_down(s):
-        sc -= 20.0
-    fwd = np.array(ctrl._fwd(s))
-    knee = ctrl._knee_l(s)
-    ref = knee if knee is not None else np.asarray(s.root_pos[:2])
-    if ctrl.phase in ("lean", "step", "plant"):
-        # only an honest quadruped counts: both hands and the left knee down, trunk level (no rolling)
-        if not ctrl._quad_ok(s) or abs(float(s.trunk_up[2])) > 0.6 or abs(float(s.trunk_fwd[2])) < 0.5:
-            return sc - 30.0
-        ahead = float(np.dot(fwd, np.asarray(s.ankle_pos["r"][:2]) - np.asarray(s.root_pos[:2])))
-        sc += 60.0 * ahead - (15.0 if s.ankle_pos["r"][2] > 0.2 else 0.0)
-        if ctrl.phase == "lean":
-            sc += 100.0 * min(0.05, ctrl._hull_margin(s, ("hand_l", "hand_r", "forearm_l", "forearm_r", "shank_l")))
-    if ctrl.phase in ("kneel", "rise"):
-        sc += 50.0 * max(-0.3, min(0.05, ctrl._hull_margin(s, ("foot_r", "shank_l", "foot_l"))))
-    if ctrl.phase in ("rise", "gather", "settle"):
-        sc += 30.0 * ctrl.p + 20.0 * s.pelvis_height
-    return sc
-
-
-def opt_lunge(args):
-    """CMA-ES over the lean/step/plant(/kneel) keyframes, scored by ``lunge_score`` over several seeds."""
-    names = ["LUNGE_LEAN_DEG", "LUNGE_STEP_DEG", "LUNGE_PLANT_DEG"] + (["LUNGE_KNEEL_DEG"] if args.name == "kneel"
-                                                                      else [])
-    dicts = [getattr(G, n) for n in names]
-    keys, x0 = flatten(dicts)
-    seeds = list(range(args.first_seed, args.first_seed + args.seeds))
-    G.ProneToStanding.retreat_on_failure = False  # score the route itself: stop at its first failed test
-
-    def f(x):
-        unflatten(keys, x, dicts)
-        tot = 0.0
-        for sd in seeds:
-            ok, best, reason, t = episode(G.ProneToStanding, sd, score_fn=lunge_score, horizon=args.horizon)
-            tot += 400.0 if ok else best
-        return -tot / len(seeds)
-
-    t = time.time()
-    xb, fb = cma(f, x0, args.sigma, args.gens, args.pop)
-    unflatten(keys, xb, dicts)
-    print(f"best {fb:.2f} in {time.time() - t:.0f} s")
-    for name, dct in zip(names, dicts):
-        print(name, "=", json.dumps({k: round(v, 1) for k, v in dct.items()}))
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("what")
@@ -344,8 +290,6 @@ def main(argv=None):
         opt_rollover(args)
     elif args.what in ("push", "allfours"):
         opt_push(args)
-    elif args.what == "lunge":
-        opt_lunge(args)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,6 @@
-"""3D getting up (``stuntman.controllers.getup3d``): ``rollover`` (supine -> prone) and the first stage of
-``prone-to-standing`` (``prone-to-all-fours``: prone -> hands and knees/toes, then held), their failure
-tests, the chain default/rollover -> prone-to-all-fours from lying supine, and the paper's Fig. 1 chain.
-(``prone-to-standing`` does not reach standing yet: its tests check that it fails honestly, by its expected
-performance after lowering the body back down, never by a false success, and that the pool does not loop
-from all fours.)
+"""3D getting up (``stuntman.controllers.getup3d``): ``rollover`` (supine -> prone), ``prone-to-standing``
+(prone -> all fours -> squat -> standing, handed to ``balance``), its first stage ``prone-to-all-fours``, the
+composite ``supine-to-standing``; their failure tests, and the paper's Fig. 1 chain (exact sequence).
 """
 
 from __future__ import annotations
@@ -87,25 +84,6 @@ def test_chain_supine_rollover_then_all_fours():
     # (the success events above already required hands and knees down, trunk off the floor, pelvis > 0.38 m)
 
 
-def test_prone_to_standing_fails_honestly():
-    # the rise from all fours is not solved yet: the controller must report failure, never claim success
-    ep = run_episode("prone-to-standing", KIND, np.random.default_rng(0))
-    assert ep.pre_held
-    assert ep.label == -1 and "expected performance failed" in ep.reason
-    assert ep.audit_clean
-
-
-def test_prone_to_standing_fails_after_lowering_the_body():
-    # on a failed lunge route it lowers the body toward prone and reports failure only once lying still
-    r = stuntman.run(_lying(90.0, duration=9.0, pool=["prone-to-standing", "default"]), seed=1, write=False)
-    fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "prone-to-standing"]
-    assert fails, r.events
-    assert ("success", "prone-to-standing") not in [(e["event"], e["controller"]) for e in r.events]
-    assert r.summary["characters"]["c0"]["audit"]["clean"]
-    i = int(np.searchsorted(r.trajectory["time"], fails[0]["t"]))
-    assert r.trajectory["qpos"][i, 2] < 0.35  # the pelvis is back down at the failure
-
-
 def test_all_fours_is_held_and_the_pool_does_not_loop():
     # prone-to-all-fours is sustaining: once on all fours it holds, nothing re-starts from the floor
     r = stuntman.run(_lying(90.0, duration=9.0, pool=["balance", "prone-to-all-fours", "default"]), seed=0,
@@ -118,15 +96,69 @@ def test_all_fours_is_held_and_the_pool_does_not_loop():
     assert r.summary["characters"]["c0"]["audit"]["clean"]
 
 
-def test_fig1_chain_push_fall_rollover_getup_attempt():
-    # paper Fig. 1: a hard push back -> fall -> (rollover) -> prone-to-standing attempt; no false success
-    pool = ["balance", "fall", "rollover", "prone-to-all-fours", "prone-to-standing", "default"]
-    sc = Scenario(name="fig1-3d", description="fig1", characters=[CharacterConfig(KIND, "c0")], duration_s=12.0,
-                  pools={"c0": pool}, script=["2.0 push 450 back 0.2"])
-    r = stuntman.run(sc, seed=0, write=False)
-    seq = r.sequence()
-    assert seq[:2] == ["balance", "fall"], seq
-    assert "prone-to-standing" in seq, seq
+@pytest.mark.parametrize("seed", [0, 1])
+def test_prone_to_standing_nominal_start(seed):
+    ep = run_episode("prone-to-standing", KIND, np.random.default_rng(seed))
+    assert ep.pre_held
+    assert ep.label == 1, ep.reason
+    assert ep.audit_clean
+
+
+def test_prone_to_standing_hands_over_to_balance_which_holds():
+    r = stuntman.run(_lying(90.0, duration=17.0, pool=["balance", "prone-to-standing", "default"]), seed=2,
+                     write=False)
+    assert r.sequence()[-2:] == ["prone-to-standing", "balance"], r.sequence()  # (default may settle it first)
+    ev = [(e["event"], e["controller"]) for e in r.events]
+    assert ("success", "prone-to-standing") in ev and ("failure", "balance") not in ev
+    c0 = r.summary["characters"]["c0"]
+    f = c0["final"]
+    assert f["standing"] and set(f["bodies_in_contact"]) == {"foot_l", "foot_r"}
+    assert f["pelvis_height"] > 0.85
+    assert c0["audit"]["clean"]
+
+
+@pytest.mark.parametrize("t_push", [9.0, 12.0])
+def test_prone_to_standing_reports_failure_when_pushed_hard(t_push):
+    # a 250 N push back for 0.3 s while on hands and feet (9 s) or while rising (12 s): failure, no success
+    r = stuntman.run(_lying(90.0, [f"{t_push} push 250 back 0.3"], duration=t_push + 3.0,
+                            pool=["prone-to-standing", "default"]), seed=0, write=False)
     kinds = [(e["event"], e["controller"]) for e in r.events]
+    assert ("failure", "prone-to-standing") in kinds, kinds
     assert ("success", "prone-to-standing") not in kinds
     assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_supine_to_standing_composite():
+    ep = run_episode("supine-to-standing", KIND, np.random.default_rng(0))
+    assert ep.pre_held
+    assert ep.label == 1, ep.reason
+    assert ep.audit_clean
+
+
+def test_fig1_sequence_exact_and_ends_standing():
+    # paper Fig. 1: pushed back -> fall -> default -> rollover -> prone-to-standing -> balance, standing >= 3 s
+    from stuntman.scenarios import registry as sr
+    from stuntman.scenarios.fig1 import FIG1_DURATION_S, FIG1_SEQUENCE
+
+    r = stuntman.run(sr.get("fig1"), seed=0, write=False)
+    assert r.sequence() == FIG1_SEQUENCE, r.sequence()
+    c0 = r.summary["characters"]["c0"]
+    assert c0["audit"]["clean"]
+    assert c0["final"]["standing"]
+    t_bal = [e["t"] for e in r.events if e["event"] == "activate" and e["controller"] == "balance"][-1]
+    assert FIG1_DURATION_S - t_bal >= 3.0
+    assert not [e for e in r.events if e["event"] == "failure" and e["t"] > t_bal]
+
+
+def test_fig1_repush_recovers_and_ends_standing():
+    # a second push (300 N back, 14 s) while on hands and feet: prone-to-standing fails (no false success),
+    # the pool recovers (default -> rollover -> prone-to-standing) and balance ends it standing
+    from stuntman.scenarios import registry as sr
+
+    r = stuntman.run(sr.get("fig1-repush"), seed=0, write=False)
+    seq = r.sequence()
+    assert seq[-3:] == ["rollover", "prone-to-standing", "balance"], seq
+    fails = [e["t"] for e in r.events if e["event"] == "failure" and e["controller"] == "prone-to-standing"]
+    assert fails and fails[0] > 14.0
+    c0 = r.summary["characters"]["c0"]
+    assert c0["audit"]["clean"] and c0["final"]["standing"]

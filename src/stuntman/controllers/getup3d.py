@@ -1,21 +1,25 @@
-"""Getting up on the 3D skeleton (paper Fig. 1, frames 4-9): ``rollover`` and ``prone-to-standing``.
+"""Getting up on the 3D skeleton (paper Fig. 1, frames 4-9): ``rollover``, ``prone-to-standing`` (and its
+first stage ``prone-to-all-fours``) and the composite ``supine-to-standing``.
 
-Both are closed-loop finite state machines over keyframe poses (module-level dicts of degrees below): each
+The first three are closed-loop finite state machines over keyframe poses (module-level dicts of degrees below): each
 phase drives the PD servos toward its keyframe, and the phase changes when a *sensed* event happens (the
 trunk has turned past its side, the hands touch the floor, the knees carry the weight, the centre of
 mass (COM) is over the support formed by the current contact points); elapsed time is only a safeguard
 (each phase has a maximum duration after which the controller reports failure). The keyframe angles and
-gains marked "(CMA-ES)" were found by ``benchmarks/optimise_getup3d.py`` (a compact CMA-ES scored by the
-post-conditions over several perturbed starts).
+gains marked "(CMA-ES)" were found by ``benchmarks/optimise_getup3d.py`` and
+``benchmarks/getup3d_squat_probe.py`` (a compact CMA-ES scored by the post-conditions, or by progress toward
+them, over several perturbed starts).
 
 Orientation of a lying body: ``Sensors.heading`` (the pelvis yaw) is undefined when the pelvis is on its
 back or front, so these controllers use the torso's axes instead: ``trunk_fwd[2]`` (the anterior axis' z
 component) is +1 supine, 0 on a side and -1 prone.
 
-Status: ``rollover`` and the first stage of ``prone-to-standing`` (``prone-to-all-fours``, which then holds
-all fours) are reliable under ``stuntman evaluate``'s small perturbations. ``prone-to-standing`` does not
-reach standing yet: its half-kneel (lunge) route from all fours tips over during the step of the right
-foot; it then lowers the body back toward prone and reports failure (never a false success).
+Status (``stuntman evaluate ... --trials 20``, pushes U[0, 40] N): ``rollover``, ``prone-to-all-fours``,
+``prone-to-standing`` and ``supine-to-standing`` 20/20 each (``prone-to-standing`` 60/60). The get-up goes
+all fours -> knees-out squat on hands and feet -> hips back over the feet (COM speed servoed by the arms)
+-> deep crouch on the feet alone -> rise with the ankle COP law -> ``balance``. Known limitation: the
+knees-out tuck lets the feet slide apart, so the body stands up with the ankles about 0.7 m apart (a wide,
+not very human stance; ``balance`` holds it, but it is less robust than a normal stance).
 
 Sign conventions (``characters.joints``): positive = the named anatomical motion; ``waist_rotation`` > 0
 turns the chest to the left, ``hip_abduction`` < 0 adducts (crosses the leg over the other one).
@@ -28,6 +32,7 @@ import math
 import numpy as np
 
 from stuntman.control import conditions as C
+from stuntman.control.composite import CompositeController
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.sim.geometry import convex_hull, signed_distance
@@ -119,6 +124,11 @@ ROLL_PREP_MAX_S = 2.5  # safeguards: a phase that lasts longer has failed
 ROLL_OVER_MAX_S = 2.5
 ROLL_LAND_MEDIUM_S = 0.6  # after landing: medium gains this long, then soft (lets the body settle)
 ROLL_GAINS = STIFF
+ROLL_FREE_ABD_DEG = 70.0  # "free": an arm the body came to rest on (adducted under it) is drawn out sideways ...
+ROLL_FREE_DONE_DEG = 30.0  # ... until both shoulders are abducted this far, then "land" again
+ROLL_FREE_MAX_S = 2.0
+ROLL_FREE_GAINS = SOFT
+ROLL_FREE_FLEX_DEG = 60.0  # shoulder flexion of the arm being drawn out
 
 # rollover post-condition: prone, extended and fairly straight, at rest
 STRAIGHT_HIP_FLEX_DEG = (-20.0, 30.0)
@@ -153,6 +163,12 @@ SUPINE = Condition("supine_lying", "C_e", lambda s, g: s.orientation == "supine"
 PRONE = Condition("prone_lying", "C_e", lambda s, g: s.orientation == "prone" and s.lying)
 STRAIGHT = Condition("extended_straight(no crossed legs/arms)", "R(q)", lambda s, g: _straight(s))
 COM_STILL = C.com_speed_below(0.1)
+ROLL_STILL_COM_SPEED = 0.02  # rollover's pre: the body lies still (the paper: "no movement of the COM") ...
+ROLL_STILL_JOINT_SPEED = 0.05  # ... and the limbs have settled (mean |qd|, rad/s): after a fall, ``default``
+# relaxes the body first (Fig. 3: fall -> default -> rollover)
+LYING_STILL = Condition(f"lying_still(|com_vel|<{ROLL_STILL_COM_SPEED}m/s, mean|qd|<{ROLL_STILL_JOINT_SPEED}rad/s)",
+                        "C_b", lambda s, g: s.com_speed < ROLL_STILL_COM_SPEED
+                        and float(np.mean(np.abs(s.qd))) < ROLL_STILL_JOINT_SPEED)
 FEET_UP = Condition("pelvis_below_0.35m", "C_e", lambda s, g: s.pelvis_height < 0.35)
 
 
@@ -165,10 +181,13 @@ class Rollover(_KeyframeFSM):
         trunk has turned onto its side (``trunk_fwd`` z < ``ROLL_SIDE_COS``); ``ROLL_OVER_DEG`` (right leg
         and arm carry on over) until it faces down (z < ``ROLL_PRONE_COS``); then ``ROLL_LAND_DEG``
         (extended prone, arms along the trunk) with medium, then soft gains until the body comes to rest.
+        If it comes to rest lying on an arm (shoulder adducted under the trunk), "free" draws that arm
+        out sideways (``ROLL_FREE_*``, soft gains) and lands again.
 
     Pre-conditions
-        ``C_e``: lying supine (``orientation == "supine"`` and ``lying``). ``C_b``: |COM velocity| < 0.1 m/s
-        (no movement of the COM, as in the paper).
+        ``C_e``: lying supine (``orientation == "supine"`` and ``lying``). ``C_b``: lying still:
+        |COM velocity| < ``ROLL_STILL_COM_SPEED`` and mean |qd| < ``ROLL_STILL_JOINT_SPEED`` (no movement
+        of the COM, as in the paper; after a fall ``default`` relaxes the body first, Fig. 3).
 
     Post-conditions
         ``C_e``: lying prone. ``R(q)``: extended and fairly straight: hips within
@@ -179,12 +198,13 @@ class Rollover(_KeyframeFSM):
     Expected performance (failure test)
         Fails when the body gets up off the ground (pelvis above 0.35 m: something pushed it), when a phase
         outlasts its safeguard (``ROLL_PREP_MAX_S``, ``ROLL_OVER_MAX_S``: the roll stalled, e.g. pinned
-        by a push), or when it rolls back to supine after having reached its side; and when
+        by a push; ``ROLL_FREE_MAX_S``), or when it rolls back to supine after having reached its side; and when
         ``time_budget_s`` passes.
 
     Parameters
         Keyframes ``ROLL_PREP_DEG``, ``ROLL_OVER_DEG``, ``ROLL_LAND_DEG`` (CMA-ES), thresholds
-        ``ROLL_SIDE_COS``, ``ROLL_PRONE_COS``, gains ``ROLL_GAINS``, ``SOFT``.
+        ``ROLL_SIDE_COS``, ``ROLL_PRONE_COS``, ``ROLL_STILL_*``, arm release ``ROLL_FREE_*``, gains
+        ``ROLL_GAINS``, ``SOFT``.
 
     Source
         Paper section 6.1.5, Fig. 1 (frame 4), Fig. 3 (default -> rollover -> prone-to-standing).
@@ -196,7 +216,7 @@ class Rollover(_KeyframeFSM):
     time_budget_s = 8.0
     eval_horizon_s = 8.0
 
-    pre = SUPINE & COM_STILL
+    pre = SUPINE & LYING_STILL
     post = PRONE & STRAIGHT & C.at_rest()
 
     @classmethod
@@ -216,6 +236,9 @@ class Rollover(_KeyframeFSM):
         self.q_prep = _deg_vec(info, ROLL_PREP_DEG)
         self.q_over = _deg_vec(info, ROLL_OVER_DEG)
         self.q_land = _deg_vec(info, ROLL_LAND_DEG)
+        self.q_free = self.q_land.copy()
+        self.kp_free, self.kv_free = gain_vectors(info, ROLL_FREE_GAINS)
+        self.free_below = math.radians(STRAIGHT_SHOULDER_ABD_MIN_DEG)
         self.max_reached_side = False
         rolled_back = Condition("not_rolled_back_to_supine", "C_e",
                                 lambda s, g: not (self.max_reached_side and s.orientation == "supine"))
@@ -229,7 +252,8 @@ class Rollover(_KeyframeFSM):
 
     def _stalled(self, s) -> bool:
         t = s.t - self.t_phase
-        return (self.phase == "prep" and t > ROLL_PREP_MAX_S) or (self.phase == "over" and t > ROLL_OVER_MAX_S)
+        return ((self.phase == "prep" and t > ROLL_PREP_MAX_S) or (self.phase == "over" and t > ROLL_OVER_MAX_S)
+                or (self.phase == "free" and t > ROLL_FREE_MAX_S))
 
     def step(self, s) -> Command:
         fz = float(s.trunk_fwd[2])
@@ -248,6 +272,19 @@ class Rollover(_KeyframeFSM):
             return Command("pd", self.q_prep, self.kp, self.kv)
         if self.phase == "over":
             return Command("pd", self.q_over, self.kp, self.kv)
+        if self.phase == "land" and self.phase_time(s) > ROLL_LAND_MEDIUM_S and s.at_rest:
+            pinned = [x for x in "lr" if s.q[self.idx[f"shoulder_abduction_{x}"]] < self.free_below]
+            if pinned:  # came to rest on an arm: draw it out sideways ("free"), then land again
+                self._go("free", s)
+                self.q_free[:] = self.q_land
+                for x in pinned:
+                    self.q_free[self.idx[f"shoulder_abduction_{x}"]] = math.radians(ROLL_FREE_ABD_DEG)
+                    self.q_free[self.idx[f"shoulder_flexion_{x}"]] = math.radians(ROLL_FREE_FLEX_DEG)
+        if self.phase == "free":
+            if all(s.q[self.idx[f"shoulder_abduction_{x}"]] > math.radians(ROLL_FREE_DONE_DEG) for x in "lr"):
+                self._go("land", s)
+            else:
+                return Command("pd", self.q_free, self.kp_free, self.kv_free)
         if self.phase_time(s) < ROLL_LAND_MEDIUM_S:
             return Command("pd", self.q_land, self.kp, self.kv)
         return Command("pd", self.q_land, self.kp_soft, self.kv_soft)
@@ -258,7 +295,7 @@ class Rollover(_KeyframeFSM):
 # =========================================================================================================
 # Phase keyframes (CMA-ES where marked). "hands": the hands go to the floor beside the chest (elbows up and
 # back). "push": the arms straighten and the hips and knees fold under the body: hands and knees (toes
-# tucked). Then the half-kneel (lunge) route below (see ProneToStanding).
+# tucked). Then the squat route below (see ProneToStanding).
 PTS_HANDS_DEG = {"shoulder_flexion": -56.4, "shoulder_abduction": 120.3, "elbow_flexion": 138.8,
                  "elbow_pronation": -13.2, "wrist_flexion": -55.9, "ankle_dorsiflexion": -45, "neck_flexion":
                  -45}  # (CMA-ES)
@@ -272,77 +309,78 @@ PTS_MOVE_RATE_RAD_S = 2.5  # keyframe phases: the targets move toward the keyfra
 PTS_HANDS_MAX_S = 1.5  # safeguards (s)
 PTS_HANDS_TOL_RAD = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of HANDS
 PTS_PUSH_MAX_S = 3.0
-PTS_PUSH_PELVIS_M = 0.38  # push -> squat: hands and knees (or feet) carry the body, pelvis above this
-PTS_RISE_GATE_M = 0.0  # the rise advances only while the COM is at least this far inside the contacts
-PTS_REF_AHEAD_M = 0.05  # COM reference ahead of the stance ankle(s) during the rise (m)
+PTS_PUSH_PELVIS_M = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this
+PTS_REF_AHEAD_M = 0.05  # COM reference ahead of the ankles during the crouch, rise and settle (m)
 PTS_COP_KX = 1.5  # COP law of the rise (as balance): m/m and s
 PTS_COP_KV = 0.35
 PTS_COP_MARGIN_M = 0.015
 PTS_HIP_KX = 2.0  # hip flexion offset per m of COM error (COM ahead of the reference -> flex, hips back)
 PTS_HIP_KV = 0.5
-PTS_ON_FEET_PELVIS_M = 0.4  # activated with both feet down, hands up and the pelvis above this: settle
 PTS_FAIL_PELVIS_M = 0.25  # holding all fours: trunk down and the pelvis below this -> collapsed
 ALL_FOURS_COM_SPEED = 0.1  # m/s: on all fours and this still -> prone-to-all-fours' post-condition
 GRAVITY = 9.81
 
-# --- the half-kneel (lunge) route from hands and knees (right foot forward, left knee down) -------------
-# "lean": weight over the hands and the left knee (the right leg unloads).
-LUNGE_LEAN_DEG = {"shoulder_flexion": 74.8, "shoulder_abduction": 16.8, "elbow_flexion": 9.1,
-                  "wrist_flexion": -40.9, "hip_flexion": 124.7, "knee_flexion": 84.8, "ankle_dorsiflexion": 20.0,
-                  "waist_flexion": -30.0, "waist_lateral": 11.8, "hip_abduction_l": -25.0, "hip_abduction_r": 6.3,
-                  "neck_flexion": -28.1}  # (CMA-ES)
-# "step": the right thigh swings forward and the shank folds, so the foot passes under the body
-LUNGE_STEP_DEG = {"shoulder_flexion": 76.6, "shoulder_abduction": 0.5, "elbow_flexion": 0.0,
-                  "wrist_flexion": -36.1, "hip_flexion_l": 79.8, "hip_flexion_r": 110.5, "knee_flexion_l": 82.5,
-                  "knee_flexion_r": 114.7, "ankle_dorsiflexion_l": 10.0, "ankle_dorsiflexion_r": 17.0,
-                  "hip_abduction_l": 3.5, "hip_abduction_r": 18.8, "waist_flexion": 66.8, "waist_lateral": -11.0,
-                  "neck_flexion": -22.7}  # (CMA-ES)
-# "plant": the right shank opens so the foot lands flat in front of the knee, beside the hands
-LUNGE_PLANT_DEG = {"shoulder_flexion": 79.4, "shoulder_abduction": 16.2, "elbow_flexion": 0.0,
-                   "wrist_flexion": -47.3, "hip_flexion_l": 94.3, "hip_flexion_r": 125.0, "knee_flexion_l": 81.7,
-                   "knee_flexion_r": 127.2, "ankle_dorsiflexion_l": -31.9, "ankle_dorsiflexion_r": 6.1,
-                   "hip_abduction_l": -24.3, "hip_abduction_r": -7.1, "waist_flexion": 25.4,
-                   "waist_lateral": -10.0, "neck_flexion": -25.8}  # (CMA-ES)
-# "kneel": the arms push the chest up and back, the COM moves over the front foot (half-kneel)
-LUNGE_KNEEL_DEG = {"shoulder_flexion": 40.0, "shoulder_abduction": 8.0, "elbow_flexion": 0.0, "wrist_flexion": -40.0,
-                   "hip_flexion_l": 10.0, "hip_flexion_r": 110.0, "knee_flexion_l": 95.0, "knee_flexion_r": 110.0,
-                   "ankle_dorsiflexion_l": -40.0, "ankle_dorsiflexion_r": 15.0, "hip_abduction_r": 8.0,
-                   "waist_flexion": 35.0, "neck_flexion": -10.0}
-# "rise": path half-kneel -> step stance (front leg straight, rear leg behind on its toes)
-LUNGE_UP_DEG = {"shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0,
-                "hip_flexion_l": -5.0, "hip_flexion_r": 60.0, "knee_flexion_l": 60.0, "knee_flexion_r": 60.0,
-                "ankle_dorsiflexion_l": 0.0, "ankle_dorsiflexion_r": 15.0, "waist_flexion": 25.0}
-LUNGE_STANCE_DEG = {"shoulder_abduction": 11.0, "elbow_flexion": 12.0, "hip_flexion_l": -10.0, "hip_flexion_r": 10.0,
-                    "knee_flexion_l": 20.0, "knee_flexion_r": 5.0, "ankle_dorsiflexion_l": -10.0,
-                    "ankle_dorsiflexion_r": 5.0, "waist_flexion": 5.0}
-# "gather": the rear (left) foot lifts and swings forward beside the front one, then "settle" at stand
-LUNGE_SWING_DEG = {"shoulder_abduction": 11.0, "elbow_flexion": 12.0, "hip_flexion_l": 35.0, "hip_flexion_r": 5.0,
-                   "knee_flexion_l": 60.0, "knee_flexion_r": 5.0, "ankle_dorsiflexion_l": 10.0,
-                   "ankle_dorsiflexion_r": 5.0, "waist_flexion": 5.0}
-LUNGE_LEAN_MARGIN_M = 0.07  # lean -> step: the COM this far inside the hull of the hands and the left knee
-LUNGE_LEAN_MAX_S = 2.0
-LUNGE_LEAN_MIN_S = 0.5  # lean -> step no earlier than this (the lean must have moved the body)
-LUNGE_STEP_AHEAD_M = 0.25  # step -> plant: the right ankle this far ahead of the left knee (or left toes)
-LUNGE_STEP_MAX_S = 2.0
-LUNGE_PLANT_MAX_S = 2.0
-LUNGE_PLANT_AHEAD_M = 0.05  # plant -> kneel: right foot down this far ahead of the pelvis (a real half-kneel)
-LUNGE_KNEEL_MARGIN_M = 0.02  # kneel -> rise: COM this far inside the hull of the right foot and the left knee
-LUNGE_KNEEL_MAX_S = 3.0
-LUNGE_RISE_RATE = 0.5  # path progress per s while the COM is over the contacts
-LUNGE_RISE_MAX_S = 5.0
-LUNGE_GATHER_MAX_S = 3.0
-LUNGE_SETTLE_MAX_S = 4.0
-LUNGE_RETREAT_MAX_S = 3.0  # a failed route lowers the body toward prone lying for at most this long ...
-LUNGE_RETREAT_SPEED = 0.1  # ... and reports failure once lying with the COM slower than this (m/s)
-LUNGE_SUPPORT_LOSS_M = 0.05  # lean..kneel: the COM this far outside the hull of all contacts -> retreat
-LUNGE_SUPPORT_LOSS_S = 0.1  # ... for this long
-LUNGE_PHASES = ("lean", "step", "plant", "kneel", "rise", "gather", "settle")
-LUNGE_GATHER_MIN_S = 0.4  # the swing lasts at least this long (the foot must leave the floor first)
-LUNGE_GATHER_NEAR_M = 0.12  # gather -> settle: left foot down within this of the right one (forward axis)
-
-
-def _hands_down(s) -> bool:
-    return s.hand_contact["l"] or s.hand_contact["r"] or _any_body(s, ("forearm_l", "forearm_r"))
+# --- the squat route from all fours (paper Fig. 1 frames 6-9) -----------------------------------------
+# "tuck": knees out (hips abducted), hips and knees folded, toes tucked, arms straight forward-overhead
+#         (CMA-ES, ``benchmarks/getup3d_squat_probe.py``): the body rises onto hands and tucked toes.
+# "back": the hips are pushed back over the feet (toward SQUAT_BACK_DEG) while the elbows and shoulders
+#         servo the COM's backward speed: SQUAT_BACK_SPEED far from the feet, falling to 0 as the COM
+#         reaches SQUAT_MARGIN_M inside the feet's support polygon (a COM that arrives fast cannot be
+#         stopped by the ankles: dorsiflexors are 50 N m).
+# "crouch": the COM is over the feet and still: hold that posture with the ankle COP law until the hands
+#         are off the floor (after at least SQUAT_CROUCH_MIN_S).
+# "rise": targets follow crouch -> SQUAT_UP_DEG (legs straightening, trunk folded) -> stand; the progress
+#         advances only while the COM is not behind its reference over the ankles and not moving back,
+#         with the ankle COP law and hip feedback.
+# "settle": balance's own control law until balance's pre-conditions hold and the body has settled.
+SQUAT_TUCK_DEG = {"shoulder_flexion": 140.3, "shoulder_abduction": 5.0, "elbow_flexion": -26.0,
+                  "wrist_flexion": -25.9, "hip_flexion": 128.6, "knee_flexion": 96.9, "ankle_dorsiflexion": 63.4,
+                  "waist_flexion": 81.5, "hip_abduction": 73.4, "hip_rotation": -38.5,
+                  "neck_flexion": -1.4}  # (CMA-ES; targets beyond a range press that joint on its limit)
+SQUAT_BACK_DEG = {"shoulder_flexion": 152.6, "shoulder_abduction": 0.8, "elbow_flexion": -42.6, "wrist_flexion": 5.4,
+                  "hip_flexion": 118.9, "knee_flexion": 105.4, "ankle_dorsiflexion": 28.3, "waist_flexion": 77.6,
+                  "hip_abduction": 44.7, "hip_rotation": 8.2, "neck_flexion": -22.4}  # (CMA-ES)
+SQUAT_UP_DEG = {"shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0, "hip_flexion": 110.0,
+                "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0, "waist_flexion": 60.0, "hip_abduction": 10.0}
+SQUAT_MOVE_RATE_RAD_S = 1.5  # tuck: targets move toward the keyframe at most this fast
+SQUAT_TUCK_PELVIS_M = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this
+# ... and not before this: the fold of the waist must be complete. In nominal runs the state tests hold
+# from about 1.3 s, so this minimum times the transition; starting "back" earlier (tried: waist angle and
+# waist-rate triggers) lets the head hit the floor when the hands unload.
+SQUAT_TUCK_MIN_S = 1.5
+SQUAT_BACK_RATE = 0.5  # back: blend progress per s toward SQUAT_BACK_DEG
+SQUAT_BACK_SPEED = 0.2  # m/s: desired backward COM speed far from the feet ...
+SQUAT_APPROACH_M = -0.15  # ... falling linearly between this feet margin and SQUAT_MARGIN_M ...
+SQUAT_BACK_MIN_SPEED = 0.0  # ... to no less than this (m/s)
+SQUAT_MARGIN_M = 0.03  # back -> crouch: the COM this far inside the feet's support polygon ...
+SQUAT_STILL_SPEED = 0.1  # ... and slower than this (m/s)
+SQUAT_ELBOW_KV = 3.0  # elbow target offset per m/s of backward-speed error (rad per m/s)
+SQUAT_ELBOW_STRAIGHT_DEG = 8.0  # once the elbows are this straight, the shoulders take over the servo ...
+SQUAT_SHOULDER_RATE = 1.0  # ... moving their targets at this rate (rad/s; less flexion -> COM back)
+SQUAT_SHOULDER_MAX_RAD = 0.8  # ... at most this far from SQUAT_BACK_DEG
+SQUAT_CROUCH_MIN_S = 0.5  # crouch -> rise: hands off, COM inside the feet by CROUCH_MARGIN, after this long
+SQUAT_CROUCH_MARGIN_M = 0.02
+SQUAT_RISE_RATE = 0.4  # rise: path progress per s while the COM is not behind its reference
+SQUAT_RISE_BEHIND_M = -0.05  # progress only while (COM - ankles) - PTS_REF_AHEAD_M exceeds this ...
+SQUAT_RISE_BACK_SPEED = 0.075  # ... and the COM moves back slower than this (m/s)
+SQUAT_UNFOLD_RATE = 0.25  # ... in the second half (SQUAT_UP_DEG -> stand: the trunk unfolds)
+SQUAT_RISE_TOE_MARGIN_M = 0.0  # rise: the commanded COP stays this much further back from the toes
+SQUAT_RISE_HIP_KX = 1.5  # hip feedback during the rise (rad per m and per m/s of COM error)
+SQUAT_RISE_HIP_KV = 0.375
+SQUAT_TUCK_MAX_S = 3.0  # safeguards (s)
+SQUAT_BACK_MAX_S = 8.0
+SQUAT_CROUCH_MAX_S = 3.0
+SQUAT_RISE_MAX_S = 6.0
+SQUAT_SETTLE_MAX_S = 4.0
+SETTLE_WITH_BALANCE_LAW = True  # settle: run balance's ankle/hip law (else the rise's sagittal law at stand)
+SQUAT_SUPPORT_LOSS_M = 0.05  # back: the COM this far outside the hull of all contacts ...
+SQUAT_SUPPORT_LOSS_S = 0.3  # ... for this long: the route has failed
+RETREAT_MAX_S = 3.0  # a failed route lowers the body toward prone lying for at most this long ...
+RETREAT_SPEED = 0.1  # ... and reports failure once lying with the COM slower than this (m/s)
+SQUAT_PHASES = ("tuck", "back", "crouch", "rise", "settle")
+ON_FEET_PHASES = ("crouch", "rise", "settle")  # the body stands on its feet alone
+SQUAT_CAPTURE_TOLERANCE_M = 0.03  # on the feet: the capture point this far outside the feet ...
+SQUAT_CAPTURE_LOSS_S = 0.12  # ... for this long -> failed (falling; a foot that rocks for a tick is no fall)
 
 
 def _knees_down(s) -> bool:
@@ -373,27 +411,35 @@ BALANCE_READY = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_suppor
                  & C.trunk_tilt_below(20.0) & C.feet_on_ground() & C.only_feet_touch())
 
 
+# Handed over only once settled well inside the feet (a hand-over at the edge of balance's pre-conditions,
+# COM near the support boundary or still moving, was seen to fail balance's capture-point test at once).
+HANDOVER_MARGIN_M = 0.02  # COM and capture point at least this far inside the feet's support polygon
+HANDOVER_COM_SPEED = 0.1  # m/s
+HANDOVER_POSTURE_RAD = 0.05  # mean |q - q_stand| over hips, knees and waist (half of balance's tolerance)
+SETTLED_ON_FEET = (C.com_in_support(HANDOVER_MARGIN_M) & C.capture_point_in_support(HANDOVER_MARGIN_M)
+                   & C.com_speed_below(HANDOVER_COM_SPEED)
+                   & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), HANDOVER_POSTURE_RAD))
+
+
 class ProneToStanding(_KeyframeFSM):
     """``prone-to-standing``: from lying face down to standing, handing over to ``balance`` (paper 6.1.6).
 
     Description
-        A state-triggered FSM (Fig. 1 frames 5-9) along a half-kneel (lunge) route. "hands": the hands go
-        to the floor beside the chest; once both touch, "push": the arms straighten while hips and knees
-        fold under the body. Once hands and knees/toes carry the body (``ALL_FOURS``): "lean" (weight
-        shifted over the hands and the left leg) until the COM is ``LUNGE_LEAN_MARGIN_M`` inside the hull
-        of the hands and the left leg's contacts; "step": the right thigh swings forward, the shank
-        folded, until the right ankle is ``LUNGE_STEP_AHEAD_M`` ahead of the left knee with hands and left
-        leg still down; "plant": the right foot goes down flat ahead of the left knee; "kneel": the arms
-        push the chest up and back until the COM is inside the hull of the right foot and the left leg
-        (half-kneel); "rise": the targets follow kneel -> up -> step stance, advancing only while the COM
-        is over the contacts, with an ankle centre-of-pressure law (as ``balance``) and hip feedback on
-        the front foot; "gather": the rear foot swings beside the front one; "settle": both feet, ankle
-        and hip feedback toward ``stand`` until ``balance``'s pre-conditions hold.
-        Status: the route does not reach standing yet. From the nominal start it reaches "plant" in every
-        trial measured: a stable crouch on both hands and both feet, but with the right foot about 0.25 m
-        *behind* the pelvis (the hip is at its 125 deg flexion limit with the pelvis 0.45 m high on the
-        left toes), not ahead of it as a half-kneel needs; the plant safeguard then fails the route and
-        the controller reports failure honestly (see below), never success.
+        A state-triggered FSM (Fig. 1 frames 5-9) along a squat route. "hands": the hands go to the floor beside
+        the chest; once both touch, "push": the arms straighten while hips and knees fold under the body. Once
+        hands and knees/toes carry the body (``ALL_FOURS``), "tuck": knees out, hips and knees folded, toes
+        tucked, arms straight ahead (``SQUAT_TUCK_DEG``) until the body rests on hands and feet with the knees
+        off the floor and the pelvis above ``SQUAT_TUCK_PELVIS_M``, after at least ``SQUAT_TUCK_MIN_S`` (in
+        nominal runs this minimum, not the state, times the transition). "back": the hips move back over the
+        feet toward ``SQUAT_BACK_DEG`` while the elbows (then the shoulders, once the elbows are straight) servo
+        the COM's backward speed, which is brought to zero as the COM reaches ``SQUAT_MARGIN_M`` inside the
+        feet's support polygon. "crouch": a deep squat on the feet alone, held with the ankle centre-of-pressure
+        (COP) law of ``balance``, until the hands are off the floor. "rise": the targets follow crouch ->
+        ``SQUAT_UP_DEG`` (legs straightening, trunk still folded) -> ``stand``, advancing only while the COM is
+        not behind its reference over the ankles and not moving back, with the COP law and hip feedback.
+        "settle": ``balance``'s own control law (stand pose, ankle COP and lateral hip/inversion feedback), so
+        the hand-over is bumpless, until ``balance``'s pre-conditions hold and the body has settled (then the
+        supervisor hands over to ``balance``).
 
     Pre-conditions
         ``C_e``: lying prone, not lying on the arms. ``C_b``: |COM velocity| < 0.1 m/s.
@@ -401,22 +447,27 @@ class ProneToStanding(_KeyframeFSM):
     Post-conditions
         ``balance``'s pre-conditions (Appendix A): |COM acc| < 0.1 m/s^2, |COM vel| < 0.3 m/s, COM inside
         the feet's support polygon, hips/knees/waist within 0.1 rad of ``stand``, trunk within 20 deg of
-        vertical, both feet on the ground and nothing else touching.
+        vertical, both feet on the ground and nothing else touching; and settled (``SETTLED_ON_FEET``):
+        COM and capture point ``HANDOVER_MARGIN_M`` inside the feet, |COM vel| < ``HANDOVER_COM_SPEED``,
+        hips/knees/waist within ``HANDOVER_POSTURE_RAD`` of ``stand``.
 
     Expected performance (failure test)
-        In "hands"/"push": fails at once when a phase outlasts its safeguard (``PTS_*_MAX_S``). On the
-        lunge route the route has failed when a phase outlasts its safeguard (``LUNGE_*_MAX_S``), the
-        trunk touches the floor, the COM stays more than ``LUNGE_SUPPORT_LOSS_M`` outside the hull of all
-        contact points for ``LUNGE_SUPPORT_LOSS_S`` (lean..kneel), or once up (rise/gather/settle) the COM
-        leaves the contacts by more than 5 cm or a knee or the trunk touches; the controller then lowers
-        the body toward prone lying ("retreat") and reports failure once lying with the COM still (or
-        after ``LUNGE_RETREAT_MAX_S``); and when ``time_budget_s`` passes.
+        In "hands"/"push": fails at once when a phase outlasts its safeguard (``PTS_*_MAX_S``). On the feet
+        (crouch, rise, settle): fails at once when the capture point stays more than
+        ``SQUAT_CAPTURE_TOLERANCE_M`` outside the feet's support polygon for ``SQUAT_CAPTURE_LOSS_S`` (falling:
+        a protective ``fall`` can take over), when the pelvis, trunk, head, a thigh or a knee touches, or when a
+        safeguard passes. On hands and feet (tuck, back) the route has failed when a phase outlasts its
+        safeguard (``SQUAT_*_MAX_S``), the pelvis or torso (after the tuck also the head, a thigh or a knee)
+        touches the floor, or (back) the COM stays more than ``SQUAT_SUPPORT_LOSS_M`` outside the hull of all
+        contact points for ``SQUAT_SUPPORT_LOSS_S``; the controller then lowers the body toward prone lying
+        ("retreat") and reports failure once lying with the COM still (or after ``RETREAT_MAX_S``). And when
+        ``time_budget_s`` passes.
 
     Parameters
-        Keyframes ``PTS_HANDS_DEG``, ``PTS_PUSH_DEG`` (CMA-ES), ``LUNGE_LEAN/STEP/PLANT_DEG`` (CMA-ES from
-        hand-set starts, ``benchmarks/optimise_getup3d.py lunge``), ``LUNGE_KNEEL/UP/STANCE/SWING_DEG``
-        (hand-set; not reached yet, so untested), thresholds
-        ``LUNGE_*_M``, safeguards ``LUNGE_*_MAX_S``, rise law ``PTS_COP_*``, ``PTS_HIP_*``, ``LUNGE_RISE_RATE``.
+        Keyframes ``PTS_HANDS_DEG``, ``PTS_PUSH_DEG``, ``SQUAT_TUCK_DEG``, ``SQUAT_BACK_DEG`` (CMA-ES),
+        ``SQUAT_UP_DEG``; speed servo ``SQUAT_BACK_*``, ``SQUAT_ELBOW_*``, ``SQUAT_SHOULDER_*``; rise
+        ``SQUAT_RISE_*``, ``SQUAT_UNFOLD_RATE``, COP law ``PTS_COP_*``, ``PTS_REF_AHEAD_M``; settle law
+        ``SETTLE_WITH_BALANCE_LAW``; hand-over ``HANDOVER_*``; thresholds and safeguards ``SQUAT_*``.
 
     Source
         Paper section 6.1.6, Fig. 1 (frames 5-9), Fig. 3.
@@ -426,12 +477,12 @@ class ProneToStanding(_KeyframeFSM):
     name = "prone-to-standing"
     weight = 12
     stop_on_all_fours = False  # prone-to-all-fours: hold the push keyframe there
-    retreat_on_failure = True  # a failed lunge route lowers the body back to prone before reporting failure
-    time_budget_s = 15.0
-    eval_horizon_s = 15.0
+    retreat_on_failure = True  # a failed squat route lowers the body back to prone before reporting failure
+    time_budget_s = 20.0
+    eval_horizon_s = 20.0
 
     pre = PRONE & NOT_ON_ARMS & COM_STILL
-    post = BALANCE_READY
+    post = BALANCE_READY & SETTLED_ON_FEET
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
@@ -445,78 +496,53 @@ class ProneToStanding(_KeyframeFSM):
         self.kp, self.kv = gain_vectors(info, PTS_GAINS)
         self.q_hands = _deg_vec(info, PTS_HANDS_DEG)
         self.q_push = _deg_vec(info, PTS_PUSH_DEG)
-        self.q_lean = _deg_vec(info, LUNGE_LEAN_DEG)
-        self.q_step = _deg_vec(info, LUNGE_STEP_DEG)
-        self.q_plant = _deg_vec(info, LUNGE_PLANT_DEG)
-        self.q_kneel = _deg_vec(info, LUNGE_KNEEL_DEG)
-        self.path = [self.q_kneel, _deg_vec(info, LUNGE_UP_DEG), _deg_vec(info, LUNGE_STANCE_DEG)]
-        self.q_swing = _deg_vec(info, LUNGE_SWING_DEG)
+        self.q_tuck = _deg_vec(info, SQUAT_TUCK_DEG)
+        self.q_back = _deg_vec(info, SQUAT_BACK_DEG)
+        self.q_up = _deg_vec(info, SQUAT_UP_DEG)
         self.q_stand = _deg_vec(info, PTS_STAND_DEG)
+        from stuntman.controllers.balance import Balance
+
+        self.settle_law = Balance(info)  # "settle" runs balance's control law (not its conditions)
         ix = self.idx
         self.i_arm = np.array([ix[f"{j}_{x}"] for j in ("shoulder_flexion", "shoulder_abduction", "elbow_flexion")
                                for x in "lr"])
-        self.i_ankle = [ix["ankle_dorsiflexion_l"], ix["ankle_dorsiflexion_r"]]
-        self.i_hip = [ix["hip_flexion_l"], ix["hip_flexion_r"]]
+        self.i_elbow = [ix["elbow_flexion_l"], ix["elbow_flexion_r"]]
+        self.i_shoulder = [ix["shoulder_flexion_l"], ix["shoulder_flexion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
         self.cop_lo = info.foot_heel_x + PTS_COP_MARGIN_M
         self.cop_hi = info.foot_toe_x - PTS_COP_MARGIN_M
         self.target = np.zeros(info.nu)
         self.cur = np.zeros(info.nu)
-        self.p = 0.0
+        self.q_from = np.zeros(info.nu)  # back: the blend starts here; rise: the crouch posture
+        self.p = 0.0  # back / rise: blend progress
+        self.d_shoulder = 0.0  # back: shoulder target offset from SQUAT_BACK_DEG (rad)
         self.phase = "hands"
         self.kp_med, self.kv_med = gain_vectors(info, MEDIUM)
         self.q_lying = _deg_vec(info, PRONE_LYING_DEG)
-        self.route_failure = ""  # which test of the lunge route failed (kept for traces)
+        self.route_failure = ""  # which test of the squat route failed (kept for traces)
         self.n_out = 0  # ticks in a row with the COM outside the contacts' hull
-        self.fwd0 = None  # forward direction frozen at the start of the lunge route
-        # In the hands/push phases a failed test ends the controller at once; on the lunge route (body up
+        self.n_capture_out = 0  # on the feet: ticks in a row with the capture point outside the feet
+        self.fwd0 = None  # forward direction frozen when the body is on all fours
+        # In the hands/push phases a failed test ends the controller at once; on the squat route (body up
         # off the floor) it first lowers itself toward prone lying (medium gains) and reports failure once
-        # lying with the COM still, or after LUNGE_RETREAT_MAX_S: the pool then starts from a body at rest.
-        direct = lambda: self.phase in ("hands", "push", "hold") or not self.retreat_on_failure  # noqa: E731
+        # lying with the COM still, or after RETREAT_MAX_S: the pool then starts from a body at rest.
+        # On the feet (crouch, rise, settle) a failure is reported at once, so that a protective ``fall``
+        # can take over while the body is still going down.
+        direct = lambda: (self.phase in ("hands", "push", "hold") + ON_FEET_PHASES  # noqa: E731
+                          or not self.retreat_on_failure)
         stalled = Condition("phase_within_safeguard", "R(q)", lambda s, g: not (direct() and self._stalled(s)))
         collapsed = Condition("not_collapsed", "C_e", lambda s, g: not (direct() and self._collapsed(s)))
-        on_feet = Condition("on_feet_ok", "C_b", lambda s, g: not direct() or self._on_feet_ok(s))
+        on_feet = Condition(f"on_feet: capture_point_in_feet(margin>-{SQUAT_CAPTURE_TOLERANCE_M:g}m"
+                            f" within {SQUAT_CAPTURE_LOSS_S:g}s)", "C_b",
+                            lambda s, g: self.n_capture_out * CONTROL_DT_S < SQUAT_CAPTURE_LOSS_S)
         retreated = Condition("not(lowered_back_to_lying_after_failed_route)", "C_b",
                               lambda s, g: not self._retreat_done(s))
         self.perf = stalled & collapsed & on_feet & retreated
 
-    def _route_failed(self, s) -> str:
-        if self._stalled(s):
-            return "phase_within_safeguard"
-        if self._collapsed(s):
-            return "not_collapsed"
-        if not self._on_feet_ok(s):
-            return "on_feet_ok"
-        out = self.phase in ("lean", "step", "plant", "kneel") and self._hull_margin(s) < -LUNGE_SUPPORT_LOSS_M
-        self.n_out = self.n_out + 1 if out else 0  # contacts flicker: the COM must stay outside a while
-        if self.n_out * CONTROL_DT_S >= LUNGE_SUPPORT_LOSS_S:
-            return "com_over_contacts"
-        return ""
-
-    def _retreat_done(self, s) -> bool:
-        if self.phase != "retreat":
-            return False
-        back = s.lying
-        return (back and s.com_speed < LUNGE_RETREAT_SPEED) or self.phase_time(s) > LUNGE_RETREAT_MAX_S
-
-    def on_activate(self, s) -> None:
-        # entered on the feet (e.g. after a stumble): go straight to settling over the feet
-        on_feet = s.feet_on_ground and not s.lying and s.pelvis_height > PTS_ON_FEET_PELVIS_M
-        if _all_fours(s):  # already on all fours: skip the push
-            self._go("hold" if self.stop_on_all_fours else "lean", s)
-            self.fwd0 = self._trunk_fwd(s)
-        else:
-            self._go("settle" if on_feet and not _hands_down(s) else "hands", s)
-        self.p = 0.0
-        self.route_failure = ""
-        self.n_out = 0
-        self.fwd0 = None
-        self.cur[:] = s.q
-
     # --- failure tests -------------------------------------------------------------------------------
-    LIMITS = {"hands": PTS_HANDS_MAX_S, "push": PTS_PUSH_MAX_S, "lean": LUNGE_LEAN_MAX_S, "step": LUNGE_STEP_MAX_S,
-              "plant": LUNGE_PLANT_MAX_S, "kneel": LUNGE_KNEEL_MAX_S, "rise": LUNGE_RISE_MAX_S,
-              "gather": LUNGE_GATHER_MAX_S, "settle": LUNGE_SETTLE_MAX_S, "retreat": math.inf, "hold": math.inf}
+    LIMITS = {"hands": PTS_HANDS_MAX_S, "push": PTS_PUSH_MAX_S, "tuck": SQUAT_TUCK_MAX_S, "back": SQUAT_BACK_MAX_S,
+              "crouch": SQUAT_CROUCH_MAX_S, "rise": SQUAT_RISE_MAX_S, "settle": SQUAT_SETTLE_MAX_S,
+              "retreat": math.inf, "hold": math.inf}
 
     def _stalled(self, s) -> bool:
         return s.t - self.t_phase > self.LIMITS[self.phase]
@@ -524,24 +550,54 @@ class ProneToStanding(_KeyframeFSM):
     def _collapsed(self, s) -> bool:
         if self.phase == "hold":
             return _trunk_down(s) and s.pelvis_height < PTS_FAIL_PELVIS_M
-        return self.phase not in ("hands", "push", "retreat") and _trunk_down(s)
-
-    def _on_feet_ok(self, s) -> bool:
-        if self.phase not in ("rise", "gather", "settle"):
-            return True
-        if _trunk_down(s) or (self.phase != "rise" and _knees_down(s)):
+        if self.phase in ("hands", "push", "retreat"):
             return False
-        return self._hull_margin(s) > -0.05
+        if self.phase == "tuck":  # the head may brush the floor while the hips rise over it
+            return _any_body(s, ("pelvis", "torso"))
+        return _trunk_down(s) or _any_body(s, ("shank_l", "shank_r", "thigh_l", "thigh_r"))
 
-    def _hull_margin(self, s, bodies=None) -> float:
-        pts = [(p[0], p[1]) for b, ps in s.contact_points.items() if bodies is None or b in bodies for p in ps]
+    def _route_failed(self, s) -> str:
+        if self._stalled(s):
+            return "phase_within_safeguard"
+        if self._collapsed(s):
+            return "not_collapsed"
+        out = self.phase != "tuck" and self._hull_margin(s) < -SQUAT_SUPPORT_LOSS_M
+        self.n_out = self.n_out + 1 if out else 0  # contacts flicker: the COM must stay outside a while
+        if self.n_out * CONTROL_DT_S >= SQUAT_SUPPORT_LOSS_S:
+            return "com_over_contacts"
+        return ""
+
+    def _retreat_done(self, s) -> bool:
+        if self.phase != "retreat":
+            return False
+        return (s.lying and s.com_speed < RETREAT_SPEED) or self.phase_time(s) > RETREAT_MAX_S
+
+    def on_activate(self, s) -> None:
+        self.p = 0.0
+        self.d_shoulder = 0.0
+        self.route_failure = ""
+        self.n_out = 0
+        self.n_capture_out = 0
+        self.fwd0 = None
+        self.cur[:] = s.q
+        if _all_fours(s):  # already on all fours: skip the push
+            self._start_route(s)
+        else:
+            self._go("hands", s)
+
+    def _start_route(self, s) -> None:
+        self.fwd0 = self._trunk_fwd(s)
+        self._go("hold" if self.stop_on_all_fours else "tuck", s)
+
+    def _hull_margin(self, s) -> float:
+        pts = [(p[0], p[1]) for ps in s.contact_points.values() for p in ps]
         hull = convex_hull(pts) if pts else []
         return signed_distance(hull, (float(s.com[0]), float(s.com[1]))) if hull else -math.inf
 
     # --- geometry in the body's own forward frame -------------------------------------------------------
     def _fwd(self, s) -> tuple[float, float]:
-        """The route's forward direction: the trunk's, frozen when the lunge starts (so a twist of the
-        trunk does not count as the foot coming forward)."""
+        """The route's forward direction: the trunk's, frozen once on all fours (a folded or rising trunk
+        does not define one)."""
         return self.fwd0 if self.fwd0 is not None else self._trunk_fwd(s)
 
     @staticmethod
@@ -552,56 +608,63 @@ class ProneToStanding(_KeyframeFSM):
         n = math.hypot(fx, fy) or 1.0
         return fx / n, fy / n
 
-    def _ahead(self, s, body: str, ref) -> float:
-        """How far the contacts of ``body`` are ahead of the point ``ref`` along the forward axis (m)."""
-        ps = s.contact_points.get(body)
-        if not ps:
-            return -math.inf
+    def _com_fwd(self, s) -> tuple[float, float]:
+        """(COM ahead of the ankles' midpoint, COM velocity), both along the forward axis."""
         fx, fy = self._fwd(s)
-        x = float(np.mean([p[0] for p in ps])) - ref[0]
-        y = float(np.mean([p[1] for p in ps])) - ref[1]
-        return fx * x + fy * y
+        a = s.ankle_mid
+        dx = fx * (float(s.com[0]) - float(a[0])) + fy * (float(s.com[1]) - float(a[1]))
+        return dx, fx * float(s.com_vel[0]) + fy * float(s.com_vel[1])
 
     # --- control -------------------------------------------------------------------------------------
-    def _feet_control(self, s, t: np.ndarray, sides=("l", "r")) -> None:
-        """Ankle COP law and hip feedback keeping the COM over the stance foot/feet (trunk forward frame)."""
-        fx, fy = self._fwd(s)
-        a = np.mean([s.ankle_pos[x] for x in sides], axis=0)
-        ex, ey = float(s.com[0]) - float(a[0]), float(s.com[1]) - float(a[1])
-        dx = fx * ex + fy * ey
-        vx = fx * float(s.com_vel[0]) + fy * float(s.com_vel[1])
+    def _feet_control(self, s, t: np.ndarray, hip_kx: float, hip_kv: float, toe_margin: float = 0.0) -> None:
+        """Ankle COP law (as ``balance``) and hip feedback keeping the COM over the feet (forward frame);
+        ``toe_margin`` keeps the commanded COP that much further back from the toes."""
+        dx, vx = self._com_fwd(s)
         err = dx - PTS_REF_AHEAD_M
-        cop = max(self.cop_lo, min(self.cop_hi, dx + PTS_COP_KX * err + PTS_COP_KV * vx))
-        tau = -self.weight_n * cop / len(sides)
-        for x in sides:
+        cop = max(self.cop_lo, min(self.cop_hi - toe_margin, dx + PTS_COP_KX * err + PTS_COP_KV * vx))
+        tau = -0.5 * self.weight_n * cop
+        for x in "lr":
             i = self.idx[f"ankle_dorsiflexion_{x}"]
             t[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])))
             j = self.idx[f"hip_flexion_{x}"]
-            t[j] = min(self.hi[j], max(self.lo[j], t[j] + PTS_HIP_KX * err + PTS_HIP_KV * vx))
+            t[j] = min(self.hi[j], max(self.lo[j], t[j] + hip_kx * err + hip_kv * vx))
 
-    def _path(self, p: float) -> np.ndarray:
-        k = min(len(self.path) - 2, int(p * (len(self.path) - 1)))
-        a = p * (len(self.path) - 1) - k
-        return (1 - a) * self.path[k] + a * self.path[k + 1]
-
-    def _toward(self, q_key: np.ndarray) -> Command:
-        step = PTS_MOVE_RATE_RAD_S * CONTROL_DT_S
+    def _toward(self, q_key: np.ndarray, rate: float = PTS_MOVE_RATE_RAD_S) -> Command:
+        step = rate * CONTROL_DT_S
         self.cur += np.clip(q_key - self.cur, -step, step)
         return Command("pd", self.cur, self.kp, self.kv)
 
-    @staticmethod
-    def _quad_ok(s) -> bool:
-        """Both hands and the left knee carry the body, the trunk is off the floor."""
-        return (s.hand_contact["l"] and s.hand_contact["r"] and (_body(s, "shank_l") or s.foot_contact["l"])
-                and not _trunk_down(s))
+    def _back(self, s) -> Command:
+        """Hips back over the feet, the COM's backward speed servoed by the arms."""
+        dx, v = self._com_fwd(s)
+        m = s.support_margin if math.isfinite(s.support_margin) else -1.0
+        frac = (SQUAT_MARGIN_M - m) / (SQUAT_MARGIN_M - SQUAT_APPROACH_M)
+        v_des = max(SQUAT_BACK_MIN_SPEED, SQUAT_BACK_SPEED * min(1.0, max(0.0, frac)))  # desired backward speed
+        self.p = min(1.0, self.p + SQUAT_BACK_RATE * CONTROL_DT_S)
+        c = self.cur
+        c[:] = (1.0 - self.p) * self.q_from + self.p * self.q_back
+        for i in self.i_elbow:  # too fast backward -> bend the elbows (push less), too slow -> straighten
+            c[i] = min(self.hi[i], max(self.lo[i], s.q[i] + SQUAT_ELBOW_KV * (-v - v_des)))
+        if max(s.q[self.i_elbow]) < math.radians(SQUAT_ELBOW_STRAIGHT_DEG):
+            step = SQUAT_SHOULDER_RATE * CONTROL_DT_S
+            self.d_shoulder += -step if -v < v_des else step
+            self.d_shoulder = max(-SQUAT_SHOULDER_MAX_RAD, min(SQUAT_SHOULDER_MAX_RAD, self.d_shoulder))
+        for i in self.i_shoulder:
+            c[i] = self.q_back[i] + self.d_shoulder
+        return Command("pd", c, self.kp, self.kv)
 
-    def _knee_l(self, s):
-        ps = s.contact_points.get("shank_l") or s.contact_points.get("foot_l")
-        return np.mean(ps, axis=0)[:2] if ps else None
+    def _rise_path(self, p: float) -> np.ndarray:
+        if p < 0.5:
+            a = 2.0 * p
+            return (1.0 - a) * self.q_from + a * self.q_up
+        a = 2.0 * p - 1.0
+        return (1.0 - a) * self.q_up + a * self.q_stand
 
     def step(self, s) -> Command:
         t = self.target
-        if self.phase in LUNGE_PHASES and self.retreat_on_failure:
+        out = self.phase in ON_FEET_PHASES and s.capture_margin < -SQUAT_CAPTURE_TOLERANCE_M
+        self.n_capture_out = self.n_capture_out + 1 if out else 0
+        if self.phase in SQUAT_PHASES and self.phase not in ON_FEET_PHASES and self.retreat_on_failure:
             why = self._route_failed(s)
             if why:
                 self.route_failure = f"{self.phase}: {why}"
@@ -620,57 +683,53 @@ class ProneToStanding(_KeyframeFSM):
             else:
                 return self._toward(self.q_hands)
         if self.phase == "push":
-            if _all_fours(s):
-                self._go("hold" if self.stop_on_all_fours else "lean", s)
-                self.fwd0 = self._trunk_fwd(s)
-                if self.stop_on_all_fours:
-                    return self._toward(self.q_push)
-            else:
+            if not _all_fours(s):
                 return self._toward(self.q_push)
-        if self.phase == "lean":
-            m = self._hull_margin(s, ("hand_l", "hand_r", "forearm_l", "forearm_r", "shank_l", "foot_l"))
-            if self._quad_ok(s) and m > LUNGE_LEAN_MARGIN_M and self.phase_time(s) > LUNGE_LEAN_MIN_S:
-                self._go("step", s)
+            self._start_route(s)
+            if self.phase == "hold":
+                return self._toward(self.q_push)
+        if self.phase == "tuck":
+            on_hands_and_feet = (s.feet_on_ground and (s.hand_contact["l"] or s.hand_contact["r"])
+                                 and not _any_body(s, ("shank_l", "shank_r")))
+            if (on_hands_and_feet and s.pelvis_height > SQUAT_TUCK_PELVIS_M
+                    and self.phase_time(s) > SQUAT_TUCK_MIN_S):
+                self._go("back", s)
+                self.q_from[:] = self.cur
+                self.p = 0.0
+                self.d_shoulder = 0.0
             else:
-                return self._toward(self.q_lean)
-        knee = self._knee_l(s)
-        if self.phase == "step":
-            ahead = float(np.dot(self._fwd(s), np.asarray(s.ankle_pos["r"][:2]) - knee)) if knee is not None \
-                else -math.inf
-            if ahead > LUNGE_STEP_AHEAD_M and self._quad_ok(s):
-                self._go("plant", s)
+                return self._toward(self.q_tuck, SQUAT_MOVE_RATE_RAD_S)
+        if self.phase == "back":
+            dx, v = self._com_fwd(s)
+            if s.feet_on_ground and s.support_margin > SQUAT_MARGIN_M and abs(v) < SQUAT_STILL_SPEED:
+                self._go("crouch", s)
+                self.q_from[:] = s.q  # hold the posture in which the COM arrived over the feet
             else:
-                return self._toward(self.q_step)
-        if self.phase == "plant":
-            if s.foot_contact["r"] and self._ahead(s, "foot_r", s.root_pos[:2]) > LUNGE_PLANT_AHEAD_M:
-                self._go("kneel", s)
-            else:
-                return self._toward(self.q_plant)
-        if self.phase == "kneel":
-            m = self._hull_margin(s, ("foot_r", "shank_l", "foot_l"))
-            if s.foot_contact["r"] and m > LUNGE_KNEEL_MARGIN_M:
+                return self._back(s)
+        if self.phase == "crouch":
+            t[:] = self.q_from
+            self._feet_control(s, t, 0.0, 0.0)
+            hands_off = not (s.hand_contact["l"] or s.hand_contact["r"])
+            if (self.phase_time(s) > SQUAT_CROUCH_MIN_S and hands_off
+                    and s.support_margin > SQUAT_CROUCH_MARGIN_M):
                 self._go("rise", s)
                 self.p = 0.0
             else:
-                return self._toward(self.q_kneel)
+                return Command("pd", t, self.kp, self.kv)
         if self.phase == "rise":
-            if s.foot_contact["r"] and self._hull_margin(s) > PTS_RISE_GATE_M:
-                self.p = min(1.0, self.p + LUNGE_RISE_RATE * CONTROL_DT_S)
-            t[:] = self._path(self.p)
-            self._feet_control(s, t, ("r",))
-            if self.p >= 1.0 and s.feet_on_ground and not _knees_down(s):
-                self._go("gather", s)
-            self.cur[:] = t
-            return Command("pd", t, self.kp, self.kv)
-        if self.phase == "gather":
-            t[:] = self.q_swing
-            self._feet_control(s, t, ("r",))
-            near = abs(float(np.dot(self._fwd(s), np.asarray(s.ankle_pos["l"][:2]) - s.ankle_pos["r"][:2])))
-            if self.phase_time(s) > LUNGE_GATHER_MIN_S and s.foot_contact["l"] and near < LUNGE_GATHER_NEAR_M:
+            dx, v = self._com_fwd(s)
+            if s.feet_on_ground and dx - PTS_REF_AHEAD_M > SQUAT_RISE_BEHIND_M and v > -SQUAT_RISE_BACK_SPEED:
+                rate = SQUAT_RISE_RATE if self.p < 0.5 else SQUAT_UNFOLD_RATE
+                self.p = min(1.0, self.p + rate * CONTROL_DT_S)
+            t[:] = self._rise_path(self.p)
+            self._feet_control(s, t, SQUAT_RISE_HIP_KX, SQUAT_RISE_HIP_KV, SQUAT_RISE_TOE_MARGIN_M)
+            if self.p >= 1.0:
                 self._go("settle", s)
             return Command("pd", t, self.kp, self.kv)
+        if SETTLE_WITH_BALANCE_LAW:  # the same law balance will run: the hand-over is bumpless
+            return self.settle_law.step(s)
         t[:] = self.q_stand
-        self._feet_control(s, t)
+        self._feet_control(s, t, PTS_HIP_KX, PTS_HIP_KV)
         return Command("pd", t, self.kp, self.kv)
 
 
@@ -714,3 +773,51 @@ class ProneToAllFours(ProneToStanding):
     post = ALL_FOURS & C.com_speed_below(ALL_FOURS_COM_SPEED)
 
 
+
+
+class SupineToStanding(CompositeController):
+    """``supine-to-standing``: from lying on the back to standing, one controller to the supervisor.
+
+    Description
+        A composite (paper 3.1) of ``rollover`` (supine -> prone, extended and still) and
+        ``prone-to-standing`` (prone -> all fours -> squat -> stand). Its arbitration among the two is the
+        supervisor's: when ``rollover`` succeeds, ``prone-to-standing``'s pre-conditions hold and it takes
+        over; when that succeeds no child applies and the composite has succeeded. Child transitions are
+        logged as ``supine-to-standing/<child>``.
+
+    Pre-conditions
+        Those of ``rollover``: lying supine and still.
+
+    Post-conditions
+        ``prone-to-standing`` has succeeded: ``balance``'s pre-conditions hold, settled on the feet.
+
+    Expected performance (failure test)
+        A child fails and the other cannot continue (e.g. a roll stalled by a push, a failed rise).
+
+    Parameters
+        Those of the children.
+
+    Source
+        Paper section 6.1.5-6.1.6 and Fig. 3 (default -> rollover -> prone-to-standing -> balance), 3.1.
+    """
+
+    name = "supine-to-standing"
+    characters = CHARACTERS
+    sustaining = False
+    time_budget_s = math.inf  # the children's budgets and safeguards bound it
+    eval_horizon_s = Rollover.eval_horizon_s + ProneToStanding.eval_horizon_s
+
+    def __init__(self, info):
+        self.roll = Rollover(info)
+        super().__init__(info, "supine-to-standing", [self.roll, ProneToStanding(info)], weight=Rollover.weight)
+        self.pre = self.roll.pre
+
+    def preconditions(self, s, goal=None) -> int:
+        return self.roll.preconditions(s, goal)
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
+                                         pitch_deg=-90.0), goal=Goal("supine-to-standing"))
