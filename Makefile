@@ -16,7 +16,7 @@ $(VENV)/.installed: pyproject.toml
 venv install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
-	$(VENV)/bin/stuntman run stand-3d --video --out runs/demo-$$(date +%Y%m%d-%H%M%S)
+	$(VENV)/bin/stuntman run fig1 --video --out runs/demo-$$(date +%Y%m%d-%H%M%S)
 	@echo "outputs: the run directory printed above (events.jsonl, summary.json, trajectory.npz, model.xml, timeline.png, video.mp4)"
 
 test: $(VENV)/.installed

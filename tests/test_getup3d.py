@@ -151,14 +151,15 @@ def test_fig1_sequence_exact_and_ends_standing():
 
 
 def test_fig1_repush_recovers_and_ends_standing():
-    # a second push (300 N back, 14 s) while on hands and feet: prone-to-standing fails (no false success),
+    # a second push while rising: prone-to-standing fails (no false success), fall takes over again and
     # the pool recovers (default -> rollover -> prone-to-standing) and balance ends it standing
     from stuntman.scenarios import registry as sr
+    from stuntman.scenarios.fig1 import REPUSH_AT_S
 
-    r = stuntman.run(sr.get("fig1-repush"), seed=0, write=False)
-    seq = r.sequence()
-    assert seq[-3:] == ["rollover", "prone-to-standing", "balance"], seq
+    sc = sr.get("fig1-repush")
+    r = stuntman.run(sc, seed=0, write=False)
+    assert r.sequence() == sc.expected_sequence["c0"], r.sequence()
     fails = [e["t"] for e in r.events if e["event"] == "failure" and e["controller"] == "prone-to-standing"]
-    assert fails and fails[0] > 14.0
+    assert fails and fails[0] > REPUSH_AT_S
     c0 = r.summary["characters"]["c0"]
     assert c0["audit"]["clean"] and c0["final"]["standing"]

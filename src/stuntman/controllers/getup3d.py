@@ -116,6 +116,8 @@ ROLL_OVER_DEG = {"shoulder_flexion_l": 176.3, "shoulder_abduction_l": 5.5, "elbo
                  19.8, "hip_flexion_l": 29.9, "knee_flexion_l": 65.1, "waist_rotation": 30, "waist_lateral":
                  2.4, "neck_rotation": 6.1, "neck_flexion": -7.1, "ankle_dorsiflexion": -34.0}  # (CMA-ES)
 ROLL_LAND_DEG = dict(PRONE_LYING_DEG)
+ROLL_RESET_MAX_S = 3.0  # safeguard of the relax-before-retry phase
+ROLL_ATTEMPTS = 2  # a roll that reaches the side and falls back onto the back is tried once more
 ROLL_SIDE_COS = 0.0  # trunk_fwd z below this: the trunk has turned onto its side -> ROLL_OVER
 ROLL_PRONE_COS = -0.7  # below this: face down -> ROLL_LAND
 ROLL_COIL_TOL_RAD = 0.15  # coil -> prep once the mean |q - coil| of the moving joints is below this ...
@@ -198,7 +200,8 @@ class Rollover(_KeyframeFSM):
     Expected performance (failure test)
         Fails when the body gets up off the ground (pelvis above 0.35 m: something pushed it), when a phase
         outlasts its safeguard (``ROLL_PREP_MAX_S``, ``ROLL_OVER_MAX_S``: the roll stalled, e.g. pinned
-        by a push; ``ROLL_FREE_MAX_S``), or when it rolls back to supine after having reached its side; and when
+        by a push; ``ROLL_FREE_MAX_S``), or when it rolls back to supine after having reached its side on its
+        last attempt (``ROLL_ATTEMPTS``: a roll that falls back relaxes until still, then starts again from the coil); and when
         ``time_budget_s`` passes.
 
     Parameters
@@ -236,12 +239,15 @@ class Rollover(_KeyframeFSM):
         self.q_prep = _deg_vec(info, ROLL_PREP_DEG)
         self.q_over = _deg_vec(info, ROLL_OVER_DEG)
         self.q_land = _deg_vec(info, ROLL_LAND_DEG)
+        self.q_reset = _deg_vec(info, SUPINE_LYING_DEG)
         self.q_free = self.q_land.copy()
         self.kp_free, self.kv_free = gain_vectors(info, ROLL_FREE_GAINS)
         self.free_below = math.radians(STRAIGHT_SHOULDER_ABD_MIN_DEG)
         self.max_reached_side = False
+        self.attempts = 1
         rolled_back = Condition("not_rolled_back_to_supine", "C_e",
-                                lambda s, g: not (self.max_reached_side and s.orientation == "supine"))
+                                lambda s, g: not (self.max_reached_side and s.orientation == "supine"
+                                                  and self.attempts >= ROLL_ATTEMPTS))
         stalled = Condition("phase_within_safeguard", "R(q)", lambda s, g: not self._stalled(s))
         self.perf = FEET_UP & rolled_back & stalled
         self.phase = "coil"
@@ -249,11 +255,12 @@ class Rollover(_KeyframeFSM):
     def on_activate(self, s) -> None:
         self._go("coil", s)
         self.max_reached_side = False
+        self.attempts = 1
 
     def _stalled(self, s) -> bool:
         t = s.t - self.t_phase
         return ((self.phase == "prep" and t > ROLL_PREP_MAX_S) or (self.phase == "over" and t > ROLL_OVER_MAX_S)
-                or (self.phase == "free" and t > ROLL_FREE_MAX_S))
+                or (self.phase == "free" and t > ROLL_FREE_MAX_S) or (self.phase == "reset" and t > ROLL_RESET_MAX_S))
 
     def step(self, s) -> Command:
         fz = float(s.trunk_fwd[2])
@@ -263,6 +270,16 @@ class Rollover(_KeyframeFSM):
                 self._go("prep", s)
             else:
                 return Command("pd", self.q_coil, self.kp, self.kv)
+        if self.max_reached_side and s.orientation == "supine" and self.attempts < ROLL_ATTEMPTS:
+            # reached the side but fell back onto the back: coil and heave again (a second attempt)
+            self.attempts += 1
+            self.max_reached_side = False
+            self._go("reset", s)
+        if self.phase == "reset":  # relax onto the back until still, then coil again as from the start
+            if s.at_rest and s.com_speed < ROLL_STILL_COM_SPEED:
+                self._go("coil", s)
+            else:
+                return Command("pd", self.q_reset, self.kp_soft, self.kv_soft)
         if self.phase == "prep" and fz < ROLL_SIDE_COS:
             self._go("over", s)
             self.max_reached_side = True

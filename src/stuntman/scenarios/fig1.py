@@ -14,7 +14,10 @@ from stuntman.sim.world import CharacterConfig
 FIG1_POOL = ["balance", "fall", "rollover", "prone-to-standing", "default"]
 FIG1_SEQUENCE = ["balance", "fall", "default", "rollover", "prone-to-standing", "balance"]
 PUSH_N = 450.0  # backward, 0.2 s: well beyond the ankle strategy (about 90 N)
-FIG1_DURATION_S = 25.0
+REPUSH_AT_S = 19.5  # fig1-repush: the second push comes while the figure rises from its crouch ...
+REPUSH_N = 300.0
+REPUSH_DURATION_S = 50.0  # ... and there is time for a second get-up
+FIG1_DURATION_S = 30.0  # the get-up takes about 14 s; the figure then stands for several seconds
 
 
 def fig1(push_n: float = PUSH_N) -> Scenario:
@@ -34,7 +37,7 @@ def fig1_repush() -> Scenario:
     sc = fig1()
     sc.name = "fig1-repush"
     sc.description = "Fig. 1 with a second push while rising: fall again, recover again"
-    sc.duration_s = 40.0
-    sc.script = sc.script + ["14.0 push 300 back 0.2"]
+    sc.duration_s = REPUSH_DURATION_S
+    sc.script = sc.script + [f"{REPUSH_AT_S:g} push {REPUSH_N:g} back 0.2"]
     sc.expected_sequence = {"c0": FIG1_SEQUENCE[:-1] + ["fall", "default", "rollover", "prone-to-standing", "balance"]}
     return sc
