@@ -141,6 +141,22 @@ STRAIGHT_SHOULDER_FLEX_DEG = (-60.0, 60.0)  # arms along the trunk (not overhead
 STRAIGHT_WAIST_ROT_MAX_DEG = 15.0
 
 
+MIRROR_NEGATE = ("waist_rotation", "waist_lateral", "neck_rotation", "neck_lateral")  # odd under left <-> right
+
+
+def _mirror(pose: dict) -> dict:
+    """The left-right mirror image of a pose (swap _l and _r; negate the trunk's rotations and side bends)."""
+    out = {}
+    for k, v in pose.items():
+        if k.endswith("_l"):
+            out[k[:-2] + "_r"] = v
+        elif k.endswith("_r"):
+            out[k[:-2] + "_l"] = v
+        else:
+            out[k] = -v if k in MIRROR_NEGATE else v
+    return out
+
+
 def _straight(s) -> bool:
     q = s.q
     ix = s.character.info.hinges.index
@@ -162,6 +178,7 @@ def _straight(s) -> bool:
 
 
 SUPINE = Condition("supine_lying", "C_e", lambda s, g: s.orientation == "supine" and s.lying)
+SIDE = Condition("side_lying", "C_e", lambda s, g: s.orientation == "side" and s.lying)
 PRONE = Condition("prone_lying", "C_e", lambda s, g: s.orientation == "prone" and s.lying)
 STRAIGHT = Condition("extended_straight(no crossed legs/arms)", "R(q)", lambda s, g: _straight(s))
 COM_STILL = C.com_speed_below(0.1)
@@ -187,7 +204,9 @@ class Rollover(_KeyframeFSM):
         out sideways (``ROLL_FREE_*``, soft gains) and lands again.
 
     Pre-conditions
-        ``C_e``: lying supine (``orientation == "supine"`` and ``lying``). ``C_b``: lying still:
+        ``C_e``: lying supine or on a side (``orientation`` "supine" or "side" and ``lying``; from a side it
+        starts at "over", with ``ROLL_OVER_DEG`` or its mirror image for the side that is down). ``C_b``:
+        lying still:
         |COM velocity| < ``ROLL_STILL_COM_SPEED`` and mean |qd| < ``ROLL_STILL_JOINT_SPEED`` (no movement
         of the COM, as in the paper; after a fall ``default`` relaxes the body first, Fig. 3).
 
@@ -219,7 +238,7 @@ class Rollover(_KeyframeFSM):
     time_budget_s = 8.0
     eval_horizon_s = 8.0
 
-    pre = SUPINE & LYING_STILL
+    pre = (SUPINE | SIDE) & LYING_STILL
     post = PRONE & STRAIGHT & C.at_rest()
 
     @classmethod
@@ -237,7 +256,9 @@ class Rollover(_KeyframeFSM):
         self.i_coil = np.array([self.idx[k if k in self.idx else k + "_l"] for k in ROLL_COIL_DEG
                                 if (k in self.idx or k + "_l" in self.idx)])
         self.q_prep = _deg_vec(info, ROLL_PREP_DEG)
-        self.q_over = _deg_vec(info, ROLL_OVER_DEG)
+        self.q_over_l = _deg_vec(info, ROLL_OVER_DEG)  # rolling with the left side down ...
+        self.q_over_r = _deg_vec(info, _mirror(ROLL_OVER_DEG))  # ... and its mirror image (right side down)
+        self.q_over = self.q_over_l
         self.q_land = _deg_vec(info, ROLL_LAND_DEG)
         self.q_reset = _deg_vec(info, SUPINE_LYING_DEG)
         self.q_free = self.q_land.copy()
@@ -256,6 +277,12 @@ class Rollover(_KeyframeFSM):
         self._go("coil", s)
         self.max_reached_side = False
         self.attempts = 1
+        self.q_over = self.q_over_l
+        if s.orientation == "side":  # already on a side: carry on over onto the front from here
+            left_axis = np.cross(np.asarray(s.trunk_up), np.asarray(s.trunk_fwd))
+            self.q_over = self.q_over_l if left_axis[2] < 0.0 else self.q_over_r  # which side is down
+            self.max_reached_side = True
+            self._go("over", s)
 
     def _stalled(self, s) -> bool:
         t = s.t - self.t_phase

@@ -12,8 +12,10 @@ from stuntman.scenarios.chair3d import chair
 from stuntman.scenarios.crowd import crowd
 from stuntman.scenarios.falls import falls
 from stuntman.scenarios.fig1 import fig1, fig1_repush
+from stuntman.scenarios.getup import supine_rise
 from stuntman.scenarios.stand import stand_2d, stand_3d
 from stuntman.scenarios.stunts import stairs_dive
+from stuntman.scenarios.tackle import tackle
 from stuntman.scenarios.walk3d import walk_3d
 from stuntman.scenarios.terminator import terminator, terminator_ball
 
@@ -23,7 +25,8 @@ _BUILTIN: dict[str, Callable[..., Scenario]] = {
     "stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd,
     "terminator": terminator, "terminator-ball": terminator_ball, "falls": falls,
     "fig1": fig1, "fig1-repush": fig1_repush, "chair": chair, "stairs-dive": stairs_dive,
-    "walk-3d": walk_3d,
+    "walk-3d": walk_3d, "supine-rise": supine_rise,
+    "tackle": tackle,
 }
 
 

@@ -1,0 +1,49 @@
+"""The 3D skill scenarios: supine-rise and tackle (two characters, each with its own supervisor)."""
+
+from __future__ import annotations
+
+import stuntman
+from stuntman.scenarios import registry as sr
+
+
+def test_supine_rise_ends_balanced():
+    sc = sr.get("supine-rise")
+    r = stuntman.run(sc, seed=0, write=False)
+    assert r.sequence() == sc.expected_sequence["c0"]
+    c0 = r.summary["characters"]["c0"]
+    assert c0["final"]["standing"] and c0["audit"]["clean"]
+    # the composite's children are logged under it
+    kids = {e["controller"] for e in r.events if "/" in str(e.get("controller"))}
+    assert {"supine-to-standing/rollover", "supine-to-standing/prone-to-standing"} <= kids
+
+
+def test_tackle_two_supervisors_and_the_target_gets_up():
+    sc = sr.get("tackle")
+    r = stuntman.run(sc, seed=0, write=False)
+    ch = r.summary["characters"]
+    assert set(ch) == {"tackler", "target"}
+    assert ch["tackler"]["sequence"] == ["balance", "tackle", "default"]
+    t = ch["target"]["sequence"]
+    assert t[0] == "balance" and "fall" in t and t[-2:] == ["prone-to-standing", "balance"], t
+    assert ch["target"]["final"]["standing"]
+    assert all(ch[k]["audit"]["clean"] for k in ch)
+    # each character's events are kept apart
+    by = {e.get("character") for e in r.events}
+    assert {"tackler", "target"} <= by
+    struck = [e for e in r.events if e.get("character") == "tackler" and e["event"] == "success"
+              and e["controller"] == "tackle"]
+    assert struck and "struck" in struck[0]["reason"]
+    # the target's balance failed because of the contact, not by itself
+    first_fail = next(e for e in r.events if e.get("character") == "target" and e["event"] == "failure")
+    assert first_fail["controller"] == "balance" and first_fail["t"] > 1.0
+
+
+def test_tackle_misses_when_nobody_is_there():
+    from stuntman.scenarios.base import Scenario
+    from stuntman.sim.world import CharacterConfig
+
+    sc = Scenario(name="miss", description="test", characters=[CharacterConfig("skeleton3d", "c0")], duration_s=6.0,
+                  pools={"c0": ["balance", "tackle", "fall", "default"]}, script=["1.0 tackle 12"])
+    r = stuntman.run(sc, seed=0, write=False)
+    fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "tackle"]
+    assert fails and "no_miss" in fails[0]["reason"]
