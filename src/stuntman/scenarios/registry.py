@@ -13,6 +13,7 @@ from stuntman.scenarios.crowd import crowd
 from stuntman.scenarios.falls import falls
 from stuntman.scenarios.fig1 import fig1, fig1_repush
 from stuntman.scenarios.getup import supine_rise
+from stuntman.scenarios.kip import kip
 from stuntman.scenarios.stand import stand_2d, stand_3d
 from stuntman.scenarios.stunts import stairs_dive
 from stuntman.scenarios.tackle import tackle
@@ -26,7 +27,7 @@ _BUILTIN: dict[str, Callable[..., Scenario]] = {
     "terminator": terminator, "terminator-ball": terminator_ball, "falls": falls,
     "fig1": fig1, "fig1-repush": fig1_repush, "chair": chair, "stairs-dive": stairs_dive,
     "walk-3d": walk_3d, "supine-rise": supine_rise,
-    "tackle": tackle,
+    "tackle": tackle, "kip": kip,
 }
 
 

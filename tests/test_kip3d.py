@@ -1,0 +1,92 @@
+"""The 3D kip-up (``stuntman.controllers.kip3d``).
+
+What is measured (see the controller's docstring): from the nominal start (supine at rest, small perturbations)
+the roll back, the kick into flight and the landing on the feet work for most seeds, but the rise to standing
+does not succeed yet. These tests check what holds: the ballistic part (pelvis high after the kick, feet land
+with pelvis and torso off the floor), honest failure reporting (never a false success; a push during the kick
+or a tumble after the landing is detected), that a standing start is refused, and the ``kip`` scenario's
+sequence (default -> kip, then kip reports failure and default takes over)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import stuntman
+from stuntman.control.controller import Goal
+from stuntman.controllers.kip3d import SUPINE_LYING_DEG, Kip
+from stuntman.learn.episode import PerturbationBounds, PerturbedStart
+from stuntman.scenarios.base import Scenario
+from stuntman.scenarios.kip import kip
+from stuntman.sim.sensors import SensorSuite
+from stuntman.sim.world import CharacterConfig, World
+
+KIND = "skeleton3d"
+NOMINAL_SEEDS = (0, 1, 2, 3)
+MIN_CLEAN_LANDINGS = 2  # of 4 (measured 4/4 with the committed tables)
+FLIGHT_PELVIS_M = 0.8  # the pelvis rises at least this high after the kick (measured ~0.95 m)
+
+
+def _run_kip(seed):
+    ps = PerturbedStart("kip", KIND, np.random.default_rng(seed), PerturbationBounds())
+    s = ps.s
+    ctrl = Kip(ps.ch.info)
+    ctrl.goal = Goal("kip")
+    pre = ctrl.preconditions(s, ctrl.goal) > 0
+    ctrl.on_activate(s)
+    t0, label = s.t, 0
+    while label == 0:
+        el = s.t - t0
+        if not ctrl.expected_performance(s, el):
+            label = -1
+        elif ctrl.postconditions(s):
+            label = 1
+        elif el > ctrl.eval_horizon_s:
+            label = -1
+        else:
+            ps._tick(ctrl)
+            s = ps.suite.update()[0]
+    return pre, label, ctrl, s, bool(ps.audit.report()["clean"])
+
+
+def test_kip_kicks_into_flight_and_lands_on_the_feet():
+    runs = [_run_kip(sd) for sd in NOMINAL_SEEDS]
+    assert all(pre for pre, *_ in runs)
+    assert all(clean for *_, clean in runs)
+    landed = sum(c.landed_clean and c.max_pelvis > FLIGHT_PELVIS_M for _, _, c, _, _ in runs)
+    assert landed >= MIN_CLEAN_LANDINGS, [(c.max_pelvis, c.landed_clean) for _, _, c, _, _ in runs]
+    for _, label, c, s, _ in runs:  # never a false success: a success is standing
+        if label == 1:
+            assert s.standing
+
+
+def test_kip_refuses_a_standing_start():
+    world = World([CharacterConfig(KIND, "c0")])
+    world.reset(np.random.default_rng(0))
+    s = SensorSuite(world).update()[0]
+    ctrl = Kip(world.characters[0].info)
+    assert ctrl.preconditions(s, Goal("kip")) == 0
+    assert ctrl.explain_pre(s, Goal("kip"))["C_e:supine_lying"] is False
+
+
+def _supine(script, duration=4.0, pool=("kip", "default")):
+    cfg = CharacterConfig(KIND, "c0", pose=dict(SUPINE_LYING_DEG), placement="ground", pitch_deg=-90.0)
+    return Scenario(name="probe-kip", description="probe", characters=[cfg], duration_s=duration,
+                    pools={"c0": list(pool)}, script=list(script), command_jitter_s=0.0)
+
+
+def test_kip_reports_failure_when_pushed_during_the_kick():
+    r = stuntman.run(_supine(["0.3 kip", "1.0 push 600 back 0.8"]), seed=0, write=False)
+    kinds = [(e["event"], e["controller"]) for e in r.events]
+    assert ("failure", "kip") in kinds, kinds
+    assert ("success", "kip") not in kinds
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_kip_scenario_sequence():
+    r = stuntman.run(kip(), seed=0, write=False)
+    seq = r.sequence()
+    assert seq[:2] == ["default", "kip"], seq
+    kinds = [(e["event"], e["controller"]) for e in r.events]
+    # measured: the rise does not reach standing yet; kip must then report failure, not success
+    assert ("failure", "kip") in kinds or seq[-1] == "balance", kinds
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
