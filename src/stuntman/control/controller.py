@@ -52,6 +52,9 @@ class StartSpec:
     props: list = dataclasses.field(default_factory=list)  # stuntman.sim.world.PropConfig
     hold_pose: str | None = None  # default: the character's initial pose
     goal: Goal | None = None
+    # other characters in the scene (e.g. the one a tackle is aimed at), each run by ``others_controller``
+    others: list = dataclasses.field(default_factory=list)  # stuntman.sim.world.CharacterConfig
+    others_controller: str = "balance"
 
 
 @dataclasses.dataclass

@@ -21,6 +21,8 @@ STRIKE_BODIES = ("hand_l", "hand_r", "forearm_l", "forearm_r", "upper_arm_l", "u
 STRIKE_MIN_Z_M = 0.45  # a contact this high above the floor during the flight is a strike (a body, not the floor)
 FLOOR_Z_M = 0.15  # a contact below this is the floor
 TAKEOFF_DEG_DEFAULT = 12.0  # flat: at the other character's waist and chest
+NOMINAL_TARGET_DISTANCE_M = 1.5  # nominal start: the other character this far ahead (pelvis to pelvis) ...
+NOMINAL_TARGET_YAW_DEG = 90.0  # ... facing across the tackler's path
 REST_COM_SPEED = 0.1
 # --- keyframes (deg) -------------------------------------------------------------------------------------
 REACH_DEG = {"hip_flexion": 20.0, "knee_flexion": 20.0, "ankle_dorsiflexion": -30.0, "waist_flexion": 10.0,
@@ -96,11 +98,13 @@ class Tackle(P.PlungeAndRoll):
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        """Standing. (Alone there is nobody to tackle, so ``stuntman evaluate tackle`` reports misses: the
-        tackle is measured by the ``tackle`` scenario.)"""
+        """Standing, with another standing character ``NOMINAL_TARGET_DISTANCE_M`` ahead, side on (as the
+        ``tackle`` scenario); ``stuntman evaluate`` runs that one with ``balance``."""
         from stuntman.sim.world import CharacterConfig
 
-        return StartSpec(CharacterConfig(kind=kind, name="c0"), goal=Goal("tackle"))
+        return StartSpec(CharacterConfig(kind=kind, name="c0"), goal=Goal("tackle"),
+                         others=[CharacterConfig(kind=kind, name="target", x=NOMINAL_TARGET_DISTANCE_M,
+                                                 yaw_deg=NOMINAL_TARGET_YAW_DEG)])
 
     def __init__(self, info):
         super().__init__(info)

@@ -94,12 +94,16 @@ class PerturbedStart:
         self.cls = cls = creg.get_class(controller, kind)
         self.spec = spec = start_spec(cls, kind, variant)
         cfg = dataclasses.replace(spec.character, name="c0")
-        self.world = world = World([cfg], spec.props)
+        others = [dataclasses.replace(o, name=f"other{i}") for i, o in enumerate(spec.others)]
+        self.world = world = World([cfg] + others, spec.props)
         world.reset(rng)
         self.m, self.d = world.model, world.data
         self.ch = ch = world.characters[0]
         self.suite = SensorSuite(world)
         self.bank = ActuatorBank(self.m, self.d, ch)
+        # bystanders (e.g. a tackle's target): each runs spec.others_controller throughout
+        self.others = [(ActuatorBank(self.m, self.d, c), creg.make(spec.others_controller, c.info))
+                       for c in world.characters[1:]]
         self.perturb = Perturbations(world)
         offsets = rng.uniform(-bounds.target_offset_rad, bounds.target_offset_rad, size=ch.nu)
         hold = HoldPose(ch.info, spec.hold_pose or cfg.pose, offsets)
@@ -123,6 +127,8 @@ class PerturbedStart:
         d = self.d
         self.perturb.apply(float(d.time))
         self.bank.apply(cmd_source.step(self.suite.sensors[0]))
+        for i, (bank, ctrl) in enumerate(self.others, start=1):
+            bank.apply(ctrl.step(self.suite.sensors[i]))
         self.audit.before_step(self.perturb.expected)
         mujoco.mj_step(self.m, d, TIMESTEP_STEPS)
         if not self.audit.after_step():
