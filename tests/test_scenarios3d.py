@@ -47,3 +47,10 @@ def test_tackle_misses_when_nobody_is_there():
     r = stuntman.run(sc, seed=0, write=False)
     fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "tackle"]
     assert fails and "no_miss" in fails[0]["reason"]
+
+
+def test_evaluate_tackle_with_a_bystander_target():
+    from stuntman.learn.episode import evaluate
+
+    eps = evaluate("tackle", "skeleton3d", trials=3, seed=0)
+    assert sum(e.label > 0 for e in eps) >= 2 and all(e.audit_clean for e in eps)
