@@ -1,6 +1,7 @@
 """3D getting up (``stuntman.controllers.getup3d``): ``rollover`` (supine -> prone), ``prone-to-standing``
 (prone -> all fours -> squat -> standing, handed to ``balance``), its first stage ``prone-to-all-fours``, the
-composite ``supine-to-standing``; their failure tests, and the paper's Fig. 1 chain (exact sequence).
+composite ``supine-to-standing``; their failure tests, and the paper's Fig. 1 chain (exact sequence); the
+stance at the end of the get-up is a human one (ankles ``HUMAN_STANCE_M`` apart, after the hop "narrow").
 """
 
 from __future__ import annotations
@@ -9,13 +10,21 @@ import numpy as np
 import pytest
 
 import stuntman
-from stuntman.controllers.getup3d import PRONE_LYING_DEG, SUPINE_LYING_DEG
+from stuntman.controllers.getup3d import PRONE_LYING_DEG, STANCE_MAX_M, SUPINE_LYING_DEG
 from stuntman.learn.episode import run_episode
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig
 
 KIND = "skeleton3d"
 POOL = ["balance", "rollover", "prone-to-standing", "prone-to-all-fours", "default"]
+HUMAN_STANCE_M = (0.15, STANCE_MAX_M)  # ankle-to-ankle distance of a person standing (m)
+
+
+def _ankle_distance(r) -> float:
+    """Horizontal distance between the ankles at the end of a run (from the simulated bodies)."""
+    ch, d = r.world.characters[0], r.world.data
+    a, b = d.xpos[ch.foot_bodies["l"]], d.xpos[ch.foot_bodies["r"]]
+    return float(np.hypot(a[0] - b[0], a[1] - b[1]))
 
 
 def _lying(pitch_deg, script=(), duration=6.0, pool=POOL):
@@ -115,6 +124,18 @@ def test_prone_to_standing_hands_over_to_balance_which_holds():
     assert f["standing"] and set(f["bodies_in_contact"]) == {"foot_l", "foot_r"}
     assert f["pelvis_height"] > 0.85
     assert c0["audit"]["clean"]
+    # the rise leaves the feet ~0.75 m apart; the hop ("narrow") brings them to hip width, and balance keeps them
+    assert HUMAN_STANCE_M[0] < _ankle_distance(r) < HUMAN_STANCE_M[1]
+
+
+def test_prone_to_standing_reports_failure_when_pushed_during_the_hop():
+    # a 250 N push to the left for 0.3 s while it dips for the hop (the stance narrowing): failure, no success
+    r = stuntman.run(_lying(90.0, ["14.6 push 250 left 0.3"], duration=17.0, pool=["prone-to-standing", "default"]),
+                     seed=0, write=False)
+    kinds = [(e["event"], e["controller"]) for e in r.events]
+    assert ("failure", "prone-to-standing") in kinds, kinds
+    assert ("success", "prone-to-standing") not in kinds
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
 
 
 @pytest.mark.parametrize("t_push", [9.0, 12.0])
@@ -148,6 +169,7 @@ def test_fig1_sequence_exact_and_ends_standing():
     t_bal = [e["t"] for e in r.events if e["event"] == "activate" and e["controller"] == "balance"][-1]
     assert FIG1_DURATION_S - t_bal >= 3.0
     assert not [e for e in r.events if e["event"] == "failure" and e["t"] > t_bal]
+    assert HUMAN_STANCE_M[0] < _ankle_distance(r) < HUMAN_STANCE_M[1]
 
 
 def test_fig1_repush_recovers_and_ends_standing():

@@ -15,11 +15,13 @@ back or front, so these controllers use the torso's axes instead: ``trunk_fwd[2]
 component) is +1 supine, 0 on a side and -1 prone.
 
 Status (``stuntman evaluate ... --trials 20``, pushes U[0, 40] N): ``rollover``, ``prone-to-all-fours``,
-``prone-to-standing`` and ``supine-to-standing`` 20/20 each (``prone-to-standing`` 60/60). The get-up goes
-all fours -> knees-out squat on hands and feet -> hips back over the feet (COM speed servoed by the arms)
--> deep crouch on the feet alone -> rise with the ankle COP law -> ``balance``. Known limitation: the
-knees-out tuck lets the feet slide apart, so the body stands up with the ankles about 0.7 m apart (a wide,
-not very human stance; ``balance`` holds it, but it is less robust than a normal stance).
+``prone-to-standing`` and ``supine-to-standing`` 20/20 each (``prone-to-standing`` also 40/40 with seed 1).
+The get-up goes all fours -> knees-out squat on hands and feet -> hips back over the feet (COM speed
+servoed by the arms) -> deep crouch on the feet alone -> rise with the ankle COP law -> settle -> a small
+hop that brings the feet from ~0.75 m to hip width ("narrow") -> settle -> ``balance``. The knees-out tuck
+still lets the feet slide apart (0.18 -> 0.54 m, then ~0.75 m in the rise); the hop brings them to
+0.25-0.33 m (mean 0.29 m over 40 perturbed starts, ``benchmarks/getup3d_narrow_probe.py``), and the
+post-condition requires ``STANCE_MAX_M``.
 
 Sign conventions (``characters.joints``): positive = the named anatomical motion; ``waist_rotation`` > 0
 turns the chest to the left, ``hip_abduction`` < 0 adducts (crosses the leg over the other one).
@@ -421,8 +423,8 @@ SQUAT_SUPPORT_LOSS_M = 0.05  # back: the COM this far outside the hull of all co
 SQUAT_SUPPORT_LOSS_S = 0.3  # ... for this long: the route has failed
 RETREAT_MAX_S = 3.0  # a failed route lowers the body toward prone lying for at most this long ...
 RETREAT_SPEED = 0.1  # ... and reports failure once lying with the COM slower than this (m/s)
-SQUAT_PHASES = ("tuck", "back", "crouch", "rise", "settle")
-ON_FEET_PHASES = ("crouch", "rise", "settle")  # the body stands on its feet alone
+SQUAT_PHASES = ("tuck", "back", "crouch", "rise", "settle", "narrow")
+ON_FEET_PHASES = ("crouch", "rise", "settle", "narrow")  # the body stands on its feet alone
 SQUAT_CAPTURE_TOLERANCE_M = 0.03  # on the feet: the capture point this far outside the feet ...
 SQUAT_CAPTURE_LOSS_S = 0.12  # ... for this long -> failed (falling; a foot that rocks for a tick is no fall)
 
@@ -464,6 +466,56 @@ SETTLED_ON_FEET = (C.com_in_support(HANDOVER_MARGIN_M) & C.capture_point_in_supp
                    & C.com_speed_below(HANDOVER_COM_SPEED)
                    & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), HANDOVER_POSTURE_RAD))
 
+# --- "narrow": bring the feet to hip width after the rise (the tuck leaves them ~0.75 m apart) -----------------
+# A small two-footed hop, each sub-phase ended by a sensed state: "dip" (both feet planted; leg inverse
+# kinematics lowers a pelvis reference by HOP_DIP_M while it centres the COM between the feet and the ankle COP
+# law holds it over them) -> "push" once the pelvis is down, the COM centred and still (legs extend, ankles
+# plantarflex) -> "flight" once neither foot touches (the legs put the feet NARROW_STEP_M apart under the
+# predicted COM, soles level) -> "land" (one foot down) -> "center" once both touch (the pelvis reference
+# rises to standing and centres the COM over the new support) -> phase "settle" again (balance's law).
+# Why a hop and not a step: at ~0.75 m the legs are straight in an A-frame (0.86 m long, hips 0.18 m
+# apart), so any weight shift toward one foot needs the pelvis lower; carrying the COM over one foot needs
+# ~0.2 m lower, a single-leg squat that the ankle's 20 deg dorsiflexion range does not allow (measured: the
+# shifts tried fell backward with the ankles on their limit, or slid the unloaded foot outward). A hop
+# only needs a 3.5 cm dip.
+STANCE_MAX_M = 0.40  # post-condition: ankle-to-ankle distance (horizontal) below this (a human stance)
+NARROW_STEP_M = 0.18  # the feet land this far apart (ankle to ankle, heading frame lateral, m)
+NARROW_DROP_M = 0.01  # center: the pelvis reference rises to this much below the standing height (m)
+NARROW_SHIFT_RATE_M_S = 0.15  # the pelvis reference moves at most this fast (m/s) ...
+NARROW_SHIFT_GAIN = 2.0  # ... toward the COM target: reference speed per m of lateral COM error (1/s)
+NARROW_SHIFT_KV = 0.5  # ... less this per m/s of lateral COM velocity (damping, m per m/s per s)
+NARROW_Z_RATE_M_S = 0.15  # the pelvis reference's height moves at most this fast (m/s)
+NARROW_REACH_FRAC = 0.995  # a planted leg is never asked to reach beyond this fraction of its length
+NARROW_CENTER_M = 0.02  # center -> settle: the COM within this of the ankles' midpoint (lateral, m) ...
+NARROW_CENTER_SPEED = 0.1  # ... and slower than this (m/s)
+HOP_CENTER_MIN_S = 0.3  # ... at least this long after landing
+HOP_DIP_M = 0.035  # dip: the pelvis reference comes down this far (m) ...
+HOP_DIP_TOL_M = 0.01  # ... push once the pelvis is within this of it ...
+HOP_CENTER_M = 0.03  # ... the COM within this of the feet's midpoint (lateral, m) ...
+HOP_STILL_SPEED = 0.1  # ... and slower than this (m/s)
+HOP_PUSH_M = 0.10  # push: the legs extend toward a pelvis this far above its standing height (m) ...
+HOP_PUSH_ANKLE_DEG = -15.0  # ... with the ankles plantarflexed to this (deg)
+HOP_LAND_LEAD_S = 0.1  # flight: the feet go under the COM predicted this far ahead (s) ...
+HOP_ANKLE_BEHIND_M = -0.02  # ... the ankles this far behind it (m) ...
+HOP_LEG_Z_M = 0.85  # ... and this far below the pelvis (legs almost straight, m)
+HOP_FLIGHT_MAX_S = 0.35  # from take-off until both feet are down the capture-point test is suspended, at most
+# this long (s)
+NARROW_MAX_S = 6.0  # safeguard of the whole narrowing (s)
+NARROW_ATTEMPTS = 2  # a stance still wider than STANCE_MAX_M after a hop is hopped once more
+NARROW_BLEND_S = 0.5  # the targets blend in from the posture at the start of the narrowing over this (s)
+NARROW_GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
+                GainRow("ankle_inversion", 2.0, 0.10))
+HOP_GAINS = (GainRow("*", 4.0, 0.15), GainRow("hip_abduction", 6.0, 0.5), GainRow("hip_flexion", 6.0, 0.2),
+             GainRow("knee_flexion", 6.0, 0.2))  # push, flight, landing
+
+
+def _ankle_distance(s) -> float:
+    a, b = s.ankle_pos["l"], s.ankle_pos["r"]
+    return math.hypot(float(a[0]) - float(b[0]), float(a[1]) - float(b[1]))
+
+
+NARROW_STANCE = Condition(f"ankle_distance<{STANCE_MAX_M:g}m", "R(q)", lambda s, g: _ankle_distance(s) < STANCE_MAX_M)
+
 
 class ProneToStanding(_KeyframeFSM):
     """``prone-to-standing``: from lying face down to standing, handing over to ``balance`` (paper 6.1.6).
@@ -481,9 +533,17 @@ class ProneToStanding(_KeyframeFSM):
         (COP) law of ``balance``, until the hands are off the floor. "rise": the targets follow crouch ->
         ``SQUAT_UP_DEG`` (legs straightening, trunk still folded) -> ``stand``, advancing only while the COM is
         not behind its reference over the ankles and not moving back, with the COP law and hip feedback.
-        "settle": ``balance``'s own control law (stand pose, ankle COP and lateral hip/inversion feedback), so
-        the hand-over is bumpless, until ``balance``'s pre-conditions hold and the body has settled (then the
-        supervisor hands over to ``balance``).
+        "settle": ``balance``'s own control law (stand pose, ankle COP and lateral hip/inversion feedback).
+        The rise leaves the feet ~0.75 m apart, so once settled wide (all post-conditions but the stance
+        width) "narrow" brings them to hip width with a small two-footed hop (sub-phases, each ended by a
+        sensed state: "dip" -- leg inverse kinematics (``step3d._Legs3D``) lowers a pelvis reference by
+        ``HOP_DIP_M`` and centres the COM between the planted feet, ankle COP law in the sagittal plane;
+        "push" once down, centred and still -- legs extend, ankles plantarflex; "flight" once neither foot
+        touches -- the feet go ``NARROW_STEP_M`` apart under the predicted COM, soles level; "land";
+        "center" once both feet touch -- the pelvis reference rises and centres the COM over the new
+        support; see the comment at ``STANCE_MAX_M`` for why a hop and not a step). Then "settle" again,
+        so the hand-over is bumpless, until ``balance``'s pre-conditions hold, the body has settled and the
+        stance is narrow (then the supervisor hands over to ``balance``).
 
     Pre-conditions
         ``C_e``: lying prone, not lying on the arms. ``C_b``: |COM velocity| < 0.1 m/s.
@@ -493,25 +553,29 @@ class ProneToStanding(_KeyframeFSM):
         the feet's support polygon, hips/knees/waist within 0.1 rad of ``stand``, trunk within 20 deg of
         vertical, both feet on the ground and nothing else touching; and settled (``SETTLED_ON_FEET``):
         COM and capture point ``HANDOVER_MARGIN_M`` inside the feet, |COM vel| < ``HANDOVER_COM_SPEED``,
-        hips/knees/waist within ``HANDOVER_POSTURE_RAD`` of ``stand``.
+        hips/knees/waist within ``HANDOVER_POSTURE_RAD`` of ``stand``; and a human stance
+        (``NARROW_STANCE``): ankles less than ``STANCE_MAX_M`` apart.
 
     Expected performance (failure test)
         In "hands"/"push": fails at once when a phase outlasts its safeguard (``PTS_*_MAX_S``). On the feet
-        (crouch, rise, settle): fails at once when the capture point stays more than
+        (crouch, rise, settle, narrow): fails at once when the capture point stays more than
         ``SQUAT_CAPTURE_TOLERANCE_M`` outside the feet's support polygon for ``SQUAT_CAPTURE_LOSS_S`` (falling:
-        a protective ``fall`` can take over), when the pelvis, trunk, head, a thigh or a knee touches, or when a
-        safeguard passes. On hands and feet (tuck, back) the route has failed when a phase outlasts its
-        safeguard (``SQUAT_*_MAX_S``), the pelvis or torso (after the tuck also the head, a thigh or a knee)
-        touches the floor, or (back) the COM stays more than ``SQUAT_SUPPORT_LOSS_M`` outside the hull of all
-        contact points for ``SQUAT_SUPPORT_LOSS_S``; the controller then lowers the body toward prone lying
-        ("retreat") and reports failure once lying with the COM still (or after ``RETREAT_MAX_S``). And when
-        ``time_budget_s`` passes.
+        a protective ``fall`` can take over; suspended from the hop's take-off until both feet are down
+        again, for at most ``HOP_FLIGHT_MAX_S``), when the pelvis, trunk, head, a thigh or a knee touches, or
+        when a safeguard passes (``NARROW_MAX_S`` for the narrowing; a stance still wide after
+        ``NARROW_ATTEMPTS`` hops fails by the settle safeguard). On hands and feet (tuck, back) the route has
+        failed when a phase outlasts its safeguard (``SQUAT_*_MAX_S``), the pelvis or torso (after the tuck
+        also the head, a thigh or a knee) touches the floor, or (back) the COM stays more than
+        ``SQUAT_SUPPORT_LOSS_M`` outside the hull of all contact points for ``SQUAT_SUPPORT_LOSS_S``; the
+        controller then lowers the body toward prone lying ("retreat") and reports failure once lying with
+        the COM still (or after ``RETREAT_MAX_S``). And when ``time_budget_s`` passes.
 
     Parameters
         Keyframes ``PTS_HANDS_DEG``, ``PTS_PUSH_DEG``, ``SQUAT_TUCK_DEG``, ``SQUAT_BACK_DEG`` (CMA-ES),
         ``SQUAT_UP_DEG``; speed servo ``SQUAT_BACK_*``, ``SQUAT_ELBOW_*``, ``SQUAT_SHOULDER_*``; rise
         ``SQUAT_RISE_*``, ``SQUAT_UNFOLD_RATE``, COP law ``PTS_COP_*``, ``PTS_REF_AHEAD_M``; settle law
-        ``SETTLE_WITH_BALANCE_LAW``; hand-over ``HANDOVER_*``; thresholds and safeguards ``SQUAT_*``.
+        ``SETTLE_WITH_BALANCE_LAW``; hand-over ``HANDOVER_*``; thresholds and safeguards ``SQUAT_*``;
+        narrowing ``STANCE_MAX_M``, ``NARROW_*``, ``HOP_*`` (hand-tuned on ``benchmarks/getup3d_narrow_probe.py``).
 
     Source
         Paper section 6.1.6, Fig. 1 (frames 5-9), Fig. 3.
@@ -526,7 +590,7 @@ class ProneToStanding(_KeyframeFSM):
     eval_horizon_s = 20.0
 
     pre = PRONE & NOT_ON_ARMS & COM_STILL
-    post = BALANCE_READY & SETTLED_ON_FEET
+    post = BALANCE_READY & SETTLED_ON_FEET & NARROW_STANCE
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
@@ -547,6 +611,16 @@ class ProneToStanding(_KeyframeFSM):
         from stuntman.controllers.balance import Balance
 
         self.settle_law = Balance(info)  # "settle" runs balance's control law (not its conditions)
+        from stuntman.controllers.step3d import _Legs3D
+
+        self.legs = _Legs3D(info)  # leg inverse kinematics for "narrow"
+        self.kp_n, self.kv_n = gain_vectors(info, NARROW_GAINS)
+        self.kp_hop, self.kv_hop = gain_vectors(info, HOP_GAINS)
+        self.q_narrow = self.q_stand.copy()  # "narrow": joint targets
+        self.nphase = ""  # "narrow": sub-phase (dip, push, flight, land, center)
+        self.t_takeoff = -math.inf  # "narrow": when both feet left the floor
+        self.narrowed = 0  # narrowing attempts made
+        self.p_ref = np.zeros(3)
         ix = self.idx
         self.i_arm = np.array([ix[f"{j}_{x}"] for j in ("shoulder_flexion", "shoulder_abduction", "elbow_flexion")
                                for x in "lr"])
@@ -586,7 +660,7 @@ class ProneToStanding(_KeyframeFSM):
     # --- failure tests -------------------------------------------------------------------------------
     LIMITS = {"hands": PTS_HANDS_MAX_S, "push": PTS_PUSH_MAX_S, "tuck": SQUAT_TUCK_MAX_S, "back": SQUAT_BACK_MAX_S,
               "crouch": SQUAT_CROUCH_MAX_S, "rise": SQUAT_RISE_MAX_S, "settle": SQUAT_SETTLE_MAX_S,
-              "retreat": math.inf, "hold": math.inf}
+              "narrow": NARROW_MAX_S, "retreat": math.inf, "hold": math.inf}
 
     def _stalled(self, s) -> bool:
         return s.t - self.t_phase > self.LIMITS[self.phase]
@@ -619,6 +693,8 @@ class ProneToStanding(_KeyframeFSM):
     def on_activate(self, s) -> None:
         self.p = 0.0
         self.d_shoulder = 0.0
+        self.nphase = ""
+        self.narrowed = 0
         self.route_failure = ""
         self.n_out = 0
         self.n_capture_out = 0
@@ -704,9 +780,148 @@ class ProneToStanding(_KeyframeFSM):
         a = 2.0 * p - 1.0
         return (1.0 - a) * self.q_up + a * self.q_stand
 
+    # --- narrowing the stance (after the rise) -------------------------------------------------------
+    def _narrow_ready(self, s) -> bool:
+        """settle -> narrow: the stance is wider than STANCE_MAX_M and the body has settled over the feet
+        (all of the post-conditions but the stance width hold)."""
+        return (self.narrowed < NARROW_ATTEMPTS and _ankle_distance(s) >= STANCE_MAX_M
+                and BALANCE_READY.holds(s, None) and SETTLED_ON_FEET.holds(s, None))
+
+    def _start_narrow(self, s) -> None:
+        self._go("narrow", s)
+        self.narrowed += 1
+        self.nphase = "dip"
+        self.t_sub = s.t
+        self.p_ref[:] = s.root_pos
+        self.z_stand = float(s.root_pos[2])
+        self.z_top = self.z_stand - HOP_DIP_M  # the dip: the pelvis reference comes down to here
+        # the planted feet: where the inverse kinematics keeps them (flat on the floor; a foot that tips
+        # must not drag the targets with it)
+        self.planted = {x: np.array([s.ankle_pos[x][0], s.ankle_pos[x][1], self.legs.ankle_h]) for x in "lr"}
+        self.q_n0 = np.array(s.q, float)  # the targets blend in from the posture at the start
+
+    def _lateral(self, s, x: float, y: float) -> float:
+        """Lateral (heading-frame y) component of the world vector (x, y)."""
+        return -math.sin(s.heading) * x + math.cos(s.heading) * y
+
+    def _z_goal(self, s, p, planted) -> float:
+        """Highest pelvis height (at most ``z_top``) at which every planted leg reaches its foot from ``p``."""
+        from stuntman.controllers.step3d import _rz
+
+        L = self.legs
+        Rl = _rz(s.heading)
+        z = self.z_top
+        lmax = NARROW_REACH_FRAC * (L.lt + L.ls)
+        for x in planted:
+            h = L.hip(np.array([p[0], p[1], 0.0]), Rl, x)
+            a = self.planted[x]
+            r2 = (a[0] - h[0]) ** 2 + (a[1] - h[1]) ** 2
+            z = min(z, float(a[2]) + math.sqrt(max(0.0, lmax * lmax - r2)) - float(h[2]))
+        return z
+
+    def _servo_pelvis(self, s, target_xy, planted) -> float:
+        """Moves the pelvis reference so that the COM goes (laterally) to ``target_xy``, lowering it where
+        a planted leg could not reach its foot; returns the lateral COM error."""
+        e = self._lateral(s, target_xy[0] - float(s.com[0]), target_xy[1] - float(s.com[1]))
+        v = self._lateral(s, float(s.com_vel[0]), float(s.com_vel[1]))
+        rate = max(-NARROW_SHIFT_RATE_M_S, min(NARROW_SHIFT_RATE_M_S, NARROW_SHIFT_GAIN * e - NARROW_SHIFT_KV * v))
+        p = self.p_ref.copy()
+        p[0] += -math.sin(s.heading) * rate * CONTROL_DT_S
+        p[1] += math.cos(s.heading) * rate * CONTROL_DT_S
+        zg = self._z_goal(s, p, planted)
+        step = NARROW_Z_RATE_M_S * CONTROL_DT_S
+        if zg < self.p_ref[2] - step:  # the pelvis must come down first: hold it laterally meanwhile
+            p[:2] = self.p_ref[:2]
+            zg = self._z_goal(s, p, planted)
+        self.p_ref[:2] = p[:2]
+        self.p_ref[2] += max(-step, min(step, zg - self.p_ref[2]))
+        return e
+
+    def _sagittal_ankles(self, s, t, sides, origin) -> None:
+        """Ankle COP law (as ``balance``) in the heading frame about ``origin``, the load shared by ``sides``."""
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        dx = c * (float(s.com[0]) - origin[0]) + sn * (float(s.com[1]) - origin[1])
+        vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
+        cop = max(self.cop_lo, min(self.cop_hi, dx + PTS_COP_KX * (dx - PTS_REF_AHEAD_M) + PTS_COP_KV * vx))
+        w = self.weight_n / len(sides)
+        for x in sides:
+            i = self.idx[f"ankle_dorsiflexion_{x}"]
+            t[i] = torque_target(s.q[i], s.qd[i], -w * cop, self.kp_n[i], self.kv_n[i])
+
+    def _narrow(self, s):
+        """One tick of "narrow" (a hop that brings the feet together); None once it is over (then "settle"
+        runs balance's law)."""
+        from stuntman.controllers.step3d import _rz
+
+        L = self.legs
+        t = self.q_narrow
+        t[:] = self.q_stand
+        Rl = _rz(s.heading)  # an upright pelvis with the current heading
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        el = s.t - self.t_sub
+        mid = 0.5 * (self.planted["l"] + self.planted["r"])
+        if self.nphase == "dip":  # knees bend, COM centred between the feet, still
+            e = self._servo_pelvis(s, mid, ("l", "r"))
+            if (self.p_ref[2] <= self.z_top + 1e-6 and float(s.root_pos[2]) < self.z_top + HOP_DIP_TOL_M
+                    and abs(e) < HOP_CENTER_M and s.com_speed < HOP_STILL_SPEED
+                    and s.t - self.t_phase > NARROW_BLEND_S):
+                self.nphase, self.t_sub = "push", s.t
+        if self.nphase == "push":  # legs extend fast, ankles plantarflex: take-off
+            if not (s.foot_contact["l"] or s.foot_contact["r"]):
+                self.nphase, self.t_sub = "flight", s.t
+                self.t_takeoff = s.t
+            else:
+                up = np.array([self.p_ref[0], self.p_ref[1], self.z_stand + HOP_PUSH_M])
+                for x in "lr":
+                    L.set_leg(t, x, Rl, L.hip(up, Rl, x), self.planted[x])
+                    t[L.j[x]["ankle_dorsiflexion"]] = math.radians(HOP_PUSH_ANKLE_DEG)
+                np.clip(t, self.lo, self.hi, out=t)
+                return Command("pd", t, self.kp_hop, self.kv_hop)
+        if self.nphase in ("flight", "land"):  # feet NARROW_STEP_M apart under the predicted COM, soles level
+            R = L.pelvis_R(s)
+            root = np.asarray(s.root_pos, float)
+            cx = float(s.com[0]) + HOP_LAND_LEAD_S * float(s.com_vel[0])
+            cy = float(s.com[1]) + HOP_LAND_LEAD_S * float(s.com_vel[1])
+            for x in "lr":
+                sg = 1.0 if x == "l" else -1.0
+                a = np.array([cx - sn * sg * 0.5 * NARROW_STEP_M - c * HOP_ANKLE_BEHIND_M,
+                              cy + c * sg * 0.5 * NARROW_STEP_M - sn * HOP_ANKLE_BEHIND_M,
+                              root[2] - HOP_LEG_Z_M])
+                L.set_leg(t, x, R, L.hip(root, R, x), a)
+            if s.foot_contact["l"] and s.foot_contact["r"]:
+                self.nphase, self.t_sub = "center", s.t
+                self.planted = {x: np.array([s.ankle_pos[x][0], s.ankle_pos[x][1], L.ankle_h]) for x in "lr"}
+                self.p_ref[:] = s.root_pos
+                self.z_top = self.info.standing_pelvis_height_m - NARROW_DROP_M  # (the legs' reach limits it)
+            else:
+                if s.foot_contact["l"] or s.foot_contact["r"]:
+                    self.nphase = "land"
+                np.clip(t, self.lo, self.hi, out=t)
+                return Command("pd", t, self.kp_hop, self.kv_hop)
+        if self.nphase == "center":
+            mid = 0.5 * (self.planted["l"] + self.planted["r"])
+            e = self._servo_pelvis(s, mid, ("l", "r"))
+            if abs(e) < NARROW_CENTER_M and s.com_speed < NARROW_CENTER_SPEED and el > HOP_CENTER_MIN_S:
+                self.nphase = ""
+                self._go("settle", s)
+                return None
+        for x in "lr":  # double support: both legs hold their planted feet under the pelvis reference
+            L.set_leg(t, x, Rl, L.hip(self.p_ref, Rl, x), self.planted[x])
+        self._sagittal_ankles(s, t, ("l", "r"), mid)
+        return self._narrow_cmd(s, t)
+
+    def _narrow_cmd(self, s, t) -> Command:
+        b = min(1.0, (s.t - self.t_phase) / NARROW_BLEND_S)  # blend in from the posture at the start
+        if b < 1.0:
+            t[:] = self.q_n0 + b * (t - self.q_n0)
+        np.clip(t, self.lo, self.hi, out=t)
+        return Command("pd", t, self.kp_n, self.kv_n)
+
     def step(self, s) -> Command:
         t = self.target
-        out = self.phase in ON_FEET_PHASES and s.capture_margin < -SQUAT_CAPTURE_TOLERANCE_M
+        flying = (self.phase == "narrow" and self.nphase in ("flight", "land")
+                  and s.t - self.t_takeoff < HOP_FLIGHT_MAX_S)  # a hop: no (or one-foot) support for a moment
+        out = self.phase in ON_FEET_PHASES and s.capture_margin < -SQUAT_CAPTURE_TOLERANCE_M and not flying
         self.n_capture_out = self.n_capture_out + 1 if out else 0
         if self.phase in SQUAT_PHASES and self.phase not in ON_FEET_PHASES and self.retreat_on_failure:
             why = self._route_failed(s)
@@ -770,6 +985,12 @@ class ProneToStanding(_KeyframeFSM):
             if self.p >= 1.0:
                 self._go("settle", s)
             return Command("pd", t, self.kp, self.kv)
+        if self.phase == "settle" and self._narrow_ready(s):
+            self._start_narrow(s)
+        if self.phase == "narrow":
+            cmd = self._narrow(s)
+            if cmd is not None:
+                return cmd
         if SETTLE_WITH_BALANCE_LAW:  # the same law balance will run: the hand-over is bumpless
             return self.settle_law.step(s)
         t[:] = self.q_stand
