@@ -137,6 +137,7 @@ class PlungeAndRoll(Controller):
     accepts = ()
     time_budget_s = 10.0
     eval_horizon_s = 10.0
+    takeoff_default_deg = TAKEOFF_DEG_DEFAULT
 
     pre = (Condition("standing_still", "C_b", _standing_still)
            & C.posture_near("stand", POSTURE_JOINTS, POSTURE_TOL_RAD)
@@ -196,7 +197,7 @@ class PlungeAndRoll(Controller):
         self.fwd = np.array([math.cos(s.heading), math.sin(s.heading)])
         self.hands_down = self.inverted = self.head_first = False
         self.takeoff_measured_deg = self.takeoff_speed = self.flight_s = math.nan
-        self.takeoff_deg = TAKEOFF_DEG_DEFAULT
+        self.takeoff_deg = self.takeoff_default_deg
         if self.goal is not None and self.goal.args:
             try:
                 self.takeoff_deg = float(self.goal.args[0])
@@ -206,6 +207,32 @@ class PlungeAndRoll(Controller):
         self.takeoff_deg = min(hi, max(lo, self.takeoff_deg))
         self.target[:] = s.q
         self._go("lean", s)
+
+    def _takeoff_transitions(self, s) -> None:
+        """lean -> crouch -> push -> flight, on the sensed lean, pelvis height and foot contacts; the takeoff
+        is measured when the feet leave the ground."""
+        if self.phase == "lean" and _lean_deg(s) > TIP_LEAN_DEG:
+            self._go("crouch", s)
+        if (self.phase == "crouch" and s.pelvis_height < CROUCH_PELVIS_FRAC * self.stand_pelvis
+                and _lean_deg(s) > self.launch_lean_deg()):
+            self._go("push", s)
+        if self.phase == "push" and not (s.foot_contact["l"] or s.foot_contact["r"]):
+            self._go("flight", s)
+            v_fwd = float(np.dot(s.com_vel[:2], self.fwd))
+            self.takeoff_measured_deg = math.degrees(math.atan2(float(s.com_vel[2]), max(1e-6, v_fwd)))
+            self.takeoff_speed = math.hypot(v_fwd, float(s.com_vel[2]))
+
+    def _takeoff_command(self, s) -> Command | None:
+        """The servo command of the lean, crouch and push phases (None in the later phases)."""
+        if self.phase == "lean":  # ankles free: the straight body tips forward over the toes
+            return Command("pd", self.q["stand"], self.kp_a, self.kv_a)
+        if self.phase == "crouch":  # sink into the crouch while tipping
+            step = CROUCH_RATE_RAD_S * 0.02
+            self.target += np.clip(self.q["crouch"] - self.target, -step, step)
+            return Command("pd", self.target, self.kp_a, self.kv_a)
+        if self.phase == "push":
+            return Command("pd", self.q["push"], self.kp, self.kv)
+        return None
 
     def launch_lean_deg(self) -> float:
         return LAUNCH_LEAN_AT_0_DEG + LAUNCH_LEAN_PER_DEG * self.takeoff_deg
@@ -223,28 +250,14 @@ class PlungeAndRoll(Controller):
             self.hands_down = True
             self.flight_s = s.t - self.t_phase if self.phase == "flight" else 0.0
             self._go("roll", s)
-        if self.phase == "lean" and _lean_deg(s) > TIP_LEAN_DEG:
-            self._go("crouch", s)
-        if (self.phase == "crouch" and s.pelvis_height < CROUCH_PELVIS_FRAC * self.stand_pelvis
-                and _lean_deg(s) > self.launch_lean_deg()):
-            self._go("push", s)
-        if self.phase == "push" and not (s.foot_contact["l"] or s.foot_contact["r"]):
-            self._go("flight", s)
-            v_fwd = float(np.dot(s.com_vel[:2], self.fwd))
-            self.takeoff_measured_deg = math.degrees(math.atan2(float(s.com_vel[2]), max(1e-6, v_fwd)))
-            self.takeoff_speed = math.hypot(v_fwd, float(s.com_vel[2]))
+        self._takeoff_transitions(s)
         if self.phase == "roll" and s.trunk_up[2] < INVERTED_UP_Z:
             self.inverted = True
         if self.phase == "roll" and self.inverted and s.trunk_fwd[2] > SUPINE_FWD_Z:
             self._go("settle", s)
-        if self.phase == "lean":  # ankles free: the straight body tips forward over the toes
-            return Command("pd", self.q["stand"], self.kp_a, self.kv_a)
-        if self.phase == "crouch":  # sink into the crouch while tipping
-            step = CROUCH_RATE_RAD_S * 0.02
-            self.target += np.clip(self.q["crouch"] - self.target, -step, step)
-            return Command("pd", self.target, self.kp_a, self.kv_a)
-        if self.phase == "push":
-            return Command("pd", self.q["push"], self.kp, self.kv)
+        cmd = self._takeoff_command(s)
+        if cmd is not None:
+            return cmd
         if self.phase == "flight":
             return Command("pd", self.q["flight"], self.kp, self.kv)
         if self.phase == "roll":

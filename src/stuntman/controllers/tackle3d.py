@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, Goal, StartSpec, gain_vectors
@@ -91,6 +89,7 @@ class Tackle(P.PlungeAndRoll):
     weight = 12
     time_budget_s = 10.0
     eval_horizon_s = 10.0
+    takeoff_default_deg = TAKEOFF_DEG_DEFAULT
     pre = (((Condition("standing_still", "C_b", P._standing_still)
              & C.posture_near("stand", P.POSTURE_JOINTS, P.POSTURE_TOL_RAD))
             | Condition("walking_or_running_forward", "C_b", _moving_forward))
@@ -129,14 +128,6 @@ class Tackle(P.PlungeAndRoll):
 
     def on_activate(self, s) -> None:
         super().on_activate(s)
-        self.takeoff_deg = TAKEOFF_DEG_DEFAULT
-        if self.goal is not None and self.goal.args:
-            try:
-                self.takeoff_deg = float(self.goal.args[0])
-            except ValueError:
-                pass
-        lo, hi = P.TAKEOFF_DEG_RANGE
-        self.takeoff_deg = min(hi, max(lo, self.takeoff_deg))
         self.struck = self.missed = False
         if _moving_forward(s, None):  # already on the move: drive off the stance foot at once
             self._go("push", s)
@@ -154,9 +145,10 @@ class Tackle(P.PlungeAndRoll):
 
     def step(self, s) -> Command:
         if self.phase in ("lean", "crouch", "push"):
-            cmd = self._takeoff(s)
-            if self.phase not in ("flight",):
-                return cmd
+            self._takeoff_transitions(s)
+            if self.phase == "flight":
+                return Command("pd", self.q["reach"], self.kp, self.kv)
+            return self._takeoff_command(s)
         high, low = self._contacts(s)
         if self.phase == "flight":
             self._go("reach", s)
@@ -174,23 +166,3 @@ class Tackle(P.PlungeAndRoll):
         if self.phase == "wrap":
             return Command("pd", self.q["wrap"], self.kp_w, self.kv_w)
         return Command("pd", self.q["brace"], self.kp_b, self.kv_b)
-
-    def _takeoff(self, s) -> Command:
-        """plunge-and-roll's lean, crouch and push (its step() up to the flight)."""
-        if self.phase == "lean" and P._lean_deg(s) > P.TIP_LEAN_DEG:
-            self._go("crouch", s)
-        if (self.phase == "crouch" and s.pelvis_height < P.CROUCH_PELVIS_FRAC * self.stand_pelvis
-                and P._lean_deg(s) > self.launch_lean_deg()):
-            self._go("push", s)
-        if self.phase == "push" and not (s.foot_contact["l"] or s.foot_contact["r"]):
-            self._go("flight", s)
-            v_fwd = float(np.dot(s.com_vel[:2], self.fwd))
-            self.takeoff_measured_deg = math.degrees(math.atan2(float(s.com_vel[2]), max(1e-6, v_fwd)))
-            return Command("pd", self.q["reach"], self.kp, self.kv)
-        if self.phase == "lean":
-            return Command("pd", self.q["stand"], self.kp_a, self.kv_a)
-        if self.phase == "crouch":
-            step = P.CROUCH_RATE_RAD_S * 0.02
-            self.target += np.clip(self.q["crouch"] - self.target, -step, step)
-            return Command("pd", self.target, self.kp_a, self.kv_a)
-        return Command("pd", self.q["push"], self.kp, self.kv)
