@@ -24,7 +24,7 @@ def _run(script, seed=0, duration=4.5):
     return stuntman.run(sc, seed=seed, write=False)
 
 
-@pytest.mark.parametrize("direction,magnitude", [("forward", 230), ("back", 160)])
+@pytest.mark.parametrize("direction,magnitude", [("forward", 230), ("back", 160), ("left", 200), ("right", 200)])
 def test_push_protective_step_then_back_to_balance(direction, magnitude):
     for seed in (0, 1):
         r = _run([f"1.0 push {magnitude} {direction} 0.2"], seed=seed)
@@ -57,8 +57,10 @@ def test_nominal_start_just_pushed_back_recovers():
     assert r["rate"] >= 0.75 and r["audit_clean"], r
 
 
-@pytest.mark.xfail(reason="known gap: from the lean-and-release start (12 deg, held 0.3 s) the "
-                          "step lands too far and the catch fails (0/20)", strict=True)
+@pytest.mark.xfail(reason="known gap: from the lean-and-release start (12 deg, held 0.3 s) the COM is "
+                          "beyond the toes, the stance foot pivots on its toe contacts, the body yaws "
+                          "during the swing and the catch (0/20; see benchmarks/step3d_table.py lean)",
+                   strict=True)
 def test_lean_and_release_recovers():
     from stuntman.learn.episode import run_episode
     e = run_episode("protective-step", "skeleton3d", np.random.default_rng(0), variant="lean")

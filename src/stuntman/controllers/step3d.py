@@ -17,7 +17,8 @@ Description
     inverse kinematics from the sensed pelvis pose; late in the swing an out-of-reach target is pulled
     in horizontally, so the foot still reaches the floor. The stance leg keeps the pelvis level (its
     targets are the inverse kinematics for an upright pelvis, plus a hip-abductor feed-forward against
-    the pelvis drop), the waist keeps the trunk vertical, and the stance ankle puts the centre of
+    the pelvis drop; a stance foot already tipped off the floor is pressed back onto it, sole level),
+    the waist keeps the trunk vertical, and the stance ankle puts the centre of
     pressure (COP) under the COM with feedback, clamped ``SWING_COP_MARGIN_M`` inside the foot (no
     push-off). Touch-down is the swing foot's ground contact after lift-off, once the foot is within
     ``TOUCHDOWN_NEAR_M`` of its target past ``TOUCHDOWN_MIN_U`` of the path (an earlier contact is a
@@ -30,8 +31,10 @@ Pre-conditions
     ``C_b``: the capture point is outside the support polygon, or will be within ``LOOKAHEAD_S`` (the
     supervisor's poll interval) at its current rate com_vel + com_acc / omega0, but less than
     ``REACH_M`` beyond it. ``R(q)``: trunk within ``PRE_TILT_DEG`` of vertical. ``C_e``: both feet on
-    the ground, nothing else touching. (Weight 16, one above balance: the supervisor polls a holding
-    balance every 0.1 s and the step must take over before balance declares failure, see the report.)
+    the ground, or one on it and the other less than ``LIFTED_TOL_M`` above its standing height (a
+    sideways push tips the body onto one foot's outer edge, and balance fails on its COM test, before
+    the next poll), nothing else touching. (Weight 16, one above balance: the supervisor polls a
+    holding balance every 0.1 s and the step must take over before balance declares failure.)
 
 Post-conditions
     Exactly ``balance``'s pre-conditions (Appendix A): |COM acc| < 0.1 m/s^2, |COM vel| < 0.3 m/s, COM
@@ -49,7 +52,7 @@ Expected performance (failure test)
 Parameters
     Foot placement ``STEP_GAIN``, ``STEP_BEYOND_M``, ``MIN_STEP_SAGITTAL_M``, ``MAX_STEP_FWD_M``,
     ``MAX_STEP_BACK_M``, ``MAX_STEP_SIDE_M``; swing ``SWING_TIME_S``, ``LIFT_M``,
-    ``SWING_KNEE_DEG``, ``PRESS_M``, ``LOWER_SPEED_M_S``, ``TOUCHDOWN_*``, ``STANCE_DROP_M``,
+    ``SWING_KNEE_DEG``, ``PRESS_M``, ``LOWER_SPEED_M_S``, ``TOUCHDOWN_*``, ``STANCE_DROP_M``, ``LIFTED_TOL_M``,
     ``STANCE_ABD_FF``; stance ankle ``COP_KX``, ``COP_KV``, ``COP_LAT_*``, ``SWING_COP_MARGIN_M``;
     gain tables ``GAINS`` and ``SWING_GAINS`` (the swinging leg only). The swing and placement values
     were found by random search (``benchmarks/step3d_search.py``: 120 candidates scored by the chain
@@ -133,6 +136,7 @@ COP_LAT_MAX_M = 0.015  # lateral COP within this of the ankle (the contact spher
 
 # --- conditions -------------------------------------------------------------------------------------------
 LOOKAHEAD_S = 0.1  # predicted capture point: the supervisor's poll interval (s)
+LIFTED_TOL_M = 0.05  # pre: a foot lifted less than this counts as down (m)
 REACH_M = 0.6  # pre: the capture point at most this far beyond the support (m)
 PRE_TILT_DEG = 30.0
 FAIL_TILT_DEG = 40.0
@@ -263,6 +267,20 @@ class _Legs3D:
             t[j["ankle_inversion"]] = inv
 
 
+def _feet_down_or_just_lifted(s) -> bool:
+    """Both feet on the ground, or one of them and the other less than LIFTED_TOL_M above its standing
+    height (a sideways push tips the body onto one foot's edge before the supervisor's next poll)."""
+    if s.feet_on_ground:
+        return True
+    fc = s.foot_contact
+    if not (fc["l"] or fc["r"]):
+        return False
+    up = "r" if fc["l"] else "l"
+    return float(s.ankle_pos[up][2]) - float(s.info.foot_sole_z) < LIFTED_TOL_M
+
+
+feet_down_or_just_lifted = Condition(f"both_feet_down(or_one_lifted<{LIFTED_TOL_M:g}m)", "C_e",
+                                     lambda s, g: _feet_down_or_just_lifted(s))
 needs_step = Condition(f"capture_point_leaving_support(now or within {LOOKAHEAD_S:g}s)", "C_b",
                        lambda s, g: _needs_step(s))
 within_reach = C.capture_point_in_support(-REACH_M)
@@ -284,7 +302,7 @@ class ProtectiveStep(Controller):
     time_budget_s = 5.0
     eval_horizon_s = 5.0
 
-    pre = (needs_step & within_reach & C.trunk_tilt_below(PRE_TILT_DEG) & C.feet_on_ground()
+    pre = (needs_step & within_reach & C.trunk_tilt_below(PRE_TILT_DEG) & feet_down_or_just_lifted
            & C.only_feet_touch())
     post = B.Balance.pre
 
@@ -446,7 +464,10 @@ class ProtectiveStep(Controller):
         # stance leg: level the pelvis (targets for an upright pelvis), lowered a little for reach
         drop = STANCE_DROP_M * u
         hip_st = np.array([root[0], root[1], min(float(root[2]), self.hip_z0 - drop)])
-        L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), s.ankle_pos[st], level=False)
+        a_st = np.array(s.ankle_pos[st], float)
+        if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
+            a_st[2] = L.ankle_h - PRESS_M
+        L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), a_st, level=not s.foot_contact[st])
         self._stance_hip_ff(st)
         self._stance_ankle(s, st)
         self._trunk_upright(s)
