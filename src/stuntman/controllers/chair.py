@@ -17,6 +17,7 @@ Transitions: ``sit`` is commanded from ``balance``; ``lean-forward`` is commande
 and ends in ``balance``'s pre-conditions, so ``balance`` (weight 15) takes over.
 """
 
+
 from __future__ import annotations
 
 import math
@@ -25,11 +26,14 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.controller import Command, GainRow
+from stuntman.controllers import _chair_common as K
+from stuntman.controllers._chair_common import CAPTURE_TOLERANCE_M, CHAIR_GAP_M, CONTROL_DT_S, SEATED_COM_SPEED
+from stuntman.controllers._chair_common import SEAT_HEIGHT_RANGE_M, SEATED_PELVIS_ABOVE_SEAT_M, SEATED_X_MARGIN_M
+from stuntman.controllers._chair_common import SEATED_TILT_DEG, STAND_REF_AHEAD_M
+from stuntman.controllers._chair_common import balance_pre, joints_slow, slow, standing_balanced
 
 CHARACTERS = ("terminator2d",)
-GRAVITY = 9.81
-CONTROL_DT_S = 0.02  # the supervisor's tick (50 Hz): keyframe progress advances by rate * this per step
 
 # --- keyframes (degrees; positive = the named anatomical motion) ------------------------------------------
 # Crouched over the feet with the thighs on the seat: shanks 20 deg forward, trunk 55 deg forward, arms
@@ -76,55 +80,22 @@ RISE_RATE_PER_S = 1.0  # per keyframe segment of the extension
 RISE_LEAN_RATE_PER_S = 1.5  # the seat-off lean (first segment)
 SIT_GATE_M = 0.04  # lowering pauses while the COM is further than this behind its reference (m)
 RISE_GATE_M = 0.02  # rising pauses unless the COM and capture point are this far inside the feet
-
-# --- ankle COP control (as in balance) and hip strategy --------------------------------------------------
-COP_KX = 1.5  # COP beyond the COM per m of COM offset from the reference (m/m)
-COP_KV = 0.35  # per m/s of COM velocity (s)
-COP_MARGIN_M = 0.015  # COP kept this far inside the heel and toe contact points
-TRUNK_KX = 2.0  # extra hip flexion (rad) per m of COM behind its reference (rad/m)
-TRUNK_KV = 0.4  # per m/s (rad s/m)
-TRUNK_MAX_RAD = 0.35
-STAND_REF_AHEAD_M = 0.04  # standing COM reference ahead of the ankles (m), as in balance
-CROUCH_REF_AHEAD_M = 0.0  # crouched: COM reference right over the ankles
 RISE_PATH = ((RISE_SEAT_OFF_DEG, 0.010), (RISE_MID_DEG, 0.030), (RISE_HIGH_DEG, 0.036), ("stand", STAND_REF_AHEAD_M))
 
 # --- condition thresholds ----------------------------------------------------------------------------------
-CHAIR_GAP_M = (-0.02, 0.15)  # seat front edge this far behind the heels (m)
-SEAT_HEIGHT_RANGE_M = (0.35, 0.60)
-SEATED_PELVIS_ABOVE_SEAT_M = 0.25  # hip joint at most this far above the seat top when seated
-SEATED_X_MARGIN_M = 0.10  # the hip joint may be this far ahead of the seat's front edge
-SEATED_COM_SPEED = 0.1  # m/s
-SEATED_JOINT_SPEED = 0.3  # rad/s, mean |qd|
-SEATED_TILT_DEG = 30.0
-SLOW_COM_SPEED = 0.1  # m/s
+# Shared with chair3d and defined in _chair_common: the ankle COP law (COP_*), the hip strategy (TRUNK_*),
+# STAND_REF_AHEAD_M / CROUCH_REF_AHEAD_M, CHAIR_GAP_M, SEAT_HEIGHT_RANGE_M, SEATED_*, SLOW_COM_SPEED,
+# FAIL_TILT_DEG, RESIT_HEIGHT_M, FAIL_PELVIS_BELOW_SEAT_M, CAPTURE_TOLERANCE_M, CHAIR_X_M, SEATED_ROOT_X_M.
 COM_OVER_FEET_MARGIN_M = 0.01  # COM inside the foot interval by this (m)
-FAIL_TILT_DEG = 88.0
-RESIT_HEIGHT_M = 0.12  # rise: dropping back onto the seat from below this hip height (above the seat) is no failure
-FAIL_PELVIS_BELOW_SEAT_M = 0.05
-CAPTURE_TOLERANCE_M = 0.05
 SIT_BUDGET_S = 6.0
 LEAN_BUDGET_S = 4.0
 RISE_BUDGET_S = 6.0
-STAND_POSTURE_JOINTS = ("hip_flexion", "knee_flexion", "waist_flexion")
 
 
-# --- sensing helpers ---------------------------------------------------------------------------------------
-def _chair(s):
-    for p in s.props:
-        if p.kind == "chair":
-            return p
-    return None
-
-
-def _seat_touch(s) -> bool:
-    idx = s.character.body_index
-    bc = s.body_contact
-    return bool(bc[idx["pelvis"]] or bc[idx["thigh_l"]] or bc[idx["thigh_r"]])
-
-
+# --- sensing helpers (planar: x forward) -------------------------------------------------------------------
 def _over_seat(s) -> bool:
     """The hip joint is just above a chair's seat and over it (touching or not)."""
-    ch = _chair(s)
+    ch = K.chair_prop(s)
     if ch is None:
         return False
     back = 2.0 * ch.x - ch.seat_front_x
@@ -134,7 +105,7 @@ def _over_seat(s) -> bool:
 
 
 def _chair_behind(s) -> bool:
-    ch = _chair(s)
+    ch = K.chair_prop(s)
     if ch is None or ch.seat_height_m is None:
         return False
     heel = float(s.ankle_mid[0]) + s.info.foot_heel_x
@@ -148,21 +119,14 @@ def _bad_contact(s) -> bool:
     return bool(s.body_contact[idx["head"]] or s.body_contact[idx["torso"]])
 
 
-def _pelvis_above_seat(s) -> bool:
-    ch = _chair(s)
-    floor = ch.seat_height_m if ch is not None else 0.0
-    return s.pelvis_height > floor - FAIL_PELVIS_BELOW_SEAT_M
-
-
 def _capture_x(s) -> float:
-    omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-    return float(s.com[0]) + float(s.com_vel[0]) / omega
+    return float(s.com[0]) + float(s.com_vel[0]) / K.omega(s)
 
 
 def _not_falling_forward(s) -> bool:
     """While the feet alone carry the body: the capture point is not beyond the toes (foot geometry, so a
     heel or toe rocking off the floor does not count)."""
-    if _seat_touch(s) or not (s.foot_contact["l"] or s.foot_contact["r"]):
+    if not K.feet_carry(s):
         return True
     return _capture_x(s) < float(s.ankle_mid[0]) + s.info.foot_toe_x + CAPTURE_TOLERANCE_M
 
@@ -170,10 +134,7 @@ def _not_falling_forward(s) -> bool:
 def _not_falling_back(s) -> bool:
     """While the feet alone carry the body and the pelvis is well above the seat: the capture point is not
     behind the heels (lower down, dropping back means sitting down again, from where rise goes on)."""
-    if _seat_touch(s) or not (s.foot_contact["l"] or s.foot_contact["r"]):
-        return True
-    ch = _chair(s)
-    if ch is not None and s.pelvis_height < ch.seat_height_m + RESIT_HEIGHT_M:
+    if not K.feet_carry(s) or K.low_over_seat(s):
         return True
     return _capture_x(s) > float(s.ankle_mid[0]) + s.info.foot_heel_x - CAPTURE_TOLERANCE_M
 
@@ -188,89 +149,33 @@ def _feet_margin(s) -> float:
     return min(dx - s.info.foot_heel_x, s.info.foot_toe_x - dx)
 
 
-def _mean_joint_speed(s) -> float:
-    return float(np.mean(np.abs(s.qd)))
-
-
-seated = Condition("seated_on_chair", "C_e", lambda s, g: _seat_touch(s) and _over_seat(s))
-on_chair = Condition("pelvis_over_chair_seat", "C_e", lambda s, g: _over_seat(s))
-chair_behind = Condition(f"chair_behind_heels({CHAIR_GAP_M[0]:g}..{CHAIR_GAP_M[1]:g}m)", "C_e",
-                         lambda s, g: _chair_behind(s))
+(seated, on_chair, chair_behind, no_head_torso_contact, not_falling_forward, not_falling_back,
+ common_perf) = K.chair_conditions(_over_seat, _chair_behind, _bad_contact, _not_falling_forward, _not_falling_back)
 com_over_feet = Condition(f"com_over_feet(heel..toe,margin>{COM_OVER_FEET_MARGIN_M:g}m)", "C_b",
                           lambda s, g: _feet_margin(s) > COM_OVER_FEET_MARGIN_M)
-slow = C.com_speed_below(SLOW_COM_SPEED)
-no_head_torso_contact = Condition("head_and_torso_touch_nothing", "C_e", lambda s, g: not _bad_contact(s))
-pelvis_above_seat = Condition("pelvis_not_below_seat", "R(q)", lambda s, g: _pelvis_above_seat(s))
-not_falling_forward = Condition("capture_point_not_ahead_of_toes", "C_b", lambda s, g: _not_falling_forward(s))
-not_falling_back = Condition("capture_point_not_behind_heels", "C_b", lambda s, g: _not_falling_back(s))
-joints_slow = Condition(f"mean|qd|<{SEATED_JOINT_SPEED:g}rad/s", "R(q)",
-                        lambda s, g: _mean_joint_speed(s) < SEATED_JOINT_SPEED)
-standing_balanced = (C.feet_on_ground() & C.only_feet_touch() & C.com_in_support()
-                     & C.com_speed_below(0.3) & C.trunk_tilt_below(20.0))
-# balance's pre-conditions (Appendix A), the post-condition of rise
-balance_pre = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_support()
-               & C.posture_near("stand", STAND_POSTURE_JOINTS, 0.1) & C.trunk_tilt_below(20.0)
-               & C.feet_on_ground() & C.only_feet_touch())
-common_perf = no_head_torso_contact & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_above_seat
-
-
-def _seated_start(kind: str, pose: dict, pitch_deg: float, goal: str) -> StartSpec:
-    from stuntman.sim.world import CharacterConfig, PropConfig
-
-    return StartSpec(CharacterConfig(kind=kind, name="c0", pose=pose, placement="seat", x=SEATED_ROOT_X_M,
-                                     pitch_deg=pitch_deg),
-                     props=[PropConfig("chair", x=CHAIR_X_M)], goal=Goal(goal))
-
-
-CHAIR_X_M = -0.35  # nominal scenes: the chair's centre (its seat front 4 cm behind the standing heels)
-SEATED_ROOT_X_M = -0.31  # pelvis x of the seated nominal starts (feet under the knees, heels at the seat)
 
 
 # --- the controllers ---------------------------------------------------------------------------------------
-class _ChairController(Controller):
-    """Shared machinery: keyframe blending, ankle COP control, hip strategy."""
+class _ChairController(K._ChairBase):
+    """Shared machinery (_chair_common) in the plane: the COM relative to the ankles along x."""
 
     builtin = False
     characters = CHARACTERS
+    stiff_gains = STIFF_GAINS
+    seated_gains = SEATED_GAINS
 
     def __init__(self, info):
         super().__init__(info)
-        self.idx = {n: i for i, n in enumerate(info.hinges)}
-        self.i_ankle = [self.idx["ankle_dorsiflexion_l"], self.idx["ankle_dorsiflexion_r"]]
-        self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
         self.i_waist = [self.idx["waist_flexion"]]
-        self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
-        self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + COP_MARGIN_M
-        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
-        self.stiff = gain_vectors(info, STIFF_GAINS)
-        self.soft = gain_vectors(info, SEATED_GAINS)
-        self.target = np.zeros(info.nu)
-        self.q_stand = info.pose_vector("stand")
 
-    def _com_rel(self, s) -> tuple[float, float]:
+    def _com_sagittal(self, s) -> tuple[float, float]:
         return float(s.com[0]) - float(s.ankle_mid[0]), float(s.com_vel[0])
 
-    def _ankle_cop(self, s, ref: float) -> None:
-        """Ankle servo targets that realise a COP driving the COM toward ``ref`` (m ahead of the ankles)."""
-        dx, vx = self._com_rel(s)
-        cop = dx + COP_KX * (dx - ref) + COP_KV * vx
-        cop = max(self.cop_lo, min(self.cop_hi, cop))
-        tau = -0.5 * self.weight_n * cop
-        kp, kv = self.stiff
-        for i in self.i_ankle:
-            self.target[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, kp[i], kv[i])))
-
-    def _hip_strategy(self, s, ref: float) -> None:
-        """Lean the trunk further forward (hip flexion) when the COM falls behind its reference."""
-        dx, vx = self._com_rel(s)
-        extra = TRUNK_KX * (ref - dx) - TRUNK_KV * vx
-        extra = max(-TRUNK_MAX_RAD, min(TRUNK_MAX_RAD, extra))
-        for i in self.i_hip:
-            self.target[i] = min(self.hi[i], max(self.lo[i], self.target[i] + extra))
+    def _feet_margin(self, s) -> float:
+        return _feet_margin(s)
 
 
-class Sit(_ChairController):
+class Sit(_ChairController, K._SitBase):
     """``sit`` [StandToSit]: sit down on a chair behind the character.
 
     Description
@@ -307,58 +212,28 @@ class Sit(_ChairController):
         Paper section 6.1.3 (sitting, Fig. 7) and 6.3.
     """
 
-    name = "sit"
     builtin = True
-    sustaining = True  # holds the seated posture until a command
-    weight = 12
     time_budget_s = SIT_BUDGET_S
     eval_horizon_s = SIT_BUDGET_S
 
     pre = C.commanded("sit") & standing_balanced & chair_behind
     post = seated & C.com_speed_below(SEATED_COM_SPEED) & joints_slow & C.trunk_tilt_below(SEATED_TILT_DEG)
     perf = common_perf & not_falling_forward
-
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig, PropConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0"), props=[PropConfig("chair", x=CHAIR_X_M)],
-                         goal=Goal("sit"))
+    crouch_pose, seated_pose = SIT_CROUCH_DEG, SEATED_DEG
+    descend_rate, settle_rate, gate_m = SIT_DESCEND_RATE_PER_S, SIT_SETTLE_RATE_PER_S, SIT_GATE_M
 
     def __init__(self, info):
         super().__init__(info)
-        self.q_crouch = info.pose_vector(SIT_CROUCH_DEG)
-        self.q_seated = info.pose_vector(SEATED_DEG)
         self.i_legs = [i for i, n in enumerate(info.hinges) if n[:-2] in SEAT_LEG_JOINTS]
-        self.phase, self.lam, self.q0, self.q_end = "descend", 0.0, self.q_stand.copy(), self.q_seated
 
-    def on_activate(self, s) -> None:
-        self.phase = "descend"
-        self.lam = 0.0
-        self.q0 = np.array(s.q)
-
-    def step(self, s) -> Command:
-        dt = CONTROL_DT_S
-        if self.phase == "descend":
-            if _seat_touch(s):
-                self.phase, self.lam, self.q0 = "settle", 0.0, np.array(s.q)
-                self.q_end = self.q_seated.copy()
-                self.q_end[self.i_legs] = s.q[self.i_legs]
-            else:
-                ref = (1 - self.lam) * STAND_REF_AHEAD_M + self.lam * CROUCH_REF_AHEAD_M
-                dx, _ = self._com_rel(s)
-                if dx - ref > -SIT_GATE_M:  # ahead of the reference is fine: lowering moves the COM back
-                    self.lam = min(1.0, self.lam + SIT_DESCEND_RATE_PER_S * dt)
-                self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_crouch
-                self._hip_strategy(s, ref)
-                self._ankle_cop(s, ref)
-                return Command("pd", self.target, *self.stiff)
-        self.lam = min(1.0, self.lam + SIT_SETTLE_RATE_PER_S * dt)
-        self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_end
-        return Command("pd", self.target, *self.soft)
+    def _seated_target(self, s):
+        """The seated pose with the knees and ankles where they landed."""
+        q_end = self.q_seated.copy()
+        q_end[self.i_legs] = s.q[self.i_legs]
+        return q_end
 
 
-class LeanForward(_ChairController):
+class LeanForward(_ChairController, K._LeanForwardBase):
     """``lean-forward``: seated, lean the trunk forward until the COM is over the feet.
 
     Description
@@ -388,42 +263,19 @@ class LeanForward(_ChairController):
         Paper section 6.3 (the 2D sequence's lean-forward).
     """
 
-    name = "lean-forward"
     builtin = True
-    sustaining = True  # holds the lean until rise (which scores higher there) takes over
-    weight = 10
     time_budget_s = LEAN_BUDGET_S
     eval_horizon_s = LEAN_BUDGET_S
 
     pre = C.commanded("lean-forward") & seated & slow
     post = seated & C.feet_on_ground() & com_over_feet & slow
     perf = common_perf & on_chair & not_falling_forward
-
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        return _seated_start(kind, SEATED_START_DEG, SEATED_START_PITCH_DEG, "lean-forward")
-
-    def __init__(self, info):
-        super().__init__(info)
-        self.q_lean = info.pose_vector(LEAN_DEG)
-        self.lam, self.q0 = 0.0, self.q_stand.copy()
-
-    def on_activate(self, s) -> None:
-        self.lam = 0.0
-        self.q0 = np.array(s.q)
-
-    def step(self, s) -> Command:
-        dt = CONTROL_DT_S
-        margin = _feet_margin(s)
-        if margin < LEAN_TARGET_MARGIN_M:
-            self.lam = min(1.0, self.lam + LEAN_RATE_PER_S * dt)
-        elif margin > LEAN_BACK_OFF_MARGIN_M:
-            self.lam = max(0.0, self.lam - LEAN_RATE_PER_S * dt)
-        self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_lean
-        return Command("pd", self.target, *self.stiff)
+    start_pose, start_pitch_deg = SEATED_START_DEG, SEATED_START_PITCH_DEG
+    lean_pose, lean_rate = LEAN_DEG, LEAN_RATE_PER_S
+    hold_margin, back_off_margin = LEAN_TARGET_MARGIN_M, LEAN_BACK_OFF_MARGIN_M
 
 
-class Rise(_ChairController):
+class Rise(_ChairController, K._RiseBase):
     """``rise`` [BendToStand]: from the seated forward lean, rise to a balanced stance.
 
     Description
@@ -460,10 +312,7 @@ class Rise(_ChairController):
         Paper section 6.3 (the 2D sequence's rise) and Appendix A.
     """
 
-    name = "rise"
     builtin = True
-    sustaining = False  # a transition: standing, it hands over to balance
-    weight = 12
     time_budget_s = RISE_BUDGET_S
     eval_horizon_s = RISE_BUDGET_S
 
@@ -471,13 +320,11 @@ class Rise(_ChairController):
     post = balance_pre
     perf = common_perf & not_falling_forward & not_falling_back
 
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        return _seated_start(kind, LEAN_START_DEG, LEAN_START_PITCH_DEG, "rise")
+    start_pose, start_pitch_deg = LEAN_START_DEG, LEAN_START_PITCH_DEG
+    rise_path = RISE_PATH
 
     def __init__(self, info):
         super().__init__(info)
-        self.path = [(info.pose_vector(pose), ref) for pose, ref in RISE_PATH]
         self.lam, self.start = 0.0, (self.q_stand.copy(), STAND_REF_AHEAD_M)
 
     def _feet_ok(self, s) -> bool:
@@ -502,13 +349,4 @@ class Rise(_ChairController):
             self.lam = min(float(n), self.lam + RISE_LEAN_RATE_PER_S * dt)
         elif self._feet_ok(s):  # extend only while the COM is safely over the feet
             self.lam = min(float(n), self.lam + RISE_RATE_PER_S * dt)
-        seg = min(int(self.lam), n - 1)
-        f = min(1.0, self.lam - seg)
-        (qa, ra) = self.start if seg == 0 else self.path[seg - 1]
-        (qb, rb) = self.path[seg]
-        self.target[:] = (1 - f) * qa + f * qb
-        ref = (1 - f) * ra + f * rb
-        if self.lam < n:
-            self._hip_strategy(s, ref)
-        self._ankle_cop(s, ref)
-        return Command("pd", self.target, *self.stiff)
+        return self._follow_path(s)

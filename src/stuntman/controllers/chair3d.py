@@ -30,11 +30,14 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.controllers import _chair_common as K
+from stuntman.controllers._chair_common import CAPTURE_TOLERANCE_M, CHAIR_GAP_M, CONTROL_DT_S, SEATED_COM_SPEED
+from stuntman.controllers._chair_common import SEAT_HEIGHT_RANGE_M, SEATED_PELVIS_ABOVE_SEAT_M, SEATED_X_MARGIN_M
+from stuntman.controllers._chair_common import SEATED_TILT_DEG, STAND_REF_AHEAD_M
+from stuntman.controllers._chair_common import balance_pre, joints_slow, slow, standing_balanced
 
 CHARACTERS = ("skeleton3d",)
-GRAVITY = 9.81
-CONTROL_DT_S = 0.02  # the supervisor's tick (50 Hz): keyframe progress advances by rate * this per step
 
 # --- keyframes (degrees; positive = the named anatomical motion; joints not listed are 0) -----------------
 _ARMS_FORWARD = {"shoulder_flexion": 80.0, "shoulder_abduction": 8.0, "elbow_flexion": 20.0}
@@ -76,64 +79,32 @@ SIT_GATE_M = 0.04  # lowering pauses while the COM is further than this behind i
 SIT_LATERAL_GATE_M = 0.04  # ... or the sideways capture point further than this from the feet's middle
 RISE_GATE_M = 0.02  # rising pauses unless the COM and the capture point are this far inside the feet
 
-# --- ankle COP control (as in balance), hip strategy, frontal plane ----------------------------------------
-COP_KX = 1.5  # COP beyond the COM per m of COM offset from the reference (m/m)
-COP_KV = 0.35  # per m/s of COM velocity (s)
-COP_MARGIN_M = 0.015  # COP kept this far inside the heel and toe contact points
-TRUNK_KX = 2.0  # extra hip flexion (rad) per m of COM behind its reference (rad/m)
-TRUNK_KV = 0.4  # per m/s (rad s/m)
-TRUNK_MAX_RAD = 0.35
+# --- frontal plane (the sagittal ankle COP law and hip strategy: _chair_common) ----------------------------
 LATERAL_KY = 3.0  # hip ab/adduction offset per m of lateral COM offset (rad/m), as in balance
 LATERAL_KV = 0.8  # per m/s
 MAX_HIP_OFFSET_RAD = 0.25
 LATERAL_COP_KY = 2.0  # lateral COP beyond the COM per m of lateral COM offset (m/m)
 LATERAL_COP_KV = 0.5  # per m/s (s)
 LATERAL_COP_MAX_M = 0.03  # lateral COP under each foot within this of the ankle
-STAND_REF_AHEAD_M = 0.04  # standing COM reference ahead of the ankles (m), as in balance
-CROUCH_REF_AHEAD_M = 0.0  # crouched: COM reference right over the ankles
 RISE_PATH = ((RISE_MID_DEG, 0.030), (RISE_HIGH_DEG, 0.036), ("stand", STAND_REF_AHEAD_M))
 
 # --- condition thresholds ----------------------------------------------------------------------------------
-CHAIR_GAP_M = (-0.02, 0.15)  # seat front edge this far behind the heels (m)
+# Shared with chair and defined in _chair_common: the ankle COP law (COP_*), the hip strategy (TRUNK_*),
+# STAND_REF_AHEAD_M / CROUCH_REF_AHEAD_M, CHAIR_GAP_M, SEAT_HEIGHT_RANGE_M, SEATED_*, SLOW_COM_SPEED,
+# FAIL_TILT_DEG, RESIT_HEIGHT_M, FAIL_PELVIS_BELOW_SEAT_M, CAPTURE_TOLERANCE_M, MIN_COM_HEIGHT_M,
+# STANDING_* (Appendix A), CHAIR_X_M, SEATED_ROOT_X_M.
 CHAIR_LATERAL_M = 0.12  # the chair's centre within this of the ankle midpoint sideways
 CHAIR_FACING_TOL_DEG = 30.0  # the chair faces the character's heading within this
-SEAT_HEIGHT_RANGE_M = (0.35, 0.60)
 SEAT_HALF_M = 0.22  # the chair prop's seat half-size (m)
 BACKREST_FRONT_X_M = -0.18  # the backrest's front face lies behind this (chair frame, from its centre; m)
 BACKREST_TOL_M = 0.03
-SEATED_PELVIS_ABOVE_SEAT_M = 0.25  # hip joint at most this far above the seat top when seated
-SEATED_X_MARGIN_M = 0.10  # the hip joint may be this far ahead of the seat's front edge
-SEATED_COM_SPEED = 0.1  # m/s
-SEATED_JOINT_SPEED = 0.3  # rad/s, mean |qd|
-SEATED_TILT_DEG = 30.0
-SLOW_COM_SPEED = 0.1  # m/s
-FAIL_TILT_DEG = 88.0
-RESIT_HEIGHT_M = 0.12  # rise: dropping back onto the seat from below this hip height (above the seat) is no failure
-FAIL_PELVIS_BELOW_SEAT_M = 0.05
-CAPTURE_TOLERANCE_M = 0.05
 FOOT_HALF_WIDTH_M = 0.03  # a foot's sole reaches this far sideways beyond its ankle joint
-MIN_COM_HEIGHT_M = 0.05  # floor of the COM height in the pendulum frequency
-STANDING_COM_SPEED = 0.3  # m/s, Appendix A (balance's pre-condition)
-STANDING_TILT_DEG = 20.0  # Appendix A
-STANDING_COM_ACC = 0.1  # m/s^2, Appendix A
-STANDING_POSTURE_TOL_RAD = 0.1  # Appendix A
 SIT_BUDGET_S = 6.0
 LEAN_BUDGET_S = 4.0
 RISE_BUDGET_S = 7.0
-STAND_POSTURE_JOINTS = ("hip_flexion", "knee_flexion", "waist_flexion")
-
-CHAIR_X_M = -0.35  # nominal scenes: the chair's centre (its seat front 4.5 cm behind the standing heels)
-SEATED_ROOT_X_M = -0.31  # pelvis x of the seated nominal start
 
 
 # --- sensing helpers ---------------------------------------------------------------------------------------
-def _chair(s):
-    for p in s.props:
-        if p.kind == "chair":
-            return p
-    return None
-
-
 def _heading_rel(s, x: float, y: float) -> tuple[float, float]:
     """(forward, left) of a world point relative to the ankle midpoint, in the heading frame."""
     c, sn = math.cos(s.heading), math.sin(s.heading)
@@ -157,15 +128,9 @@ def _seat_frame(ch, x: float, y: float) -> tuple[float, float]:
     return c * ex + sn * ey, -sn * ex + c * ey
 
 
-def _seat_touch(s) -> bool:
-    idx = s.character.body_index
-    bc = s.body_contact
-    return bool(bc[idx["pelvis"]] or bc[idx["thigh_l"]] or bc[idx["thigh_r"]])
-
-
 def _over_seat(s) -> bool:
     """The hip joint is just above a chair's seat and over it (touching or not)."""
-    ch = _chair(s)
+    ch = K.chair_prop(s)
     if ch is None:
         return False
     fx, fy = _seat_frame(ch, float(s.root_pos[0]), float(s.root_pos[1]))
@@ -175,7 +140,7 @@ def _over_seat(s) -> bool:
 
 def _chair_behind(s) -> bool:
     """A chair whose seat's front edge lies just behind the heels, facing the character's way."""
-    ch = _chair(s)
+    ch = K.chair_prop(s)
     if ch is None or not (SEAT_HEIGHT_RANGE_M[0] < ch.seat_height_m < SEAT_HEIGHT_RANGE_M[1]):
         return False
     a = math.radians(ch.yaw_deg)
@@ -188,7 +153,7 @@ def _chair_behind(s) -> bool:
 
 def _on_backrest(s, pts) -> bool:
     """Every contact point lies on the chair's backrest (leaning back on it while seated)."""
-    ch = _chair(s)
+    ch = K.chair_prop(s)
     if ch is None or not pts:
         return False
     for p in pts:
@@ -206,30 +171,15 @@ def _bad_contact(s) -> bool:
     return bool(s.body_contact[idx["torso"]]) and not _on_backrest(s, s.contact_points.get("torso", ()))
 
 
-def _pelvis_above_seat(s) -> bool:
-    ch = _chair(s)
-    floor = ch.seat_height_m if ch is not None else 0.0
-    return s.pelvis_height > floor - FAIL_PELVIS_BELOW_SEAT_M
-
-
-def _omega(s) -> float:
-    """The inverted pendulum's natural frequency sqrt(g / COM height) (1/s)."""
-    return math.sqrt(GRAVITY / max(float(s.com[2]), MIN_COM_HEIGHT_M))
-
-
 def _capture_d(s) -> float:
     """Forward position of the capture point relative to the ankle midpoint (m)."""
     d, _, vd, _ = _com_rel(s)
-    return d + vd / _omega(s)
-
-
-def _feet_carry(s) -> bool:
-    return not _seat_touch(s) and (s.foot_contact["l"] or s.foot_contact["r"])
+    return d + vd / K.omega(s)
 
 
 def _not_falling_forward(s) -> bool:
     """While the feet alone carry the body: the capture point is not beyond the toes (foot geometry)."""
-    if not _feet_carry(s):
+    if not K.feet_carry(s):
         return True
     return _capture_d(s) < s.info.foot_toe_x + CAPTURE_TOLERANCE_M
 
@@ -237,10 +187,7 @@ def _not_falling_forward(s) -> bool:
 def _not_falling_back(s) -> bool:
     """While the feet alone carry the body and the pelvis is well above the seat: the capture point is not
     behind the heels (lower down, dropping back means sitting down again, from where rise goes on)."""
-    if not _feet_carry(s):
-        return True
-    ch = _chair(s)
-    if ch is not None and s.pelvis_height < ch.seat_height_m + RESIT_HEIGHT_M:
+    if not K.feet_carry(s) or K.low_over_seat(s):
         return True
     return _capture_d(s) > s.info.foot_heel_x - CAPTURE_TOLERANCE_M
 
@@ -248,10 +195,10 @@ def _not_falling_back(s) -> bool:
 def _not_falling_sideways(s) -> bool:
     """While the feet alone carry the body: the capture point stays within the feet's outer edges (the
     ankles plus ``FOOT_HALF_WIDTH_M``) by ``CAPTURE_TOLERANCE_M``."""
-    if not _feet_carry(s):
+    if not K.feet_carry(s):
         return True
     _, l, _, vl = _com_rel(s)
-    return abs(l + vl / _omega(s)) < 0.5 * _stance_width(s) + FOOT_HALF_WIDTH_M + CAPTURE_TOLERANCE_M
+    return abs(l + vl / K.omega(s)) < 0.5 * _stance_width(s) + FOOT_HALF_WIDTH_M + CAPTURE_TOLERANCE_M
 
 
 def _stance_width(s) -> float:
@@ -275,57 +222,32 @@ def _capture_margin_feet(s) -> float:
     if not s.feet_on_ground:
         return -math.inf
     d, l, vd, vl = _com_rel(s)
-    omega = _omega(s)
+    omega = K.omega(s)
     d, l = d + vd / omega, l + vl / omega
     return min(d - s.info.foot_heel_x, s.info.foot_toe_x - d, 0.5 * _stance_width(s) - abs(l))
 
 
-def _mean_joint_speed(s) -> float:
-    return float(np.mean(np.abs(s.qd)))
-
-
-seated = Condition("seated_on_chair", "C_e", lambda s, g: _seat_touch(s) and _over_seat(s))
-chair_behind = Condition(f"chair_behind_heels({CHAIR_GAP_M[0]:g}..{CHAIR_GAP_M[1]:g}m)", "C_e",
-                         lambda s, g: _chair_behind(s))
-slow = C.com_speed_below(SLOW_COM_SPEED)
+_chair_conds = K.chair_conditions(_over_seat, _chair_behind, _bad_contact, _not_falling_forward, _not_falling_back)
+seated, on_chair, chair_behind, no_head_torso_contact, not_falling_forward, not_falling_back = _chair_conds[:6]
 com_over_feet = Condition(f"com_over_feet(margin>{LEAN_DONE_MARGIN_M:g}m)", "C_b",
                           lambda s, g: _feet_margin(s) > LEAN_DONE_MARGIN_M)
-on_chair = Condition("pelvis_over_chair_seat", "C_e", lambda s, g: _over_seat(s))
-no_head_torso_contact = Condition("head_and_torso_touch_nothing", "C_e", lambda s, g: not _bad_contact(s))
-pelvis_above_seat = Condition("pelvis_not_below_seat", "R(q)", lambda s, g: _pelvis_above_seat(s))
-not_falling_forward = Condition("capture_point_not_ahead_of_toes", "C_b", lambda s, g: _not_falling_forward(s))
-not_falling_back = Condition("capture_point_not_behind_heels", "C_b", lambda s, g: _not_falling_back(s))
 not_falling_sideways = Condition("capture_point_not_beside_feet", "C_b", lambda s, g: _not_falling_sideways(s))
-joints_slow = Condition(f"mean|qd|<{SEATED_JOINT_SPEED:g}rad/s", "R(q)",
-                        lambda s, g: _mean_joint_speed(s) < SEATED_JOINT_SPEED)
-standing_balanced = (C.feet_on_ground() & C.only_feet_touch() & C.com_in_support()
-                     & C.com_speed_below(STANDING_COM_SPEED) & C.trunk_tilt_below(STANDING_TILT_DEG))
-# balance's pre-conditions (Appendix A), the post-condition of rise
-balance_pre = (C.com_acc_below(STANDING_COM_ACC) & C.com_speed_below(STANDING_COM_SPEED) & C.com_in_support()
-               & C.posture_near("stand", STAND_POSTURE_JOINTS, STANDING_POSTURE_TOL_RAD)
-               & C.trunk_tilt_below(STANDING_TILT_DEG) & C.feet_on_ground() & C.only_feet_touch())
-common_perf = (no_head_torso_contact & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_above_seat
-               & not_falling_forward & not_falling_sideways)
-
-
-def _seated_start(kind: str, goal: str) -> StartSpec:
-    """Seated upright on the chair, as sit leaves the body (the nominal start of lean-forward and rise)."""
-    from stuntman.sim.world import CharacterConfig, PropConfig
-
-    return StartSpec(CharacterConfig(kind=kind, name="c0", pose=SEATED_DEG, placement="seat",
-                                     x=SEATED_ROOT_X_M, pitch_deg=SEATED_START_PITCH_DEG),
-                     props=[PropConfig("chair", x=CHAIR_X_M)], goal=Goal(goal))
+common_perf = _chair_conds.common_perf & not_falling_forward & not_falling_sideways
 
 
 # --- the controllers ---------------------------------------------------------------------------------------
-class _Chair3DController(Controller):
-    """Shared machinery: keyframe blending, ankle COP control, hip strategy, frontal-plane balance."""
+class _Chair3DController(K._ChairBase):
+    """Shared machinery (_chair_common) in the heading frame, plus frontal-plane balance and a time budget
+    that a holding posture may lift."""
 
     builtin = False
     characters = CHARACTERS
     # while this physical condition holds the time budget no longer applies (a sustaining controller
     # holding its posture); None: the budget always applies
     budget_lifted_by: Condition | None = None
+    stiff_gains = STIFF_GAINS
+    seated_gains = SEATED_GAINS
+    start_pose, start_pitch_deg = SEATED_DEG, SEATED_START_PITCH_DEG  # seated upright, as sit leaves the body
 
     def _budget_ok(self, s, t: float) -> bool:
         return t <= self.time_budget_s or (self.budget_lifted_by is not None and self.budget_lifted_by.holds(s))
@@ -341,32 +263,19 @@ class _Chair3DController(Controller):
 
     def __init__(self, info):
         super().__init__(info)
-        self.idx = {n: i for i, n in enumerate(info.hinges)}
-        self.i_ankle = [self.idx["ankle_dorsiflexion_l"], self.idx["ankle_dorsiflexion_r"]]
-        self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
         self.i_abd = [self.idx["hip_abduction_l"], self.idx["hip_abduction_r"]]
         self.i_inv = [self.idx["ankle_inversion_l"], self.idx["ankle_inversion_r"]]
-        self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
-        self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + COP_MARGIN_M
-        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
-        self.stiff = gain_vectors(info, STIFF_GAINS)
-        self.soft = gain_vectors(info, SEATED_GAINS)
-        self.target = np.zeros(info.nu)
-        self.q_stand = info.pose_vector("stand")
 
-    def _clip(self, i: int, v: float) -> float:
-        return min(self.hi[i], max(self.lo[i], v))
-
-    def _ankle_cop(self, s, ref: float) -> None:
-        """Ankle servo targets that realise a COP driving the COM toward ``ref`` (m ahead of the ankles)."""
+    def _com_sagittal(self, s) -> tuple[float, float]:
         d, _, vd, _ = _com_rel(s)
-        cop = d + COP_KX * (d - ref) + COP_KV * vd
-        cop = max(self.cop_lo, min(self.cop_hi, cop))
-        tau = -0.5 * self.weight_n * cop
-        kp, kv = self.stiff
-        for i in self.i_ankle:
-            self.target[i] = self._clip(i, torque_target(s.q[i], s.qd[i], tau, kp[i], kv[i]))
+        return d, vd
+
+    def _feet_margin(self, s) -> float:
+        return _feet_margin(s)
+
+    def _feet_balance(self, s, ref: float) -> None:
+        self._ankle_cop(s, ref)
+        self._frontal(s)
 
     def _frontal(self, s) -> None:
         """balance's frontal-plane strategy: hip ab/adduction shifts the pelvis over the feet, the
@@ -382,15 +291,8 @@ class _Chair3DController(Controller):
         for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):
             self.target[i] = self._clip(i, torque_target(s.q[i], s.qd[i], sign * tau, kp[i], kv[i]))
 
-    def _hip_strategy(self, s, ref: float) -> None:
-        """Lean the trunk further forward (hip flexion) when the COM falls behind its reference."""
-        d, _, vd, _ = _com_rel(s)
-        extra = max(-TRUNK_MAX_RAD, min(TRUNK_MAX_RAD, TRUNK_KX * (ref - d) - TRUNK_KV * vd))
-        for i in self.i_hip:
-            self.target[i] = self._clip(i, self.target[i] + extra)
 
-
-class Sit3D(_Chair3DController):
+class Sit3D(_Chair3DController, K._SitBase):
     """``sit`` [StandToSit] on skeleton3d: sit down on a chair behind the character.
 
     Description
@@ -431,10 +333,7 @@ class Sit3D(_Chair3DController):
         Paper section 6.1.3 (sitting, Fig. 7) and 6.3.
     """
 
-    name = "sit"
     builtin = True
-    sustaining = True  # holds the seated posture until a command
-    weight = 12
     time_budget_s = SIT_BUDGET_S
     eval_horizon_s = SIT_BUDGET_S
 
@@ -443,47 +342,17 @@ class Sit3D(_Chair3DController):
     post = (seated & C.feet_on_ground() & C.com_speed_below(SEATED_COM_SPEED) & joints_slow
             & C.trunk_tilt_below(SEATED_TILT_DEG))
     perf = common_perf
+    crouch_pose, seated_pose = SIT_CROUCH_DEG, SEATED_DEG
+    descend_rate, settle_rate, gate_m = SIT_DESCEND_RATE_PER_S, SIT_SETTLE_RATE_PER_S, SIT_GATE_M
 
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig, PropConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0"), props=[PropConfig("chair", x=CHAIR_X_M)],
-                         goal=Goal("sit"))
-
-    def __init__(self, info):
-        super().__init__(info)
-        self.q_crouch = info.pose_vector(SIT_CROUCH_DEG)
-        self.q_seated = info.pose_vector(SEATED_DEG)
-        self.phase, self.lam, self.q0 = "descend", 0.0, self.q_stand.copy()
-
-    def on_activate(self, s) -> None:
-        self.phase = "descend"
-        self.lam = 0.0
-        self.q0 = np.array(s.q)
-
-    def step(self, s) -> Command:
-        dt = CONTROL_DT_S
-        if self.phase == "descend":
-            if _seat_touch(s):
-                self.phase, self.lam, self.q0 = "settle", 0.0, np.array(s.q)
-            else:
-                ref = (1 - self.lam) * STAND_REF_AHEAD_M + self.lam * CROUCH_REF_AHEAD_M
-                d, l, _, vl = _com_rel(s)
-                steady = abs(l + vl / _omega(s)) < SIT_LATERAL_GATE_M  # sideways capture point near the middle
-                if d - ref > -SIT_GATE_M and steady:  # ahead of the reference is fine: lowering moves it back
-                    self.lam = min(1.0, self.lam + SIT_DESCEND_RATE_PER_S * dt)
-                self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_crouch
-                self._hip_strategy(s, ref)
-                self._ankle_cop(s, ref)
-                self._frontal(s)
-                return Command("pd", self.target, *self.stiff)
-        self.lam = min(1.0, self.lam + SIT_SETTLE_RATE_PER_S * dt)
-        self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_seated
-        return Command("pd", self.target, *self.soft)
+    def _may_lower(self, s, ref: float) -> bool:
+        """As in 2D, and only while the sideways capture point is near the feet's middle."""
+        d, l, _, vl = _com_rel(s)
+        steady = abs(l + vl / K.omega(s)) < SIT_LATERAL_GATE_M  # sideways capture point near the middle
+        return d - ref > -SIT_GATE_M and steady  # ahead of the reference is fine: lowering moves it back
 
 
-class LeanForward3D(_Chair3DController):
+class LeanForward3D(_Chair3DController, K._LeanForwardBase):
     """``lean-forward`` on skeleton3d: seated, lean the trunk forward until the COM is over the feet.
 
     Description
@@ -514,10 +383,7 @@ class LeanForward3D(_Chair3DController):
         Paper section 6.3 (the 2D sequence's lean-forward).
     """
 
-    name = "lean-forward"
     builtin = True
-    sustaining = True  # holds the lean until rise (which scores higher there) takes over
-    weight = 10
     time_budget_s = LEAN_BUDGET_S
     eval_horizon_s = LEAN_BUDGET_S
 
@@ -525,32 +391,11 @@ class LeanForward3D(_Chair3DController):
     post = seated & C.feet_on_ground() & com_over_feet & slow
     budget_lifted_by = post  # the budget bounds the way into the lean only; leaned over the feet it holds
     perf = common_perf & on_chair
-
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        return _seated_start(kind, "lean-forward")
-
-    def __init__(self, info):
-        super().__init__(info)
-        self.q_lean = info.pose_vector(RISE_LEAN_DEG)
-        self.lam, self.q0 = 0.0, self.q_stand.copy()
-
-    def on_activate(self, s) -> None:
-        self.lam = 0.0
-        self.q0 = np.array(s.q)
-
-    def step(self, s) -> Command:
-        dt = CONTROL_DT_S
-        margin = _feet_margin(s)
-        if margin < LEAN_HOLD_MARGIN_M:
-            self.lam = min(1.0, self.lam + RISE_LEAN_RATE_PER_S * dt)
-        elif margin > LEAN_BACK_OFF_MARGIN_M:
-            self.lam = max(0.0, self.lam - RISE_LEAN_RATE_PER_S * dt)
-        self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_lean
-        return Command("pd", self.target, *self.stiff)
+    lean_pose, lean_rate = RISE_LEAN_DEG, RISE_LEAN_RATE_PER_S
+    hold_margin, back_off_margin = LEAN_HOLD_MARGIN_M, LEAN_BACK_OFF_MARGIN_M
 
 
-class Rise3D(_Chair3DController):
+class Rise3D(_Chair3DController, K._RiseBase):
     """``rise`` [BendToStand] on skeleton3d: from sitting on a chair, lean forward and rise to standing.
 
     Description
@@ -593,10 +438,7 @@ class Rise3D(_Chair3DController):
         Paper section 6.1.3 (Fig. 7), 6.3 (lean-forward and rise) and Appendix A.
     """
 
-    name = "rise"
     builtin = True
-    sustaining = False  # a transition: standing, it hands over to balance
-    weight = 12
     time_budget_s = RISE_BUDGET_S
     eval_horizon_s = RISE_BUDGET_S
 
@@ -604,14 +446,11 @@ class Rise3D(_Chair3DController):
     post = balance_pre
     perf = common_perf & not_falling_back
 
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        return _seated_start(kind, "rise")
+    rise_path = RISE_PATH
 
     def __init__(self, info):
         super().__init__(info)
         self.q_lean = info.pose_vector(RISE_LEAN_DEG)
-        self.path = [(info.pose_vector(pose), ref) for pose, ref in RISE_PATH]
         self.phase, self.lam = "lean", 0.0
         self.q0 = self.q_stand.copy()
         self.start = (self.q_stand.copy(), STAND_REF_AHEAD_M)
@@ -634,19 +473,9 @@ class Rise3D(_Chair3DController):
                 self.start = (np.array(s.q), _com_rel(s)[0])
             else:
                 self.lam = min(1.0, self.lam + RISE_LEAN_RATE_PER_S * dt)
-                self.target[:] = (1 - self.lam) * self.q0 + self.lam * self.q_lean
+                self._blend(self.q0, self.q_lean, self.lam)
                 return Command("pd", self.target, *self.stiff)
         n = len(self.path)
         if self._feet_ok(s):  # extend only while the COM is safely over the feet
             self.lam = min(float(n), self.lam + RISE_RATE_PER_S * dt)
-        seg = min(int(self.lam), n - 1)
-        f = min(1.0, self.lam - seg)
-        (qa, ra) = self.start if seg == 0 else self.path[seg - 1]
-        (qb, rb) = self.path[seg]
-        self.target[:] = (1 - f) * qa + f * qb
-        ref = (1 - f) * ra + f * rb
-        if self.lam < n:
-            self._hip_strategy(s, ref)
-        self._ankle_cop(s, ref)
-        self._frontal(s)
-        return Command("pd", self.target, *self.stiff)
+        return self._follow_path(s)

@@ -69,13 +69,10 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
-
-from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
-
-GRAVITY = 9.81
+from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.controllers import _gait_common as G
+from stuntman.controllers._gait_common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
 
 # --- servo gains (per N m of the joint's strength) --------------------------------------------------
 GAINS_BASE = (
@@ -100,16 +97,11 @@ ARM_SWING = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
 
 
 @dataclasses.dataclass(frozen=True)
-class Gait:
-    """One gait's keyframes and feedback gains (angles in degrees unless the name says rad)."""
+class Gait(G.GaitKeyframes):
+    """One gait's keyframes and feedback gains (angles in degrees unless the name says rad): the shared
+    fields (``lift``, ``strike``: swing-thigh theta_0 (rad), c_d (rad/m), c_v (rad s/m); knee, ankle and
+    lean keyframes) and these."""
 
-    lift: tuple[float, float, float]  # LIFT swing-thigh theta_0 (rad), c_d (rad/m), c_v (rad s/m)
-    strike: tuple[float, float, float]  # the same in STRIKE
-    lift_knee_deg: float  # swing knee in LIFT
-    strike_knee_deg: float  # swing knee in STRIKE
-    stance_knee_deg: float
-    stance_ankle_deg: float
-    lean_deg: float  # trunk pitch target (+ forward)
     pushoff_nm: float  # plantarflexion torque added to the stance ankle in STRIKE
     t_lift_max_s: float  # LIFT safeguard duration
     lift_pass_m: float  # LIFT ends when the swing ankle is this far ahead of the stance ankle
@@ -132,11 +124,7 @@ SWING_MAX_RAD = 1.0  # swing thigh target clamp (rad from vertical)
 T_LIFT_MIN_S = 0.10  # LIFT lasts at least this long
 T_STEP_MIN_S = 0.20  # a swing-foot contact counts as a strike only after this long in the step
 
-# --- launch from standing -----------------------------------------------------------------------------
-LAUNCH_COP_M = -0.02  # COP under the feet during LAUNCH, relative to the ankles (m; behind them)
-LAUNCH_SPEED_MPS = 0.35  # LAUNCH ends when the COM moves forward this fast ...
-LAUNCH_AHEAD_M = 0.14  # ... or is this far ahead of the ankles
-T_LAUNCH_MAX_S = 1.5  # safeguard
+# --- launch from standing: LAUNCH_* and T_LAUNCH_MAX_S (_gait_common) -----------------------------------
 
 # --- stop ---------------------------------------------------------------------------------------------
 STOP_SPEED_MPS = 0.44  # a strike below this COM speed (after "stop") ends the walk in DOUBLE stance
@@ -157,16 +145,8 @@ FAIL_PELVIS_FRAC = 0.75
 FAIL_CAPTURE_BACK_M = 0.12
 FAIL_CAPTURE_AHEAD_M = 1.0
 
-LEFT, RIGHT = "l", "r"
-OTHER = {LEFT: RIGHT, RIGHT: LEFT}
-
 
 # --- kinematics from the sensors (planar character) ---------------------------------------------------
-def _leg_lengths(info) -> tuple[float, float]:
-    scale = info.height_m / anth.REFERENCE_HEIGHT_M
-    return anth.SEGMENTS["thigh"].length_m * scale, anth.SEGMENTS["shank"].length_m * scale
-
-
 def trunk_pitch(s) -> float:
     """World pitch of the torso (rad, + forward), from its long axis."""
     up = s.trunk_up
@@ -176,7 +156,7 @@ def trunk_pitch(s) -> float:
 def ankle_x(s) -> dict[str, float]:
     """World x of both ankle joints, from the pelvis position, trunk pitch and leg joint angles."""
     idx = {n: i for i, n in enumerate(s.info.hinges)}
-    lt, ls = _leg_lengths(s.info)
+    lt, ls = leg_lengths(s.info)
     p = trunk_pitch(s) - s.q[idx["waist_flexion"]]
     x0 = float(s.root_pos[0])
     out = {}
@@ -212,104 +192,42 @@ PELVIS_UP = C.Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
                         lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
 
 
-def _gain_pair(info, base: tuple[GainRow, ...], overrides: dict[str, tuple[float, float]]):
-    rows = tuple(base) + tuple(GainRow(j, kp, kv) for j, (kp, kv) in overrides.items())
-    return gain_vectors(info, rows)
-
-
-class Walk(Controller):
+class Walk(G._GaitController):
     __doc__ = __doc__
     name = "walk"
+    builtin = True
     weight = 12
     characters = ("terminator2d",)
     accepts = ("stop",)
     sustaining = False  # a transition: on success it hands over (to step-to-stand, whose pre it meets)
     eval_horizon_s = 15.0
+    eval_steps = EVAL_STEPS
 
     pre = C.commanded("walk") & STANDING
     post = STOPPED_STANCE
     perf = (C.trunk_tilt_below(FAIL_TILT_DEG) & C.only_feet_touch() & PELVIS_UP
             & NOT_FALLING_BACK & NOT_FALLING_AHEAD)
 
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0"), hold_pose="stand",
-                         goal=Goal("walk", (str(EVAL_STEPS),)))
-
     def __init__(self, info):
-        super().__init__(info)
-        self.idx = {n: i for i, n in enumerate(info.hinges)}
-        ix = self.idx
-        self.i_waist = ix["waist_flexion"]
-        self.i_hip = {s: ix[f"hip_flexion_{s}"] for s in (LEFT, RIGHT)}
-        self.i_knee = {s: ix[f"knee_flexion_{s}"] for s in (LEFT, RIGHT)}
-        self.i_ankle = {s: ix[f"ankle_dorsiflexion_{s}"] for s in (LEFT, RIGHT)}
-        self.i_shoulder = {s: ix[f"shoulder_flexion_{s}"] for s in (LEFT, RIGHT)}
-        self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
-        self.t_lo, self.t_hi = info.torque_lo, info.torque_hi
-        self.q_upper = info.pose_vector(POSE_UPPER)
-        self.q_stand = info.pose_vector("stand")
-        self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + COP_MARGIN_M
-        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
-        strength = np.maximum(info.torque_lo, info.torque_hi)
-        # gains per stance side (read-only arrays, built once): stance hip = trunk PD gains
-        self.gains = {}
-        for st in (LEFT, RIGHT):
-            sw = OTHER[st]
-            kp, kv = gain_vectors(info, GAINS_BASE)
-            kp, kv = kp.copy(), kv.copy()
-            kp[self.i_hip[st]] = TORSO_KP_NM_PER_RAD
-            kv[self.i_hip[st]] = TORSO_KV_NMS_PER_RAD
-            for i, (a, b) in ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_knee[sw], SWING_KNEE_GAINS),
-                              (self.i_ankle[sw], SWING_ANKLE_GAINS), (self.i_ankle[st], STANCE_ANKLE_GAINS)):
-                kp[i], kv[i] = a * strength[i], b * strength[i]
-            kp.setflags(write=False)
-            kv.setflags(write=False)
-            self.gains[st] = (kp, kv)
-        self.gains_double = gain_vectors(info, GAINS_BASE)
-        self.target = np.zeros(info.nu)
-        self.goal = None
+        super().__init__(info, GAINS_BASE, POSE_UPPER, COP_MARGIN_M)
+        self.i_waist = self.idx["waist_flexion"]
+        self._build_stance_gains(info, GAINS_BASE)
         self._reset()
+
+    def _stance_gain_rows(self, st: str, sw: str):
+        """Stance hip = the trunk PD gains; swing leg and stance ankle per N m."""
+        absolute = ((self.i_hip[st], (TORSO_KP_NM_PER_RAD, TORSO_KV_NMS_PER_RAD)),)
+        per_nm = ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_knee[sw], SWING_KNEE_GAINS),
+                  (self.i_ankle[sw], SWING_ANKLE_GAINS), (self.i_ankle[st], STANCE_ANKLE_GAINS))
+        return absolute, per_nm
 
     # --- bookkeeping --------------------------------------------------------------------------------
     def _reset(self) -> None:
-        self.phase = "launch"
+        super()._reset()
         self.gait = WALK_GAIT
-        self.stance = LEFT
-        self.t_phase = 0.0
-        self.t_step = 0.0
-        self.steps = 0
-        self.stop_requested = False
-        self.braking_steps = 0
-        self.step_goal = None
         self._prev_pitch = None
         self._prev_t = None
         self.double_target = None
-        self.strike_times: list[float] = []
-        self.strike_x: list[float] = []
-
-    def on_activate(self, s) -> None:
-        self._reset()
-        g = self.goal
-        if g is not None and g.args:
-            try:
-                self.step_goal = int(g.args[0])
-            except ValueError:
-                self.step_goal = None
-        self.t_phase = self.t_step = s.t
-
-    def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:
-        if word == "stop":
-            self.stop_requested = True
-
-    def postconditions(self, s) -> bool:
-        return self.stop_requested and self.post.holds(s, None)
-
-    def explain_post(self, s) -> str:
-        return "stop received; " + super().explain_post(s)
 
     # --- control ------------------------------------------------------------------------------------
     def step(self, s) -> Command:
@@ -352,14 +270,12 @@ class Walk(Controller):
         th0, cd, cv = g.lift if self.phase == "lift" else g.strike
         theta = max(-SWING_MAX_RAD, min(SWING_MAX_RAD, th0 + cd * d + cv * v))
         p_pelvis = pitch - q[self.i_waist]
-        ih, ik, ia = self.i_hip[sw], self.i_knee[sw], self.i_ankle[sw]
+        ih, ik = self.i_hip[sw], self.i_knee[sw]
         tgt[ih] = theta + p_pelvis
         lift = self.phase == "lift"
         tgt[ik] = math.radians(g.lift_knee_deg if lift else g.strike_knee_deg)
         # swing ankle: sole level with the ground plus a toe-up angle
-        a_thigh = q[ih] - p_pelvis
-        shank = a_thigh - q[ik]
-        tgt[ia] = -shank + math.radians(LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG)
+        self._level_swing_foot(q, sw, p_pelvis, LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG)
         # --- stance leg ---
         kp, kv = self.gains[st]
         tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
@@ -371,24 +287,16 @@ class Walk(Controller):
         # trunk: stance hip torque = tau_torso - tau_swing
         lean = math.radians(g.lean_deg)
         tau_torso = TORSO_KP_NM_PER_RAD * (lean - pitch) - TORSO_KV_NMS_PER_RAD * pitch_rate
-        tau_sw = kp[ih] * (tgt[ih] - q[ih]) - kv[ih] * qd[ih]
-        tau_sw = max(-self.t_lo[ih], min(self.t_hi[ih], tau_sw))
+        tau_sw = self._servo_torque(ih, q, qd, kp, kv)
         js = self.i_hip[st]
         tau_st = tau_torso - tau_sw
         tgt[js] = torque_target(q[js], qd[js], tau_st, kp[js], kv[js])
-        # arms swing opposite to the legs
-        for side in (LEFT, RIGHT):
-            a_opp = q[self.i_hip[OTHER[side]]] - p_pelvis
-            tgt[self.i_shoulder[side]] = ARM_SWING * a_opp
-        np.clip(tgt, self.lo, self.hi, out=tgt)
-        return Command("pd", tgt, kp, kv)
+        self._swing_arms(q, p_pelvis, ARM_SWING)  # arms swing opposite to the legs
+        return self._clipped(kp, kv)
 
     def _on_strike(self, s, ax, v) -> None:
-        self.steps += 1
-        self.strike_times.append(s.t)
-        self.strike_x.append(ax[OTHER[self.stance]])
-        if self.step_goal is not None and self.steps >= self.step_goal:
-            self.stop_requested = True
+        self._count_strike(s, ax[OTHER[self.stance]])
+        self._check_step_goal()
         if self.stop_requested:
             if abs(v) < STOP_SPEED_MPS or self.braking_steps >= STOP_MAX_STEPS:
                 self.phase, self.t_phase = "double", s.t
@@ -408,21 +316,14 @@ class Walk(Controller):
 
     def _launch(self, s, ax, com_x, v, pitch, pitch_rate) -> Command:
         tgt = self.target
-        t = s.t
         mid = 0.5 * (ax[LEFT] + ax[RIGHT])
         stand = self.q_stand
         for side in (LEFT, RIGHT):
             for i in (self.i_hip[side], self.i_knee[side]):
                 tgt[i] = stand[i]
         kp, kv = self.gains_double
-        for side in (LEFT, RIGHT):
-            ja = self.i_ankle[side]
-            tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, LAUNCH_COP_M))
-            tgt[ja] = torque_target(s.q[ja], s.qd[ja], tau, kp[ja], kv[ja])
-        if v > LAUNCH_SPEED_MPS or com_x - mid > LAUNCH_AHEAD_M or t - self.t_phase > T_LAUNCH_MAX_S:
-            self.stance, self.phase, self.t_phase, self.t_step = LEFT, "lift", t, t
-        np.clip(tgt, self.lo, self.hi, out=tgt)
-        return Command("pd", tgt, kp, kv)
+        self._launch_ankles(s, kp, kv)
+        return self._launch_finish(s, v, com_x - mid, kp, kv)
 
     def _double(self, s, ax, com_x, v, pitch, pitch_rate) -> Command:
         tgt = self.target
@@ -452,5 +353,4 @@ class Walk(Controller):
             c = max(DOUBLE_COP_FRAC * self.cop_lo, min(DOUBLE_COP_FRAC * self.cop_hi, offset))
             tau = -lam * self.weight_n * c
             tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
-        np.clip(tgt, self.lo, self.hi, out=tgt)
-        return Command("pd", tgt, kp, kv)
+        return self._clipped(kp, kv)

@@ -67,14 +67,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import numpy as np
-
-from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
-from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.controllers import _gait_common as G
 from stuntman.controllers import balance as B
-
-GRAVITY = 9.81
+from stuntman.controllers._gait_common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
 
 # --- servo gains (per N m of the joint's strength) --------------------------------------------------
 GAINS_BASE = (
@@ -104,17 +101,12 @@ ARM_SWING = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
 
 
 @dataclasses.dataclass(frozen=True)
-class Gait:
-    """One gait's keyframes and feedback gains (angles in rad unless the name says deg)."""
+class Gait(G.GaitKeyframes):
+    """One gait's keyframes and feedback gains (angles in rad unless the name says deg): the shared fields
+    (``lift``, ``strike``: swing-thigh sagittal theta_0 (rad), c_d (rad/m), c_v (rad s/m); knee, ankle and
+    lean keyframes) and these."""
 
-    lift: tuple[float, float, float]  # LIFT swing-thigh sagittal theta_0 (rad), c_d (rad/m), c_v (rad s/m)
-    strike: tuple[float, float, float]  # the same in STRIKE
     lateral: tuple[float, float, float]  # swing-thigh coronal theta_0 (rad, outward), c_d, c_v
-    lift_knee_deg: float  # swing knee in LIFT
-    strike_knee_deg: float  # swing knee in STRIKE
-    stance_knee_deg: float
-    stance_ankle_deg: float
-    lean_deg: float  # trunk pitch target (+ forward)
     t_lift_s: float  # LIFT duration
 
 
@@ -152,12 +144,8 @@ LATERAL_MAX_RAD = 0.4
 T_STEP_MIN_S = 0.2  # a swing-foot contact counts as a strike only after this long in the step
 T_STEP_MAX_S = 1.0  # safeguard: a strike is forced after this long (the foot is down or the perf test fails)
 
-# --- launch from standing -----------------------------------------------------------------------------
-LAUNCH_COP_M = -0.02  # COP under the feet during LAUNCH, relative to the ankles (m; behind them)
+# --- launch from standing (LAUNCH_COP_M, LAUNCH_SPEED_MPS, LAUNCH_AHEAD_M, T_LAUNCH_MAX_S: _gait_common) ----
 LAUNCH_SHIFT_M = 0.03  # COM shift toward the first stance (left) foot during LAUNCH (m)
-LAUNCH_SPEED_MPS = 0.35  # LAUNCH ends when the COM moves forward this fast ...
-LAUNCH_AHEAD_M = 0.14  # ... or is this far ahead of the ankles
-T_LAUNCH_MAX_S = 1.5  # safeguard
 
 # --- stop ---------------------------------------------------------------------------------------------
 STOP_SPEED_MPS = 0.331  # a strike below this COM speed (after "stop") starts the CLOSE step
@@ -175,14 +163,7 @@ FAIL_TILT_DEG = 35.0
 FAIL_PELVIS_FRAC = 0.70
 HIP_HALF_WIDTH_M = 0.0905  # lateral distance of each hip joint from the pelvis centre (m)
 
-LEFT, RIGHT = "l", "r"
-OTHER = {LEFT: RIGHT, RIGHT: LEFT}
 SGN = {LEFT: 1.0, RIGHT: -1.0}  # + y side
-
-
-def _leg_lengths(info) -> tuple[float, float]:
-    scale = info.height_m / anth.REFERENCE_HEIGHT_M
-    return anth.SEGMENTS["thigh"].length_m * scale, anth.SEGMENTS["shank"].length_m * scale
 
 
 def _heading_frame(s, v) -> tuple[float, float]:
@@ -203,105 +184,54 @@ PELVIS_UP = C.Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
                         lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
 
 
-class Walk3D(Controller):
+class Walk3D(G._GaitController):
     __doc__ = __doc__
     name = "walk"
+    builtin = True
     weight = 12
     characters = ("skeleton3d",)
     accepts = ("stop",)
     sustaining = False  # a transition: on success it hands over to balance, whose pre it meets
     eval_horizon_s = 30.0
+    eval_steps = EVAL_STEPS
 
     pre = C.commanded("walk") & STANDING
     post = B.Balance.pre & STANDING
     perf = C.trunk_tilt_below(FAIL_TILT_DEG) & C.only_feet_touch() & PELVIS_UP
 
-    @classmethod
-    def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0"), hold_pose="stand",
-                         goal=Goal("walk", (str(EVAL_STEPS),)))
-
     def __init__(self, info):
-        super().__init__(info)
-        ix = self.idx = {n: i for i, n in enumerate(info.hinges)}
+        super().__init__(info, GAINS_BASE, POSE_UPPER, B.COP_MARGIN_M)
+        ix = self.idx
         self.i_wf, self.i_wl = ix["waist_flexion"], ix["waist_lateral"]
         sides = (LEFT, RIGHT)
-        self.i_hip = {s: ix[f"hip_flexion_{s}"] for s in sides}
         self.i_abd = {s: ix[f"hip_abduction_{s}"] for s in sides}
         self.i_rot = {s: ix[f"hip_rotation_{s}"] for s in sides}
-        self.i_knee = {s: ix[f"knee_flexion_{s}"] for s in sides}
-        self.i_ankle = {s: ix[f"ankle_dorsiflexion_{s}"] for s in sides}
         self.i_inv = {s: ix[f"ankle_inversion_{s}"] for s in sides}
-        self.i_shoulder = {s: ix[f"shoulder_flexion_{s}"] for s in sides}
-        self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
-        self.t_lo, self.t_hi = info.torque_lo, info.torque_hi
-        self.q_upper = info.pose_vector(POSE_UPPER)
-        self.q_stand = info.pose_vector("stand")
-        self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + B.COP_MARGIN_M
-        self.cop_hi = info.foot_toe_x - B.COP_MARGIN_M
-        self.l_thigh, self.l_shank = _leg_lengths(info)
-        strength = np.maximum(info.torque_lo, info.torque_hi)
-        self.gains = {}
-        for st in sides:
-            sw = OTHER[st]
-            kp, kv = gain_vectors(info, GAINS_BASE)
-            kp, kv = kp.copy(), kv.copy()
-            pairs = ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_abd[sw], SWING_HIP_GAINS),
-                     (self.i_knee[sw], SWING_KNEE_GAINS), (self.i_ankle[sw], SWING_ANKLE_GAINS),
-                     (self.i_ankle[st], STANCE_ANKLE_GAINS), (self.i_inv[st], STANCE_INV_GAINS),
-                     (self.i_hip[st], STANCE_HIP_GAINS), (self.i_abd[st], STANCE_HIP_GAINS),
-                     (self.i_rot[st], STANCE_HIP_GAINS))
-            for i, (a, b) in pairs:
-                kp[i], kv[i] = a * strength[i], b * strength[i]
-            kp.setflags(write=False)
-            kv.setflags(write=False)
-            self.gains[st] = (kp, kv)
-        self.gains_double = gain_vectors(info, GAINS_BASE)
+        self.l_thigh, self.l_shank = leg_lengths(info)
+        self._build_stance_gains(info, GAINS_BASE)
         self.balance = B.Balance(info)
-        self.target = np.zeros(info.nu)
-        self.goal = None
         self._reset()
+
+    def _stance_gain_rows(self, st: str, sw: str):
+        """Swing leg, stance ankle and the stance hip (through which the trunk torques act) per N m."""
+        per_nm = ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_abd[sw], SWING_HIP_GAINS),
+                  (self.i_knee[sw], SWING_KNEE_GAINS), (self.i_ankle[sw], SWING_ANKLE_GAINS),
+                  (self.i_ankle[st], STANCE_ANKLE_GAINS), (self.i_inv[st], STANCE_INV_GAINS),
+                  (self.i_hip[st], STANCE_HIP_GAINS), (self.i_abd[st], STANCE_HIP_GAINS),
+                  (self.i_rot[st], STANCE_HIP_GAINS))
+        return (), per_nm
 
     # --- bookkeeping --------------------------------------------------------------------------------
     def _reset(self) -> None:
-        self.phase = "launch"
+        super()._reset()
         self.gait = WALK_GAIT
-        self.stance = LEFT
-        self.t_phase = 0.0
-        self.t_step = 0.0
-        self.steps = 0
-        self.stop_requested = False
-        self.braking_steps = 0
-        self.step_goal = None
         self._prev = None
         self.heading0 = 0.0
-        self.strike_times: list[float] = []
-        self.strike_x: list[float] = []
         self.strike_v: list[float] = []
 
     def on_activate(self, s) -> None:
-        self._reset()
-        g = self.goal
-        if g is not None and g.args:
-            try:
-                self.step_goal = int(g.args[0])
-            except ValueError:
-                self.step_goal = None
-        self.t_phase = self.t_step = s.t
+        super().on_activate(s)
         self.heading0 = s.heading
-
-    def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:
-        if word == "stop":
-            self.stop_requested = True
-
-    def postconditions(self, s) -> bool:
-        return self.stop_requested and self.post.holds(s, None)
-
-    def explain_post(self, s) -> str:
-        return "stop received; " + super().explain_post(s)
 
     # --- control ------------------------------------------------------------------------------------
     def _rates(self, s, pitch, roll):
@@ -349,7 +279,7 @@ class Walk3D(Controller):
         ast = s.ankle_pos[st]
         ax_st, ay_st = _heading_frame(s, ast)
         dx, dy = com_x - ax_st, com_y - ay_st
-        ih, ia_b, ik, ia = self.i_hip[sw], self.i_abd[sw], self.i_knee[sw], self.i_ankle[sw]
+        ih, ia_b, ik = self.i_hip[sw], self.i_abd[sw], self.i_knee[sw]
         kp, kv = self.gains[st]
         lift = self.phase == "lift"
         # --- swing thigh world angles ---
@@ -368,9 +298,7 @@ class Walk3D(Controller):
         tgt[ik] = knee
         tgt[self.i_rot[sw]] = 0.0
         # swing foot level: sagittal from the leg's pitch chain, coronal from the hip's outward angle
-        shank = (q[ih] - p_pelvis) - q[ik]
-        toe_up = LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG
-        tgt[ia] = -shank + math.radians(toe_up)
+        self._level_swing_foot(q, sw, p_pelvis, LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG)
         tgt[self.i_inv[sw]] = q[ia_b] + SGN[sw] * r_pelvis
         # --- stance leg ---
         tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
@@ -384,20 +312,15 @@ class Walk3D(Controller):
         tau_yaw = YAW_KP_NM_PER_RAD * dyaw - YAW_KV_NMS_PER_RAD * yaw_rate
         tau_sw = {}
         for name, i in (("flex", ih), ("abd", ia_b), ("rot", self.i_rot[sw])):
-            tau = kp[i] * (tgt[i] - q[i]) - kv[i] * qd[i]
-            tau_sw[name] = max(-self.t_lo[i], min(self.t_hi[i], tau))
+            tau_sw[name] = self._servo_torque(i, q, qd, kp, kv)
         js = self.i_hip[st]
         tgt[js] = torque_target(q[js], qd[js], tau_pitch - tau_sw["flex"], kp[js], kv[js])
         js = self.i_abd[st]
         tgt[js] = torque_target(q[js], qd[js], -SGN[st] * tau_roll + tau_sw["abd"], kp[js], kv[js])
         js = self.i_rot[st]
         tgt[js] = torque_target(q[js], qd[js], SGN[st] * tau_yaw + tau_sw["rot"], kp[js], kv[js])
-        # arms swing opposite to the legs
-        for side in (LEFT, RIGHT):
-            a_opp = q[self.i_hip[OTHER[side]]] - p_pelvis
-            tgt[self.i_shoulder[side]] = ARM_SWING * a_opp
-        np.clip(tgt, self.lo, self.hi, out=tgt)
-        return Command("pd", tgt, kp, kv)
+        self._swing_arms(q, p_pelvis, ARM_SWING)  # arms swing opposite to the legs
+        return self._clipped(kp, kv)
 
     def _close_angles(self, s, st, sw, t):
         """CLOSE step: swing thigh world angles that put the ankle beside the stance ankle."""
@@ -427,15 +350,12 @@ class Walk3D(Controller):
         return th_sag + a, th_out, knee
 
     def _on_strike(self, s) -> None:
-        self.steps += 1
-        self.strike_times.append(s.t)
-        self.strike_x.append(_heading_frame(s, s.ankle_pos[OTHER[self.stance]])[0])
+        self._count_strike(s, _heading_frame(s, s.ankle_pos[OTHER[self.stance]])[0])
         self.strike_v.append(_heading_frame(s, s.com_vel)[0])
         if self.phase == "close":
             self.phase, self.t_phase = "settle", s.t
             return
-        if self.step_goal is not None and self.steps >= self.step_goal:
-            self.stop_requested = True
+        self._check_step_goal()
         self.stance = OTHER[self.stance]
         self.t_phase = self.t_step = s.t
         if self.stop_requested:
@@ -449,23 +369,16 @@ class Walk3D(Controller):
 
     def _launch(self, s) -> Command:
         tgt = self.target
-        t = s.t
         tgt[:] = self.q_stand
         kp, kv = self.gains_double
         ax, ay = _heading_frame(s, s.ankle_mid)
         cx, cy = _heading_frame(s, s.com)
         vx, vy = _heading_frame(s, s.com_vel)
-        for side in (LEFT, RIGHT):
-            ja = self.i_ankle[side]
-            tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, LAUNCH_COP_M))
-            tgt[ja] = torque_target(s.q[ja], s.qd[ja], tau, kp[ja], kv[ja])
+        self._launch_ankles(s, kp, kv)
         # lateral: shift the pelvis toward the first stance foot (left) with the hips, as balance does
         dy = cy - (ay + LAUNCH_SHIFT_M)
         w = B.LATERAL_KY * dy + B.LATERAL_KV * vy
         w = max(-B.MAX_HIP_OFFSET_RAD, min(B.MAX_HIP_OFFSET_RAD, w))
         tgt[self.i_abd[LEFT]] += w
         tgt[self.i_abd[RIGHT]] -= w
-        if vx > LAUNCH_SPEED_MPS or cx - ax > LAUNCH_AHEAD_M or t - self.t_phase > T_LAUNCH_MAX_S:
-            self.stance, self.phase, self.t_phase, self.t_step = LEFT, "lift", t, t
-        np.clip(tgt, self.lo, self.hi, out=tgt)
-        return Command("pd", tgt, kp, kv)
+        return self._launch_finish(s, vx, cx - ax, kp, kv)
