@@ -28,7 +28,7 @@ SPACE = [
     (None, "LAND_FOOT_K", 0, 6), (None, "LAND_DX_REF_M", -0.05, 0.15), (None, "LAND_PHI_DEG", -30, 90),
     (None, "LAND_KP_PER_NM", 0.3, 4.0), (None, "TRUNK_K_HIP", 0, 3), (None, "HIP_KX", 0, 4),
 ]
-PHASE_SCORE = {"prep": 0, "kick": 1, "land": 2, "squat": 3, "rise": 4, "settle": 5}
+PHASE_SCORE = {"ready": 0, "prep": 0, "kick": 1, "land": 2, "squat": 3, "rise": 4, "settle": 5}
 
 
 def apply(x):

@@ -1,11 +1,12 @@
 """The 3D kip-up (``stuntman.controllers.kip3d``).
 
 What is measured (see the controller's docstring): from the nominal start (supine at rest, small perturbations)
-the roll back, the kick into flight and the landing on the feet work for most seeds, but the rise to standing
-does not succeed yet. These tests check what holds: the ballistic part (pelvis high after the kick, feet land
-with pelvis and torso off the floor), honest failure reporting (never a false success; a push during the kick
-or a tumble after the landing is detected), that a standing start is refused, and the ``kip`` scenario's
-sequence (default -> kip, then kip reports failure and default takes over)."""
+the roll back, the kick into flight and the landing on the feet work for most seeds; with the in-flight tuck and
+capture-point foot placement the body lands in a crouch over the feet and rises to standing in part of the
+trials. These tests check what holds: the ballistic part (pelvis high after the kick, feet land with pelvis and
+torso off the floor), standing (balance's pre-conditions) from the nominal start for at least
+``MIN_STANDING`` of ``NOMINAL_SEEDS``, honest failure reporting (never a false success; a push during the kick
+is detected), that a standing start is refused, and the ``kip`` scenario's sequence."""
 
 from __future__ import annotations
 
@@ -22,8 +23,9 @@ from stuntman.sim.world import CharacterConfig, World
 
 KIND = "skeleton3d"
 NOMINAL_SEEDS = (0, 1, 2, 3)
-MIN_CLEAN_LANDINGS = 2  # of 4 (measured 4/4 with the committed tables)
-FLIGHT_PELVIS_M = 0.8  # the pelvis rises at least this high after the kick (measured ~0.95 m)
+MIN_CLEAN_LANDINGS = 3  # of 4 (measured 4/4 with the committed tables)
+FLIGHT_PELVIS_M = 0.8  # the pelvis rises at least this high after the kick (measured ~1.0 m)
+MIN_STANDING = 3  # of NOMINAL_SEEDS stand up (balance's pre-conditions and Sensors.standing); measured 4/4
 
 
 def _run_kip(seed):
@@ -59,6 +61,19 @@ def test_kip_kicks_into_flight_and_lands_on_the_feet():
             assert s.standing
 
 
+def test_kip_stands_up_from_the_nominal_start():
+    runs = [_run_kip(sd) for sd in NOMINAL_SEEDS]
+    stood = 0
+    for pre, label, c, s, clean in runs:
+        assert pre and clean
+        if label == 1:  # a success is a standing, settled body on its feet only
+            assert s.standing and s.feet_on_ground and not s.non_foot_contact
+            assert s.pelvis_height > 0.85 * c.info.standing_pelvis_height_m
+            assert c.landed_clean and c.phase == "settle"
+            stood += 1
+    assert stood >= MIN_STANDING, [(lab, c.phase) for _, lab, c, _, _ in runs]
+
+
 def test_kip_refuses_a_standing_start():
     world = World([CharacterConfig(KIND, "c0")])
     world.reset(np.random.default_rng(0))
@@ -83,10 +98,11 @@ def test_kip_reports_failure_when_pushed_during_the_kick():
 
 
 def test_kip_scenario_sequence():
+    """Seed 0 (measured: 7 of seeds 0-9 end standing in balance): default -> kip -> balance, standing at the end."""
     r = stuntman.run(kip(), seed=0, write=False)
     seq = r.sequence()
-    assert seq[:2] == ["default", "kip"], seq
+    assert seq == ["default", "kip", "balance"], seq
     kinds = [(e["event"], e["controller"]) for e in r.events]
-    # measured: the rise does not reach standing yet; kip must then report failure, not success
-    assert ("failure", "kip") in kinds or seq[-1] == "balance", kinds
+    assert ("success", "kip") in kinds and ("failure", "kip") not in kinds, kinds
     assert r.summary["characters"]["c0"]["audit"]["clean"]
+    assert r.summary["characters"]["c0"]["final"]["standing"]

@@ -13,8 +13,9 @@ Sign conventions (``characters.joints``): positive = the named anatomical motion
 raises the arm forward (180: overhead), ``waist_flexion`` < 0 arches the back, ``wrist_flexion`` < 0 bends
 the palm back.
 
-Status: the ballistic part works (roll back, kick, flight, touchdown on the feet); the squat after the touchdown
-does not hold yet, so ``kip`` does not reach standing (see ``Kip``'s "Measured").
+Status: the roll back, the kick, the flight and the touchdown on the feet work; an in-flight tuck with
+capture-point foot placement (``TUCK_*``, ``FLIGHT_*``, tuned by ``benchmarks/kip_flight_cma.py``) lands the body in
+a deep crouch over the feet, from which the rise stands up in part of the trials (see ``Kip``'s "Measured").
 """
 
 from __future__ import annotations
@@ -46,9 +47,16 @@ KICK_DEG = {"hip_flexion": -30.0, "knee_flexion": 140.0, "ankle_dorsiflexion": -
 # land: the legs fold under the body, feet flat, arms forward (counterweight)
 LAND_DEG = {"hip_flexion": 20.0, "knee_flexion": 140.0, "ankle_dorsiflexion": -4.3, "waist_flexion": -10.0,
     "shoulder_flexion": 180.0, "shoulder_abduction": 90.0, "elbow_flexion": 10.0, "neck_flexion": 0.0}  # (CMA-ES)
-# squat: after the touchdown, knees absorbing, arms forward (counterweight); trunk feedback below (hand-set)
-SQUAT_DEG = {"hip_flexion": 30.0, "knee_flexion": 135.0, "ankle_dorsiflexion": 0.0, "waist_flexion": 0.0,
-             "shoulder_flexion": 120.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
+# tuck: in the flight, once the body has rotated up past TUCK_PHI_DEG, the legs fold into a crouch (hips and
+# knees flexed, feet dorsiflexed to land flat, waist flexed): tucking speeds the forward rotation and puts the
+# feet under the buttocks for the touchdown; the hip angles then follow the capture-point feedback (CMA-ES)
+TUCK_DEG = {"hip_flexion": 65.5, "knee_flexion": 135.1, "ankle_dorsiflexion": 8.0, "waist_flexion": 49.0,
+            "shoulder_flexion": -41.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
+# squat: after the touchdown, a deep crouch with the trunk folded forward over the knees (the ankle's
+# dorsiflexion range, 20 deg, keeps the shank near vertical with the foot flat, so the COM is brought over the
+# feet by the hips and waist) and the arms forward as a counterweight; balance feedback below (CMA-ES)
+SQUAT_DEG = {"hip_flexion": 125.0, "knee_flexion": 84.3, "ankle_dorsiflexion": 9.0, "waist_flexion": 66.5,
+             "shoulder_flexion": 121.9, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
 # rise: half way (legs straightening, trunk folded over the feet), then stand
 RISE_MID_DEG = {"hip_flexion": 80.0, "knee_flexion": 50.0, "ankle_dorsiflexion": 10.0, "waist_flexion": 30.0,
                 "shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
@@ -58,41 +66,56 @@ STAND_DEG = {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
 # --- gains (per N m of strength) -------------------------------------------------------------------------
 STIFF = (GainRow("*", 4.0, 0.15),)
 KICK_GAINS = (GainRow("*", 6.0, 0.15),)  # stiffer than STIFF: the kick saturates the strength limits at once
-LAND_KP_PER_NM = 3.0  # land and squat gains (per N m of strength): the knees absorb the landing
-LAND_KV_PER_NM = 0.15
+LAND_KP_PER_NM = 5.806  # land and squat gains (per N m of strength): the knees absorb the landing
+LAND_KV_PER_NM = 0.249
 
 # --- triggers and safeguards ------------------------------------------------------------------------------
 PREP_RATE_RAD_S = 3.3  # prepare: the targets move toward PREP_DEG at most this fast
 KICK_PHI_DEG = -41.4  # prepare -> kick: rolled back onto the shoulders (phi below this) ...
 KICK_HIP_DEG = 40.0  # ... with the hips flexed at least this much (deg, mean of both)
+TUCK_PHI_DEG = -13.434  # (CMA-ES) land -> tuck (in the flight): the body pitch has risen past this (deg)
+FLIGHT_FOOT_K = 12.0  # tuck: hip flexion offset (rad) per m of capture-point-ahead-of-ankles error (feet ahead
+#   of it -> extend the hips, swinging the feet back under the body) (CMA-ES, at its bound)
+FLIGHT_DX_REF_M = -0.1  # tuck: the capture point this far ahead of the ankle midpoint at the touchdown (m)
+FLIGHT_ROT_K = 0.0  # tuck: waist and knee flexion offset (rad) per rad of predicted touchdown pitch short of ...
+FLIGHT_PHI_TD_DEG = 106.644  # ... this body pitch at the touchdown (deg; tucking speeds the forward rotation)
+FLIGHT_ROT_MAX_RAD = 0.6  # the rotation feedback's offset is clamped to this (rad)
+LAND_COM_HEIGHT_M = 0.5  # COM height at the touchdown in the squat (m), for the capture point
 LAND_PHI_DEG = 77.3  # kick -> land: the body has rotated forward past this pitch ...
 LAND_HANDS_OFF = True  # ... (or the hands have left the floor after pushing)
+READY_FIRST = True  # "ready": first straighten into SUPINE_LYING_DEG (a relaxed start, e.g. after default)...
+READY_POSE_RAD = 0.1  # ... until every |q - q_lying| is below this (rad) ...
+READY_JOINT_SPEED = 0.05  # ... and the mean |qd| below this (rad/s)
 PREP_MAX_S = 2.0  # safeguards (s)
+READY_MAX_S = 1.5
 KICK_MAX_S = 1.0
 LAND_MAX_S = 1.5
 SQUAT_MAX_S = 3.0
 RISE_MAX_S = 5.0
 SETTLE_MAX_S = 4.0
-# squat and rise: ankle COP law (as balance) and hip strategy, forward axis frozen at activation
-REF_AHEAD_M = 0.05
-COP_KX = 1.5
+# squat and rise: ankle COP law (as balance) and hip strategy, forward axis frozen at activation (the values
+# with three decimals are from benchmarks/kip_flight_cma.py)
+REF_AHEAD_M = 0.048
+COP_KX = 2.102
 COP_KV = 0.35
 COP_MARGIN_M = 0.015
-HIP_KX = 4.0  # hip flexion offset per m of COM error (COM ahead -> flex, hips back)
-HIP_KV = 0.5
+HIP_KX = -1.711  # hip flexion offset (rad) per m of COM-ahead error (signed; CMA-ES)
+HIP_KV = -0.561  # ... and per m/s of COM velocity
+WAIST_KX = -2.838  # waist extension offset (rad) per m of COM-ahead error (signed; CMA-ES: < 0, COM ahead -> flex)
+WAIST_KV = -0.912  # ... and per m/s of COM velocity
 SQUAT_STILL_SPEED = 0.6  # squat -> rise: COM this slow (m/s) and inside the feet by SQUAT_MARGIN_M
 SQUAT_MARGIN_M = 0.0
 # trunk pitch feedback in the squat and the rise: phi below its reference (trunk leaning back) -> flex the hips
 # and the waist (rad per rad of phi error, and per rad/s of phi rate); the reference goes from SQUAT_PHI_REF_DEG
 # in the squat to upright (90) at the end of the rise
-SQUAT_PHI_REF_DEG = 90.0
-TRUNK_K_HIP = 0.5
+SQUAT_PHI_REF_DEG = 122.775
+TRUNK_K_HIP = 0.446
 TRUNK_K_WAIST = 0.3
 TRUNK_KD = 0.1
 TRUNK_MAX_RAD = 0.5  # the trunk feedback's offset is clamped to this (rad)
-RISE_HIP_KX = 1.5  # rise: hip strategy gains (rad per m, per m/s)
+RISE_HIP_KX = -0.583  # rise: hip strategy gains (rad per m, per m/s)
 RISE_HIP_KV = 0.4
-RISE_RATE = 0.3  # rise: path progress per s while the COM is not behind its reference
+RISE_RATE = 0.425  # rise: path progress per s while the COM is not behind its reference
 RISE_BEHIND_M = -0.05
 RISE_BACK_SPEED = 0.1
 # failure tests
@@ -107,7 +130,7 @@ POSTURE_JOINTS = ("hip_flexion", "knee_flexion", "waist_flexion")
 
 DOWN_BODIES = ("pelvis", "torso", "head", "thigh_l", "thigh_r", "shank_l", "shank_r")  # after the landing
 KNEEL_BODIES = ("thigh_l", "thigh_r", "shank_l", "shank_r")  # in flight: a knee landing is a failure
-PHASES = ("prep", "kick", "land", "squat", "rise", "settle")
+PHASES = ("ready", "prep", "kick", "land", "squat", "rise", "settle")
 
 
 def _body(s, name: str) -> bool:
@@ -128,12 +151,18 @@ class Kip(Controller):
     """``kip``: the kip-up, from lying on the back to standing (paper 6.2.1, Fig. 9).
 
     Description
-        On the command ``kip`` from lying supine at rest: "prep" (knees to the chest, pelvis curled up, arms
+        On the command ``kip`` from lying supine at rest: "ready" (straighten into ``SUPINE_LYING_DEG`` and
+        wait until every joint is within ``READY_POSE_RAD`` of it and the joints are still: a canonical start
+        whatever posture ``default`` relaxed into); "prep" (knees to the chest, pelvis curled up, arms
         pressing down beside the hips: the body rocks back onto the shoulders and the back of the head) until
         the trunk has rolled back past ``KICK_PHI_DEG`` with the hips flexed past ``KICK_HIP_DEG``; "kick"
         (explosive hip extension, arms thrown forward) until the body has rotated forward past ``LAND_PHI_DEG``
-        or the hands are off the floor; "land" (legs fold under the body, a flight with the pelvis up to about
-        0.9 m) until a foot touches; "squat" (deep squat with the ankle COP law of ``balance``, the hip
+        or the hands are off the floor; "land" (a flight with the pelvis up to about 1 m; once the body pitch
+        has risen past ``TUCK_PHI_DEG`` with nothing touching, the body tucks into ``TUCK_DEG`` -- the tuck
+        speeds the forward rotation -- and the hips place the feet by feedback from the sensed capture point
+        (COM + v / omega0 ahead of the ankles, target ``FLIGHT_DX_REF_M``, gain ``FLIGHT_FOOT_K``), so that the
+        feet land under the COM with the trunk folded forward over the knees) until a foot touches; "squat"
+        (deep crouch with the ankle COP law of ``balance``, the hip
         strategy and trunk-pitch feedback on hips and waist) until the COM is over the feet and slow; "rise"
         (targets follow squat -> ``RISE_MID_DEG`` -> stand, advancing only while the COM is not behind its
         reference); "settle" (stand with COM feedback) until ``balance``'s pre-conditions hold, when the
@@ -153,21 +182,28 @@ class Kip(Controller):
         tilt above ``DOWN_TILT_DEG``), when the head touches the floor after the kick with the COM falling
         faster than ``HEAD_IMPACT_SPEED``, when the pelvis, torso, head, a thigh or a shank touches the floor
         after the feet landed (``DOWN_BODIES``: sat back down, knelt or tumbled), when a thigh or shank touches
-        before the feet (a knee landing), or when a phase outlasts its safeguard (``*_MAX_S``); and when ``time_budget_s``
-        passes.
+        before the feet (a knee landing), or when a phase outlasts its safeguard (``*_MAX_S``); and when
+        ``time_budget_s`` passes.
 
     Measured
         ``stuntman evaluate kip --character skeleton3d --trials 20`` (pelvis push U[0, 40] N for 0.3 s, PD
-        target offsets U[-0.03, 0.03] rad): 0/20. The roll back, the kick into flight
-        (pelvis ~0.9 m) and the touchdown on both feet with pelvis and torso off the floor work in most
-        trials; the squat after the touchdown does not hold: the body lands with the COM at the heels
-        (trunk ~40-50 deg behind vertical, landing at -2 m/s), then falls back onto the seat or forward onto
-        the knees, and kip reports failure (never a false success). Target was >= 50 %.
+        target offsets U[-0.03, 0.03] rad): 14/20 (70 %); ``--trials 40 --seed 1``: 32/40 (80 %). The ``kip``
+        scenario (``default`` holding the body relaxed for 1 s first) ends standing in ``balance`` for 7 of
+        seeds 0-9. Typical run: flight with the pelvis up to ~1.05 m, touchdown with the body pitch ~95-120 deg
+        (trunk folded forward over the knees) and the COM within a few cm of the ankles, crouch, rise in ~3 s.
+        The failures fall back onto the seat during the crouch or the rise (COM drifting behind the heels);
+        kip then reports failure (never a false success: success is ``balance``'s pre-conditions and
+        ``Sensors.standing``). Target was >= 50 %.
 
     Parameters
-        Keyframes ``PREP_DEG``, ``KICK_DEG``, ``LAND_DEG``, ``SQUAT_DEG``, ``RISE_MID_DEG`` (CMA-ES), gains ``KICK_GAINS``,
-        ``LAND_KP_PER_NM``, ``LAND_KV_PER_NM``, ``STIFF``; triggers ``KICK_PHI_DEG``, ``KICK_HIP_DEG``, ``LAND_PHI_DEG``; COP law
-        ``COP_*``, ``REF_AHEAD_M``, hip strategy ``HIP_*``, trunk feedback ``TRUNK_*``, ``SQUAT_PHI_REF_DEG``; safeguards ``*_MAX_S``.
+        Start ``READY_*``; keyframes ``PREP_DEG``, ``KICK_DEG``, ``LAND_DEG``, ``TUCK_DEG``, ``SQUAT_DEG``,
+        ``RISE_MID_DEG`` (CMA-ES); flight control ``TUCK_PHI_DEG``, ``FLIGHT_FOOT_K``, ``FLIGHT_DX_REF_M``,
+        ``LAND_COM_HEIGHT_M``, ``FLIGHT_ROT_K`` (rotation feedback from the predicted touchdown pitch; CMA-ES
+        set it to 0, kept as a parameter), ``FLIGHT_PHI_TD_DEG``, ``FLIGHT_ROT_MAX_RAD``; gains ``KICK_GAINS``,
+        ``LAND_KP_PER_NM``, ``LAND_KV_PER_NM``, ``STIFF``; triggers ``KICK_PHI_DEG``, ``KICK_HIP_DEG``,
+        ``LAND_PHI_DEG``; COP law ``COP_*``, ``REF_AHEAD_M``; crouch balance: hip strategy ``HIP_*``, waist
+        ``WAIST_KX``, ``WAIST_KV``, trunk feedback ``TRUNK_*``, ``SQUAT_PHI_REF_DEG``; rise ``RISE_*``;
+        safeguards ``*_MAX_S``.
 
     Source
         Paper section 6.2.1 and Fig. 9.
@@ -201,6 +237,9 @@ class Kip(Controller):
         self.q_prep, self.q_kick, self.q_land = pv(PREP_DEG), pv(KICK_DEG), pv(LAND_DEG)
         self.q_mid, self.q_stand = pv(RISE_MID_DEG), pv(STAND_DEG)
         self.q_squat = pv(SQUAT_DEG)
+        self.q_tuck = pv(TUCK_DEG)
+        self.q_lying = pv(SUPINE_LYING_DEG)
+        self.tucked = False
         self.i_waist = self.idx["waist_flexion"]
         self.phi_prev = 0.0
         self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
@@ -223,6 +262,8 @@ class Kip(Controller):
         self.t_on_feet = 0.0  # ... time on both feet after the landing (s)
         self.landed_clean = False  # ... and whether the feet touched with the pelvis and torso off the floor
         self.land_margin = math.nan  # COM support margin when the feet first touched
+        self.land_phi = math.nan  # ... the body pitch (deg) and the COM ahead of the ankles (m) then
+        self.land_dx = math.nan
         self.failure = ""
         self.perf = (Condition("phase_within_safeguard", "R(q)", lambda s, g: not self._stalled(s))
                      & Condition("not_back_down_lying", "C_e", lambda s, g: not self._back_down(s))
@@ -243,7 +284,7 @@ class Kip(Controller):
         return dx, fx * float(s.com_vel[0]) + fy * float(s.com_vel[1])
 
     # --- failure tests ------------------------------------------------------------------------------------
-    LIMITS = {"prep": PREP_MAX_S, "kick": KICK_MAX_S, "land": LAND_MAX_S, "squat": SQUAT_MAX_S,
+    LIMITS = {"ready": READY_MAX_S, "prep": PREP_MAX_S, "kick": KICK_MAX_S, "land": LAND_MAX_S, "squat": SQUAT_MAX_S,
               "rise": RISE_MAX_S, "settle": SETTLE_MAX_S}
 
     def _stalled(self, s) -> bool:
@@ -271,7 +312,7 @@ class Kip(Controller):
         fx, fy = -float(u[0]), -float(u[1])  # from the head toward the feet: the direction it will face
         n = math.hypot(fx, fy) or 1.0
         self.fwd = (fx / n, fy / n)
-        self.kicked = self.landed = False
+        self.kicked = self.landed = self.tucked = False
         self.max_pelvis = 0.0
         self.min_phi = 0.0
         self.landed_clean = False
@@ -281,7 +322,7 @@ class Kip(Controller):
         self.land_margin = math.nan
         self.p = 0.0
         self.cur[:] = s.q
-        self._go("prep", s)
+        self._go("ready", s)
 
     # --- control ------------------------------------------------------------------------------------------
     def _feet_control(self, s, t: np.ndarray, hip_kx: float, hip_kv: float) -> None:
@@ -295,6 +336,8 @@ class Kip(Controller):
             t[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])))
             j = self.idx[f"hip_flexion_{x}"]
             t[j] = min(self.hi[j], max(self.lo[j], t[j] + hip_kx * err + hip_kv * vx))
+        w = self.i_waist
+        t[w] = min(self.hi[w], max(self.lo[w], t[w] - WAIST_KX * err - WAIST_KV * vx))
 
     def _trunk_control(self, s, t: np.ndarray, p: float) -> None:
         """Trunk pitch feedback (hips and waist), reference blending from the squat's to upright by ``p``."""
@@ -324,6 +367,13 @@ class Kip(Controller):
         if self.kicked:
             self.max_pelvis = max(self.max_pelvis, float(s.pelvis_height))
         feet = s.foot_contact["l"] or s.foot_contact["r"]
+        if self.phase == "ready":
+            dev = float(np.max(np.abs(s.q - self.q_lying)))
+            if (dev < READY_POSE_RAD and float(np.mean(np.abs(s.qd))) < READY_JOINT_SPEED) or not READY_FIRST:
+                self._go("prep", s)
+                self.cur[:] = s.q
+            else:
+                return Command("pd", self.q_lying, self.kp, self.kv)
         if self.phase == "prep":
             hip = math.degrees(float(np.mean(s.q[self.i_hip])))
             self.min_phi = min(self.min_phi, self.phi_deg(s))
@@ -338,6 +388,7 @@ class Kip(Controller):
             hands = s.hand_contact["l"] or s.hand_contact["r"]
             if self.phi_deg(s) > LAND_PHI_DEG or (LAND_HANDS_OFF and not hands and self.phase_time(s) > 0.1):
                 self._go("land", s)
+                self.phi_prev = self.phi_deg(s)
             else:
                 return Command("pd", self.q_kick, self.kp_k, self.kv_k)
         if self.phase == "land":
@@ -347,10 +398,31 @@ class Kip(Controller):
                 self.land_capture = float(s.capture_margin)
                 self.land_speed = float(np.hypot(s.com_vel[0], s.com_vel[1]))
                 self.landed_clean = not (_body(s, "pelvis") or _body(s, "torso"))
+                self.land_phi = self.phi_deg(s)
+                self.land_dx = self._com_fwd(s)[0]
                 self._go("squat", s)
                 self.phi_prev = self.phi_deg(s)
             else:
-                return Command("pd", self.q_land, self.kp_l, self.kv_l)
+                if not self.tucked and self.phi_deg(s) > TUCK_PHI_DEG and not s.body_contact.any():
+                    self.tucked = True
+                phi = self.phi_deg(s)
+                rate = math.radians(phi - self.phi_prev) / CONTROL_DT_S
+                self.phi_prev = phi
+                if not self.tucked:
+                    return Command("pd", self.q_land, self.kp_l, self.kv_l)
+                t[:] = self.q_tuck
+                # predicted pitch at the touchdown (COM falling ballistically to LAND_COM_HEIGHT_M)
+                z, vz = float(s.com[2]) - LAND_COM_HEIGHT_M, float(s.com_vel[2])
+                t_td = (vz + math.sqrt(max(0.0, vz * vz + 2.0 * GRAVITY * z))) / GRAVITY
+                short = math.radians(FLIGHT_PHI_TD_DEG) - (math.radians(phi) + rate * t_td)
+                u = max(-FLIGHT_ROT_MAX_RAD, min(FLIGHT_ROT_MAX_RAD, FLIGHT_ROT_K * short))
+                for j in [self.i_waist, self.idx["knee_flexion_l"], self.idx["knee_flexion_r"]]:
+                    t[j] = min(self.hi[j], max(self.lo[j], t[j] + u))
+                dx, v = self._com_fwd(s)
+                xcp = dx + v / math.sqrt(GRAVITY / LAND_COM_HEIGHT_M)  # capture point at the touchdown height
+                for j in self.i_hip:
+                    t[j] = min(self.hi[j], max(self.lo[j], t[j] + FLIGHT_FOOT_K * (xcp - FLIGHT_DX_REF_M)))
+                return Command("pd", t, self.kp_l, self.kv_l)
         if self.phase == "squat":
             dx, v = self._com_fwd(s)
             if s.feet_on_ground and s.support_margin > SQUAT_MARGIN_M and s.com_speed < SQUAT_STILL_SPEED:

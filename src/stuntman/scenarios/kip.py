@@ -1,9 +1,10 @@
 """``kip``: the kip-up on the 3D skeleton (paper 6.2.1, Fig. 9).
 
 One skeleton3d lies on its back at rest. ``default`` holds it there (soft servos) until the command ``kip`` at
-``KIP_AT_S``; then ``kip`` rocks back onto the shoulders with the hands planted beside the head, kicks the hips
-forward and up, lands on the feet in a squat, rises under closed-loop COM control and hands over to
-``balance``. Expected sequence: default -> kip -> balance (when the kick fails, kip reports failure and
+``KIP_AT_S``; then ``kip`` rocks back onto the shoulders with the arms pressing down beside the hips, kicks the
+hips forward and up, tucks in the flight with the feet placed under the COM by capture-point feedback, lands on
+the feet in a deep crouch, rises under closed-loop COM control and hands over to ``balance``. Expected sequence:
+default -> kip -> balance (a stunt: in the trials where the landing does not hold, kip reports failure and
 ``default`` takes the body back). The seed varies the initial posture and shifts the command by up to
 ``COMMAND_JITTER_S``.
 """
