@@ -45,6 +45,14 @@ CONTROL_DT_S = 0.02
 # --- poses (degrees; joints not listed are 0) -------------------------------------------------------------
 # Lying on the back at rest (the nominal start of rollover, as ``default`` leaves a supine body).
 SUPINE_LYING_DEG = {"ankle_dorsiflexion": -20.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
+
+
+def supine_config(kind: str, name: str = "c0"):
+    """A character lying on its back at rest in ``SUPINE_LYING_DEG`` (the start of rollover, supine-to-standing,
+    kip and the supine scenarios)."""
+    from stuntman.sim.world import CharacterConfig
+
+    return CharacterConfig(kind=kind, name=name, pose=dict(SUPINE_LYING_DEG), placement="ground", pitch_deg=-90.0)
 # Lying face down, extended: arms along the trunk, feet pointed (instep down). The end pose of rollover
 # and the nominal start of prone-to-standing.
 PRONE_LYING_DEG = {"ankle_dorsiflexion": -40.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
@@ -245,10 +253,7 @@ class Rollover(_KeyframeFSM):
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
-                                         pitch_deg=-90.0), goal=Goal("rollover"))
+        return StartSpec(supine_config(kind), goal=Goal("rollover"))
 
     def __init__(self, info):
         super().__init__(info)
@@ -1082,7 +1087,4 @@ class SupineToStanding(CompositeController):
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
-                                         pitch_deg=-90.0), goal=Goal("supine-to-standing"))
+        return StartSpec(supine_config(kind), goal=Goal("supine-to-standing"))

@@ -27,13 +27,13 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.controllers.getup3d import SUPINE_LYING_DEG, supine_config  # the same supine start
 
 CHARACTERS = ("skeleton3d",)
 CONTROL_DT_S = 0.02
 GRAVITY = 9.81
 
 # --- poses (deg; joints not listed are 0; a name without _l/_r applies to both sides) ---------------------
-SUPINE_LYING_DEG = {"ankle_dorsiflexion": -20.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
 # prepare: knees to the chest and the pelvis curled up (waist flexed) so the body rocks back onto the shoulders
 # and the back of the head. The hand-written start had the hands planted beside the head (shoulders 170, elbows
 # 130); CMA-ES preferred the arms pressing down beside the hips (shoulder_flexion -60), a head-kip support.
@@ -221,10 +221,7 @@ class Kip(Controller):
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        from stuntman.sim.world import CharacterConfig
-
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
-                                         pitch_deg=-90.0), goal=Goal("kip"))
+        return StartSpec(supine_config(kind), goal=Goal("kip"))
 
     def __init__(self, info):
         super().__init__(info)

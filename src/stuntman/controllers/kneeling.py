@@ -1,11 +1,10 @@
 """Getting up via kneeling on the planar ``terminator2d``: ``kneel``.
 
 Implemented: ``kneel`` from prone and ``kneel-to-stand`` (KneelToStand, a dynamic lunge through the
-half-kneel into a step stance for ``step-to-stand``). Not implemented: ``kneel`` from supine
-(LyingOnBackToKneel): a sit-up propped on the elbows works, but neither the forward route (tucked sit
--> over the feet: with 20 deg of ankle dorsiflexion the COM stays about 0.33 m behind the ankles) nor a
-planar backward roll (it stalls at about 165 deg of rotation, pivoting on the head) reached the knees in
-the attempts made, so the pre-conditions do not accept a supine body. The controller is a closed-loop finite state machine whose
+half-kneel into a step stance for ``step-to-stand``). From supine (LyingOnBackToKneel) a separate controller,
+``kneel-from-back`` (``kneel_supine.py``), rolls backward onto the belly and then runs this ``kneel``: here the
+forward route (tucked sit -> over the feet) cannot work (with 20 deg of ankle dorsiflexion the COM stays about
+0.33 m behind the ankles), so ``kneel``'s pre-conditions do not accept a supine body. The controller is a closed-loop finite state machine whose
 transitions are triggered by sensed contacts, angles and the COM relative to the current support
 (knees, feet, hands); elapsed time is only a safeguard (``time_budget_s``). It uses a small planar
 forward-kinematics helper (``_Planar``) that turns the hinge angles, the pelvis position and the trunk
@@ -177,8 +176,8 @@ def _nothing_in_the_way(s) -> bool:
 
 def _lying_down(s) -> bool:
     """Prone on the ground: ``Sensors.lying``, or (e.g. curled up in ``default``'s relaxed posture)
-    trunk beyond 45 deg from vertical with the pelvis low and the head or trunk on the ground. (The
-    supine branch, LyingOnBackToKneel, is not implemented yet, so supine does not qualify.)"""
+    trunk beyond 45 deg from vertical with the pelvis low and the head or trunk on the ground. (Supine does
+    not qualify: ``kneel-from-back`` handles it.)"""
     if s.orientation != "prone":
         return False
     low = s.pelvis_height < LYING_PELVIS_MAX_M
@@ -203,7 +202,7 @@ HEAD_TRUNK_OFF = C.Condition("head_and_torso_off_ground", "C_e", lambda s, g: no
 
 
 class Kneel(Controller):
-    """``kneel`` [LyingOnBellyToKneel; LyingOnBackToKneel not implemented]: from lying prone at rest to kneeling.
+    """``kneel`` [LyingOnBellyToKneel]: from lying prone at rest to kneeling (from supine: ``kneel-from-back``).
 
     Description
         From prone: the arms fold into a push-up (elbows up, hands beside the chest); then the arms lift

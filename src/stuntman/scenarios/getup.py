@@ -9,9 +9,8 @@ lying state. Expected sequence: supine-to-standing -> balance (the composite's c
 
 from __future__ import annotations
 
-from stuntman.controllers.getup3d import SUPINE_LYING_DEG
+from stuntman.controllers.getup3d import supine_config
 from stuntman.scenarios.base import Scenario
-from stuntman.sim.world import CharacterConfig
 
 POOL = ["balance", "supine-to-standing", "default"]
 SEQUENCE = ["supine-to-standing", "balance"]
@@ -22,8 +21,7 @@ def supine_rise() -> Scenario:
     return Scenario(
         name="supine-rise",
         description="skeleton3d lying on its back rolls over, pushes up and rises to balance (paper Fig. 8)",
-        characters=[CharacterConfig("skeleton3d", "c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
-                                    pitch_deg=-90.0)],
+        characters=[supine_config("skeleton3d")],
         duration_s=DURATION_S,
         pools={"c0": list(POOL)},
         expected_sequence={"c0": list(SEQUENCE)},

@@ -11,9 +11,8 @@ default -> kip -> balance (a stunt: in the trials where the landing does not hol
 
 from __future__ import annotations
 
-from stuntman.controllers.kip3d import SUPINE_LYING_DEG
+from stuntman.controllers.getup3d import supine_config
 from stuntman.scenarios.base import Scenario
-from stuntman.sim.world import CharacterConfig
 
 POOL = ["balance", "kip", "default"]
 SEQUENCE = ["default", "kip", "balance"]
@@ -26,8 +25,7 @@ def kip() -> Scenario:
     return Scenario(
         name="kip",
         description="skeleton3d lying on its back kips up to standing and balances (paper 6.2.1, Fig. 9)",
-        characters=[CharacterConfig("skeleton3d", "c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
-                                    pitch_deg=-90.0)],
+        characters=[supine_config("skeleton3d")],
         duration_s=DURATION_S,
         pools={"c0": list(POOL)},
         script=[f"{KIP_AT_S:g} kip"],
