@@ -22,9 +22,10 @@ def test_tackle_two_supervisors_and_the_target_gets_up():
     r = stuntman.run(sc, seed=0, write=False)
     ch = r.summary["characters"]
     assert set(ch) == {"tackler", "target"}
-    assert ch["tackler"]["sequence"] == ["balance", "tackle", "default"]
+    assert ch["tackler"]["sequence"] == ["balance", "walk", "tackle", "default"]  # tackles from the walk
     t = ch["target"]["sequence"]
-    assert t[0] == "balance" and "fall" in t and t[-2:] == ["prone-to-standing", "balance"], t
+    assert t[0] == "balance" and t[1] in ("default", "protective-step", "fall"), t  # knocked off balance
+    assert t[-2:] == ["prone-to-standing", "balance"], t  # ... and back up
     assert ch["target"]["final"]["standing"]
     assert all(ch[k]["audit"]["clean"] for k in ch)
     # each character's events are kept apart
@@ -35,7 +36,8 @@ def test_tackle_two_supervisors_and_the_target_gets_up():
     assert struck and "struck" in struck[0]["reason"]
     # the target's balance failed because of the contact, not by itself
     first_fail = next(e for e in r.events if e.get("character") == "target" and e["event"] == "failure")
-    assert first_fail["controller"] == "balance" and first_fail["t"] > 1.0
+    t_tackle = next(e["t"] for e in r.events if e.get("character") == "tackler" and e["controller"] == "tackle")
+    assert first_fail["controller"] == "balance" and first_fail["t"] > t_tackle
 
 
 def test_tackle_misses_when_nobody_is_there():
@@ -54,3 +56,16 @@ def test_evaluate_tackle_with_a_bystander_target():
 
     eps = evaluate("tackle", "skeleton3d", trials=3, seed=0)
     assert sum(e.label > 0 for e in eps) >= 2 and all(e.audit_clean for e in eps)
+
+
+def test_tackle_from_the_walk_misses_when_nobody_is_there():
+    from stuntman.scenarios.base import Scenario
+    from stuntman.sim.world import CharacterConfig
+
+    sc = Scenario(name="miss-walk", description="test", characters=[CharacterConfig("skeleton3d", "c0")],
+                  duration_s=6.0, pools={"c0": ["balance", "walk", "tackle", "fall", "default"]},
+                  script=["1.0 walk", "3.5 tackle 12"])
+    r = stuntman.run(sc, seed=0, write=False)
+    assert r.sequence()[:3] == ["balance", "walk", "tackle"]
+    fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "tackle"]
+    assert fails and ("no_miss" in fails[0]["reason"] or "safeguard" in fails[0]["reason"]), fails
