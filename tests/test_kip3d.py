@@ -10,10 +10,13 @@ is detected), that a standing start is refused, and the ``kip`` scenario's seque
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 import stuntman
 from stuntman.control.controller import Goal
+import stuntman.controllers.kip3d as kip3d
 from stuntman.controllers.kip3d import SUPINE_LYING_DEG, Kip
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.scenarios.base import Scenario
@@ -98,7 +101,7 @@ def test_kip_reports_failure_when_pushed_during_the_kick():
 
 
 def test_kip_scenario_sequence():
-    """Seed 0 (measured: 7 of seeds 0-9 end standing in balance): default -> kip -> balance, standing at the end."""
+    """Seed 0 (measured: 10 of seeds 0-9 end standing in balance): default -> kip -> balance, standing at the end."""
     r = stuntman.run(kip(), seed=0, write=False)
     seq = r.sequence()
     assert seq == ["default", "kip", "balance"], seq
@@ -106,3 +109,40 @@ def test_kip_scenario_sequence():
     assert ("success", "kip") in kinds and ("failure", "kip") not in kinds, kinds
     assert r.summary["characters"]["c0"]["audit"]["clean"]
     assert r.summary["characters"]["c0"]["final"]["standing"]
+
+
+GUARD_SEEDS = (5, 9)  # kip scenario seeds that sat back onto the seat in the crouch before the crouch guard
+
+
+def test_kip_scenario_stands_where_the_crouch_used_to_sit_back():
+    for sd in GUARD_SEEDS:
+        r = stuntman.run(kip(), seed=sd, write=False)
+        assert r.sequence() == ["default", "kip", "balance"], (sd, r.sequence())
+        assert r.summary["characters"]["c0"]["audit"]["clean"]
+        assert r.summary["characters"]["c0"]["final"]["standing"]
+
+
+def _crouch_sensors(com_behind_m):
+    """A body folded forward (pitch 150 deg, past the squat's reference) with the COM behind the ankles."""
+    phi = np.radians(150.0)
+    return SimpleNamespace(trunk_up=np.array([-np.cos(phi), 0.0, np.sin(phi)]), ankle_mid=np.zeros(3),
+                           com=np.array([-com_behind_m, 0.0, 0.5]), com_vel=np.zeros(3))
+
+
+def test_crouch_guard_never_extends_the_trunk_with_the_com_behind(monkeypatch):
+    world = World([CharacterConfig(KIND, "c0")])
+    ctrl = Kip(world.characters[0].info)
+    ctrl.fwd = (1.0, 0.0)
+    i_hip = ctrl.i_hip[0]
+
+    def hip_target(com_behind_m):
+        t = ctrl.q_squat.copy()
+        ctrl.phi_prev = 150.0
+        ctrl._trunk_control(_crouch_sensors(com_behind_m), t, 0.0)
+        return t[i_hip]
+
+    far = kip3d.REF_AHEAD_M + kip3d.GUARD_START_M + 0.05  # m behind the ankles: the guard acts
+    assert hip_target(far) >= ctrl.q_squat[i_hip] - 1e-9  # the trunk feedback only flexes
+    assert hip_target(-0.1) < ctrl.q_squat[i_hip]  # COM ahead: folded past the reference -> extends
+    monkeypatch.setattr(kip3d, "GUARD_NO_EXTEND", False)
+    assert hip_target(far) < ctrl.q_squat[i_hip]  # without the guard it would extend

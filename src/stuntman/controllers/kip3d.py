@@ -15,7 +15,8 @@ the palm back.
 
 Status: the roll back, the kick, the flight and the touchdown on the feet work; an in-flight tuck with
 capture-point foot placement (``TUCK_*``, ``FLIGHT_*``, tuned by ``benchmarks/kip_flight_cma.py``) lands the body in
-a deep crouch over the feet, from which the rise stands up in part of the trials (see ``Kip``'s "Measured").
+a deep crouch over the feet, from which the rise (with a crouch guard against sitting back) stands up in most of the
+trials (see ``Kip``'s "Measured").
 """
 
 from __future__ import annotations
@@ -118,6 +119,22 @@ RISE_HIP_KV = 0.4
 RISE_RATE = 0.425  # rise: path progress per s while the COM is not behind its reference
 RISE_BEHIND_M = -0.05
 RISE_BACK_SPEED = 0.1
+# crouch guard (squat and rise): once the COM has drifted more than GUARD_START_M behind its reference over the
+# feet (REF_AHEAD_M), the trunk-pitch feedback may only flex the trunk (extending it carries the COM further back
+# over the heels: the sit-back failure), the arms may swing forward (GUARD_K_SHOULDER), and the rise does not
+# start until the COM is back within RISE_START_BEHIND_M of the reference. Measured (grid over the guard, see
+# the Kip docstring): GUARD_START_M 0.04-0.07 best; a waist guard (GUARD_WAIST: the COM feedback on the waist
+# only flexing; from 0-0.04 m behind: 5-13/20, from 0.08: 14/20, from 0.12: no change), arm offsets
+# (GUARD_K_SHOULDER 3: slightly worse) and guard offsets on the hips (at their 125 deg range in the squat: no
+# effect) did not help; a CMA-ES over the guard and squat gains (benchmarks/kip_guard_cma.py, 6 min) did not
+# beat these values either.
+GUARD_START_M = 0.05
+GUARD_K_SHOULDER = 0.0  # shoulder flexion offset (rad) per m of COM behind (beyond GUARD_START_M)
+GUARD_MAX_RAD = 0.6  # the shoulder guard offset is clamped to this (rad)
+GUARD_NO_EXTEND = True  # with the COM behind, the trunk-pitch feedback only flexes
+GUARD_WAIST = False  # with the COM behind, the COM feedback on the waist only flexes (measured worse: off) ...
+GUARD_WAIST_START_M = 0.05  # ... once the COM is this far behind REF_AHEAD_M (m)
+RISE_START_BEHIND_M = -0.05  # squat -> rise: also the COM no further behind REF_AHEAD_M than this (m)
 # failure tests
 DOWN_PELVIS_M = 0.25  # after the kick: pelvis below this and trunk lying (tilt > DOWN_TILT_DEG): back down
 DOWN_TILT_DEG = 60.0
@@ -163,7 +180,10 @@ class Kip(Controller):
         (COM + v / omega0 ahead of the ankles, target ``FLIGHT_DX_REF_M``, gain ``FLIGHT_FOOT_K``), so that the
         feet land under the COM with the trunk folded forward over the knees) until a foot touches; "squat"
         (deep crouch with the ankle COP law of ``balance``, the hip
-        strategy and trunk-pitch feedback on hips and waist) until the COM is over the feet and slow; "rise"
+        strategy and trunk-pitch feedback on hips and waist; the crouch guard: once the COM is more than
+        ``GUARD_START_M`` behind its reference the trunk feedback may only flex, since extending the trunk
+        carries the COM back over the heels) until the COM is over the feet, within ``RISE_START_BEHIND_M`` of its
+        reference and slow; "rise"
         (targets follow squat -> ``RISE_MID_DEG`` -> stand, advancing only while the COM is not behind its
         reference); "settle" (stand with COM feedback) until ``balance``'s pre-conditions hold, when the
         supervisor hands over. The ballistic part (kick, land) is open loop except for its state triggers, as
@@ -187,11 +207,15 @@ class Kip(Controller):
 
     Measured
         ``stuntman evaluate kip --character skeleton3d --trials 20`` (pelvis push U[0, 40] N for 0.3 s, PD
-        target offsets U[-0.03, 0.03] rad): 14/20 (70 %); ``--trials 40 --seed 1``: 32/40 (80 %). The ``kip``
-        scenario (``default`` holding the body relaxed for 1 s first) ends standing in ``balance`` for 7 of
-        seeds 0-9. Typical run: flight with the pelvis up to ~1.05 m, touchdown with the body pitch ~95-120 deg
+        target offsets U[-0.03, 0.03] rad): 15/20 (75 %); ``--trials 40 --seed 1``: 33/40 (82 %); ``--seed 2``:
+        30/40 (75 %) (before the crouch guard: 14/20, 32/40, 28/40). The ``kip`` scenario (``default`` holding
+        the body relaxed for 1 s first) ends standing in ``balance`` for 10 of seeds 0-9 (before: 7; seeds 5, 7,
+        9 sat back onto the seat in the crouch or early rise). Typical run: flight with the pelvis up to ~1.05 m,
+        touchdown with the body pitch ~95-120 deg
         (trunk folded forward over the knees) and the COM within a few cm of the ankles, crouch, rise in ~3 s.
-        The failures fall back onto the seat during the crouch or the rise (COM drifting behind the heels);
+        The remaining failures land with the body pitch only ~95-105 deg and the COM 2-5 cm behind the ankles,
+        and fall back onto the seat within ~1 s of the touchdown (the ankles at their dorsiflexion limit, the
+        waist's COM-velocity feedback extending the trunk);
         kip then reports failure (never a false success: success is ``balance``'s pre-conditions and
         ``Sensors.standing``). Target was >= 50 %.
 
@@ -202,7 +226,8 @@ class Kip(Controller):
         set it to 0, kept as a parameter), ``FLIGHT_PHI_TD_DEG``, ``FLIGHT_ROT_MAX_RAD``; gains ``KICK_GAINS``,
         ``LAND_KP_PER_NM``, ``LAND_KV_PER_NM``, ``STIFF``; triggers ``KICK_PHI_DEG``, ``KICK_HIP_DEG``,
         ``LAND_PHI_DEG``; COP law ``COP_*``, ``REF_AHEAD_M``; crouch balance: hip strategy ``HIP_*``, waist
-        ``WAIST_KX``, ``WAIST_KV``, trunk feedback ``TRUNK_*``, ``SQUAT_PHI_REF_DEG``; rise ``RISE_*``;
+        ``WAIST_KX``, ``WAIST_KV``, trunk feedback ``TRUNK_*``, ``SQUAT_PHI_REF_DEG``; crouch guard ``GUARD_*``,
+        ``RISE_START_BEHIND_M``; rise ``RISE_*``;
         safeguards ``*_MAX_S``.
 
     Source
@@ -240,6 +265,7 @@ class Kip(Controller):
         self.i_waist = self.idx["waist_flexion"]
         self.phi_prev = 0.0
         self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
+        self.i_sh = [self.idx["shoulder_flexion_l"], self.idx["shoulder_flexion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
         self.cop_lo = info.foot_heel_x + COP_MARGIN_M
         self.cop_hi = info.foot_toe_x - COP_MARGIN_M
@@ -334,20 +360,35 @@ class Kip(Controller):
             j = self.idx[f"hip_flexion_{x}"]
             t[j] = min(self.hi[j], max(self.lo[j], t[j] + hip_kx * err + hip_kv * vx))
         w = self.i_waist
-        t[w] = min(self.hi[w], max(self.lo[w], t[w] - WAIST_KX * err - WAIST_KV * vx))
+        du = -WAIST_KX * err - WAIST_KV * vx
+        if GUARD_WAIST and err < -GUARD_WAIST_START_M:
+            du = max(du, 0.0)  # crouch guard: with the COM behind, the waist may not extend (it carries the COM back)
+        t[w] = min(self.hi[w], max(self.lo[w], t[w] + du))
 
     def _trunk_control(self, s, t: np.ndarray, p: float) -> None:
-        """Trunk pitch feedback (hips and waist), reference blending from the squat's to upright by ``p``."""
+        """Trunk pitch feedback (hips and waist), reference blending from the squat's to upright by ``p``; and the
+        crouch guard (``GUARD_*``) while the COM is behind its reference over the feet.
+
+        ``phi_deg`` wraps at 180: a trunk folded head-down past the horizontal reads as a negative pitch, so the
+        feedback saturates at full flexion (``TRUNK_MAX_RAD``) there -- the tuned behaviour that the deep squat
+        relies on (an unwrapped pitch measured no better and worse with the guard)."""
         phi = self.phi_deg(s)
         rate = math.radians(phi - self.phi_prev) / CONTROL_DT_S
         self.phi_prev = phi
         ref = (1.0 - p) * SQUAT_PHI_REF_DEG + p * 90.0
         e = math.radians(ref - phi) - TRUNK_KD * rate
         e = max(-TRUNK_MAX_RAD, min(TRUNK_MAX_RAD, e))
+        dx, _ = self._com_fwd(s)
+        behind = max(0.0, (REF_AHEAD_M - dx) - GUARD_START_M)
+        if behind > 0.0 and GUARD_NO_EXTEND:
+            e = max(e, 0.0)
         for j in self.i_hip:
             t[j] = min(self.hi[j], max(self.lo[j], t[j] + TRUNK_K_HIP * e))
         w = self.i_waist
         t[w] = min(self.hi[w], max(self.lo[w], t[w] + TRUNK_K_WAIST * e))
+        arms = min(GUARD_MAX_RAD, GUARD_K_SHOULDER * behind)
+        for j in self.i_sh:
+            t[j] = min(self.hi[j], max(self.lo[j], t[j] + arms))
 
     def _rise_path(self, p: float) -> np.ndarray:
         if p < 0.5:
@@ -422,7 +463,8 @@ class Kip(Controller):
                 return Command("pd", t, self.kp_l, self.kv_l)
         if self.phase == "squat":
             dx, v = self._com_fwd(s)
-            if s.feet_on_ground and s.support_margin > SQUAT_MARGIN_M and s.com_speed < SQUAT_STILL_SPEED:
+            if (s.feet_on_ground and s.support_margin > SQUAT_MARGIN_M and s.com_speed < SQUAT_STILL_SPEED
+                    and dx - REF_AHEAD_M > RISE_START_BEHIND_M):
                 self._go("rise", s)
                 self.q_from[:] = self.q_squat
                 self.p = 0.0

@@ -14,9 +14,14 @@ from stuntman.sim.world import CharacterConfig
 FIG1_POOL = ["balance", "fall", "rollover", "prone-to-standing", "default"]
 FIG1_SEQUENCE = ["balance", "fall", "default", "rollover", "prone-to-standing", "balance"]
 PUSH_N = 450.0  # backward, 0.2 s: well beyond the ankle strategy (about 90 N)
-REPUSH_AT_S = 19.5  # fig1-repush: the second push comes while the figure rises from its crouch ...
+# fig1-repush: the second push comes while the figure rises from its crouch (prone-to-standing runs from about
+# 10-10.6 s to about 26 s) ... Measured, seeds 0-9 | 10-19 exact expected sequence: 19.5 s: 8/10 | 9/10; 19.0 s:
+# 9/10 | 10/10; 18.5 s: 2/10 (too early in the rise: the push does not topple it); 20.0 s: 9/10 | 9/10; 20.5 s
+# and 21.5 s: 8/10. Seed 8 (its rollover ends earlier, 9.9 s) fails at every time tried: prone-to-standing fails
+# about 0.3 s before fall's pre-conditions hold, so ``default`` appears between them. REPUSH_N 250 or 350 N: 8/10.
+REPUSH_AT_S = 19.0
 REPUSH_N = 300.0
-REPUSH_DURATION_S = 50.0  # ... and there is time for a second get-up
+REPUSH_DURATION_S = 50.0  # ... and there is time for a second get-up (60 s measured the same 19/20)
 FIG1_DURATION_S = 30.0  # the get-up takes about 14 s; the figure then stands for several seconds
 
 
