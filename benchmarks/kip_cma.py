@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 import stuntman.controllers.kip3d as K
-from stuntman.learn.episode import PerturbationBounds, PerturbedStart
+from stuntman.learn.episode import PerturbationBounds, PerturbedStart, run_until_labelled
 
 # (table, joint, lo, hi) for keyframe angles, or (None, constant, lo, hi) for scalars
 SPACE = [
@@ -54,31 +54,25 @@ def episode(seed, trace=False):
     ctrl.goal = ps.spec.goal
     pre = ctrl.preconditions(s, ctrl.goal) > 0
     ctrl.on_activate(s)
-    t0 = s.t
-    best_phase, reason, ok = 0, "horizon", False
-    pel_end = 0.0
+    stats = {"best_phase": 0, "pel_end": 0.0}
+
+    def on_tick(c, s):
+        stats["best_phase"] = max(stats["best_phase"], PHASE_SCORE[c.phase])
+        stats["pel_end"] = float(s.pelvis_height)
+        if trace and int(round(s.t / 0.02)) % int(os.environ.get("EVERY", 5)) == 0:
+            print(f"t={s.t:.2f} {c.phase:6s} phi={c.phi_deg(s):6.1f} pel={s.pelvis_height:.2f} "
+                  f"com={s.com[0]:.2f},{s.com[2]:.2f} v={s.com_vel[0]:.2f},{s.com_vel[2]:.2f} "
+                  f"dx={c._com_fwd(s)[0]:.2f} m={s.support_margin:.2f} "
+                  f"c={[s.character.body_names[i] for i in np.flatnonzero(s.body_contact)]}")
+
     try:
-        while True:
-            el = s.t - t0
-            best_phase = max(best_phase, PHASE_SCORE[ctrl.phase])
-            if not ctrl.expected_performance(s, el):
-                reason = ctrl.why_failed(s, el) + f" [{ctrl.phase}]"
-                break
-            if ctrl.postconditions(s):
-                ok, reason = True, "success"
-                break
-            if el > ctrl.eval_horizon_s:
-                break
-            ps._tick(ctrl)
-            s = ps.suite.update()[0]
-            if trace and int(round(s.t / 0.02)) % int(os.environ.get("EVERY", 5)) == 0:
-                print(f"t={s.t:.2f} {ctrl.phase:6s} phi={ctrl.phi_deg(s):6.1f} pel={s.pelvis_height:.2f} "
-                      f"com={s.com[0]:.2f},{s.com[2]:.2f} v={s.com_vel[0]:.2f},{s.com_vel[2]:.2f} "
-                      f"dx={ctrl._com_fwd(s)[0]:.2f} m={s.support_margin:.2f} "
-                      f"c={[s.character.body_names[i] for i in np.flatnonzero(s.body_contact)]}")
-            pel_end = float(s.pelvis_height)
+        label, reason = run_until_labelled(ctrl, s, ps._tick, lambda: ps.suite.update()[0], ctrl.eval_horizon_s,
+                                           on_tick)
+        ok = label > 0
+        reason = "success" if ok else f"{reason} [{ctrl.phase}]"
     except FloatingPointError as e:
-        reason = f"unstable {e}"
+        ok, reason = False, f"unstable {e}"
+    best_phase, pel_end = stats["best_phase"], stats["pel_end"]
     lm = ctrl.land_margin
     if ctrl.landed_clean:
         best_phase += (4.0 * min(1.0, ctrl.t_on_feet / 2.0) + 2.0 * math.exp(-ctrl.land_speed / 0.4)

@@ -17,7 +17,7 @@ import numpy as np
 
 import kip_cma
 import stuntman.controllers.kip3d as K
-from stuntman.learn.episode import PerturbationBounds, PerturbedStart
+from stuntman.learn.episode import PerturbationBounds, PerturbedStart, run_until_labelled
 
 SPACE = [
     (None, "TUCK_PHI_DEG", -30, 60), ("TUCK_DEG", "hip_flexion", 40, 125), ("TUCK_DEG", "knee_flexion", 80, 140),
@@ -85,23 +85,19 @@ def episode(seed, trace=False):
     ctrl.goal = ps.spec.goal
     pre = ctrl.preconditions(s, ctrl.goal) > 0
     ctrl.on_activate(s)
-    t0, best, ok, reason = s.t, 0, False, "horizon"
+    stats = {"best": 0}
+
+    def on_tick(c, s):
+        stats["best"] = max(stats["best"], PHASE_SCORE[c.phase])
+
     try:
-        while True:
-            el = s.t - t0
-            best = max(best, PHASE_SCORE[ctrl.phase])
-            if not ctrl.expected_performance(s, el):
-                reason = ctrl.why_failed(s, el) + f" [{ctrl.phase}]"
-                break
-            if ctrl.postconditions(s):
-                ok, reason = True, "success"
-                break
-            if el > ctrl.eval_horizon_s:
-                break
-            ps._tick(ctrl)
-            s = ps.suite.update()[0]
+        label, reason = run_until_labelled(ctrl, s, ps._tick, lambda: ps.suite.update()[0], ctrl.eval_horizon_s,
+                                           on_tick)
+        ok = label > 0
+        reason = "success" if ok else f"{reason} [{ctrl.phase}]"
     except FloatingPointError as e:
-        reason = f"unstable {e}"
+        ok, reason = False, f"unstable {e}"
+    best = stats["best"]
     score = 20.0 * ok + 1.0 * best + 3.0 * min(ctrl.max_pelvis, 0.9)
     if ctrl.landed:
         score += 2.0 * ctrl.landed_clean + 6.0 * min(1.0, ctrl.t_on_feet / 2.5)

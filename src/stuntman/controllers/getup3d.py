@@ -47,6 +47,15 @@ CONTROL_DT_S = 0.02
 SUPINE_LYING_DEG = {"ankle_dorsiflexion": -20.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
 
 
+def two_stage_path(q0: np.ndarray, q1: np.ndarray, q2: np.ndarray, p: float) -> np.ndarray:
+    """Joint targets along q0 -> q1 -> q2 at progress p in [0, 1] (linear, q1 at p = 0.5): the rise paths."""
+    if p < 0.5:
+        a = 2.0 * p
+        return (1.0 - a) * q0 + a * q1
+    a = 2.0 * p - 1.0
+    return (1.0 - a) * q1 + a * q2
+
+
 def supine_config(kind: str, name: str = "c0"):
     """A character lying on its back at rest in ``SUPINE_LYING_DEG`` (the start of rollover, supine-to-standing,
     kip and the supine scenarios)."""
@@ -778,13 +787,6 @@ class ProneToStanding(_KeyframeFSM):
             c[i] = self.q_back[i] + self.d_shoulder
         return Command("pd", c, self.kp, self.kv)
 
-    def _rise_path(self, p: float) -> np.ndarray:
-        if p < 0.5:
-            a = 2.0 * p
-            return (1.0 - a) * self.q_from + a * self.q_up
-        a = 2.0 * p - 1.0
-        return (1.0 - a) * self.q_up + a * self.q_stand
-
     # --- narrowing the stance (after the rise) -------------------------------------------------------
     def _narrow_ready(self, s) -> bool:
         """settle -> narrow: the stance is wider than STANCE_MAX_M and the body has settled over the feet
@@ -985,7 +987,7 @@ class ProneToStanding(_KeyframeFSM):
             if s.feet_on_ground and dx - PTS_REF_AHEAD_M > SQUAT_RISE_BEHIND_M and v > -SQUAT_RISE_BACK_SPEED:
                 rate = SQUAT_RISE_RATE if self.p < 0.5 else SQUAT_UNFOLD_RATE
                 self.p = min(1.0, self.p + rate * CONTROL_DT_S)
-            t[:] = self._rise_path(self.p)
+            t[:] = two_stage_path(self.q_from, self.q_up, self.q_stand, self.p)
             self._feet_control(s, t, SQUAT_RISE_HIP_KX, SQUAT_RISE_HIP_KV, SQUAT_RISE_TOE_MARGIN_M)
             if self.p >= 1.0:
                 self._go("settle", s)

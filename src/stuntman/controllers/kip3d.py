@@ -28,7 +28,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
-from stuntman.controllers.getup3d import SUPINE_LYING_DEG, supine_config  # the same supine start
+from stuntman.controllers.getup3d import SUPINE_LYING_DEG, supine_config, two_stage_path
 
 CHARACTERS = ("skeleton3d",)
 CONTROL_DT_S = 0.02
@@ -390,13 +390,6 @@ class Kip(Controller):
         for j in self.i_sh:
             t[j] = min(self.hi[j], max(self.lo[j], t[j] + arms))
 
-    def _rise_path(self, p: float) -> np.ndarray:
-        if p < 0.5:
-            a = 2.0 * p
-            return (1.0 - a) * self.q_from + a * self.q_mid
-        a = 2.0 * p - 1.0
-        return (1.0 - a) * self.q_mid + a * self.q_stand
-
     def step(self, s) -> Command:
         t = self.target
         if (self.landed and s.feet_on_ground and not s.non_foot_contact and s.pelvis_height > 0.35
@@ -477,7 +470,7 @@ class Kip(Controller):
             dx, v = self._com_fwd(s)
             if s.feet_on_ground and dx - REF_AHEAD_M > RISE_BEHIND_M and v > -RISE_BACK_SPEED:
                 self.p = min(1.0, self.p + RISE_RATE * CONTROL_DT_S)
-            t[:] = self._rise_path(self.p)
+            t[:] = two_stage_path(self.q_from, self.q_mid, self.q_stand, self.p)
             self._feet_control(s, t, RISE_HIP_KX, RISE_HIP_KV)
             self._trunk_control(s, t, self.p)
             if self.p >= 1.0:

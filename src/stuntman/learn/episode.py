@@ -145,25 +145,33 @@ class PerturbedStart:
                     ctrl.goal = spec.goal
                 pre_held = ctrl.preconditions(s, spec.goal) > 0
                 ctrl.on_activate(s)
-                horizon = cls.eval_horizon_s
-                while True:
-                    elapsed = s.t - t0
-                    ctrl.pre_tick(s, elapsed)
-                    if not ctrl.expected_performance(s, elapsed):
-                        label, reason = -1, ctrl.why_failed(s, elapsed)
-                        break
-                    if ctrl.postconditions(s):
-                        label, reason = 1, "post-conditions hold"
-                        break
-                    if elapsed >= horizon:
-                        label, reason = -1, f"post-conditions not reached within {horizon:g} s"
-                        break
-                    self._tick(ctrl)
-                    s = self.suite.update()[0]
+                label, reason = run_until_labelled(ctrl, s, self._tick, lambda: self.suite.update()[0],
+                                                   cls.eval_horizon_s)
             except FloatingPointError as e:
                 label, reason = -1, f"unstable: {e}"
         return Episode(self.controller, self.kind, label, reason, t0, float(self.d.time), self.features,
                        self.magnitude, self.direction, bool(self.audit.report()["clean"]), bool(pre_held))
+
+
+def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tick=None) -> tuple[int, str]:
+    """Run an activated controller from sensors ``s`` until its label is known: +1 when its post-conditions
+    hold, -1 when its expected performance fails or ``horizon`` seconds pass. ``tick(ctrl)`` advances the
+    simulation one control step, ``update()`` returns the new sensors; ``on_tick(ctrl, s)``, if given, sees
+    every control step (optimisation scripts keep their own statistics there)."""
+    t0 = s.t
+    while True:
+        elapsed = s.t - t0
+        ctrl.pre_tick(s, elapsed)
+        if on_tick is not None:
+            on_tick(ctrl, s)
+        if not ctrl.expected_performance(s, elapsed):
+            return -1, ctrl.why_failed(s, elapsed)
+        if ctrl.postconditions(s):
+            return 1, "post-conditions hold"
+        if elapsed >= horizon:
+            return -1, f"post-conditions not reached within {horizon:g} s"
+        tick(ctrl)
+        s = update()
 
 
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
