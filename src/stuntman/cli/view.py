@@ -17,13 +17,9 @@ from typing import List, Optional
 
 import typer
 
-EXIT_BAD_INPUT = 2
+from stuntman.cli.common import fail as _fail
+
 DEFAULT_GRAPH_STEM = "transition_graph"
-
-
-def _fail(msg: str) -> None:
-    typer.echo(f"error: {msg}", err=True)
-    raise typer.Exit(EXIT_BAD_INPUT)
 
 
 def register(app: typer.Typer) -> None:

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from stuntman.cli_common import fail as _fail
+from stuntman.cli.common import fail as _fail
 
 bundle_app = typer.Typer(no_args_is_help=True, help="Controller bundles: export and import.")
 

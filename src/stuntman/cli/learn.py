@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from stuntman.cli_common import fail as _fail
+from stuntman.cli.common import fail as _fail
 
 learn_app = typer.Typer(no_args_is_help=True, help="Learned pre-conditions (paper section 4.2).")
 

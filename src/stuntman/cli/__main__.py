@@ -1,0 +1,5 @@
+"""``python -m stuntman.cli``."""
+
+from stuntman.cli import main
+
+main()
