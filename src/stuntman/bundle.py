@@ -10,11 +10,17 @@ A bundle is a zip file with
                   created, description), and ``files``: the SHA-256 of every other member.
 ``model.skops``   optional learned pre-condition (see ``stuntman.learn.modelfile``).
 
-Importing never executes code from the file: the manifest is JSON, the model is loaded with skops' safe
-loader (numpy, scipy, scikit-learn types only), and the controller's code must already be installed (the
-bundle names the package to install). A bundle whose members do not match their recorded hashes
-(tampered or corrupted), made for a character or feature spec this installation does not have, or requiring a
-package version that is not installed, is refused with the reason.
+Importing never executes code from the file: the manifest is JSON, checked against ``MANIFEST_SCHEMA``
+(field types) before anything else reads it; members are read with bounded memory (``stuntman.safezip``:
+decompressed bytes counted as they stream, CRC errors refused); the model is checked against the model-file
+allow-list and loaded from memory (``stuntman.learn.modelfile``); and the controller's code must already be
+installed (the bundle names the package to install). A bundle whose members do not match their recorded
+hashes (tampered or corrupted), made for a character or feature spec this installation does not have, or
+requiring a package version that is not installed, is refused with the reason, as a ``BundleError`` with one
+line.
+
+``import_bundle`` writes into a temporary directory inside the store and renames it into place only after
+everything is checked; on any failure nothing it wrote remains.
 """
 
 from __future__ import annotations
@@ -25,7 +31,10 @@ import inspect
 import io
 import json
 import os
+import re
+import shutil
 import sys
+import tempfile
 import zipfile
 from importlib import metadata
 from pathlib import Path
@@ -36,6 +45,11 @@ from packaging.version import Version
 
 FORMAT = "stuntman-bundle/1"
 MAX_MEMBER_BYTES = 200 * 1024 * 1024
+MAX_BUNDLE_BYTES = 256 * 1024 * 1024  # decompressed, all members together
+MAX_MANIFEST_BYTES = 16 * 1024 * 1024
+MODEL_MEMBER = "model.skops"
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]{0,127}$")  # controller names, member names
+_SHA256_RE = re.compile(r"^[0-9a-f]{64}$")
 
 
 class BundleError(ValueError):
@@ -100,6 +114,14 @@ def export_bundle(controller: str, path: str | Path, model: str | Path | None = 
 
     import stuntman
 
+    obj = None
+    if model is not None:
+        obj = load_model(model, controller=controller)
+        model_char = obj["metadata"].get("character")
+        if character is not None and model_char != character:
+            raise BundleError(f"model {model} is for character {model_char!r}, not {character!r} (--character); "
+                              "refused")
+        character = model_char
     try:
         cls, _ = creg.lookup(controller, character)
     except KeyError as e:
@@ -116,8 +138,7 @@ def export_bundle(controller: str, path: str | Path, model: str | Path | None = 
         "files": {},
     }
     members: dict[str, bytes] = {}
-    if model is not None:
-        obj = load_model(model, controller=controller)
+    if obj is not None:
         meta = obj["metadata"]
         if meta.get("character") not in cls.characters:
             raise BundleError(f"model {model} is for character {meta.get('character')!r}, which {controller!r} "
@@ -126,51 +147,133 @@ def export_bundle(controller: str, path: str | Path, model: str | Path | None = 
         manifest["feature_spec"] = meta["feature_spec"]
         manifest["feature_names"] = meta["feature_names"]
         manifest["model_metadata"] = {k: meta.get(k) for k in ("classifier", "n_train", "accuracy", "train_seconds")}
-        members["model.skops"] = Path(model).read_bytes()
+        members[MODEL_MEMBER] = Path(model).read_bytes()
     manifest["files"] = {name: hashlib.sha256(data).hexdigest() for name, data in members.items()}
     path = Path(path)
-    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as z:
-        z.writestr("bundle.json", json.dumps(manifest, indent=2))
-        for name, data in members.items():
-            z.writestr(name, data)
+    if path.is_dir():
+        raise BundleError(f"{path} is a directory; give a bundle file name (e.g. {controller}.zip)")
+    if not path.parent.is_dir():
+        raise BundleError(f"cannot write {path}: {path.parent} is not a directory")
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
+            z.writestr("bundle.json", json.dumps(manifest, indent=2))
+            for name, data in members.items():
+                z.writestr(name, data)
+        os.replace(tmp, path)
+    except OSError as e:
+        raise BundleError(f"cannot write {path}: {e.strerror or e}") from None
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 
+# Manifest schema: field -> (required, check). Checks return None when the value is fine, else a short
+# description of what was expected. Unknown fields are kept (a later format may add some).
+def _is_str(v) -> bool:
+    return isinstance(v, str)
+
+
+def _str_list(v, nonempty=True) -> bool:
+    return isinstance(v, list) and (bool(v) or not nonempty) and all(isinstance(x, str) for x in v)
+
+
+def _str_dict(v, keys=()) -> bool:
+    return isinstance(v, dict) and all(isinstance(v.get(k), str) for k in keys)
+
+
+MANIFEST_SCHEMA: dict[str, tuple[bool, str, object]] = {
+    "format": (True, "a string", _is_str),
+    "controller": (True, "a controller name (letters, digits, _ . + -)", lambda v: _is_str(v) and bool(_NAME_RE.match(v))),
+    "characters": (True, "a non-empty list of strings", _str_list),
+    "class": (True, "an object with strings 'module' and 'qualname'", lambda v: _str_dict(v, ("module", "qualname"))),
+    "package": (True, "a string", _is_str),
+    "requires": (True, "a string (version specifier)", _is_str),
+    "stuntman": (True, "a string (version specifier)", _is_str),
+    "parameters": (True, "an object", lambda v: isinstance(v, dict)),
+    "metadata": (True, "an object whose values author, version, created, description are strings",
+                 lambda v: isinstance(v, dict) and all(isinstance(v.get(k, ""), str)
+                                                       for k in ("author", "version", "created", "description"))),
+    "files": (True, "an object mapping member names to SHA-256 hex digests",
+              lambda v: isinstance(v, dict) and all(isinstance(k, str) and _NAME_RE.match(k) and k != "bundle.json"
+                                                    and isinstance(d, str) and _SHA256_RE.match(d)
+                                                    for k, d in v.items())),
+    "feature_spec": (False, "an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
+    "feature_names": (False, "a non-empty list of strings", _str_list),
+    "model_metadata": (False, "an object", lambda v: isinstance(v, dict)),
+}
+
+
+def validate_manifest(manifest, where: str = "bundle") -> dict:
+    """Check ``manifest`` against ``MANIFEST_SCHEMA``; raise BundleError naming the first bad field."""
+    if not isinstance(manifest, dict):
+        raise BundleError(f"{where}: bundle.json is not a JSON object")
+    if manifest.get("format") != FORMAT:
+        fmt = manifest.get("format")
+        shown = repr(fmt)[:60] if isinstance(fmt, (str, int, float, type(None))) else type(fmt).__name__
+        raise BundleError(f"{where}: unknown bundle format {shown}; this stuntman reads {FORMAT}")
+    for field, (required, expected, ok) in MANIFEST_SCHEMA.items():
+        if field not in manifest:
+            if required:
+                raise BundleError(f"{where}: bundle.json lacks the field {field!r}")
+            continue
+        if not ok(manifest[field]):
+            raise BundleError(f"{where}: bundle.json field {field!r} must be {expected}; "
+                              f"got {type(manifest[field]).__name__}")
+    has_model = MODEL_MEMBER in manifest["files"]
+    if has_model != ("feature_spec" in manifest and "feature_names" in manifest):
+        raise BundleError(f"{where}: bundle.json must give feature_spec and feature_names exactly when it "
+                          f"includes {MODEL_MEMBER}")
+    return manifest
+
+
+def _member_name_ok(name: str) -> bool:
+    return name == "bundle.json" or bool(_NAME_RE.match(name))
+
+
 def read_bundle(path: str | Path) -> tuple[dict, dict[str, bytes]]:
-    """Read and verify a bundle without executing anything from it."""
+    """Read and verify a bundle without executing anything from it; raises BundleError with one line."""
+    from stuntman.safezip import ZipLimitError, read_members
+
     path = Path(path)
     if not path.is_file():
-        raise BundleError(f"bundle {str(path)!r} does not exist")
+        raise BundleError(f"bundle {str(path)!r} does not exist" if not path.exists() else
+                          f"bundle {str(path)!r} is not a file")
     try:
-        z = zipfile.ZipFile(path)
-    except zipfile.BadZipFile:
+        with zipfile.ZipFile(path) as z:
+            infos = z.infolist()
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, ValueError):
         raise BundleError(f"{path} is not a stuntman bundle (not a zip file)") from None
-    with z:
-        names = z.namelist()
-        if "bundle.json" not in names:
-            raise BundleError(f"{path} is not a stuntman bundle (no bundle.json)")
-        for info in z.infolist():
-            if info.file_size > MAX_MEMBER_BYTES or "/" in info.filename or info.filename.startswith("."):
-                raise BundleError(f"{path} has an unexpected member {info.filename!r}; refused")
-        try:
-            manifest = json.loads(z.read("bundle.json"))
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise BundleError(f"{path}: bundle.json is not valid JSON ({e})") from None
-        if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
-            raise BundleError(f"{path}: unknown bundle format {manifest.get('format') if isinstance(manifest, dict) else None!r}; "
-                              f"this stuntman reads {FORMAT}")
-        files = manifest.get("files", {})
-        extra = sorted(set(names) - {"bundle.json"} - set(files))
-        if extra:
-            raise BundleError(f"{path} has members not listed in its manifest: {', '.join(extra)}; refused")
-        members = {}
-        for name, digest in files.items():
-            if name not in names:
-                raise BundleError(f"{path} is missing {name!r} listed in its manifest")
-            data = z.read(name)
-            if hashlib.sha256(data).hexdigest() != digest:
-                raise BundleError(f"{path}: {name} does not match its recorded SHA-256 (tampered or corrupted); refused")
-            members[name] = data
+    names = [i.filename for i in infos]
+    if "bundle.json" not in names:
+        raise BundleError(f"{path} is not a stuntman bundle (no bundle.json)")
+    for info in infos:
+        if not _member_name_ok(info.filename) or info.file_size > MAX_MEMBER_BYTES or \
+                (info.filename == "bundle.json" and info.file_size > MAX_MANIFEST_BYTES):
+            raise BundleError(f"{path} has an unexpected member {info.filename[:80]!r}; refused")
+    try:
+        data = read_members(path, MAX_MEMBER_BYTES, MAX_BUNDLE_BYTES, str(path))
+    except ZipLimitError as e:
+        raise BundleError(str(e)) from None
+    if len(data["bundle.json"]) > MAX_MANIFEST_BYTES:
+        raise BundleError(f"{path}: bundle.json is larger than {MAX_MANIFEST_BYTES} bytes; refused")
+    try:
+        manifest = json.loads(data["bundle.json"])
+    except (ValueError, UnicodeDecodeError, RecursionError) as e:
+        msg = (str(e).splitlines() or [type(e).__name__])[0][:120]
+        raise BundleError(f"{path}: bundle.json is not valid JSON ({msg})") from None
+    validate_manifest(manifest, str(path))
+    files = manifest["files"]
+    extra = sorted(set(names) - {"bundle.json"} - set(files))
+    if extra:
+        raise BundleError(f"{path} has members not listed in its manifest: {', '.join(extra)[:200]}; refused")
+    members = {}
+    for name, digest in files.items():
+        if name not in data:
+            raise BundleError(f"{path} is missing {name!r} listed in its manifest")
+        if hashlib.sha256(data[name]).hexdigest() != digest:
+            raise BundleError(f"{path}: {name} does not match its recorded SHA-256 (tampered or corrupted); refused")
+        members[name] = data[name]
     return manifest, members
 
 
@@ -225,22 +328,55 @@ def check_compatible(manifest: dict) -> list[str]:
 
 
 def import_bundle(path: str | Path, store: str | Path | None = None) -> tuple[Path, dict, list[str]]:
-    from stuntman.learn.modelfile import ModelFileError, load_model
+    """Check a bundle and add it to the store as ``<store>/<controller>/`` (``bundle.json``, ``model.skops``).
+
+    Everything is checked in memory first (manifest, hashes, compatibility, the model against the model-file
+    allow-list and its metadata against the manifest); then the files are written into a temporary directory
+    inside the store and renamed into place. On any failure nothing written remains. A bundle imported
+    earlier for the same controller is replaced (said in the returned warnings)."""
+    from stuntman.learn.modelfile import ModelFileError, load_model_bytes
 
     manifest, members = read_bundle(path)
     warnings = check_compatible(manifest)
-    if "model.skops" in members:
-        tmp = io.BytesIO(members["model.skops"])  # skops needs a file: write it to the store first
-        dest_dir = Path(store or store_dir()) / manifest["controller"]
-        dest_dir.mkdir(parents=True, exist_ok=True)
-        model_path = dest_dir / "model.skops"
-        model_path.write_bytes(tmp.getvalue())
+    ctrl = manifest["controller"]
+    if MODEL_MEMBER in members:
         try:
-            load_model(model_path, controller=manifest["controller"], character=manifest["characters"][0])
+            obj = load_model_bytes(members[MODEL_MEMBER], f"{path}:{MODEL_MEMBER}", controller=ctrl,
+                                   character=manifest["characters"][0], feature_names=manifest["feature_names"])
         except ModelFileError as e:
-            model_path.unlink()
             raise BundleError(f"bundle's model is refused: {e}") from None
-    dest = Path(store or store_dir()) / manifest["controller"]
-    dest.mkdir(parents=True, exist_ok=True)
-    (dest / "bundle.json").write_text(json.dumps(manifest, indent=2))
+        if manifest["characters"] != [obj["metadata"]["character"]]:
+            raise BundleError(f"{path}: the manifest's characters {manifest['characters']} do not match the model's "
+                              f"{obj['metadata']['character']!r}; refused")
+    root = Path(store) if store is not None else store_dir()
+    dest = root / ctrl
+    created_root = not root.exists()
+    tmp = None
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(prefix=f".import-{ctrl}-", dir=root))
+        (tmp / "bundle.json").write_text(json.dumps(manifest, indent=2))
+        for name, data in members.items():
+            (tmp / name).write_bytes(data)
+        if dest.exists() or dest.is_symlink():
+            if not dest.is_dir() or dest.is_symlink() or not (dest / "bundle.json").is_file():
+                raise BundleError(f"{dest} exists and is not an imported bundle; move it away first")
+            old = Path(tempfile.mkdtemp(prefix=f".replaced-{ctrl}-", dir=root))
+            os.replace(dest, old / ctrl)
+            os.replace(tmp, dest)
+            shutil.rmtree(old, ignore_errors=True)
+            warnings.append(f"replaced the bundle imported earlier into {dest}")
+        else:
+            os.replace(tmp, dest)
+        tmp = None
+    except OSError as e:
+        raise BundleError(f"cannot write to the bundle store {root}: {e.strerror or e}") from None
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+            if created_root:
+                try:
+                    root.rmdir()
+                except OSError:
+                    pass
     return dest, manifest, warnings
