@@ -10,6 +10,7 @@ import pytest
 import stuntman
 from stuntman.control.controller import Command, Controller
 from stuntman.controllers import registry as creg
+from stuntman.scenarios import registry as sr
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.record import read_events
 from stuntman.sim.world import CharacterConfig
@@ -32,7 +33,8 @@ def test_stand_record_files_and_fields(stand_run):
     for k in ("scenario", "seed", "sim_time", "wall_time", "steps", "characters"):
         assert k in summary
     c0 = summary["characters"]["c0"]
-    assert c0["sequence"] == ["balance", "default"]
+    scenario = sr.get(summary["scenario"])
+    assert c0["sequence"] == scenario.expected_sequence["c0"]
     assert {"standing", "head_height"} <= set(c0["final"])
     events = read_events(out / "events.jsonl")
     assert events == stand_run.events
@@ -42,7 +44,7 @@ def test_stand_record_files_and_fields(stand_run):
     assert kinds.count("push") == 2
     assert "failure" in kinds and kinds.index("failure") > [i for i, k in enumerate(kinds) if k == "push"][1]
     activations = [e for e in events if e["event"] == "activate"]
-    assert all(set(a["scores"]) == {"balance", "default"} for a in activations)
+    assert all(set(a["scores"]) == set(scenario.pools["c0"]) for a in activations)
     data = np.load(out / "trajectory.npz")
     t = data["time"]
     assert np.all(np.diff(t) > 0) and 1.0 / np.median(np.diff(t)) >= 60.0
@@ -59,8 +61,11 @@ def test_stand_audit_clean_and_physical_outcome(stand_run):
     assert a["external_force_outside_perturbations"] == 0.0
     assert a["state_writes"] == 0 and a["model_changes"] == [] and a["warnings"] == {}
     assert 0.0 < a["peak_torque_ratio"] <= 1.0 + 1e-9
-    # the large push really knocked it down: it ends on the ground, at rest
-    assert not c0["final"]["standing"] and c0["final"]["lying"] and c0["final"]["head_height"] < 0.5
+    if "prone-to-standing" in c0["sequence"]:  # stand-3d: knocked down, it gets back up and balances
+        assert c0["final"]["standing"] and c0["sequence"][-1] == "balance"
+        assert any(e["event"] == "activate" and e["controller"] == "fall" for e in stand_run.events)
+    else:  # stand-2d: the large push really knocked it down: it ends on the ground, at rest
+        assert not c0["final"]["standing"] and c0["final"]["lying"] and c0["final"]["head_height"] < 0.5
     # the small push was absorbed: balance was still active right after it, and failed only after the big one
     pushes = [e["t"] for e in stand_run.events if e["event"] == "push"]
     failure = next(e["t"] for e in stand_run.events if e["event"] == "failure")

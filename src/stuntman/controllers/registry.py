@@ -1,14 +1,24 @@
 """The controller registry: names -> classes, with errors that list what exists.
 
 Built-in controllers are found automatically: every concrete ``Controller`` subclass defined in a module
-of ``stuntman.controllers`` (private classes, ``_Name``, and those with ``builtin = False`` are left out). Third-party packages register through the entry-point group
-``stuntman.controllers`` (each entry point names a ``Controller`` subclass).
+of ``stuntman.controllers`` (private classes, ``_Name``, and those with ``builtin = False`` are left out).
+Third-party packages register through the entry-point group ``stuntman.controllers`` (each entry point
+names a ``Controller`` subclass).
+
+Plugins are loaded guarded and scanned once per process (``plugin_problems()``, ``rescan_plugins()``): a
+plugin that raises on import, names a missing attribute, or whose entry point is not a concrete
+``Controller`` class is skipped and reported in one line; so is one that registers a name stuntman
+already provides (a clash naming both packages: the built-in is kept). Each problem is logged once, as a
+warning on the ``stuntman.plugins`` logger, when the plugins are first scanned.
 """
 
 from __future__ import annotations
 
+import difflib
+import functools
 import importlib
 import inspect
+import logging
 import pkgutil
 from importlib import metadata
 
@@ -16,9 +26,27 @@ import stuntman.controllers as _pkg
 from stuntman.control.controller import Controller
 
 ENTRY_POINT_GROUP = "stuntman.controllers"
+BUILTIN_PACKAGE = "stuntman"
+SUGGESTIONS = 3  # at most this many "did you mean" names
+SUGGESTION_CUTOFF = 0.6  # difflib similarity a name needs to be suggested
 
+LOG = logging.getLogger("stuntman.plugins")
 
 Entry = tuple[type[Controller], str]  # (class, providing distribution)
+
+
+def did_you_mean(name: str, valid) -> str:
+    """``"did you mean 'balance'? "`` for the closest valid names (difflib), or ``""``."""
+    close = difflib.get_close_matches(str(name), [str(v) for v in valid], n=SUGGESTIONS, cutoff=SUGGESTION_CUTOFF)
+    if not close:
+        return ""
+    return "did you mean " + " or ".join(repr(c) for c in close) + "? "
+
+
+def unknown(what: str, name: str, valid) -> str:
+    """The one-line message for an unknown name: the closest names, then every valid one."""
+    valid = sorted(valid)
+    return f"unknown {what} {name!r}; {did_you_mean(name, valid)}valid: {', '.join(valid)}"
 
 
 def _discover() -> dict[str, list[type[Controller]]]:
@@ -46,22 +74,92 @@ def _discover() -> dict[str, list[type[Controller]]]:
 _BUILTIN: dict[str, list[type[Controller]]] = _discover()
 
 
-def _plugins() -> dict[str, list[Entry]]:
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return f"{type(e).__name__}: {text}" if text else type(e).__name__
+
+
+def entry_point_package(ep: metadata.EntryPoint) -> str:
+    """The distribution that declares ``ep`` (its name), or the entry point's value if unknown."""
+    return ep.dist.name if ep.dist is not None else ep.value
+
+
+def load_entry_point(ep: metadata.EntryPoint) -> tuple[object | None, str | None]:
+    """``(object, None)``, or ``(None, problem)`` if importing it raised (anything, including a missing
+    module or attribute). Never raises, except KeyboardInterrupt."""
+    pkg = entry_point_package(ep)
+    try:
+        return ep.load(), None
+    except (Exception, SystemExit) as e:  # a broken plugin must not take the CLI down with it
+        return None, f"plugin {pkg}: entry point {ep.name} = {ep.value} failed to load ({_one_line(e)}); skipped"
+
+
+def _check_class(obj, ep: metadata.EntryPoint) -> str | None:
+    """Why ``obj`` cannot be a registered controller, or None."""
+    from stuntman.characters import KINDS
+
+    pkg = entry_point_package(ep)
+    where = f"plugin {pkg}: entry point {ep.name} = {ep.value}"
+    if not (inspect.isclass(obj) and issubclass(obj, Controller)):
+        what = type(obj).__name__ if not inspect.isclass(obj) else f"class {obj.__qualname__}"
+        return f"{where} is not a Controller class (it is a {what}); skipped"
+    if inspect.isabstract(obj):
+        missing = ", ".join(sorted(obj.__abstractmethods__))
+        return f"{where} is an abstract Controller (it does not implement {missing}); skipped"
+    if not isinstance(obj.name, str) or not obj.name or obj.name == Controller.name:
+        return f"{where} does not set a controller name (class attribute 'name'); skipped"
+    bad = [k for k in obj.characters if k not in KINDS]
+    if bad or not obj.characters:
+        return (f"{where} names unknown character kinds {bad or list(obj.characters)}; valid: "
+                f"{', '.join(KINDS)}; skipped")
+    return None
+
+
+@functools.lru_cache(maxsize=1)
+def _scan() -> tuple[dict[str, list[Entry]], tuple[str, ...]]:
+    """The plugin controllers (name -> entries) and one line per plugin problem. Scanned once per process
+    (see ``rescan_plugins``); each problem is logged once, here."""
     found: dict[str, list[Entry]] = {}
-    for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
-        cls = ep.load()
-        found.setdefault(cls.name, []).append((cls, ep.dist.name if ep.dist else ep.value))
-    return found
+    problems: list[str] = []
+    eps = sorted(metadata.entry_points(group=ENTRY_POINT_GROUP), key=lambda e: (entry_point_package(e), e.name))
+    for ep in eps:
+        obj, problem = load_entry_point(ep)
+        problem = problem or _check_class(obj, ep)
+        if problem is None:
+            pkg = entry_point_package(ep)
+            if obj.name in _BUILTIN:
+                problem = (f"plugin {pkg} registers controller {obj.name!r}, which {BUILTIN_PACKAGE} already "
+                           f"provides (a clash: {BUILTIN_PACKAGE}'s {obj.name!r} is used, {pkg}'s is skipped)")
+            else:
+                have = found.setdefault(obj.name, [])
+                other = next((p for c, p in have if set(c.characters) & set(obj.characters)), None)
+                if other is not None:
+                    problem = (f"plugin {pkg} registers controller {obj.name!r}, which plugin {other} already "
+                               f"provides for the same character (a clash: {other}'s is used, {pkg}'s is skipped)")
+                else:
+                    have.append((obj, pkg))
+        if problem is not None:
+            problems.append(problem)
+    for p in problems:
+        LOG.warning("warning: %s", p)
+    return {n: v for n, v in found.items() if v}, tuple(problems)
+
+
+def rescan_plugins() -> None:
+    """Forget the plugin scan (after installing or removing a plugin in this process)."""
+    _scan.cache_clear()
+
+
+def plugin_problems() -> list[str]:
+    """One line per plugin controller that was skipped, and why."""
+    return list(_scan()[1])
 
 
 def registry() -> dict[str, list[Entry]]:
     """name -> [(class, providing package), ...] (one entry per supported character set)."""
-    out = {n: [(c, "stuntman") for c in (cs if isinstance(cs, list) else [cs])] for n, cs in _BUILTIN.items()}
-    for n, entries in _plugins().items():
-        have = out.setdefault(n, [])
-        for cls, pkg in entries:
-            if not any(set(c.characters) & set(cls.characters) for c, _ in have):
-                have.append((cls, pkg))
+    out = {n: [(c, BUILTIN_PACKAGE) for c in (cs if isinstance(cs, list) else [cs])] for n, cs in _BUILTIN.items()}
+    for n, entries in _scan()[0].items():
+        out.setdefault(n, []).extend(entries)
     return out
 
 
@@ -70,11 +168,19 @@ def names(kind: str | None = None) -> list[str]:
                   if kind is None or any(kind in c.characters for c, _ in entries))
 
 
+def check_kind(kind: str) -> None:
+    """KeyError naming the valid character kinds (and the closest one) unless ``kind`` is one."""
+    from stuntman.characters import KINDS
+
+    if kind not in KINDS:
+        raise KeyError(unknown("character", kind, KINDS))
+
+
 def lookup(name: str, kind: str | None = None) -> Entry:
     """The implementation of ``name`` for character ``kind`` (or the only/first one if kind is None)."""
     reg = registry()
     if name not in reg:
-        raise KeyError(f"unknown controller {name!r}; valid: {', '.join(sorted(reg))}")
+        raise KeyError(unknown("controller", name, reg))
     entries = reg[name]
     if kind is None:
         return entries[0]
