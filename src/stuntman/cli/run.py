@@ -28,6 +28,9 @@ def register(app: typer.Typer) -> None:
                                                "(<controller>-<kind>.skops, e.g. from `stuntman learn table1`)."),
         param: Optional[List[str]] = typer.Option(None, "--param", help="NAME=VALUE for a parametrised scenario "
                                                   "(e.g. falls: direction=left). Repeatable."),
+        pool: Optional[List[str]] = typer.Option(None, "--pool", help="Change the scenario's controller pool: "
+                                                 "+NAME adds a controller, -NAME removes one (c0:+NAME for one "
+                                                 "character). Repeatable."),
     ) -> None:
         """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
         timeline.png, and video.mp4 with --video)."""
@@ -47,7 +50,7 @@ def register(app: typer.Typer) -> None:
                 k, v = p.split("=", 1)
                 params[k.strip()] = v.strip()
             r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
-                             params=params or None, learned=learned)
+                             params=params or None, learned=learned, pool=pool or ())
         except (KeyError, CommandError, RunDirError, ValueError) as e:
             msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
             _fail(str(msg))

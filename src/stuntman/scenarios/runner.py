@@ -78,12 +78,51 @@ def _prepare_out(out: str | Path | None, scenario: str, seed: int) -> Path:
     return path
 
 
-def _pools(sc: Scenario, world: World) -> dict[str, list]:
-    pools = {}
-    for ch in world.characters:
-        names = sc.pools.get(ch.name) or controller_registry.names(ch.info.kind)
-        pools[ch.name] = [controller_registry.make(n, ch.info) for n in names]
-    return pools
+def _pool_edits(edits: Iterable[str], world: World) -> list[tuple[str | None, str, str]]:
+    """``--pool`` edits as (character or None for all, "+" or "-", controller name); KeyError if malformed."""
+    out = []
+    chars = [ch.name for ch in world.characters]
+    for e in edits:
+        who, _, what = str(e).strip().rpartition(":")
+        who, what = who.strip() or None, what.strip()
+        if who is not None and who not in chars:
+            raise KeyError(controller_registry.unknown("character", who, chars) + f" (in --pool {e!r})")
+        if len(what) < 2 or what[0] not in "+-":
+            raise KeyError(f"--pool {e!r} must be +NAME (add a controller) or -NAME (remove one), optionally "
+                           "prefixed by a character (c0:+NAME)")
+        out.append((who, what[0], what[1:]))
+    return out
+
+
+def _pools(sc: Scenario, world: World, edits: Iterable[str] = ()) -> dict[str, list]:
+    """Each character's controllers: the scenario's pool (default: every registered controller for its
+    kind), changed by ``edits`` (``--pool``): ``+NAME`` appends a controller to the pool of every character
+    whose kind it supports (appended, so it loses score ties), ``-NAME`` removes one; ``c0:+NAME`` changes
+    one character's pool. KeyError (one line, naming the valid choices) for an unknown name, a controller
+    no character supports, removing one not in the pool, or removing the fallback."""
+    edits = _pool_edits(edits, world)
+    names = {ch.name: list(sc.pools.get(ch.name) or controller_registry.names(ch.info.kind))
+             for ch in world.characters}
+    for who, op, name in edits:
+        targets = [ch for ch in world.characters if who in (None, ch.name)]
+        if op == "+":
+            supported = [ch for ch in targets if name in controller_registry.names(ch.info.kind)]
+            if not supported:  # unknown name (did you mean), or no character of a kind it supports
+                controller_registry.lookup(name, targets[0].info.kind)
+            for ch in supported:
+                if name not in names[ch.name]:
+                    names[ch.name].append(name)
+        else:
+            if name == sc.fallback:
+                raise KeyError(f"--pool -{name}: {name!r} is the scenario's fallback and cannot be removed")
+            having = [ch for ch in targets if name in names[ch.name]]
+            if not having:
+                pool = names[targets[0].name]
+                raise KeyError(f"--pool -{name}: {controller_registry.did_you_mean(name, pool)}{name!r} is not in "
+                               f"{targets[0].name}'s pool; it has: {', '.join(pool)}")
+            for ch in having:
+                names[ch.name].remove(name)
+    return {ch.name: [controller_registry.make(n, ch.info) for n in names[ch.name]] for ch in world.characters}
 
 
 def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) -> list[TimedCommand]:
@@ -129,14 +168,14 @@ class Session:
 
     def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
                  commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
-                 params: dict | None = None, learned: str | Path | None = None):
+                 params: dict | None = None, learned: str | Path | None = None, pool: Iterable[str] = ()):
         sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
         self.scenario, self.seed = sc, seed
         rng = np.random.default_rng(seed)
         for cfg in sc.characters:
             cfg.joint_noise_rad = sc.joint_noise_rad
         self.world = world = World(sc.characters, sc.props)
-        self.pools = pools = _pools(sc, world)
+        self.pools = pools = _pools(sc, world, pool)
         self.learned: dict[str, list[str]] = {}
         if learned is not None:
             from stuntman.learn.online import attach_learned
@@ -261,15 +300,16 @@ class Session:
 def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
         write: bool = True, progress: bool = False, params: dict | None = None,
-        learned: str | Path | None = None) -> Run:
+        learned: str | Path | None = None, pool: Iterable[str] = ()) -> Run:
     """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
 
     ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script; ``params`` are
     passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``); ``learned`` is a directory of
-    pre-condition models (``<controller>-<kind>.skops``) that refine the analytic pre-conditions.
+    pre-condition models (``<controller>-<kind>.skops``) that refine the analytic pre-conditions; ``pool``
+    changes the scenario's controller pools (``["+crouch", "-fall"]``, see ``_pools``).
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
     """
-    session = Session(scenario, seed, out, commands, duration, write, params, learned)
+    session = Session(scenario, seed, out, commands, duration, write, params, learned, pool)
     try:
         while session.tick():
             pass
