@@ -48,6 +48,13 @@ class Condition:
         """Labels of the leaves that are false."""
         return [k for k, v in self.report(s, goal).items() if not v]
 
+    def tree(self) -> dict:
+        """The structure, for ``describe`` and ``explain``: a leaf is ``{"label", "kind"}``; a combination
+        is ``{"op": "all" | "any", "parts": [...]}``; a negation ``{"op": "not", "label", "parts": [part]}``
+        keeps its label because ``report`` reports it as one check. ``report`` gives every leaf's value by
+        the same labels."""
+        return {"label": self.label, "kind": self.kind}
+
     def __and__(self, other: "Condition") -> "Condition":
         return All(self, other)
 
@@ -83,6 +90,9 @@ class _Compound(Condition):
         for p in self.parts:
             out.update(p.report(s, goal))
         return out
+
+    def tree(self) -> dict:
+        return {"op": self.kind_name, "parts": [p.tree() for p in self.parts]}
 
 
 class All(_Compound):
@@ -126,6 +136,9 @@ class Not(Condition):
 
     def failed(self, s, goal=None) -> list[str]:
         return [] if self.holds(s, goal) else [self.label]
+
+    def tree(self) -> dict:
+        return {"op": "not", "label": self.label, "kind": self.kind, "parts": [self.part.tree()]}
 
 
 class Always(Condition):
