@@ -8,7 +8,8 @@ Animation", SIGGRAPH 2001. Public API::
     r.summary["characters"]["c0"]["sequence"]   # ['balance', 'default']
 
 Subpackages: ``characters`` (models), ``sim`` (world, sensors, audit, record), ``control`` (contract,
-supervisor), ``controllers`` (repertoire), ``scenarios``, ``render``.
+supervisor), ``controllers`` (repertoire), ``scenarios``, ``render``, ``envs`` (Gymnasium environments,
+registered on import: ``gymnasium.make("stuntman/Balance2D-v0")``).
 """
 
 import os
@@ -16,6 +17,7 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; must precede the first mujoco import
 
 from stuntman.scenarios.runner import Run, run  # noqa: E402
+from stuntman import envs as _envs  # noqa: E402,F401 - registers the Gymnasium environments (stuntman/<Name>-v0)
 
 __version__ = "0.1.0"
 __all__ = ["Run", "run", "__version__"]
