@@ -128,7 +128,7 @@ def describe_scenario(name: str) -> dict:
         "name": name, "package": pkg, "description": sentence(sc.description),
         "duration_s": sc.duration_s,
         "characters": [{"name": c.name, "kind": c.kind, "pose": c.pose, "x": c.x, "y": c.y, "yaw_deg": c.yaw_deg,
-                        "pool": list(sc.pools.get(c.name) or creg.names(c.kind)),
+                        "pool": list(sc.pools.get(c.name) or creg.pool_names(c.kind)),
                         "expected_sequence": list(sc.expected_sequence.get(c.name, []))}
                        for c in sc.characters],
         "fallback": sc.fallback,

@@ -168,6 +168,12 @@ def names(kind: str | None = None) -> list[str]:
                   if kind is None or any(kind in c.characters for c, _ in entries))
 
 
+def pool_names(kind: str) -> list[str]:
+    """The default pool of a character kind: ``names(kind)`` less the controllers that join a pool only when
+    a scenario (or ``--pool +NAME``) names them (``default_pool = False``: the learned policies)."""
+    return [n for n in names(kind) if getattr(get_class(n, kind), "default_pool", True)]
+
+
 def check_kind(kind: str) -> None:
     """KeyError naming the valid character kinds (and the closest one) unless ``kind`` is one."""
     from stuntman.characters import KINDS
