@@ -24,8 +24,10 @@ def register(app: typer.Typer) -> None:
         command: Optional[List[str]] = typer.Option(None, "--command", help="A timed command, e.g. '2.0 sit'. Repeatable."),
         duration: Optional[float] = typer.Option(None, help="Override the scenario's duration (s)."),
         n: Optional[int] = typer.Option(None, "--n", help="Number of characters, for scenarios that take it (crowd)."),
-        learned: Optional[Path] = typer.Option(None, "--learned", help="Directory of learned pre-condition models "
-                                               "(<controller>-<kind>.skops, e.g. from `stuntman learn table1`)."),
+        learned: Optional[Path] = typer.Option(None, "--learned", help="Learned pre-conditions: a bundle file "
+                                               "(.zip), an imported bundle's name (`stuntman bundle import`), a "
+                                               "model file (.skops) or a directory of model files "
+                                               "(<controller>-<kind>.skops from `stuntman learn train`)."),
         param: Optional[List[str]] = typer.Option(None, "--param", help="NAME=VALUE for a parametrised scenario "
                                                   "(e.g. falls: direction=left). Repeatable."),
         pool: Optional[List[str]] = typer.Option(None, "--pool", help="Change the scenario's controller pool: "
@@ -56,6 +58,9 @@ def register(app: typer.Typer) -> None:
             _fail(str(msg))
             return
         s = r.summary
+        for m in s.get("learned_models", []):  # what --learned attached
+            typer.echo(f"learned pre-condition: {m['controller']} for {m['character']} ({m['kind']}, "
+                       f"{m['classifier']}) from {m['source']}")
         shown = list(s["characters"].items())
         if len(shown) > 6:
             standing = sum(c["final"]["standing"] for _, c in shown)

@@ -77,22 +77,95 @@ def margin_score(weight: int, margin: float) -> int:
 
 
 def model_path(directory, controller: str, kind: str):
-    """Where ``--learned DIR`` looks for a controller's model: DIR/<controller>-<kind>.skops."""
+    """The conventional name of a controller's model in a directory: DIR/<controller>-<kind>.skops."""
     from pathlib import Path
 
     return Path(directory) / f"{controller}-{kind}.skops"
 
 
-def attach_learned(pool: list, info, directory) -> list[str]:
-    """Give every controller in ``pool`` that has a model in ``directory`` its learned pre-condition;
-    returns the names that got one."""
-    done = []
-    for c in pool:
-        path = model_path(directory, c.name, info.kind)
-        if path.is_file():
-            use_learned(c, LearnedCondition.from_file(path, c.name, info))
-            done.append(c.name)
-    return done
+class LearnedError(ValueError):
+    """``--learned`` names nothing usable (one-line message)."""
+
+
+def resolve_learned(spec) -> list[tuple[dict, str]]:
+    """The checked models ``spec`` names, as (loaded model, where it came from).
+
+    ``spec`` is a bundle file (a zip made by ``stuntman bundle export``), a model file (.skops), a directory
+    of model files (every ``*.skops`` in it, e.g. ``<controller>-<kind>.skops`` from ``learn train``; an
+    imported bundle's directory holds ``model.skops``), or the name of a bundle in the store
+    (``stuntman bundle import``). Every model is loaded through ``load_model``'s checks. Raises
+    ``LearnedError`` (or ``ModelFileError`` / ``BundleError``) with one line when nothing matches."""
+    import zipfile
+    from pathlib import Path
+
+    from stuntman.bundle import MODEL_MEMBER, check_compatible, read_bundle, store_dir
+    from stuntman.learn.modelfile import load_model_bytes
+
+    p = Path(spec)
+    if p.is_file():
+        if p.suffix == ".skops":
+            return [(load_model(p), str(p))]
+        if not zipfile.is_zipfile(p):
+            raise LearnedError(f"--learned {str(p)!r} is a file but neither a bundle (.zip) nor a model (.skops)")
+        manifest, members = read_bundle(p)
+        if MODEL_MEMBER not in members:
+            raise LearnedError(f"--learned {str(p)!r}: the bundle for {manifest['controller']} holds no learned model")
+        check_compatible(manifest)
+        label = f"{p}:{MODEL_MEMBER}"
+        return [(load_model_bytes(members[MODEL_MEMBER], label, controller=manifest["controller"],
+                                  character=manifest["characters"][0]), f"bundle {p}")]
+    if p.is_dir():
+        files = sorted(x for x in p.glob("*.skops") if x.is_file())
+        if not files:
+            raise LearnedError(f"--learned {str(p)!r} holds no model files (*.skops)")
+        return [(load_model(f), str(f)) for f in files]
+    store = store_dir()
+    entry = store / str(spec)
+    if str(spec) and "/" not in str(spec) and not str(spec).startswith(".") and (entry / "bundle.json").is_file():
+        model = entry / MODEL_MEMBER
+        if not model.is_file():
+            raise LearnedError(f"--learned {spec!r}: the imported bundle in {entry} holds no learned model")
+        return [(load_model(model), f"imported bundle {spec} ({entry})")]
+    have = sorted(d.name for d in store.iterdir() if (d / "bundle.json").is_file()) if store.is_dir() else []
+    raise LearnedError(f"--learned {str(spec)!r} matches nothing: not a bundle file, a model file, a directory of "
+                       f"model files, or an imported bundle (imported: {', '.join(have) or 'none'})")
+
+
+def attach_learned(characters, pools: dict, spec) -> tuple[dict[str, list[str]], list[dict]]:
+    """Give the controllers in ``pools`` (character name -> pool) the learned pre-conditions ``spec`` names
+    (see ``resolve_learned``). Returns the controller names per character that got one, and one record per
+    attached model (controller, character, kind, classifier, source) for the run summary. A model for a
+    controller/character none of the pools has makes it an error: a ``--learned`` must be used."""
+    loaded = resolve_learned(spec)
+    seen: dict[tuple[str, str], str] = {}
+    for obj, src in loaded:
+        key = (obj["metadata"]["controller"], obj["metadata"]["character"])
+        if key in seen:
+            raise LearnedError(f"--learned {str(spec)!r} holds two models for {key[0]} ({key[1]}): {seen[key]} and {src}")
+        seen[key] = src
+    done: dict[str, list[str]] = {}
+    records: list[dict] = []
+    for ch in characters:
+        done[ch.name] = []
+        for c in pools[ch.name]:
+            for obj, src in loaded:
+                meta = obj["metadata"]
+                if (meta["controller"], meta["character"]) != (c.name, ch.info.kind):
+                    continue
+                names = feature_names(ch.info)
+                if meta["feature_names"] != names:
+                    raise LearnedError(f"{src} was trained on other features ({len(meta['feature_names'])} names) than "
+                                       f"{ch.info.kind} has ({len(names)})")
+                use_learned(c, LearnedCondition(FastSVM(obj["model"]), f"svm({meta.get('classifier', 'svm')})"))
+                done[ch.name].append(c.name)
+                records.append({"controller": c.name, "character": ch.name, "kind": ch.info.kind,
+                                "classifier": meta.get("classifier"), "source": src})
+    if not records:
+        models = ", ".join(f"{c} ({k})" for c, k in seen)
+        pooled = sorted({f"{c.name} ({ch.info.kind})" for ch in characters for c in pools[ch.name]})
+        raise LearnedError(f"--learned {str(spec)!r} has models for {models}, but no pool of this scenario has that "
+                           f"controller for that character (pools: {', '.join(pooled)})")
+    return done, records
 
 
 def use_learned(controller, condition: LearnedCondition, disagreements: list | None = None) -> None:

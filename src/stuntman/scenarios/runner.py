@@ -177,13 +177,11 @@ class Session:
         self.world = world = World(sc.characters, sc.props)
         self.pools = pools = _pools(sc, world, pool)
         self.learned: dict[str, list[str]] = {}
+        self.learned_models: list[dict] = []  # what --learned attached: controller, character, kind, source
         if learned is not None:
             from stuntman.learn.online import attach_learned
 
-            if not Path(learned).is_dir():
-                raise RunDirError(f"--learned {str(learned)!r} is not a directory of model files")
-            for ch in world.characters:
-                self.learned[ch.name] = attach_learned(pools[ch.name], ch.info, learned)
+            self.learned, self.learned_models = attach_learned(world.characters, pools, learned)
         jitter = float(rng.uniform(0.0, sc.command_jitter_s)) if sc.command_jitter_s > 0 else 0.0
         script = [parse(line, f"{sc.name} script") for line in sc.script]
         script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
@@ -283,6 +281,7 @@ class Session:
             "characters": {},
             "commands": [c.text() for c in self.queue],
             "learned_preconditions": self.learned,
+            "learned_models": self.learned_models,
         }
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
@@ -304,8 +303,9 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
     """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
 
     ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script; ``params`` are
-    passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``); ``learned`` is a directory of
-    pre-condition models (``<controller>-<kind>.skops``) that refine the analytic pre-conditions; ``pool``
+    passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``); ``learned`` names learned
+    pre-condition models that refine the analytic pre-conditions (a bundle file, an imported bundle's name or
+    a directory of model files: ``learn.online.resolve_learned``); ``pool``
     changes the scenario's controller pools (``["+crouch", "-fall"]``, see ``_pools``).
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
     """
