@@ -35,10 +35,10 @@ def register(app: typer.Typer) -> None:
         names = sorted(reg) if controller == "all" else [controller]
         for n in names:
             if n not in reg:
-                _fail(f"unknown controller {n!r}; valid: all, {', '.join(sorted(reg))}")
+                _fail(creg.unknown("controller", n, ["all", *reg]))
         supported = {n: sorted({k for c, _ in reg[n] for k in c.characters}) for n in names}
         if character is not None and character not in KINDS:
-            _fail(f"unknown character {character!r}; valid: {', '.join(KINDS)}")
+            _fail(creg.unknown("character", character, KINDS))
         if trials <= 0 or force_max < 0 or offset_max < 0 or duration <= 0:
             _fail("--trials and --duration must be positive, --force-max and --offset-max non-negative")
         bounds = PerturbationBounds(force_max, duration, offset_max)
