@@ -53,6 +53,7 @@ def train_cmd(
     out: Path = typer.Option(..., help="Model file to write (.skops)."),
     kernel: str = typer.Option("poly", help="SVM kernel: poly, rbf or linear."),
     test: Optional[Path] = typer.Option(None, help="Independent test dataset directory."),
+    force: bool = typer.Option(False, "--force", help="Overwrite an existing model file at --out."),
 ) -> None:
     """Train an SVM pre-condition (and the NN baseline for comparison); save it with skops."""
     import mujoco
@@ -60,17 +61,20 @@ def train_cmd(
     import sklearn
 
     from stuntman.learn.classify import KERNELS, train_nn, train_svm
-    from stuntman.learn.modelfile import save_model
+    from stuntman.learn.modelfile import ModelFileError, check_model_out, save_model
     from stuntman.learn.sampling import DatasetError, load
 
     if kernel not in KERNELS:
         _fail(f"unknown kernel {kernel!r}; valid: {', '.join(KERNELS)}")
     try:
+        check_model_out(out, force)  # before the work: a bad --out must not cost a training run
         tr = load(dataset)
         te = load(test) if test is not None else None
-    except DatasetError as e:
+    except (DatasetError, ModelFileError) as e:
         _fail(str(e))
         return
+    for w in tr.warnings + (te.warnings if te is not None else []):
+        typer.echo(f"warning: {w}", err=True)
     if te is not None and (te.manifest["controller"], te.manifest["character"]) != \
             (tr.manifest["controller"], tr.manifest["character"]):
         _fail("the test set was sampled for another controller or character than the training set")
@@ -90,7 +94,10 @@ def train_cmd(
             "accuracy": acc, "train_seconds": svm.train_seconds, "dataset_seed": tr.manifest["seed"],
             "versions": {"mujoco": mujoco.__version__, "numpy": np.__version__, "scikit-learn": sklearn.__version__,
                          "python": platform.python_version()}}
-    save_model(out, svm, meta)
+    try:
+        save_model(out, svm, meta)
+    except OSError as e:
+        _fail(f"cannot write {out}: {e.strerror or e}")
     typer.echo(json.dumps({k: meta[k] for k in ("controller", "character", "classifier", "params", "n_train",
                                                 "accuracy", "train_seconds")}, indent=2))
     typer.echo(f"model written to {out}")

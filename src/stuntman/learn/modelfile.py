@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -72,12 +73,46 @@ class ModelFileError(ValueError):
     pass
 
 
+PSEUDO_FILESYSTEMS = ("/proc", "/sys", "/dev")  # no model file can live there
+
+
+def check_model_out(path: str | Path, force: bool = False) -> Path:
+    """Check, before any work, that a model file can be written at ``path``: not a directory, not an existing
+    file unless ``force``, not under a pseudo filesystem (/proc, /sys, /dev) or under a regular file, and its
+    nearest existing folder writable. Missing parent folders are fine (``save_model`` creates them).
+    Raises ModelFileError with one line."""
+    path = Path(path)
+    resolved = Path(os.path.abspath(path))
+    if any(resolved == Path(p) or Path(p) in resolved.parents for p in PSEUDO_FILESYSTEMS):
+        raise ModelFileError(f"cannot write a model to {path}: it is under {resolved.parts[0]}{resolved.parts[1]}, "
+                             "a system pseudo filesystem")
+    if path.is_dir():
+        raise ModelFileError(f"--out {path} is a directory; give a file name such as {path / 'model.skops'}")
+    if path.exists() and not force:
+        raise ModelFileError(f"{path} already exists; use --force to overwrite it or choose another --out")
+    parent = resolved.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ModelFileError(f"cannot write a model to {path}: {parent} is a file, not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ModelFileError(f"cannot write a model to {path}: {parent} is not writable")
+    return path
+
+
 def save_model(path: str | Path, trained, metadata: dict) -> Path:
+    """Write the model file atomically (temporary file + rename), creating missing parent folders."""
     path = Path(path)
     meta = dict(metadata)
     meta.setdefault("calibrated", trained.calibrated is not None)
     obj = {"format": FORMAT, "metadata": meta, "model": trained.model, "calibrated": trained.calibrated}
-    sio.dump(obj, path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        sio.dump(obj, tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return path
 
 

@@ -3,8 +3,9 @@
 A dataset is a directory:
 
 ``dataset.json``          the manifest: controller, character, feature spec version and names, perturbation
-                          bounds, seed, n, chunk size, package versions. A run with the same directory and
-                          different arguments is refused.
+                          bounds, seed, n, chunk size, package versions, and ``chunks``: for every complete
+                          chunk its size in bytes and SHA-256 (rewritten atomically after each chunk). A run
+                          with the same directory and different arguments is refused.
 ``chunk_NNNNN.npz``       episodes ``[k * chunk_size, (k + 1) * chunk_size)``: ``index`` (int64), ``X``
                           (float64, features at hand-over), ``y`` (+1 success / -1 failure), ``t_handover``,
                           ``duration`` (s of controller time until the label was known), ``push_n``,
@@ -14,18 +15,27 @@ Episode ``i`` draws all its randomness from ``SeedSequence(seed).spawn(n)[i]``, 
 in what order does not matter: a run that is killed and started again with the same arguments skips the
 complete chunks, makes the missing ones, and ends with the same dataset an uninterrupted run makes.
 
-Execution: a local process pool by default (``workers``); ``ray="auto"`` or an address runs the same chunks
-as Ray tasks on a cluster (Ray must be installed; nothing else changes).
+A chunk is complete when ``dataset.json`` records it; ``load`` verifies every chunk's size and hash (a truncated
+or damaged chunk is a one-line ``DatasetError``, and the same ``sample`` command remakes it). Datasets made
+before chunks carried hashes load with a warning saying they cannot be verified; resuming such a dataset
+checks its chunks by reading them and records their hashes.
+
+Execution: a local process pool by default (``workers``), whose workers exit by themselves when the
+sampling process dies (``_watch_parent``: ``kill -9`` leaves no orphans running); ``ray="auto"`` or an
+address runs the same chunks as Ray tasks on a cluster (Ray must be installed; nothing else changes).
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import hashlib
 import json
 import os
 import platform
+import threading
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -34,6 +44,8 @@ from stuntman.learn.episode import PerturbationBounds, run_episode
 from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 
 DEFAULT_CHUNK = 50
+PARENT_POLL_S = 0.5  # how often a pool worker checks that the sampling process is still alive
+CHUNK_ARRAYS = ("index", "X", "y", "t_handover", "duration", "push_n", "push_dir_deg", "audit_clean")
 # The paper's process with bounds wide enough that both success and failure occur for most controllers.
 DEFAULT_SAMPLING_BOUNDS = PerturbationBounds(force_max_n=150.0, duration_s=0.3, target_offset_rad=0.08)
 
@@ -93,10 +105,93 @@ def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int,
     }
 
 
-def _save_chunk(out: Path, k: int, arrays: dict) -> None:
+def _digest(path: Path) -> dict:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
+
+
+def _write_manifest(out: Path, man: dict) -> None:
+    tmp = out / ".dataset.json.tmp"
+    tmp.write_text(json.dumps(man, indent=2) + "\n")
+    os.replace(tmp, out / "dataset.json")
+
+
+def _save_chunk(out: Path, k: int, arrays: dict, man: dict) -> None:
+    """Write chunk k atomically, then record its size and hash in dataset.json (atomically too)."""
     tmp = out / f".chunk_{k:05d}.tmp.npz"
     np.savez(tmp, **arrays)
     os.replace(tmp, _chunk_path(out, k))
+    man.setdefault("chunks", {})[str(k)] = _digest(_chunk_path(out, k))
+    _write_manifest(out, man)
+
+
+def _read_chunk(path: Path, lo: int, hi: int, n_features: int) -> dict:
+    """The arrays of the chunk file for episodes [lo, hi); DatasetError if it is unreadable or wrong."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in CHUNK_ARRAYS}
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        msg = (str(e).splitlines() or [type(e).__name__])[0][:120]
+        raise DatasetError(f"{path} is damaged or truncated ({msg}); delete it and run the same sample command "
+                           "again to remake it") from None
+    if not np.array_equal(arrays["index"], np.arange(lo, hi)) or arrays["X"].shape != (hi - lo, n_features) or \
+            any(len(arrays[k]) != hi - lo for k in CHUNK_ARRAYS):
+        raise DatasetError(f"{path} does not hold episodes {lo}-{hi - 1} with {n_features} features; delete it and "
+                           "run the same sample command again to remake it")
+    return arrays
+
+
+def _read_manifest(mpath: Path) -> dict:
+    """dataset.json, parsed and checked; DatasetError (one line) if truncated or malformed."""
+    try:
+        man = json.loads(mpath.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise DatasetError(f"{mpath} is not valid JSON (truncated or damaged: {e})") from None
+    if not isinstance(man, dict) or man.get("format") != "stuntman-dataset/1":
+        raise DatasetError(f"{mpath} is not a stuntman dataset manifest")
+    for key in ("n", "chunk_size", "seed"):
+        if not isinstance(man.get(key), int) or isinstance(man.get(key), bool) or (key != "seed" and man[key] <= 0):
+            raise DatasetError(f"{mpath}: field {key!r} must be a positive integer")
+    names = man.get("feature_names")
+    if not isinstance(names, list) or not names or not all(isinstance(x, str) for x in names):
+        raise DatasetError(f"{mpath}: field 'feature_names' must be a list of names")
+    for key in ("controller", "character"):
+        if not isinstance(man.get(key), str):
+            raise DatasetError(f"{mpath}: field {key!r} must be a string")
+    chunks = man.get("chunks")
+    if chunks is not None and not (isinstance(chunks, dict) and all(
+            isinstance(v, dict) and isinstance(v.get("bytes"), int) and isinstance(v.get("sha256"), str)
+            for v in chunks.values())):
+        raise DatasetError(f"{mpath}: field 'chunks' must map chunk numbers to their bytes and sha256")
+    return man
+
+
+def _chunk_problem(out: Path, k: int, man: dict) -> str | None:
+    """Why chunk k is not complete and intact (None when it is)."""
+    path = _chunk_path(out, k)
+    if not path.is_file():
+        return "missing"
+    rec = (man.get("chunks") or {}).get(str(k))
+    if rec is None:
+        return "unrecorded"
+    if _digest(path) != {"bytes": rec["bytes"], "sha256": rec["sha256"]}:
+        return "damaged"
+    return None
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit when the sampling process dies (its pid is no longer our parent),
+    so a ``kill -9`` of ``learn sample`` leaves no worker running on."""
+    def watch():
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(PARENT_POLL_S)
+
+    threading.Thread(target=watch, name="stuntman-parent-watch", daemon=True).start()
 
 
 @dataclasses.dataclass
@@ -126,19 +221,37 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
         raise DatasetError("n and chunk must be positive")
     bounds = bounds or cls.sampling_bounds or DEFAULT_SAMPLING_BOUNDS
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    resolved = Path(os.path.abspath(out))
+    if any(resolved == Path(p) or Path(p) in resolved.parents for p in ("/proc", "/sys", "/dev")):
+        raise DatasetError(f"cannot write a dataset under {out}: a system pseudo filesystem")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise DatasetError(f"cannot create the dataset directory {out}: {e.strerror or e}") from None
     man = _manifest(controller, kind, n, seed, bounds, chunk, variant)
     mpath = out / "dataset.json"
+    n_chunks = (n + chunk - 1) // chunk
     if mpath.exists():
-        old = json.loads(mpath.read_text())
+        old = _read_manifest(mpath)
         diff = [k for k in _IDENTITY if old.get(k) != man.get(k)]
         if diff:
             raise DatasetError(f"{out} holds a dataset made with other arguments ({', '.join(diff)} differ); "
                                "use another directory or the same arguments to resume")
+        man = dict(old, chunks=dict(old.get("chunks") or {}))
+        if old.get("chunks") is None:  # made before chunks carried hashes: verify by reading, then record
+            for k in range(n_chunks):
+                p = _chunk_path(out, k)
+                if p.is_file():
+                    try:
+                        _read_chunk(p, k * chunk, min(n, (k + 1) * chunk), len(man["feature_names"]))
+                        man["chunks"][str(k)] = _digest(p)
+                    except DatasetError:
+                        pass
+            _write_manifest(out, man)
     else:
-        mpath.write_text(json.dumps(man, indent=2) + "\n")
-    n_chunks = (n + chunk - 1) // chunk
-    todo = [k for k in range(n_chunks) if not _chunk_path(out, k).exists()]
+        man["chunks"] = {}
+        _write_manifest(out, man)
+    todo = [k for k in range(n_chunks) if _chunk_problem(out, k, man) is not None]
     made = sum(min(n, (k + 1) * chunk) - k * chunk for k in todo)
     workers = max(1, workers or (os.cpu_count() or 1))
     args = (controller, kind, seed, n)
@@ -146,25 +259,26 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     t0 = time.perf_counter()
     bar = _progress(progress, made)
     if ray is not None:
-        _run_ray(ray, out, todo, args, chunk, cb, variant, bar)
+        _run_ray(ray, out, todo, args, chunk, cb, variant, bar, man)
     elif workers == 1 or len(todo) <= 1:
         for k in todo:
             res = run_chunk(*args, k, chunk, cb, variant)
-            _save_chunk(out, k, res)
+            _save_chunk(out, k, res, man)
             _advance(bar, len(res["y"]))
     else:
-        with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        with cf.ProcessPoolExecutor(max_workers=workers, initializer=_watch_parent, initargs=(os.getpid(),)) as pool:
             futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant): k for k in todo}
             for f in cf.as_completed(futs):
                 res = f.result()
-                _save_chunk(out, futs[f], res)
+                _save_chunk(out, futs[f], res, man)
                 _advance(bar, len(res["y"]))
     if bar is not None:
         bar.close()
     return SampleReport(out, n, made, time.perf_counter() - t0, workers)
 
 
-def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar) -> None:
+def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar,
+             man: dict) -> None:
     try:
         import ray
     except ImportError:
@@ -177,7 +291,7 @@ def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, 
         done, pending = ray.wait(pending, num_returns=1)
         for r in done:
             res = ray.get(r)
-            _save_chunk(out, refs[r], res)
+            _save_chunk(out, refs[r], res, man)
             _advance(bar, len(res["y"]))
 
 
@@ -201,6 +315,7 @@ class Dataset:
     y: np.ndarray
     index: np.ndarray
     duration: np.ndarray
+    warnings: list[str] = dataclasses.field(default_factory=list)  # e.g. an old dataset without chunk hashes
 
     @property
     def n(self) -> int:
@@ -208,22 +323,33 @@ class Dataset:
 
 
 def load(out: str | Path) -> Dataset:
-    """All chunks of a dataset, in episode order. Raises DatasetError if it is incomplete or malformed."""
+    """All chunks of a dataset, in episode order, each verified against the size and SHA-256 recorded in
+    dataset.json. Raises DatasetError (one line) if it is incomplete, truncated or malformed."""
     out = Path(out)
     mpath = out / "dataset.json"
     if not mpath.is_file():
         raise DatasetError(f"{out} is not a dataset directory (no dataset.json)")
-    try:
-        man = json.loads(mpath.read_text())
-    except json.JSONDecodeError as e:
-        raise DatasetError(f"{mpath} is not valid JSON: {e}") from None
-    if man.get("format") != "stuntman-dataset/1":
-        raise DatasetError(f"{mpath} is not a stuntman dataset manifest")
-    n_chunks = (man["n"] + man["chunk_size"] - 1) // man["chunk_size"]
-    missing = [k for k in range(n_chunks) if not _chunk_path(out, k).exists()]
+    man = _read_manifest(mpath)
+    n, size = man["n"], man["chunk_size"]
+    n_chunks = (n + size - 1) // size
+    warnings = []
+    missing = [k for k in range(n_chunks) if not _chunk_path(out, k).is_file()]
+    if man.get("chunks") is None:
+        warnings.append(f"{out} was made by an older stuntman without chunk hashes: its chunks cannot be verified "
+                        "(run the same `stuntman learn sample` command to check them and record their hashes)")
+    else:
+        problems = {k: _chunk_problem(out, k, man) for k in range(n_chunks) if k not in missing}
+        damaged = [k for k, p in problems.items() if p == "damaged"]
+        if damaged:
+            raise DatasetError(f"{_chunk_path(out, damaged[0])} is truncated or damaged (its size or SHA-256 differs "
+                               f"from dataset.json; {len(damaged)} chunk(s) in all); run the same sample command "
+                               "again to remake it")
+        missing += [k for k, p in problems.items() if p == "unrecorded"]
     if missing:
         raise DatasetError(f"{out} is incomplete: {len(missing)} of {n_chunks} chunks missing; run the same "
                            "sample command again to resume")
-    parts = [np.load(_chunk_path(out, k)) for k in range(n_chunks)]
+    nf = len(man["feature_names"])
+    parts = [_read_chunk(_chunk_path(out, k), k * size, min(n, (k + 1) * size), nf) for k in range(n_chunks)]
     return Dataset(man, np.concatenate([p["X"] for p in parts]), np.concatenate([p["y"] for p in parts]),
-                   np.concatenate([p["index"] for p in parts]), np.concatenate([p["duration"] for p in parts]))
+                   np.concatenate([p["index"] for p in parts]), np.concatenate([p["duration"] for p in parts]),
+                   warnings)
