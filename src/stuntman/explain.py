@@ -158,5 +158,16 @@ def explain_text(e: dict, trees: dict[str, dict] | None = None, failure: dict | 
         why += " (the controller that had just failed was excluded)"
         if failure is not None:
             why += f"; {failure['controller']} failed at t = {failure['t']:.2f} s: {failure['reason']}"
+    probs = e.get("success_probabilities")
+    if probs:  # arbitration by predicted success (stuntman.control.supervisor.rank_by_success)
+        lines.append("predicted success (calibrated, same goal):")
+        for name, p in probs.items():
+            lines.append(f" {'->' if name == winner else '  '} {name:<16} "
+                         + ("unknown (no model or outside its sampled domain)" if p is None else f"P = {p:.3f}"))
+        if all(p is not None for p in probs.values()):
+            why = (f"{winner} has the highest predicted success among {', '.join(probs)} "
+                   f"(P = {probs[winner]:.3f}), which serve the same goal")
+        else:
+            why += "; a success probability was unknown, so the integer scores decided"
     lines.append("why: " + why)
     return "\n".join(lines)

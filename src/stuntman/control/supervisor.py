@@ -23,6 +23,14 @@ Rules, in the order they are checked on every control tick:
 Ties are broken by pool order (first wins), so runs are deterministic. If nothing scores above 0 the
 ``fallback`` controller takes over. Every decision is logged with the time, all scores, the winner and
 the reason.
+
+Arbitration by predicted success (``arbitration="success"``; the default ``"score"`` is the paper's): where
+several controllers that serve the same goal (``serves``: a controller's goal, by default its own name; a
+learned policy serves the goal of its hand-written counterpart) score above 0 and the integer rule picks
+one of them, the one with the highest calibrated success probability for the current state
+(``success_probability(s)``, from ``stuntman.learn.success``) is chosen instead (ties: pool order). If any of
+them has no probability there (no model, or outside its sampled domain), the integer rule stands. The
+``activate`` event then records ``arbitration`` and ``success_probabilities``.
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ from typing import Callable
 from stuntman.control.controller import Command, Controller, Goal
 
 COMMAND_BOOST = 20
+ARBITRATIONS = ("score", "success")
 POLL_INTERVAL_S = 0.1
 SCORE_SAMPLE_S = 0.1  # every controller's score is sampled this often for the record (score plots)
 
@@ -50,6 +59,33 @@ def score_pool(pool: list[Controller], s, goal: Goal | None, exclude: set[str] =
     return scores
 
 
+def serves(c: Controller) -> str:
+    """The goal a controller serves: its ``serves`` attribute (a learned policy names its hand-written
+    counterpart), else its own name."""
+    return getattr(c, "serves", None) or c.name
+
+
+def rank_by_success(pool: list[Controller], scores: dict[str, int], winner: Controller | None,
+                    s) -> tuple[Controller | None, dict[str, float | None] | None]:
+    """Among the controllers scoring above 0 that serve ``winner``'s goal, the one with the highest
+    success probability now (ties: pool order), and every such controller's probability (None: unknown).
+    With fewer than two such controllers, or any probability unknown, ``winner`` stands."""
+    if winner is None:
+        return None, None
+    goal = serves(winner)
+    rivals = [c for c in pool if scores[c.name] > 0 and serves(c) == goal]
+    if len(rivals) < 2:
+        return winner, None
+    probs = {}
+    for c in rivals:
+        f = getattr(c, "success_probability", None)
+        probs[c.name] = None if f is None else f(s)
+    if any(p is None for p in probs.values()):
+        return winner, probs
+    best = max(rivals, key=lambda c: probs[c.name])  # max keeps the first of equals: pool order
+    return best, probs
+
+
 def pick(pool: list[Controller], scores: dict[str, int]) -> Controller | None:
     """Highest score, ties broken by pool order; None if nothing scores above 0."""
     best, best_v = None, 0
@@ -63,7 +99,10 @@ class Supervisor:
     """Arbitrates the controller pool of one character. Call ``tick(sensors)`` once per control tick."""
 
     def __init__(self, character: str, pool: list[Controller], fallback: str = "default",
-                 sink: EventSink | None = None):
+                 sink: EventSink | None = None, arbitration: str = "score"):
+        if arbitration not in ARBITRATIONS:
+            raise ValueError(f"unknown arbitration {arbitration!r}; valid: {', '.join(ARBITRATIONS)}")
+        self.arbitration = arbitration
         names = [c.name for c in pool]
         if len(set(names)) != len(names):
             raise ValueError(f"controller names in a pool must be unique: {names}")
@@ -121,7 +160,20 @@ class Supervisor:
         self._emit(t, event, controller, reason, scores)
 
     # --- the arbitration step ---------------------------------------------------------------------
-    def _activate(self, c: Controller, s, scores: dict[str, int], reason: str) -> None:
+    def _pick(self, s, scores: dict[str, int]) -> tuple[Controller | None, dict]:
+        """The integer rule's winner, re-ranked by predicted success under ``arbitration="success"``;
+        returns it with the extra fields for the ``activate`` event."""
+        winner = pick(self.pool, scores)
+        if self.arbitration != "success":
+            return winner, {}
+        ranked, probs = rank_by_success(self.pool, scores, winner, s)
+        if probs is None:
+            return winner, {}
+        return ranked, {"arbitration": "success",
+                        "success_probabilities": {k: None if p is None else round(float(p), 4)
+                                                  for k, p in probs.items()}}
+
+    def _activate(self, c: Controller, s, scores: dict[str, int], reason: str, **ranking) -> None:
         self.active = c
         self.active_since = s.t
         self.succeeded = False
@@ -134,6 +186,7 @@ class Supervisor:
                    and q[1] != q[2]]
         if learned:  # the SVM refined the analytic answer at this decision (paper 6.3)
             extra["learned_disagreements"] = learned
+        extra.update(ranking)
         self._emit(s.t, "activate", c.name, reason, scores, conditions=conditions, **extra)
         c.goal = self.goal  # the command (and its arguments, e.g. "walk 20") the controller was chosen for
         c.on_activate(s)  # after the event: composites log their first child after themselves
@@ -147,10 +200,10 @@ class Supervisor:
 
     def _arbitrate(self, s, reason: str, exclude: set[str] = frozenset(), boost: str | None = None) -> None:
         scores = score_pool(self.pool, s, self.goal, exclude, boost)
-        winner = pick(self.pool, scores)
+        winner, ranking = self._pick(s, scores)
         if winner is None:
             winner, reason = self.fallback, reason + "; no controller scored above 0: fallback"
-        self._activate(winner, s, scores, reason)
+        self._activate(winner, s, scores, reason, **ranking)
 
     def tick(self, s) -> Command:
         t = s.t
@@ -197,7 +250,7 @@ class Supervisor:
         # pre-conditions have lapsed (checked every tick, see tick()): no flapping with the fallback
         for name in self._ended:
             scores[name] = 0
-        winner = pick(self.pool, scores)
+        winner, ranking = self._pick(s, scores)
         if winner is None or winner is holder:
             return
         # The holder is running and has not failed, so it counts with its full weight even if its
@@ -205,7 +258,7 @@ class Supervisor:
         if scores[winner.name] <= max(scores[holder.name], holder.weight):
             return
         self._deactivate(s)
-        self._activate(winner, s, scores, reason)
+        self._activate(winner, s, scores, reason, **ranking)
 
     def _handle_command(self, s, goal: Goal) -> None:
         name = goal.command

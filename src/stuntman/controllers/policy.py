@@ -105,6 +105,7 @@ class PolicyController(Controller):
         from stuntman.learn.policyfile import load_policy
 
         self.policy = load_policy(self.policy_path(), info, skill=self.skill)
+        self.serves = SKILLS[self.skill]().reference  # the goal it shares (supervisor: rank_by_success)
         self._x = np.zeros(len(self.policy.meta["observation"]["names"]), dtype=np.float32)
 
     @property
