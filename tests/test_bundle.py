@@ -88,3 +88,128 @@ def test_not_a_bundle(tmp_path):
         z.writestr("evil.py", "import os")
     with pytest.raises(BundleError, match="no bundle.json"):
         read_bundle(tmp_path / "y.zip")
+
+
+def _one_line(e) -> str:
+    msg = str(e.value)
+    assert "\n" not in msg
+    return msg
+
+
+@pytest.mark.parametrize("field,value", [
+    ("characters", "terminator2d"), ("characters", [1]), ("characters", []), ("characters", {"a": 1}),
+    ("class", "stuntman.controllers.balance.Balance"), ("class", {"module": 1, "qualname": "x"}),
+    ("files", ["model.skops"]), ("files", {"model.skops": 5}), ("files", {"../evil": "0" * 64}),
+    ("metadata", {"author": 5}), ("metadata", "Ada"), ("parameters", [1, 2]),
+    ("feature_names", "q:waist"), ("feature_names", [1.5]), ("feature_spec", "1"), ("feature_spec", True),
+    ("controller", 5), ("controller", "../../outside"), ("controller", None), ("package", ["stuntman"]),
+    ("requires", 1.0), ("stuntman", {"v": 1}), ("model_metadata", 3),
+])
+def test_manifest_fields_of_the_wrong_type_are_one_line_errors(model, tmp_path, field, value):
+    b = export_bundle("balance", tmp_path / "b.zip", model=model[0])
+    bad = _rewrite(b, tmp_path / "bad.zip", edit_manifest=lambda m: m.__setitem__(field, value))
+    with pytest.raises(BundleError, match=field) as e:
+        import_bundle(bad, store=tmp_path / "store")
+    _one_line(e)
+    assert not (tmp_path / "store").exists()
+    assert not (tmp_path.parent / "outside").exists()
+
+
+def test_a_missing_required_field_is_named(model, tmp_path):
+    b = export_bundle("balance", tmp_path / "b.zip", model=model[0])
+    bad = _rewrite(b, tmp_path / "bad.zip", edit_manifest=lambda m: m.pop("files"))
+    with pytest.raises(BundleError, match="lacks the field 'files'"):
+        read_bundle(bad)
+
+
+def _understate(src, dst, member: str, stated: int):
+    """Copy a zip, patching the local and central headers of ``member`` to claim ``stated`` bytes."""
+    import struct
+
+    data = bytearray(src.read_bytes())
+    with zipfile.ZipFile(src) as z:
+        info = z.getinfo(member)
+    name = member.encode()
+    lh = info.header_offset
+    assert data[lh:lh + 4] == b"PK\x03\x04"
+    struct.pack_into("<I", data, lh + 22, stated)  # local header: uncompressed size
+    cd = data.rfind(b"PK\x01\x02")  # the central directory entries, searched from the end for the member's
+    while cd >= 0 and data[cd + 46:cd + 46 + len(name)] != name:
+        cd = data.rfind(b"PK\x01\x02", 0, cd)
+    assert cd >= 0
+    struct.pack_into("<I", data, cd + 24, stated)  # central directory: uncompressed size
+    dst.write_bytes(bytes(data))
+    return dst
+
+
+def test_a_member_whose_header_understates_its_size_stops_at_the_limit(tmp_path):
+    """A 64 MiB member claiming 10 bytes: refused with one line, without allocating its real size."""
+    import hashlib
+    import tracemalloc
+
+    bomb = b"\0" * (64 * 1024 * 1024)
+    manifest = json.loads(json.dumps({"format": "stuntman-bundle/1"}))
+    src = tmp_path / "src.zip"
+    with zipfile.ZipFile(src, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        z.writestr("bundle.json", json.dumps(manifest))
+        z.writestr("model.skops", bomb)
+    digest = hashlib.sha256(bomb).hexdigest()
+    del bomb
+    bad = _understate(src, tmp_path / "bad.zip", "model.skops", 10)
+    tracemalloc.start()
+    try:
+        with pytest.raises(BundleError) as e:
+            import_bundle(bad, store=tmp_path / "store")
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert "damaged" in _one_line(e) or "limit" in str(e.value)
+    assert peak < 16 * 1024 * 1024, f"peak {peak / 2**20:.0f} MiB while reading a zip with a lying header"
+    assert not (tmp_path / "store").exists()
+    assert digest  # the real content was never needed
+
+
+def test_a_crc_error_is_a_bundle_error(model, tmp_path):
+    b = export_bundle("balance", tmp_path / "b.zip", model=model[0])
+    stored = tmp_path / "stored.zip"
+    with zipfile.ZipFile(b) as zin, zipfile.ZipFile(stored, "w", compression=zipfile.ZIP_STORED) as zout:
+        for n in zin.namelist():
+            zout.writestr(n, zin.read(n))
+    data = bytearray(stored.read_bytes())
+    with zipfile.ZipFile(stored) as z:
+        info = z.getinfo("model.skops")
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+    data[start + info.compress_size // 2] ^= 0xFF  # one byte of the member's data
+    stored.write_bytes(bytes(data))
+    with pytest.raises(BundleError, match="damaged") as e:
+        import_bundle(stored, store=tmp_path / "store")
+    _one_line(e)
+    assert not (tmp_path / "store").exists()
+
+
+def test_export_refuses_a_model_for_another_character(model, tmp_path):
+    from typer.testing import CliRunner
+
+    from stuntman.cli import app
+
+    with pytest.raises(BundleError, match="not 'skeleton3d'"):
+        export_bundle("balance", tmp_path / "b.zip", model=model[0], character="skeleton3d")
+    r = CliRunner().invoke(app, ["bundle", "export", "balance", str(tmp_path / "b.zip"), "--model", str(model[0]),
+                                 "--character", "skeleton3d"])
+    assert r.exit_code == 2 and r.stderr.startswith("error: ") and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "b.zip").exists()
+    b = export_bundle("balance", tmp_path / "b.zip", model=model[0], character="terminator2d")
+    assert read_bundle(b)[0]["characters"] == ["terminator2d"]
+
+
+def test_reimport_replaces_atomically_and_a_store_that_is_a_file_is_refused(model, tmp_path):
+    b = export_bundle("balance", tmp_path / "b.zip", model=model[0])
+    dest, _, w1 = import_bundle(b, store=tmp_path / "store")
+    dest2, _, w2 = import_bundle(b, store=tmp_path / "store")
+    assert dest == dest2 and w1 == [] and any("replaced" in w for w in w2)
+    assert sorted(p.name for p in (tmp_path / "store").iterdir()) == ["balance"]  # no temporaries left
+    (tmp_path / "file").write_text("mine")
+    with pytest.raises(BundleError, match="cannot write") as e:
+        import_bundle(b, store=tmp_path / "file" / "store")
+    _one_line(e)
+    assert (tmp_path / "file").read_text() == "mine"
