@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import signal
 from pathlib import Path
 from typing import List, Optional
 
@@ -38,13 +39,15 @@ def register(app: typer.Typer) -> None:
         timeline.png, and video.mp4 with --video)."""
         import stuntman
         from stuntman.control.commands import CommandError, load_script, parse
-        from stuntman.scenarios.runner import RunDirError
+        from stuntman.scenarios.runner import RunDirError, check_duration, check_out
 
         try:
             cmds = list(load_script(commands)) if commands is not None else []
             cmds += [parse(c, "--command") for c in (command or [])]
-            if duration is not None and duration <= 0:
-                raise CommandError("--duration must be positive")
+            if duration is not None:
+                check_duration(duration)
+            if out is not None:
+                check_out(out)
             params = {"n": n} if n is not None else {}
             for p in param or []:
                 if "=" not in p:
@@ -52,7 +55,7 @@ def register(app: typer.Typer) -> None:
                 k, v = p.split("=", 1)
                 params[k.strip()] = v.strip()
             r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
-                             params=params or None, learned=learned, pool=pool or ())
+                             params=params or None, learned=learned, pool=pool or (), handle_signals=True)
         except (KeyError, CommandError, RunDirError, ValueError) as e:
             msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
             _fail(str(msg))
@@ -74,6 +77,9 @@ def register(app: typer.Typer) -> None:
                        f"external force {a['external_force_outside_perturbations']:g} N, state writes {a['state_writes']})")
         typer.echo(f"{s['sim_time']:.2f} s simulated in {s['wall_time']:.2f} s "
                    f"({s['speed']['real_time_factor']}x real time); record in {r.out_dir}")
+        if r.status == "interrupted":
+            typer.echo(f"error: run {s['reason']} at t={s['sim_time']:.3f} s; record kept in {r.out_dir}", err=True)
+            raise typer.Exit(128 + int(getattr(signal, s.get("signal", "SIGINT"), signal.SIGINT)))
         if r.status != "ok":
             typer.echo(f"error: run went unstable at t={s['sim_time']:.3f} s: {s['reason']}; record kept in {r.out_dir}",
                        err=True)

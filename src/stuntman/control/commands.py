@@ -4,6 +4,13 @@ A timed command is ``T [CHARACTER:]VERB [ARGS...]``, e.g. ``2.0 sit``, ``3.5 c1:
 ``4.0 push 300 back 0.2``. Script files hold one per line; ``#`` starts a comment. Verbs are the names of
 the character's controllers plus the perturbation verbs (``push MAGNITUDE_N DIRECTION [DURATION_S]`` and ``throw SPEED_MPS [DISTANCE_M
 [HEIGHT_OFFSET_M]]``, which needs a ball prop in the scene).
+
+Limits (checked when a command is parsed, before anything is simulated or written; a violation is a
+``CommandError``): a command's time is finite, >= 0 and <= ``MAX_COMMAND_TIME_S`` (the longest run,
+``scenarios.runner.MAX_DURATION_S``); a line is at most ``MAX_LINE_CHARS`` characters; a script holds at
+most ``MAX_COMMANDS`` commands and a script file is at most ``MAX_SCRIPT_BYTES`` bytes. The arguments of
+``push`` and ``throw`` are checked against ``sim.perturb``'s limits by the runner (they depend on the
+character and the scene).
 """
 
 from __future__ import annotations
@@ -13,6 +20,10 @@ import math
 from pathlib import Path
 
 PERTURBATION_VERBS = ("push", "throw")
+MAX_COMMAND_TIME_S = 86400.0  # = scenarios.runner.MAX_DURATION_S: no command can act later than the longest run
+MAX_COMMANDS = 100_000  # per run (script + --command + file); a 6 h run with a push every 5 s has 4,320
+MAX_LINE_CHARS = 1000
+MAX_SCRIPT_BYTES = 16 * 2**20
 
 
 class CommandError(ValueError):
@@ -34,6 +45,9 @@ class TimedCommand:
 
 def parse(line: str, source: str = "") -> TimedCommand:
     where = f" ({source})" if source else ""
+    if len(line) > MAX_LINE_CHARS:
+        raise CommandError(f"malformed command {line[:40].strip()!r}...{where}: longer than {MAX_LINE_CHARS} "
+                           "characters")
     fmt = "expected 'T [CHARACTER:] VERB [ARGS]', e.g. '2.0 sit' or '4.0 push 300 back 0.2'"
     body = line.split("#", 1)[0].strip()
     parts = body.split()
@@ -46,6 +60,9 @@ def parse(line: str, source: str = "") -> TimedCommand:
                            f"{fmt}") from None
     if not math.isfinite(t) or t < 0:
         raise CommandError(f"malformed command {line.strip()!r}{where}: negative or non-finite time; {fmt}")
+    if t > MAX_COMMAND_TIME_S:
+        raise CommandError(f"malformed command {line.strip()!r}{where}: time {t:g} s is beyond the longest run "
+                           f"({MAX_COMMAND_TIME_S:g} s)")
     rest = parts[1:]
     character = None
     if rest[0].endswith(":"):
@@ -55,23 +72,34 @@ def parse(line: str, source: str = "") -> TimedCommand:
         rest = [first] + rest[1:]
     if not rest or not rest[0]:
         raise CommandError(f"malformed command {line.strip()!r}{where}: no verb; {fmt}")
+    if character is not None and not character:
+        raise CommandError(f"malformed command {line.strip()!r}{where}: empty character name before ':'; {fmt}")
     return TimedCommand(t, rest[0].lower(), tuple(rest[1:]), character, source)
 
 
 def parse_script(text: str, source: str = "<script>") -> list[TimedCommand]:
+    """Every command of a script (one per line, ``#`` comments); CommandError on the first bad line or
+    beyond ``MAX_COMMANDS`` commands."""
     out = []
     for i, line in enumerate(text.splitlines(), 1):
         if line.split("#", 1)[0].strip():
+            if len(out) >= MAX_COMMANDS:
+                raise CommandError(f"too many commands in {source}: more than {MAX_COMMANDS} (the maximum per run)")
             out.append(parse(line, f"{source}:{i}"))
     return out
 
 
 def load_script(path: str | Path) -> list[TimedCommand]:
     p = Path(path)
-    if not p.is_file():
-        raise CommandError(f"command file {str(p)!r} does not exist")
     try:
-        text = p.read_text()
+        if not p.is_file():
+            raise CommandError(f"command file {str(p)!r} does not exist or is not a regular file")
+        size = p.stat().st_size
+        if size > MAX_SCRIPT_BYTES:
+            raise CommandError(f"command file {str(p)!r} is {size} bytes; the maximum is {MAX_SCRIPT_BYTES}")
+        text = p.read_bytes()[:MAX_SCRIPT_BYTES + 1].decode("utf-8")
     except UnicodeDecodeError:
-        raise CommandError(f"command file {str(p)!r} is not a text file") from None
+        raise CommandError(f"command file {str(p)!r} is not a text file (not UTF-8)") from None
+    except OSError as e:
+        raise CommandError(f"command file {str(p)!r} cannot be read: {e.strerror or e}") from None
     return parse_script(text, str(p))

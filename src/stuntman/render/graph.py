@@ -22,7 +22,6 @@ Drawing uses matplotlib only (no graphviz): nodes on a circle, curved arrows col
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections import Counter
@@ -34,6 +33,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch
+
+from stuntman.sim.record import read_events
 
 from .replay import require_run_files
 
@@ -63,7 +64,7 @@ EDGE_WIDTH_MIN, EDGE_WIDTH_GAIN, EDGE_WIDTH_MAX = 1.2, 0.5, 5.0  # line width gr
 
 
 def _read_events(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return read_events(path)  # strict: a truncated last line is dropped with a warning
 
 
 def _cause_from_reason(reason: str) -> str:

@@ -22,7 +22,6 @@ the ground under a foot in contact (as ``sim.sensors`` does). Samples are taken 
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -30,6 +29,8 @@ import mujoco
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+
+from stuntman.sim.record import load_trajectory, read_events, trajectory_keys
 
 from .replay import require_run_files
 from .timeline import _controller_colours, controller_segments
@@ -47,13 +48,14 @@ SUPPORT_ALPHA = 0.25
 EVENT_LINES = {"push": ("#d62728", "--"), "failure": ("black", ":")}
 LINE_DARKEN = 0.65  # score lines use the controller's timeline colour, darkened
 PLOT_FILES = ("com.png", "head_height.png", "scores.png")
+MAX_PLOT_SAMPLES = 200_000  # trajectory samples read for the plots (33 min at 100 Hz); longer runs are decimated
 
 
 def _events(run_dir: Path) -> list[dict]:
     path = run_dir / "events.jsonl"
     if not path.is_file():
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return read_events(path)
 
 
 def _hull(points: np.ndarray) -> np.ndarray:
@@ -156,7 +158,7 @@ def reconstruct(run_dir: str | Path) -> dict:
     (margin <= 0), "hulls" [(K_i, 2)], "com" (N, 3), "planar"}}}``.
     """
     run_dir = require_run_files(run_dir, ("trajectory.npz", "model.xml"))
-    traj = np.load(run_dir / "trajectory.npz")
+    traj = load_trajectory(run_dir, max_samples=MAX_PLOT_SAMPLES)
     m = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
     d = mujoco.MjData(m)
     times = np.asarray(traj["time"], dtype=float)
@@ -333,7 +335,9 @@ def _darken(rgba, factor: float = LINE_DARKEN) -> tuple:
 
 
 def _plot_scores(run_dir: Path, events: list[dict], path: Path) -> Path:
-    traj = np.load(run_dir / "trajectory.npz")
+    traj = load_trajectory(run_dir, keys=("characters", "time"), max_samples=MAX_PLOT_SAMPLES)
+    traj.update(load_trajectory(run_dir, keys=[k for k in trajectory_keys(run_dir) if k.startswith("score")
+                                                or k.startswith("controllers_")]))
     names = [str(c) for c in traj["characters"]]
     t_end = float(traj["time"][-1]) if len(traj["time"]) else 0.0
     segments = controller_segments(events, t_end) if events else {}
@@ -345,7 +349,7 @@ def _plot_scores(run_dir: Path, events: list[dict], path: Path) -> Path:
         controllers = [str(n) for n in traj[f"controllers_{c}"]]
         for t0, t1, active in segments.get(c, []):
             ax.axvspan(t0, t1, color=colours.get(active, (0.9, 0.9, 0.9, 1)), alpha=0.45, linewidth=0)
-        if f"scores_{c}" in traj.files and len(traj[f"score_time_{c}"]):
+        if f"scores_{c}" in traj and len(traj[f"score_time_{c}"]):
             st = np.asarray(traj[f"score_time_{c}"], dtype=float)
             sc = np.asarray(traj[f"scores_{c}"], dtype=float).reshape(len(st), -1)
             for k, name in enumerate(controllers):

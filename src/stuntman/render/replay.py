@@ -37,9 +37,12 @@ import mujoco
 import numpy as np
 from matplotlib.colors import to_hex
 
+from stuntman.sim.record import PARTS_DIR, PARTS_INDEX, RecordError, load_trajectory, read_events
+
 from .timeline import Segment, _controller_colours, controller_segments
 
 MAX_FPS = 60.0  # pose frames per second in the page (the record has 100 Hz)
+MAX_FRAMES = 36000  # poses in one page (10 min at 60 fps, ~30 MB for a 3D character): longer runs are decimated
 CAMERA_SMOOTHING_S = 0.5  # time constant of the follow camera's exponential filter (as in video.py)
 CAMERA_AZIMUTH_DEG = 135.0  # initial view direction, as in video.py (MuJoCo free-camera convention)
 CAMERA_ELEVATION_DEG = -15.0
@@ -82,7 +85,23 @@ def require_run_files(run_dir: str | Path, names: tuple[str, ...] = RUN_FILES) -
 
 
 def _read_events(path: Path) -> list[dict]:
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    return read_events(path)  # strict: a truncated last line is dropped with a warning
+
+
+def _record_files(run_dir: str | Path) -> tuple[str, ...]:
+    """The files a replay needs: RUN_FILES, with trajectory.parts/ standing in for trajectory.npz (a
+    run still going, or killed)."""
+    if (Path(run_dir) / PARTS_DIR / PARTS_INDEX).is_file():
+        return tuple(n for n in RUN_FILES if n != "trajectory.npz")
+    return RUN_FILES
+
+
+def _summary(run_dir: Path) -> dict:
+    try:
+        s = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
+    except (OSError, ValueError):
+        return {}
+    return s if isinstance(s, dict) else {}
 
 
 def _b64(array: np.ndarray) -> dict:
@@ -197,21 +216,28 @@ def _smooth(times: np.ndarray, values: np.ndarray, tau_s: float) -> np.ndarray:
     return out
 
 
-def replay_data(run_dir: str | Path) -> dict:
-    """Everything the page shows, as a JSON-able dict (arrays base64 float32)."""
-    run_dir = require_run_files(run_dir)
-    traj = np.load(run_dir / "trajectory.npz")
+def replay_data(run_dir: str | Path, t_from: float | None = None, t_to: float | None = None) -> dict:
+    """Everything the page shows, as a JSON-able dict (arrays base64 float32). ``t_from``/``t_to`` (s):
+    only the poses in that range; a long run is decimated to at most ``MAX_FRAMES`` poses."""
+    run_dir = require_run_files(run_dir, _record_files(run_dir))
+    try:
+        traj = load_trajectory(run_dir, t_from, t_to, keys=("time", "qpos", "characters"), max_samples=MAX_FRAMES)
+    except RecordError as e:
+        raise RunDirError(str(e)) from None
     m = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
     d = mujoco.MjData(m)
     events = _read_events(run_dir / "events.jsonl")
-    summary = json.loads((run_dir / "summary.json").read_text()) if (run_dir / "summary.json").is_file() else {}
-    times = np.asarray(traj["time"], dtype=float)
-    qpos = np.asarray(traj["qpos"], dtype=float)
+    summary = _summary(run_dir)
+    times = np.asarray(traj.get("time", np.zeros(0)), dtype=float)
+    qpos = np.asarray(traj.get("qpos", np.zeros((0, 0))), dtype=float)
+    if times.size == 0 and (t_from is not None or t_to is not None):
+        raise RunDirError(f"{str(run_dir)!r}: no recorded samples between --from {t_from} and --to {t_to}")
     if times.size == 0 or qpos.shape != (times.size, m.nq):
         raise RunDirError(f"{str(run_dir)!r}: trajectory.npz does not match model.xml "
                           f"(qpos {qpos.shape}, model nq {m.nq}, {times.size} samples)")
-    characters = [str(c) for c in traj["characters"]] if "characters" in traj.files else []
-    sim_time = float(summary.get("sim_time", times[-1]))
+    characters = [str(c) for c in traj["characters"]] if "characters" in traj else []
+    st = summary.get("sim_time")
+    sim_time = float(st) if isinstance(st, (int, float)) and math.isfinite(st) else float(times[-1])
 
     geoms = scene_geoms(m)
     drawn = sorted({g["body"] for g in geoms})
@@ -275,13 +301,14 @@ def _inlinable(name: str) -> str:
     return text
 
 
-def write_replay(run_dir: str | Path, out_html: str | Path | None = None) -> Path:
+def write_replay(run_dir: str | Path, out_html: str | Path | None = None, t_from: float | None = None,
+                 t_to: float | None = None) -> Path:
     """Write the replay page of ``run_dir`` (default ``RUN_DIR/replay.html``) and return its path.
 
     Raises RunDirError (a FileNotFoundError) when ``run_dir`` lacks trajectory.npz, model.xml or
     events.jsonl, or when the trajectory does not fit the model.
     """
-    data = replay_data(run_dir)
+    data = replay_data(run_dir, t_from, t_to)
     run_dir = Path(run_dir)
     out = Path(out_html) if out_html is not None else run_dir / "replay.html"
     title = f"stuntman replay: {data['scenario'] or run_dir.name}" + (

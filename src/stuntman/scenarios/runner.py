@@ -5,8 +5,18 @@
           --> record (after each chunk) + audit (around the tick's steps)
 
 Timed commands and perturbations are dispatched at the start of the tick whose time reaches them. The
-record is written as the run goes (events) and at the end (summary, trajectory, model, timeline, video);
-an unstable run stops cleanly, keeps what it recorded and reports ``status: "unstable"``.
+record is written as the run goes (``model.xml`` and a ``status: "running"`` summary first, then events and
+trajectory parts, see ``stuntman.sim.record``) and completed at the end (summary, trajectory.npz,
+timeline, plots, video); memory does not grow with the run's length.
+
+Safety: every command is validated completely before anything is simulated or written (``_validate``:
+verbs, characters, the ``sim.perturb`` limits on push/throw arguments, the total push load at any
+instant, at most ``MAX_COMMANDS`` commands), the duration is finite and at most ``MAX_DURATION_S``, and
+the output directory must be creatable (not under a pseudo filesystem such as ``/proc``, not under a
+regular file). After every physics chunk the audit checks for divergence (``Audit.diverged``); an
+unstable run stops cleanly before the engine can crash, keeps what it recorded and reports
+``status: "unstable"``. ``run(..., handle_signals=True)`` (the CLI) turns SIGINT/SIGTERM into a clean
+stop with ``status: "interrupted"`` and the record written.
 """
 
 from __future__ import annotations
@@ -15,6 +25,7 @@ import dataclasses
 import datetime
 import math
 import os
+import signal
 import time
 from pathlib import Path
 from typing import Iterable
@@ -23,20 +34,24 @@ import mujoco
 import numpy as np
 
 from stuntman.control.actuation import ActuatorBank
-from stuntman.control.commands import PERTURBATION_VERBS, CommandError, TimedCommand, parse
+from stuntman.control.commands import MAX_COMMANDS, PERTURBATION_VERBS, CommandError, TimedCommand, parse
 from stuntman.control.supervisor import Supervisor
 from stuntman.controllers import registry as controller_registry
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.audit import Audit
-from stuntman.sim.perturb import DEFAULT_PUSH_DURATION_S, Perturbations, Push, Throw, launch, parse_direction
-from stuntman.sim.record import EventLog, Trajectory, write_json
+from stuntman.sim.perturb import (MAX_TOTAL_PUSH_FORCE_N, Perturbations, launch, peak_push_load, push_from_args,
+                                   throw_from_args)
+from stuntman.sim.record import (PARTS_DIR, EventLog, LazyEvents, LazyTrajectory, Trajectory, load_trajectory,
+                                 write_json)
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import World
 
 CONTROL_DT_S = 0.02  # supervisor + controllers at 50 Hz; the PD servos run at the 500 Hz physics rate
 RECORD_DT_S = 0.01  # trajectory samples at 100 Hz (two per control tick)
 RUNS_DIR = Path("runs")
+MAX_DURATION_S = 86400.0  # one simulated day (= control.commands.MAX_COMMAND_TIME_S); the soak runs 6 h
+PSEUDO_FILESYSTEMS = ("/proc", "/sys", "/dev")  # never a place for a run record
 
 
 class RunDirError(ValueError):
@@ -50,10 +65,10 @@ class Run:
     scenario: str
     seed: int
     out_dir: Path | None
-    status: str  # "ok" or "unstable"
-    events: list[dict]
+    status: str  # "ok", "unstable" or "interrupted"
+    events: list[dict]  # a written run: read from its events.jsonl on first use (record.LazyEvents)
     summary: dict
-    trajectory: dict[str, np.ndarray]
+    trajectory: dict[str, np.ndarray]  # a written run: members read from the record on first use
     world: World
 
     @property
@@ -65,17 +80,55 @@ class Run:
         return self.summary["characters"][c]["sequence"]
 
 
+def check_out(out: str | Path) -> Path:
+    """``Path(out)`` if a run record can be made there (RunDirError otherwise, one line): not an existing
+    non-empty directory or a file, not under /proc, /sys or /dev, no regular file among its parents,
+    and its nearest existing parent a writable directory."""
+    path = Path(out)
+    try:
+        resolved = path.resolve()
+    except (OSError, RuntimeError) as e:
+        raise RunDirError(f"--out {str(path)!r} cannot be resolved: {e}") from None
+    for pseudo in PSEUDO_FILESYSTEMS:
+        if resolved == Path(pseudo) or Path(pseudo) in resolved.parents:
+            raise RunDirError(f"--out {str(path)!r} is under {pseudo}, a pseudo filesystem; choose a directory "
+                              "on a real disk")
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise RunDirError(f"output directory {str(path)!r} exists and is not empty; choose another --out "
+                          "(runs are never overwritten)")
+    parent = resolved
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise RunDirError(f"--out {str(path)!r} is under {str(parent)!r}, which is a file, not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise RunDirError(f"--out {str(path)!r}: {str(parent)!r} is not writable")
+    return path
+
+
 def _prepare_out(out: str | Path | None, scenario: str, seed: int) -> Path:
     if out is None:
         stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S-%f")
-        path = RUNS_DIR / f"{scenario}-seed{seed}-{stamp}"
+        path = check_out(RUNS_DIR / f"{scenario}-seed{seed}-{stamp}")
     else:
-        path = Path(out)
-        if path.exists() and (not path.is_dir() or any(path.iterdir())):
-            raise RunDirError(f"output directory {str(path)!r} exists and is not empty; choose another --out "
-                              "(runs are never overwritten)")
-    path.mkdir(parents=True, exist_ok=True)
+        path = check_out(out)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise RunDirError(f"cannot create the run directory {str(path)!r}: {e.strerror or e}") from None
     return path
+
+
+def check_duration(duration: float) -> float:
+    """``duration`` (s) as a float if finite and in (0, MAX_DURATION_S]; CommandError otherwise."""
+    try:
+        d = float(duration)
+    except (TypeError, ValueError):
+        raise CommandError(f"--duration {duration!r} is not a number") from None
+    if not (math.isfinite(d) and 0 < d <= MAX_DURATION_S):
+        raise CommandError(f"--duration must be a positive, finite number of seconds, at most {MAX_DURATION_S:g} "
+                           f"(one simulated day); got {duration!r}")
+    return d
 
 
 def _pool_edits(edits: Iterable[str], world: World) -> list[tuple[str | None, str, str]]:
@@ -125,7 +178,14 @@ def _pools(sc: Scenario, world: World, edits: Iterable[str] = ()) -> dict[str, l
     return {ch.name: [controller_registry.make(n, ch.info) for n in names[ch.name]] for ch in world.characters}
 
 
-def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) -> list[TimedCommand]:
+def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list],
+              active: list[TimedCommand] = ()) -> list[TimedCommand]:
+    """The commands with their character filled in, sorted by time; CommandError (one line) for an unknown
+    character or verb, a malformed or out-of-limit push/throw, more than MAX_COMMANDS commands, or pushes
+    that together would exceed MAX_TOTAL_PUSH_FORCE_N on one character at some instant (``active``: commands
+    already accepted, counted in that sum)."""
+    if len(cmds) + len(active) > MAX_COMMANDS:
+        raise CommandError(f"too many commands: {len(cmds) + len(active)}; the maximum per run is {MAX_COMMANDS}")
     out = []
     first = world.characters[0].name
     for c in cmds:
@@ -141,24 +201,34 @@ def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list]) ->
                 raise CommandError(f"'throw' in {c.text()!r} needs a ball in the scene; this scenario has props: "
                                    f"{', '.join(p.kind for p in world.prop_configs) or 'none'}")
             try:
-                if not 1 <= len(c.args) <= 3:
-                    raise ValueError("expected 'throw SPEED_MPS [DISTANCE_M [HEIGHT_OFFSET_M]]'")
-                [float(a) for a in c.args]
+                throw_from_args(who, c.t, c.args)
             except ValueError as e:
                 raise CommandError(f"malformed throw {c.text()!r}: {e}") from None
         if c.verb == "push":
-            planar = world.character(who).info.planar
-            if len(c.args) not in (2, 3):
-                raise CommandError(f"malformed push {c.text()!r}: expected 'push MAGNITUDE_N DIRECTION [DURATION_S]'")
             try:
-                float(c.args[0])
-                if len(c.args) == 3:
-                    float(c.args[2])
-                parse_direction(c.args[1], planar)
+                push_from_args(who, c.t, c.args, world.character(who).info.planar)
             except ValueError as e:
                 raise CommandError(f"malformed push {c.text()!r}: {e}") from None
         out.append(dataclasses.replace(c, character=who))
+    _check_push_load(out + list(active), world)
     return sorted(out, key=lambda c: c.t)
+
+
+def _check_push_load(cmds: list[TimedCommand], world: World) -> None:
+    """CommandError if the pushes on some character would add up to more than MAX_TOTAL_PUSH_FORCE_N at some
+    instant (each push counted one control tick longer: it acts from the tick that reaches its time)."""
+    by_char: dict[str, list] = {}
+    for c in cmds:
+        if c.verb == "push":
+            p = push_from_args(c.character, c.t, c.args, world.character(c.character).info.planar)
+            by_char.setdefault(c.character, []).append((p.t_start, p.duration_s, p.magnitude_n))
+    for who, pushes in by_char.items():
+        if len(pushes) < 2:
+            continue
+        peak, when = peak_push_load(pushes, slack_s=CONTROL_DT_S)
+        if peak > MAX_TOTAL_PUSH_FORCE_N + 1e-9:
+            raise CommandError(f"overlapping pushes on {who} add up to {peak:g} N at t={when:g} s; the total "
+                               f"external load on a character is at most {MAX_TOTAL_PUSH_FORCE_N:g} N")
 
 
 class Session:
@@ -169,6 +239,10 @@ class Session:
     def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
                  commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
                  params: dict | None = None, learned: str | Path | None = None, pool: Iterable[str] = ()):
+        if duration is not None:
+            duration = check_duration(duration)
+        if out is not None and write:
+            check_out(out)
         sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
         self.scenario, self.seed = sc, seed
         rng = np.random.default_rng(seed)
@@ -187,24 +261,30 @@ class Session:
         script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
         extra = [c if isinstance(c, TimedCommand) else parse(c, "--command") for c in commands]
         self.queue = _validate(script + extra, world, pools)
+        self.duration = check_duration(duration if duration is not None else sc.duration_s)
         self.out_dir = _prepare_out(out, sc.name, seed) if write else None
 
         world.reset(rng)
         m, d = self.m, self.d = world.model, world.data
-        self.log = EventLog(self.out_dir / "events.jsonl" if self.out_dir else None)
+        if self.out_dir is not None:  # first the model and a provisional summary: a killed run stays readable
+            (self.out_dir / "model.xml").write_text(world.to_xml())
+            write_json(self.out_dir / "summary.json", {"scenario": sc.name, "seed": seed, "status": "running",
+                                                       "duration": self.duration})
+        self.log = EventLog(self.out_dir / "events.jsonl" if self.out_dir else None, keep=self.out_dir is None)
         self.sensors = SensorSuite(world)
         self.sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, self.log) for ch in world.characters]
         self.banks = [ActuatorBank(m, d, ch) for ch in world.characters]
         self.perturb = Perturbations(world)
         self.steps_per_chunk = max(1, int(round(RECORD_DT_S / m.opt.timestep)))
         self.chunks_per_tick = max(1, int(round(CONTROL_DT_S / RECORD_DT_S)))
-        self.duration = float(duration if duration is not None else sc.duration_s)
         self.n_ticks = int(math.ceil(self.duration / (self.steps_per_chunk * self.chunks_per_tick * m.opt.timestep)
                                      - 1e-9))
         names = {ch.name: [c.name for c in pools[ch.name]] for ch in world.characters}
         self.index = {ch.name: {n: i for i, n in enumerate(names[ch.name])} for ch in world.characters}
-        self.traj = Trajectory(m.nq, m.nv, self.n_ticks * self.chunks_per_tick + 1,
-                               [ch.name for ch in world.characters], names)
+        self.traj = Trajectory(m.nq, m.nv, [ch.name for ch in world.characters], names,
+                               parts_dir=self.out_dir / PARTS_DIR if self.out_dir else None,
+                               score_sources={ch.name: (sup.score_times, sup.score_history)
+                                              for ch, sup in zip(world.characters, self.sups)})
         self.sensors.update()
         self.audit = Audit(world)
         self.status, self.reason = "ok", ""
@@ -224,7 +304,7 @@ class Session:
         c = parse(f"{self.t!r} {text}", "console")
         if character is not None and c.character is None:
             c = dataclasses.replace(c, character=character)
-        (c,) = _validate([c], self.world, self.pools)
+        (c,) = _validate([c], self.world, self.pools, active=self.queue)
         self.queue.insert(self._qi, c)  # acts before any later scripted command
         self.queue[self._qi:] = sorted(self.queue[self._qi:], key=lambda x: x.t)
         return c
@@ -251,26 +331,37 @@ class Session:
             self.wall += time.perf_counter() - w0
             return False
         self.audit.before_step(self.perturb.expected)
+        audit = self.audit
         for k in range(self.chunks_per_tick):
             t0 = time.perf_counter()
             mujoco.mj_step(m, d, self.steps_per_chunk)
             self.step_time += time.perf_counter() - t0
+            if audit.diverged():  # stop before the engine integrates a state it cannot (it may crash)
+                break
             if k < self.chunks_per_tick - 1:
                 _record(self.traj, float(d.time), d, world, None, active)
         self._tick += 1
-        if not self.audit.after_step():
+        if not audit.after_step():
             self.status, self.reason = "unstable", self.audit.unstable_reason
             self.done = True
         self.wall += time.perf_counter() - w0
         return not self.done
+
+    def interrupt(self, signum: int) -> None:
+        """Stop at the end of the current tick with ``status: "interrupted"`` (a signal handler's action)."""
+        if self.status == "ok":
+            self.status = "interrupted"
+            self.reason = f"interrupted by {signal.Signals(signum).name}"
+            self.signum = signum
+        self.done = True
 
     def finish(self, video: bool = False) -> Run:
         """Summarise, write the record (if any) and return the ``Run``."""
         self.log.close()
         m, d, world, sups = self.m, self.d, self.world, self.sups
         sc, wall, step_time, traj = self.scenario, self.wall, self.step_time, self.traj
-        ss = self.sensors.update() if self.status == "ok" else self.sensors.sensors
-        rep = self.audit.report()
+        ss = self.sensors.update() if self.status != "unstable" else self.sensors.sensors
+        rep = self.audit.report(self.perturb.peak_force_n)
         summary = {
             "scenario": sc.name, "seed": self.seed, "status": self.status, "reason": self.reason,
             "sim_time": round(float(d.time), 4), "wall_time": round(wall, 4),
@@ -283,15 +374,20 @@ class Session:
             "learned_preconditions": self.learned,
             "learned_models": self.learned_models,
         }
+        if self.status == "interrupted":
+            summary["signal"] = signal.Signals(self.signum).name
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
                 "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
-                "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
+                "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name],
+                          "max_total_perturbation_force_n": rep["max_total_perturbation_force_n"][ch.name]},
             }
-        for ch, sup in zip(world.characters, sups):
-            traj.scores[ch.name] = (np.array(sup.score_times), np.array(sup.score_history, dtype=np.int16))
-        result = Run(sc.name, self.seed, self.out_dir, self.status, self.log.events, summary, traj.arrays(), world)
-        if self.out_dir is not None:
+        if self.out_dir is None:
+            result = Run(sc.name, self.seed, None, self.status, self.log.events, summary, traj.arrays(), world)
+        else:
+            traj.close()
+            result = Run(sc.name, self.seed, self.out_dir, self.status, LazyEvents(self.out_dir / "events.jsonl"),
+                         summary, LazyTrajectory(self.out_dir), world)
             _write(result, traj, world, video)
         return result
 
@@ -299,7 +395,7 @@ class Session:
 def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
         write: bool = True, progress: bool = False, params: dict | None = None,
-        learned: str | Path | None = None, pool: Iterable[str] = ()) -> Run:
+        learned: str | Path | None = None, handle_signals: bool = False, pool: Iterable[str] = ()) -> Run:
     """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
 
     ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script; ``params`` are
@@ -308,13 +404,21 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
     a directory of model files: ``learn.online.resolve_learned``); ``pool``
     changes the scenario's controller pools (``["+crouch", "-fall"]``, see ``_pools``).
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
+    ``handle_signals`` (main thread only): SIGINT and SIGTERM stop the run at the end of the current tick
+    with ``status: "interrupted"`` and the record written (further signals are ignored while it is written).
     """
     session = Session(scenario, seed, out, commands, duration, write, params, learned, pool)
+    previous = {}
+    if handle_signals:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, lambda signum, frame: session.interrupt(signum))
     try:
         while session.tick():
             pass
     finally:
         result = session.finish(video)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
     return result
 
 
@@ -335,8 +439,7 @@ def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, senso
         m, d = world.model, world.data
         ball = next(i for i, p in enumerate(world.prop_configs) if p.kind == "ball")
         body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"ball{ball}")
-        args = [float(a) for a in c.args]
-        throw = Throw(c.character, t, *args)
+        throw = throw_from_args(c.character, t, c.args)
         ch = world.characters[ci]
         p0, v0 = launch(m, d, body, d.xipos[ch.head_body].copy(), sensors.sensors[ci].heading, throw)
         jnt = m.body_jntadr[body]
@@ -349,8 +452,7 @@ def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, senso
         return
     if c.verb == "push":
         planar = world.characters[ci].info.planar
-        push = Push(c.character, t, float(c.args[0]), parse_direction(c.args[1], planar),
-                    float(c.args[2]) if len(c.args) == 3 else DEFAULT_PUSH_DURATION_S)
+        push = push_from_args(c.character, t, c.args, planar)
         heading = sensors.sensors[ci].heading
         perturb.add_push(push, heading)
         log({"t": round(t, 4), "character": c.character, "event": "push", "controller": sups[ci].active.name
@@ -367,7 +469,6 @@ def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
 
     out = result.out_dir
     traj.save(out / "trajectory.npz")
-    (out / "model.xml").write_text(world.to_xml())
     write_json(out / "summary.json", result.summary)
     sim_time = result.summary["sim_time"]
     segs = controller_segments(result.events, sim_time)
@@ -379,7 +480,8 @@ def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
         from stuntman.render import render_video
 
         track = [ch.root_body for ch in world.characters]
-        info = render_video(world.model, traj.time[:traj.n], traj.qpos[:traj.n], out / "video.mp4",
+        tr = load_trajectory(out, keys=("time", "qpos"))
+        info = render_video(world.model, tr["time"], tr["qpos"], out / "video.mp4",
                             captions=segs, track_bodies=track)
         result.summary["video"] = {"frames": info["frames"], "fps_render": round(info["fps_render"], 1)}
         write_json(out / "summary.json", result.summary)

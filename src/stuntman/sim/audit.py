@@ -12,10 +12,21 @@ Checked on every control tick, reported in ``summary.json``:
   limits, joint limits, armature, damping, gear, equality constraints, mocap) that differ from the start;
 * ``equality_constraints`` and ``mocap_bodies`` in the model (must be 0: nothing holds the body);
 * ``warnings``: MuJoCo warning counters; ``unstable``: NaN/Inf state or a bad-acceleration warning;
+* ``max_total_perturbation_force_n``: the largest total declared push force (N) that acted on the
+  character at any instant (from ``sim.perturb.Perturbations.peak_force_n``);
 * ``clean``: all of the above are zero / false.
+
+Divergence: ``diverged()`` is called after every physics chunk (``mj_step`` of a few steps). It stops a
+run before the engine is asked to integrate a state it cannot (which can crash the process: MuJoCo's
+inertia-singular path segfaults a few steps after its "unstable" warnings): the run is unstable when
+MuJoCo has counted an instability warning (bad qpos/qvel/qacc/ctrl, inertia singular) or when
+the norm of qvel exceeds ``MAX_QVEL`` (also true for NaN). The check is two C calls on small arrays (about 1 % of
+a chunk's ``mj_step``).
 """
 
 from __future__ import annotations
+
+import math
 
 import mujoco
 import numpy as np
@@ -27,8 +38,12 @@ _PHYSICAL = ("opt.gravity", "opt.timestep", "opt.wind", "opt.density", "opt.visc
 
 
 _INSTABILITY_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+                         mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL,
+                         mujoco.mjtWarning.mjWARN_INERTIA)
 _INSTABILITY_IDX = np.array([int(w) for w in _INSTABILITY_WARNINGS])
+# no joint of a human body, nor a thrown ball, moves this fast (m/s or rad/s): beyond it the state is a
+# numerical explosion (10 kN on the pelvis for seconds reaches a few hundred m/s, then MuJoCo diverges)
+MAX_QVEL = 1000.0
 
 
 def _get(m, path):
@@ -61,6 +76,10 @@ class Audit:
         self._tmp = np.zeros((2, m.nu))
         self.unstable = False
         self.unstable_reason = ""
+        self._qvel = d.qvel  # live views, read after every chunk by diverged()
+        self._wnum = d.warning.number
+        self._w_zero = bytes(self._wnum.nbytes)
+        self._qvel_bound2 = MAX_QVEL * MAX_QVEL
 
     def accept_declared_write(self, qadr: np.ndarray, dadr: np.ndarray) -> None:
         """A declared perturbation (a thrown ball) has just written these state entries: accept them, but
@@ -98,11 +117,33 @@ class Audit:
         np.fmax(self._tmp[0], self._tmp[1], out=self._tmp[0])
         np.maximum(self._peak, self._tmp[0], out=self._peak)
         # MuJoCo checks qpos/qvel/qacc for NaN, Inf and huge values on every step and counts warnings
-        counts = d.warning.number
+        if self._wnum.tobytes() != self._w_zero:
+            self._check_warnings()
+        return not self.unstable
+
+    def _check_warnings(self) -> None:
+        counts = self._wnum
         if counts[_INSTABILITY_IDX].any():
             w = next(w for w in _INSTABILITY_WARNINGS if counts[int(w)] > 0)
             self.unstable, self.unstable_reason = True, f"MuJoCo warning {w.name}"
-        return not self.unstable
+
+    def diverged(self) -> bool:
+        """True (and ``unstable`` set, with its reason) if the state after the last physics chunk is
+        not to be integrated further: an instability warning, or |qvel| beyond ``MAX_QVEL`` or not finite."""
+        if self._wnum.tobytes() != self._w_zero:
+            self._check_warnings()
+            if self.unstable:
+                return True
+        v2 = self._qvel.dot(self._qvel)
+        if v2 < self._qvel_bound2:
+            return False
+        if not self.unstable:
+            i = int(np.argmax(np.where(np.isfinite(self._qvel), np.abs(self._qvel), np.inf)))
+            self.unstable = True
+            self.unstable_reason = (f"divergence: |qvel| = {math.sqrt(v2):.3g} beyond {MAX_QVEL:g} (largest at dof "
+                                    f"{i}: {float(self._qvel[i]):.3g})" if math.isfinite(v2)
+                                    else f"divergence: qvel at dof {i} is not finite")
+        return True
 
     @property
     def peak_ratio(self) -> dict[str, float]:
@@ -121,7 +162,9 @@ class Audit:
     def model_changes(self) -> list[str]:
         return [k for k, v in self._invariants.items() if not np.array_equal(_get(self.m, k), v)]
 
-    def report(self) -> dict:
+    def report(self, peak_perturbation_force_n: dict[str, float] | None = None) -> dict:
+        """The audit as a JSON-able dict; ``peak_perturbation_force_n`` (per character, from
+        ``Perturbations.peak_force_n``) becomes ``max_total_perturbation_force_n``."""
         changes = self.model_changes()
         warnings = self.warnings()
         n_eq = int(np.sum(self.m.eq_active0)) if self.m.neq else 0
@@ -142,4 +185,6 @@ class Audit:
             "warnings": warnings,
             "unstable": self.unstable,
             "unstable_reason": self.unstable_reason,
+            "max_total_perturbation_force_n": {k: round(float(v), 3)
+                                               for k, v in (peak_perturbation_force_n or {}).items()},
         }
