@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import signal
+import time
 from pathlib import Path
 from typing import List, Optional
 
@@ -21,6 +22,11 @@ def register(app: typer.Typer) -> None:
         out: Optional[Path] = typer.Option(None, help="Run directory (must not exist or be empty). "
                                                       "Default: runs/<scenario>-seed<N>-<time>."),
         video: bool = typer.Option(False, "--video", help="Render video.mp4 from the record after simulating."),
+        video_size: Optional[str] = typer.Option(None, "--video-size", metavar="WxH",
+                                                 help="Video frame size in pixels, even (default 640x480; needs --video)."),
+        camera: Optional[str] = typer.Option(None, "--camera", metavar="follow|side|front|top",
+                                             help="Video camera view, following the characters (default follow; "
+                                                  "needs --video)."),
         commands: Optional[Path] = typer.Option(None, "--commands", help="Timed command script (lines 'T CMD')."),
         command: Optional[List[str]] = typer.Option(None, "--command", help="A timed command, e.g. '2.0 sit'. Repeatable."),
         duration: Optional[float] = typer.Option(None, help="Override the scenario's duration (s)."),
@@ -41,7 +47,9 @@ def register(app: typer.Typer) -> None:
         from stuntman.control.commands import CommandError, load_script, parse
         from stuntman.scenarios.runner import RunDirError, check_duration, check_out
 
+        started_s = time.perf_counter()
         try:
+            video_opts = _video_options(video, video_size, camera)
             cmds = list(load_script(commands)) if commands is not None else []
             cmds += [parse(c, "--command") for c in (command or [])]
             if duration is not None:
@@ -54,7 +62,7 @@ def register(app: typer.Typer) -> None:
                     raise CommandError(f"--param {p!r} must look like NAME=VALUE")
                 k, v = p.split("=", 1)
                 params[k.strip()] = v.strip()
-            r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
+            r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video_opts, duration=duration,
                              params=params or None, learned=learned, pool=pool or (), handle_signals=True)
         except (KeyError, CommandError, RunDirError, ValueError) as e:
             msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
@@ -77,6 +85,13 @@ def register(app: typer.Typer) -> None:
                        f"external force {a['external_force_outside_perturbations']:g} N, state writes {a['state_writes']})")
         typer.echo(f"{s['sim_time']:.2f} s simulated in {s['wall_time']:.2f} s "
                    f"({s['speed']['real_time_factor']}x real time); record in {r.out_dir}")
+        if "video" in s:
+            v = s["video"]
+            typer.echo(f"video.mp4: {v['frames']} frames, {v.get('size', '')}, camera {v.get('camera', '')}, "
+                       f"rendered in {v.get('seconds', 0):.1f} s ({v['fps_render']} frames/s)")
+        if r.out_dir is not None:
+            typer.echo(f"done in {time.perf_counter() - started_s:.1f} s; outputs in {r.out_dir}: "
+                       f"{', '.join(_written(r.out_dir))}")
         if r.status == "interrupted":
             typer.echo(f"error: run {s['reason']} at t={s['sim_time']:.3f} s; record kept in {r.out_dir}", err=True)
             raise typer.Exit(128 + int(getattr(signal, s.get("signal", "SIGINT"), signal.SIGINT)))
@@ -84,3 +99,24 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"error: run went unstable at t={s['sim_time']:.3f} s: {s['reason']}; record kept in {r.out_dir}",
                        err=True)
             raise typer.Exit(EXIT_UNSTABLE)
+
+
+def _video_options(video: bool, size: str | None, camera: str | None):
+    """``False`` without ``--video`` (ValueError if a video option is given anyway), else the
+    ``VideoOptions`` of ``--video-size`` / ``--camera`` with a progress bar; ValueError, one line, for
+    a bad size or camera."""
+    from stuntman.render.video import DEFAULT_CAMERA, VideoOptions, parse_video_size
+
+    if not video:
+        given = [name for name, value in (("--video-size", size), ("--camera", camera)) if value is not None]
+        if given:
+            raise ValueError(f"{' and '.join(given)} only appl{'ies' if len(given) == 1 else 'y'} to the video: "
+                             "add --video")
+        return False
+    width, height = parse_video_size(size) if size is not None else (VideoOptions.width, VideoOptions.height)
+    return VideoOptions(width=width, height=height, camera=camera or DEFAULT_CAMERA, progress=True)
+
+
+def _written(out_dir: Path) -> list[str]:
+    """Names of the entries of a run directory as written (folders with a trailing '/')."""
+    return sorted(p.name + ("/" if p.is_dir() else "") for p in Path(out_dir).iterdir())

@@ -1,7 +1,9 @@
-"""Rendering of run records: controller timelines (PNG) and replay videos (MP4).
+"""Rendering of run records: controller timelines and plots (PNG), replay videos (MP4), the replay page
+(HTML) and transition graphs, all with one colour per controller and per character (``colors``).
 
-``render`` only reads run records; it never drives the simulation and imports
-no other stuntman subpackage.
+``render`` only reads run records; it never drives the simulation. It imports
+no other stuntman subpackage, except that the replay page reads its record with
+``stuntman.sim.record`` and embeds the text of ``stuntman.explain``.
 
 ``MUJOCO_GL`` defaults to ``egl`` (headless) here, before mujoco is imported.
 MuJoCo reads the variable only on its first import in the process, so if some
@@ -14,6 +16,8 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from .timeline import Segment, controller_segments, plot_timeline  # noqa: E402
-from .video import gl_available, render_video  # noqa: E402
+from .colors import character_colour, controller_colour  # noqa: E402
+from .video import CAMERAS, VideoOptions, gl_available, parse_video_size, render_video  # noqa: E402
 
-__all__ = ["Segment", "controller_segments", "gl_available", "plot_timeline", "render_video"]
+__all__ = ["CAMERAS", "Segment", "VideoOptions", "character_colour", "controller_colour", "controller_segments",
+           "gl_available", "parse_video_size", "plot_timeline", "render_video"]

@@ -34,6 +34,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch
 
+from .colors import controller_colour
 from stuntman.sim.record import read_events
 
 from .replay import require_run_files
@@ -54,7 +55,7 @@ LOOP_RAD_STEP = 1.2
 LOOP_LABEL_GAP = 0.12  # label this far beyond the loop's apex
 FIGURE_SIZE_IN = 7.0
 FIGURE_DPI = 110
-NODE_FACE = "#f3f1e8"
+NODE_FACE = "#f3f1e8"  # legend swatch of "initial controller" (nodes use their controller's colour)
 NODE_EDGE = "#333333"
 INITIAL_EDGE_WIDTH = 2.8
 NODE_EDGE_WIDTH = 1.2
@@ -185,7 +186,8 @@ def _label(edge: dict) -> str:
 def draw_graph(graph: dict, out_stem: str | os.PathLike) -> tuple[Path, Path]:
     """Draw ``graph`` (from :func:`transition_graph`) to ``<out_stem>.svg`` and ``<out_stem>.png``.
 
-    Nodes sit on a circle (two side by side, one alone), initial controllers with a bold outline; each
+    Nodes sit on a circle (two side by side, one alone), filled with the controller's colour (as on the
+    timeline, plots, video and replay page), initial controllers with a bold outline; each
     edge is a curved arrow in its cause's colour, thicker with its count, labelled "cause xN";
     parallel edges and opposite directions bend apart; a transition back to the same controller is a
     loop outside its node. Uses a standalone Agg figure (no pyplot state, nothing left open).
@@ -208,7 +210,7 @@ def draw_graph(graph: dict, out_stem: str | os.PathLike) -> tuple[Path, Path]:
     circles = {}
     for node in graph["nodes"]:
         x, y = pos[node["name"]]
-        circle = Circle((x, y), NODE_RADIUS, facecolor=NODE_FACE, edgecolor=NODE_EDGE, zorder=3,
+        circle = Circle((x, y), NODE_RADIUS, facecolor=controller_colour(node["name"]), edgecolor=NODE_EDGE, zorder=3,
                         linewidth=INITIAL_EDGE_WIDTH if node["initial"] else NODE_EDGE_WIDTH)
         ax.add_patch(circle)
         circles[node["name"]] = circle

@@ -9,7 +9,8 @@ and writes
                      the COM track and the support polygon once a second.
 ``head_height.png``  the head's height (z of the centre of mass of body ``<character>/head``) over time.
 ``scores.png``       every controller's score (the 10 Hz samples ``scores_<c>`` over ``score_time_<c>``),
-                     one line per controller, on bands showing the active controller.
+                     one line per controller, on bands showing the active controller (each controller
+                     in its colour from ``render.colors``, as on the timeline, video and replay page).
 
 Pushes and failures are marked on every time axis. The support is reconstructed from the record, not
 read from the live sensors (``render`` only reads records): for each sample the recorded ``qpos`` is set
@@ -33,7 +34,8 @@ from matplotlib.figure import Figure
 from stuntman.sim.record import load_trajectory, read_events, trajectory_keys
 
 from .replay import require_run_files
-from .timeline import _controller_colours, controller_segments
+from .colors import controller_colour, rgb01
+from .timeline import controller_segments
 
 SUPPORT_RATE_HZ = 50.0
 FOOT_SPHERE_TOLERANCE_M = 0.003  # sim.sensors.FOOT_CONTACT_TOLERANCE_M
@@ -330,8 +332,8 @@ def _plot_head(recon: dict, events: list[dict], path: Path) -> Path:
     return path
 
 
-def _darken(rgba, factor: float = LINE_DARKEN) -> tuple:
-    return tuple(float(v) * factor for v in rgba[:3])
+def _darken(colour: str, factor: float = LINE_DARKEN) -> tuple:
+    return tuple(v * factor for v in rgb01(colour))
 
 
 def _plot_scores(run_dir: Path, events: list[dict], path: Path) -> Path:
@@ -341,19 +343,17 @@ def _plot_scores(run_dir: Path, events: list[dict], path: Path) -> Path:
     names = [str(c) for c in traj["characters"]]
     t_end = float(traj["time"][-1]) if len(traj["time"]) else 0.0
     segments = controller_segments(events, t_end) if events else {}
-    colours = _controller_colours({**segments, "_pool": [(0, 0, str(n)) for c in names
-                                                         for n in traj[f"controllers_{c}"]]})
     fig, axes = _figure(len(names), 1, 1.2)
     for row, c in enumerate(names):
         ax = axes[row, 0]
         controllers = [str(n) for n in traj[f"controllers_{c}"]]
         for t0, t1, active in segments.get(c, []):
-            ax.axvspan(t0, t1, color=colours.get(active, (0.9, 0.9, 0.9, 1)), alpha=0.45, linewidth=0)
+            ax.axvspan(t0, t1, color=controller_colour(active), alpha=0.45, linewidth=0)
         if f"scores_{c}" in traj and len(traj[f"score_time_{c}"]):
             st = np.asarray(traj[f"score_time_{c}"], dtype=float)
             sc = np.asarray(traj[f"scores_{c}"], dtype=float).reshape(len(st), -1)
             for k, name in enumerate(controllers):
-                ax.step(st, sc[:, k], where="post", linewidth=1.4, color=_darken(colours[name]), label=name)
+                ax.step(st, sc[:, k], where="post", linewidth=1.4, color=_darken(controller_colour(name)), label=name)
         _mark_events(ax, events, c)
         ax.set_xlim(0.0, t_end if t_end > 0 else 1.0)
         ax.set_ylim(bottom=-0.5)

@@ -10,10 +10,11 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
+
+from .colors import controller_colours
 
 Segment = tuple[float, float, str]  # (t_start_s, t_end_s, controller_name)
 
@@ -36,7 +37,6 @@ MARKER_SIZE_PT = 7.0
 MARKER_OFFSET_ROWS = -0.5 * BAR_HEIGHT_ROWS  # markers sit on the top edge of their row's bar
 BAR_LABEL_MIN_FRACTION = 0.06  # label a bar in place if it spans >= this share of the axis
 BAR_LABEL_FONT_PT = 7
-CONTROLLER_COLORMAP = "Set3"  # pastel (12 colours, then repeats) so saturated markers stand out
 UNKNOWN_CHARACTER = "?"
 LEGEND_ANCHOR_AXES = (1.01, 1.0)  # legend just right of the axes, top-aligned
 
@@ -79,15 +79,10 @@ def controller_segments(events: list[dict], sim_time: float) -> dict[str, list[S
     return segments
 
 
-def _controller_colours(segments: dict[str, list[Segment]]) -> dict[str, tuple]:
-    """One colour per controller name, assigned in order of first appearance."""
-    names: list[str] = []
-    for rows in segments.values():
-        for _, _, name in rows:
-            if name not in names:
-                names.append(name)
-    cmap = colormaps[CONTROLLER_COLORMAP]
-    return {name: cmap(index % cmap.N) for index, name in enumerate(names)}
+def _controller_colours(segments: dict[str, list[Segment]]) -> dict[str, str]:
+    """``{controller: '#rrggbb'}`` for every controller in ``segments`` (in order of first appearance);
+    each colour depends on the name alone (:func:`stuntman.render.colors.controller_colour`)."""
+    return controller_colours(name for rows in segments.values() for _, _, name in rows)
 
 
 def _row_characters(segments: dict[str, list[Segment]], events: Iterable[dict]) -> list[str]:
@@ -108,8 +103,9 @@ def plot_timeline(
 ) -> None:
     """Write a PNG timeline: one row per character, one coloured bar per controller segment.
 
-    The same controller has the same colour on every row (a legend lists them,
-    and bars wide enough carry the name). Events of kind 'push' (red triangle),
+    A controller has the same colour on every row and in every run, plot, video
+    and replay page (:mod:`stuntman.render.colors`; a legend lists them, and bars
+    wide enough carry the name). Events of kind 'push' (red triangle),
     'command' (blue dot), 'failure' (black x) and 'success' (green star) are
     marked at their time on their character's row. Uses a standalone
     :class:`matplotlib.figure.Figure` (Agg canvas, no pyplot state), so no

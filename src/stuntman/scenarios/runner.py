@@ -477,13 +477,17 @@ def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
 
     write_run_plots(out)
     if video:
-        from stuntman.render import render_video
+        from stuntman.render import VideoOptions, render_video
 
+        opts = video if isinstance(video, VideoOptions) else VideoOptions()  # video=True: the defaults
         track = [ch.root_body for ch in world.characters]
         tr = load_trajectory(out, keys=("time", "qpos"))
-        info = render_video(world.model, tr["time"], tr["qpos"], out / "video.mp4",
-                            captions=segs, track_bodies=track)
-        result.summary["video"] = {"frames": info["frames"], "fps_render": round(info["fps_render"], 1)}
+        info = render_video(world.spec, tr["time"], tr["qpos"], out / "video.mp4", captions=segs,
+                            track_bodies=track, fps=opts.fps, width=opts.width, height=opts.height,
+                            camera=opts.camera, progress=opts.progress)
+        result.summary["video"] = {"frames": info["frames"], "fps_render": round(info["fps_render"], 1),
+                                   "seconds": round(info["seconds"], 2), "size": f"{opts.width}x{opts.height}",
+                                   "camera": opts.camera}
         write_json(out / "summary.json", result.summary)
 
 
