@@ -103,7 +103,8 @@ def _one_line(e) -> str:
     ("metadata", {"author": 5}), ("metadata", "Ada"), ("parameters", [1, 2]),
     ("feature_names", "q:waist"), ("feature_names", [1.5]), ("feature_spec", "1"), ("feature_spec", True),
     ("controller", 5), ("controller", "../../outside"), ("controller", None), ("package", ["stuntman"]),
-    ("requires", 1.0), ("stuntman", {"v": 1}), ("model_metadata", 3),
+    ("requires", 1.0), ("stuntman", {"v": 1}), ("model_metadata", 3), ("package", ""), ("package", "../x"),
+    ("class", {"module": "", "qualname": ""}),
 ])
 def test_manifest_fields_of_the_wrong_type_are_one_line_errors(model, tmp_path, field, value):
     b = export_bundle("balance", tmp_path / "b.zip", model=model[0])

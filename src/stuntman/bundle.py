@@ -9,6 +9,11 @@ A bundle is a zip file with
                   ``feature_names`` when a learned pre-condition is included, ``metadata`` (author, version,
                   created, description), and ``files``: the SHA-256 of every other member.
 ``model.skops``   optional learned pre-condition (see ``stuntman.learn.modelfile``).
+``policy.onnx``   the policy file of a learned-policy controller (``stuntman.controllers.policy``), with the
+                  manifest field ``policy`` (character, skill, observation and action specs, provenance). On
+                  import it is loaded from memory and checked (``stuntman.learn.policyfile``: ONNX, metadata
+                  for the bundle's character) before anything is written; stored as
+                  ``<store>/<controller>/policy.onnx``, it runs with ``policy_controller_class(path)``.
 
 Importing never executes code from the file: the manifest is JSON, checked against ``MANIFEST_SCHEMA``
 (field types) before anything else reads it; members are read with bounded memory (``stuntman.safezip``:
@@ -48,8 +53,10 @@ MAX_MEMBER_BYTES = 200 * 1024 * 1024
 MAX_BUNDLE_BYTES = 256 * 1024 * 1024  # decompressed, all members together
 MAX_MANIFEST_BYTES = 16 * 1024 * 1024
 MODEL_MEMBER = "model.skops"
+POLICY_MEMBER = "policy.onnx"
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]{0,127}$")  # controller names, member names
 _SHA256_RE = re.compile(r"^[0-9a-f]{64}$")
+_DIST_RE = re.compile(r"^[A-Za-z0-9]([A-Za-z0-9._-]{0,126}[A-Za-z0-9])?$")  # PEP 508 distribution names
 
 
 class BundleError(ValueError):
@@ -148,6 +155,20 @@ def export_bundle(controller: str, path: str | Path, model: str | Path | None = 
         manifest["feature_names"] = meta["feature_names"]
         manifest["model_metadata"] = {k: meta.get(k) for k in ("classifier", "n_train", "accuracy", "train_seconds")}
         members[MODEL_MEMBER] = Path(model).read_bytes()
+    policy_path = getattr(cls, "policy_path", None)
+    if policy_path is not None:  # a learned-policy controller: its policy file travels with it
+        from stuntman.learn.policyfile import PolicyFileError, read_metadata
+
+        try:
+            pmeta = read_metadata(policy_path())
+        except PolicyFileError as e:
+            raise BundleError(f"{controller}'s policy file is refused: {e}") from None
+        manifest["characters"] = [pmeta["character"]]
+        manifest["policy"] = {"character": pmeta["character"], "skill": pmeta["skill"],
+                              "observation": {k: pmeta["observation"].get(k) for k in ("spec", "feature_spec")},
+                              "action": {k: pmeta["action"].get(k) for k in ("spec", "version")},
+                              "provenance": pmeta["provenance"]}
+        members[POLICY_MEMBER] = policy_path().read_bytes()
     manifest["files"] = {name: hashlib.sha256(data).hexdigest() for name, data in members.items()}
     path = Path(path)
     if path.is_dir():
@@ -186,8 +207,9 @@ MANIFEST_SCHEMA: dict[str, tuple[bool, str, object]] = {
     "format": (True, "a string", _is_str),
     "controller": (True, "a controller name (letters, digits, _ . + -)", lambda v: _is_str(v) and bool(_NAME_RE.match(v))),
     "characters": (True, "a non-empty list of strings", _str_list),
-    "class": (True, "an object with strings 'module' and 'qualname'", lambda v: _str_dict(v, ("module", "qualname"))),
-    "package": (True, "a string", _is_str),
+    "class": (True, "an object with non-empty strings 'module' and 'qualname'",
+              lambda v: _str_dict(v, ("module", "qualname")) and bool(v["module"]) and bool(v["qualname"])),
+    "package": (True, "a distribution name", lambda v: _is_str(v) and bool(_DIST_RE.match(v))),
     "requires": (True, "a string (version specifier)", _is_str),
     "stuntman": (True, "a string (version specifier)", _is_str),
     "parameters": (True, "an object", lambda v: isinstance(v, dict)),
@@ -201,6 +223,7 @@ MANIFEST_SCHEMA: dict[str, tuple[bool, str, object]] = {
     "feature_spec": (False, "an integer", lambda v: isinstance(v, int) and not isinstance(v, bool)),
     "feature_names": (False, "a non-empty list of strings", _str_list),
     "model_metadata": (False, "an object", lambda v: isinstance(v, dict)),
+    "policy": (False, "an object with strings 'character' and 'skill'", lambda v: _str_dict(v, ("character", "skill"))),
 }
 
 
@@ -224,6 +247,8 @@ def validate_manifest(manifest, where: str = "bundle") -> dict:
     if has_model != ("feature_spec" in manifest and "feature_names" in manifest):
         raise BundleError(f"{where}: bundle.json must give feature_spec and feature_names exactly when it "
                           f"includes {MODEL_MEMBER}")
+    if (POLICY_MEMBER in manifest["files"]) != ("policy" in manifest):
+        raise BundleError(f"{where}: bundle.json must give 'policy' exactly when it includes {POLICY_MEMBER}")
     return manifest
 
 
@@ -297,7 +322,7 @@ def check_compatible(manifest: dict) -> list[str]:
         raise BundleError(f"bundle manifest has a bad version requirement: {e}") from None
     try:
         have = metadata.version(pkg)
-    except metadata.PackageNotFoundError:
+    except (metadata.PackageNotFoundError, ValueError):
         raise BundleError(f"bundle needs the package {pkg}{req} (pip install '{pkg}{req}'); it is not installed") from None
     if Version(have) not in req:
         raise BundleError(f"bundle needs {pkg}{req}; installed is {pkg} {have}")
@@ -327,6 +352,30 @@ def check_compatible(manifest: dict) -> list[str]:
     return warnings
 
 
+def _check_policy_member(path, manifest: dict, data: bytes) -> list[str]:
+    """Load the bundle's policy file from memory for the bundle's character and skill (refused otherwise);
+    warn if it differs from the installed controller's own policy file."""
+    from stuntman.controllers import registry as creg
+    from stuntman.learn.policyfile import PolicyFileError, load_policy_bytes
+    from stuntman.sim.world import CharacterConfig, World
+
+    pol = manifest["policy"]
+    if manifest["characters"] != [pol["character"]]:
+        raise BundleError(f"{path}: the manifest's characters {manifest['characters']} do not match its policy's "
+                          f"{pol['character']!r}; refused")
+    info = World([CharacterConfig(pol["character"])]).characters[0].info
+    try:
+        load_policy_bytes(data, f"{path}:{POLICY_MEMBER}", info, skill=pol["skill"])
+    except PolicyFileError as e:
+        raise BundleError(f"bundle's policy is refused: {e}") from None
+    cls = creg.get_class(manifest["controller"], pol["character"])
+    mine = getattr(cls, "policy_path", None)
+    if mine is not None and mine().is_file() and hashlib.sha256(mine().read_bytes()).digest() != hashlib.sha256(data).digest():
+        return [f"the bundle's policy file differs from the installed {manifest['controller']}'s; it is stored beside "
+                "the manifest (run it with stuntman.controllers.policy.policy_controller_class)"]
+    return []
+
+
 def import_bundle(path: str | Path, store: str | Path | None = None) -> tuple[Path, dict, list[str]]:
     """Check a bundle and add it to the store as ``<store>/<controller>/`` (``bundle.json``, ``model.skops``).
 
@@ -348,6 +397,8 @@ def import_bundle(path: str | Path, store: str | Path | None = None) -> tuple[Pa
         if manifest["characters"] != [obj["metadata"]["character"]]:
             raise BundleError(f"{path}: the manifest's characters {manifest['characters']} do not match the model's "
                               f"{obj['metadata']['character']!r}; refused")
+    if POLICY_MEMBER in members:
+        warnings += _check_policy_member(path, manifest, members[POLICY_MEMBER])
     root = Path(store) if store is not None else store_dir()
     dest = root / ctrl
     created_root = not root.exists()
