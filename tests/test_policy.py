@@ -101,3 +101,36 @@ def test_policies_are_not_in_default_pools():
     assert "policy-balance" in creg.names("terminator2d")
     assert "policy-balance" not in creg.pool_names("terminator2d")
     assert "balance" in creg.pool_names("terminator2d")
+
+
+def test_bundle_round_trip_carries_the_policy_file(tmp_path):
+    import json
+    import zipfile
+
+    from stuntman.bundle import POLICY_MEMBER, BundleError, export_bundle, import_bundle
+
+    out = export_bundle("policy-balance", tmp_path / "policy-balance.zip", author="test")
+    with zipfile.ZipFile(out) as z:
+        manifest = json.loads(z.read("bundle.json"))
+        assert z.read(POLICY_MEMBER) == POLICY.read_bytes()
+    assert manifest["characters"] == ["terminator2d"] and manifest["policy"]["skill"] == "balance"
+    assert manifest["policy"]["provenance"]["algorithm"] == "PPO"
+    dest, _, warnings = import_bundle(out, store=tmp_path / "store")
+    assert (dest / POLICY_MEMBER).read_bytes() == POLICY.read_bytes() and warnings == []
+    cls = policy_controller_class(dest / POLICY_MEMBER, "imported-balance")  # the imported file runs
+    assert cls(_info("terminator2d")).policy.meta["skill"] == "balance"
+
+    # a bundle whose policy member was swapped for one made for another observation spec (hash updated, so
+    # only the policy check can catch it) is refused, and nothing is written
+    bad = tmp_path / "bad.zip"
+    swapped = POLICY.read_bytes().replace(b"stuntman-features", b"stuntman-featurez")
+    import hashlib
+
+    manifest["files"][POLICY_MEMBER] = hashlib.sha256(swapped).hexdigest()
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("bundle.json", json.dumps(manifest))
+        z.writestr(POLICY_MEMBER, swapped)
+    store = tmp_path / "store2"
+    with pytest.raises(BundleError, match="policy is refused"):
+        import_bundle(bad, store=store)
+    assert not store.exists() or not any(store.iterdir())

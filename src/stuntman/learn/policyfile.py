@@ -107,16 +107,18 @@ def read_metadata(path: str | Path) -> dict:
     return _decode(path, sess.get_modelmeta().custom_metadata_map)
 
 
-def _session(path: Path):
+def _session(path: Path | bytes, label: str | None = None):
+    """An onnxruntime session of a policy file (a path, or its bytes: a bundle member)."""
     import onnxruntime as ort
 
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1  # one small MLP per tick: threads only add overhead
     opts.inter_op_num_threads = 1
+    src = path if isinstance(path, bytes) else str(path)
     try:
-        return ort.InferenceSession(str(path), sess_options=opts, providers=["CPUExecutionProvider"])
+        return ort.InferenceSession(src, sess_options=opts, providers=["CPUExecutionProvider"])
     except Exception as e:  # noqa: BLE001 - any parse failure means: not an ONNX model
-        raise PolicyFileError(f"{path} is not a readable ONNX model ({type(e).__name__}: "
+        raise PolicyFileError(f"{label or path} is not a readable ONNX model ({type(e).__name__}: "
                               f"{str(e).splitlines()[0] if str(e) else ''})") from None
 
 
@@ -154,7 +156,15 @@ def load_policy(path: str | Path, info, skill: str | None = None) -> Policy:
     path = Path(path)
     if not path.is_file():
         raise PolicyFileError(f"policy file {str(path)!r} does not exist")
-    sess = _session(path)
+    return _checked(_session(path), path, info, skill)
+
+
+def load_policy_bytes(data: bytes, label: str, info, skill: str | None = None) -> Policy:
+    """``load_policy`` for a policy file's bytes (e.g. a bundle member, checked before it is written)."""
+    return _checked(_session(data, label), Path(label), info, skill)
+
+
+def _checked(sess, path: Path, info, skill: str | None) -> Policy:
     meta = _decode(path, sess.get_modelmeta().custom_metadata_map)
     if meta.get("character") != info.kind:
         raise PolicyFileError(f"{path.name} was trained for character {meta.get('character')!r}, not {info.kind!r}")
