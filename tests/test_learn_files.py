@@ -177,3 +177,17 @@ def test_kill_9_of_learn_sample_leaves_no_workers_running(tmp_path):
                 os.kill(w, signal.SIGKILL)
             except OSError:
                 pass
+
+
+@pytest.mark.parametrize("verb", ["sample", "table1"])
+@pytest.mark.parametrize("where", ["proc", "under-a-file"])
+def test_sample_and_table1_refuse_an_out_they_cannot_create(tmp_path, verb, where):
+    (tmp_path / "notes.txt").write_text("mine")
+    out = Path("/proc/stuntman-ds") if where == "proc" else tmp_path / "notes.txt" / "ds"
+    args = ["learn", "sample", CTRL, "--n", "10", "--out", str(out)] if verb == "sample" else \
+        ["learn", "table1", "--out", str(out), "--scale", "0.01"]
+    r = CliRunner().invoke(app, args)
+    assert r.exit_code == 2, r.output
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and str(out) in lines[0], r.stderr
+    assert (tmp_path / "notes.txt").read_text() == "mine"

@@ -110,11 +110,16 @@ def table1_cmd(
     workers: Optional[int] = typer.Option(None, help="Local worker processes."),
 ) -> None:
     """Sample, train and test the nine controllers of the paper's Table 1; print and write CSV + Markdown."""
+    from stuntman.learn.sampling import DatasetError
     from stuntman.learn.table1 import markdown, run_table1
 
     if not 0 < scale <= 10:
         _fail("--scale must be in (0, 10]")
-    rows = run_table1(out, scale=scale, workers=workers, progress=True)
+    try:
+        rows = run_table1(out, scale=scale, workers=workers, progress=True)
+    except DatasetError as e:  # e.g. a damaged dataset.json or a directory made with other arguments
+        _fail(str(e))
+        return
     typer.echo(markdown(rows))
     typer.echo(f"written: {out / 'table1.csv'}, {out / 'table1.md'}")
 

@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 
 from stuntman.learn.classify import train_nn, train_svm
-from stuntman.learn.sampling import load, sample
+from stuntman.learn.sampling import DatasetError, load, sample
 
 # paper name: (our controller, start variant or None, train size, test size, paper NN %, paper SVM %)
 PAPER_TABLE1 = {
@@ -52,7 +52,10 @@ def run_table1(out: str | Path, scale: float = 1.0, workers: int | None = None, 
     from stuntman.controllers import registry as creg
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise DatasetError(f"cannot create {out}: {e.strerror or e}") from None
     reg = creg.registry()
     results = []
     for paper_name, (ctrl, variant, n_tr, n_te, p_nn, p_svm) in PAPER_TABLE1.items():
