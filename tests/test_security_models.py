@@ -213,3 +213,45 @@ def test_bundle_import_refuses_and_leaves_nothing_in_the_store(good_model, tmp_p
         import_bundle(evil, store=home / "bundles")
     assert not _marker_appears(marker, payload)
     assert not any((home / "bundles").iterdir())
+
+
+@pytest.mark.parametrize("kernel", ["poly", "rbf", "linear"])
+def test_calibrated_models_of_every_kernel_load(tmp_path, kernel):
+    """What `stuntman learn train` writes (a calibrated SVM of any kernel) passes the allow-list."""
+    names = feature_names(World([CharacterConfig(KIND)]).characters[0].info)
+    rng = np.random.default_rng(2)
+    X = rng.normal(size=(60, len(names)))
+    y = np.where(X[:, 0] + 0.3 * X[:, 1] > 0, 1, -1)
+    svm = train_svm(X, y, kernel, calibrate=True)
+    path = save_model(tmp_path / "m.skops", svm, {"controller": CTRL, "character": KIND,
+                                                  "feature_spec": FEATURE_SPEC_VERSION, "feature_names": names,
+                                                  "classifier": svm.kind, "n_train": 60})
+    obj = load_model(path, controller=CTRL, character=KIND, feature_names=names)
+    assert obj["metadata"]["calibrated"] is True
+    assert np.array_equal(obj["calibrated"].predict(X), svm.calibrated.predict(X))
+
+
+def _with_meta(good: Path, dst: Path, edit) -> Path:
+    """A copy of ``good`` whose metadata (only) is edited and re-saved through skops."""
+    obj = load_model(good)
+    meta = dict(obj["metadata"])
+    edit(meta)
+    sio.dump({**obj, "metadata": meta}, dst)
+    return dst
+
+
+@pytest.mark.parametrize("edit,needle", [
+    (lambda m: m.__setitem__("feature_names", m["feature_names"] + ["q:extra"]), "features"),
+    (lambda m: m.__setitem__("feature_names", m["feature_names"][:-1]), "features"),
+    (lambda m: m.__setitem__("classifier", "svm-poly"), "kernel"),
+    (lambda m: m.__setitem__("classifier", "nn"), "classifier"),
+    (lambda m: m.__setitem__("calibrated", True), "calibrated"),
+    (lambda m: m.__setitem__("feature_names", "q:all"), "feature_names"),
+])
+def test_metadata_that_does_not_match_the_estimator_is_refused(good_model, tmp_path, edit, needle):
+    bad = _with_meta(good_model, tmp_path / "bad.skops", edit)
+    with pytest.raises(ModelFileError, match="does not match its metadata") as e:
+        load_model(bad, controller=CTRL, character=KIND)
+    assert needle in str(e.value) and "\n" not in str(e.value)
+    r = CliRunner().invoke(app, ["bundle", "export", CTRL, str(tmp_path / "b.zip"), "--model", str(bad)])
+    assert r.exit_code == 2 and "does not match its metadata" in r.stderr
