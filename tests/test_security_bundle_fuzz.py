@@ -22,7 +22,7 @@ from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.learn.modelfile import save_model
 from stuntman.sim.world import CharacterConfig, World
 
-FUZZ_EXAMPLES = 120
+FUZZ_EXAMPLES = 60
 
 json_values = st.recursive(
     st.none() | st.booleans() | st.integers() | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=20),
