@@ -36,9 +36,10 @@ def _events(run_dir: str | Path) -> list[dict]:
 def _summary(run_dir: str | Path) -> dict:
     path = Path(run_dir) / "summary.json"
     try:
-        return json.loads(path.read_text())
+        summary = json.loads(path.read_text())
     except (OSError, ValueError):
         return {}
+    return summary if isinstance(summary, dict) else {}  # a damaged record: read as no summary
 
 
 def decisions(run_dir: str | Path) -> list[dict]:
