@@ -1,0 +1,89 @@
+"""docs/writing-a-controller.md does what it says: every command line in it runs, exactly as written, and
+its step-2 code block is the example plugin's controller (the code ``stuntman evaluate crouch`` measures)."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+GUIDE = ROOT / "docs" / "writing-a-controller.md"
+EXAMPLE = ROOT / "examples" / "stuntman-crouch"
+BIN = Path(sys.executable).parent  # the venv's stuntman and pip
+MIN_EVALUATE_RATE = 0.8  # the guide reports 46/50 on skeleton3d (seed 0)
+
+
+def _blocks(lang: str) -> list[str]:
+    return re.findall(rf"^```{lang}\n(.*?)^```", GUIDE.read_text(), re.S | re.M)
+
+
+def command_lines() -> list[str]:
+    """Every command line of the guide's shell blocks (comments after ``#`` are part of the line: the shell
+    ignores them)."""
+    return [ln for b in _blocks("sh") for ln in b.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+
+
+def test_the_guide_has_the_commands_and_the_step_2_code_is_the_plugin_controller():
+    lines = command_lines()
+    assert len(lines) >= 12 and all(ln.split()[0] in ("stuntman", "pip") for ln in lines), lines
+    assert any("--pool +crouch" in ln for ln in lines)
+    code = _blocks("python")[0]
+    assert code == (EXAMPLE / "stuntman_crouch" / "crouch.py").read_text()
+
+
+def _installed() -> bool:
+    try:
+        metadata.distribution("stuntman-crouch")
+        return True
+    except metadata.PackageNotFoundError:
+        return False
+
+
+@pytest.mark.slow
+def test_every_command_line_in_the_guide_runs_as_written(tmp_path):
+    from stuntman.render import gl_available
+
+    if not gl_available():
+        pytest.skip("no OpenGL context for the guide's --video (set MUJOCO_GL=egl, install Mesa EGL)")
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "examples").symlink_to(ROOT / "examples")  # "from the repository's root", without writing into it
+    env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MUJOCO_GL="egl",
+               STUNTMAN_HOME=str(tmp_path / "home"))
+    was_installed = _installed()
+    out = {}
+    try:
+        for line in command_lines():
+            r = subprocess.run(line, shell=True, cwd=work, env=env, capture_output=True, text=True, timeout=600)
+            assert r.returncode == 0, (line, r.stdout[-3000:], r.stderr[-3000:])
+            assert "Traceback" not in r.stderr, (line, r.stderr[-3000:])
+            out[line.split("#")[0].strip()] = r.stdout
+    finally:  # leave the venv as it was (an editable install from the real path if it had one)
+        pip = [sys.executable, "-m", "pip", "-q"]
+        if was_installed:
+            subprocess.run(pip + ["install", "--no-deps", "-e", str(EXAMPLE)], capture_output=True)
+        else:
+            subprocess.run(pip + ["uninstall", "-y", "stuntman-crouch"], capture_output=True)
+
+    def output(prefix: str) -> str:
+        return next(v for k, v in out.items() if k.startswith(prefix))
+
+    # what the guide's comments and text say each command shows
+    assert re.search(r"^\s+crouch\s+\[stuntman-crouch\]", output("stuntman list"), re.M)
+    assert "R(q_t):command==crouch" in output("stuntman describe crouch")
+    assert "c0: balance -> crouch;" in output("stuntman run stand-3d --pool +crouch")
+    demo = work / "runs" / "crouch"
+    summary = json.loads((demo / "summary.json").read_text())
+    assert summary["characters"]["c0"]["sequence"] == ["balance", "crouch"] and (demo / "video.mp4").stat().st_size
+    assert "-> crouch" in output("stuntman explain runs/crouch --t 1.0")
+    m = re.search(r"crouch\s+skeleton3d\s+(\d+)/(\d+)", output("stuntman evaluate crouch"))
+    assert m and int(m.group(1)) / int(m.group(2)) >= MIN_EVALUATE_RATE, output("stuntman evaluate crouch")
+    assert (work / "models" / "crouch.skops").is_file() and (work / "crouch.zip").is_file()
+    assert (tmp_path / "home" / "bundles" / "crouch").is_dir()  # imported into the bundle store
