@@ -92,3 +92,13 @@ def test_unknown_arbitration_is_refused():
     pool = [creg.make("default", world.characters[0].info)]
     with pytest.raises(ValueError, match="valid: score, success"):
         Supervisor("c0", pool, "default", arbitration="best")
+
+
+def test_run_refuses_bad_arbitration_before_simulating(tmp_path):
+    import stuntman
+
+    with pytest.raises(KeyError, match="valid: score, success"):
+        stuntman.run("stand-2d", out=tmp_path / "a", arbitration="best")
+    with pytest.raises(KeyError, match="--learned"):
+        stuntman.run("stand-2d", out=tmp_path / "b", arbitration="success")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()

@@ -40,6 +40,10 @@ def register(app: typer.Typer) -> None:
         pool: Optional[List[str]] = typer.Option(None, "--pool", help="Change the scenario's controller pool: "
                                                  "+NAME adds a controller, -NAME removes one (c0:+NAME for one "
                                                  "character). Repeatable."),
+        arbitration: str = typer.Option("score", "--arbitration", help="How the supervisor picks among "
+                                        "controllers that serve the same goal: score (the paper's integer "
+                                        "scores) or success (the highest calibrated success probability from "
+                                        "the --learned models)."),
     ) -> None:
         """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
         timeline.png, and video.mp4 with --video)."""
@@ -63,7 +67,8 @@ def register(app: typer.Typer) -> None:
                 k, v = p.split("=", 1)
                 params[k.strip()] = v.strip()
             r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video_opts, duration=duration,
-                             params=params or None, learned=learned, pool=pool or (), handle_signals=True)
+                             params=params or None, learned=learned, pool=pool or (), handle_signals=True,
+                             arbitration=arbitration)
         except (KeyError, CommandError, RunDirError, ValueError) as e:
             msg = e.args[0] if isinstance(e, KeyError) and e.args else str(e)
             _fail(str(msg))

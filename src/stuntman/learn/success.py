@@ -10,9 +10,9 @@ The model only has evidence inside the region its training starts came from: out
 its SVM (``LearnedCondition.in_domain``) ``probability`` returns ``None`` (unknown), and the supervisor then
 falls back to the paper's integer scores for that decision.
 
-``attach_success(pool, info, directory)`` gives each controller with a model in ``directory``
-(``<controller>-<kind>.skops``, the same files as ``--learned``) a ``success_probability(s)`` method, which
-the supervisor's ``arbitration="success"`` reads.
+``attach_success(characters, pools, spec)`` gives each controller with a model in ``spec`` (the same
+argument as ``--learned``: a directory of ``<controller>-<kind>.skops``, a model file or a bundle) a
+``success_probability(s)`` method, which the supervisor's ``arbitration="success"`` reads.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import math
 from stuntman.learn.classify import FastSVM
 from stuntman.learn.features import feature_names, features
 from stuntman.learn.modelfile import ModelFileError, load_model
-from stuntman.learn.online import LearnedCondition, model_path
+from stuntman.learn.online import LearnedCondition, resolve_learned
 
 
 class SuccessModel:
@@ -66,13 +66,18 @@ class SuccessModel:
         return self.last
 
 
-def attach_success(pool: list, info, directory) -> list[str]:
-    """Give every controller in ``pool`` with a model in ``directory`` a ``success_probability(s)``;
-    returns the names that got one."""
-    done = []
-    for c in pool:
-        path = model_path(directory, c.name, info.kind)
-        if path.is_file():
-            c.success_probability = SuccessModel.from_file(path, c.name, info).probability
-            done.append(c.name)
+def attach_success(characters, pools: dict, spec) -> dict[str, list[str]]:
+    """Give the controllers in ``pools`` (character name -> pool) a ``success_probability(s)`` from the
+    learned models ``spec`` names (the same ``--learned`` argument: ``learn.online.resolve_learned``); returns
+    the controller names per character that got one."""
+    loaded = resolve_learned(spec)
+    done: dict[str, list[str]] = {}
+    for ch in characters:
+        done[ch.name] = []
+        for c in pools[ch.name]:
+            for obj, _src in loaded:
+                meta = obj["metadata"]
+                if (meta["controller"], meta["character"]) == (c.name, ch.info.kind):
+                    c.success_probability = SuccessModel.from_model(obj).probability
+                    done[ch.name].append(c.name)
     return done

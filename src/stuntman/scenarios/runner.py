@@ -35,7 +35,7 @@ import numpy as np
 
 from stuntman.control.actuation import ActuatorBank
 from stuntman.control.commands import MAX_COMMANDS, PERTURBATION_VERBS, CommandError, TimedCommand, parse
-from stuntman.control.supervisor import Supervisor
+from stuntman.control.supervisor import ARBITRATIONS, Supervisor
 from stuntman.controllers import registry as controller_registry
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
@@ -154,7 +154,7 @@ def _pools(sc: Scenario, world: World, edits: Iterable[str] = ()) -> dict[str, l
     one character's pool. KeyError (one line, naming the valid choices) for an unknown name, a controller
     no character supports, removing one not in the pool, or removing the fallback."""
     edits = _pool_edits(edits, world)
-    names = {ch.name: list(sc.pools.get(ch.name) or controller_registry.names(ch.info.kind))
+    names = {ch.name: list(sc.pools.get(ch.name) or controller_registry.pool_names(ch.info.kind))
              for ch in world.characters}
     for who, op, name in edits:
         targets = [ch for ch in world.characters if who in (None, ch.name)]
@@ -238,7 +238,13 @@ class Session:
 
     def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
                  commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
-                 params: dict | None = None, learned: str | Path | None = None, pool: Iterable[str] = ()):
+                 params: dict | None = None, learned: str | Path | None = None, pool: Iterable[str] = (),
+                 arbitration: str = "score"):
+        if arbitration not in ARBITRATIONS:
+            raise KeyError(f"unknown arbitration {arbitration!r}; valid: {', '.join(ARBITRATIONS)}")
+        if arbitration == "success" and learned is None:
+            raise KeyError("arbitration 'success' ranks controllers by their learned success probabilities: "
+                           "give the models with --learned")
         if duration is not None:
             duration = check_duration(duration)
         if out is not None and write:
@@ -256,6 +262,11 @@ class Session:
             from stuntman.learn.online import attach_learned
 
             self.learned, self.learned_models = attach_learned(world.characters, pools, learned)
+            if arbitration == "success":
+                from stuntman.learn.success import attach_success
+
+                attach_success(world.characters, pools, learned)
+        self.arbitration = arbitration
         jitter = float(rng.uniform(0.0, sc.command_jitter_s)) if sc.command_jitter_s > 0 else 0.0
         script = [parse(line, f"{sc.name} script") for line in sc.script]
         script = [dataclasses.replace(c, t=c.t + jitter) for c in script]
@@ -272,7 +283,8 @@ class Session:
                                                        "duration": self.duration})
         self.log = EventLog(self.out_dir / "events.jsonl" if self.out_dir else None, keep=self.out_dir is None)
         self.sensors = SensorSuite(world)
-        self.sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, self.log) for ch in world.characters]
+        self.sups = [Supervisor(ch.name, pools[ch.name], sc.fallback, self.log, arbitration)
+                     for ch in world.characters]
         self.banks = [ActuatorBank(m, d, ch) for ch in world.characters]
         self.perturb = Perturbations(world)
         self.steps_per_chunk = max(1, int(round(RECORD_DT_S / m.opt.timestep)))
@@ -373,6 +385,7 @@ class Session:
             "commands": [c.text() for c in self.queue],
             "learned_preconditions": self.learned,
             "learned_models": self.learned_models,
+            "arbitration": self.arbitration,
         }
         if self.status == "interrupted":
             summary["signal"] = signal.Signals(self.signum).name
@@ -395,19 +408,22 @@ class Session:
 def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         commands: Iterable[str | TimedCommand] = (), video: bool = False, duration: float | None = None,
         write: bool = True, progress: bool = False, params: dict | None = None,
-        learned: str | Path | None = None, handle_signals: bool = False, pool: Iterable[str] = ()) -> Run:
+        learned: str | Path | None = None, handle_signals: bool = False, pool: Iterable[str] = (),
+        arbitration: str = "score") -> Run:
     """Run a scenario and (unless ``write=False``) write its record. See ``stuntman.sim.record``.
 
     ``commands`` adds timed commands (strings like ``"2.0 sit"``) to the scenario's script; ``params`` are
     passed to a parametrised scenario (e.g. ``{"n": 8}`` for ``crowd``); ``learned`` names learned
     pre-condition models that refine the analytic pre-conditions (a bundle file, an imported bundle's name or
     a directory of model files: ``learn.online.resolve_learned``); ``pool``
-    changes the scenario's controller pools (``["+crouch", "-fall"]``, see ``_pools``).
+    changes the scenario's controller pools (``["+crouch", "-fall"]``, see ``_pools``); ``arbitration``
+    ``"success"`` ranks controllers that serve the same goal by their calibrated success probabilities from
+    the ``learned`` models (``control.supervisor``; the default ``"score"`` is the paper's integer scores).
     Raises ``KeyError`` / ``CommandError`` / ``RunDirError`` on bad input, before simulating.
     ``handle_signals`` (main thread only): SIGINT and SIGTERM stop the run at the end of the current tick
     with ``status: "interrupted"`` and the record written (further signals are ignored while it is written).
     """
-    session = Session(scenario, seed, out, commands, duration, write, params, learned, pool)
+    session = Session(scenario, seed, out, commands, duration, write, params, learned, pool, arbitration)
     previous = {}
     if handle_signals:
         for sig in (signal.SIGINT, signal.SIGTERM):
