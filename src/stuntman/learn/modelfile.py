@@ -244,7 +244,7 @@ def load_model(path: str | Path, controller: str | None = None, character: str |
     """Load and check a model file (see the module docstring); raises ModelFileError with one line."""
     path = Path(path)
     if not path.is_file():
-        raise ModelFileError(f"model file {str(path)!r} does not exist")
+        raise ModelFileError(f"model file {str(path)!r} " + ("is not a regular file" if path.exists() else "does not exist"))
     return _load(path, str(path), controller, character, feature_names)
 
 
