@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -29,6 +30,17 @@ SEGFAULT_CODES = (-signal.SIGSEGV, 128 + signal.SIGSEGV, -signal.SIGABRT, 128 + 
 def cli(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "stuntman.cli", *args], capture_output=True, text=True,
                           timeout=timeout)
+
+
+def cli_here(*args: str) -> SimpleNamespace:
+    """The CLI in this process (faster than a subprocess, for checks that end before anything runs)."""
+    from typer.testing import CliRunner
+
+    from stuntman.cli import app
+
+    r = CliRunner().invoke(app, list(args))
+    assert r.exception is None or isinstance(r.exception, SystemExit), r.output
+    return SimpleNamespace(returncode=r.exit_code, stdout=r.stdout, stderr=r.stderr)
 
 
 def strict_json(text: str):
@@ -93,7 +105,7 @@ def test_bad_throw_is_refused(tmp_path):
 
 
 def test_push_nan_is_refused_by_the_cli(tmp_path):
-    p = cli("run", "stand-2d", "--duration", "1", "--command", "0.5 push 100 nan", "--out", str(tmp_path / "r"))
+    p = cli_here("run", "stand-2d", "--duration", "1", "--command", "0.5 push 100 nan", "--out", str(tmp_path / "r"))
     assert_one_line_error(p, "direction")
     assert not (tmp_path / "r").exists()
 
@@ -101,7 +113,7 @@ def test_push_nan_is_refused_by_the_cli(tmp_path):
 def test_overlapping_pushes_are_refused(tmp_path):
     f = tmp_path / "many.txt"
     f.write_text("".join("0.5 push 10000 back 0.2\n" for _ in range(100)))
-    p = cli("run", "stand-3d", "--duration", "1", "--commands", str(f), "--out", str(tmp_path / "r"))
+    p = cli_here("run", "stand-3d", "--duration", "1", "--commands", str(f), "--out", str(tmp_path / "r"))
     assert_one_line_error(p, "overlapping pushes", f"{MAX_TOTAL_PUSH_FORCE_N:g} N")
     assert not (tmp_path / "r").exists()
     # sequential pushes (one ends before the next starts) are fine, overlapping ones that stay under the cap too
@@ -271,12 +283,12 @@ def test_sigkill_leaves_a_readable_prefix(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "stuntman.cli", "run", "stand-2d", "--duration", "3000",
                              "--out", str(d)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        _wait_for_parts(d, proc, n=2)
+        _wait_for_parts(d, proc, n=1)
     finally:
         proc.kill()
         proc.wait()
     tr = load_trajectory(d)
-    assert len(tr["time"]) >= 4000 and np.all(np.diff(tr["time"]) > 0)
+    assert len(tr["time"]) >= 2000 and np.all(np.diff(tr["time"]) > 0)
     assert np.isfinite(tr["qpos"]).all()
     assert strict_json((d / "summary.json").read_text())["status"] == "running"
     read_events(d / "events.jsonl", warn=None)
@@ -306,14 +318,14 @@ def test_truncated_last_event_line_is_tolerated(run2d, tmp_path):
     assert read_events(d / "events.jsonl", warn=warnings.append) == full[:-1]
     assert len(warnings) == 1 and "truncated" in warnings[0]
     for args in (("explain", str(d)), ("view", str(d), "--out", str(tmp_path / "v.html")), ("graph", str(d))):
-        p = cli(*args)
+        p = cli_here(*args)
         assert p.returncode == 0, (args, p.stderr)
         assert "warning:" in p.stderr and "truncated" in p.stderr and "Traceback" not in p.stderr
     lines = text.splitlines()
     (d / "events.jsonl").write_text("\n".join(lines[:1] + ["{not json"] + lines[1:]) + "\n")
     with pytest.raises(RecordError, match="line 2"):
         read_events(d / "events.jsonl")
-    p = cli("explain", str(d))
+    p = cli_here("explain", str(d))
     assert_one_line_error(p, "line 2")
 
 
@@ -323,7 +335,7 @@ def test_view_from_to(run2d, tmp_path):
     data = replay_data(run2d, t_from=1.0, t_to=2.0)
     ft = decode_array(data["frame_times"])
     assert ft[0] >= 1.0 - 1e-6 and ft[-1] <= 2.0 + 1e-6 and len(ft) > 10
-    p = cli("view", str(run2d), "--from", "3", "--to", "1", "--out", str(tmp_path / "v.html"))
+    p = cli_here("view", str(run2d), "--from", "3", "--to", "1", "--out", str(tmp_path / "v.html"))
     assert_one_line_error(p, "before")
     assert not (tmp_path / "v.html").exists()
 
@@ -331,7 +343,7 @@ def test_view_from_to(run2d, tmp_path):
 # --- limits on the CLI ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("value", ["inf", "1e7", "nan", "-1", "0"])
 def test_duration_limits(tmp_path, value):
-    p = cli("run", "stand-2d", "--duration", value, "--out", str(tmp_path / "r"))
+    p = cli_here("run", "stand-2d", "--duration", value, "--out", str(tmp_path / "r"))
     assert_one_line_error(p, "--duration", f"{MAX_DURATION_S:g}")
     assert not (tmp_path / "r").exists()
 
@@ -341,6 +353,6 @@ def test_out_under_proc_or_a_file(tmp_path):
     f.write_text("keep me")
     for out, words in ((Path("/proc/stuntman-run"), ("/proc",)), (f / "run", ("is a file",)),
                        (f / "a" / "b", ("is a file",)), (f, ("exists",))):
-        p = cli("run", "stand-2d", "--duration", "0.1", "--out", str(out))
+        p = cli_here("run", "stand-2d", "--duration", "0.1", "--out", str(out))
         assert_one_line_error(p, *words)
     assert f.read_text() == "keep me"

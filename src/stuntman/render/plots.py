@@ -50,7 +50,8 @@ SUPPORT_ALPHA = 0.25
 EVENT_LINES = {"push": ("#d62728", "--"), "failure": ("black", ":")}
 LINE_DARKEN = 0.65  # score lines use the controller's timeline colour, darkened
 PLOT_FILES = ("com.png", "head_height.png", "scores.png")
-MAX_PLOT_SAMPLES = 200_000  # trajectory samples read for the plots (33 min at 100 Hz); longer runs are decimated
+MAX_PLOT_SAMPLES = 20_000  # trajectory samples read for the plots (200 s at 100 Hz, ~30 per pixel column of a
+# panel); longer runs are decimated, so writing the plots of a run of any length needs bounded memory
 
 
 def _events(run_dir: Path) -> list[dict]:
@@ -160,7 +161,8 @@ def reconstruct(run_dir: str | Path) -> dict:
     (margin <= 0), "hulls" [(K_i, 2)], "com" (N, 3), "planar"}}}``.
     """
     run_dir = require_run_files(run_dir, ("trajectory.npz", "model.xml"))
-    traj = load_trajectory(run_dir, max_samples=MAX_PLOT_SAMPLES)
+    traj = load_trajectory(run_dir, keys=[k for k in trajectory_keys(run_dir) if k in ("time", "qpos", "characters")
+                                          or k.startswith("com_")], max_samples=MAX_PLOT_SAMPLES)
     m = mujoco.MjModel.from_xml_path(str(run_dir / "model.xml"))
     d = mujoco.MjData(m)
     times = np.asarray(traj["time"], dtype=float)
