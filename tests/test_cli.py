@@ -92,6 +92,8 @@ def test_version_and_flags_shown_as_flags():
     (["run", "stand-2d", "--pool", "crouch"], "must be +NAME"),
     (["run", "stand-2d", "--pool", "+plunge-and-roll"], "does not support 'terminator2d'"),
     (["play", "stand-2d", "--pool", "+balanse"], "did you mean 'balance'"),
+    (["run", "stand-2d", "--command", "1.0 balanse"], "did you mean 'balance'? valid: balance, default"),
+    (["run", "stand-3d", "--command", "1.0 walk"], "'walk' is not in c0's pool (add it with --pool +walk)"),
 ])
 def test_misspelled_names_and_bad_values_say_what_is_valid(args, needle, tmp_path):
     r = _run(*args, "--out", str(tmp_path / "o")) if args[0] in ("run", "play") else _run(*args)

@@ -191,11 +191,15 @@ def _validate(cmds: list[TimedCommand], world: World, pools: dict[str, list],
     for c in cmds:
         who = c.character or first
         if who not in pools:
-            raise CommandError(f"unknown character {who!r} in command {c.text()!r}; valid: {', '.join(pools)}")
+            raise CommandError(f"unknown character {who!r} in command {c.text()!r}; "
+                               f"{controller_registry.did_you_mean(who, pools)}valid: {', '.join(pools)}")
         valid = [x.name for x in pools[who]]
         valid += [w for x in pools[who] for w in x.accepts if w not in valid] + list(PERTURBATION_VERBS)
         if c.verb not in valid:
-            raise CommandError(f"unknown command {c.verb!r} in {c.text()!r}; valid: {', '.join(valid)}")
+            hint = controller_registry.did_you_mean(c.verb, valid)
+            if not hint and c.verb in controller_registry.names(world.character(who).info.kind):
+                hint = f"{c.verb!r} is not in {who}'s pool (add it with --pool +{c.verb}); "
+            raise CommandError(f"unknown command {c.verb!r} in {c.text()!r}; {hint}valid: {', '.join(valid)}")
         if c.verb == "throw":
             if not any(p.kind == "ball" for p in world.prop_configs):
                 raise CommandError(f"'throw' in {c.text()!r} needs a ball in the scene; this scenario has props: "
