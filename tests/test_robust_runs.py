@@ -90,7 +90,7 @@ def assert_complete_record(d: Path, status: str) -> dict:
 def test_bad_push_is_refused_before_anything_is_written(tmp_path, command, words):
     out = tmp_path / "run"
     with pytest.raises(CommandError) as e:
-        stuntman.run("stand-2d", out=out, commands=[command], duration=0.1)
+        stuntman.run("stand-3d", out=out, commands=[command], duration=0.1)  # 3D: any direction is in its plane
     msg = str(e.value)
     assert "\n" not in msg and all(w in msg for w in words), msg
     assert not out.exists()
@@ -105,7 +105,8 @@ def test_bad_throw_is_refused(tmp_path):
 
 
 def test_push_nan_is_refused_by_the_cli(tmp_path):
-    p = cli_here("run", "stand-2d", "--duration", "1", "--command", "0.5 push 100 nan", "--out", str(tmp_path / "r"))
+    """Before the fix this ran, went unstable and wrote bare NaN into events.jsonl and summary.json."""
+    p = cli_here("run", "stand-3d", "--duration", "1", "--command", "0.5 push 100 nan", "--out", str(tmp_path / "r"))
     assert_one_line_error(p, "direction")
     assert not (tmp_path / "r").exists()
 

@@ -50,8 +50,8 @@ SUPPORT_ALPHA = 0.25
 EVENT_LINES = {"push": ("#d62728", "--"), "failure": ("black", ":")}
 LINE_DARKEN = 0.65  # score lines use the controller's timeline colour, darkened
 PLOT_FILES = ("com.png", "head_height.png", "scores.png")
-MAX_PLOT_SAMPLES = 20_000  # trajectory samples read for the plots (200 s at 100 Hz, ~30 per pixel column of a
-# panel); longer runs are decimated, so writing the plots of a run of any length needs bounded memory
+MAX_PLOT_SAMPLES = 10_000  # trajectory samples read for the plots (100 s at 100 Hz, ~16 per pixel column of a
+# panel); longer runs are decimated, so the plots of a run of any length take bounded memory and time
 
 
 def _events(run_dir: Path) -> list[dict]:
