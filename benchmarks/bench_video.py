@@ -3,8 +3,9 @@
     MUJOCO_GL=egl python benchmarks/bench_video.py RUN_DIR [--seconds 10] [--size 640x480] [--camera follow]
 
 Renders the first ``--seconds`` of RUN_DIR's trajectory (captions from its events) to a temporary MP4
-and prints frames, wall time and frames per second (rendering + captions + encoding). Run it before and
-after a change to the video path, on the same machine, with nothing else busy.
+and prints frames, wall time and frames per second (rendering + captions + encoding), and the CPU time
+it took (less sensitive to other work on a shared machine). Run it before and after a change to the video
+path, on the same machine.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import argparse
 import inspect
 import json
 import os
+import resource
 import tempfile
 from pathlib import Path
 
@@ -45,14 +47,24 @@ def main() -> None:
     source = model
     if "spec" in params:  # a version that builds its sky from the model's spec
         kwargs["spec"] = mujoco.MjSpec.from_file(str(a.run_dir / "model.xml"))
-    best = None
+    best, best_cpu = None, None
     with tempfile.TemporaryDirectory() as tmp:
         for _ in range(a.repeats):
+            cpu0 = _cpu_s()
             info = render_video(source, traj["time"][keep], traj["qpos"][keep], Path(tmp) / "v.mp4", **kwargs)
+            cpu = _cpu_s() - cpu0
             if best is None or info["fps_render"] > best["fps_render"]:
                 best = info
+            best_cpu = cpu if best_cpu is None else min(best_cpu, cpu)
     print(f"{best['frames']} frames at {width}x{height} in {best['seconds']:.2f} s: "
-          f"{best['fps_render']:.1f} fps (best of {a.repeats})")
+          f"{best['fps_render']:.1f} fps wall (best of {a.repeats}); CPU {best_cpu:.2f} s "
+          f"(this process and ffmpeg) = {best['frames'] / best_cpu:.1f} frames per CPU second")
+
+
+def _cpu_s() -> float:
+    """User + system CPU time of this process (all its threads, e.g. Mesa's) and its waited-for children."""
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
 
 
 if __name__ == "__main__":

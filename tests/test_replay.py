@@ -19,6 +19,8 @@ import pytest
 from PIL import Image
 
 import stuntman
+from stuntman import explain
+from stuntman.render.colors import character_colour, controller_colour
 from stuntman.render.replay import MAX_FPS, decode_array, write_replay
 from stuntman.render.timeline import controller_segments
 from stuntman.sim.record import read_events
@@ -49,9 +51,16 @@ def run2d(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
+def run_two(tmp_path_factory):
+    out = tmp_path_factory.mktemp("replay") / "tackle"
+    stuntman.run("tackle", seed=0, out=out, duration=4.0)  # two characters, the tackle under way
+    return out
+
+
+@pytest.fixture(scope="module")
 def run3d(tmp_path_factory):
     out = tmp_path_factory.mktemp("replay") / "r3d"
-    stuntman.run("stand-3d", seed=0, out=out)  # the full 10 s scenario
+    stuntman.run("stand-3d", seed=0, out=out, duration=10.0)  # pushed down at 6 s, on the floor at 10 s
     return out
 
 
@@ -126,6 +135,44 @@ def test_page_carries_segments_and_events(run2d):
     assert kinds.count("push") == 2 and "failure" in kinds and "success" in kinds
     assert "activate" not in kinds
     assert set(data["colors"]) == {"balance", "default"}
+
+
+def test_page_carries_curves_explanations_and_colours(run2d):
+    data = _page_data(write_replay(run2d).read_text())
+    traj = np.load(run2d / "trajectory.npz")
+    # the score curves are the record's, for the whole pool; the COM curve is the record's at the pose frames
+    curves = data["curves"]["c0"]
+    assert curves["controllers"] == [str(n) for n in traj["controllers_c0"]]
+    np.testing.assert_allclose(decode_array(curves["score_time"]), traj["score_time_c0"], atol=1e-6)
+    np.testing.assert_allclose(decode_array(curves["scores"]), traj["scores_c0"], atol=1e-6)
+    com_t, com = decode_array(curves["com_time"]), decode_array(curves["com"])
+    np.testing.assert_allclose(com_t, decode_array(data["frame_times"]))
+    rows = np.argmin(np.abs(traj["time"][None, :] - com_t[:, None]), axis=1)  # (the page's times are float32)
+    np.testing.assert_allclose(com, traj["com_c0"][rows], atol=1e-5)
+    # one decision mark per arbitration, carrying exactly what `stuntman explain` prints for it
+    activations = [e for e in read_events(run2d / "events.jsonl") if e["event"] == "activate" and e.get("scores")]
+    assert [d["t"] for d in data["decisions"]] == [e["t"] for e in activations]
+    for d in data["decisions"]:
+        assert d["explain"] == explain.explain(run2d, d["t"], d["character"])
+    assert "activated 'default'" in data["decisions"][-1]["explain"]
+    # colours: one per controller name (the whole pool), one per character
+    assert data["colors"] == {n: controller_colour(n) for n in data["colors"]}
+    assert set(data["colors"]) >= set(curves["controllers"])
+    assert data["character_colors"] == {"c0": character_colour(0)}
+    assert data["labels"] == {}  # one character: no name label over it
+
+
+def test_two_characters_differ_on_the_page(run_two):
+    data = _page_data(write_replay(run_two).read_text())
+    assert data["characters"] == ["tackler", "target"]
+    colours = data["character_colors"]
+    assert colours == {"tackler": character_colour(0), "target": character_colour(1)}
+    trunk = {c: {g["color"] for g in data["geoms"] if g["name"] in (f"{c}/pelvis_geom", f"{c}/chest_geom")}
+             for c in data["characters"]}
+    assert trunk == {c: {colours[c]} for c in data["characters"]}
+    m = mujoco.MjModel.from_xml_path(str(run_two / "model.xml"))
+    moving = data["bodies"]["moving"]
+    assert {c: moving[j] for c, j in data["labels"].items()} == {c: m.body(f"{c}/head").id for c in data["characters"]}
 
 
 def test_missing_files_are_named(tmp_path, run2d):
@@ -264,5 +311,102 @@ def test_page_in_headless_chromium(run2d):
         driver.execute_script("document.getElementById('play').click()")
         paused = driver.execute_script("return window.stuntmanReplay.state()")
         assert not paused["playing"] and _text(driver, "play") == "Play"
+    finally:
+        driver.quit()
+
+
+def _open(driver, page, fragment: str = ""):
+    driver.get(page.resolve().as_uri() + fragment)
+    deadline = time.monotonic() + READY_TIMEOUT_S
+    state = None
+    while time.monotonic() < deadline:
+        state = driver.execute_script("return window.stuntmanReplay ? window.stuntmanReplay.state() : null")
+        if state and state["ready"]:
+            return state
+        time.sleep(0.05)
+    raise AssertionError("the page never became ready")
+
+
+def _cursor_fraction(driver, element_id: str) -> float:
+    """Where the plot's cursor line sits along its time axis (0 = start, 1 = end), from the layout."""
+    return driver.execute_script("""
+        const plot = document.getElementById(arguments[0]);
+        const cursor = plot.querySelector('.plot-cursor');
+        const r = plot.getBoundingClientRect(), c = cursor.getBoundingClientRect();
+        const pad = 7;  // PLOT_PAD.left/right in replay.js (half the slider thumb)
+        return (c.left - r.left - pad) / (r.width - 2 * pad);""", element_id)
+
+
+def test_curves_explain_and_fragment_in_headless_chromium(run2d):
+    page = write_replay(run2d)
+    data = _page_data(page.read_text())
+    driver = _browser()
+    try:
+        # #t=SECONDS opens the page at that time (and #time= too)
+        state = _open(driver, page, "#t=3.5")
+        assert state["t"] == pytest.approx(3.5) and _text(driver, "time") == "3.50"
+        assert state["controllers"] == {"c0": "balance"}
+        driver.execute_script("window.location.hash = '#time=7.25'")
+        time.sleep(0.3)
+        assert _text(driver, "time") == "7.25" and _text(driver, "controller-c0") == "default"
+
+        # the curves under the view follow playback and scrubbing: their cursors sit at the time shown,
+        # lined up with the slider, and their readouts are the record's values at that time
+        for t in (2.0, 6.0):
+            state = driver.execute_script(f"return window.stuntmanReplay.seek({t})")
+            for plot in ("plot-scores-c0", "plot-com-c0"):
+                assert _cursor_fraction(driver, plot) == pytest.approx(t / state["duration"], abs=0.01), plot
+        traj = np.load(run2d / "trajectory.npz")
+        k = int(np.searchsorted(traj["score_time_c0"], 6.0, side="right")) - 1
+        names = [str(n) for n in traj["controllers_c0"]]
+        best = names[int(np.argmax(traj["scores_c0"][k]))]
+        assert state["curves"]["c0"]["scores"].startswith(f"{best} {int(traj['scores_c0'][k].max())}")
+        assert state["curves"]["c0"]["com"].startswith("COM x ")
+        slider = driver.find_element("id", "timeline").rect
+        cursor = driver.find_element("css selector", "#plot-scores-c0 .plot-cursor").rect
+        thumb_x = slider["x"] + 7 + (slider["width"] - 14) * 6.0 / state["duration"]
+        assert abs(cursor["x"] - thumb_x) < 3, "the plot cursor is not under the slider's thumb"
+        from selenium.webdriver.common.action_chains import ActionChains
+
+        plot = driver.find_element("id", "plot-com-c0")
+        ActionChains(driver).move_to_element_with_offset(plot, int(-0.25 * plot.size["width"]), 0).click().perform()
+        shown = float(_text(driver, "time"))
+        assert abs(shown - 0.25 * state["duration"]) < 0.3, f"clicking a plot at 25% showed t = {shown}"
+        assert driver.execute_script("return window.location.hash") == f"#t={shown:.2f}"  # shareable address
+
+        # a click on a decision mark shows what `stuntman explain` says for that arbitration
+        marks = driver.find_elements("css selector", "#band-c0 .mark-decision")
+        assert len(marks) == len(data["decisions"]) >= 2
+        driver.execute_script("arguments[0].click()", marks[-1])
+        assert driver.find_element("id", "explain").is_displayed()
+        shown_text = driver.find_element("id", "explain-text").get_attribute("textContent")
+        last = data["decisions"][-1]
+        assert shown_text == explain.explain(run2d, last["t"], "c0") and "why:" in shown_text
+        assert float(_text(driver, "time")) == pytest.approx(last["t"], abs=0.01)
+        driver.find_element("id", "explain-close").click()
+        assert not driver.find_element("id", "explain").is_displayed()
+    finally:
+        driver.quit()
+
+
+def test_two_characters_have_colours_and_labels_in_headless_chromium(run_two):
+    page = write_replay(run_two)
+    driver = _browser()
+    try:
+        state = _open(driver, page, "#t=1.0")
+        assert state["webgl"], "WebGL unavailable: " + _text(driver, "message")
+        assert set(state["labels"]) == {"tackler", "target"} and all(v["shown"] for v in state["labels"].values())
+        for c, i in (("tackler", 0), ("target", 1)):
+            label = driver.find_element("id", f"label-{c}")
+            assert label.text == c
+            rgb = label.value_of_css_property("background-color")
+            expected = tuple(int(character_colour(i)[k:k + 2], 16) for k in (1, 3, 5))
+            assert tuple(int(v) for v in re.findall(r"\d+", rgb)[:3]) == expected
+        left = sorted(v["left"] for v in state["labels"].values())
+        assert left[1] - left[0] > 20, "the two labels sit on top of each other"
+        rgb = _canvas_rgb(driver)
+        blue = (rgb[..., 2] - rgb[..., 0] > 60) & (rgb[..., 2] > 110) & (rgb[..., 1] < 150)
+        orange = (rgb[..., 0] - rgb[..., 2] > 90) & (rgb[..., 1] > 70) & (rgb[..., 0] > 150)
+        assert blue.sum() > 150 and orange.sum() > 150, f"trunks in their colours: blue {blue.sum()}, orange {orange.sum()}"
     finally:
         driver.quit()

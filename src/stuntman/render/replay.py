@@ -17,11 +17,18 @@ every desktop browser and headless Chromium (SwiftShader) provide. Heavier engin
 scene-graph frameworks bring nothing the page needs; hand-written WebGL would be ours to maintain.
 
 The page: a canvas (drag to orbit, wheel to zoom; the camera follows the characters' roots with
-exponential smoothing), play/pause, a speed selector (0.25x..4x), a range input to scrub, under it one
-band per character coloured by the active controller (same colours as ``timeline.png``) with the events
-marked (hover for the reason, click to jump there), the current time in ``#time`` and each
-character's active controller in ``#controller-<character>``. ``window.stuntmanReplay`` offers
-``seek(t)`` and ``state()`` for scripts and tests.
+exponential smoothing) under the video's sky, each character's trunk in its colour and, with two or more
+characters, its name above its head (``render.colors``, as in ``video.mp4``); under the view, per
+character, every controller's score and the COM (x, y, z) over time, with a cursor that follows playback
+and scrubbing (click or drag a plot to scrub; the plots share the slider's time axis); play/pause, a speed
+selector (0.25x..4x), a range input to scrub, under it one band per character coloured by the active
+controller (the same colour per controller name as ``timeline.png`` and the plots) with the events marked
+(hover for the reason, click to jump there) and a mark per arbitration (``decision``: a click shows the
+text ``stuntman explain --t T --character C`` prints for it, computed here with ``stuntman.explain``), the
+current time in ``#time`` and each character's active controller in ``#controller-<character>``. A
+fragment ``#t=SECONDS`` (or ``#time=SECONDS``) opens the page at that time; pausing or scrubbing writes
+the time shown back into the address. ``window.stuntmanReplay`` offers ``seek(t)``, ``state()``,
+``explain(i)`` and ``closeExplain()`` for scripts and tests.
 """
 
 from __future__ import annotations
@@ -36,10 +43,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from matplotlib.colors import to_hex
+from matplotlib.colors import to_rgb as matplotlib_rgb
 
 from stuntman.sim.record import PARTS_DIR, PARTS_INDEX, RecordError, load_trajectory, read_events
 
+from .colors import SKY_HORIZON, SKY_TOP, character_colour, controller_colours
 from .timeline import Segment, _controller_colours, controller_segments
+from .video import LABEL_ABOVE_M, LABEL_MIN_CHARACTERS, _label_bodies, character_prefixes, character_tint_geoms
 
 MAX_FPS = 60.0  # pose frames per second in the page (the record has 100 Hz)
 MAX_FRAMES = 36000  # poses in one page (10 min at 60 fps, ~30 MB for a 3D character): longer runs are decimated
@@ -51,6 +61,9 @@ CAMERA_SPREAD_GAIN = 2.5  # extra initial distance per metre of spread between t
 INFINITE_PLANE_HALF_M = 20.0  # half-size drawn for a plane of size 0 (MuJoCo: infinite)
 VISIBLE_GROUPS = (0, 1, 2)  # geom groups MuJoCo's viewer shows by default
 MARKED_EVENTS = ("push", "command", "success", "failure", "preempt")
+DECISION_EVENT = "decision"  # the page's mark for an arbitration (an 'activate' event with scores)
+MAX_CURVE_POINTS = 4000  # score samples per character in the page (longer runs are decimated)
+MAX_EXPLAINED = 2000  # arbitrations whose explain text is embedded (the first ones, in time order)
 DEFAULT_GEOM_RGBA = (0.5, 0.5, 0.5, 1.0)  # MuJoCo's default: a geom with a material shows the material's
 RUN_FILES = ("trajectory.npz", "model.xml", "events.jsonl")
 ASSETS = "assets"
@@ -147,11 +160,16 @@ def _plane_checker(m: mujoco.MjModel, g: int, half: tuple[float, float]) -> dict
 
 
 def scene_geoms(m: mujoco.MjModel) -> list[dict]:
-    """Every geom of visual interest: type, size, colour, opacity, its body and its pose in the body."""
+    """Every geom of visual interest: type, size, colour, opacity, its body and its pose in the body.
+
+    Each character's trunk (``video.character_tint_geoms``) has the character's colour, as in videos."""
+    tints = {g: character_colour(i) for i, c in enumerate(character_prefixes(m)) for g in character_tint_geoms(m, c)}
     out = []
     for g in range(m.ngeom):
         kind = _GEOM_TYPES.get(int(m.geom_type[g]))
         rgba = _geom_rgba(m, g)
+        if g in tints:
+            rgba = np.array([*matplotlib_rgb(tints[g]), rgba[3]])
         if kind is None or rgba[3] <= 0.0 or int(m.geom_group[g]) not in VISIBLE_GROUPS:
             continue
         pos = np.array(m.geom_pos[g], dtype=float)
@@ -216,6 +234,68 @@ def _smooth(times: np.ndarray, values: np.ndarray, tau_s: float) -> np.ndarray:
     return out
 
 
+def _curves(run_dir: Path, characters: list[str], t_from: float | None, t_to: float | None) -> dict:
+    """Per character the COM (x, y, z at the page's pose frames) and every controller's score (the 10 Hz
+    samples, at most MAX_CURVE_POINTS) for the plots under the 3D view."""
+    keys = ["time"] + [f"{k}_{c}" for c in characters for k in ("com", "score_time", "scores", "controllers")]
+    try:
+        tr = load_trajectory(run_dir, t_from, t_to, keys=keys, max_samples=MAX_FRAMES)
+    except (RecordError, ValueError, OSError):
+        return {}
+    times = np.asarray(tr.get("time", np.zeros(0)), dtype=float)
+    idx = frame_indices(times) if times.size else np.zeros(0, dtype=int)
+    out = {}
+    for c in characters:
+        entry: dict = {}
+        com = tr.get(f"com_{c}")
+        if com is not None and len(com) == times.size and times.size:
+            entry["com_time"] = _b64(times[idx])
+            entry["com"] = _b64(np.asarray(com, dtype=float)[idx])
+        st, sc, names = tr.get(f"score_time_{c}"), tr.get(f"scores_{c}"), tr.get(f"controllers_{c}")
+        if st is not None and sc is not None and names is not None and len(st):
+            st = np.asarray(st, dtype=float)
+            sc = np.asarray(sc, dtype=float).reshape(len(st), -1)
+            keep = np.arange(0, len(st), max(1, int(math.ceil(len(st) / MAX_CURVE_POINTS))))
+            entry["score_time"] = _b64(st[keep])
+            entry["scores"] = _b64(sc[keep])
+            entry["controllers"] = [str(n) for n in names]
+        out[c] = entry
+    return out
+
+
+def _character_colours(m: mujoco.MjModel, characters: list[str]) -> dict[str, str]:
+    """Each character's colour by its index in the model (as the trunk colours of scene_geoms and videos)."""
+    in_model = character_prefixes(m)
+    extra = [c for c in characters if c not in in_model]
+    return {c: character_colour(in_model.index(c) if c in in_model else len(in_model) + extra.index(c))
+            for c in characters}
+
+
+def _explained(run_dir: Path) -> list[dict]:
+    """The record's arbitrations with the text ``stuntman explain --t T --character C`` prints for each
+    (computed with ``stuntman.explain``; an arbitration it cannot explain gets no text)."""
+    from stuntman import explain
+
+    try:
+        found = explain.decisions(run_dir)
+    except (explain.ExplainError, OSError, ValueError):
+        return []
+    found = sorted(found, key=lambda e: float(e.get("t", 0.0)))[:MAX_EXPLAINED]
+    trees_cache: dict = {}
+    out = []
+    for e in found:
+        key = (e.get("character"), tuple(e.get("scores") or ()))
+        try:
+            if key not in trees_cache:
+                trees_cache[key] = explain.condition_trees(run_dir, e)
+            text = explain.explain_text(e, trees_cache[key], explain.failure_before(run_dir, e))
+        except (KeyError, TypeError, ValueError, explain.ExplainError):
+            text = ""
+        out.append({"t": float(e["t"]), "character": str(e.get("character")), "event": DECISION_EVENT,
+                    "controller": e.get("controller"), "reason": str(e.get("reason") or ""), "explain": text})
+    return out
+
+
 def replay_data(run_dir: str | Path, t_from: float | None = None, t_to: float | None = None) -> dict:
     """Everything the page shows, as a JSON-able dict (arrays base64 float32). ``t_from``/``t_to`` (s):
     only the poses in that range; a long run is decimated to at most ``MAX_FRAMES`` poses."""
@@ -267,16 +347,24 @@ def replay_data(run_dir: str | Path, t_from: float | None = None, t_to: float | 
     segments: dict[str, list[Segment]] = controller_segments(events, sim_time)
     for c in characters:
         segments.setdefault(c, [])
-    colours = {name: to_hex(rgba) for name, rgba in _controller_colours(segments).items()}
+    curves = _curves(run_dir, characters, t_from, t_to)
+    pool = [n for c in curves.values() for n in c.get("controllers", [])]
+    colours = {**_controller_colours(segments), **controller_colours(pool)}
     marks = [{"t": float(e["t"]), "character": str(e.get("character")), "event": e["event"],
               "controller": e.get("controller"), "reason": str(e.get("reason") or "")}
              for e in events if e.get("event") in MARKED_EVENTS and "t" in e]
+    decisions = _explained(run_dir)
+    order = list(segments)
+    label_bodies = _label_bodies(m, order) if len(order) >= LABEL_MIN_CHARACTERS else {}
     return {
         "scenario": summary.get("scenario", ""), "seed": summary.get("seed"), "status": summary.get("status", ""),
         "run_dir": run_dir.name, "duration": round(max(sim_time, float(frame_times[-1])), 6),
         "characters": list(segments),
         "segments": {c: [[float(a), float(b), n] for a, b, n in segs] for c, segs in segments.items()},
-        "colors": colours, "events": marks,
+        "colors": colours, "events": marks, "decisions": decisions, "curves": curves,
+        "character_colors": _character_colours(m, order),
+        "labels": {c: moving.index(b) for c, b in label_bodies.items() if b in moving},
+        "label_above_m": LABEL_ABOVE_M, "sky": {"top": SKY_TOP, "horizon": SKY_HORIZON},
         "geoms": geoms, "bodies": {"moving": moving, "static": static_poses,
                                    "names": {str(b): m.body(b).name for b in drawn}},
         "frame_times": _b64(frame_times), "poses": _b64(poses), "follow": _b64(follow),

@@ -5,7 +5,8 @@ Frames are produced by setting recorded ``qpos`` samples on a private
 
 What a frame shows: the sky and light of the replay page (a gradient skybox in
 ``colors.SKY_TOP`` / ``colors.SKY_HORIZON``, added to a copy of the world's
-``MjSpec``, and a brighter headlight), each character's trunk in its colour
+``MjSpec``; a headlight with more ambient light and the model's lights dimmed,
+for about the page's brightness of floor and bodies), each character's trunk in its colour
 (``colors.character_colour``) with its name above its head when there are
 several, and a caption (time, then each character's active controller with a
 swatch of the controller's colour). Shadows, reflections and multisampling
@@ -66,9 +67,10 @@ CAMERA_SPREAD_GAIN = 2.5  # extra distance per metre of tracked-body spread (rad
 # Sky and light (as on the replay page: a light sky, the scene lit from the camera and from above).
 SKY_TEXTURE_NAME = "stuntman_sky"
 SKY_TEXTURE_PX = 64  # gradient skybox resolution (a gradient needs few texels)
-HEADLIGHT_AMBIENT = 0.35
-HEADLIGHT_DIFFUSE = 0.45
+HEADLIGHT_AMBIENT = 0.2
+HEADLIGHT_DIFFUSE = 0.35
 HEADLIGHT_SPECULAR = 0.1
+SCENE_LIGHT_SCALE = 0.8  # the model's own lights, dimmed so that the lit floor is not washed out
 
 # Name labels above the characters' heads (drawn when there are at least LABEL_MIN_CHARACTERS).
 LABEL_MIN_CHARACTERS = 2
@@ -424,7 +426,7 @@ def sky_spec(spec: mujoco.MjSpec) -> mujoco.MjSpec:
 def _render_model(model: mujoco.MjModel | mujoco.MjSpec, width: int, height: int) -> mujoco.MjModel:
     """The model frames are drawn from: a compiled copy of the spec with the sky (:func:`sky_spec`), or a
     copy of the model; in both, an offscreen buffer of at least width x height, no multisampling, the
-    headlight of the replay page and each character's trunk in its colour.
+    lighting of the replay page (HEADLIGHT_*, SCENE_LIGHT_SCALE) and each character's trunk in its colour.
 
     What the caller passed in is left untouched: only the copy's visual settings and colours change.
     """
@@ -438,6 +440,7 @@ def _render_model(model: mujoco.MjModel | mujoco.MjSpec, width: int, height: int
     render_model.vis.headlight.ambient[:] = HEADLIGHT_AMBIENT
     render_model.vis.headlight.diffuse[:] = HEADLIGHT_DIFFUSE
     render_model.vis.headlight.specular[:] = HEADLIGHT_SPECULAR
+    render_model.light_diffuse[:] *= SCENE_LIGHT_SCALE
     for index, character in enumerate(character_prefixes(render_model)):
         rgb = rgb01(character_colour(index))
         for g in character_tint_geoms(render_model, character):

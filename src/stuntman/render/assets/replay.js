@@ -3,7 +3,15 @@
 
 const DATA = JSON.parse(document.getElementById("stuntman-data").textContent);
 const MARK_GLYPHS = { push: "\u25B2", command: "\u25CF", success: "\u2605", failure: "\u2716", preempt: "\u25C6" };
+const DECISION_GLYPH = "\u25BC";
 const NO_CONTROLLER = "-";
+const DECISIONS = DATA.decisions || [];
+const CURVES = DATA.curves || {};
+const CHARACTER_COLORS = DATA.character_colors || {};
+const COM_AXES = [["x", "#7fb3e6"], ["y", "#f6b26b"], ["z", "#9ad08a"]];
+// px inside each curve canvas: left and right as the bands' margins (half the slider thumb), so that a
+// time has the same x on the slider, the bands and every plot
+const PLOT_PAD = { left: 7, right: 7, top: 13, bottom: 4 };
 
 function decode(entry) {
   const bytes = Uint8Array.from(atob(entry.b64), (c) => c.charCodeAt(0));
@@ -54,12 +62,21 @@ els.info.textContent = [DATA.scenario, DATA.seed !== null && DATA.seed !== undef
 
 const captionEls = {};
 const swatchEls = {};
+const decisionMarks = {};
+
+function lighten(hex, amount = 0.4) {
+  // a character colour made legible as text on the dark panels: mixed this far towards white
+  const v = parseInt(hex.slice(1), 16);
+  const mix = (c) => Math.round(c + amount * (255 - c));
+  return `rgb(${mix((v >> 16) & 255)}, ${mix((v >> 8) & 255)}, ${mix(v & 255)})`;
+}
 for (const c of DATA.characters) {
   const row = document.createElement("div");
   const swatch = document.createElement("span");
   swatch.className = "swatch";
   const label = document.createElement("span");
   label.textContent = `${c}: `;
+  label.style.color = lighten(CHARACTER_COLORS[c] || "#e8e8e8");
   const name = document.createElement("span");
   name.id = `controller-${c}`;
   name.textContent = NO_CONTROLLER;
@@ -73,6 +90,7 @@ for (const c of DATA.characters) {
   const trackLabel = document.createElement("div");
   trackLabel.className = "track-label";
   trackLabel.textContent = c;
+  trackLabel.style.color = lighten(CHARACTER_COLORS[c] || "#e8e8e8");
   const area = document.createElement("div");
   area.className = "track-area";
   const band = document.createElement("div");
@@ -100,9 +118,24 @@ for (const c of DATA.characters) {
     mark.addEventListener("click", (ev) => { ev.stopPropagation(); seek(e.t); });
     band.append(mark);
   }
+  DECISIONS.forEach((e, index) => {
+    if (e.character !== c) return;
+    const mark = document.createElement("span");
+    mark.className = "mark mark-decision";
+    mark.dataset.event = "decision";
+    mark.dataset.index = String(index);
+    mark.dataset.t = String(e.t);
+    mark.textContent = DECISION_GLYPH;
+    mark.style.left = `${(100 * e.t) / duration}%`;
+    mark.title = `${e.t.toFixed(2)} s  chose ${e.controller}: ${e.reason} (click: explain)`;
+    mark.addEventListener("click", (ev) => { ev.stopPropagation(); openExplain(index); });
+    decisionMarks[index] = mark;
+    band.append(mark);
+  });
   band.addEventListener("click", (ev) => {
     const r = band.getBoundingClientRect();
     seek((duration * (ev.clientX - r.left)) / Math.max(r.width, 1));
+    rememberTime();
   });
   area.append(band);
   trackRow.append(trackLabel, area);
@@ -117,6 +150,176 @@ for (const [kind, glyph] of Object.entries(MARK_GLYPHS)) {
   item.append(g, ` ${kind}`);
   els.legend.append(item);
 }
+if (DECISIONS.length) {
+  const item = document.createElement("span");
+  const g = document.createElement("span");
+  g.className = "mark-decision";
+  g.textContent = DECISION_GLYPH;
+  item.append(g, " decision (click: explain)");
+  els.legend.append(item);
+}
+
+// ---------------------------------------------------------------- explain panel (text from `stuntman explain`)
+const explainEls = { box: document.getElementById("explain"), title: document.getElementById("explain-title"),
+  text: document.getElementById("explain-text"), close: document.getElementById("explain-close") };
+let explained = null;
+
+function openExplain(index) {
+  const e = DECISIONS[index];
+  if (!e) return null;
+  if (explained !== null && decisionMarks[explained]) decisionMarks[explained].classList.remove("selected");
+  explained = index;
+  if (decisionMarks[index]) decisionMarks[index].classList.add("selected");
+  explainEls.title.textContent = `${e.character} at ${e.t.toFixed(2)} s: ${e.controller}`;
+  explainEls.text.textContent = e.explain || `(no explanation recorded) ${e.reason}`;
+  explainEls.box.classList.add("open");
+  seek(e.t);
+  return explainEls.text.textContent;
+}
+
+function closeExplain() {
+  if (explained !== null && decisionMarks[explained]) decisionMarks[explained].classList.remove("selected");
+  explained = null;
+  explainEls.box.classList.remove("open");
+}
+explainEls.close.addEventListener("click", closeExplain);
+
+// ---------------------------------------------------------------- score and COM curves under the view
+const plots = []; // {canvas, cursor, readout, draw(), value(t)}
+const curvesEl = document.getElementById("curves");
+
+function decodeOr(entry) { return entry ? decode(entry) : null; }
+
+function lastAtOrBefore(times, t) {
+  let lo = 0, hi = times.length - 1;
+  if (hi < 0 || t < times[0]) return -1;
+  while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (times[mid] <= t) lo = mid; else hi = mid; }
+  return times[hi] <= t ? hi : lo;
+}
+
+function makePlot(parent, title, series, yLabel, readoutOf) {
+  // series: [{name, color, times (Float32Array), values (Float32Array), step}]
+  const wrap = document.createElement("div");
+  wrap.className = "plot";
+  const canvas = document.createElement("canvas");
+  const cursor = document.createElement("div");
+  cursor.className = "plot-cursor";
+  const readout = document.createElement("div");
+  readout.className = "plot-readout";
+  wrap.append(canvas, cursor, readout);
+  parent.append(wrap);
+  let yMin = Infinity, yMax = -Infinity;
+  for (const s of series) for (const v of s.values) { if (v < yMin) yMin = v; if (v > yMax) yMax = v; }
+  if (!(yMax > yMin)) { yMin = (isFinite(yMin) ? yMin : 0) - 0.5; yMax = yMin + 1; }
+  const span = yMax - yMin;
+  yMin -= 0.05 * span; yMax += 0.05 * span;
+  const plot = { wrap, canvas, cursor, readout, series, title };
+  plot.xOf = (t, w) => PLOT_PAD.left + (w - PLOT_PAD.left - PLOT_PAD.right) * (t / Math.max(duration, 1e-9));
+  plot.tOf = (x, w) => duration * (x - PLOT_PAD.left) / Math.max(w - PLOT_PAD.left - PLOT_PAD.right, 1);
+  plot.draw = () => {
+    const w = Math.max(wrap.clientWidth, 1), h = Math.max(wrap.clientHeight, 1);
+    const ratio = window.devicePixelRatio || 1;
+    canvas.width = Math.round(w * ratio); canvas.height = Math.round(h * ratio);
+    const ctx = canvas.getContext("2d");
+    ctx.setTransform(ratio, 0, 0, ratio, 0, 0);
+    ctx.clearRect(0, 0, w, h);
+    const yOf = (v) => PLOT_PAD.top + (h - PLOT_PAD.top - PLOT_PAD.bottom) * (1 - (v - yMin) / (yMax - yMin));
+    ctx.strokeStyle = "#3a4048"; ctx.lineWidth = 1;
+    ctx.strokeRect(PLOT_PAD.left + 0.5, PLOT_PAD.top + 0.5, w - PLOT_PAD.left - PLOT_PAD.right - 1,
+                   h - PLOT_PAD.top - PLOT_PAD.bottom - 1);
+    ctx.font = "10px system-ui, sans-serif";
+    let x = PLOT_PAD.left + 3;
+    const spans = typeof title === "string" ? [[title, "#aaa"]] : title;
+    const range = `  [${yLabel}]  ${yMin.toFixed(span >= 5 ? 0 : 2)} .. ${yMax.toFixed(span >= 5 ? 0 : 2)}`;
+    for (const [text, color] of [...spans, [range, "#aaa"]]) {
+      ctx.fillStyle = color;
+      ctx.fillText(text, x, 10);
+      x += ctx.measureText(text).width;
+    }
+    for (const s of series) {
+      ctx.strokeStyle = s.color; ctx.lineWidth = 1.4; ctx.beginPath();
+      for (let i = 0; i < s.times.length; i++) {
+        const x = plot.xOf(s.times[i], w), y = yOf(s.values[i]);
+        if (i === 0) ctx.moveTo(x, y);
+        else if (s.step) { ctx.lineTo(x, yOf(s.values[i - 1])); ctx.lineTo(x, y); }
+        else ctx.lineTo(x, y);
+      }
+      ctx.stroke();
+    }
+  };
+  plot.update = (t) => {
+    const w = Math.max(wrap.clientWidth, 1);
+    cursor.style.left = `${plot.xOf(t, w)}px`;
+    readout.textContent = readoutOf(t);
+  };
+  let dragging = false;
+  const scrub = (ev) => { const r = wrap.getBoundingClientRect(); seek(plot.tOf(ev.clientX - r.left, r.width)); };
+  wrap.addEventListener("pointerdown", (ev) => { dragging = true; wrap.setPointerCapture(ev.pointerId); scrub(ev); });
+  wrap.addEventListener("pointermove", (ev) => { if (dragging) scrub(ev); });
+  wrap.addEventListener("pointerup", () => { dragging = false; rememberTime(); });
+  plots.push(plot);
+  return plot;
+}
+
+function column(matrix, k) {
+  const [n, m] = matrix.shape;
+  const out = new Float32Array(n);
+  for (let i = 0; i < n; i++) out[i] = matrix.array[i * m + k];
+  return out;
+}
+
+const curveReadouts = {};
+for (const c of DATA.characters) {
+  const cv = CURVES[c];
+  if (!cv || (!cv.scores && !cv.com)) continue;
+  const row = document.createElement("div");
+  row.className = "curve-row";
+  row.id = `curves-${c}`;
+  const label = document.createElement("div");
+  label.className = "track-label";
+  label.textContent = c;
+  label.style.color = lighten(CHARACTER_COLORS[c] || "#e8e8e8");
+  row.append(label);
+  curvesEl.append(row);
+  curveReadouts[c] = {};
+  const stack = document.createElement("div");
+  stack.className = "curve-stack";
+  row.append(stack);
+  if (cv.scores) {
+    const st = decode(cv.score_time).array, sc = decode(cv.scores);
+    const series = cv.controllers.map((name, k) => ({ name, color: DATA.colors[name] || "#999", times: st,
+      values: column(sc, k), step: true }));
+    const readout = (t) => {
+      const i = lastAtOrBefore(st, t);
+      if (i < 0) return "";
+      const ranked = series.map((s) => [s.name, s.values[i]]).sort((a, b) => b[1] - a[1]).slice(0, 3);
+      return ranked.map(([n, v]) => `${n} ${Math.round(v)}`).join(" \u00b7 ");
+    };
+    const plot = makePlot(stack, "controller scores", series, "score", readout);
+    plot.wrap.id = `plot-scores-${c}`;
+    curveReadouts[c].scores = readout;
+  }
+  if (cv.com) {
+    const ct = decode(cv.com_time).array, com = decode(cv.com);
+    const series = [];
+    COM_AXES.forEach(([axis, color], k) => {
+      const values = column(com, k);
+      if (axis === "y" && values.every((v) => Math.abs(v) < 1e-9)) return; // a planar character
+      series.push({ name: axis, color, times: ct, values, step: false });
+    });
+    const readout = (t) => {
+      const [k] = [Math.max(lastAtOrBefore(ct, t), 0)];
+      return "COM " + series.map((s) => `${s.name} ${s.values[k].toFixed(2)}`).join(" ") + " m";
+    };
+    const title = [["centre of mass ", "#aaa"]];
+    series.forEach((s, i) => title.push([s.name, s.color], [i < series.length - 1 ? ", " : "", "#aaa"]));
+    const plot = makePlot(stack, title, series, "m", readout);
+    plot.wrap.id = `plot-com-${c}`;
+    curveReadouts[c].com = readout;
+  }
+}
+
+function drawPlots() { for (const p of plots) p.draw(); }
 
 // ---------------------------------------------------------------- 3D scene (three.js, inlined)
 let THREE = null, renderer = null, scene = null, camera = null, controls = null, sun = null;
@@ -155,6 +358,51 @@ function checkerTexture(geom) {
   return tex;
 }
 
+function skyTexture() {
+  // the video's sky: SKY_TOP at the top of the view to SKY_HORIZON at the horizon (screen space)
+  const canvas = document.createElement("canvas");
+  canvas.width = 2; canvas.height = 256;
+  const ctx = canvas.getContext("2d");
+  const g = ctx.createLinearGradient(0, 0, 0, 256);
+  g.addColorStop(0, DATA.sky.top);
+  g.addColorStop(0.55, DATA.sky.horizon);
+  g.addColorStop(1, DATA.sky.horizon);
+  ctx.fillStyle = g; ctx.fillRect(0, 0, 2, 256);
+  const tex = new THREE.CanvasTexture(canvas);
+  tex.colorSpace = THREE.SRGBColorSpace;
+  return tex;
+}
+
+const labelEls = {};
+function buildLabels() {
+  const box = document.getElementById("labels");
+  for (const [c, j] of Object.entries(DATA.labels || {})) {
+    const el = document.createElement("div");
+    el.className = "char-label";
+    el.id = `label-${c}`;
+    el.textContent = c;
+    el.style.background = CHARACTER_COLORS[c] || "#555";
+    box.append(el);
+    labelEls[c] = { el, body: j };
+  }
+}
+
+function placeLabels() {
+  if (!webgl) return;
+  const canvas = renderer.domElement;
+  const w = canvas.clientWidth, h = canvas.clientHeight;
+  const v = new THREE.Vector3();
+  for (const { el, body } of Object.values(labelEls)) {
+    bodyGroups[body].getWorldPosition(v);
+    v.z += DATA.label_above_m;
+    v.project(camera);
+    const visible = v.z < 1 && Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1;
+    el.style.display = visible ? "block" : "none";
+    el.style.left = `${((v.x + 1) / 2) * w}px`;
+    el.style.top = `${((1 - v.y) / 2) * h}px`;
+  }
+}
+
 function geometryOf(geom) {
   const s = geom.size;
   switch (geom.type) {
@@ -181,7 +429,7 @@ function buildScene() {
   renderer.shadowMap.enabled = true;
   renderer.shadowMap.type = THREE.PCFShadowMap;
   scene = new THREE.Scene();
-  scene.background = new THREE.Color("#cfd8e3");
+  scene.background = skyTexture();
   scene.add(new THREE.HemisphereLight(0xffffff, 0x50535a, 1.6));
   sun = new THREE.DirectionalLight(0xffffff, 2.0);
   sun.castShadow = true;
@@ -222,6 +470,7 @@ function buildScene() {
     groupOf(geom.body).add(mesh);
   }
   for (const body of DATA.bodies.moving) bodyGroups.push(groupOf(body));
+  buildLabels();
 
   camera = new THREE.PerspectiveCamera(45, 1, 0.05, 200);
   camera.up.set(0, 0, 1);
@@ -236,7 +485,7 @@ function buildScene() {
   controls.enableDamping = false;
   controls.addEventListener("change", () => render());
   controls.update();
-  window.addEventListener("resize", () => { resize(); render(); });
+  window.addEventListener("resize", () => { resize(); render(); drawPlots(); });
   resize();
   return true;
 }
@@ -297,7 +546,9 @@ function applyPose(t) {
 }
 
 function render() {
-  if (webgl) renderer.render(scene, camera);
+  if (!webgl) return;
+  renderer.render(scene, camera);
+  placeLabels();
 }
 
 // ---------------------------------------------------------------- playback
@@ -312,6 +563,7 @@ function show(time) {
     captionEls[c].textContent = name;
     swatchEls[c].style.background = DATA.colors[name] || "transparent";
   }
+  for (const p of plots) p.update(t);
   applyPose(t);
   if (webgl) controls.update();
   render();
@@ -327,13 +579,41 @@ function setPlaying(on) {
   if (on && t >= duration) show(0);
   els.play.textContent = on ? "Pause" : "Play";
   lastNow = null;
+  if (!on) rememberTime();
 }
+
+// ---------------------------------------------------------------- #t=SECONDS in the address
+// The page opens at the time in its fragment (#t=12.5; #time=12.5 also works) and, when paused or
+// scrubbed, writes the time shown back into it, so the address can be shared to show that moment.
+function fragmentTime() {
+  const m = /^#(?:t|time)=([0-9]*\.?[0-9]+)s?$/.exec(decodeURIComponent(window.location.hash || ""));
+  return m ? Number(m[1]) : null;
+}
+
+function rememberTime() {
+  if (!ready) return;
+  const hash = `#t=${t.toFixed(2)}`;
+  if (window.location.hash !== hash) history.replaceState(null, "", hash);
+}
+
+window.addEventListener("hashchange", () => {
+  const at = fragmentTime();
+  if (at !== null) show(at);
+});
 
 function state() {
   const controllers = {};
   for (const c of DATA.characters) controllers[c] = controllerAt(c, t);
+  const curves = {};
+  for (const [c, r] of Object.entries(curveReadouts)) curves[c] = { scores: r.scores ? r.scores(t) : null,
+    com: r.com ? r.com(t) : null };
+  const labels = {};
+  for (const [c, { el }] of Object.entries(labelEls)) {
+    labels[c] = { shown: el.style.display !== "none", left: parseFloat(el.style.left), top: parseFloat(el.style.top) };
+  }
   return { t, playing, speed, duration, ready, webgl, pixelRatio, frame: frameAt(t)[0], frames: frameTimes.length,
-    controllers };
+    controllers, curves, labels, explained: explained === null ? null : { index: explained,
+      text: explainEls.text.textContent } };
 }
 
 function loop(now) {
@@ -351,14 +631,17 @@ function loop(now) {
 els.play.addEventListener("click", () => setPlaying(!playing));
 els.speed.addEventListener("change", () => { speed = Number(els.speed.value) || 1; });
 els.slider.addEventListener("input", () => show(els.slider.value));
+els.slider.addEventListener("change", () => rememberTime());
 document.addEventListener("keydown", (ev) => {
   if (ev.target && ev.target.tagName === "SELECT") return;
-  if (ev.code === "Space") { ev.preventDefault(); setPlaying(!playing); }
+  if (ev.code === "Escape") closeExplain();
+  else if (ev.code === "Space") { ev.preventDefault(); setPlaying(!playing); }
   else if (ev.code === "ArrowRight") show(t + 0.1);
   else if (ev.code === "ArrowLeft") show(t - 0.1);
 });
 
-window.stuntmanReplay = { seek, state, play: () => setPlaying(true), pause: () => setPlaying(false),
+window.stuntmanReplay = { seek, state, explain: openExplain, closeExplain, play: () => setPlaying(true),
+  pause: () => setPlaying(false),
   setSpeed: (s) => { speed = Number(s); els.speed.value = String(s); } };
 
 try {
@@ -368,7 +651,9 @@ try {
   webgl = false;
   showMessage(`3D view unavailable: ${err && err.message ? err.message : err}`);
 }
-show(0);
+drawPlots();
+if (!webgl) window.addEventListener("resize", drawPlots);
+show(fragmentTime() ?? 0);
 ready = true;
 document.body.dataset.ready = "true";
 requestAnimationFrame(loop);
