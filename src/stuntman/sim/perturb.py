@@ -21,11 +21,16 @@ with a one-line message) and again where the perturbation is applied:
 * a throw's speed is in (0, ``MAX_THROW_SPEED_MPS``], its distance in [``MIN_THROW_DISTANCE_M``,
   ``MAX_THROW_DISTANCE_M``] and its height offset within +-``MAX_THROW_HEIGHT_OFFSET_M``.
 
-A push within these limits can still be more than the simulation can integrate (10 kN for 5 s drives the
+A push within these limits can still be more than the simulation can integrate (9 kN for 5 s drives the
 pelvis to hundreds of m/s): that is not refused here but detected as divergence by the audit
 (``Audit.diverged`` after every physics chunk), and the run stops with status ``unstable``, exit 3, its
 record complete. The limits bound what a command may ask for; the divergence check bounds what the
-engine is asked to integrate.
+engine is asked to integrate. Why not refuse by impulse instead: any impulse limit low enough to keep
+MuJoCo stable in every pose would be arbitrary and would refuse physically meaningful knock-downs; the
+engine's own divergence is the reliable criterion. Example (issue 12): ``stand-3d --command "0.5 push
+10000 back 5"`` is refused (exit 2) because with the scenario's own 80 N push at 2 s the load would be
+10,080 N; ``"0.5 push 9000 back 5"`` is accepted and ends unstable at about 3.3 s (exit 3, record kept),
+where it used to segfault (exit 139, only events.jsonl left).
 """
 
 from __future__ import annotations
