@@ -39,7 +39,7 @@ import math
 import mujoco
 import numpy as np
 
-from stuntman.sim.geometry import convex_hull, interval_signed_distance, signed_distance
+from stuntman.sim.geometry import convex_hull, hull_edges, interval_signed_distance, signed_distance
 from stuntman.sim.world import Character, World  # noqa: F401
 
 GRAVITY = 9.81
@@ -88,8 +88,11 @@ class Sensors:
         self.com_acc_norm = 0.0
         self._foot_pts: list[tuple[float, float]] = []
         self._support = None
+        self._edges = None  # hull_edges(support), shared by the two margins
         self._support_margin = None
         self._capture_margin = None
+        self._at_rest = None
+        self._cx = self._cy = self._cz = self._vx = self._vy = 0.0  # com, com_vel as Python floats
         self.body_contact = np.zeros(len(ch.body_ids), dtype=bool)
         self.foot_contact = {"l": False, "r": False}
         self._trunk_R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
@@ -104,13 +107,15 @@ class Sensors:
         self._non_foot_contact = False
         self.object_contact: tuple[str, ...] = ()
         self.hand_contact = {"l": False, "r": False}
-        self.contact_points: dict[str, list] = {}
+        self._touches: list = []  # this tick's (body index, foot side, point, geom, frame) of each contact
+        self._contact_points: dict | None = {}
         self.ankle_pos = {"l": [0.0, 0.0, 0.0], "r": [0.0, 0.0, 0.0]}
         self.root_pitch = 0.0
         self.root_pitch_rate = 0.0
         self.airborne_time = 0.0
         self._air_t = 0.0
         self._prev_vel = (0.0, 0.0, 0.0)
+        self._acc = (0.0, 0.0, 0.0)  # com_acc as Python floats (the filter's state)
         self._prev_t = 0.0
 
     # --- support geometry (derived lazily from the foot contacts, cached for the tick) ----------------
@@ -135,12 +140,17 @@ class Sensors:
         if self.planar:
             lo, hi = self.support_interval
             return interval_signed_distance(lo, hi, x)
-        return signed_distance(self.support, (x, y))
+        sup = self.support
+        if len(sup) < 3:
+            return signed_distance(sup, (x, y))
+        if self._edges is None:
+            self._edges = hull_edges(sup)
+        return signed_distance(sup, (x, y), self._edges)
 
     @property
     def support_margin(self) -> float:
         if self._support_margin is None:
-            self._support_margin = self._margin(float(self.com[0]), float(self.com[1]))
+            self._support_margin = self._margin(self._cx, self._cy)
         return self._support_margin
 
     @property
@@ -150,9 +160,8 @@ class Sensors:
     @property
     def capture_margin(self) -> float:
         if self._capture_margin is None:
-            omega = math.sqrt(GRAVITY / max(float(self.com[2]), 0.05))
-            self._capture_margin = self._margin(float(self.com[0]) + float(self.com_vel[0]) / omega,
-                                                float(self.com[1]) + float(self.com_vel[1]) / omega)
+            omega = math.sqrt(GRAVITY / max(self._cz, 0.05))
+            self._capture_margin = self._margin(self._cx + self._vx / omega, self._cy + self._vy / omega)
         return self._capture_margin
 
     @property
@@ -184,7 +193,22 @@ class Sensors:
 
     @property
     def at_rest(self) -> bool:
-        return self.com_speed < AT_REST_COM_SPEED and float(np.mean(np.abs(self.qd))) < AT_REST_JOINT_SPEED
+        if self._at_rest is None:
+            self._at_rest = (self.com_speed < AT_REST_COM_SPEED
+                             and float(np.mean(np.abs(self.qd))) < AT_REST_JOINT_SPEED)
+        return self._at_rest
+
+    @property
+    def contact_points(self) -> dict[str, list]:
+        """{body name: [[x, y, z], ...]}: where each body touches the environment (built on first use in a
+        tick from the contacts the update scanned)."""
+        cps = self._contact_points
+        if cps is None:
+            cps = self._contact_points = {}
+            names = self.character.body_names
+            for b, _, p, _, _ in self._touches:
+                cps.setdefault(names[b], []).append(p)
+        return cps
 
     @property
     def lying(self) -> bool:
@@ -307,17 +331,43 @@ class SensorSuite:
                 if g >= 0:
                     hand_side[g] = k
         self._hand_side = hand_side
+        # per character, the flat indices of the values the update gathers from each MjData array (one
+        # ``take`` per array per tick instead of one wrapper and one conversion per value)
+        self._n_foot_spheres = [len(fs[0]) + len(fs[1]) for fs in self._foot_spheres]
+        sd_idx, xpos_idx, xmat_idx, xipos_idx, pitch_q, pitch_v = [], [], [], [], [], []
+        for ch in world.characters:
+            sd_idx += [int(ch.com_sensor) + k for k in range(3)] + [int(ch.com_vel_sensor) + k for k in range(3)]
+            for b in (ch.root_body, ch.foot_bodies["l"], ch.foot_bodies["r"]):
+                xpos_idx += [3 * int(b) + k for k in range(3)]
+            xmat_idx += [9 * int(ch.torso_body) + k for k in range(9)] + [9 * int(ch.root_body), 9 * int(ch.root_body) + 3]
+            xipos_idx.append(3 * int(ch.head_body) + 2)
+            if ch.info.planar:
+                pitch_q.append(ch.root_qslice.start + 2)
+                pitch_v.append(ch.root_dslice.start + 2)
+        self._sd_idx, self._xpos_idx = np.array(sd_idx), np.array(xpos_idx)
+        self._xmat_idx, self._xipos_idx = np.array(xmat_idx), np.array(xipos_idx)
+        self._pitch_q, self._pitch_v = np.array(pitch_q, dtype=np.int64), np.array(pitch_v, dtype=np.int64)
+        self._bind(world.data)
+
+    def _bind(self, d) -> None:
+        """Keep views of the MjData arrays the update reads (their buffers live as long as ``d`` does)."""
+        self._data = d
+        self._qpos, self._qvel, self._sensordata = d.qpos, d.qvel, d.sensordata
+        self._xpos, self._xmat = d.xpos.reshape(-1), d.xmat.reshape(-1)
+        self._xipos, self._geom_xpos = d.xipos.reshape(-1), d.geom_xpos
 
     def update(self) -> list[Sensors]:
         d = self.world.data
+        if d is not self._data:
+            self._bind(d)
         t = float(d.time)
-        contact = d.contact
         # one pass over the contacts for all characters: (body index, foot side, point, geom, normal)
         touches: list[list] = [[] for _ in self.sensors]
         struck: list[set] = [set() for _ in self.sensors]
         hands = [[False, False] for _ in self.sensors]
         hand_side = self._hand_side
-        if len(contact.geom):
+        if d.ncon:
+            contact = d.contact
             owner, body, side = self._owner, self._body, self._side
             for (g0, g1), p, fr in zip(contact.geom.tolist(), contact.pos.tolist(), contact.frame.tolist()):
                 o0, o1 = owner[g0], owner[g1]
@@ -337,38 +387,54 @@ class SensorSuite:
                     touches[o1].append((body[g1], side[g1], p, g1, fr))
                     if hand_side[g1] >= 0:
                         hands[o1][hand_side[g1]] = True
+        # the scalars of every character, one gather per source array (as Python floats)
+        sd = self._sensordata.take(self._sd_idx).tolist()
+        xp = self._xpos.take(self._xpos_idx).tolist()
+        xm = self._xmat.take(self._xmat_idx).tolist()
+        head_z = self._xipos.take(self._xipos_idx).tolist()
+        if len(self._pitch_q):
+            pitch_q, pitch_v = self._qpos.take(self._pitch_q).tolist(), self._qvel.take(self._pitch_v).tolist()
+        ip = 0  # index into the planar characters' root pitch values
+        qpos, qvel = self._qpos, self._qvel
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
             s.t = t
             s._posture_cache.clear()
-            d.qpos.take(ch.hinge_qadr, out=s._q)
-            d.qvel.take(ch.hinge_dadr, out=s._qd)
-            sd = d.sensordata
-            s._com[:] = sd[ch.com_sensor:ch.com_sensor + 3]
-            s._com_vel[:] = sd[ch.com_vel_sensor:ch.com_vel_sensor + 3]
-            vx, vy, vz = s.com_vel.tolist()
+            qpos.take(ch.hinge_qadr, out=s._q)
+            qvel.take(ch.hinge_dadr, out=s._qd)
+            cx, cy, cz, vx, vy, vz = sd[6 * ci:6 * ci + 6]
+            c, v = s._com, s._com_vel
+            c[0], c[1], c[2] = cx, cy, cz
+            v[0], v[1], v[2] = vx, vy, vz
+            s._cx, s._cy, s._cz, s._vx, s._vy = cx, cy, cz, vx, vy
             s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if s.planar else vy * vy))
+            a = s._com_acc
             if not s._has_prev or t < s._prev_t:  # first update (or time went back): no acceleration yet
-                s._com_acc[:] = 0.0
+                a[:] = 0.0
+                s._acc = (0.0, 0.0, 0.0)
                 s._prev_vel = (vx, vy, vz)
                 s._prev_t = t
                 s._has_prev = True
             elif t > s._prev_t:  # a repeated update at the same time keeps the previous estimate
                 dt = t - s._prev_t
                 alpha = dt / (COM_ACC_FILTER_S + dt)
-                a = s._com_acc
                 px, py, pz = s._prev_vel
-                a0, a1, a2 = a.tolist()
-                a[0] = a0 + alpha * ((vx - px) / dt - a0)
-                a[1] = a1 + alpha * ((vy - py) / dt - a1)
-                a[2] = a2 + alpha * ((vz - pz) / dt - a2)
+                a0, a1, a2 = s._acc
+                a0 = a0 + alpha * ((vx - px) / dt - a0)
+                a1 = a1 + alpha * ((vy - py) / dt - a1)
+                a2 = a2 + alpha * ((vz - pz) / dt - a2)
+                a[0], a[1], a[2] = a0, a1, a2
+                s._acc = (a0, a1, a2)
                 s._prev_vel = (vx, vy, vz)
                 s._prev_t = t
-            ax_, ay_, az_ = s._com_acc.tolist()
+            ax_, ay_, az_ = s._acc
             s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if s.planar else ay_ * ay_))
-            s._root_pos[:] = d.xpos[ch.root_body]
-            R = d.xmat[ch.torso_body]
-            s._trunk_R = R.tolist()  # row-major 3x3
-            up_z, fwd_z = s._trunk_R[8], s._trunk_R[6]
+            k = 9 * ci
+            rp = s._root_pos
+            rp[0], rp[1], rp[2] = xp[k], xp[k + 1], xp[k + 2]
+            al, ar = xp[k + 3:k + 6], xp[k + 6:k + 9]
+            k = 11 * ci
+            R = s._trunk_R = xm[k:k + 9]  # row-major 3x3
+            up_z, fwd_z = R[8], R[6]
             s.trunk_tilt = math.acos(max(-1.0, min(1.0, up_z)))
             if s.trunk_tilt < UPRIGHT_TILT_RAD:
                 s.orientation = "upright"
@@ -381,28 +447,27 @@ class SensorSuite:
             else:
                 s.orientation = "side"
             if not s.planar:
-                Rp = d.xmat[ch.root_body]
-                s.heading = math.atan2(float(Rp[3]), float(Rp[0]))
-            s.head_height = float(d.xipos[ch.head_body, 2])
-            s.pelvis_height = float(s.root_pos[2])
-            al, ar = d.xpos[ch.foot_bodies["l"]].tolist(), d.xpos[ch.foot_bodies["r"]].tolist()
+                s.heading = math.atan2(xm[k + 10], xm[k + 9])
+            s.head_height = head_z[ci]
+            s.pelvis_height = xp[9 * ci + 2]
             s.ankle_pos = {"l": al, "r": ar}
             am = s._ankle_mid
             am[0], am[1], am[2] = 0.5 * (al[0] + ar[0]), 0.5 * (al[1] + ar[1]), 0.5 * (al[2] + ar[2])
             if s.planar:
-                s.root_pitch = math.remainder(float(d.qpos[ch.root_qslice.start + 2]), 2.0 * math.pi)
-                s.root_pitch_rate = float(d.qvel[ch.root_dslice.start + 2])
+                s.root_pitch = math.remainder(pitch_q[ip], 2.0 * math.pi)
+                s.root_pitch_rate = pitch_v[ip]
+                ip += 1
             # contacts between this character and anything else (world, props, other characters)
-            s.body_contact[:] = False
+            bc = s.body_contact
+            bc[:] = False
             pts: list = []
             left = right = False
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
             touching = set()
             non_foot = False
-            cps: dict = {}
-            for b, side_, p, g, fr in touches[ci]:
-                s.body_contact[b] = True
-                cps.setdefault(ch.body_names[b], []).append(p)
+            mine = touches[ci]
+            for b, side_, p, g, fr in mine:
+                bc[b] = True
                 if side_ < 0:
                     non_foot = True
                 else:
@@ -416,23 +481,27 @@ class SensorSuite:
                     else:
                         right = True
             # a foot sphere within FOOT_CONTACT_TOLERANCE_M of the surface its foot stands on also counts
-            for side_, (p, n) in planes.items():
-                for g, r in self._foot_spheres[ci][side_]:
-                    if g in touching:
-                        continue
-                    c = d.geom_xpos[g]
-                    h = (c[0] - p[0]) * n[0] + (c[1] - p[1]) * n[1] + (c[2] - p[2]) * n[2] - r
-                    if h < FOOT_CONTACT_TOLERANCE_M:
-                        pts.append((c[0] - (h + r) * n[0], c[1] - (h + r) * n[1]))
+            if planes and len(touching) < self._n_foot_spheres[ci]:
+                gx = self._geom_xpos
+                for side_, (p, n) in planes.items():
+                    for g, r in self._foot_spheres[ci][side_]:
+                        if g in touching:
+                            continue
+                        c0, c1, c2 = gx[g].tolist()
+                        h = (c0 - p[0]) * n[0] + (c1 - p[1]) * n[1] + (c2 - p[2]) * n[2] - r
+                        if h < FOOT_CONTACT_TOLERANCE_M:
+                            pts.append((c0 - (h + r) * n[0], c1 - (h + r) * n[1]))
             s.foot_contact["l"], s.foot_contact["r"] = left, right
             s._non_foot_contact = non_foot
             # how long neither foot has touched (a hop or a rebound), from the same clock
             s.airborne_time = 0.0 if (left or right) else s.airborne_time + max(0.0, t - s._air_t)
             s._air_t = t
-            s.contact_points = cps
+            s._touches = mine
+            s._contact_points = None  # built from the touches on first use
             s.hand_contact["l"], s.hand_contact["r"] = hands[ci][0], hands[ci][1]
-            s.object_contact = tuple(ch.body_names[b] for b in struck[ci])
+            st = struck[ci]
+            s.object_contact = tuple(ch.body_names[b] for b in st) if st else ()
             s._foot_pts = pts
-            s._support = None  # support geometry is derived lazily, at most once per tick
-            s._support_margin = s._capture_margin = None
+            s._support = s._edges = None  # support geometry is derived lazily, at most once per tick
+            s._support_margin = s._capture_margin = s._at_rest = None
         return self.sensors
