@@ -33,6 +33,8 @@ from typing import ClassVar
 import numpy as np
 
 from stuntman.control.conditions import Always, Condition, Never
+from stuntman.control.params import load_default
+from stuntman.control.params import resolve as resolve_params
 
 
 @dataclasses.dataclass
@@ -123,6 +125,10 @@ class Controller(abc.ABC):
     # transition controller that hands over on success (fall, step-to-stand, rise, get-ups).
     sustaining: ClassVar[bool] = True
     # perturbation bounds for pre-condition sampling: large enough that both outcomes occur
+    # tunables as data (stuntman.control.params): the params dataclass, and the stem of its params file
+    # (default: ``name``); a controller with ``params_cls`` reads ``self.params.<field>``
+    params_cls: ClassVar[type | None] = None
+    params_name: ClassVar[str | None] = None
     sampling_bounds: ClassVar["object"] = None  # a learn.episode.PerturbationBounds; None: the default below  # command words this controller takes while active (e.g. "stop")
 
     @classmethod
@@ -138,11 +144,20 @@ class Controller(abc.ABC):
         """Named alternative starts (e.g. a get-up controller's "prone" and "supine"); default none."""
         return {}
 
-    def __init__(self, info):
+    def __init__(self, info, params=None):
         if info.kind not in self.characters:
             raise ValueError(f"controller {self.name!r} does not support {info.kind!r}; "
                              f"it supports: {', '.join(self.characters)}")
         self.info = info
+        if self.params_cls is not None:
+            self.params = resolve_params(type(self), params)
+        elif params is not None:
+            raise ValueError(f"controller {self.name!r} declares no params dataclass; it cannot take params")
+
+    @classmethod
+    def default_params(cls):
+        """The params this class runs with when none are given (its params file, else the defaults)."""
+        return load_default(cls)
 
     # --- the four questions -----------------------------------------------------------------------
     def preconditions(self, s, goal: Goal | None = None) -> int:

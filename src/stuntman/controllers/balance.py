@@ -37,50 +37,73 @@ Source
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, gain_vectors, torque_target
+from stuntman.control.params import Params
+from stuntman.sim.sensors import GRAVITY
 
-GAINS = (
-    GainRow("*", 4.0, 0.15),
-    GainRow("ankle_dorsiflexion", 2.0, 0.10),
-    GainRow("ankle_inversion", 2.0, 0.10),
-)
-POSTURE_JOINTS = ("hip_flexion", "knee_flexion", "waist_flexion")  # Appendix A: thigh, knee, waist
-POSTURE_TOL_RAD = 0.1
-GRAVITY = 9.81
-REF_AHEAD_M = 0.04  # COM reference point ahead of the ankle joints (m)
-COP_KX = 1.5  # COP offset beyond the COM per m of COM offset from the reference (m/m)
-COP_KV = 0.35  # per m/s of COM velocity (s)
-COP_MARGIN_M = 0.015  # keep the COP this far inside the heel and toe contact lines
-LATERAL_KY = 3.0  # hip ab/adduction target offset per m of lateral COM offset (rad/m)
-LATERAL_KV = 0.8
-LATERAL_COP_KY = 2.0  # lateral COP offset beyond the COM per m of lateral COM offset (m/m)
-LATERAL_COP_KV = 0.5  # per m/s (s)
-LATERAL_COP_MAX_M = 0.03  # the lateral COP under each foot stays within this of the ankle
-MAX_HIP_OFFSET_RAD = 0.25
-CAPTURE_TOLERANCE_M = 0.03
-COM_TOLERANCE_M = 0.03  # the polygon shrinks for a moment when a foot edge rocks; that alone is no failure
-FAIL_TILT_DEG = 30.0
+@dataclasses.dataclass(frozen=True)
+class BalanceParams(Params):
+    """Tunables of ``balance`` (both characters). Defaults: the values it was written and tested with."""
+
+    gains: tuple[GainRow, ...] = (  # servo gains per N m of strength
+        GainRow("*", 4.0, 0.15),
+        GainRow("ankle_dorsiflexion", 2.0, 0.10),
+        GainRow("ankle_inversion", 2.0, 0.10),
+    )
+    posture_joints: tuple[str, ...] = ("hip_flexion", "knee_flexion", "waist_flexion")  # Appendix A: thigh, knee, waist
+    posture_tol_rad: float = 0.1  # R(q): mean |q - q_stand| over posture_joints
+    pre_com_acc_max_m_s2: float = 0.1  # C_b (Appendix A)
+    pre_com_speed_max_m_s: float = 0.3
+    pre_tilt_max_deg: float = 20.0  # R(q): trunk within this of vertical
+    post_com_acc_max_m_s2: float = 0.01  # post-conditions (Appendix A)
+    post_com_speed_max_m_s: float = 0.05
+    ref_ahead_m: float = 0.04  # COM reference point ahead of the ankle joints (m)
+    cop_kx_m_per_m: float = 1.5  # COP offset beyond the COM per m of COM offset from the reference
+    cop_kv_s: float = 0.35  # per m/s of COM velocity
+    cop_margin_m: float = 0.015  # keep the COP this far inside the heel and toe contact lines
+    lateral_ky_rad_per_m: float = 3.0  # hip ab/adduction target offset per m of lateral COM offset
+    lateral_kv_rad_s_per_m: float = 0.8  # per m/s of lateral COM velocity
+    lateral_cop_ky_m_per_m: float = 2.0  # lateral COP offset beyond the COM per m of lateral COM offset
+    lateral_cop_kv_s: float = 0.5  # per m/s
+    lateral_cop_max_m: float = 0.03  # the lateral COP under each foot stays within this of the ankle
+    max_hip_offset_rad: float = 0.25  # the hip ab/adduction offset at most this
+    capture_tolerance_m: float = 0.03  # failure: capture point this far outside the support
+    com_tolerance_m: float = 0.03  # the polygon shrinks for a moment when a foot edge rocks; that alone is no failure
+    fail_tilt_deg: float = 30.0  # failure: trunk tilt beyond this
+
+
+def conditions(p: BalanceParams) -> tuple[C.Condition, C.Condition, C.Condition]:
+    """(pre, post, perf) of ``balance`` for params ``p`` (Appendix A)."""
+    posture = C.posture_near("stand", p.posture_joints, p.posture_tol_rad)
+    pre = (C.com_acc_below(p.pre_com_acc_max_m_s2) & C.com_speed_below(p.pre_com_speed_max_m_s)
+           & C.com_in_support() & posture & C.trunk_tilt_below(p.pre_tilt_max_deg)
+           & C.feet_on_ground() & C.only_feet_touch())
+    post = (C.com_acc_below(p.post_com_acc_max_m_s2) & C.com_speed_below(p.post_com_speed_max_m_s)
+            & C.com_in_support() & posture)
+    perf = (C.capture_point_in_support(-p.capture_tolerance_m) & C.com_in_support(-p.com_tolerance_m)
+            & C.only_feet_touch() & C.trunk_tilt_below(p.fail_tilt_deg))
+    return pre, post, perf
 
 
 class Balance(Controller):
     __doc__ = __doc__
     name = "balance"
     weight = 15  # can guarantee the goal "stay standing" when its pre-conditions hold
+    params_cls = BalanceParams
+    # class-level conditions (for the supervisor's explanations and other controllers' contracts) are
+    # those of the default params; an instance rebuilds them from its own params
+    pre, post, perf = conditions(BalanceParams())
 
-    pre = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_support()
-           & C.posture_near("stand", POSTURE_JOINTS, POSTURE_TOL_RAD) & C.trunk_tilt_below(20.0)
-           & C.feet_on_ground() & C.only_feet_touch())
-    post = (C.com_acc_below(0.01) & C.com_speed_below(0.05) & C.com_in_support()
-            & C.posture_near("stand", POSTURE_JOINTS, POSTURE_TOL_RAD))
-    perf = (C.capture_point_in_support(-CAPTURE_TOLERANCE_M) & C.com_in_support(-COM_TOLERANCE_M)
-            & C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG))
-
-    def __init__(self, info):
-        super().__init__(info)
-        self.kp, self.kv = gain_vectors(info, GAINS)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != BalanceParams():
+            self.pre, self.post, self.perf = conditions(p)
+        self.kp, self.kv = gain_vectors(info, p.gains)
         self.q_stand = info.pose_vector("stand")
         self.target = self.q_stand.copy()
         idx = {n: i for i, n in enumerate(info.hinges)}
@@ -90,9 +113,9 @@ class Balance(Controller):
             self.i_abd = [idx["hip_abduction_l"], idx["hip_abduction_r"]]
             self.i_inv = [idx["ankle_inversion_l"], idx["ankle_inversion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + COP_MARGIN_M  # relative to the ankle, along the heading
-        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
-        self.cop_y_max = LATERAL_COP_MAX_M
+        self.cop_lo = info.foot_heel_x + p.cop_margin_m  # relative to the ankle, along the heading
+        self.cop_hi = info.foot_toe_x - p.cop_margin_m
+        self.cop_y_max = p.lateral_cop_max_m
         self.lo, self.hi = info.range_rad[:, 0].tolist(), info.range_rad[:, 1].tolist()
         self._cmd = Command("pd", self.target, self.kp, self.kv)
 
@@ -103,10 +126,11 @@ class Balance(Controller):
         dx, dy = c * ex + sn * ey, -sn * ex + c * ey  # COM relative to the ankles, heading frame
         vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
         vy = -sn * float(s.com_vel[0]) + c * float(s.com_vel[1])
+        p = self.params
         t = self.target
         t[:] = self.q_stand
         # desired COP (ahead of the ankles), clamped inside the feet
-        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * vx
+        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * vx
         cop = max(self.cop_lo, min(self.cop_hi, cop))
         tau_dorsi = -0.5 * self.weight_n * cop  # per ankle: a COP ahead of the ankle needs plantarflexion
         lo, hi = self.lo, self.hi
@@ -114,12 +138,12 @@ class Balance(Controller):
             t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], tau_dorsi, self.kp[i], self.kv[i])))
         if not self.planar:
             # frontal plane: hip ab/adduction moves the pelvis over the feet ...
-            w = LATERAL_KY * dy + LATERAL_KV * vy  # COM to the left -> shift the pelvis right
-            w = max(-MAX_HIP_OFFSET_RAD, min(MAX_HIP_OFFSET_RAD, w))
+            w = p.lateral_ky_rad_per_m * dy + p.lateral_kv_rad_s_per_m * vy  # COM to the left -> shift the pelvis right
+            w = max(-p.max_hip_offset_rad, min(p.max_hip_offset_rad, w))
             for sign, i in ((1.0, self.i_abd[0]), (-1.0, self.i_abd[1])):
                 t[i] = min(hi[i], max(lo[i], t[i] + sign * w))
             # ... and the inversion joints place the lateral COP under each foot, clamped inside it
-            cop_y = dy + LATERAL_COP_KY * dy + LATERAL_COP_KV * vy
+            cop_y = dy + p.lateral_cop_ky_m_per_m * dy + p.lateral_cop_kv_s * vy
             cop_y = max(-self.cop_y_max, min(self.cop_y_max, cop_y))
             tau = 0.5 * self.weight_n * cop_y
             for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):

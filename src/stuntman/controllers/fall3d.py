@@ -20,7 +20,7 @@ import numpy as np
 
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
-from stuntman.controllers.balance import CAPTURE_TOLERANCE_M, COM_TOLERANCE_M, FAIL_TILT_DEG
+from stuntman.controllers.balance import BalanceParams
 
 # --- body groups (skeleton3d body names) ----------------------------------------------------------------
 HAND_BODIES = ("hand_l", "hand_r")
@@ -146,12 +146,13 @@ def _wrap(a: float) -> float:
 
 
 # --- named conditions -------------------------------------------------------------------------------------
-balance_lost = (Condition(f"capture_point_outside_support(margin<-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
-                          lambda s, g: s.capture_margin < -CAPTURE_TOLERANCE_M)
-                | Condition(f"com_outside_support(margin<-{COM_TOLERANCE_M:g}m)", "C_b",
-                            lambda s, g: s.support_margin < -COM_TOLERANCE_M)
-                | Condition(f"trunk_tilt>{FAIL_TILT_DEG:g}deg", "R(q)",
-                            lambda s, g: s.trunk_tilt > math.radians(FAIL_TILT_DEG)))
+_BALANCE = BalanceParams()  # balance's values this module shares (its defaults; move into this controller's params when converting it)
+balance_lost = (Condition(f"capture_point_outside_support(margin<-{_BALANCE.capture_tolerance_m:g}m)", "C_b",
+                          lambda s, g: s.capture_margin < -_BALANCE.capture_tolerance_m)
+                | Condition(f"com_outside_support(margin<-{_BALANCE.com_tolerance_m:g}m)", "C_b",
+                            lambda s, g: s.support_margin < -_BALANCE.com_tolerance_m)
+                | Condition(f"trunk_tilt>{_BALANCE.fail_tilt_deg:g}deg", "R(q)",
+                            lambda s, g: s.trunk_tilt > math.radians(_BALANCE.fail_tilt_deg)))
 com_moving = Condition(f"|com_vel|>{FALL_MIN_SPEED:g}m/s", "C_b", lambda s, g: s.com_speed > FALL_MIN_SPEED)
 not_down = (Condition(f"trunk_tilt<{FALL_MAX_TILT_DEG:g}deg", "R(q)",
                       lambda s, g: s.trunk_tilt < math.radians(FALL_MAX_TILT_DEG))
@@ -210,8 +211,8 @@ class Fall3D(Controller):
 
     Pre-conditions
         ``C_b``: balance is lost in the sense of balance's failure test (paper 6.1.2): the capture point is
-        more than ``balance.CAPTURE_TOLERANCE_M`` outside the support, or the COM's projection more than
-        ``balance.COM_TOLERANCE_M``, or the trunk tilts more than ``balance.FAIL_TILT_DEG``; and the COM
+        more than ``balance``'s ``capture_tolerance_m`` outside the support, or the COM's projection more than
+        ``com_tolerance_m``, or the trunk tilts more than ``fail_tilt_deg``; and the COM
         moves faster than ``FALL_MIN_SPEED``. ``R(q)``: not down yet (trunk within ``FALL_MAX_TILT_DEG`` of
         vertical, not lying, pelvis above ``FALL_MIN_PELVIS_FRAC`` of its standing height).
         ``C_e``: neither trunk nor pelvis touches anything. Weight 8: it wins the arbitration after

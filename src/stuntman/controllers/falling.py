@@ -19,7 +19,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
-from stuntman.controllers.balance import CAPTURE_TOLERANCE_M, COP_KV, COP_KX, FAIL_TILT_DEG, REF_AHEAD_M
+from stuntman.controllers.balance import BalanceParams
 
 # --- shared sensing -----------------------------------------------------------------------------------------
 ARM_BODIES = ("forearm_l", "forearm_r", "upper_arm_l", "upper_arm_r")  # the hands are forearm geoms
@@ -145,10 +145,11 @@ def _fall_direction(s) -> float:
     return 1.0 if float(s.trunk_up[0]) >= 0 else -1.0
 
 
-balance_lost = (Condition(f"capture_point_outside_support(margin<-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
-                          lambda s, g: s.capture_margin < -CAPTURE_TOLERANCE_M)
-                | Condition(f"trunk_tilt>{FAIL_TILT_DEG:g}deg", "R(q)",
-                            lambda s, g: s.trunk_tilt > math.radians(FAIL_TILT_DEG)))
+_BALANCE = BalanceParams()  # balance's values this module shares (its defaults; move into this controller's params when converting it)
+balance_lost = (Condition(f"capture_point_outside_support(margin<-{_BALANCE.capture_tolerance_m:g}m)", "C_b",
+                          lambda s, g: s.capture_margin < -_BALANCE.capture_tolerance_m)
+                | Condition(f"trunk_tilt>{_BALANCE.fail_tilt_deg:g}deg", "R(q)",
+                            lambda s, g: s.trunk_tilt > math.radians(_BALANCE.fail_tilt_deg)))
 com_moving = Condition(f"|com_vel|>{FALL_MIN_SPEED:g}m/s", "C_b", lambda s, g: s.com_speed > FALL_MIN_SPEED)
 upright_ish = (Condition(f"trunk_tilt<{FALL_MAX_TILT_DEG:g}deg", "R(q)",
                          lambda s, g: s.trunk_tilt < math.radians(FALL_MAX_TILT_DEG))
@@ -176,8 +177,8 @@ class Fall(_Phased):
     Pre-conditions
         ``C_b``: balance is lost in the sense of the balance controller's failure test (paper 6.1.2: "in
         accordance with those of the balance controller"): the capture point is more than
-        ``balance.CAPTURE_TOLERANCE_M`` outside the support, or the trunk tilts more than
-        ``balance.FAIL_TILT_DEG``; and the COM moves faster than ``FALL_MIN_SPEED``. ``R(q)``: upright-ish
+        ``balance``'s ``capture_tolerance_m`` outside the support, or the trunk tilts more than
+        ``balance``'s ``fail_tilt_deg``; and the COM moves faster than ``FALL_MIN_SPEED``. ``R(q)``: upright-ish
         (trunk within ``FALL_MAX_TILT_DEG`` of vertical, not lying, pelvis above ``FALL_MIN_PELVIS_FRAC`` of
         its standing height). ``C_e``: neither trunk nor pelvis
         touches anything yet. Weight 8: a protective step (``stand-to-step``, weight ~12) outranks it
@@ -431,7 +432,7 @@ class Dive(_Phased):
         ankle strategy, which holds the COM just ahead of the ankles), clamped inside the feet."""
         if cop is None:
             dx = float(s.com[0]) - float(s.ankle_mid[0])
-            cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * float(s.com_vel[0])
+            cop = dx + _BALANCE.cop_kx_m_per_m * (dx - _BALANCE.ref_ahead_m) + _BALANCE.cop_kv_s * float(s.com_vel[0])
         cop = min(self.info.foot_toe_x - LEAN_COP_HEEL_M, max(self.info.foot_heel_x + LEAN_COP_HEEL_M, cop))
         tau = -0.5 * self.info.mass_kg * GRAVITY * cop  # per ankle; a COP ahead of the ankle needs plantarflexion
         kp, kv = self._gains(rows)

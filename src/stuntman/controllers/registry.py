@@ -89,5 +89,12 @@ def get_class(name: str, kind: str | None = None) -> type[Controller]:
     return lookup(name, kind)[0]
 
 
-def make(name: str, info) -> Controller:
-    return get_class(name, info.kind)(info)
+def make(name: str, info, params=None) -> Controller:
+    """An instance of ``name`` for ``info``'s character; ``params`` (a params dataclass or a {field: value}
+    mapping) only for controllers that declare ``params_cls`` (``stuntman.control.params``)."""
+    cls = get_class(name, info.kind)
+    if params is None:
+        return cls(info)
+    if getattr(cls, "params_cls", None) is None:
+        raise ValueError(f"controller {name!r} declares no params dataclass; it cannot take params")
+    return cls(info, params=params)

@@ -18,7 +18,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
-from stuntman.controllers.balance import POSTURE_JOINTS, POSTURE_TOL_RAD
+from stuntman.controllers.balance import BalanceParams
 
 CHARACTERS = ("skeleton3d",)
 HAND_BODIES = ("hand_l", "hand_r", "forearm_l", "forearm_r")
@@ -140,7 +140,7 @@ class PlungeAndRoll(Controller):
     takeoff_default_deg = TAKEOFF_DEG_DEFAULT
 
     pre = (Condition("standing_still", "C_b", _standing_still)
-           & C.posture_near("stand", POSTURE_JOINTS, POSTURE_TOL_RAD)
+           & C.posture_near("stand", BalanceParams().posture_joints, BalanceParams().posture_tol_rad)
            & C.commanded("plunge-and-roll"))
 
     @classmethod

@@ -121,7 +121,7 @@ class Tackle(P.PlungeAndRoll):
     eval_horizon_s = 10.0
     takeoff_default_deg = TAKEOFF_DEG_DEFAULT
     pre = (((Condition("standing_still", "C_b", P._standing_still)
-             & C.posture_near("stand", P.POSTURE_JOINTS, P.POSTURE_TOL_RAD))
+             & C.posture_near("stand", P.BalanceParams().posture_joints, P.BalanceParams().posture_tol_rad))
             | Condition("walking_or_running_forward", "C_b", _moving_forward))
            & C.commanded("tackle"))
 

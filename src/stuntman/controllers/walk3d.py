@@ -160,6 +160,7 @@ EVAL_STEPS = 20  # steps the evaluation goal asks for
 
 # --- conditions ---------------------------------------------------------------------------------------
 FAIL_TILT_DEG = 35.0
+_BALANCE = B.BalanceParams()  # balance's values this module shares (its defaults; move into this controller's params when converting it)
 FAIL_PELVIS_FRAC = 0.70
 HIP_HALF_WIDTH_M = 0.0905  # lateral distance of each hip joint from the pelvis centre (m)
 
@@ -200,7 +201,7 @@ class Walk3D(G._GaitController):
     perf = C.trunk_tilt_below(FAIL_TILT_DEG) & C.only_feet_touch() & PELVIS_UP
 
     def __init__(self, info):
-        super().__init__(info, GAINS_BASE, POSE_UPPER, B.COP_MARGIN_M)
+        super().__init__(info, GAINS_BASE, POSE_UPPER, _BALANCE.cop_margin_m)
         ix = self.idx
         self.i_wf, self.i_wl = ix["waist_flexion"], ix["waist_lateral"]
         sides = (LEFT, RIGHT)
@@ -377,8 +378,9 @@ class Walk3D(G._GaitController):
         self._launch_ankles(s, kp, kv)
         # lateral: shift the pelvis toward the first stance foot (left) with the hips, as balance does
         dy = cy - (ay + LAUNCH_SHIFT_M)
-        w = B.LATERAL_KY * dy + B.LATERAL_KV * vy
-        w = max(-B.MAX_HIP_OFFSET_RAD, min(B.MAX_HIP_OFFSET_RAD, w))
+        bp = _BALANCE
+        w = bp.lateral_ky_rad_per_m * dy + bp.lateral_kv_rad_s_per_m * vy
+        w = max(-bp.max_hip_offset_rad, min(bp.max_hip_offset_rad, w))
         tgt[self.i_abd[LEFT]] += w
         tgt[self.i_abd[RIGHT]] -= w
         return self._launch_finish(s, vx, cx - ax, kp, kv)
