@@ -13,54 +13,54 @@ is ahead of the hip.
     Description: a protective step. The leg that steps is the left one for a forward fall and the right
     one for a backward fall (both legs share the sagittal plane, so the choice is cosmetic). SWING: the
     swing ankle follows a lift-and-reach path to a target re-planned every tick at the capture point
-    (COM + v / omega0) plus ``CATCH_BEYOND_M`` in the direction of the fall (at least ``MIN_STEP_M`` from
-    the stance ankle, at most ``MAX_STEP_M``); the stance hip holds the pelvis upright, the stance
+    (COM + v / omega0) plus ``catch_beyond_m`` in the direction of the fall (at least ``min_step_m`` from
+    the stance ankle, at most ``max_step_m``); the stance hip holds the pelvis upright, the stance
     ankle presses its centre of pressure toward the falling edge of the foot. Touch-down is the swing
     foot's ground contact (after it has left the ground), not a time. CATCH: both legs hold a hip
     position between the feet by inverse kinematics (the spread legs form a stiff frame that absorbs the
     remaining momentum); the trunk is held upright by the hip targets.
-    Pre-conditions: ``C_b`` capture point outside the support, but less than ``REACH_M`` beyond it;
-    ``R(q)`` trunk within ``PRE_TILT_DEG`` of vertical; ``C_e`` a foot on the ground and nothing else
+    Pre-conditions: ``C_b`` capture point outside the support, but less than ``reach_m`` beyond it;
+    ``R(q)`` trunk within ``pre_tilt_deg`` of vertical; ``C_e`` a foot on the ground and nothing else
     touching.
-    Post-conditions: both feet on the ground, ankles more than ``FEET_APART_M`` apart along x, COM
-    projection inside the support interval, |COM velocity| < ``POST_SPEED`` m/s, trunk within
-    ``POST_TILT_DEG`` of vertical, nothing but the feet touching (this is inside step-to-stand's
+    Post-conditions: both feet on the ground, ankles more than ``feet_apart_m`` apart along x, COM
+    projection inside the support interval, |COM velocity| < ``post_speed_m_s`` m/s, trunk within
+    ``post_tilt_deg`` of vertical, nothing but the feet touching (this is inside step-to-stand's
     pre-condition).
     Expected performance: fails if anything but the feet touches, the trunk tilts beyond
-    ``FAIL_TILT_DEG``, the pelvis drops below ``FAIL_PELVIS_FRAC`` of its standing height, after
+    ``fail_tilt_deg``, the pelvis drops below ``fail_pelvis_frac`` of its standing height, after
     touch-down (both feet on the ground) the capture point leaves the support by more than
-    ``CAPTURE_TOLERANCE_M`` (one step was not enough), or ``time_budget_s`` passes.
+    ``capture_tolerance_m`` (one step was not enough), or ``time_budget_s`` passes.
 
 ``step-to-stand``
     Description: from a step stance back to feet together (a transition: ``sustaining = False``). The
-    stance foot is the rear one only when the capture point is already (within ``S2S_REAR_PREFER_M``)
+    stance foot is the rear one only when the capture point is already (within ``s2s_rear_prefer_m``)
     over the inner part of its sole, else the front one (a step-forward ends with its catch rebounding
     backward; a few mm of stagger in the stance it started from must not flip this choice). SHIFT (both feet down): the hip target moves over the stance foot (rate
-    limited, leading the sensed hip by at most ``S2S_HIP_LEAD_M``); the stance leg follows it by inverse
+    limited, leading the sensed hip by at most ``s2s_hip_lead_m``); the stance leg follows it by inverse
     kinematics; a rear foot pushes with its ankle (centre of pressure toward its toes, a share of the body
-    weight set by a PD on the COM's distance to its goal and the COM velocity, ``S2S_PUSH_*``) so that
+    weight set by a PD on the COM's distance to its goal and the COM velocity, ``s2s_push_*``) so that
     its heel rises while the weight moves forward (the rear ankle's 20 deg dorsiflexion limit makes a
-    flat rear sole impossible); both hips also servo the pelvis pitch (``S2S_PITCH_*``). While the stance
+    flat rear sole impossible); both hips also servo the pelvis pitch (``s2s_pitch_*``). While the stance
     foot is unloaded (the catch of a step still rebounding; a contact lost for less than
-    ``S2S_LOAD_GRACE_S`` still counts as loaded, so a flickering light contact neither stalls nor resets
+    ``s2s_load_grace_s`` still counts as loaded, so a flickering light contact neither stalls nor resets
     the shift) the shift waits with the hip target held where it was (not dragged along with the sensed
     hip) and a rear foot, ankle included, holding it as a stiff frame (a limp rear ankle let the body
     balance on the rear toes and drift back until it fell: terminator seeds 3, 4, 6). Foot positions are latched
     while each foot is on the ground. LIFT/SWING: when the COM and the capture point are inside the
-    stance sole by ``SHIFT_IN_FOOT_M`` (``SHIFT_MAX_S`` only a safeguard) the other foot is lifted and
+    stance sole by ``shift_in_foot_m`` (``shift_max_s`` only a safeguard) the other foot is lifted and
     carried next to it while the stance ankle balances the COM over its own foot (the ankle strategy of
     ``balance`` with the full weight); LOWER: the swing foot sinks until it touches (contact-triggered);
-    SETTLE: the legs blend into the ``stand`` pose over ``S2S_SETTLE_BLEND_S`` with ankle balance.
+    SETTLE: the legs blend into the ``stand`` pose over ``s2s_settle_blend_s`` with ankle balance.
     Pre-conditions (shared contract with ``walk``): both feet on the ground, COM projection inside the
     support interval, |COM velocity| < 0.5 m/s, trunk within 25 deg of vertical, only the feet touching,
-    ankles more than ``FEET_APART_M`` apart along x.
+    ankles more than ``feet_apart_m`` apart along x.
     Post-conditions: ``balance``'s pre-conditions (Appendix A) and, stricter, the ankles within
-    ``S2S_TOGETHER_M`` along x, the capture point ``S2S_POST_CAPTURE_M`` inside the support and |COM
-    velocity| < ``S2S_POST_SPEED``, so the hand-over to balance (weight 15) is calm.
+    ``s2s_together_m`` along x, the capture point ``s2s_post_capture_m`` inside the support and |COM
+    velocity| < ``s2s_post_speed_m_s``, so the hand-over to balance (weight 15) is calm.
     Expected performance: fails if anything but the feet touches, the trunk tilts beyond
-    ``FAIL_TILT_DEG``, the pelvis drops below ``FAIL_PELVIS_FRAC`` of standing height, the COM leaves the
-    soles by more than ``COM_TOLERANCE_M``, no foot touches the ground, or ``time_budget_s`` passes.
-    Nominal start: ``STEP_STANCE_DEG``, a stance solved by the leg kinematics (ankles 0.20 m ahead of and
+    ``fail_tilt_deg``, the pelvis drops below ``fail_pelvis_frac`` of standing height, the COM leaves the
+    soles by more than ``com_tolerance_m``, no foot touches the ground, or ``time_budget_s`` passes.
+    Nominal start: ``step_stance_deg(params)``, a stance solved by the leg kinematics (ankles 0.20 m ahead of and
     behind the hip, soles flat, rear ankle inside its range).
     Measured: ``stuntman evaluate step-to-stand --trials 20`` (small perturbations): 20/20; the chain
     step-forward -> step-to-stand -> balance from stances staggered by up to ~8 mm (hips +-0.25 deg,
@@ -69,9 +69,9 @@ is ahead of the hip.
 ``step-forward`` / ``step-back``
     Description: a voluntary single step on command: LEAN: the ankles put the centre of pressure at the
     heels (forward) or the toes (back), so the body starts to fall in the stepping direction; as soon as
-    the capture point passes ``LEAN_TRIGGER_M`` beyond the support (a sensed state, time is only the
-    safeguard ``LEAN_MAX_S``) the protective step above takes over with a step of at least
-    ``VOLUNTARY_STEP_M``.
+    the capture point passes ``lean_trigger_m`` beyond the support (a sensed state, time is only the
+    safeguard ``lean_max_s``) the protective step above takes over with a step of at least
+    ``voluntary_step_m``.
     Pre-conditions: commanded (``R(q_t)``) and standing balanced (``Sensors.standing`` and trunk
     within 20 deg).
     Post-conditions: stand-to-step's post-conditions (a stable step stance, inside step-to-stand's
@@ -79,10 +79,12 @@ is ahead of the hip.
     Expected performance: as stand-to-step.
 
 Parameters
-    Poses: ``SWING_KNEE_DEG`` (knee bend that lifts the swing foot), ``LIFT_M`` (foot clearance),
-    ``SWING_TIME_S`` (reach time), ``CATCH_BEYOND_M`` / ``MIN_STEP_M`` / ``MAX_STEP_M`` (foot placement),
-    ``PITCH_KP`` / ``PITCH_KD`` (pelvis pitch servo through the stance hip), ``COP_*`` (ankle strategy),
-    gain tables ``STIFF_GAINS``, ``SWING_GAINS``, ``SETTLE_GAINS``.
+    ``SteppingParams`` (one frozen dataclass for the family; each controller loads its own params file,
+    ``controllers/params/<name>.json``): poses ``stand_deg`` and the step stance, ``swing_knee_deg`` (knee
+    bend that lifts the swing foot), ``lift_m`` (foot clearance), ``swing_time_s`` (reach time),
+    ``catch_beyond_m`` / ``min_step_m`` / ``max_step_m`` (foot placement), ``pitch_kp_nm_per_rad`` /
+    ``pitch_kd_nm_s_per_rad`` (pelvis pitch servo through the stance hip), ``cop_*`` (ankle strategy), the
+    gain table ``stiff_gains``, the conditions' thresholds and step-to-stand's ``s2s_*`` shift geometry.
 
 Source
     Paper section 6.1 (balance, protective stepping), Table 1 (StandToStep, StepToStand), Fig. 12 and the
@@ -91,30 +93,132 @@ Source
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from types import SimpleNamespace
 
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
+from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers import balance as B
+from stuntman.sim.sensors import GRAVITY
 
-GRAVITY = 9.81
-
-# --- poses (degrees) ------------------------------------------------------------------------------------
-STAND_DEG = {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0, "elbow_flexion": 12.0}
-# the nominal start of step-to-stand: a step stance with the left foot ahead, both soles flat on the floor
-# (the pose is solved by the leg kinematics below: ankles this far ahead of / behind the hip, legs at this
-# fraction of full length)
-STEP_STANCE_FRONT_M = 0.20
-STEP_STANCE_REAR_M = 0.20
-STEP_STANCE_REACH_FRAC = 0.998
+CONTROL_DT_S = 0.02  # the control tick (s): not a tunable (the loop's timestep, defined once in a later phase)
 
 
-def _stance_pose_deg(front_m: float, rear_m: float, reach_frac: float) -> dict[str, float]:
+@dataclasses.dataclass(frozen=True)
+class SteppingParams(Params):
+    """Tunables of the stepping family (stand-to-step, step-forward, step-back, step-to-stand); each
+    controller loads its own params file. Defaults: the values the family was written and tested with."""
+
+    # --- poses (degrees) --------------------------------------------------------------------------------
+    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
+                                      "elbow_flexion": 12.0})
+    # the nominal start of step-to-stand: a step stance with the left foot ahead, both soles flat on the
+    # floor (solved by the leg kinematics: ankles this far ahead of / behind the hip, legs at this fraction
+    # of full length; ``step_stance_deg``)
+    step_stance_front_m: float = 0.20
+    step_stance_rear_m: float = 0.20
+    step_stance_reach_frac: float = 0.998
+    step_stance_elbow_deg: float = 12.0
+    arm_swing_deg: float = 25.0  # shoulders swing opposite to the stepping leg (cosmetic, small momentum)
+
+    # --- gains (per N m of strength) --------------------------------------------------------------------
+    stiff_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
+                                        GainRow("shoulder_flexion", 1.0, 0.08), GainRow("elbow_flexion", 1.0, 0.08))
+
+    # --- geometry and foot placement ---------------------------------------------------------------------
+    leg_reach_frac: float = 0.999  # inverse kinematics never asks for more than this fraction of full leg length
+    lift_m: float = 0.05  # swing foot clearance at mid-swing (m)
+    swing_time_s: float = 0.2  # the swing ankle's path from lift-off to the target (s)
+    lower_speed_m_s: float = 0.3  # after the path, the target sinks at this speed until touch-down (m/s) ...
+    max_press_m: float = 0.03  # ... down to this depth below the floor at most (m)
+    swing_knee_deg: float = 25.0  # minimum knee bend of the swing leg at mid-swing
+    swing_knee_lift_u: float = 0.6  # protective step: the swing knee is bent over this first fraction of the swing
+    step_gain_m_per_m: float = 1.6  # step length per m of capture point offset from the stance ankle (the COM
+    catch_beyond_m: float = 0.02  # then stops between the feet), plus this (m)
+    max_back_step_m: float = 0.5  # a longer backward step cannot land with a flat rear sole (20 deg dorsiflexion)
+    min_step_m: float = 0.18  # ankle-to-ankle step length, at least (m)
+    max_step_m: float = 0.5  # and at most (m)
+    voluntary_step_m: float = 0.30  # step-forward / step-back length, at least (m)
+    catch_mid_band_m: float = 0.03  # catch stance: the hip stops at the capture point, within this of the
+    # midpoint between the ankles (both legs nearly straight, so the rear sole can stay flat) (m)
+
+    # --- trunk and ankle feedback ------------------------------------------------------------------------
+    pitch_kp_nm_per_rad: float = 900.0  # stance hip torque per rad of pelvis pitch error
+    pitch_kd_nm_s_per_rad: float = 90.0  # per rad/s
+    cop_margin_m: float = 0.02  # the commanded centre of pressure stays this far inside heel and toe
+    cop_kx_m_per_m: float = 1.5  # as balance: COP offset per m of COM offset from the reference
+    cop_kv_s: float = 0.35  # per m/s
+    ref_ahead_m: float = 0.04  # COM reference ahead of the stance ankle (m)
+
+    # --- conditions --------------------------------------------------------------------------------------
+    reach_m: float = 0.5  # stand-to-step: the capture point at most this far beyond the support (m); beyond: a fall
+    s2s_max_airborne_s: float = 0.1  # step-to-stand tolerates a rebound with both feet briefly off the ground
+    pre_tilt_deg: float = 30.0  # stand-to-step pre: trunk within this of vertical
+    voluntary_pre_tilt_deg: float = 20.0  # step-forward / step-back pre: trunk within this of vertical
+    feet_apart_m: float = 0.1  # a step stance: ankles at least this far apart along x (m)
+    post_speed_m_s: float = 0.3  # step stance: |COM velocity| below this
+    post_tilt_deg: float = 20.0
+    s2s_pre_speed_m_s: float = 0.5  # step-to-stand pre (shared contract with walk)
+    s2s_pre_tilt_deg: float = 25.0
+    fail_tilt_deg: float = 40.0
+    fail_pelvis_frac: float = 0.7
+    capture_tolerance_m: float = 0.04
+    com_tolerance_m: float = 0.03
+
+    # --- step-to-stand phases ----------------------------------------------------------------------------
+    shift_in_foot_m: float = 0.03  # COM and capture point this far inside the stance foot before the other lifts (m)
+    shift_max_s: float = 2.5  # safeguard: lift anyway after this long
+    s2s_swing_time_s: float = 0.45
+
+    # --- step-to-stand shift geometry --------------------------------------------------------------------
+    s2s_reach_frac: float = 0.995  # in the shift no leg is asked for more than this fraction of its full length
+    s2s_hip_rate_m_s: float = 0.35  # the hip target moves over the stance foot at most this fast (m/s)
+    s2s_hip_z_rate_m_s: float = 0.3  # and up or down at most this fast (m/s)
+    s2s_ankle_margin_deg: float = 1.5  # ankle targets stay this far inside the joint's range (deg)
+    s2s_roll_max_deg: float = 40.0  # the other foot rolls at most this far onto its toes / heel (deg)
+    s2s_roll_rate_deg_s: float = 60.0  # the commanded roll changes at most this fast (deg/s)
+    s2s_pitch_kp_nm_per_rad: float = 900.0  # shift: pelvis pitch servo through both hips
+    s2s_pitch_kd_nm_s_per_rad: float = 90.0
+    s2s_push_kx_per_m: float = 6.0  # shift: the rear ankle pushes (share of the body weight at its toes) per m
+    s2s_push_kv_s_per_m: float = 2.0  # of COM distance to its goal over the stance foot, less this per m/s of COM velocity
+    s2s_push_max: float = 1.0  # at most this share
+    s2s_hip_lead_m: float = 0.04  # the hip target leads the sensed hip by at most this (m)
+    s2s_rise_m: float = 0.03  # the hip rises at most this much above its height at the start of the shift (m)
+    s2s_post_capture_m: float = 0.03  # success also needs the capture point this far inside the feet (m)
+    s2s_post_speed_m_s: float = 0.1  # and the COM slower than this (m/s): a calm hand-over to balance
+    s2s_settle_blend_s: float = 0.4  # settle: the legs reach the stand pose over this time (s)
+    s2s_roll_iters: int = 12  # bisection steps for that roll
+    s2s_stance_reach_frac: float = 0.997  # in the shift the stance leg is held at this fraction of its full length
+    s2s_other_reach_frac: float = 0.997  # and the other leg, where its foot must roll to reach
+    s2s_rear_prefer_m: float = 0.01  # the rear foot is the stance when the capture point is this close to its
+    # sole (its inner part, shift_in_foot_m in from heel and toe) (m); small, so that a step-forward that ends
+    # with the usual backward rebound of its catch always takes the front foot, whatever a few mm of stagger say
+    s2s_together_m: float = 0.08  # success: the ankles at most this far apart along x (feet together) (m)
+    s2s_place_offset_m: float = -0.02  # the swing ankle aims this far short of the stance ankle (tracking lag) (m)
+    s2s_knee_lift_u: float = 0.6  # the swing knee is bent over this first fraction of the swing
+    s2s_load_grace_s: float = 0.1  # shift: the stance foot counts as loaded until it has been off the ground
+    # this long (a flickering contact of a lightly loaded foot must not stall or reset the shift) (s)
+
+    # --- voluntary steps and starts ------------------------------------------------------------------------
+    lean_trigger_m: float = 0.01  # the step starts when the capture point is this far beyond the support (m)
+    lean_max_s: float = 1.5  # safeguard: step anyway after this long in the lean
+    nominal_start_speed_m_s: float = 0.35  # stand-to-step's nominal start: moving backward this fast
+
+
+def step_stance_deg(p: SteppingParams) -> dict[str, float]:
+    """{joint: deg} of step-to-stand's nominal step stance (pelvis level, both soles flat, one height)."""
+    return _stance_pose_deg(p.step_stance_front_m, p.step_stance_rear_m, p.step_stance_reach_frac,
+                            p.step_stance_elbow_deg)
+
+
+def _stance_pose_deg(front_m: float, rear_m: float, reach_frac: float, elbow_deg: float) -> dict[str, float]:
     """{joint: deg} of a step stance (pelvis level, both soles flat and at one height)."""
     lt, ls = anth.SEGMENTS["thigh"].length_m, anth.SEGMENTS["shank"].length_m
-    out = {"elbow_flexion": 12.0}
+    out = {"elbow_flexion": elbow_deg}
     for side, dx in (("l", front_m), ("r", -rear_m)):
         d = reach_frac * (lt + ls)  # the longer leg sets the hip height
         dz = math.sqrt(d * d - max(front_m, rear_m) ** 2)
@@ -127,94 +231,6 @@ def _stance_pose_deg(front_m: float, rear_m: float, reach_frac: float) -> dict[s
     return out
 
 
-STEP_STANCE_DEG = _stance_pose_deg(STEP_STANCE_FRONT_M, STEP_STANCE_REAR_M, STEP_STANCE_REACH_FRAC)
-ARM_SWING_DEG = 25.0  # shoulders swing opposite to the stepping leg (cosmetic, small momentum)
-
-# --- gains (per N m of strength) ------------------------------------------------------------------------
-STIFF_GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
-               GainRow("shoulder_flexion", 1.0, 0.08), GainRow("elbow_flexion", 1.0, 0.08))
-SWING_GAINS = STIFF_GAINS
-SETTLE_GAINS = STIFF_GAINS
-
-# --- geometry and foot placement -------------------------------------------------------------------------
-LEG_REACH_FRAC = 0.999  # inverse kinematics never asks for more than this fraction of full leg length
-LIFT_M = 0.05  # swing foot clearance at mid-swing (m)
-SWING_TIME_S = 0.2  # the swing ankle's path from lift-off to the target (s)
-LOWER_SPEED_M_S = 0.3  # after the path, the target sinks at this speed until touch-down (m/s) ...
-MAX_PRESS_M = 0.03  # ... down to this depth below the floor at most (m)
-SWING_KNEE_DEG = 25.0  # minimum knee bend of the swing leg at mid-swing
-STEP_GAIN = 1.6  # step length per m of capture point offset from the stance ankle (the COM then stops
-CATCH_BEYOND_M = 0.02  # between the feet), plus this (m)
-MAX_BACK_STEP_M = 0.5  # a longer backward step cannot land with a flat rear sole (20 deg dorsiflexion)
-MIN_STEP_M = 0.18  # ankle-to-ankle step length, at least (m)
-MAX_STEP_M = 0.5  # and at most (m)
-VOLUNTARY_STEP_M = 0.30  # step-forward / step-back length, at least (m)
-CATCH_HIP_DROP_M = 0.005  # in the catch stance the hip sits this much below full reach (m)
-CATCH_MID_BAND_M = 0.03  # catch stance: the hip stops at the capture point, within this of the midpoint
-# between the ankles (both legs nearly straight, so the rear sole can stay flat) (m)
-
-# --- trunk and ankle feedback ---------------------------------------------------------------------------
-PITCH_KP = 900.0  # stance hip torque per rad of pelvis pitch error (N m/rad)
-PITCH_KD = 90.0  # per rad/s (N m s/rad)
-COP_MARGIN_M = 0.02  # the commanded centre of pressure stays this far inside heel and toe
-COP_KX = 1.5  # as balance: COP offset per m of COM offset from the reference (m/m)
-COP_KV = 0.35  # per m/s (s)
-REF_AHEAD_M = 0.04  # COM reference ahead of the stance ankle (m)
-
-# --- conditions -----------------------------------------------------------------------------------------
-REACH_M = 0.5  # stand-to-step: the capture point at most this far beyond the support (m); beyond: a fall
-S2S_MAX_AIRBORNE_S = 0.1  # step-to-stand tolerates a rebound with both feet briefly off the ground
-PRE_TILT_DEG = 30.0
-FEET_APART_M = 0.1  # a step stance: ankles at least this far apart along x (m)
-POST_SPEED = 0.3  # m/s
-POST_TILT_DEG = 20.0
-S2S_PRE_SPEED = 0.5  # step-to-stand pre (shared contract with walk)
-S2S_PRE_TILT_DEG = 25.0
-FAIL_TILT_DEG = 40.0
-FAIL_PELVIS_FRAC = 0.7
-CAPTURE_TOLERANCE_M = 0.04
-COM_TOLERANCE_M = 0.03
-
-# --- step-to-stand phases -------------------------------------------------------------------------------
-SHIFT_IN_FOOT_M = 0.03  # COM and capture point this far inside the stance foot before the other lifts (m)
-SHIFT_MAX_S = 2.5  # safeguard: lift anyway after this long
-S2S_SWING_TIME_S = 0.45
-
-# --- step-to-stand shift geometry (new) -------------------------------------------------------------------
-CONTROL_DT_S = 0.02  # the control tick (s)
-S2S_REACH_FRAC = 0.995  # in the shift no leg is asked for more than this fraction of its full length
-S2S_HIP_RATE_M_S = 0.35  # the hip target moves over the stance foot at most this fast (m/s)
-S2S_HIP_Z_RATE_M_S = 0.3  # and up or down at most this fast (m/s)
-S2S_ANKLE_MARGIN_DEG = 1.5  # ankle targets stay this far inside the joint's range (deg)
-S2S_ROLL_MAX_DEG = 40.0  # the other foot rolls at most this far onto its toes / heel (deg)
-S2S_ROLL_RATE_DEG_S = 60.0  # the commanded roll changes at most this fast (deg/s)
-S2S_PITCH_KP = 900.0  # shift: pelvis pitch servo through both hips (N m/rad)
-S2S_PITCH_KD = 90.0  # (N m s/rad)
-S2S_PUSH_KX = 6.0  # shift: the rear ankle pushes (share of the body weight at its toes) per m of COM
-S2S_PUSH_KV = 2.0  # distance to its goal over the stance foot, less this per m/s of COM velocity
-S2S_PUSH_MAX = 1.0  # at most this share
-S2S_HIP_LEAD_M = 0.04  # the hip target leads the sensed hip by at most this (m)
-S2S_RISE_M = 0.03  # the hip rises at most this much above its height at the start of the shift (m)
-S2S_POST_CAPTURE_M = 0.03  # success also needs the capture point this far inside the feet (m)
-S2S_POST_SPEED = 0.1  # and the COM slower than this (m/s): a calm hand-over to balance
-S2S_SETTLE_BLEND_S = 0.4  # settle: the legs reach the stand pose over this time (s)
-S2S_ROLL_ITERS = 12  # bisection steps for that roll
-S2S_STANCE_REACH_FRAC = 0.997  # in the shift the stance leg is held at this fraction of its full length
-S2S_OTHER_REACH_FRAC = 0.997  # and the other leg, where its foot must roll to reach
-S2S_REAR_PREFER_M = 0.01  # the rear foot is the stance when the capture point is this close to its sole
-# (its inner part, SHIFT_IN_FOOT_M in from heel and toe) (m); small, so that a step-forward that ends with
-# the usual backward rebound of its catch always takes the front foot, whatever a few mm of stagger say
-S2S_TOGETHER_M = 0.08  # success: the ankles at most this far apart along x (feet together) (m)
-S2S_PLACE_OFFSET_M = -0.02  # the swing ankle aims this far short of the stance ankle (tracking lag) (m)
-S2S_KNEE_LIFT_U = 0.6  # the swing knee is bent over this first fraction of the swing
-S2S_LOAD_GRACE_S = 0.1  # shift: the stance foot counts as loaded until it has been off the ground this
-# long (a flickering contact of a lightly loaded foot must not stall or reset the shift) (s)
-
-# --- voluntary steps -------------------------------------------------------------------------------------
-LEAN_TRIGGER_M = 0.01  # the step starts when the capture point is this far beyond the support (m)
-LEAN_MAX_S = 1.5  # safeguard: step anyway after this long in the lean
-
-
 def _pitch(s) -> float:
     """Forward pitch of the trunk (rad): the long axis tilted toward +x is positive."""
     up = s.trunk_up
@@ -224,7 +240,8 @@ def _pitch(s) -> float:
 class _Legs:
     """Planar leg kinematics of one terminator2d from its sensors (not a controller)."""
 
-    def __init__(self, info):
+    def __init__(self, info, reach_frac: float):
+        self.reach_frac = reach_frac  # ``ik`` never asks for more than this fraction of full leg length
         sh = info.height_m / anth.REFERENCE_HEIGHT_M
         self.l_th = anth.SEGMENTS["thigh"].length_m * sh
         self.l_sh = anth.SEGMENTS["shank"].length_m * sh
@@ -255,10 +272,10 @@ class _Legs:
 
     def ik(self, dx: float, dz: float) -> tuple[float, float, float]:
         """(leg angle of the thigh, knee flexion, ankle dorsiflexion for a level sole) putting the ankle
-        at (dx, dz) from the hip; an out-of-reach target is pulled in to ``LEG_REACH_FRAC``."""
+        at (dx, dz) from the hip; an out-of-reach target is pulled in to ``reach_frac``."""
         lt, ls = self.l_th, self.l_sh
         d = math.hypot(dx, dz)
-        dmax = LEG_REACH_FRAC * (lt + ls)
+        dmax = self.reach_frac * (lt + ls)
         if d > dmax:
             dx, dz, d = dx * dmax / d, dz * dmax / d, dmax
         d = max(d, abs(lt - ls) + 1e-3)
@@ -297,7 +314,8 @@ def _legs(s) -> _Legs:
     key = id(s.info)
     v = _LEGS_CACHE.get(key)
     if v is None:
-        v = _LEGS_CACHE[key] = _Legs(s.info)
+        # the conditions use forward kinematics only, which no params change
+        v = _LEGS_CACHE[key] = _Legs(s.info, SteppingParams.leg_reach_frac)
     return v
 
 
@@ -332,31 +350,39 @@ def _com_in_feet(s) -> float:
 # --- named conditions -----------------------------------------------------------------------------------
 one_foot_down = Condition("a_foot_on_ground", "C_e", lambda s, g: s.foot_contact["l"] or s.foot_contact["r"])
 capture_outside = Condition("capture_point_outside_support", "C_b", lambda s, g: s.capture_margin < 0.0)
-capture_reachable = Condition(f"capture_point<{REACH_M:g}m_beyond_support", "C_b",
-                              lambda s, g: s.capture_margin > -REACH_M)
-feet_apart = Condition(f"ankles_apart>{FEET_APART_M:g}m", "R(q)", lambda s, g: _feet_apart(s) > FEET_APART_M)
-feet_together = Condition(f"ankles_within_{S2S_TOGETHER_M:g}m", "R(q)",
-                          lambda s, g: abs(s.ankle_pos["l"][0] - s.ankle_pos["r"][0]) < S2S_TOGETHER_M)
-pelvis_up = Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
-                      lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
 standing = Condition("standing", "C_b", lambda s, g: s.standing)
 
-STEP_STANCE = (C.feet_on_ground() & feet_apart & C.com_in_support() & C.com_speed_below(POST_SPEED)
-               & C.trunk_tilt_below(POST_TILT_DEG) & C.only_feet_touch())
-STEP_PERF = C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
+
+def family_conditions(p: SteppingParams) -> SimpleNamespace:
+    """The family's named conditions for params ``p``: capture_reachable, feet_apart, feet_together,
+    pelvis_up, step_stance (a stable step stance: stand-to-step's post) and step_perf."""
+    c = SimpleNamespace()
+    c.capture_reachable = Condition(f"capture_point<{p.reach_m:g}m_beyond_support", "C_b",
+                                    lambda s, g: s.capture_margin > -p.reach_m)
+    c.feet_apart = Condition(f"ankles_apart>{p.feet_apart_m:g}m", "R(q)",
+                             lambda s, g: _feet_apart(s) > p.feet_apart_m)
+    c.feet_together = Condition(f"ankles_within_{p.s2s_together_m:g}m", "R(q)",
+                                lambda s, g: abs(s.ankle_pos["l"][0] - s.ankle_pos["r"][0]) < p.s2s_together_m)
+    c.pelvis_up = Condition(f"pelvis>{p.fail_pelvis_frac:g}*standing", "R(q)",
+                            lambda s, g: s.pelvis_height > p.fail_pelvis_frac * s.info.standing_pelvis_height_m)
+    c.step_stance = (C.feet_on_ground() & c.feet_apart & C.com_in_support() & C.com_speed_below(p.post_speed_m_s)
+                     & C.trunk_tilt_below(p.post_tilt_deg) & C.only_feet_touch())
+    c.step_perf = C.only_feet_touch() & C.trunk_tilt_below(p.fail_tilt_deg) & c.pelvis_up
+    return c
 
 
 class _StepEngine:
     """The protective-step FSM shared by stand-to-step, step-forward and step-back."""
 
-    def __init__(self, info):
-        self.legs = _Legs(info)
-        self.kp, self.kv = gain_vectors(info, STIFF_GAINS)
-        self.q_stand = info.pose_vector(STAND_DEG)
+    def __init__(self, info, p: SteppingParams):
+        self.p = p
+        self.legs = _Legs(info, p.leg_reach_frac)
+        self.kp, self.kv = gain_vectors(info, p.stiff_gains)
+        self.q_stand = info.pose_vector(p.stand_deg)
         self.target = self.q_stand.copy()
         self.cmd = Command("pd", self.target, self.kp, self.kv)
         self.weight_n = info.mass_kg * GRAVITY
-        self.reset(None, 1.0, MIN_STEP_M)
+        self.reset(None, 1.0, p.min_step_m)
 
     def reset(self, s, direction: float, min_step: float) -> None:
         self.dir = direction  # +1 forward, -1 back
@@ -384,6 +410,7 @@ class _StepEngine:
         return float(s.com[0]) + float(s.com_vel[0]) / omega
 
     def step(self, s) -> Command:
+        p = self.p
         L = self.legs
         t = self.target
         t[:] = self.q_stand
@@ -398,33 +425,33 @@ class _StepEngine:
             if self.start_rel is None:
                 self.start_rel = L.ankle_rel(s, sw, pp)
             st_x = hip_x + L.ankle_rel(s, st, pp)[0]
-            step = STEP_GAIN * self.dir * (self.capture_x(s) - st_x) + CATCH_BEYOND_M
-            step = min(MAX_STEP_M if self.dir > 0 else MAX_BACK_STEP_M, max(self.min_step, step))
+            step = p.step_gain_m_per_m * self.dir * (self.capture_x(s) - st_x) + p.catch_beyond_m
+            step = min(p.max_step_m if self.dir > 0 else p.max_back_step_m, max(self.min_step, step))
             goal_rel_x = st_x + self.dir * step - hip_x
-            u = min(1.0, el / SWING_TIME_S)
+            u = min(1.0, el / p.swing_time_s)
             blend = 0.5 - 0.5 * math.cos(math.pi * u)
             x0 = self.start_rel[0]
             dx = x0 + (goal_rel_x - x0) * blend
             ground_rel = L.ankle_h - hip_z  # the ankle's height on the ground, relative to the hip
             if u < 1.0:
-                dz = ground_rel + LIFT_M * math.sin(math.pi * u)
+                dz = ground_rel + p.lift_m * math.sin(math.pi * u)
             else:
-                dz = ground_rel - min(MAX_PRESS_M, LOWER_SPEED_M_S * (el - SWING_TIME_S))
+                dz = ground_rel - min(p.max_press_m, p.lower_speed_m_s * (el - p.swing_time_s))
             a_th, knee, ankle = L.ik(dx, dz)
-            if u < 0.6:
-                knee = max(knee, math.radians(SWING_KNEE_DEG) * math.sin(math.pi * u / 0.6))
+            if u < p.swing_knee_lift_u:
+                knee = max(knee, math.radians(p.swing_knee_deg) * math.sin(math.pi * u / p.swing_knee_lift_u))
                 # keep the ankle where the bent knee puts it: rotate the thigh forward to compensate
             L.clamp(t, L.hip[sw], a_th + pp)
             L.clamp(t, L.knee[sw], knee)
             L.clamp(t, L.ankle[sw], knee - a_th)
             # stance hip: pelvis upright (a torque through the servo)
             i = L.hip[st]
-            tau = -PITCH_KP * pp - PITCH_KD * rate
+            tau = -p.pitch_kp_nm_per_rad * pp - p.pitch_kd_nm_s_per_rad * rate
             L.clamp(t, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
             # stance ankle: centre of pressure toward the falling edge
             self._ankle_cop(s, st, hip_x + L.ankle_rel(s, st, pp)[0], 1.0)
             for k, sgn in ((sw, -1.0), (st, 1.0)):
-                L.clamp(t, L.shoulder[k], math.radians(sgn * ARM_SWING_DEG) * blend)
+                L.clamp(t, L.shoulder[k], math.radians(sgn * p.arm_swing_deg) * blend)
             if self.lifted and s.foot_contact[sw] and u > 0.5:
                 self.phase = "catch"
                 self.landed = True
@@ -433,7 +460,7 @@ class _StepEngine:
                 x_a, x_b = hip_x + L.ankle_rel(s, st, pp)[0], hip_x + L.ankle_rel(s, sw, pp)[0]
                 rear, front = min(x_a, x_b), max(x_a, x_b)
                 mid = 0.5 * (rear + front)
-                self.hip_stop = min(mid + CATCH_MID_BAND_M, max(mid - CATCH_MID_BAND_M, self.capture_x(s)))
+                self.hip_stop = min(mid + p.catch_mid_band_m, max(mid - p.catch_mid_band_m, self.capture_x(s)))
                 self.feet_x = (hip_x + L.ankle_rel(s, st, pp)[0], hip_x + L.ankle_rel(s, sw, pp)[0])
         if self.phase == "catch":
             # hold the touch-down configuration: the spread legs form a stiff frame that takes up the
@@ -443,28 +470,56 @@ class _StepEngine:
                 if s.foot_contact[k]:
                     L.set_leg(t, s, k, xa - self.hip_goal, -self.hip_z_goal, 0.0)
                 else:
-                    L.set_leg(t, s, k, xa - hip_x, L.ankle_h - hip_z - MAX_PRESS_M, 0.0)
+                    L.set_leg(t, s, k, xa - hip_x, L.ankle_h - hip_z - p.max_press_m, 0.0)
         return self.cmd
 
     def _ankle_cop(self, s, side: str, ankle_x: float, share: float) -> None:
         """Ankle strategy on one foot carrying ``share`` of the weight (as balance does)."""
+        p = self.p
         L = self.legs
         dx = float(s.com[0]) - ankle_x
-        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * float(s.com_vel[0])
-        cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
+        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * float(s.com_vel[0])
+        cop = max(L.heel + p.cop_margin_m, min(L.toe - p.cop_margin_m, cop))
         tau = -share * self.weight_n * cop
         i = L.ankle[side]
         L.clamp(self.target, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
 
-def _step_perf(engine) -> Condition:
-    """A step's expected performance: STEP_PERF, and after touch-down the capture point within the soles."""
-    return STEP_PERF & Condition(
-        f"after_touchdown:capture_point_within_soles(margin>-{CAPTURE_TOLERANCE_M:g}m)", "C_b",
-        lambda s, g: not engine.landed or _capture_in_feet(s) > -CAPTURE_TOLERANCE_M)
+def _step_perf(engine, p: SteppingParams) -> Condition:
+    """A step's expected performance: step_perf, and after touch-down the capture point within the soles."""
+    return family_conditions(p).step_perf & Condition(
+        f"after_touchdown:capture_point_within_soles(margin>-{p.capture_tolerance_m:g}m)", "C_b",
+        lambda s, g: not engine.landed or _capture_in_feet(s) > -p.capture_tolerance_m)
 
 
-NOMINAL_START_SPEED_MPS = 0.35  # stand-to-step's nominal start: moving backward this fast (a step is needed)
+def stand_to_step_conditions(p: SteppingParams) -> tuple[Condition, Condition, Condition]:
+    """(pre, post, perf) of stand-to-step for params ``p`` (an instance adds the after-touch-down test)."""
+    c = family_conditions(p)
+    pre = (capture_outside & c.capture_reachable & C.trunk_tilt_below(p.pre_tilt_deg) & one_foot_down
+           & C.only_feet_touch())
+    return pre, c.step_stance, c.step_perf
+
+
+def voluntary_conditions(name: str, p: SteppingParams) -> tuple[Condition, Condition, Condition]:
+    """(pre, post, perf) of step-forward / step-back (``name``) for params ``p``."""
+    c = family_conditions(p)
+    pre = C.commanded(name) & standing & C.trunk_tilt_below(p.voluntary_pre_tilt_deg)
+    return pre, c.step_stance, c.step_perf
+
+
+def step_to_stand_conditions(p: SteppingParams) -> tuple[Condition, Condition, Condition]:
+    """(pre, post, perf) of step-to-stand for params ``p``."""
+    c = family_conditions(p)
+    pre = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(p.s2s_pre_speed_m_s)
+           & C.trunk_tilt_below(p.s2s_pre_tilt_deg) & C.only_feet_touch() & c.feet_apart)
+    post = (B.Balance.pre & c.feet_together & C.capture_point_in_support(p.s2s_post_capture_m)
+            & C.com_speed_below(p.s2s_post_speed_m_s))
+    perf = (C.only_feet_touch() & C.trunk_tilt_below(p.fail_tilt_deg) & c.pelvis_up
+            & Condition(f"com_within_soles(margin>-{p.com_tolerance_m:g}m)", "C_b",
+                        lambda s, g: _com_in_feet(s) > -p.com_tolerance_m)
+            & Condition(f"feet_off_ground<{p.s2s_max_airborne_s:g}s", "C_e",
+                        lambda s, g: s.airborne_time < p.s2s_max_airborne_s))
+    return pre, post, perf
 
 
 class StandToStep(Controller):
@@ -475,22 +530,23 @@ class StandToStep(Controller):
     time_budget_s = 2.5
     eval_horizon_s = 2.5
 
-    pre = (capture_outside & capture_reachable & C.trunk_tilt_below(PRE_TILT_DEG) & one_foot_down
-           & C.only_feet_touch())
-    post = STEP_STANCE
-    perf = STEP_PERF
+    params_cls = SteppingParams
+    # class-level conditions are those of the default params; an instance rebuilds them from its own
+    pre, post, perf = stand_to_step_conditions(SteppingParams())
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.engine = _StepEngine(info)
-        self.perf = _step_perf(self.engine)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        self.pre, self.post, self.perf = stand_to_step_conditions(self.params)
+        self.engine = _StepEngine(info, self.params)
+        self.perf = _step_perf(self.engine, self.params)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        """Standing, just pushed: the whole body moving backward at NOMINAL_START_SPEED_MPS, so the capture
-        point is outside the support and a step is needed (a push the ankles cannot absorb)."""
+        """Standing, just pushed: the whole body moving backward at ``nominal_start_speed_m_s``, so the
+        capture point is outside the support and a step is needed (a push the ankles cannot absorb)."""
         from stuntman.sim.world import CharacterConfig
-        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=(-NOMINAL_START_SPEED_MPS, 0.0)))
+        p = cls.default_params()
+        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=(-p.nominal_start_speed_m_s, 0.0)))
 
     def _direction(self, s) -> float:
         lo, hi = s.support_interval
@@ -498,7 +554,7 @@ class StandToStep(Controller):
         return 1.0 if cp - 0.5 * (lo + hi) >= 0.0 else -1.0
 
     def on_activate(self, s) -> None:
-        self.engine.reset(s, self._direction(s), MIN_STEP_M)
+        self.engine.reset(s, self._direction(s), self.params.min_step_m)
 
     def step(self, s) -> Command:
         return self.engine.step(s)
@@ -512,13 +568,13 @@ class _VoluntaryStep(Controller):
     time_budget_s = 4.0
     eval_horizon_s = 4.0
     direction = 1.0
-    post = STEP_STANCE
-    perf = STEP_PERF
+    params_cls = SteppingParams
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.engine = _StepEngine(info)
-        self.perf = _step_perf(self.engine)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        self.pre, self.post, self.perf = voluntary_conditions(self.name, self.params)
+        self.engine = _StepEngine(info, self.params)
+        self.perf = _step_perf(self.engine, self.params)
         self.leaning = True
         self.t0 = 0.0
 
@@ -531,24 +587,25 @@ class _VoluntaryStep(Controller):
     def on_activate(self, s) -> None:
         self.leaning = True
         self.t0 = s.t
-        self.engine.reset(s, self.direction, VOLUNTARY_STEP_M)
+        self.engine.reset(s, self.direction, self.params.voluntary_step_m)
 
     def step(self, s) -> Command:
+        p = self.params
         eng = self.engine
         if self.leaning:
             margin = s.capture_margin
             lo, hi = s.support_interval
             cp = eng.capture_x(s)
             beyond = (cp - hi) if self.direction > 0 else (lo - cp)
-            if (margin < 0 and beyond > LEAN_TRIGGER_M) or s.t - self.t0 > LEAN_MAX_S:
+            if (margin < 0 and beyond > p.lean_trigger_m) or s.t - self.t0 > p.lean_max_s:
                 self.leaning = False
-                eng.reset(s, self.direction, VOLUNTARY_STEP_M)
+                eng.reset(s, self.direction, p.voluntary_step_m)
             else:
                 t = eng.target
                 t[:] = eng.q_stand
                 L = eng.legs
                 # centre of pressure at the heels (to fall forward) or the toes (to fall back)
-                cop = (L.heel + COP_MARGIN_M) if self.direction > 0 else (L.toe - COP_MARGIN_M)
+                cop = (L.heel + p.cop_margin_m) if self.direction > 0 else (L.toe - p.cop_margin_m)
                 tau = -0.5 * eng.weight_n * cop
                 for k in "lr":
                     i = L.ankle[k]
@@ -561,14 +618,14 @@ class StepForward(_VoluntaryStep):
     __doc__ = __doc__
     name = "step-forward"
     direction = 1.0
-    pre = C.commanded("step-forward") & standing & C.trunk_tilt_below(20.0)
+    pre, post, perf = voluntary_conditions("step-forward", SteppingParams())
 
 
 class StepBack(_VoluntaryStep):
     __doc__ = __doc__
     name = "step-back"
     direction = -1.0
-    pre = C.commanded("step-back") & standing & C.trunk_tilt_below(20.0)
+    pre, post, perf = voluntary_conditions("step-back", SteppingParams())
 
 
 class StepToStand(Controller):
@@ -580,32 +637,28 @@ class StepToStand(Controller):
     eval_horizon_s = 5.0
     sustaining = False  # a transition: on success balance takes over
 
-    pre = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(S2S_PRE_SPEED)
-           & C.trunk_tilt_below(S2S_PRE_TILT_DEG) & C.only_feet_touch() & feet_apart)
-    post = B.Balance.pre & feet_together & C.capture_point_in_support(S2S_POST_CAPTURE_M) & C.com_speed_below(S2S_POST_SPEED)
-    perf = (C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
-            & Condition(f"com_within_soles(margin>-{COM_TOLERANCE_M:g}m)", "C_b",
-                        lambda s, g: _com_in_feet(s) > -COM_TOLERANCE_M)
-            & Condition(f"feet_off_ground<{S2S_MAX_AIRBORNE_S:g}s", "C_e",
-                        lambda s, g: s.airborne_time < S2S_MAX_AIRBORNE_S))
+    params_cls = SteppingParams
+    pre, post, perf = step_to_stand_conditions(SteppingParams())
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
         from stuntman.sim.world import CharacterConfig
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=STEP_STANCE_DEG))
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=step_stance_deg(cls.default_params())))
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.legs = _Legs(info)
-        self.kp, self.kv = gain_vectors(info, STIFF_GAINS)
-        self.q_stand = info.pose_vector(STAND_DEG)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        self.pre, self.post, self.perf = step_to_stand_conditions(p)
+        self.legs = _Legs(info, p.leg_reach_frac)
+        self.kp, self.kv = gain_vectors(info, p.stiff_gains)
+        self.q_stand = info.pose_vector(p.stand_deg)
         self.target = self.q_stand.copy()
         self._cmd = Command("pd", self.target, self.kp, self.kv)
         self.weight_n = info.mass_kg * GRAVITY
         L = self.legs
-        self.reach = S2S_REACH_FRAC * (L.l_th + L.l_sh)
+        self.reach = p.s2s_reach_frac * (L.l_th + L.l_sh)
         self.z_stand = info.standing_pelvis_height_m - L.ankle_h  # hip above the ankles, standing
-        m = math.radians(S2S_ANKLE_MARGIN_DEG)
+        m = math.radians(p.s2s_ankle_margin_deg)
         self.ank_lo = L.lo[L.ankle["l"]] + m
         self.ank_hi = L.hi[L.ankle["l"]] - m
         self.phase = "shift"
@@ -631,26 +684,27 @@ class StepToStand(Controller):
 
     def _shift_pose(self, xh: float, x_st: float, x_o: float):
         """Hip height (above the floor) and the other foot's roll for a hip at ``xh``: the stance leg
-        (foot flat at ``x_st``) at ``S2S_STANCE_REACH_FRAC`` of its length; the other foot (ankle at
+        (foot flat at ``x_st``) at ``s2s_stance_reach_frac`` of its length; the other foot (ankle at
         ``x_o`` when flat) stays flat if its leg reaches it within its range, else it rolls onto its
-        toes (rear) or heel (front) just far enough for the leg at ``S2S_OTHER_REACH_FRAC``; where the
+        toes (rear) or heel (front) just far enough for the leg at ``s2s_other_reach_frac``; where the
         largest roll is not enough the hip is lowered. Returns (z, roll), roll > 0 heel up."""
+        p = self.params
         L = self.legs
         full = L.l_th + L.l_sh
-        ls, lo_ = S2S_STANCE_REACH_FRAC * full, S2S_OTHER_REACH_FRAC * full
+        ls, lo_ = p.s2s_stance_reach_frac * full, p.s2s_other_reach_frac * full
         dxs = x_st - xh
         z = L.ankle_h + min(self.z_stand, math.sqrt(max(0.0, ls * ls - dxs * dxs)))
         rear = x_o < x_st
         sign = 1.0 if rear else -1.0
         if self._leg_ok(x_o - xh, L.ankle_h - z, 0.0):
             return z, 0.0
-        rmax = math.radians(S2S_ROLL_MAX_DEG)
+        rmax = math.radians(p.s2s_roll_max_deg)
         ax, az = self._rolled(x_o, rmax, rear)
         if math.hypot(ax - xh, az - z) > lo_:  # even the largest roll is too short: lower the hip
             z = az + math.sqrt(max(0.0, lo_ * lo_ - (ax - xh) ** 2))
             return z, sign * rmax
         r0, r1 = 0.0, rmax  # bisection: the distance hip-ankle shrinks as the foot rolls
-        for _ in range(S2S_ROLL_ITERS):
+        for _ in range(p.s2s_roll_iters):
             rm = 0.5 * (r0 + r1)
             ax, az = self._rolled(x_o, rm, rear)
             if math.hypot(ax - xh, az - z) > lo_:
@@ -660,6 +714,7 @@ class StepToStand(Controller):
         return z, sign * r1
 
     def on_activate(self, s) -> None:
+        p = self.params
         xl, xr = float(s.ankle_pos["l"][0]), float(s.ankle_pos["r"][0])
         front, rear = ("l", "r") if xl >= xr else ("r", "l")
         x_f, x_r = max(xl, xr), min(xl, xr)
@@ -669,9 +724,9 @@ class StepToStand(Controller):
         L = self.legs
         # the stance foot: the rear one when the capture point is (nearly) over its sole already, else
         # the front one (the rear heel can rise and the rear foot push; a front foot can do neither)
-        rear_lo, rear_hi = x_r + L.heel + SHIFT_IN_FOOT_M, x_r + L.toe - SHIFT_IN_FOOT_M
+        rear_lo, rear_hi = x_r + L.heel + p.shift_in_foot_m, x_r + L.toe - p.shift_in_foot_m
         rear_gap = max(0.0, rear_lo - cp, cp - rear_hi)
-        self.stance = rear if rear_gap < S2S_REAR_PREFER_M else front
+        self.stance = rear if rear_gap < p.s2s_rear_prefer_m else front
         self.swing = "r" if self.stance == "l" else "l"
         self.phase = "shift"
         self.t_phase = s.t
@@ -684,18 +739,20 @@ class StepToStand(Controller):
         self.start = None
         self.knee_hold = None
         self.hold_x = self.hip_cmd
-        self.t_loaded = s.t  # the stance foot is given S2S_LOAD_GRACE_S to take the weight
+        self.t_loaded = s.t  # the stance foot is given s2s_load_grace_s to take the weight
 
-    def _ankle_cop(self, s, side, ankle_x, share, ref=REF_AHEAD_M):
+    def _ankle_cop(self, s, side, ankle_x, share):
+        p = self.params
         L = self.legs
         dx = float(s.com[0]) - ankle_x
-        cop = dx + COP_KX * (dx - ref) + COP_KV * float(s.com_vel[0])
-        cop = max(L.heel + COP_MARGIN_M, min(L.toe - COP_MARGIN_M, cop))
+        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * float(s.com_vel[0])
+        cop = max(L.heel + p.cop_margin_m, min(L.toe - p.cop_margin_m, cop))
         tau = -share * self.weight_n * cop
         i = L.ankle[side]
         L.clamp(self.target, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
     def step(self, s) -> Command:
+        p = self.params
         L = self.legs
         t = self.target
         t[:] = self.q_stand
@@ -716,23 +773,23 @@ class StepToStand(Controller):
         if self.phase == "shift":
             # hip (and so the COM) over the stance foot, both feet down; the other foot rolls onto its
             # toes (rear) or heel (front) as far as it must to keep reaching the floor within its range
-            goal = x_st + REF_AHEAD_M - (com - hip_x)
-            step_x = S2S_HIP_RATE_M_S * dt
+            goal = x_st + p.ref_ahead_m - (com - hip_x)
+            step_x = p.s2s_hip_rate_m_s * dt
             self.hip_cmd += max(-step_x, min(step_x, goal - self.hip_cmd))
-            # the target leads the sensed hip by at most S2S_HIP_LEAD_M (no wind-up when the body lags)
-            self.hip_cmd = max(hip_x - S2S_HIP_LEAD_M, min(hip_x + S2S_HIP_LEAD_M, self.hip_cmd))
+            # the target leads the sensed hip by at most s2s_hip_lead_m (no wind-up when the body lags)
+            self.hip_cmd = max(hip_x - p.s2s_hip_lead_m, min(hip_x + p.s2s_hip_lead_m, self.hip_cmd))
             z, roll = self._shift_pose(self.hip_cmd, x_st, x_sw)
-            step_z = S2S_HIP_Z_RATE_M_S * dt
-            self.z_cmd += max(-step_z, min(step_z, min(z, self.z_top + S2S_RISE_M) - self.z_cmd))
-            step_r = math.radians(S2S_ROLL_RATE_DEG_S) * dt
+            step_z = p.s2s_hip_z_rate_m_s * dt
+            self.z_cmd += max(-step_z, min(step_z, min(z, self.z_top + p.s2s_rise_m) - self.z_cmd))
+            step_r = math.radians(p.s2s_roll_rate_deg_s) * dt
             self.roll_cmd += max(-step_r, min(step_r, roll - self.roll_cmd))
             roll = self.roll_cmd
             # the thighs are servoed in the world frame (target + the sensed pelvis pitch), the pelvis
             # pitch by its own PD shared by both hips (a torque through the servos)
-            tau_p = 0.5 * (-S2S_PITCH_KP * pp - S2S_PITCH_KD * rate)
+            tau_p = 0.5 * (-p.s2s_pitch_kp_nm_per_rad * pp - p.s2s_pitch_kd_nm_s_per_rad * rate)
             if s.foot_contact[st]:
                 self.t_loaded = s.t
-            loaded = s.t - self.t_loaded < S2S_LOAD_GRACE_S
+            loaded = s.t - self.t_loaded < p.s2s_load_grace_s
             a_th, knee, ankle = L.ik(x_st - self.hip_cmd, L.ankle_h - self.z_cmd)
             i = L.hip[st]
             L.clamp(t, i, a_th + tau_p / self.kp[i])
@@ -741,7 +798,7 @@ class StepToStand(Controller):
             self.knee_hold = knee
             rear = x_sw < x_st
             if not loaded:  # the stance foot is not loaded yet: no push, no shift (wait), the hip held
-                self.hip_cmd = max(hip_x - S2S_HIP_LEAD_M, min(hip_x + S2S_HIP_LEAD_M, self.hold_x))
+                self.hip_cmd = max(hip_x - p.s2s_hip_lead_m, min(hip_x + p.s2s_hip_lead_m, self.hold_x))
             else:
                 self.hold_x = self.hip_cmd
             if rear:
@@ -750,9 +807,9 @@ class StepToStand(Controller):
                 a = s.ankle_pos[sw]
                 a_th, knee, ankle = L.ik(float(a[0]) - self.hip_cmd, float(a[2]) - self.z_cmd)
                 i = L.ankle[sw]
-                push = S2S_PUSH_KX * (x_st + REF_AHEAD_M - com) - S2S_PUSH_KV * float(s.com_vel[0])
+                push = p.s2s_push_kx_per_m * (x_st + p.ref_ahead_m - com) - p.s2s_push_kv_s_per_m * float(s.com_vel[0])
                 if loaded:
-                    tau = -max(0.0, min(S2S_PUSH_MAX, push)) * self.weight_n * L.toe
+                    tau = -max(0.0, min(p.s2s_push_max, push)) * self.weight_n * L.toe
                     L.clamp(t, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
                 else:
                     # the stance foot is still off the floor, the rear foot carries the body: the rear
@@ -766,8 +823,8 @@ class StepToStand(Controller):
             i = L.hip[sw]
             L.clamp(t, i, a_th + tau_p / self.kp[i])
             L.clamp(t, L.knee[sw], knee)
-            lo, hi = x_st + L.heel + SHIFT_IN_FOOT_M, x_st + L.toe - SHIFT_IN_FOOT_M
-            if (lo < com < hi and lo < cp < hi) or el > SHIFT_MAX_S:
+            lo, hi = x_st + L.heel + p.shift_in_foot_m, x_st + L.toe - p.shift_in_foot_m
+            if (lo < com < hi and lo < cp < hi) or el > p.shift_max_s:
                 self.phase, self.t_phase = "swing", s.t
                 a = s.ankle_pos[sw]
                 self.start = (float(a[0]), float(a[2]))
@@ -775,23 +832,23 @@ class StepToStand(Controller):
         if self.phase == "swing":
             if not s.foot_contact[sw]:
                 self.lifted = True
-            u = min(1.0, el / S2S_SWING_TIME_S)
+            u = min(1.0, el / p.s2s_swing_time_s)
             blend = 0.5 - 0.5 * math.cos(math.pi * u)
             x0, z0 = self.start
-            goal = x_st + (S2S_PLACE_OFFSET_M if x0 < x_st else -S2S_PLACE_OFFSET_M)
+            goal = x_st + (p.s2s_place_offset_m if x0 < x_st else -p.s2s_place_offset_m)
             ax = x0 + (goal - x0) * blend
             if u < 1.0:
-                az = z0 + (L.ankle_h - z0) * blend + LIFT_M * math.sin(math.pi * u)
+                az = z0 + (L.ankle_h - z0) * blend + p.lift_m * math.sin(math.pi * u)
             else:
-                az = L.ankle_h - min(MAX_PRESS_M, 0.5 * LOWER_SPEED_M_S * (el - S2S_SWING_TIME_S))
+                az = L.ankle_h - min(p.max_press_m, 0.5 * p.lower_speed_m_s * (el - p.s2s_swing_time_s))
             a_th, knee, ankle = L.ik(ax - hip_x, az - hip_z)
-            if u < S2S_KNEE_LIFT_U:
-                knee = max(knee, math.radians(SWING_KNEE_DEG) * math.sin(math.pi * u / S2S_KNEE_LIFT_U))
+            if u < p.s2s_knee_lift_u:
+                knee = max(knee, math.radians(p.swing_knee_deg) * math.sin(math.pi * u / p.s2s_knee_lift_u))
             L.clamp(t, L.hip[sw], a_th + pp)
             L.clamp(t, L.knee[sw], knee)
             L.clamp(t, L.ankle[sw], knee - a_th)
             i = L.hip[st]
-            tau = -PITCH_KP * pp - PITCH_KD * rate
+            tau = -p.pitch_kp_nm_per_rad * pp - p.pitch_kd_nm_s_per_rad * rate
             L.clamp(t, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
             L.clamp(t, L.knee[st], self.knee_hold if self.knee_hold is not None else t[L.knee[st]])
             self._ankle_cop(s, st, x_st, 1.0)
@@ -802,7 +859,7 @@ class StepToStand(Controller):
         if self.phase == "settle":
             # both feet down: the stand pose (blended in from the touch-down targets, so the bent legs
             # straighten without a hop) with the ankle strategy of balance on both feet
-            w = min(1.0, el / S2S_SETTLE_BLEND_S)
+            w = min(1.0, el / p.s2s_settle_blend_s)
             t[:] = self.settle_from + w * (self.q_stand - self.settle_from)
             mid = 0.5 * (x_st + x_sw)
             for k in "lr":
