@@ -22,9 +22,9 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 
 
 def _register() -> None:
-    from stuntman.cli import bundle, evaluate, explain, learn, list_cmd, play, run, view
+    from stuntman.cli import bundle, evaluate, explain, learn, list_cmd, play, run, tune, view
 
-    for module in (list_cmd, run, evaluate, explain, view, play, learn, bundle):
+    for module in (list_cmd, run, evaluate, explain, view, play, learn, tune, bundle):
         module.register(app)
 
 

@@ -89,8 +89,9 @@ class PerturbedStart:
     ``finish()`` runs the controller). Lets active sampling look at many starts and finish only some."""
 
     def __init__(self, controller: str, kind: str, rng: np.random.Generator, bounds: PerturbationBounds,
-                 variant: str | None = None):
+                 variant: str | None = None, params=None):
         self.controller, self.kind = controller, kind
+        self.params = params  # the controller's params (None: its params file or defaults)
         self.cls = cls = creg.get_class(controller, kind)
         self.spec = spec = start_spec(cls, kind, variant)
         cfg = dataclasses.replace(spec.character, name="c0")
@@ -140,7 +141,7 @@ class PerturbedStart:
         label, reason, pre_held = -1, f"unstable: {self.unstable}", False
         if not self.unstable:
             try:
-                ctrl = creg.make(self.controller, self.ch.info)
+                ctrl = creg.make(self.controller, self.ch.info, params=self.params)
                 if spec.goal is not None:
                     ctrl.goal = spec.goal
                 pre_held = ctrl.preconditions(s, spec.goal) > 0
@@ -175,8 +176,10 @@ def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tic
 
 
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
-                bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> Episode:
-    return PerturbedStart(controller, kind, rng, bounds, variant).finish()
+                bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
+                params=None) -> Episode:
+    """One episode; ``params`` (a params dataclass or mapping) for the controller under test, if given."""
+    return PerturbedStart(controller, kind, rng, bounds, variant, params).finish()
 
 
 def evaluate(controller: str, kind: str, trials: int = 20, seed: int = 0,

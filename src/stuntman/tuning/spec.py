@@ -1,0 +1,270 @@
+"""Tuning specs: which params fields a search may change, within which bounds, over which starts.
+
+A spec is data: a JSON file in ``stuntman/tuning/specs/<name>.json`` (or anywhere, by path)::
+
+    {"name": "balance-2d", "controller": "balance", "character": "terminator2d",
+     "description": "...",
+     "fields": {"cop_kx_m_per_m": {"lo": 0.5, "hi": 3.0}, "cop_kv_s": {"lo": 0.05, "hi": 1.0, "scale": "log"}},
+     "sigma0": 0.25,
+     "distribution": {"episodes": 8, "variant": null,
+                      "bounds": {"force_max_n": 80.0, "duration_s": 0.3, "target_offset_rad": 0.05},
+                      "body": {}},
+     "objective": {"time_weight": 0.05},
+     "budget": {"generations": 12, "popsize": 8},
+     "seed": 1}
+
+``fields`` maps a path into the controller's params dataclass to its bounds: a top-level float field
+(``cop_kv_s``), a field of a nested dataclass in a tuple (``stiff_gains[1].kp_per_nm``) or an entry of a
+``FrozenMap`` (``stand_deg.knee_flexion``). The search works in coordinates normalised to [0, 1] per field
+(``scale`` ``linear``: lo + x (hi - lo); ``log``: lo (hi / lo)^x, lo > 0); ``sigma0`` is the initial step in
+those coordinates; the start point is the controller's current params (its params file or defaults).
+
+``distribution``: each candidate runs ``episodes`` episodes of ``learn.episode`` (the controller's nominal
+start, or the named start ``variant``, then the paper's perturbation process within ``bounds``);
+``body`` is reserved for body size, mass and floor friction (the body issue adds them; a non-empty value
+is refused until then). ``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
+times the mean time to the label). ``budget``: CMA-ES generations and population size.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from stuntman.control.params import FrozenMap, Params
+
+SPECS_DIR = Path(__file__).resolve().parent / "specs"
+SPEC_KEYS = ("name", "controller", "character", "description", "fields", "sigma0", "distribution", "objective",
+             "budget", "seed")
+DIST_KEYS = ("episodes", "variant", "bounds", "body")
+BODY_KEYS: tuple[str, ...] = ()  # body size / mass / floor friction: added by the body issue
+OBJECTIVE_KEYS = ("time_weight",)
+BUDGET_KEYS = ("generations", "popsize")
+
+
+class SpecError(ValueError):
+    """A tuning spec that does not fit its controller (one line, names the valid choices)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class FieldRange:
+    path: str
+    lo: float
+    hi: float
+    scale: str = "linear"
+
+    def to_value(self, x: float) -> float:
+        x = min(1.0, max(0.0, float(x)))
+        if self.scale == "log":
+            return self.lo * (self.hi / self.lo) ** x
+        return self.lo + x * (self.hi - self.lo)
+
+    def to_unit(self, v: float) -> float:
+        if self.scale == "log":
+            return math.log(v / self.lo) / math.log(self.hi / self.lo)
+        return (v - self.lo) / (self.hi - self.lo)
+
+
+@dataclasses.dataclass(frozen=True)
+class TuningSpec:
+    name: str
+    controller: str
+    character: str
+    fields: tuple[FieldRange, ...]
+    sigma0: float = 0.25
+    episodes: int = 8
+    variant: str | None = None
+    bounds: tuple[tuple[str, float], ...] = ()  # PerturbationBounds overrides
+    body: tuple[tuple[str, float], ...] = ()
+    time_weight: float = 0.05
+    generations: int = 10
+    popsize: int = 8
+    seed: int = 1
+    description: str = ""
+
+    def perturbation_bounds(self):
+        from stuntman.learn.episode import PerturbationBounds
+
+        return dataclasses.replace(PerturbationBounds(), **dict(self.bounds))
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "controller": self.controller, "character": self.character,
+                "description": self.description,
+                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale} for f in self.fields},
+                "sigma0": self.sigma0,
+                "distribution": {"episodes": self.episodes, "variant": self.variant,
+                                 "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
+                "objective": {"time_weight": self.time_weight},
+                "budget": {"generations": self.generations, "popsize": self.popsize},
+                "seed": self.seed}
+
+    def with_overrides(self, **kw) -> "TuningSpec":
+        kw = {k: v for k, v in kw.items() if v is not None}
+        return validate(dataclasses.replace(self, **kw)) if kw else self
+
+
+def _keys(d: Any, valid: tuple[str, ...], where: str) -> Mapping:
+    if not isinstance(d, Mapping):
+        raise SpecError(f"{where}: expected an object with keys {', '.join(valid)}")
+    bad = sorted(set(d) - set(valid))
+    if bad:
+        raise SpecError(f"{where}: unknown key(s) {', '.join(bad)}; valid: {', '.join(valid) or 'none yet'}")
+    return d
+
+
+def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
+    d = _keys(d, SPEC_KEYS, where)
+    for k in ("name", "controller", "character", "fields"):
+        if k not in d:
+            raise SpecError(f"{where}: missing {k!r}; a spec needs name, controller, character, fields")
+    dist = _keys(d.get("distribution", {}), DIST_KEYS, f"{where}.distribution")
+    obj = _keys(d.get("objective", {}), OBJECTIVE_KEYS, f"{where}.objective")
+    bud = _keys(d.get("budget", {}), BUDGET_KEYS, f"{where}.budget")
+    body = _keys(dist.get("body", {}) or {}, BODY_KEYS, f"{where}.distribution.body")
+    fields = []
+    for path, r in _keys(d["fields"], tuple(d["fields"]), f"{where}.fields").items():
+        r = _keys(r, ("lo", "hi", "scale"), f"{where}.fields.{path}")
+        fields.append(FieldRange(path, float(r["lo"]), float(r["hi"]), r.get("scale", "linear")))
+    spec = TuningSpec(
+        name=d["name"], controller=d["controller"], character=d["character"], fields=tuple(fields),
+        sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=dist.get("variant"),
+        bounds=tuple((k, float(v)) for k, v in (dist.get("bounds") or {}).items()),
+        body=tuple(body.items()), time_weight=float(obj.get("time_weight", 0.05)),
+        generations=int(bud.get("generations", 10)), popsize=int(bud.get("popsize", 8)),
+        seed=int(d.get("seed", 1)), description=d.get("description", ""))
+    return validate(spec, where)
+
+
+def validate(spec: TuningSpec, where: str = "spec") -> TuningSpec:
+    """Check the spec against its controller: the controller exists for the character and declares a
+    params dataclass; every field path names a float in it; bounds and budget make sense."""
+    from stuntman.controllers import registry as creg
+    from stuntman.learn.episode import PerturbationBounds
+
+    try:
+        cls = creg.get_class(spec.controller, spec.character)
+    except KeyError as e:
+        raise SpecError(f"{where}: {e.args[0]}") from None
+    if cls.params_cls is None:
+        raise SpecError(f"{where}: controller {spec.controller!r} declares no params dataclass yet "
+                        "(convert it first: CONVERTING.md)")
+    base = cls.params_cls()
+    if not spec.fields:
+        raise SpecError(f"{where}: fields is empty; valid: {', '.join(cls.params_cls.field_names())}")
+    for f in spec.fields:
+        v = get_path(base, f.path, where)
+        if not isinstance(v, float):
+            raise SpecError(f"{where}: field {f.path} is {type(v).__name__}, only float fields can be tuned")
+        if not f.lo < f.hi or f.scale not in ("linear", "log") or (f.scale == "log" and f.lo <= 0):
+            raise SpecError(f"{where}: field {f.path}: need lo < hi (lo > 0 for scale log), scale linear or log")
+    bad = sorted(set(dict(spec.bounds)) - {x.name for x in dataclasses.fields(PerturbationBounds)})
+    if bad:
+        raise SpecError(f"{where}: unknown perturbation bound(s) {', '.join(bad)}; valid: "
+                        f"{', '.join(x.name for x in dataclasses.fields(PerturbationBounds))}")
+    if spec.variant is not None and spec.variant not in cls.start_variants(spec.character):
+        raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {spec.variant!r}; valid: "
+                        f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
+    if spec.episodes < 1 or spec.generations < 1 or spec.popsize < 2 or not spec.sigma0 > 0:
+        raise SpecError(f"{where}: need episodes >= 1, generations >= 1, popsize >= 2, sigma0 > 0")
+    return spec
+
+
+def names() -> list[str]:
+    return sorted(p.stem for p in SPECS_DIR.glob("*.json"))
+
+
+def load(name_or_path: str | Path) -> TuningSpec:
+    """A spec by name (``tuning/specs/<name>.json``) or by file path."""
+    p = Path(name_or_path)
+    if not p.suffix:
+        p = SPECS_DIR / f"{name_or_path}.json"
+        if not p.exists():
+            raise SpecError(f"unknown tuning spec {str(name_or_path)!r}; valid: {', '.join(names()) or 'none'}")
+    try:
+        d = json.loads(p.read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise SpecError(f"{p}: cannot read tuning spec: {e}") from None
+    return from_dict(d, str(p))
+
+
+def specs_for(controller: str) -> list[str]:
+    out = []
+    for n in names():
+        try:
+            if json.loads((SPECS_DIR / f"{n}.json").read_text()).get("controller") == controller:
+                out.append(n)
+        except (OSError, json.JSONDecodeError):
+            continue
+    return out
+
+
+# --- paths into a params dataclass ----------------------------------------------------------------------
+
+_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]|\.")
+
+
+def _tokens(path: str, where: str) -> list:
+    out, pos = [], 0
+    for m in _TOKEN.finditer(path):
+        if m.start() != pos:
+            break
+        pos = m.end()
+        if m.group(1):
+            out.append(m.group(1))
+        elif m.group(2):
+            out.append(int(m.group(2)))
+    if pos != len(path) or not out:
+        raise SpecError(f"{where}: bad field path {path!r} (e.g. cop_kv_s, stiff_gains[1].kp_per_nm, stand_deg.knee_flexion)")
+    return out
+
+
+def get_path(obj: Any, path: str, where: str = "spec") -> Any:
+    for t in _tokens(path, where):
+        obj = _child(obj, t, path, where)
+    return obj
+
+
+def _child(obj, t, path, where):
+    if isinstance(t, int):
+        if not isinstance(obj, tuple) or t >= len(obj):
+            raise SpecError(f"{where}: field path {path!r}: [{t}] is not an index of a tuple here")
+        return obj[t]
+    if isinstance(obj, FrozenMap):
+        if t not in obj:
+            raise SpecError(f"{where}: field path {path!r}: no entry {t!r}; valid: {', '.join(obj)}")
+        return obj[t]
+    if dataclasses.is_dataclass(obj):
+        names_ = [f.name for f in dataclasses.fields(obj)]
+        if t not in names_:
+            raise SpecError(f"{where}: field path {path!r}: {type(obj).__name__} has no field {t!r}; "
+                            f"valid: {', '.join(names_)}")
+        return getattr(obj, t)
+    raise SpecError(f"{where}: field path {path!r}: cannot go into a {type(obj).__name__}")
+
+
+def set_path(obj: Any, path: str, value: float) -> Any:
+    """A copy of ``obj`` (a frozen params dataclass) with the value at ``path`` replaced."""
+    return _set(obj, _tokens(path, "spec"), value)
+
+
+def _set(obj, toks, value):
+    if not toks:
+        return value
+    t, rest = toks[0], toks[1:]
+    if isinstance(t, int):
+        items = list(obj)
+        items[t] = _set(items[t], rest, value)
+        return tuple(items)
+    if isinstance(obj, FrozenMap):
+        d = dict(obj)
+        d[t] = _set(d[t], rest, value)
+        return FrozenMap(d)
+    new = _set(getattr(obj, t), rest, value)
+    if isinstance(obj, Params):
+        return obj.replace(**{t: new})
+    return dataclasses.replace(obj, **{t: new})

@@ -1,0 +1,108 @@
+"""``stuntman tune`` end to end on a 2D controller with a small budget; a killed search resumes exactly."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from stuntman.control.params import PROVENANCE_KEYS, read_params_file
+from stuntman.controllers.balance import BalanceParams
+from stuntman.tuning import SpecError, get_path, load_spec, tune
+
+STUNTMAN = [sys.executable, "-m", "stuntman.cli"]
+SMALL = ["--generations", "3", "--popsize", "3", "--episodes", "2", "--seed", "5"]
+
+
+def _small_spec():
+    return load_spec("balance-2d").with_overrides(generations=3, popsize=3, episodes=2, seed=5)
+
+
+def _cli(*args, **kw):
+    return subprocess.Popen(STUNTMAN + ["tune", "balance", "--spec", "balance-2d", *SMALL, *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, MUJOCO_GL="egl"), **kw)
+
+
+def _generations(path):
+    try:
+        return len(json.loads(path.read_text())["generations"])
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
+def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
+    spec = _small_spec()
+    whole = tune(spec, out=tmp_path / "whole.json", workers=1)
+    assert whole.generations == 3 and whole.evaluations == 3 * 3 * 2
+    # the CLI run, killed (SIGKILL) after its first generation's checkpoint, then resumed
+    out, ckpt = tmp_path / "killed.json", tmp_path / "killed.ckpt.json"
+    proc = _cli("--out", str(out), "--checkpoint", str(ckpt), "--workers", "1", start_new_session=True)
+    deadline = time.monotonic() + 240
+    while _generations(ckpt) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate()
+    done = _generations(ckpt)
+    assert 1 <= done < 3 and not out.exists(), "the search must have been killed part-way"
+    r = _cli("--out", str(out), "--checkpoint", str(ckpt), "--workers", "2", "--resume")
+    stdout, stderr = r.communicate(timeout=300)
+    assert r.returncode == 0, stderr
+    assert f"generation {done + 1}/3" in stderr and "generation 1/3" not in stderr  # resumed, not restarted
+    params, prov = read_params_file(out, BalanceParams)
+    assert params == whole.params  # the resumed search found exactly what the uninterrupted one did
+    assert prov["score"]["objective"] == whole.best.f and prov["score"]["success_rate"] == whole.best.success_rate
+    assert all(prov[k] for k in PROVENANCE_KEYS) and "stuntman tune balance" in prov["command"]
+    assert prov["budget"]["episodes"] == 18 and prov["seeds"]["cma"] == 5
+    for f in spec.fields:  # tuned values inside their declared bounds, untuned fields untouched
+        assert f.lo <= get_path(params, f.path) <= f.hi
+    assert params.gains == BalanceParams().gains and params.fail_tilt_deg == BalanceParams().fail_tilt_deg
+    assert not ckpt.exists()
+    assert str(out) in stdout and "success" in stdout
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["no-such-controller"], "valid: "),
+    (["default"], "no tuning specs"),
+    (["balance", "--spec", "no-such-spec"], "valid: balance-2d"),
+    (["stand-to-step", "--spec", "balance-2d"], "tunes 'balance'"),
+    (["balance", "--spec", "balance-2d", "--character", "skeleton3d", "--popsize", "1"], "popsize >= 2"),
+])
+def test_tune_bad_input_is_one_line_exit_2(args, needle):
+    r = subprocess.run(STUNTMAN + ["tune", *args], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], r.stderr
+
+
+def test_tune_refuses_to_overwrite_or_restart_silently(tmp_path):
+    spec = _small_spec()
+    out = tmp_path / "balance.json"
+    out.write_text("{}")
+    with pytest.raises(SpecError, match="exists"):
+        tune(spec, out=out)
+    ckpt = tmp_path / "other.ckpt.json"
+    ckpt.write_text("{}")
+    with pytest.raises(SpecError, match="--resume"):
+        tune(spec, out=tmp_path / "new.json", checkpoint=ckpt)
+    with pytest.raises(SpecError, match="not a stuntman tune checkpoint"):
+        tune(spec, out=tmp_path / "new.json", checkpoint=ckpt, resume=True)
+
+
+def test_spec_fields_must_be_real_float_params():
+    from stuntman.tuning.spec import from_dict
+
+    base = {"name": "t", "controller": "balance", "character": "terminator2d"}
+    with pytest.raises(SpecError, match="no field 'cop_kx'.*valid: gains"):
+        from_dict({**base, "fields": {"cop_kx": {"lo": 0, "hi": 1}}})
+    with pytest.raises(SpecError, match="only float fields"):
+        from_dict({**base, "fields": {"posture_joints": {"lo": 0, "hi": 1}}})
+    with pytest.raises(SpecError, match="body"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1}}, "distribution": {"body": {"mass": 1.2}}})
+    ok = from_dict({**base, "fields": {"gains[1].kp_per_nm": {"lo": 1, "hi": 3}}})
+    assert ok.fields[0].path == "gains[1].kp_per_nm"
