@@ -49,7 +49,9 @@ def test_round_trip(model, tmp_path):
     manifest, members = read_bundle(b)
     assert manifest["controller"] == "balance" and manifest["characters"] == ["terminator2d"]
     assert manifest["metadata"]["author"] == "Ada" and manifest["package"] == "stuntman"
-    assert "COP_KX" in manifest["parameters"]["module_constants"]
+    assert manifest["parameters"]["params_class"] == "BalanceParams"
+    assert manifest["parameters"]["params"]["cop_kx_m_per_m"] == 1.5
+    assert "module_constants" not in manifest["parameters"]  # its own params, not its module's globals
     assert manifest["feature_names"] == feature_names(World([CharacterConfig("terminator2d")]).characters[0].info)
     dest, m2, warnings = import_bundle(b, store=tmp_path / "store")
     assert warnings == []
@@ -71,12 +73,23 @@ def test_tampered_member_is_refused(model, tmp_path):
     (lambda m: m.__setitem__("format", "other/9"), "unknown bundle format"),
     (lambda m: m.__setitem__("feature_spec", 999), "feature spec"),
     (lambda m: m["class"].__setitem__("qualname", "Impostor"), "provided here by"),
+    (lambda m: m["parameters"]["params"].__setitem__("cop_kx", 2.0), "unknown field.*cop_kx.*valid: gains"),
+    (lambda m: m["parameters"]["params"].__setitem__("cop_kv_s", "fast"), "expected a number"),
+    (lambda m: m["parameters"].__setitem__("params_class", "OtherParams"), "installed balance takes BalanceParams"),
 ])
 def test_incompatible_bundles_are_refused_with_a_reason(model, tmp_path, edit, needle):
     b = export_bundle("balance", tmp_path / "b.zip", model=model[0])
     bad = _rewrite(b, tmp_path / "bad.zip", edit_manifest=edit)
     with pytest.raises(BundleError, match=needle):
         import_bundle(bad, store=tmp_path / "store")
+
+
+def test_bundle_with_other_param_values_imports_with_a_warning(model, tmp_path):
+    b = export_bundle("balance", tmp_path / "b.zip", model=model[0])
+    other = _rewrite(b, tmp_path / "other.zip",
+                     edit_manifest=lambda m: m["parameters"]["params"].__setitem__("cop_kv_s", 0.5))
+    _, _, warnings = import_bundle(other, store=tmp_path / "store")
+    assert warnings == ["installed balance differs from the bundle's parameters: cop_kv_s"]
 
 
 def test_not_a_bundle(tmp_path):

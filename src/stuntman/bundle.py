@@ -67,7 +67,18 @@ _SKIP = object()
 
 
 def parameters(cls) -> dict:
-    """The controller's tunable data: class settings and the UPPER_CASE constants of its module."""
+    """The controller's tunable data: its class settings and, for a controller that declares a params
+    dataclass (``stuntman.control.params``), that class's name, the values it runs with here (its params
+    file, else the defaults) and the params file's provenance (None: the defaults). A controller not yet
+    converted to a params dataclass ships the UPPER_CASE constants of its module instead."""
+    settings = {k: _jsonable(getattr(cls, k)) for k in ("weight", "time_budget_s", "eval_horizon_s", "characters")}
+    if getattr(cls, "params_cls", None) is not None:
+        from stuntman.control.params import params_path, read_params_file
+
+        path = params_path(cls)
+        prov = read_params_file(path, cls.params_cls)[1] if path.exists() else None
+        return {"class": settings, "params_class": cls.params_cls.__name__,
+                "params": cls.default_params().to_dict(), "provenance": prov}
     mod = sys.modules[cls.__module__]
     consts = {}
     for k, v in vars(mod).items():
@@ -216,6 +227,22 @@ def check_compatible(manifest: dict) -> list[str]:
     warnings = []
     mine = parameters(cls)
     theirs = manifest.get("parameters", {})
+    if "params_class" in mine or "params_class" in theirs:
+        from stuntman.control.params import ParamsError
+
+        if theirs.get("params_class") != mine.get("params_class"):
+            if "params_class" in theirs:
+                raise BundleError(f"bundle's parameters are a {theirs['params_class']}; installed {ctrl} takes "
+                                  f"{mine.get('params_class') or 'no params dataclass'}")
+            warnings.append(f"bundle predates {ctrl}'s {mine['params_class']}; its module constants are not compared")
+        else:
+            try:  # validated: only real fields, each of its declared type
+                their_params = cls.params_cls.from_dict(theirs.get("params", {}), where="bundle parameters")
+            except ParamsError as e:
+                raise BundleError(str(e)) from None
+            diff = sorted(their_params.diff(cls.default_params()))
+            if diff:
+                warnings.append(f"installed {ctrl} differs from the bundle's parameters: {', '.join(diff)}")
     for group in ("class", "module_constants"):
         diff = sorted(k for k in set(mine.get(group, {})) | set(theirs.get(group, {}))
                       if mine.get(group, {}).get(k) != theirs.get(group, {}).get(k))
