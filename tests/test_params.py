@@ -131,6 +131,20 @@ def test_controller_uses_its_params():
         creg.make("default", info, params={"x": 1.0})
 
 
+def test_subclass_conditions_survive_other_params():
+    from stuntman.control import conditions as C
+
+    class Cautious(Balance):
+        name = "cautious-test"
+        builtin = False
+        pre = C.commanded("cautious-test")
+
+    world = World([CharacterConfig(kind="terminator2d", name="c0")])
+    c = Cautious(world.characters[0].info, params=BalanceParams().replace(fail_tilt_deg=5.0))
+    assert c.pre is Cautious.pre  # its own pre-condition is kept ...
+    assert "R(q):trunk_tilt<5deg" in c.perf.report(_sensed(world)[0], None)  # ... the inherited perf follows params
+
+
 def _sensed(world):
     from stuntman.sim.sensors import SensorSuite
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from stuntman.control import conditions as C
-from stuntman.controllers.balance import POSTURE_JOINTS, Balance
+from stuntman.controllers.balance import Balance, BalanceParams
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig
 
@@ -13,10 +13,11 @@ CROUCH_POSE = {"ankle_dorsiflexion": 20.0, "knee_flexion": 55.0, "hip_flexion": 
 POSTURE_TOL_RAD = 0.15
 LOWERING_S = 1.5  # the stance reference moves from the upright stance to the crouch over this time
 CONTROL_DT_S = 0.02
+_POSTURE_JOINTS = BalanceParams().posture_joints  # balance's: hips, knees, waist
 
 
 def _crouch_posture(s) -> float:
-    idx = s.joint_indices(POSTURE_JOINTS)
+    idx = s.joint_indices(_POSTURE_JOINTS)
     target = s.info.pose_vector(CROUCH_POSE)
     return float(abs(s.q[idx] - target[idx]).mean())
 

@@ -154,6 +154,14 @@ class Controller(abc.ABC):
         elif params is not None:
             raise ValueError(f"controller {self.name!r} declares no params dataclass; it cannot take params")
 
+    def adopt_conditions(self, owner: type, built: tuple) -> None:
+        """Set this instance's ``pre``, ``post``, ``perf`` from ``built`` (made from ``self.params``), each
+        one only where the class still has ``owner``'s (built from the default params): a subclass that
+        declares its own condition keeps it."""
+        for name, cond in zip(("pre", "post", "perf"), built):
+            if getattr(type(self), name) is getattr(owner, name):
+                setattr(self, name, cond)
+
     @classmethod
     def default_params(cls):
         """The params this class runs with when none are given (its params file, else the defaults)."""

@@ -101,8 +101,8 @@ class Balance(Controller):
     def __init__(self, info, params=None):
         super().__init__(info, params)
         p = self.params
-        if p != BalanceParams():
-            self.pre, self.post, self.perf = conditions(p)
+        if p != BalanceParams():  # the class-level conditions are those of the defaults
+            self.adopt_conditions(Balance, conditions(p))
         self.kp, self.kv = gain_vectors(info, p.gains)
         self.q_stand = info.pose_vector("stand")
         self.target = self.q_stand.copy()

@@ -536,7 +536,7 @@ class StandToStep(Controller):
 
     def __init__(self, info, params=None):
         super().__init__(info, params)
-        self.pre, self.post, self.perf = stand_to_step_conditions(self.params)
+        self.adopt_conditions(StandToStep, stand_to_step_conditions(self.params))
         self.engine = _StepEngine(info, self.params)
         self.perf = _step_perf(self.engine, self.params)
 
@@ -572,7 +572,8 @@ class _VoluntaryStep(Controller):
 
     def __init__(self, info, params=None):
         super().__init__(info, params)
-        self.pre, self.post, self.perf = voluntary_conditions(self.name, self.params)
+        owner = next(c for c in type(self).__mro__ if c in (StepForward, StepBack))
+        self.adopt_conditions(owner, voluntary_conditions(owner.name, self.params))
         self.engine = _StepEngine(info, self.params)
         self.perf = _step_perf(self.engine, self.params)
         self.leaning = True
@@ -648,7 +649,7 @@ class StepToStand(Controller):
     def __init__(self, info, params=None):
         super().__init__(info, params)
         p = self.params
-        self.pre, self.post, self.perf = step_to_stand_conditions(p)
+        self.adopt_conditions(StepToStand, step_to_stand_conditions(p))
         self.legs = _Legs(info, p.leg_reach_frac)
         self.kp, self.kv = gain_vectors(info, p.stiff_gains)
         self.q_stand = info.pose_vector(p.stand_deg)
