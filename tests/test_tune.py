@@ -46,7 +46,10 @@ def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
     deadline = time.monotonic() + 240
     while _generations(ckpt) < 1 and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)  # the process group this test started
+    except ProcessLookupError:
+        pass  # it had already finished: the assertion below says so
     proc.communicate()
     done = _generations(ckpt)
     assert 1 <= done < 3 and not out.exists(), "the search must have been killed part-way"
