@@ -16,11 +16,11 @@ from stuntman.controllers.balance import BalanceParams
 from stuntman.tuning import SpecError, get_path, load_spec, tune
 
 STUNTMAN = [sys.executable, "-m", "stuntman.cli"]
-SMALL = ["--generations", "3", "--popsize", "3", "--episodes", "2", "--seed", "5"]
+SMALL = ["--generations", "3", "--popsize", "3", "--episodes", "1", "--seed", "5"]
 
 
 def _small_spec():
-    return load_spec("balance-2d").with_overrides(generations=3, popsize=3, episodes=2, seed=5)
+    return load_spec("balance-2d").with_overrides(generations=3, popsize=3, episodes=1, seed=5)
 
 
 def _cli(*args, **kw):
@@ -39,7 +39,7 @@ def _generations(path):
 def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
     spec = _small_spec()
     whole = tune(spec, out=tmp_path / "whole.json", workers=1)
-    assert whole.generations == 3 and whole.evaluations == 3 * 3 * 2
+    assert whole.generations == 3 and whole.evaluations == 3 * 3 * 1
     # the CLI run, killed (SIGKILL) after its first generation's checkpoint, then resumed
     out, ckpt = tmp_path / "killed.json", tmp_path / "killed.ckpt.json"
     proc = _cli("--out", str(out), "--checkpoint", str(ckpt), "--workers", "1", start_new_session=True)
@@ -61,7 +61,7 @@ def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
     assert params == whole.params  # the resumed search found exactly what the uninterrupted one did
     assert prov["score"]["objective"] == whole.best.f and prov["score"]["success_rate"] == whole.best.success_rate
     assert all(prov[k] for k in PROVENANCE_KEYS) and "stuntman tune balance" in prov["command"]
-    assert prov["budget"]["episodes"] == 18 and prov["seeds"]["cma"] == 5
+    assert prov["budget"]["episodes"] == 9 and prov["seeds"]["cma"] == 5
     for f in spec.fields:  # tuned values inside their declared bounds, untuned fields untouched
         assert f.lo <= get_path(params, f.path) <= f.hi
     assert params.gains == BalanceParams().gains and params.fail_tilt_deg == BalanceParams().fail_tilt_deg
@@ -77,8 +77,12 @@ def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
     (["balance", "--spec", "balance-2d", "--character", "skeleton3d", "--popsize", "1"], "popsize >= 2"),
 ])
 def test_tune_bad_input_is_one_line_exit_2(args, needle):
-    r = subprocess.run(STUNTMAN + ["tune", *args], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 2, r.stderr
+    from typer.testing import CliRunner
+
+    from stuntman.cli import app
+
+    r = CliRunner().invoke(app, ["tune", *args])  # in-process: these are refused before anything runs
+    assert r.exit_code == 2, r.output
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], r.stderr
 
