@@ -18,7 +18,12 @@ Resuming
     replays the recorded generations (ask, check the candidates equal the recorded ones bit for bit, tell
     the recorded scores); no episode is re-run and the search continues exactly as if never interrupted.
     CMA-ES draws its samples from its own ``numpy.random.RandomState(seed)``, so nothing else in the
-    process can shift its stream.
+    process can shift its stream. A resume may raise ``generations`` (extend the search); every other
+    part of the spec, the population size and the start point must match the checkpoint's.
+
+Budget
+    Exactly ``generations`` generations of ``popsize`` candidates (CMA-ES's own stop tests, often
+    triggered by a flat noisy success rate, are recorded in the provenance, not obeyed).
 """
 
 from __future__ import annotations
