@@ -67,9 +67,9 @@ def _root(version: bool = typer.Option(False, "--version", is_eager=True, callba
 
 
 def _register() -> None:
-    from stuntman.cli import bundle, describe, evaluate, explain, learn, list_cmd, play, run, view
+    from stuntman.cli import bundle, describe, evaluate, explain, learn, list_cmd, play, run, tune, view
 
-    for module in (list_cmd, describe, run, evaluate, explain, view, play, learn, bundle):
+    for module in (list_cmd, describe, run, evaluate, explain, view, play, learn, tune, bundle):
         module.register(app)
 
 
