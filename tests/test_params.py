@@ -127,8 +127,10 @@ def test_controller_uses_its_params():
     assert "ankles_within_0.2m" in s2s.explain_post(_sensed(world)[0])
     with pytest.raises(ParamsError, match="valid:"):
         Balance(info, params={"cop_kx": 1.0})
-    with pytest.raises(ValueError, match="declares no params"):
+    with pytest.raises(ParamsError, match="valid: gains"):
         creg.make("default", info, params={"x": 1.0})
+    with pytest.raises(ValueError, match="declares no params"):  # a composite: its children hold its tunables
+        creg.make("stand", info, params={"x": 1.0})
 
 
 def test_subclass_conditions_survive_other_params():
@@ -156,10 +158,12 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import inspect
 
     import stuntman.controllers.balance as bal
+    import stuntman.controllers.default as default
+    import stuntman.controllers.stand as stand
     import stuntman.controllers.stepping as step
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step):
+    for mod in (bal, step, default, stand):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

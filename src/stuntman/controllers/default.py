@@ -15,7 +15,7 @@ Expected performance (failure test)
     Never fails: it is the fallback.
 
 Parameters
-    ``GAINS`` (kp, kv per N m of strength).
+    ``DefaultParams``: ``gains`` (kp, kv per N m of strength).
 
 Source
     Paper Figs. 3-4 ("default").
@@ -23,10 +23,18 @@ Source
 
 from __future__ import annotations
 
+import dataclasses
+
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, gain_vectors
+from stuntman.control.params import Params
 
-GAINS = (GainRow("*", 0.6, 0.06),)
+
+@dataclasses.dataclass(frozen=True)
+class DefaultParams(Params):
+    """Tunables of ``default``. Defaults: the values it was written and tested with."""
+
+    gains: tuple[GainRow, ...] = (GainRow("*", 0.6, 0.06),)  # kp, kv per N m of strength: soft, gives way
 
 
 class Default(Controller):
@@ -36,10 +44,11 @@ class Default(Controller):
     pre = C.Always("always (fallback)")
     post = C.at_rest()
     perf = C.Always("never fails")
+    params_cls = DefaultParams
 
-    def __init__(self, info):
-        super().__init__(info)
-        kp, kv = gain_vectors(info, GAINS)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        kp, kv = gain_vectors(info, self.params.gains)
         self._cmd = Command("pd", info.pose_vector("relaxed"), kp, kv)
 
     def step(self, s) -> Command:
