@@ -17,7 +17,8 @@ Expected performance (failure test)
     Fails when the active child fails and no other child can take over (e.g. a push beyond a step's reach).
 
 Parameters
-    ``CHILDREN`` per character kind.
+    None of its own: its tunables are its children's (each loads its own params). ``CHILDREN`` (the
+    child controllers per character kind) is its structure, not a tunable.
 
 Source
     Paper section 3.1 ("we may wish to group ... controllers together into a cluster that can be treated as
@@ -28,17 +29,17 @@ from __future__ import annotations
 
 from stuntman.control.composite import CompositeController
 
-CHILDREN = {"terminator2d": ("balance", "stand-to-step", "step-to-stand")}
-WEIGHT = 15
+CHILDREN = {"terminator2d": ("balance", "stand-to-step", "step-to-stand")}  # child controllers per kind
 
 
 class Stand(CompositeController):
     __doc__ = __doc__
     name = "stand"
     characters = tuple(CHILDREN)
+    weight = 15  # as balance's: the composite guarantees "stay standing" while a child applies
 
     def __init__(self, info):
         from stuntman.controllers import registry
 
         children = [registry.make(n, info) for n in CHILDREN[info.kind]]
-        super().__init__(info, "stand", children, weight=WEIGHT)
+        super().__init__(info, "stand", children, weight=Stand.weight)
