@@ -4,9 +4,9 @@
 (LAUNCH from standing, LIFT / STRIKE steps, a stop); this private module (the registry skips it) holds
 what is the same in both: the gait keyframe fields, the per-stance-side gain tables, the FSM bookkeeping
 (reset, the step-count goal, ``stop``, the post-condition gate), the LAUNCH ankle law and its end test,
-the level swing foot, the clamped swing-hip torque and the arm swing. Each walk module keeps its own
-gait tables, gains, thresholds and docstring, and reads its tuned module constants itself (the
-benchmarks override them on the walk module), passing them in where this module needs them.
+the level swing foot, the clamped swing-hip torque and the arm swing, and ``GaitParams``, the tunables
+both share (the LAUNCH state), which each walk's params dataclass extends with its own gait tables,
+gains and thresholds.
 """
 
 from __future__ import annotations
@@ -18,14 +18,19 @@ import numpy as np
 
 from stuntman.characters import anthropometry as anth
 from stuntman.control.controller import Command, Controller, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.params import Params
+from stuntman.sim.sensors import GRAVITY
 
-GRAVITY = 9.81
 
-# --- launch from standing -----------------------------------------------------------------------------
-LAUNCH_COP_M = -0.02  # COP under the feet during LAUNCH, relative to the ankles (m; behind them)
-LAUNCH_SPEED_MPS = 0.35  # LAUNCH ends when the COM moves forward this fast ...
-LAUNCH_AHEAD_M = 0.14  # ... or is this far ahead of the ankles
-T_LAUNCH_MAX_S = 1.5  # safeguard
+@dataclasses.dataclass(frozen=True)
+class GaitParams(Params):
+    """Tunables both walks share: the launch from standing. A walk's params dataclass extends it."""
+
+    launch_cop_m: float = -0.02  # COP under the feet during LAUNCH, relative to the ankles (m; behind them)
+    launch_speed_m_s: float = 0.35  # LAUNCH ends when the COM moves forward this fast ...
+    launch_ahead_m: float = 0.14  # ... or is this far ahead of the ankles
+    t_launch_max_s: float = 1.5  # safeguard
+
 
 LEFT, RIGHT = "l", "r"
 OTHER = {LEFT: RIGHT, RIGHT: LEFT}
@@ -53,8 +58,8 @@ def leg_lengths(info) -> tuple[float, float]:
 
 class _GaitController(Controller):
     """FSM bookkeeping and the control pieces both walks share. A walk module's class sets ``name``,
-    ``characters``, the conditions, ``_reset`` (calling this one, then setting its gait) and
-    ``_stance_gain_rows``."""
+    ``characters``, the conditions, ``params_cls`` (a ``GaitParams``), ``_reset`` (calling this one, then
+    setting its gait) and ``_stance_gain_rows``."""
 
     builtin = False
     accepts = ("stop",)
@@ -68,8 +73,12 @@ class _GaitController(Controller):
         return StartSpec(CharacterConfig(kind=kind, name="c0"), hold_pose="stand",
                          goal=Goal(cls.name, (str(cls.eval_steps),)))
 
-    def __init__(self, info, base_gains, upper_pose: dict, cop_margin_m: float):
-        super().__init__(info)
+    def __init__(self, info, params=None):
+        """``params`` as for ``Controller``; the walk's params name its base gain table ``gains_base``, its
+        upper-body pose ``pose_upper_deg`` (degrees) and its COP margin ``cop_margin_m``."""
+        super().__init__(info, params)
+        p = self.params
+        base_gains, upper_pose, cop_margin_m = p.gains_base, p.pose_upper_deg, p.cop_margin_m
         ix = self.idx = {n: i for i, n in enumerate(info.hinges)}
         sides = (LEFT, RIGHT)
         self.i_hip = {s: ix[f"hip_flexion_{s}"] for s in sides}
@@ -155,17 +164,19 @@ class _GaitController(Controller):
 
     # --- control pieces -----------------------------------------------------------------------------
     def _launch_ankles(self, s, kp, kv) -> None:
-        """LAUNCH: both ankles place the COP ``LAUNCH_COP_M`` from the ankles (behind them)."""
+        """LAUNCH: both ankles place the COP ``launch_cop_m`` from the ankles (behind them)."""
+        launch_cop_m = self.params.launch_cop_m
         for side in (LEFT, RIGHT):
             ja = self.i_ankle[side]
-            tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, LAUNCH_COP_M))
+            tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, launch_cop_m))
             self.target[ja] = torque_target(s.q[ja], s.qd[ja], tau, kp[ja], kv[ja])
 
     def _launch_finish(self, s, v: float, ahead: float, kp, kv) -> Command:
         """LAUNCH ends (the left leg stands, the right one lifts) once the COM moves forward faster than
-        ``LAUNCH_SPEED_MPS`` or is ``LAUNCH_AHEAD_M`` ahead of the ankles (``T_LAUNCH_MAX_S``: safeguard)."""
+        ``launch_speed_m_s`` or is ``launch_ahead_m`` ahead of the ankles (``t_launch_max_s``: safeguard)."""
         t = s.t
-        if v > LAUNCH_SPEED_MPS or ahead > LAUNCH_AHEAD_M or t - self.t_phase > T_LAUNCH_MAX_S:
+        p = self.params
+        if v > p.launch_speed_m_s or ahead > p.launch_ahead_m or t - self.t_phase > p.t_launch_max_s:
             self.stance, self.phase, self.t_phase, self.t_step = LEFT, "lift", t, t
         return self._clipped(kp, kv)
 

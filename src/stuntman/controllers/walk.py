@@ -20,7 +20,7 @@ Description
     the COM moves fast enough, then the right leg takes the first step.
 
     ``stop`` (``accepts``): the following steps brake (the foot is placed further ahead, the trunk comes
-    upright) until the COM is slower than ``STOP_SPEED_MPS`` at a foot strike or ``STOP_MAX_STEPS`` steps
+    upright) until the COM is slower than ``stop_speed_m_s`` at a foot strike or ``stop_max_steps`` steps
     have been taken; then both feet stay on the ground (DOUBLE: stiff legs in the current configuration,
     trunk held by both hips, ankles placing the COP to bring the COM to rest between the feet).
     A goal with an integer argument (``Goal("walk", ("20",))``, as ``nominal_start`` uses) means "walk
@@ -33,26 +33,27 @@ Pre-conditions
     standing height, |COM vel| < 0.3 m/s, only the feet touching).
 
 Post-conditions (checked only after ``stop`` was received; the pre-condition of ``step-to-stand``)
-    Both feet on the ground, COM projection inside the support interval, |COM vel| < ``POST_SPEED_MPS``
+    Both feet on the ground, COM projection inside the support interval, |COM vel| < ``post_speed_m_s``
     (0.3 m/s: inside step-to-stand's 0.5 m/s, so the hand-over is calm), trunk within 25 deg of vertical,
     only the feet touching, ankles more than 0.1 m apart along x (ankle positions from the joint angles,
     trunk pitch and pelvis position). ``walk`` is a transition controller (``sustaining = False``): on
     success it hands over, to ``step-to-stand`` where that is in the pool. Evaluation
-    success (``stuntman evaluate walk``): from the nominal start the goal asks for ``EVAL_STEPS`` steps;
+    success (``stuntman evaluate walk``): from the nominal start the goal asks for ``eval_steps`` steps;
     success is reaching this stance after those steps (counted from foot-contact events) and the stop.
 
 Expected performance (failure test)
-    Fails when the trunk tilts more than ``FAIL_TILT_DEG``, when a body other than the feet touches the
-    ground, when the pelvis drops below ``FAIL_PELVIS_FRAC`` of its standing height, or when the COM is
-    beyond recovery: its capture point (COM + v / omega0) more than ``FAIL_CAPTURE_BACK_M`` behind the
-    rearmost ankle, or more than ``FAIL_CAPTURE_AHEAD_M`` ahead of the foremost ankle (further than a
+    Fails when the trunk tilts more than ``fail_tilt_deg``, when a body other than the feet touches the
+    ground, when the pelvis drops below ``fail_pelvis_frac`` of its standing height, or when the COM is
+    beyond recovery: its capture point (COM + v / omega0) more than ``fail_capture_back_m`` behind the
+    rearmost ankle, or more than ``fail_capture_ahead_m`` ahead of the foremost ankle (further than a
     step can reach).
 
 Parameters
-    ``WALK_GAIT`` and ``BRAKE_GAIT`` (``Gait`` tables: keyframes and the theta_0, c_d, c_v of each state),
-    ``GAINS_BASE`` / ``SWING_*_GAINS`` / ``STANCE_ANKLE_GAINS`` (servo gains per N m of strength),
-    ``TORSO_*`` (trunk PD in the world frame), ``LAUNCH_*``, ``STOP_*``, ``DOUBLE_*``, ``T_*`` (state
-    time limits), ``ARM_SWING``; all named below with units.
+    ``WalkParams`` (``params_name`` ``walk-2d``): ``walk_gait`` and ``brake_gait`` (``Gait`` tables:
+    keyframes and the theta_0, c_d, c_v of each state), ``gains_base`` / ``swing_*_gains_per_nm`` /
+    ``stance_ankle_gains_per_nm`` (servo gains per N m of strength), ``torso_*`` (trunk PD in the world
+    frame), ``launch_*`` (``GaitParams``), ``stop_*``, ``double_*``, ``t_*`` (state time limits),
+    ``arm_swing_rad_per_rad``; all named there with units.
 
 Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, balance, default)
     1.20 m/s (1.18-1.22), steps 0.48 m every 0.40 s, 36-39 steps before the stop; all ten stop and
@@ -71,30 +72,9 @@ import math
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.control.params import FrozenMap
 from stuntman.controllers import _gait_common as G
 from stuntman.controllers._gait_common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
-
-# --- servo gains (per N m of the joint's strength) --------------------------------------------------
-GAINS_BASE = (
-    GainRow("*", 4.0, 0.15),
-    GainRow("shoulder_flexion", 1.0, 0.08),
-    GainRow("elbow_flexion", 1.0, 0.06),
-    GainRow("neck_flexion", 2.0, 0.10),
-    GainRow("head_flexion", 2.0, 0.10),
-    GainRow("ankle_dorsiflexion", 2.0, 0.10),
-)
-SWING_HIP_GAINS = (1.6, 0.10)  # swing hip kp, kv per N m
-SWING_KNEE_GAINS = (1.0, 0.06)
-SWING_ANKLE_GAINS = (1.0, 0.05)
-STANCE_ANKLE_GAINS = (2.0, 0.10)
-TORSO_KP_NM_PER_RAD = 900.0  # trunk pitch PD realised by the stance hip (N m / rad, N m s / rad)
-TORSO_KV_NMS_PER_RAD = 90.0
-
-# --- upper body (degrees; joints not listed are 0) -----------------------------------------------------
-POSE_UPPER = {"waist_flexion": 0.0, "neck_flexion": 0.0, "head_flexion": 0.0,
-              "shoulder_flexion": 0.0, "elbow_flexion": 15.0}
-ARM_SWING = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
-
 
 @dataclasses.dataclass(frozen=True)
 class Gait(G.GaitKeyframes):
@@ -107,43 +87,62 @@ class Gait(G.GaitKeyframes):
     lift_pass_m: float  # LIFT ends when the swing ankle is this far ahead of the stance ankle
 
 
-# Found by random search (a throwaway numpy script) over seeds, scored by speed, step length and
-# step time from foot-contact events; then by surviving pushes mid-gait.
-WALK_GAIT = Gait(lift=(0.331, 0.0, 0.274), strike=(-0.022, 0.943, 0.153), lift_knee_deg=61.5,
-                 strike_knee_deg=0.0, stance_knee_deg=9.6, stance_ankle_deg=7.8, lean_deg=10.1,
-                 pushoff_nm=0.0, t_lift_max_s=0.283, lift_pass_m=0.091)
-# Braking steps after "stop": the foot lands further ahead of the COM and the trunk comes upright.
-BRAKE_GAIT = Gait(lift=(0.498, 0.0, 0.123), strike=(0.168, 0.31, 0.023), lift_knee_deg=63.2,
-                  strike_knee_deg=0.0, stance_knee_deg=16.2, stance_ankle_deg=4.7, lean_deg=-5.0,
-                  pushoff_nm=0.0, t_lift_max_s=0.283, lift_pass_m=0.091)
-LIFT_SWING_ANKLE_DEG = 15.0  # swing sole pitched toe-up by this in LIFT ...
-STRIKE_SWING_ANKLE_DEG = 5.0  # ... and in STRIKE
-SWING_MAX_RAD = 1.0  # swing thigh target clamp (rad from vertical)
+@dataclasses.dataclass(frozen=True)
+class WalkParams(G.GaitParams):
+    """Tunables of ``walk`` on terminator2d (with the launch fields of ``GaitParams``). Defaults: the values
+    it was written and tested with."""
 
-# --- state machine ------------------------------------------------------------------------------------
-T_LIFT_MIN_S = 0.10  # LIFT lasts at least this long
-T_STEP_MIN_S = 0.20  # a swing-foot contact counts as a strike only after this long in the step
-
-# --- launch from standing: LAUNCH_* and T_LAUNCH_MAX_S (_gait_common) -----------------------------------
-
-# --- stop ---------------------------------------------------------------------------------------------
-STOP_SPEED_MPS = 0.44  # a strike below this COM speed (after "stop") ends the walk in DOUBLE stance
-STOP_MAX_STEPS = 4  # at most this many braking steps
-DOUBLE_TORSO_DEG = -3.5  # trunk pitch target in DOUBLE
-DOUBLE_COP_KX = 1.0  # DOUBLE: COP offset beyond the COM per m of COM offset from the feet's midpoint
-DOUBLE_COP_KV = 0.5  # per m/s (s)
-DOUBLE_COP_FRAC = 0.8  # each foot's COP stays within this fraction of its heel/toe distance
-COP_MARGIN_M = 0.015
-EVAL_STEPS = 20  # steps the evaluation goal asks for
-
-# --- conditions ---------------------------------------------------------------------------------------
-POST_SPEED_MPS = 0.3  # stricter than step-to-stand's 0.5 m/s: a calmer hand-over
-POST_TILT_DEG = 25.0
-POST_FEET_APART_M = 0.1
-FAIL_TILT_DEG = 35.0
-FAIL_PELVIS_FRAC = 0.75
-FAIL_CAPTURE_BACK_M = 0.12
-FAIL_CAPTURE_AHEAD_M = 1.0
+    # --- servo gains (per N m of the joint's strength) ---
+    gains_base: tuple[GainRow, ...] = (
+        GainRow("*", 4.0, 0.15),
+        GainRow("shoulder_flexion", 1.0, 0.08),
+        GainRow("elbow_flexion", 1.0, 0.06),
+        GainRow("neck_flexion", 2.0, 0.10),
+        GainRow("head_flexion", 2.0, 0.10),
+        GainRow("ankle_dorsiflexion", 2.0, 0.10),
+    )
+    swing_hip_gains_per_nm: tuple[float, float] = (1.6, 0.10)  # swing hip kp, kv per N m
+    swing_knee_gains_per_nm: tuple[float, float] = (1.0, 0.06)
+    swing_ankle_gains_per_nm: tuple[float, float] = (1.0, 0.05)
+    stance_ankle_gains_per_nm: tuple[float, float] = (2.0, 0.10)
+    torso_kp_nm_per_rad: float = 900.0  # trunk pitch PD realised by the stance hip (N m / rad, N m s / rad)
+    torso_kv_nm_s_per_rad: float = 90.0
+    # --- upper body (degrees; joints not listed are 0) ---
+    pose_upper_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": 0.0, "head_flexion": 0.0,
+                                           "shoulder_flexion": 0.0, "elbow_flexion": 15.0})
+    arm_swing_rad_per_rad: float = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
+    # --- gaits ---
+    # Found by random search (a throwaway numpy script) over seeds, scored by speed, step length and
+    # step time from foot-contact events; then by surviving pushes mid-gait.
+    walk_gait: Gait = Gait(lift=(0.331, 0.0, 0.274), strike=(-0.022, 0.943, 0.153), lift_knee_deg=61.5,
+                           strike_knee_deg=0.0, stance_knee_deg=9.6, stance_ankle_deg=7.8, lean_deg=10.1,
+                           pushoff_nm=0.0, t_lift_max_s=0.283, lift_pass_m=0.091)
+    # Braking steps after "stop": the foot lands further ahead of the COM and the trunk comes upright.
+    brake_gait: Gait = Gait(lift=(0.498, 0.0, 0.123), strike=(0.168, 0.31, 0.023), lift_knee_deg=63.2,
+                            strike_knee_deg=0.0, stance_knee_deg=16.2, stance_ankle_deg=4.7, lean_deg=-5.0,
+                            pushoff_nm=0.0, t_lift_max_s=0.283, lift_pass_m=0.091)
+    lift_swing_ankle_deg: float = 15.0  # swing sole pitched toe-up by this in LIFT ...
+    strike_swing_ankle_deg: float = 5.0  # ... and in STRIKE
+    swing_max_rad: float = 1.0  # swing thigh target clamp (rad from vertical)
+    # --- state machine ---
+    t_lift_min_s: float = 0.10  # LIFT lasts at least this long
+    t_step_min_s: float = 0.20  # a swing-foot contact counts as a strike only after this long in the step
+    # --- stop ---
+    stop_speed_m_s: float = 0.44  # a strike below this COM speed (after "stop") ends the walk in DOUBLE stance
+    stop_max_steps: int = 4  # at most this many braking steps
+    double_torso_deg: float = -3.5  # trunk pitch target in DOUBLE
+    double_cop_kx_m_per_m: float = 1.0  # DOUBLE: COP offset beyond the COM per m of COM offset from the feet's midpoint
+    double_cop_kv_s: float = 0.5  # per m/s (s)
+    double_cop_frac: float = 0.8  # each foot's COP stays within this fraction of its heel/toe distance
+    cop_margin_m: float = 0.015
+    # --- conditions ---
+    post_speed_m_s: float = 0.3  # stricter than step-to-stand's 0.5 m/s: a calmer hand-over
+    post_tilt_deg: float = 25.0
+    post_feet_apart_m: float = 0.1
+    fail_tilt_deg: float = 35.0
+    fail_pelvis_frac: float = 0.75
+    fail_capture_back_m: float = 0.12
+    fail_capture_ahead_m: float = 1.0
 
 
 # --- kinematics from the sensors (planar character) ---------------------------------------------------
@@ -180,16 +179,24 @@ def _feet_apart(s) -> float:
 
 
 STANDING = C.Condition("standing", "C_b", lambda s, g: s.standing)
-STOPPED_STANCE = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(POST_SPEED_MPS)
-                  & C.trunk_tilt_below(POST_TILT_DEG) & C.only_feet_touch()
-                  & C.Condition(f"feet_apart_x>{POST_FEET_APART_M:g}m", "R(q)",
-                                lambda s, g: _feet_apart(s) > POST_FEET_APART_M))
-NOT_FALLING_BACK = C.Condition(f"capture_point_behind_rear_ankle<{FAIL_CAPTURE_BACK_M:g}m", "C_b",
-                               lambda s, g: _capture_x(s) > min(ankle_x(s).values()) - FAIL_CAPTURE_BACK_M)
-NOT_FALLING_AHEAD = C.Condition(f"capture_point_ahead_of_front_ankle<{FAIL_CAPTURE_AHEAD_M:g}m", "C_b",
-                                lambda s, g: _capture_x(s) < max(ankle_x(s).values()) + FAIL_CAPTURE_AHEAD_M)
-PELVIS_UP = C.Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
-                        lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
+
+
+def conditions(p: WalkParams) -> tuple[C.Condition, C.Condition, C.Condition]:
+    """(pre, post, perf) of ``walk`` (terminator2d) for params ``p``."""
+    stopped_stance = (C.feet_on_ground() & C.com_in_support() & C.com_speed_below(p.post_speed_m_s)
+                      & C.trunk_tilt_below(p.post_tilt_deg) & C.only_feet_touch()
+                      & C.Condition(f"feet_apart_x>{p.post_feet_apart_m:g}m", "R(q)",
+                                    lambda s, g: _feet_apart(s) > p.post_feet_apart_m))
+    not_falling_back = C.Condition(f"capture_point_behind_rear_ankle<{p.fail_capture_back_m:g}m", "C_b",
+                                   lambda s, g: _capture_x(s) > min(ankle_x(s).values()) - p.fail_capture_back_m)
+    not_falling_ahead = C.Condition(f"capture_point_ahead_of_front_ankle<{p.fail_capture_ahead_m:g}m", "C_b",
+                                    lambda s, g: _capture_x(s) < max(ankle_x(s).values()) + p.fail_capture_ahead_m)
+    pelvis_up = C.Condition(f"pelvis>{p.fail_pelvis_frac:g}*standing", "R(q)",
+                            lambda s, g: s.pelvis_height > p.fail_pelvis_frac * s.info.standing_pelvis_height_m)
+    pre = C.commanded("walk") & STANDING
+    perf = (C.trunk_tilt_below(p.fail_tilt_deg) & C.only_feet_touch() & pelvis_up
+            & not_falling_back & not_falling_ahead)
+    return pre, stopped_stance, perf
 
 
 class Walk(G._GaitController):
@@ -201,30 +208,33 @@ class Walk(G._GaitController):
     accepts = ("stop",)
     sustaining = False  # a transition: on success it hands over (to step-to-stand, whose pre it meets)
     eval_horizon_s = 15.0
-    eval_steps = EVAL_STEPS
+    eval_steps = 20  # steps the evaluation goal asks for
+    params_cls = WalkParams
+    params_name = "walk-2d"  # walk3d's Walk3D is also "walk"
 
-    pre = C.commanded("walk") & STANDING
-    post = STOPPED_STANCE
-    perf = (C.trunk_tilt_below(FAIL_TILT_DEG) & C.only_feet_touch() & PELVIS_UP
-            & NOT_FALLING_BACK & NOT_FALLING_AHEAD)
+    pre, post, perf = conditions(WalkParams())
 
-    def __init__(self, info):
-        super().__init__(info, GAINS_BASE, POSE_UPPER, COP_MARGIN_M)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != WalkParams():  # the class-level conditions are those of the defaults
+            self.adopt_conditions(Walk, conditions(p))
         self.i_waist = self.idx["waist_flexion"]
-        self._build_stance_gains(info, GAINS_BASE)
+        self._build_stance_gains(info, p.gains_base)
         self._reset()
 
     def _stance_gain_rows(self, st: str, sw: str):
         """Stance hip = the trunk PD gains; swing leg and stance ankle per N m."""
-        absolute = ((self.i_hip[st], (TORSO_KP_NM_PER_RAD, TORSO_KV_NMS_PER_RAD)),)
-        per_nm = ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_knee[sw], SWING_KNEE_GAINS),
-                  (self.i_ankle[sw], SWING_ANKLE_GAINS), (self.i_ankle[st], STANCE_ANKLE_GAINS))
+        p = self.params
+        absolute = ((self.i_hip[st], (p.torso_kp_nm_per_rad, p.torso_kv_nm_s_per_rad)),)
+        per_nm = ((self.i_hip[sw], p.swing_hip_gains_per_nm), (self.i_knee[sw], p.swing_knee_gains_per_nm),
+                  (self.i_ankle[sw], p.swing_ankle_gains_per_nm), (self.i_ankle[st], p.stance_ankle_gains_per_nm))
         return absolute, per_nm
 
     # --- bookkeeping --------------------------------------------------------------------------------
     def _reset(self) -> None:
         super()._reset()
-        self.gait = WALK_GAIT
+        self.gait = self.params.walk_gait
         self._prev_pitch = None
         self._prev_t = None
         self.double_target = None
@@ -232,6 +242,7 @@ class Walk(G._GaitController):
     # --- control ------------------------------------------------------------------------------------
     def step(self, s) -> Command:
         t = s.t
+        p = self.params
         pitch = trunk_pitch(s)
         if self._prev_pitch is None or t <= self._prev_t:
             pitch_rate = 0.0
@@ -254,11 +265,11 @@ class Walk(G._GaitController):
         # --- transitions ---
         if self.phase == "lift":
             passed = ax[sw] - ax[st] > g.lift_pass_m
-            if (t - self.t_phase >= T_LIFT_MIN_S and passed) or t - self.t_phase >= g.t_lift_max_s:
+            if (t - self.t_phase >= p.t_lift_min_s and passed) or t - self.t_phase >= g.t_lift_max_s:
                 self.phase, self.t_phase = "strike", t
         elif self.phase == "strike":
             dt_step = t - self.t_step
-            if s.foot_contact[sw] and dt_step >= T_STEP_MIN_S and ax[sw] > ax[st]:
+            if s.foot_contact[sw] and dt_step >= p.t_step_min_s and ax[sw] > ax[st]:
                 self._on_strike(s, ax, v)
                 if self.phase == "double":
                     return self._double(s, ax, com_x, v, pitch, pitch_rate)
@@ -268,14 +279,14 @@ class Walk(G._GaitController):
         # --- swing leg ---
         d = com_x - ax[st]
         th0, cd, cv = g.lift if self.phase == "lift" else g.strike
-        theta = max(-SWING_MAX_RAD, min(SWING_MAX_RAD, th0 + cd * d + cv * v))
+        theta = max(-p.swing_max_rad, min(p.swing_max_rad, th0 + cd * d + cv * v))
         p_pelvis = pitch - q[self.i_waist]
         ih, ik = self.i_hip[sw], self.i_knee[sw]
         tgt[ih] = theta + p_pelvis
         lift = self.phase == "lift"
         tgt[ik] = math.radians(g.lift_knee_deg if lift else g.strike_knee_deg)
         # swing ankle: sole level with the ground plus a toe-up angle
-        self._level_swing_foot(q, sw, p_pelvis, LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG)
+        self._level_swing_foot(q, sw, p_pelvis, p.lift_swing_ankle_deg if lift else p.strike_swing_ankle_deg)
         # --- stance leg ---
         kp, kv = self.gains[st]
         tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
@@ -286,26 +297,27 @@ class Walk(G._GaitController):
             tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
         # trunk: stance hip torque = tau_torso - tau_swing
         lean = math.radians(g.lean_deg)
-        tau_torso = TORSO_KP_NM_PER_RAD * (lean - pitch) - TORSO_KV_NMS_PER_RAD * pitch_rate
+        tau_torso = p.torso_kp_nm_per_rad * (lean - pitch) - p.torso_kv_nm_s_per_rad * pitch_rate
         tau_sw = self._servo_torque(ih, q, qd, kp, kv)
         js = self.i_hip[st]
         tau_st = tau_torso - tau_sw
         tgt[js] = torque_target(q[js], qd[js], tau_st, kp[js], kv[js])
-        self._swing_arms(q, p_pelvis, ARM_SWING)  # arms swing opposite to the legs
+        self._swing_arms(q, p_pelvis, p.arm_swing_rad_per_rad)  # arms swing opposite to the legs
         return self._clipped(kp, kv)
 
     def _on_strike(self, s, ax, v) -> None:
         self._count_strike(s, ax[OTHER[self.stance]])
         self._check_step_goal()
+        p = self.params
         if self.stop_requested:
-            if abs(v) < STOP_SPEED_MPS or self.braking_steps >= STOP_MAX_STEPS:
+            if abs(v) < p.stop_speed_m_s or self.braking_steps >= p.stop_max_steps:
                 self.phase, self.t_phase = "double", s.t
                 self.double_target = s.q.copy()
                 p_pelvis = trunk_pitch(s) - s.q[self.i_waist]
                 self.double_thigh = {sd: float(s.q[self.i_hip[sd]]) - p_pelvis for sd in (LEFT, RIGHT)}
                 return
             self.braking_steps += 1
-            self.gait = BRAKE_GAIT
+            self.gait = p.brake_gait
         self.stance = OTHER[self.stance]
         self.phase, self.t_phase, self.t_step = "lift", s.t, s.t
 
@@ -329,12 +341,13 @@ class Walk(G._GaitController):
         tgt = self.target
         q, qd = s.q, s.qd
         kp, kv = self.gains_double
+        p = self.params
         for side in (LEFT, RIGHT):
             tgt[self.i_knee[side]] = self.double_target[self.i_knee[side]]
         # legs rigid: each thigh keeps its world angle from the final strike, the pelvis (and with it the
         # trunk) is brought upright; both hips realise this directly through their stiff servos
         p_pelvis = pitch - q[self.i_waist]
-        p_goal = math.radians(DOUBLE_TORSO_DEG) - tgt[self.i_waist]
+        p_goal = math.radians(p.double_torso_deg) - tgt[self.i_waist]
         for side in (LEFT, RIGHT):
             j = self.i_hip[side]
             tgt[j] = self.double_thigh[side] + p_goal
@@ -343,14 +356,14 @@ class Walk(G._GaitController):
         span = max(abs(ax[LEFT] - ax[RIGHT]), 1e-3)
         front = LEFT if ax[LEFT] > ax[RIGHT] else RIGHT
         lam_front = max(0.0, min(1.0, (com_x - min(ax.values())) / span))
-        offset = DOUBLE_COP_KX * (com_x - mid) + DOUBLE_COP_KV * v
+        offset = p.double_cop_kx_m_per_m * (com_x - mid) + p.double_cop_kv_s * v
         for side in (LEFT, RIGHT):
             ja = self.i_ankle[side]
             lam = lam_front if side == front else 1.0 - lam_front
             if not s.foot_contact[side]:  # an unloaded foot: keep its sole level, ready to land
                 tgt[ja] = q[ja] - self._sole_pitch(q, side, p_pelvis)
                 continue
-            c = max(DOUBLE_COP_FRAC * self.cop_lo, min(DOUBLE_COP_FRAC * self.cop_hi, offset))
+            c = max(p.double_cop_frac * self.cop_lo, min(p.double_cop_frac * self.cop_hi, offset))
             tau = -lam * self.weight_n * c
             tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
         return self._clipped(kp, kv)

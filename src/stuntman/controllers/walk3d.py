@@ -5,7 +5,7 @@ Description
     3D version). Each step has a stance leg and a swing leg and two states: LIFT (the swing knee folds,
     the swing thigh is driven forward) and STRIKE (the swing knee extends and the foot reaches for the
     ground). LIFT ends after ``Gait.t_lift_s`` (the swing phase shaping), STRIKE ends on sensed swing-foot
-    contact after ``T_STEP_MIN_S``; then the legs swap roles (state-triggered; ``T_STEP_MAX_S`` is the
+    contact after ``t_step_min_s``; then the legs swap roles (state-triggered; ``t_step_max_s`` is the
     safeguard). In the heading frame (x forward, y left) the swing thigh's *world* angles are servoed to
 
         theta_sag = theta_0 + c_d * d_x + c_v * v_x        theta_cor = theta_0' + c_d' * d_y + c_v' * v_y
@@ -19,8 +19,8 @@ Description
     swing opposite to the legs. From standing, LAUNCH lets the body tip forward over the feet (COP at
     the heels) while shifting the COM toward the first stance foot, until the COM moves fast enough.
 
-    ``stop`` (``accepts``): the next steps brake (``BRAKE_GAIT``: the foot lands further ahead, the trunk
-    comes upright) until the COM is slower than ``STOP_SPEED_MPS`` at a strike (or ``STOP_MAX_STEPS``
+    ``stop`` (``accepts``): the next steps brake (``brake_gait``: the foot lands further ahead, the trunk
+    comes upright) until the COM is slower than ``stop_speed_m_s`` at a strike (or ``stop_max_steps``
     braking steps); then one CLOSE step puts the swing foot beside the stance foot (ankle targets from
     the sensed pelvis position), and SETTLE runs the ``balance`` law on both feet (COP control of the COM
     over the two-foot support, stiff ``stand`` servos) until the post-conditions hold. A goal with an
@@ -39,16 +39,17 @@ Post-conditions (checked only after ``stop`` was received)
     transition controller (``sustaining = False``): on success ``balance`` takes over.
 
 Expected performance (failure test)
-    Fails when the trunk tilts more than ``FAIL_TILT_DEG``, when a body other than the feet touches the
-    ground, or when the pelvis drops below ``FAIL_PELVIS_FRAC`` of its standing height.
+    Fails when the trunk tilts more than ``fail_tilt_deg``, when a body other than the feet touches the
+    ground, or when the pelvis drops below ``fail_pelvis_frac`` of its standing height.
 
 Parameters
-    ``WALK_GAIT`` / ``BRAKE_GAIT`` (``Gait`` tables: keyframes and the feedback gains of each state;
-    braking blends from one to the other over ``BRAKE_RAMP_STEPS`` steps), ``SWING_MAX_RAD`` and
-    ``LATERAL_*_RAD`` (swing thigh clamps), ``GAINS_BASE`` and the ``SWING_*`` / ``STANCE_*`` gain pairs
-    (per N m of strength), ``TORSO_*`` / ``ROLL_*`` / ``YAW_*`` (virtual trunk and heading PD),
-    ``LAUNCH_*``, ``STOP_*``, ``CLOSE_*``, ``T_*``; all named below with units. The gait and the stop were
-    found by CMA-ES (``benchmarks/walk3d_cma.py``, ``benchmarks/walk3d_stop_cma.py``).
+    ``Walk3DParams`` (``params_name`` ``walk-3d``): ``walk_gait`` and the ``brake_*`` values of the braking
+    gait (``Gait`` tables: keyframes and the feedback gains of each state; braking blends from one to the
+    other over ``brake_ramp_steps`` steps), ``swing_max_rad`` and ``lateral_*_rad`` (swing thigh clamps),
+    ``gains_base`` and the ``swing_*`` / ``stance_*`` gain pairs (per N m of strength), ``torso_*`` /
+    ``roll_*`` / ``yaw_*`` (virtual trunk and heading PD), ``launch_*``, ``stop_*``, ``close_*``, ``t_*``; all
+    named there with units. The gait and the stop were found by CMA-ES (now the tuning specs
+    ``walk-3d-gait`` and ``walk-3d-stop``).
 
 Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``20.0 stop``)
     Steady speed 1.03-1.07 m/s (steps of 0.37 m every 0.36 s), 51-52 steps before the stop; all ten
@@ -69,36 +70,10 @@ import math
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.control.params import FrozenMap
 from stuntman.controllers import _gait_common as G
 from stuntman.controllers import balance as B
 from stuntman.controllers._gait_common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
-
-# --- servo gains (per N m of the joint's strength) --------------------------------------------------
-GAINS_BASE = (
-    GainRow("*", 4.0, 0.15),
-    GainRow("shoulder_flexion", 1.0, 0.08),
-    GainRow("shoulder_abduction", 1.0, 0.08),
-    GainRow("elbow_flexion", 1.0, 0.06),
-    GainRow("ankle_dorsiflexion", 2.0, 0.10),
-    GainRow("ankle_inversion", 1.0, 0.05),
-)
-SWING_HIP_GAINS = (1.6, 0.10)  # swing hip flexion / abduction kp, kv per N m
-SWING_KNEE_GAINS = (1.0, 0.06)
-SWING_ANKLE_GAINS = (1.0, 0.05)
-STANCE_ANKLE_GAINS = (2.0, 0.10)
-STANCE_INV_GAINS = (0.5, 0.04)  # compliant stance inversion: the sole settles flat on the floor
-STANCE_HIP_GAINS = (4.0, 0.15)  # servo gains through which the stance hip torques are realised
-TORSO_KP_NM_PER_RAD = 900.0  # trunk pitch PD realised by the stance hip (N m / rad, N m s / rad)
-TORSO_KV_NMS_PER_RAD = 90.0
-ROLL_KP_NM_PER_RAD = 812.5  # trunk roll PD realised by the stance hip ab/adduction
-ROLL_KV_NMS_PER_RAD = 81.25
-YAW_KP_NM_PER_RAD = 283.7  # heading PD realised by the stance hip rotation
-YAW_KV_NMS_PER_RAD = 28.37
-
-# --- upper body (degrees; joints not listed are 0) -----------------------------------------------------
-POSE_UPPER = {"shoulder_abduction": 11.0, "elbow_flexion": 15.0}
-ARM_SWING = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
-
 
 @dataclasses.dataclass(frozen=True)
 class Gait(G.GaitKeyframes):
@@ -110,18 +85,89 @@ class Gait(G.GaitKeyframes):
     t_lift_s: float  # LIFT duration
 
 
-# Found by CMA-ES (benchmarks/walk3d_cma.py: 40 generations x 12 candidates x 3 seeds of 13 s walks,
-# scored by distance walked without falling, speed error from 1.0 m/s and lateral drift).
-WALK_GAIT = Gait(lift=(0.3941, 0.0, 0.1674), strike=(-0.1107, 2.6024, 0.0931), lateral=(-0.0116, 0.9238, 0.0475),
-                 lift_knee_deg=68.18, strike_knee_deg=3.0, stance_knee_deg=6.93, stance_ankle_deg=-1.19,
-                 lean_deg=10.24, t_lift_s=0.2755)
-# Braking steps after "stop": the foot lands further ahead of the COM, the stance ankle is set toe-down.
-# Found by CMA-ES (benchmarks/walk3d_stop_cma.py: 25 generations x 12 candidates x 3 seeds, scored by the
-# hand-over walk -> balance after "stop" and its delay) together with the STOP_* and CLOSE_* values below.
-BRAKE_GAIT = dataclasses.replace(WALK_GAIT, lift=(0.3578, 0.0, WALK_GAIT.lift[2]),
-                                 strike=(WALK_GAIT.strike[0] + 0.3016, 2.8361, -0.2951), lean_deg=10.19,
-                                 stance_ankle_deg=-12.0)
-BRAKE_RAMP_STEPS = 3  # the gait moves from WALK_GAIT to BRAKE_GAIT over this many braking steps
+@dataclasses.dataclass(frozen=True)
+class Walk3DParams(G.GaitParams):
+    """Tunables of ``walk`` on skeleton3d (with the launch fields of ``GaitParams``). Defaults: the values
+    it was written and tested with."""
+
+    # --- servo gains (per N m of the joint's strength) ---
+    gains_base: tuple[GainRow, ...] = (
+        GainRow("*", 4.0, 0.15),
+        GainRow("shoulder_flexion", 1.0, 0.08),
+        GainRow("shoulder_abduction", 1.0, 0.08),
+        GainRow("elbow_flexion", 1.0, 0.06),
+        GainRow("ankle_dorsiflexion", 2.0, 0.10),
+        GainRow("ankle_inversion", 1.0, 0.05),
+    )
+    swing_hip_gains_per_nm: tuple[float, float] = (1.6, 0.10)  # swing hip flexion / abduction kp, kv per N m
+    swing_knee_gains_per_nm: tuple[float, float] = (1.0, 0.06)
+    swing_ankle_gains_per_nm: tuple[float, float] = (1.0, 0.05)
+    stance_ankle_gains_per_nm: tuple[float, float] = (2.0, 0.10)
+    stance_inv_gains_per_nm: tuple[float, float] = (0.5, 0.04)  # compliant stance inversion: the sole settles flat on the floor
+    stance_hip_gains_per_nm: tuple[float, float] = (4.0, 0.15)  # servo gains through which the stance hip torques are realised
+    torso_kp_nm_per_rad: float = 900.0  # trunk pitch PD realised by the stance hip (N m / rad, N m s / rad)
+    torso_kv_nm_s_per_rad: float = 90.0
+    roll_kp_nm_per_rad: float = 812.5  # trunk roll PD realised by the stance hip ab/adduction
+    roll_kv_nm_s_per_rad: float = 81.25
+    yaw_kp_nm_per_rad: float = 283.7  # heading PD realised by the stance hip rotation
+    yaw_kv_nm_s_per_rad: float = 28.37
+    # --- upper body (degrees; joints not listed are 0) ---
+    pose_upper_deg: FrozenMap = FrozenMap({"shoulder_abduction": 11.0, "elbow_flexion": 15.0})
+    arm_swing_rad_per_rad: float = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
+    # --- gaits ---
+    # Found by CMA-ES (40 generations x 12 candidates x 3 seeds of 13 s walks, scored by distance walked
+    # without falling, speed error from 1.0 m/s and lateral drift; now the tuning spec walk-3d-gait).
+    walk_gait: Gait = Gait(lift=(0.3941, 0.0, 0.1674), strike=(-0.1107, 2.6024, 0.0931),
+                           lateral=(-0.0116, 0.9238, 0.0475), lift_knee_deg=68.18, strike_knee_deg=3.0,
+                           stance_knee_deg=6.93, stance_ankle_deg=-1.19, lean_deg=10.24, t_lift_s=0.2755)
+    # Braking steps after "stop" (``brake_gait(p)``: ``walk_gait`` with these): the foot lands further ahead
+    # of the COM, the stance ankle is set toe-down. Found by CMA-ES (25 generations x 12 candidates x 3
+    # seeds, scored by the hand-over walk -> balance after "stop" and its delay; now the tuning spec
+    # walk-3d-stop) together with the stop_* and close_* values below.
+    brake_lift_th0_rad: float = 0.3578  # LIFT swing-thigh theta_0 (c_d 0, c_v as walk_gait's)
+    brake_strike_th0_extra_rad: float = 0.3016  # STRIKE theta_0 beyond walk_gait's
+    brake_strike_cd_rad_per_m: float = 2.8361
+    brake_strike_cv_rad_s_per_m: float = -0.2951
+    brake_lean_deg: float = 10.19
+    brake_stance_ankle_deg: float = -12.0
+    brake_ramp_steps: int = 3  # the gait moves from walk_gait to the braking gait over this many braking steps
+    lift_swing_ankle_deg: float = 15.0  # swing sole pitched toe-up by this in LIFT ...
+    strike_swing_ankle_deg: float = 5.0  # ... and in STRIKE
+    swing_max_rad: float = 0.65  # swing thigh sagittal target clamp (rad from vertical)
+    lateral_min_rad: float = -0.15  # swing thigh coronal target clamp (rad, + outward): no crossing under the body
+    lateral_max_rad: float = 0.4
+    # --- state machine ---
+    t_step_min_s: float = 0.2  # a swing-foot contact counts as a strike only after this long in the step
+    t_step_max_s: float = 1.0  # safeguard: a strike is forced after this long (the foot is down or the perf test fails)
+    # --- launch from standing (launch_cop_m, launch_speed_m_s, launch_ahead_m, t_launch_max_s: GaitParams) ---
+    launch_shift_m: float = 0.03  # COM shift toward the first stance (left) foot during LAUNCH (m)
+    # the pelvis shift by the hips during LAUNCH, as balance's frontal-plane law (its default values)
+    launch_lateral_ky_rad_per_m: float = 3.0  # hip ab/adduction target offset per m of lateral COM offset
+    launch_lateral_kv_rad_s_per_m: float = 0.8  # per m/s of lateral COM velocity
+    launch_max_hip_offset_rad: float = 0.25  # the hip ab/adduction offset at most this
+    cop_margin_m: float = 0.015  # keep the COP this far inside the heel and toe contact lines (as balance)
+    # --- stop ---
+    stop_speed_m_s: float = 0.331  # a strike below this COM speed (after "stop") starts the CLOSE step
+    stop_max_steps: int = 9  # at most this many braking steps
+    close_width_m: float = 0.239  # CLOSE: the swing ankle lands this far from the stance ankle, sideways (m)
+    close_capture_gain_frac: float = 0.64  # ... and ahead of it by this fraction of the capture point's lead over it ...
+    close_capture_offset_m: float = 0.012  # ... less this (the capture point should end over the middle of the feet)
+    close_max_ahead_m: float = 0.25  # clamp of that lead (m)
+    close_lift_m: float = 0.05  # swing ankle clearance during CLOSE (m)
+    t_close_lift_s: float = 0.25  # CLOSE: lift for this long, then lower until contact
+    # --- conditions ---
+    fail_tilt_deg: float = 35.0
+    fail_pelvis_frac: float = 0.70
+    hip_half_width_m: float = 0.0905  # lateral distance of each hip joint from the pelvis centre (m)
+
+
+def brake_gait(p: Walk3DParams) -> Gait:
+    """The braking gait: ``p.walk_gait`` with the ``brake_*`` values."""
+    g = p.walk_gait
+    return dataclasses.replace(g, lift=(p.brake_lift_th0_rad, 0.0, g.lift[2]),
+                               strike=(g.strike[0] + p.brake_strike_th0_extra_rad, p.brake_strike_cd_rad_per_m,
+                                       p.brake_strike_cv_rad_s_per_m), lean_deg=p.brake_lean_deg,
+                               stance_ankle_deg=p.brake_stance_ankle_deg)
 
 
 def blend_gait(a: Gait, b: Gait, u: float) -> Gait:
@@ -132,39 +178,6 @@ def blend_gait(a: Gait, b: Gait, u: float) -> Gait:
         out[f.name] = (tuple(p + u * (q - p) for p, q in zip(x, y)) if isinstance(x, tuple)
                        else x + u * (y - x))
     return Gait(**out)
-
-
-LIFT_SWING_ANKLE_DEG = 15.0  # swing sole pitched toe-up by this in LIFT ...
-STRIKE_SWING_ANKLE_DEG = 5.0  # ... and in STRIKE
-SWING_MAX_RAD = 0.65  # swing thigh sagittal target clamp (rad from vertical)
-LATERAL_MIN_RAD = -0.15  # swing thigh coronal target clamp (rad, + outward): no crossing under the body
-LATERAL_MAX_RAD = 0.4
-
-# --- state machine ------------------------------------------------------------------------------------
-T_STEP_MIN_S = 0.2  # a swing-foot contact counts as a strike only after this long in the step
-T_STEP_MAX_S = 1.0  # safeguard: a strike is forced after this long (the foot is down or the perf test fails)
-
-# --- launch from standing (LAUNCH_COP_M, LAUNCH_SPEED_MPS, LAUNCH_AHEAD_M, T_LAUNCH_MAX_S: _gait_common) ----
-LAUNCH_SHIFT_M = 0.03  # COM shift toward the first stance (left) foot during LAUNCH (m)
-
-# --- stop ---------------------------------------------------------------------------------------------
-STOP_SPEED_MPS = 0.331  # a strike below this COM speed (after "stop") starts the CLOSE step
-STOP_MAX_STEPS = 9  # at most this many braking steps
-CLOSE_WIDTH_M = 0.239  # CLOSE: the swing ankle lands this far from the stance ankle, sideways (m)
-CLOSE_CAPTURE_GAIN = 0.64  # ... and ahead of it by this fraction of the capture point's lead over it ...
-CLOSE_CAPTURE_OFFSET_M = 0.012  # ... less this (the capture point should end over the middle of the feet)
-CLOSE_MAX_AHEAD_M = 0.25  # clamp of that lead (m)
-CLOSE_LIFT_M = 0.05  # swing ankle clearance during CLOSE (m)
-T_CLOSE_LIFT_S = 0.25  # CLOSE: lift for this long, then lower until contact
-EVAL_STEPS = 20  # steps the evaluation goal asks for
-
-# --- conditions ---------------------------------------------------------------------------------------
-FAIL_TILT_DEG = 35.0
-_BALANCE = B.BalanceParams()  # balance's values this module shares (its defaults; move into this controller's params when converting it)
-FAIL_PELVIS_FRAC = 0.70
-HIP_HALF_WIDTH_M = 0.0905  # lateral distance of each hip joint from the pelvis centre (m)
-
-SGN = {LEFT: 1.0, RIGHT: -1.0}  # + y side
 
 
 def _heading_frame(s, v) -> tuple[float, float]:
@@ -181,8 +194,16 @@ def trunk_angles(s) -> tuple[float, float]:
 
 
 STANDING = C.Condition("standing", "C_b", lambda s, g: s.standing)
-PELVIS_UP = C.Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
-                        lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * s.info.standing_pelvis_height_m)
+
+
+def conditions(p: Walk3DParams) -> tuple[C.Condition, C.Condition, C.Condition]:
+    """(pre, post, perf) of ``walk`` (skeleton3d) for params ``p`` (post: balance's class-level pre)."""
+    pelvis_up = C.Condition(f"pelvis>{p.fail_pelvis_frac:g}*standing", "R(q)",
+                            lambda s, g: s.pelvis_height > p.fail_pelvis_frac * s.info.standing_pelvis_height_m)
+    pre = C.commanded("walk") & STANDING
+    post = B.Balance.pre & STANDING
+    perf = C.trunk_tilt_below(p.fail_tilt_deg) & C.only_feet_touch() & pelvis_up
+    return pre, post, perf
 
 
 class Walk3D(G._GaitController):
@@ -194,14 +215,19 @@ class Walk3D(G._GaitController):
     accepts = ("stop",)
     sustaining = False  # a transition: on success it hands over to balance, whose pre it meets
     eval_horizon_s = 30.0
-    eval_steps = EVAL_STEPS
+    eval_steps = 20  # steps the evaluation goal asks for
+    params_cls = Walk3DParams
+    params_name = "walk-3d"  # walk's Walk (terminator2d) is also "walk"
+    SGN = {LEFT: 1.0, RIGHT: -1.0}  # + y side (a sign per side, not a tunable)
 
-    pre = C.commanded("walk") & STANDING
-    post = B.Balance.pre & STANDING
-    perf = C.trunk_tilt_below(FAIL_TILT_DEG) & C.only_feet_touch() & PELVIS_UP
+    pre, post, perf = conditions(Walk3DParams())
 
-    def __init__(self, info):
-        super().__init__(info, GAINS_BASE, POSE_UPPER, _BALANCE.cop_margin_m)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != Walk3DParams():  # the class-level conditions are those of the defaults
+            self.adopt_conditions(Walk3D, conditions(p))
+        self.walk_gait, self.brake_gait = p.walk_gait, brake_gait(p)
         ix = self.idx
         self.i_wf, self.i_wl = ix["waist_flexion"], ix["waist_lateral"]
         sides = (LEFT, RIGHT)
@@ -209,23 +235,24 @@ class Walk3D(G._GaitController):
         self.i_rot = {s: ix[f"hip_rotation_{s}"] for s in sides}
         self.i_inv = {s: ix[f"ankle_inversion_{s}"] for s in sides}
         self.l_thigh, self.l_shank = leg_lengths(info)
-        self._build_stance_gains(info, GAINS_BASE)
+        self._build_stance_gains(info, p.gains_base)
         self.balance = B.Balance(info)
         self._reset()
 
     def _stance_gain_rows(self, st: str, sw: str):
         """Swing leg, stance ankle and the stance hip (through which the trunk torques act) per N m."""
-        per_nm = ((self.i_hip[sw], SWING_HIP_GAINS), (self.i_abd[sw], SWING_HIP_GAINS),
-                  (self.i_knee[sw], SWING_KNEE_GAINS), (self.i_ankle[sw], SWING_ANKLE_GAINS),
-                  (self.i_ankle[st], STANCE_ANKLE_GAINS), (self.i_inv[st], STANCE_INV_GAINS),
-                  (self.i_hip[st], STANCE_HIP_GAINS), (self.i_abd[st], STANCE_HIP_GAINS),
-                  (self.i_rot[st], STANCE_HIP_GAINS))
+        p = self.params
+        per_nm = ((self.i_hip[sw], p.swing_hip_gains_per_nm), (self.i_abd[sw], p.swing_hip_gains_per_nm),
+                  (self.i_knee[sw], p.swing_knee_gains_per_nm), (self.i_ankle[sw], p.swing_ankle_gains_per_nm),
+                  (self.i_ankle[st], p.stance_ankle_gains_per_nm), (self.i_inv[st], p.stance_inv_gains_per_nm),
+                  (self.i_hip[st], p.stance_hip_gains_per_nm), (self.i_abd[st], p.stance_hip_gains_per_nm),
+                  (self.i_rot[st], p.stance_hip_gains_per_nm))
         return (), per_nm
 
     # --- bookkeeping --------------------------------------------------------------------------------
     def _reset(self) -> None:
         super()._reset()
-        self.gait = WALK_GAIT
+        self.gait = self.walk_gait
         self._prev = None
         self.heading0 = 0.0
         self.strike_v: list[float] = []
@@ -248,6 +275,8 @@ class Walk3D(G._GaitController):
 
     def step(self, s) -> Command:
         t = s.t
+        p = self.params
+        sgn = self.SGN
         pitch, roll = trunk_angles(s)
         pitch_rate, roll_rate, yaw_rate = self._rates(s, pitch, roll)
         q, qd = s.q, s.qd
@@ -265,8 +294,8 @@ class Walk3D(G._GaitController):
         dt_step = t - self.t_step
         if self.phase == "lift" and t - self.t_phase >= g.t_lift_s:
             self.phase, self.t_phase = "strike", t
-        if self.phase in ("strike", "close") and dt_step >= T_STEP_MIN_S:
-            if s.foot_contact[sw] or dt_step >= T_STEP_MAX_S:
+        if self.phase in ("strike", "close") and dt_step >= p.t_step_min_s:
+            if s.foot_contact[sw] or dt_step >= p.t_step_max_s:
                 self._on_strike(s)
                 if self.phase == "settle":
                     return self.balance.step(s)
@@ -290,55 +319,57 @@ class Walk3D(G._GaitController):
             th0, cd, cv = g.lift if lift else g.strike
             th_sag = th0 + cd * dx + cv * vx
             l0, lcd, lcv = g.lateral
-            th_out = l0 + SGN[sw] * (lcd * dy + lcv * vy)  # COM drifting toward the swing side: step wider
+            th_out = l0 + sgn[sw] * (lcd * dy + lcv * vy)  # COM drifting toward the swing side: step wider
             knee = math.radians(g.lift_knee_deg if lift else g.strike_knee_deg)
-        th_sag = max(-SWING_MAX_RAD, min(SWING_MAX_RAD, th_sag))
-        th_out = max(LATERAL_MIN_RAD, min(LATERAL_MAX_RAD, th_out))
+        th_sag = max(-p.swing_max_rad, min(p.swing_max_rad, th_sag))
+        th_out = max(p.lateral_min_rad, min(p.lateral_max_rad, th_out))
         tgt[ih] = th_sag + p_pelvis
-        tgt[ia_b] = th_out - SGN[sw] * r_pelvis
+        tgt[ia_b] = th_out - sgn[sw] * r_pelvis
         tgt[ik] = knee
         tgt[self.i_rot[sw]] = 0.0
         # swing foot level: sagittal from the leg's pitch chain, coronal from the hip's outward angle
-        self._level_swing_foot(q, sw, p_pelvis, LIFT_SWING_ANKLE_DEG if lift else STRIKE_SWING_ANKLE_DEG)
-        tgt[self.i_inv[sw]] = q[ia_b] + SGN[sw] * r_pelvis
+        self._level_swing_foot(q, sw, p_pelvis, p.lift_swing_ankle_deg if lift else p.strike_swing_ankle_deg)
+        tgt[self.i_inv[sw]] = q[ia_b] + sgn[sw] * r_pelvis
         # --- stance leg ---
         tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
         tgt[self.i_ankle[st]] = math.radians(g.stance_ankle_deg)
         tgt[self.i_inv[st]] = 0.0
         # virtual trunk torques through the stance hip: pitch, roll and heading
         lean = math.radians(g.lean_deg)
-        tau_pitch = TORSO_KP_NM_PER_RAD * (lean - pitch) - TORSO_KV_NMS_PER_RAD * pitch_rate
-        tau_roll = ROLL_KP_NM_PER_RAD * (0.0 - roll) - ROLL_KV_NMS_PER_RAD * roll_rate
+        tau_pitch = p.torso_kp_nm_per_rad * (lean - pitch) - p.torso_kv_nm_s_per_rad * pitch_rate
+        tau_roll = p.roll_kp_nm_per_rad * (0.0 - roll) - p.roll_kv_nm_s_per_rad * roll_rate
         dyaw = math.remainder(self.heading0 - s.heading, 2 * math.pi)
-        tau_yaw = YAW_KP_NM_PER_RAD * dyaw - YAW_KV_NMS_PER_RAD * yaw_rate
+        tau_yaw = p.yaw_kp_nm_per_rad * dyaw - p.yaw_kv_nm_s_per_rad * yaw_rate
         tau_sw = {}
         for name, i in (("flex", ih), ("abd", ia_b), ("rot", self.i_rot[sw])):
             tau_sw[name] = self._servo_torque(i, q, qd, kp, kv)
         js = self.i_hip[st]
         tgt[js] = torque_target(q[js], qd[js], tau_pitch - tau_sw["flex"], kp[js], kv[js])
         js = self.i_abd[st]
-        tgt[js] = torque_target(q[js], qd[js], -SGN[st] * tau_roll + tau_sw["abd"], kp[js], kv[js])
+        tgt[js] = torque_target(q[js], qd[js], -sgn[st] * tau_roll + tau_sw["abd"], kp[js], kv[js])
         js = self.i_rot[st]
-        tgt[js] = torque_target(q[js], qd[js], SGN[st] * tau_yaw + tau_sw["rot"], kp[js], kv[js])
-        self._swing_arms(q, p_pelvis, ARM_SWING)  # arms swing opposite to the legs
+        tgt[js] = torque_target(q[js], qd[js], sgn[st] * tau_yaw + tau_sw["rot"], kp[js], kv[js])
+        self._swing_arms(q, p_pelvis, p.arm_swing_rad_per_rad)  # arms swing opposite to the legs
         return self._clipped(kp, kv)
 
     def _close_angles(self, s, st, sw, t):
         """CLOSE step: swing thigh world angles that put the ankle beside the stance ankle."""
+        p = self.params
+        sgn = self.SGN
         hx, hy = _heading_frame(s, s.root_pos)
-        hy += SGN[sw] * HIP_HALF_WIDTH_M
+        hy += sgn[sw] * p.hip_half_width_m
         ax_st, ay_st = _heading_frame(s, s.ankle_pos[st])
         cx, _ = _heading_frame(s, s.com)
         vx, _ = _heading_frame(s, s.com_vel)
-        lead = CLOSE_CAPTURE_GAIN * (cx + vx / math.sqrt(GRAVITY / max(float(s.com[2]), 0.05)) - ax_st)
-        x_goal = ax_st + max(0.0, min(CLOSE_MAX_AHEAD_M, lead - CLOSE_CAPTURE_OFFSET_M))
-        y_goal = ay_st + SGN[sw] * CLOSE_WIDTH_M
+        lead = p.close_capture_gain_frac * (cx + vx / math.sqrt(GRAVITY / max(float(s.com[2]), 0.05)) - ax_st)
+        x_goal = ax_st + max(0.0, min(p.close_max_ahead_m, lead - p.close_capture_offset_m))
+        y_goal = ay_st + sgn[sw] * p.close_width_m
         u = t - self.t_phase
-        up = u < T_CLOSE_LIFT_S
+        up = u < p.t_close_lift_s
         leg = self.l_thigh + self.l_shank
-        h = float(s.root_pos[2]) - self.info.foot_sole_z - (CLOSE_LIFT_M if up else 0.0)
+        h = float(s.root_pos[2]) - self.info.foot_sole_z - (p.close_lift_m if up else 0.0)
         h = max(0.5 * leg, min(0.999 * leg, h))
-        ex, ey = x_goal - hx, SGN[sw] * (y_goal - hy)
+        ex, ey = x_goal - hx, sgn[sw] * (y_goal - hy)
         th_sag = math.atan2(ex, h)
         th_out = math.atan2(ey, h)
         r = min(0.999 * leg, math.sqrt(h * h + ex * ex))
@@ -360,12 +391,14 @@ class Walk3D(G._GaitController):
         self.stance = OTHER[self.stance]
         self.t_phase = self.t_step = s.t
         if self.stop_requested:
+            p = self.params
             v = _heading_frame(s, s.com_vel)[0]
-            if abs(v) < STOP_SPEED_MPS or self.braking_steps >= STOP_MAX_STEPS:
+            if abs(v) < p.stop_speed_m_s or self.braking_steps >= p.stop_max_steps:
                 self.phase = "close"
                 return
             self.braking_steps += 1
-            self.gait = blend_gait(WALK_GAIT, BRAKE_GAIT, min(1.0, self.braking_steps / max(1, BRAKE_RAMP_STEPS)))
+            self.gait = blend_gait(self.walk_gait, self.brake_gait,
+                                   min(1.0, self.braking_steps / max(1, p.brake_ramp_steps)))
         self.phase = "lift"
 
     def _launch(self, s) -> Command:
@@ -377,10 +410,10 @@ class Walk3D(G._GaitController):
         vx, vy = _heading_frame(s, s.com_vel)
         self._launch_ankles(s, kp, kv)
         # lateral: shift the pelvis toward the first stance foot (left) with the hips, as balance does
-        dy = cy - (ay + LAUNCH_SHIFT_M)
-        bp = _BALANCE
-        w = bp.lateral_ky_rad_per_m * dy + bp.lateral_kv_rad_s_per_m * vy
-        w = max(-bp.max_hip_offset_rad, min(bp.max_hip_offset_rad, w))
+        p = self.params
+        dy = cy - (ay + p.launch_shift_m)
+        w = p.launch_lateral_ky_rad_per_m * dy + p.launch_lateral_kv_rad_s_per_m * vy
+        w = max(-p.launch_max_hip_offset_rad, min(p.launch_max_hip_offset_rad, w))
         tgt[self.i_abd[LEFT]] += w
         tgt[self.i_abd[RIGHT]] -= w
         return self._launch_finish(s, vx, cx - ax, kp, kv)
