@@ -157,8 +157,11 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import ast
     import inspect
 
+    import stuntman.controllers._chair_common as chair_common
     import stuntman.controllers._gait_common as gait_common
     import stuntman.controllers.balance as bal
+    import stuntman.controllers.chair as chair
+    import stuntman.controllers.chair3d as chair3d
     import stuntman.controllers.default as default
     import stuntman.controllers.stand as stand
     import stuntman.controllers.stepping as step
@@ -166,7 +169,7 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import stuntman.controllers.walk3d as walk3d
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, default, stand, gait_common, walk, walk3d):
+    for mod in (bal, step, default, stand, gait_common, walk, walk3d, chair_common, chair, chair3d):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

@@ -4,14 +4,16 @@
 controllers; this private module (the registry skips it) holds what is the same law in both: the seat and
 contact tests, the conditions built from them, the seated nominal start, the ankle centre-of-pressure (COP)
 law and the hip strategy, the keyframe blend, and the finite-state machines of ``sit``, ``lean-forward`` and
-the keyframe-path part of ``rise``. Each family module keeps its own keyframes, gains, rates, gates,
-budgets, docstrings and the geometry that differs between the plane and 3D (where the COM is relative to
-the feet, whether the hip joint is over the seat, where the chair stands), and passes them in: the
-geometry through the small hook methods of ``_ChairBase``, the tuned numbers as class attributes.
+the keyframe-path part of ``rise``, and ``ChairParams``, the tunables both share, which each family
+module's params dataclass extends with its own keyframes, gains, rates, gates and geometry. Each family
+module keeps its docstrings and the geometry that differs between the plane and 3D (where the COM is
+relative to the feet, whether the hip joint is over the seat, where the chair stands), and passes it in
+through the small hook methods of ``_ChairBase``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Callable, NamedTuple
 
@@ -20,42 +22,49 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.params import Params
+from stuntman.sim.sensors import GRAVITY
 
-GRAVITY = 9.81
 CONTROL_DT_S = 0.02  # the supervisor's tick (50 Hz): keyframe progress advances by rate * this per step
 
-# --- ankle COP control (as in balance) and hip strategy --------------------------------------------------
-COP_KX = 1.5  # COP beyond the COM per m of COM offset from the reference (m/m)
-COP_KV = 0.35  # per m/s of COM velocity (s)
-COP_MARGIN_M = 0.015  # COP kept this far inside the heel and toe contact points
-TRUNK_KX = 2.0  # extra hip flexion (rad) per m of COM behind its reference (rad/m)
-TRUNK_KV = 0.4  # per m/s (rad s/m)
-TRUNK_MAX_RAD = 0.35
-STAND_REF_AHEAD_M = 0.04  # standing COM reference ahead of the ankles (m), as in balance
-CROUCH_REF_AHEAD_M = 0.0  # crouched: COM reference right over the ankles
 
-# --- condition thresholds ----------------------------------------------------------------------------------
-CHAIR_GAP_M = (-0.02, 0.15)  # seat front edge this far behind the heels (m)
-SEAT_HEIGHT_RANGE_M = (0.35, 0.60)
-SEATED_PELVIS_ABOVE_SEAT_M = 0.25  # hip joint at most this far above the seat top when seated
-SEATED_X_MARGIN_M = 0.10  # the hip joint may be this far ahead of the seat's front edge
-SEATED_COM_SPEED = 0.1  # m/s
-SEATED_JOINT_SPEED = 0.3  # rad/s, mean |qd|
-SEATED_TILT_DEG = 30.0
-SLOW_COM_SPEED = 0.1  # m/s
-FAIL_TILT_DEG = 88.0
-RESIT_HEIGHT_M = 0.12  # rise: dropping back onto the seat from below this hip height (above the seat) is no failure
-FAIL_PELVIS_BELOW_SEAT_M = 0.05
-CAPTURE_TOLERANCE_M = 0.05
-MIN_COM_HEIGHT_M = 0.05  # floor of the COM height in the pendulum frequency
-STANDING_COM_SPEED = 0.3  # m/s, Appendix A (balance's pre-condition)
-STANDING_TILT_DEG = 20.0  # Appendix A
-STANDING_COM_ACC = 0.1  # m/s^2, Appendix A
-STANDING_POSTURE_TOL_RAD = 0.1  # Appendix A
-STAND_POSTURE_JOINTS = ("hip_flexion", "knee_flexion", "waist_flexion")
+@dataclasses.dataclass(frozen=True)
+class ChairParams(Params):
+    """Tunables the chair family shares in the plane and in 3D; a family module's params dataclass extends
+    it (and names its gain tables ``stiff_gains`` / ``seated_gains`` and its sit keyframes and rates
+    ``sit_crouch_deg``, ``seated_deg``, ``sit_descend_rate_per_s``, ``sit_settle_rate_per_s``, ``sit_gate_m``).
+    Defaults: the values it was written and tested with."""
 
-CHAIR_X_M = -0.35  # nominal scenes: the chair's centre (its seat front 4-4.5 cm behind the standing heels)
-SEATED_ROOT_X_M = -0.31  # pelvis x of the seated nominal starts (feet under the knees, heels at the seat)
+    # --- ankle COP control (as in balance) and hip strategy ---
+    cop_kx_m_per_m: float = 1.5  # COP beyond the COM per m of COM offset from the reference (m/m)
+    cop_kv_s: float = 0.35  # per m/s of COM velocity (s)
+    cop_margin_m: float = 0.015  # COP kept this far inside the heel and toe contact points
+    trunk_kx_rad_per_m: float = 2.0  # extra hip flexion (rad) per m of COM behind its reference (rad/m)
+    trunk_kv_rad_s_per_m: float = 0.4  # per m/s (rad s/m)
+    trunk_max_rad: float = 0.35
+    stand_ref_ahead_m: float = 0.04  # standing COM reference ahead of the ankles (m), as in balance
+    crouch_ref_ahead_m: float = 0.0  # crouched: COM reference right over the ankles
+    # --- condition thresholds ---
+    chair_gap_m: tuple[float, float] = (-0.02, 0.15)  # seat front edge this far behind the heels (m)
+    seat_height_range_m: tuple[float, float] = (0.35, 0.60)
+    seated_pelvis_above_seat_m: float = 0.25  # hip joint at most this far above the seat top when seated
+    seated_x_margin_m: float = 0.10  # the hip joint may be this far ahead of the seat's front edge
+    seated_com_speed_m_s: float = 0.1
+    seated_joint_speed_rad_s: float = 0.3  # mean |qd|
+    seated_tilt_deg: float = 30.0
+    slow_com_speed_m_s: float = 0.1
+    fail_tilt_deg: float = 88.0
+    resit_height_m: float = 0.12  # rise: dropping back onto the seat from below this hip height (above it) is no failure
+    fail_pelvis_below_seat_m: float = 0.05
+    capture_tolerance_m: float = 0.05
+    standing_com_speed_m_s: float = 0.3  # Appendix A (balance's pre-condition)
+    standing_tilt_deg: float = 20.0  # Appendix A
+    standing_com_acc_m_s2: float = 0.1  # Appendix A
+    standing_posture_tol_rad: float = 0.1  # Appendix A
+    stand_posture_joints: tuple[str, ...] = ("hip_flexion", "knee_flexion", "waist_flexion")
+    # --- nominal scenes ---
+    chair_x_m: float = -0.35  # the chair's centre (its seat front 4-4.5 cm behind the standing heels)
+    seated_root_x_m: float = -0.31  # pelvis x of the seated nominal starts (feet under the knees, heels at the seat)
 
 
 # --- sensing helpers (the same in the plane and in 3D) -----------------------------------------------------
@@ -79,21 +88,22 @@ def feet_carry(s) -> bool:
     return not seat_touch(s) and (s.foot_contact["l"] or s.foot_contact["r"])
 
 
-def low_over_seat(s) -> bool:
-    """The hips are less than ``RESIT_HEIGHT_M`` above a chair's seat (dropping back is sitting again)."""
+def low_over_seat(s, p: ChairParams) -> bool:
+    """The hips are less than ``p.resit_height_m`` above a chair's seat (dropping back is sitting again)."""
     ch = chair_prop(s)
-    return ch is not None and s.pelvis_height < ch.seat_height_m + RESIT_HEIGHT_M
+    return ch is not None and s.pelvis_height < ch.seat_height_m + p.resit_height_m
 
 
-def pelvis_above_seat_test(s) -> bool:
+def pelvis_above_seat_test(s, p: ChairParams) -> bool:
     ch = chair_prop(s)
     floor = ch.seat_height_m if ch is not None else 0.0
-    return s.pelvis_height > floor - FAIL_PELVIS_BELOW_SEAT_M
+    return s.pelvis_height > floor - p.fail_pelvis_below_seat_m
 
 
 def omega(s) -> float:
-    """The inverted pendulum's natural frequency sqrt(g / COM height) (1/s)."""
-    return math.sqrt(GRAVITY / max(float(s.com[2]), MIN_COM_HEIGHT_M))
+    """The inverted pendulum's natural frequency sqrt(g / COM height) (1/s); the COM height floored at
+    0.05 m (a guard against division by zero, not a tunable)."""
+    return math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
 
 
 def mean_joint_speed(s) -> float:
@@ -101,16 +111,27 @@ def mean_joint_speed(s) -> float:
 
 
 # --- conditions ----------------------------------------------------------------------------------------------
-slow = C.com_speed_below(SLOW_COM_SPEED)
-pelvis_above_seat = Condition("pelvis_not_below_seat", "R(q)", lambda s, g: pelvis_above_seat_test(s))
-joints_slow = Condition(f"mean|qd|<{SEATED_JOINT_SPEED:g}rad/s", "R(q)",
-                        lambda s, g: mean_joint_speed(s) < SEATED_JOINT_SPEED)
-standing_balanced = (C.feet_on_ground() & C.only_feet_touch() & C.com_in_support()
-                     & C.com_speed_below(STANDING_COM_SPEED) & C.trunk_tilt_below(STANDING_TILT_DEG))
-# balance's pre-conditions (Appendix A), the post-condition of rise
-balance_pre = (C.com_acc_below(STANDING_COM_ACC) & C.com_speed_below(STANDING_COM_SPEED) & C.com_in_support()
-               & C.posture_near("stand", STAND_POSTURE_JOINTS, STANDING_POSTURE_TOL_RAD)
-               & C.trunk_tilt_below(STANDING_TILT_DEG) & C.feet_on_ground() & C.only_feet_touch())
+class SharedConditions(NamedTuple):
+    slow: Condition
+    pelvis_above_seat: Condition
+    joints_slow: Condition
+    standing_balanced: Condition
+    balance_pre: Condition  # balance's pre-conditions (Appendix A), the post-condition of rise
+
+
+def shared_conditions(p: ChairParams) -> SharedConditions:
+    """The conditions without geometry, for params ``p``."""
+    return SharedConditions(
+        slow=C.com_speed_below(p.slow_com_speed_m_s),
+        pelvis_above_seat=Condition("pelvis_not_below_seat", "R(q)", lambda s, g: pelvis_above_seat_test(s, p)),
+        joints_slow=Condition(f"mean|qd|<{p.seated_joint_speed_rad_s:g}rad/s", "R(q)",
+                              lambda s, g: mean_joint_speed(s) < p.seated_joint_speed_rad_s),
+        standing_balanced=(C.feet_on_ground() & C.only_feet_touch() & C.com_in_support()
+                           & C.com_speed_below(p.standing_com_speed_m_s) & C.trunk_tilt_below(p.standing_tilt_deg)),
+        balance_pre=(C.com_acc_below(p.standing_com_acc_m_s2) & C.com_speed_below(p.standing_com_speed_m_s)
+                     & C.com_in_support()
+                     & C.posture_near("stand", p.stand_posture_joints, p.standing_posture_tol_rad)
+                     & C.trunk_tilt_below(p.standing_tilt_deg) & C.feet_on_ground() & C.only_feet_touch()))
 
 
 class ChairConditions(NamedTuple):
@@ -123,68 +144,74 @@ class ChairConditions(NamedTuple):
     common_perf: Condition  # no head/torso contact, trunk not toppled, pelvis not below the seat
 
 
-def chair_conditions(over_seat: Callable, chair_behind: Callable, bad_contact: Callable,
-                     not_falling_forward: Callable, not_falling_back: Callable) -> ChairConditions:
-    """The family's named conditions, from the geometry tests of one character kind (each ``fn(s)``)."""
+def chair_conditions(p: ChairParams, shared: SharedConditions, over_seat: Callable, chair_behind: Callable,
+                     bad_contact: Callable, not_falling_forward: Callable,
+                     not_falling_back: Callable) -> ChairConditions:
+    """The family's named conditions for params ``p``, from the geometry tests of one character kind (each
+    ``fn(s)``, made for ``p``) and the ``shared`` conditions of ``p``."""
     no_contact = Condition("head_and_torso_touch_nothing", "C_e", lambda s, g: not bad_contact(s))
     return ChairConditions(
         seated=Condition("seated_on_chair", "C_e", lambda s, g: seat_touch(s) and over_seat(s)),
         on_chair=Condition("pelvis_over_chair_seat", "C_e", lambda s, g: over_seat(s)),
-        chair_behind=Condition(f"chair_behind_heels({CHAIR_GAP_M[0]:g}..{CHAIR_GAP_M[1]:g}m)", "C_e",
+        chair_behind=Condition(f"chair_behind_heels({p.chair_gap_m[0]:g}..{p.chair_gap_m[1]:g}m)", "C_e",
                                lambda s, g: chair_behind(s)),
         no_head_torso_contact=no_contact,
         not_falling_forward=Condition("capture_point_not_ahead_of_toes", "C_b",
                                       lambda s, g: not_falling_forward(s)),
         not_falling_back=Condition("capture_point_not_behind_heels", "C_b", lambda s, g: not_falling_back(s)),
-        common_perf=no_contact & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_above_seat)
+        common_perf=no_contact & C.trunk_tilt_below(p.fail_tilt_deg) & shared.pelvis_above_seat)
 
 
 # --- nominal starts ------------------------------------------------------------------------------------------
-def standing_start(kind: str, goal: str) -> StartSpec:
+def standing_start(kind: str, goal: str, p: ChairParams) -> StartSpec:
     """Standing at the origin with the chair behind (the nominal start of sit)."""
     from stuntman.sim.world import CharacterConfig, PropConfig
 
-    return StartSpec(CharacterConfig(kind=kind, name="c0"), props=[PropConfig("chair", x=CHAIR_X_M)],
+    return StartSpec(CharacterConfig(kind=kind, name="c0"), props=[PropConfig("chair", x=p.chair_x_m)],
                      goal=Goal(goal))
 
 
-def seated_start(kind: str, pose: dict, pitch_deg: float, goal: str) -> StartSpec:
-    """Seated on the chair in ``pose`` with the pelvis pitched by ``pitch_deg``."""
+def seated_start(kind: str, pose, pitch_deg: float, goal: str, p: ChairParams) -> StartSpec:
+    """Seated on the chair in ``pose`` ({joint: deg}) with the pelvis pitched by ``pitch_deg``."""
     from stuntman.sim.world import CharacterConfig, PropConfig
 
-    return StartSpec(CharacterConfig(kind=kind, name="c0", pose=pose, placement="seat", x=SEATED_ROOT_X_M,
-                                     pitch_deg=pitch_deg),
-                     props=[PropConfig("chair", x=CHAIR_X_M)], goal=Goal(goal))
+    return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(pose), placement="seat",
+                                     x=p.seated_root_x_m, pitch_deg=pitch_deg),
+                     props=[PropConfig("chair", x=p.chair_x_m)], goal=Goal(goal))
 
 
 # --- the controllers' shared machinery ---------------------------------------------------------------------
 class _ChairBase(Controller):
     """Keyframe blending, ankle COP control and hip strategy. A family module's base subclasses it with
-    ``stiff_gains`` / ``seated_gains`` (GainRow tables), ``_com_sagittal`` (and ``_feet_margin`` for
-    lean-forward), and may extend ``_feet_balance``; a controller sets the seated nominal start's
-    ``start_pose`` and ``start_pitch_deg``."""
+    ``params_cls`` (a ``ChairParams`` with ``stiff_gains`` / ``seated_gains`` GainRow tables),
+    ``_com_sagittal`` (and ``_feet_margin`` for lean-forward), and may extend ``_feet_balance``; a
+    controller with a seated nominal start sets ``_start_pose``."""
 
     builtin = False
-    stiff_gains: tuple
-    seated_gains: tuple
-    start_pose: dict | None = None  # the seated nominal start (evaluation): posture (degrees) ...
-    start_pitch_deg = 0.0  # ... and pelvis pitch
+
+    @classmethod
+    def _start_pose(cls, p) -> tuple:
+        """The seated nominal start (evaluation) for params ``p``: (posture {joint: deg}, pelvis pitch deg)."""
+        raise NotImplementedError
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        return seated_start(kind, cls.start_pose, cls.start_pitch_deg, cls.name)
+        p = cls.default_params()
+        pose, pitch_deg = cls._start_pose(p)
+        return seated_start(kind, pose, pitch_deg, cls.name, p)
 
-    def __init__(self, info):
-        super().__init__(info)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
         self.idx = {n: i for i, n in enumerate(info.hinges)}
         self.i_ankle = [self.idx["ankle_dorsiflexion_l"], self.idx["ankle_dorsiflexion_r"]]
         self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
         self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
         self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + COP_MARGIN_M
-        self.cop_hi = info.foot_toe_x - COP_MARGIN_M
-        self.stiff = gain_vectors(info, self.stiff_gains)
-        self.soft = gain_vectors(info, self.seated_gains)
+        self.cop_lo = info.foot_heel_x + p.cop_margin_m
+        self.cop_hi = info.foot_toe_x - p.cop_margin_m
+        self.stiff = gain_vectors(info, p.stiff_gains)
+        self.soft = gain_vectors(info, p.seated_gains)
         self.target = np.zeros(info.nu)
         self.q_stand = info.pose_vector("stand")
 
@@ -206,7 +233,8 @@ class _ChairBase(Controller):
     def _ankle_cop(self, s, ref: float) -> None:
         """Ankle servo targets that realise a COP driving the COM toward ``ref`` (m ahead of the ankles)."""
         d, vd = self._com_sagittal(s)
-        cop = d + COP_KX * (d - ref) + COP_KV * vd
+        p = self.params
+        cop = d + p.cop_kx_m_per_m * (d - ref) + p.cop_kv_s * vd
         cop = max(self.cop_lo, min(self.cop_hi, cop))
         tau = -0.5 * self.weight_n * cop
         kp, kv = self.stiff
@@ -216,7 +244,9 @@ class _ChairBase(Controller):
     def _hip_strategy(self, s, ref: float) -> None:
         """Lean the trunk further forward (hip flexion) when the COM falls behind its reference."""
         d, vd = self._com_sagittal(s)
-        extra = max(-TRUNK_MAX_RAD, min(TRUNK_MAX_RAD, TRUNK_KX * (ref - d) - TRUNK_KV * vd))
+        p = self.params
+        extra = max(-p.trunk_max_rad,
+                    min(p.trunk_max_rad, p.trunk_kx_rad_per_m * (ref - d) - p.trunk_kv_rad_s_per_m * vd))
         for i in self.i_hip:
             self.target[i] = self._clip(i, self.target[i] + extra)
 
@@ -227,27 +257,25 @@ class _ChairBase(Controller):
 
 class _SitBase(_ChairBase):
     """``sit``'s machine: ``descend`` (blend to the crouch, COM-gated) then ``settle`` (blend to the
-    seated pose on seat contact). Parameters: ``crouch_pose``, ``seated_pose`` (degrees),
-    ``descend_rate``, ``settle_rate`` (progress per s), ``gate_m``."""
+    seated pose on seat contact). Parameters: ``sit_crouch_deg``, ``seated_deg`` (degrees),
+    ``sit_descend_rate_per_s``, ``sit_settle_rate_per_s`` (progress per s), ``sit_gate_m``."""
 
     builtin = False
     name = "sit"
     sustaining = True  # holds the seated posture until a command
     weight = 12
-    crouch_pose: dict
-    seated_pose: dict
-    descend_rate: float
-    settle_rate: float
-    gate_m: float
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        return standing_start(kind, cls.name)
+        return standing_start(kind, cls.name, cls.default_params())
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.q_crouch = info.pose_vector(self.crouch_pose)
-        self.q_seated = info.pose_vector(self.seated_pose)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        self.descend_rate, self.settle_rate, self.gate_m = (p.sit_descend_rate_per_s, p.sit_settle_rate_per_s,
+                                                            p.sit_gate_m)
+        self.q_crouch = info.pose_vector(p.sit_crouch_deg)
+        self.q_seated = info.pose_vector(p.seated_deg)
         self.phase, self.lam, self.q0, self.q_end = "descend", 0.0, self.q_stand.copy(), self.q_seated
 
     def _may_lower(self, s, ref: float) -> bool:
@@ -272,7 +300,8 @@ class _SitBase(_ChairBase):
                 self.phase, self.lam, self.q0 = "settle", 0.0, np.array(s.q)
                 self.q_end = self._seated_target(s)
             else:
-                ref = (1 - self.lam) * STAND_REF_AHEAD_M + self.lam * CROUCH_REF_AHEAD_M
+                p = self.params
+                ref = (1 - self.lam) * p.stand_ref_ahead_m + self.lam * p.crouch_ref_ahead_m
                 if self._may_lower(s, ref):
                     self.lam = min(1.0, self.lam + self.descend_rate * dt)
                 self._blend(self.q0, self.q_crouch, self.lam)
@@ -287,20 +316,22 @@ class _SitBase(_ChairBase):
 class _LeanForwardBase(_ChairBase):
     """``lean-forward``'s machine: blend toward the lean pose while the COM's margin inside the feet is
     below ``hold_margin``, back off beyond ``back_off_margin`` (``lean_pose`` in degrees, ``lean_rate``
-    progress per s)."""
+    progress per s), as a family module's ``_lean_settings`` picks them from the params."""
 
     builtin = False
     name = "lean-forward"
     sustaining = True  # holds the lean until rise (which scores higher there) takes over
     weight = 10
-    lean_pose: dict
-    lean_rate: float
-    hold_margin: float
-    back_off_margin: float
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.q_lean = info.pose_vector(self.lean_pose)
+    @staticmethod
+    def _lean_settings(p) -> tuple:
+        """(lean_pose {joint: deg}, lean_rate per s, hold_margin m, back_off_margin m) of params ``p``."""
+        raise NotImplementedError
+
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        lean_pose, self.lean_rate, self.hold_margin, self.back_off_margin = self._lean_settings(self.params)
+        self.q_lean = info.pose_vector(lean_pose)
         self.lam, self.q0 = 0.0, self.q_stand.copy()
 
     def on_activate(self, s) -> None:
@@ -319,18 +350,22 @@ class _LeanForwardBase(_ChairBase):
 
 
 class _RiseBase(_ChairBase):
-    """``rise``'s keyframe path: ``rise_path`` [(pose, COM reference ahead of the ankles)] from
+    """``rise``'s keyframe path: ``_rise_path(params)`` [(pose, COM reference ahead of the ankles)] from
     ``self.start``, followed at progress ``self.lam`` (a family module advances it and sets ``start``)."""
 
     builtin = False
     name = "rise"
     sustaining = False  # a transition: standing, it hands over to balance
     weight = 12
-    rise_path: tuple
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.path = [(info.pose_vector(pose), ref) for pose, ref in self.rise_path]
+    @staticmethod
+    def _rise_path(p) -> tuple:
+        """((pose name or {joint: deg}, COM reference ahead of the ankles m), ...) of params ``p``."""
+        raise NotImplementedError
+
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        self.path = [(info.pose_vector(pose), ref) for pose, ref in self._rise_path(self.params)]
 
     def _follow_path(self, s) -> Command:
         """Targets and COM reference at progress ``self.lam`` along ``self.start`` -> ``self.path``
