@@ -103,8 +103,8 @@ class Walk3DParams(G.GaitParams):
     swing_knee_gains_per_nm: tuple[float, float] = (1.0, 0.06)
     swing_ankle_gains_per_nm: tuple[float, float] = (1.0, 0.05)
     stance_ankle_gains_per_nm: tuple[float, float] = (2.0, 0.10)
-    stance_inv_gains_per_nm: tuple[float, float] = (0.5, 0.04)  # compliant stance inversion: the sole settles flat on the floor
-    stance_hip_gains_per_nm: tuple[float, float] = (4.0, 0.15)  # servo gains through which the stance hip torques are realised
+    stance_inv_gains_per_nm: tuple[float, float] = (0.5, 0.04)  # compliant stance inversion: the sole settles flat
+    stance_hip_gains_per_nm: tuple[float, float] = (4.0, 0.15)  # servo gains that realise the stance hip torques
     torso_kp_nm_per_rad: float = 900.0  # trunk pitch PD realised by the stance hip (N m / rad, N m s / rad)
     torso_kv_nm_s_per_rad: float = 90.0
     roll_kp_nm_per_rad: float = 812.5  # trunk roll PD realised by the stance hip ab/adduction
@@ -150,7 +150,7 @@ class Walk3DParams(G.GaitParams):
     stop_speed_m_s: float = 0.331  # a strike below this COM speed (after "stop") starts the CLOSE step
     stop_max_steps: int = 9  # at most this many braking steps
     close_width_m: float = 0.239  # CLOSE: the swing ankle lands this far from the stance ankle, sideways (m)
-    close_capture_gain_frac: float = 0.64  # ... and ahead of it by this fraction of the capture point's lead over it ...
+    close_capture_gain_frac: float = 0.64  # ... and ahead of it by this fraction of the capture point's lead ...
     close_capture_offset_m: float = 0.012  # ... less this (the capture point should end over the middle of the feet)
     close_max_ahead_m: float = 0.25  # clamp of that lead (m)
     close_lift_m: float = 0.05  # swing ankle clearance during CLOSE (m)
