@@ -113,3 +113,38 @@ def test_spec_fields_must_be_real_float_params():
         from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1}}, "distribution": {"body": {"mass": 1.2}}})
     ok = from_dict({**base, "fields": {"gains[1].kp_per_nm": {"lo": 1, "hi": 3}}})
     assert ok.fields[0].path == "gains[1].kp_per_nm"
+
+
+def test_locomotion_terms_score_speed_and_drift_and_stay_off_by_default():
+    from stuntman.tuning.search import _score
+    from stuntman.tuning.spec import from_dict
+
+    base = {"name": "t", "controller": "walk", "character": "skeleton3d",
+            "fields": {"stop_speed_m_s": {"lo": 0.1, "hi": 0.8}}}
+    # (label, duration_s, horizon_s, reason, (forward, left) travel_m)
+    res = [(1, 10.0, 30.0, "ok", (8.0, 0.2)), (-1, 5.0, 30.0, "fell", (2.0, -0.4))]
+    plain = from_dict({**base, "objective": {"time_weight": 0.1}})
+    assert plain.to_dict()["objective"] == {"time_weight": 0.1}  # old specs and checkpoints read as before
+    f0, rate, _ = _score(plain, res)
+    assert rate == 0.5 and f0 == -0.5 + 0.1 * ((10.0 / 30.0 + 1.0) / 2)
+    loco = from_dict({**base, "objective": {"time_weight": 0.1, "speed_target_m_s": 1.0, "speed_weight": 2.0,
+                                            "drift_weight": 0.5}})
+    f, _, _ = _score(loco, res)
+    speed_err = (abs(8.0 / 10.0 - 1.0) + abs(2.0 / 5.0 - 1.0)) / 2  # 0.2 and 0.6
+    assert f == pytest.approx(f0 + 2.0 * speed_err + 0.5 * (0.2 + 0.4) / 2)
+    assert loco.to_dict()["objective"]["speed_weight"] == 2.0
+    with pytest.raises(SpecError, match="must be >= 0"):
+        from_dict({**base, "objective": {"drift_weight": -1.0}})
+    with pytest.raises(SpecError, match="valid: time_weight, speed_target_m_s, speed_weight, drift_weight"):
+        from_dict({**base, "objective": {"speed": 1.0}})
+
+
+def test_episode_travel_is_the_com_displacement_in_the_heading_frame():
+    import numpy as np
+
+    from stuntman.learn.episode import PerturbationBounds, run_episode
+
+    # stand-to-step's nominal start moves the whole body backward at 0.35 m/s: the COM travels backward
+    e = run_episode("stand-to-step", "terminator2d", np.random.default_rng(0), PerturbationBounds(0.0, 0.3, 0.0))
+    fwd, left = e.travel_m
+    assert fwd < -0.02 and left == 0.0

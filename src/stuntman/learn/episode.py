@@ -55,6 +55,9 @@ class Episode:
     push_dir_deg: float
     audit_clean: bool
     pre_held: bool  # the controller's hand-written pre-conditions held at hand-over
+    # the COM's horizontal displacement from hand-over to the label (m), in the heading frame at hand-over:
+    # (forward, left); what a locomotion objective scores (stuntman.tuning: speed and drift terms)
+    travel_m: tuple[float, float] = (0.0, 0.0)
 
 
 class HoldPose(Controller):
@@ -135,9 +138,12 @@ class PerturbedStart:
         if not self.audit.after_step():
             raise FloatingPointError(self.audit.unstable_reason)
 
-    def finish(self) -> Episode:
+    def finish(self, on_tick=None) -> Episode:
+        """Run the controller from the hand-over until its label; ``on_tick(ctrl, s)``, if given, sees every
+        control step (``run_until_labelled``: probes keep their statistics there)."""
         s, spec, cls = self.s, self.spec, self.cls
         t0 = s.t
+        h0, x0, y0 = s.heading, float(s.com[0]), float(s.com[1])  # the sensors update in place: copy them
         label, reason, pre_held = -1, f"unstable: {self.unstable}", False
         if not self.unstable:
             try:
@@ -147,11 +153,15 @@ class PerturbedStart:
                 pre_held = ctrl.preconditions(s, spec.goal) > 0
                 ctrl.on_activate(s)
                 label, reason = run_until_labelled(ctrl, s, self._tick, lambda: self.suite.update()[0],
-                                                   cls.eval_horizon_s)
+                                                   cls.eval_horizon_s, on_tick)
             except FloatingPointError as e:
                 label, reason = -1, f"unstable: {e}"
+        end = self.suite.sensors[0]
+        ex, ey = float(end.com[0]) - x0, float(end.com[1]) - y0
+        c, sn = math.cos(h0), math.sin(h0)
         return Episode(self.controller, self.kind, label, reason, t0, float(self.d.time), self.features,
-                       self.magnitude, self.direction, bool(self.audit.report()["clean"]), bool(pre_held))
+                       self.magnitude, self.direction, bool(self.audit.report()["clean"]), bool(pre_held),
+                       (c * ex + sn * ey, -sn * ex + c * ey))
 
 
 def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tick=None) -> tuple[int, str]:

@@ -8,6 +8,12 @@ Objective (minimised)
     comes first; among equal rates the faster success wins. The score written is that of the best
     candidate evaluated (lowest f; the earliest among equals).
 
+    Locomotion terms (a spec's ``speed_weight`` / ``drift_weight``, both 0 unless set): f also adds
+    ``speed_weight * mean_i |d_i / T_i - speed_target_m_s|`` and ``drift_weight * mean_i |l_i|``, where
+    (d_i, l_i) is the COM's (forward, left) displacement from hand-over to the label in the heading frame at
+    hand-over (``Episode.travel_m``) and T_i the episode's duration: a gait tuned to walk at a speed
+    without wandering sideways, over every episode (failures included, up to where they failed).
+
 Starts
     All candidates of generation g see the same starts (common random numbers): episode i of generation g
     uses ``numpy.random.default_rng([seed, g, i])`` for the perturbation process (``learn.episode``).
@@ -71,14 +77,15 @@ class TuneResult:
 
 
 def _episode_task(controller: str, kind: str, params: Params, rng_key: tuple[int, int, int], bounds,
-                  variant: str | None) -> tuple[int, float, float, str]:
-    """One episode of ``controller`` with ``params`` (runs in a worker): (label, duration_s, horizon_s, reason)."""
+                  variant: str | None) -> tuple[int, float, float, str, tuple[float, float]]:
+    """One episode of ``controller`` with ``params`` (runs in a worker): (label, duration_s, horizon_s,
+    reason, travel_m)."""
     from stuntman.controllers import registry as creg
     from stuntman.learn.episode import run_episode
 
     e = run_episode(controller, kind, np.random.default_rng(list(rng_key)), bounds, variant, params=params)
     horizon = creg.get_class(controller, kind).eval_horizon_s
-    return e.label, e.t_end - e.t_handover, horizon, e.reason
+    return e.label, e.t_end - e.t_handover, horizon, e.reason, e.travel_m
 
 
 def candidate_params(spec: TuningSpec, base: Params, x) -> Params:
@@ -93,6 +100,11 @@ def _score(spec: TuningSpec, results) -> tuple[float, float, float]:
     rate = sum(r[0] > 0 for r in results) / n
     tau = [min(1.0, r[1] / r[2]) if r[0] > 0 else 1.0 for r in results]
     f = -rate + spec.time_weight * float(np.mean(tau))
+    if spec.speed_weight:
+        speed_err = [abs(r[4][0] / max(r[1], 1e-3) - spec.speed_target_m_s) for r in results]
+        f += spec.speed_weight * float(np.mean(speed_err))
+    if spec.drift_weight:
+        f += spec.drift_weight * float(np.mean([abs(r[4][1]) for r in results]))
     return f, rate, float(np.mean([r[1] for r in results]))
 
 
@@ -258,9 +270,12 @@ def provenance(r: TuneResult, spec_ref: str, workers: int) -> dict:
     return {
         "command": command_line(s, spec_ref, r.out, workers),
         "git_commit": git_commit(),
-        "objective": {"minimise": "-success_rate + time_weight * mean(time to label / eval_horizon_s; 1 for a failure)",
+        "objective": {"minimise": "-success_rate + time_weight * mean(time to label / eval_horizon_s; 1 for a failure)"
+                                  + (" + speed_weight * mean|forward COM travel / duration - speed_target_m_s|"
+                                     if s.speed_weight else "")
+                                  + (" + drift_weight * mean|sideways COM travel|" if s.drift_weight else ""),
                       "success": "post-conditions hold within eval_horizon_s (learn.episode.run_until_labelled)",
-                      "time_weight": s.time_weight},
+                      **s.objective()},
         "distribution": {"character": s.character, "start": s.variant or "nominal_start",
                          "perturbation_bounds": dataclasses.asdict(s.perturbation_bounds()),
                          "episodes_per_candidate": s.episodes, "body": dict(s.body) or "nominal body"},

@@ -23,7 +23,10 @@ those coordinates; the start point is the controller's current params (its param
 start, or the named start ``variant``, then the paper's perturbation process within ``bounds``);
 ``body`` is reserved for body size, mass and floor friction (the body issue adds them; a non-empty value
 is refused until then). ``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
-times the mean time to the label). ``budget``: CMA-ES generations and population size.
+times the mean time to the label; for locomotion also ``speed_weight`` times the mean |forward COM speed -
+``speed_target_m_s``| and ``drift_weight`` times the mean |sideways COM displacement| (m), both measured
+from hand-over to the label in the heading frame at hand-over; both weights default to 0, off).
+``budget``: CMA-ES generations and population size.
 """
 
 from __future__ import annotations
@@ -43,7 +46,8 @@ SPEC_KEYS = ("name", "controller", "character", "description", "fields", "sigma0
              "budget", "seed")
 DIST_KEYS = ("episodes", "variant", "bounds", "body")
 BODY_KEYS: tuple[str, ...] = ()  # body size / mass / floor friction: added by the body issue
-OBJECTIVE_KEYS = ("time_weight",)
+OBJECTIVE_KEYS = ("time_weight", "speed_target_m_s", "speed_weight", "drift_weight")
+_LOCOMOTION_DEFAULTS = {"speed_target_m_s": 0.0, "speed_weight": 0.0, "drift_weight": 0.0}
 BUDGET_KEYS = ("generations", "popsize")
 
 
@@ -82,6 +86,9 @@ class TuningSpec:
     bounds: tuple[tuple[str, float], ...] = ()  # PerturbationBounds overrides
     body: tuple[tuple[str, float], ...] = ()
     time_weight: float = 0.05
+    speed_target_m_s: float = 0.0  # locomotion terms (search._score); weights 0: off
+    speed_weight: float = 0.0
+    drift_weight: float = 0.0
     generations: int = 10
     popsize: int = 8
     seed: int = 1
@@ -99,9 +106,16 @@ class TuningSpec:
                 "sigma0": self.sigma0,
                 "distribution": {"episodes": self.episodes, "variant": self.variant,
                                  "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
-                "objective": {"time_weight": self.time_weight},
+                "objective": self.objective(),
                 "budget": {"generations": self.generations, "popsize": self.popsize},
                 "seed": self.seed}
+
+    def objective(self) -> dict:
+        """The objective's settings; the locomotion terms only where they differ from their defaults (off), so
+        a spec without them reads (and checkpoints) as before they existed."""
+        out = {"time_weight": self.time_weight}
+        out.update({k: getattr(self, k) for k, v in _LOCOMOTION_DEFAULTS.items() if getattr(self, k) != v})
+        return out
 
     def with_overrides(self, **kw) -> "TuningSpec":
         kw = {k: v for k, v in kw.items() if v is not None}
@@ -135,6 +149,7 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
         sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=dist.get("variant"),
         bounds=tuple((k, float(v)) for k, v in (dist.get("bounds") or {}).items()),
         body=tuple(body.items()), time_weight=float(obj.get("time_weight", 0.05)),
+        **{k: float(obj.get(k, v)) for k, v in _LOCOMOTION_DEFAULTS.items()},
         generations=int(bud.get("generations", 10)), popsize=int(bud.get("popsize", 8)),
         seed=int(d.get("seed", 1)), description=d.get("description", ""))
     return validate(spec, where)
@@ -169,6 +184,8 @@ def validate(spec: TuningSpec, where: str = "spec") -> TuningSpec:
     if spec.variant is not None and spec.variant not in cls.start_variants(spec.character):
         raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {spec.variant!r}; valid: "
                         f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
+    if not (spec.time_weight >= 0 and spec.speed_weight >= 0 and spec.drift_weight >= 0):
+        raise SpecError(f"{where}: objective weights (time_weight, speed_weight, drift_weight) must be >= 0")
     if spec.episodes < 1 or spec.generations < 1 or spec.popsize < 2 or not spec.sigma0 > 0:
         raise SpecError(f"{where}: need episodes >= 1, generations >= 1, popsize >= 2, sigma0 > 0")
     return spec
