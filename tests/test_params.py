@@ -13,7 +13,12 @@ from stuntman.control.params import (PARAMS_DIR, PROVENANCE_KEYS, FrozenMap, Par
                                      read_params_file, write_params_file)
 from stuntman.controllers import registry as creg
 from stuntman.controllers.balance import Balance, BalanceParams
+from stuntman.controllers.chair import Chair2DParams
+from stuntman.controllers.chair3d import Chair3DParams
+from stuntman.controllers.default import DefaultParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
+from stuntman.controllers.walk import WalkParams
+from stuntman.controllers.walk3d import Walk3DParams
 from stuntman.sim.world import CharacterConfig, World
 
 
@@ -49,7 +54,8 @@ def test_params_names_are_unique_per_params_class():
         assert other.params_cls is cls.params_cls, f"{params_name(cls)}: two params classes share one file name"
 
 
-@pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams])
+@pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, DefaultParams, WalkParams, Walk3DParams,
+                                  Chair2DParams, Chair3DParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
