@@ -13,7 +13,12 @@ from stuntman.control.params import (PARAMS_DIR, PROVENANCE_KEYS, FrozenMap, Par
                                      read_params_file, write_params_file)
 from stuntman.controllers import registry as creg
 from stuntman.controllers.balance import Balance, BalanceParams
+from stuntman.controllers.chair import Chair2DParams
+from stuntman.controllers.chair3d import Chair3DParams
+from stuntman.controllers.default import DefaultParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
+from stuntman.controllers.walk import WalkParams
+from stuntman.controllers.walk3d import Walk3DParams
 from stuntman.sim.world import CharacterConfig, World
 
 
@@ -49,7 +54,8 @@ def test_params_names_are_unique_per_params_class():
         assert other.params_cls is cls.params_cls, f"{params_name(cls)}: two params classes share one file name"
 
 
-@pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams])
+@pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, DefaultParams, WalkParams, Walk3DParams,
+                                  Chair2DParams, Chair3DParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
@@ -127,8 +133,10 @@ def test_controller_uses_its_params():
     assert "ankles_within_0.2m" in s2s.explain_post(_sensed(world)[0])
     with pytest.raises(ParamsError, match="valid:"):
         Balance(info, params={"cop_kx": 1.0})
-    with pytest.raises(ValueError, match="declares no params"):
+    with pytest.raises(ParamsError, match="valid: gains"):
         creg.make("default", info, params={"x": 1.0})
+    with pytest.raises(ValueError, match="declares no params"):  # a composite: its children hold its tunables
+        creg.make("stand", info, params={"x": 1.0})
 
 
 def test_subclass_conditions_survive_other_params():
@@ -155,11 +163,19 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import ast
     import inspect
 
+    import stuntman.controllers._chair_common as chair_common
+    import stuntman.controllers._gait_common as gait_common
     import stuntman.controllers.balance as bal
+    import stuntman.controllers.chair as chair
+    import stuntman.controllers.chair3d as chair3d
+    import stuntman.controllers.default as default
+    import stuntman.controllers.stand as stand
     import stuntman.controllers.stepping as step
+    import stuntman.controllers.walk as walk
+    import stuntman.controllers.walk3d as walk3d
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step):
+    for mod in (bal, step, default, stand, gait_common, walk, walk3d, chair_common, chair, chair3d):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
