@@ -20,7 +20,8 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("graph")
     stuntman.run("stand-2d", seed=0, out=base / "r2d", duration=8.0)
-    stuntman.run("stand-3d", seed=0, out=base / "r3d", duration=8.0)
+    # stand-3d's pool without its get-up controllers: balance fails, default relaxes the body
+    stuntman.run("stand-3d", seed=0, out=base / "r3d", duration=8.0, pool=["-fall", "-rollover", "-prone-to-standing"])
     # a command run: 'default' preempts balance, succeeds at once (at rest), balance takes over again
     stuntman.run("stand-2d", seed=1, out=base / "cmd", duration=8.0, commands=["1.0 default"])
     return base

@@ -23,7 +23,8 @@ HEAD_TOLERANCE_M = 5e-3  # the sensors read positions from the start of the last
 @pytest.fixture(scope="module")
 def run3d(tmp_path_factory):
     out = tmp_path_factory.mktemp("plots") / "r3d"
-    stuntman.run("stand-3d", seed=0, out=out)  # 10 s
+    # 10 s of stand-3d without its get-up controllers: balance fails, default relaxes the body to the floor
+    stuntman.run("stand-3d", seed=0, out=out, duration=10.0, pool=["-fall", "-rollover", "-prone-to-standing"])
     return out
 
 
