@@ -149,7 +149,10 @@ def _info(kind: str):
 
 def _implementation(cls, pkg: str) -> dict:
     kind = cls.characters[0]
-    c = cls(_info(kind))  # conditions may be built per instance (in __init__)
+    try:
+        c = cls(_info(kind))  # conditions may be built per instance (in __init__)
+    except Exception:  # noqa: BLE001 - a plugin whose constructor fails: its class-level conditions
+        c = cls
     try:
         start = _plain(cls.nominal_start(kind))
     except Exception as e:  # a plugin's nominal_start must not break describe
