@@ -70,9 +70,11 @@ CHARACTER_COLOURS: tuple[str, ...] = (
 )
 CHARACTER_TINT_BODIES = ("pelvis", "torso")  # the trunk: drawn in the character's colour
 
-# The sky of videos and of the replay page: a vertical gradient from the zenith to the horizon.
+# The sky of videos and of the replay page: linear in the height of the view direction (its sine of
+# elevation), SKY_TOP at the zenith, SKY_HORIZON at the horizon, and 2 * SKY_HORIZON - SKY_TOP at the nadir
+# (MuJoCo's gradient skybox; the horizon is chosen so that the nadir needs no clipping).
 SKY_TOP = "#9cb8d9"
-SKY_HORIZON = "#dfe7ef"
+SKY_HORIZON = "#cddbec"
 
 
 def _hashed(name: str) -> str:

@@ -415,7 +415,8 @@ def sky_spec(spec: mujoco.MjSpec) -> mujoco.MjSpec:
     if any(t.type == mujoco.mjtTexture.mjTEXTURE_SKYBOX for t in out.textures):
         return out
     top, horizon = np.array(rgb01(SKY_TOP)), np.array(rgb01(SKY_HORIZON))
-    # MuJoCo's gradient runs from rgb1 (zenith) to rgb2 (nadir) and is halfway at the horizon
+    # MuJoCo's gradient runs from rgb1 (zenith) to rgb2 (nadir), linear in the direction's height, so it
+    # is halfway at the horizon (the replay page draws the same function on a sky dome)
     nadir = np.clip(2.0 * horizon - top, 0.0, 1.0)
     out.add_texture(name=SKY_TEXTURE_NAME, type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=SKY_TEXTURE_PX, height=SKY_TEXTURE_PX,

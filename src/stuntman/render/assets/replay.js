@@ -358,19 +358,32 @@ function checkerTexture(geom) {
   return tex;
 }
 
-function skyTexture() {
-  // the video's sky: SKY_TOP at the top of the view to SKY_HORIZON at the horizon (screen space)
-  const canvas = document.createElement("canvas");
-  canvas.width = 2; canvas.height = 256;
-  const ctx = canvas.getContext("2d");
-  const g = ctx.createLinearGradient(0, 0, 0, 256);
-  g.addColorStop(0, DATA.sky.top);
-  g.addColorStop(0.55, DATA.sky.horizon);
-  g.addColorStop(1, DATA.sky.horizon);
-  ctx.fillStyle = g; ctx.fillRect(0, 0, 2, 256);
-  const tex = new THREE.CanvasTexture(canvas);
-  tex.colorSpace = THREE.SRGBColorSpace;
-  return tex;
+let skyDome = null;
+const SKY_DOME_RADIUS = 150; // inside the camera's far plane
+
+function makeSkyDome() {
+  // the video's sky (MuJoCo's gradient skybox): sRGB colour linear in the view direction's height z,
+  // SKY_TOP at the zenith, SKY_HORIZON at the horizon; a sphere around the camera, drawn behind everything
+  const rgb = (hex) => [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16) / 255);
+  const top = rgb(DATA.sky.top), horizon = rgb(DATA.sky.horizon);
+  const geometry = new THREE.SphereGeometry(1, 48, 32).rotateX(Math.PI / 2); // poles on the z axis
+  const pos = geometry.attributes.position;
+  const colors = new Float32Array(pos.count * 3), c = new THREE.Color();
+  for (let i = 0; i < pos.count; i++) {
+    const z = pos.getZ(i);
+    const mix = [0, 1, 2].map((k) => Math.min(Math.max(horizon[k] + (top[k] - horizon[k]) * z, 0), 1));
+    c.setRGB(mix[0], mix[1], mix[2], THREE.SRGBColorSpace);
+    colors.set([c.r, c.g, c.b], 3 * i);
+  }
+  geometry.setAttribute("color", new THREE.BufferAttribute(colors, 3));
+  const material = new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.BackSide, depthWrite: false,
+    depthTest: false, fog: false });
+  const dome = new THREE.Mesh(geometry, material);
+  dome.name = "sky";
+  dome.scale.setScalar(SKY_DOME_RADIUS);
+  dome.renderOrder = -1;
+  dome.frustumCulled = false;
+  return dome;
 }
 
 const labelEls = {};
@@ -429,7 +442,9 @@ function buildScene() {
   renderer.shadowMap.enabled = true;
   renderer.shadowMap.type = THREE.PCFShadowMap;
   scene = new THREE.Scene();
-  scene.background = skyTexture();
+  scene.background = new THREE.Color(DATA.sky.horizon);
+  skyDome = makeSkyDome();
+  scene.add(skyDome);
   scene.add(new THREE.HemisphereLight(0xffffff, 0x50535a, 1.6));
   sun = new THREE.DirectionalLight(0xffffff, 2.0);
   sun.castShadow = true;
@@ -547,6 +562,7 @@ function applyPose(t) {
 
 function render() {
   if (!webgl) return;
+  skyDome.position.copy(camera.position);
   renderer.render(scene, camera);
   placeLabels();
 }
