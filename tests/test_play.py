@@ -62,8 +62,12 @@ class _Terminal:
         self.master, slave = pty.openpty()
         fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", ROWS, COLS, 0, 0))
         env = dict(os.environ, TERM="xterm", COLUMNS=str(COLS), LINES=str(ROWS))
+        def controlling_terminal():  # as in a real terminal: Ctrl-C sends SIGINT to the session
+            os.setsid()
+            fcntl.ioctl(0, termios.TIOCSCTTY, 0)
+
         self.p = subprocess.Popen([sys.executable, "-m", "stuntman.cli", *args], stdin=slave, stdout=slave,
-                                  stderr=slave, cwd=cwd, env=env, close_fds=True)
+                                  stderr=slave, cwd=cwd, env=env, close_fds=True, preexec_fn=controlling_terminal)
         os.close(slave)
         self.screen = pyte.Screen(COLS, ROWS)
         self.stream = pyte.ByteStream(self.screen)
@@ -135,3 +139,20 @@ def test_play_in_a_terminal_keeps_the_prompt_apart_from_the_status_line(tmp_path
     assert len(session) == 2 and "c0: push 40 back" in session[0] and "c0: sit" in session[1]
     events = [json.loads(x) for x in (out / "events.jsonl").read_text().splitlines()]
     assert any(e["event"] == "command" and e["reason"].startswith("refused") for e in events)
+
+
+def test_ctrl_c_in_a_terminal_stops_the_session_and_keeps_the_record(tmp_path):
+    out = tmp_path / "live"
+    term = _Terminal(["play", "play-2d", "--duration", "60", "--out", str(out)], cwd=tmp_path)
+    try:
+        term.wait_for("t=")
+        term.type("\x03")
+        term.wait_for("interrupted by SIGINT at t=", timeout=10)
+        term.wait_for("session saved in", timeout=120)
+        assert term.p.wait(timeout=60) == 0
+    finally:
+        if term.p.poll() is None:
+            term.p.kill()
+        os.close(term.master)
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    assert (out / "session.txt").is_file()

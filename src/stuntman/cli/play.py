@@ -23,6 +23,7 @@ import os
 import queue
 import select
 import shutil
+import signal
 import sys
 import threading
 import time
@@ -168,6 +169,8 @@ class _TtyConsole:
                     self.buf = self.buf[:-1]
                 elif ch == "\x15":  # Ctrl-U
                     self.buf = ""
+                elif ch == "\x03":  # Ctrl-C arriving as a key (the terminal is not the controlling one)
+                    raise KeyboardInterrupt
                 elif ch == "\x04":  # Ctrl-D
                     if not self.buf:
                         lines.append(None)
@@ -293,6 +296,9 @@ def play(
     wall0 = time.perf_counter()
     next_status = 0.0
     quit_at = None
+    # Ctrl-C / SIGTERM: stop at the end of the current tick (never inside the physics), keep the record
+    previous = {sig: signal.signal(sig, lambda signum, frame: session.interrupt(signum))
+                for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         while True:
             for line in console.poll():
@@ -329,14 +335,22 @@ def play(
             if now >= next_status:
                 next_status = now + STATUS_PERIOD_S
                 console.status(_status(session))
-    except KeyboardInterrupt:
-        quit_at = session.t
+    except KeyboardInterrupt:  # a Ctrl-C key read by the console itself
+        session.interrupt(signal.SIGINT)
     finally:
+        for sig in previous:  # a second Ctrl-C must not cut the record short
+            signal.signal(sig, signal.SIG_IGN)
         console.close()
-        if quit_at is not None:
+        if session.status == "interrupted":
+            typer.echo(f"{session.reason} at t={session.t:.2f} s; writing the record...")
+        elif quit_at is not None:
             typer.echo(f"quit at t={quit_at:.2f} s; writing the record...")
         t0 = time.perf_counter()
-        result = session.finish()
+        try:
+            result = session.finish()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
         if view is not None:
             view.close()
     if result.out_dir is not None:
