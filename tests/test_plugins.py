@@ -140,6 +140,13 @@ def test_a_run_works_beside_broken_plugins_and_reports_them_on_first_use(broken_
     assert len(warned) == 7 and all(ln.startswith("warning: plugin ") for ln in warned), warned
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["characters"]["c0"]["sequence"] == ["balance"]  # stuntman's balance, not the clash
+    for args, words in ((["run", "ghost-demo"], "scenario 'ghost-demo' is not available: plugin stuntman-missing"),
+                        (["run", "stand-2d", "--pool", "+boom"], "controller 'boom' is not available: plugin "
+                                                                 "stuntman-raises: entry point boom = ")):
+        r = _cli_with(broken_path, *args, "--out", str(tmp_path / "bad"))
+        errors = [ln for ln in r.stderr.splitlines() if ln.startswith("error: ")]
+        assert r.returncode == 2 and len(errors) == 1 and words in errors[0], r.stderr  # named on first use
+        assert not (tmp_path / "bad").exists()
     r = _cli_with(broken_path, "run", "fig1", "--duration", "0.2", "--out", str(tmp_path / "f"))
     assert r.returncode == 0, r.stderr
     assert json.loads((tmp_path / "f" / "summary.json").read_text())["characters"]["c0"]["kind"] == "skeleton3d"

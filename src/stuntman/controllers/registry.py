@@ -155,6 +155,11 @@ def plugin_problems() -> list[str]:
     return list(_scan()[1])
 
 
+def skipped_plugin(name: str, problems: list[str]) -> str | None:
+    """The problem line of a skipped plugin entry point named ``name`` (said on its first use), or None."""
+    return next((p for p in problems if f": entry point {name} = " in p), None)
+
+
 def registry() -> dict[str, list[Entry]]:
     """name -> [(class, providing package), ...] (one entry per supported character set)."""
     out = {n: [(c, BUILTIN_PACKAGE) for c in (cs if isinstance(cs, list) else [cs])] for n, cs in _BUILTIN.items()}
@@ -186,7 +191,8 @@ def lookup(name: str, kind: str | None = None) -> Entry:
     """The implementation of ``name`` for character ``kind`` (or the only/first one if kind is None)."""
     reg = registry()
     if name not in reg:
-        raise KeyError(unknown("controller", name, reg))
+        broken = skipped_plugin(name, plugin_problems())
+        raise KeyError(f"controller {name!r} is not available: {broken}" if broken else unknown("controller", name, reg))
     entries = reg[name]
     if kind is None:
         return entries[0]

@@ -18,7 +18,7 @@ from importlib import metadata
 from typing import Any, Callable
 
 from stuntman.controllers.registry import (BUILTIN_PACKAGE, LOG, entry_point_package, load_entry_point,
-                                           unknown)
+                                           skipped_plugin, unknown)
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.chair3d import chair
 from stuntman.scenarios.crowd import MAX_N as CROWD_MAX_N
@@ -162,7 +162,8 @@ def names() -> list[str]:
 def _factory(name: str) -> tuple[Factory, str]:
     reg = registry()
     if name not in reg:
-        raise ScenarioError(unknown("scenario", name, reg))
+        broken = skipped_plugin(name, plugin_problems())
+        raise ScenarioError(f"scenario {name!r} is not available: {broken}" if broken else unknown("scenario", name, reg))
     return reg[name]
 
 
