@@ -141,7 +141,8 @@ def describe_scenario(name: str) -> dict:
 
 # --- controllers -----------------------------------------------------------------------------------------
 @functools.lru_cache(maxsize=None)
-def _info(kind: str):
+def character_info(kind: str):
+    """The CharacterInfo of a kind at the reference size (built once per process)."""
     from stuntman.characters import build_character
 
     return build_character(kind)[1]
@@ -150,7 +151,7 @@ def _info(kind: str):
 def _implementation(cls, pkg: str) -> dict:
     kind = cls.characters[0]
     try:
-        c = cls(_info(kind))  # conditions may be built per instance (in __init__)
+        c = cls(character_info(kind))  # conditions may be built per instance (in __init__)
     except Exception:  # noqa: BLE001 - a plugin whose constructor fails: its class-level conditions
         c = cls
     try:

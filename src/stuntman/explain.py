@@ -80,12 +80,12 @@ def condition_trees(run_dir: str | Path, e: dict) -> dict[str, dict]:
     if kind is None:
         return {}
     from stuntman.controllers import registry as creg
-    from stuntman.describe import _info
+    from stuntman.describe import character_info
 
     trees = {}
     for name in e["scores"]:
         try:
-            trees[name] = creg.get_class(name, kind)(_info(kind)).pre.tree()
+            trees[name] = creg.get_class(name, kind)(character_info(kind)).pre.tree()
         except Exception:  # noqa: BLE001 - the flat listing from the record still explains it
             continue
     return trees
