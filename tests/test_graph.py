@@ -140,3 +140,13 @@ def test_cli_graph(runs, tmp_path):
     assert bad.exit_code == 2
     assert bad.stderr.startswith("error: ") and len(bad.stderr.strip().splitlines()) == 1
     assert "nope" in bad.stderr and bad.stdout == ""
+
+
+def test_nodes_are_filled_with_their_controllers_colour(runs, tmp_path):
+    from stuntman.render.colors import controller_colour, rgb255
+
+    _, png = draw_graph(transition_graph(runs / "r2d"), tmp_path / "colours")
+    rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    for name in ("balance", "default"):
+        near = np.all(np.abs(rgb - np.array(rgb255(controller_colour(name)))) <= 2, axis=-1).sum()
+        assert near > 1000, f"node {name} is not filled with {controller_colour(name)} ({near} px)"

@@ -103,3 +103,15 @@ def test_missing_model_is_named(tmp_path, run2d):
     (d / "trajectory.npz").write_bytes((run2d / "trajectory.npz").read_bytes())
     with pytest.raises(RunDirError, match="missing model.xml"):
         write_run_plots(d)
+
+
+def test_score_lines_use_each_controllers_colour(run2d):
+    """scores.png draws every controller in its colour from render.colors (by name, not by order)."""
+    from stuntman.render.colors import controller_colour
+    from stuntman.render.plots import _darken
+
+    rgb = np.asarray(Image.open(write_run_plots(run2d)[2]).convert("RGB")).astype(int)
+    for name in ("balance", "default"):
+        line = np.array([round(255 * v) for v in _darken(controller_colour(name))])
+        near = np.all(np.abs(rgb - line) <= 12, axis=-1).sum()  # (anti-aliased lines over their band)
+        assert near > 150, f"no {name} score line in {controller_colour(name)} darkened ({near} px)"
