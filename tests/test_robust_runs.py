@@ -357,3 +357,31 @@ def test_out_under_proc_or_a_file(tmp_path):
         p = cli_here("run", "stand-2d", "--duration", "0.1", "--out", str(out))
         assert_one_line_error(p, *words)
     assert f.read_text() == "keep me"
+
+
+def test_divergence_check_sees_non_finite_and_exploding_state_and_warnings():
+    import mujoco
+
+    from stuntman.sim.audit import MAX_QVEL
+
+    for spoil in ("nan", "huge", "warning"):
+        s = Session("stand-2d", duration=0.1, write=False)
+        assert not s.audit.diverged()
+        if spoil == "nan":
+            s.d.qvel[3] = np.nan
+        elif spoil == "huge":
+            s.d.qvel[2] = 1.5 * MAX_QVEL
+        else:
+            s.d.warning[int(mujoco.mjtWarning.mjWARN_INERTIA)].number = 1
+        assert s.audit.diverged() and s.audit.unstable and s.audit.unstable_reason, spoil
+        while s.tick():
+            pass
+        assert s.status == "unstable"
+
+
+def test_console_push_that_would_exceed_the_load_cap_is_refused():
+    s = Session("stand-3d", duration=1.0, write=False)
+    s.submit("push 6000 back 1.0")
+    with pytest.raises(CommandError, match="overlapping pushes"):
+        s.submit("push 6000 left 0.5")
+    s.submit("push 3000 left 0.5")
