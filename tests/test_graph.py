@@ -20,7 +20,8 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def runs(tmp_path_factory):
     base = tmp_path_factory.mktemp("graph")
     stuntman.run("stand-2d", seed=0, out=base / "r2d", duration=8.0)
-    stuntman.run("stand-3d", seed=0, out=base / "r3d", duration=8.0)
+    # stand-3d's pool without its get-up controllers: balance fails, default relaxes the body
+    stuntman.run("stand-3d", seed=0, out=base / "r3d", duration=8.0, pool=["-fall", "-rollover", "-prone-to-standing"])
     # a command run: 'default' preempts balance, succeeds at once (at rest), balance takes over again
     stuntman.run("stand-2d", seed=1, out=base / "cmd", duration=8.0, commands=["1.0 default"])
     return base
@@ -139,3 +140,13 @@ def test_cli_graph(runs, tmp_path):
     assert bad.exit_code == 2
     assert bad.stderr.startswith("error: ") and len(bad.stderr.strip().splitlines()) == 1
     assert "nope" in bad.stderr and bad.stdout == ""
+
+
+def test_nodes_are_filled_with_their_controllers_colour(runs, tmp_path):
+    from stuntman.render.colors import controller_colour, rgb255
+
+    _, png = draw_graph(transition_graph(runs / "r2d"), tmp_path / "colours")
+    rgb = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    for name in ("balance", "default"):
+        near = np.all(np.abs(rgb - np.array(rgb255(controller_colour(name)))) <= 2, axis=-1).sum()
+        assert near > 1000, f"node {name} is not filled with {controller_colour(name)} ({near} px)"

@@ -23,7 +23,8 @@ HEAD_TOLERANCE_M = 5e-3  # the sensors read positions from the start of the last
 @pytest.fixture(scope="module")
 def run3d(tmp_path_factory):
     out = tmp_path_factory.mktemp("plots") / "r3d"
-    stuntman.run("stand-3d", seed=0, out=out)  # 10 s
+    # 10 s of stand-3d without its get-up controllers: balance fails, default relaxes the body to the floor
+    stuntman.run("stand-3d", seed=0, out=out, duration=10.0, pool=["-fall", "-rollover", "-prone-to-standing"])
     return out
 
 
@@ -102,3 +103,15 @@ def test_missing_model_is_named(tmp_path, run2d):
     (d / "trajectory.npz").write_bytes((run2d / "trajectory.npz").read_bytes())
     with pytest.raises(RunDirError, match="missing model.xml"):
         write_run_plots(d)
+
+
+def test_score_lines_use_each_controllers_colour(run2d):
+    """scores.png draws every controller in its colour from render.colors (by name, not by order)."""
+    from stuntman.render.colors import controller_colour
+    from stuntman.render.plots import _darken
+
+    rgb = np.asarray(Image.open(write_run_plots(run2d)[2]).convert("RGB")).astype(int)
+    for name in ("balance", "default"):
+        line = np.array([round(255 * v) for v in _darken(controller_colour(name))])
+        near = np.all(np.abs(rgb - line) <= 12, axis=-1).sum()  # (anti-aliased lines over their band)
+        assert near > 150, f"no {name} score line in {controller_colour(name)} darkened ({near} px)"
