@@ -102,6 +102,11 @@ def _cli_with(path, *args):
                           timeout=300, env=env)
 
 
+def _ours(lines) -> list[str]:
+    """The lines about this test's broken plugins (other plugins may be installed beside them)."""
+    return [ln for ln in lines if any(f"plugin {dist}" in ln for dist in BROKEN)]
+
+
 EXPECTED_PROBLEMS = [  # (distribution, words in its one line)
     ("stuntman-raises", "failed to load (RuntimeError: this plugin is broken on purpose)"),
     ("stuntman-missing", "failed to load (AttributeError"),
@@ -116,8 +121,8 @@ def test_broken_plugins_are_reported_in_one_line_each_and_skipped(broken_path):
     r = _cli_with(broken_path, "list")
     assert r.returncode == 0, r.stderr
     assert "Traceback" not in r.stderr + r.stdout
-    listed = r.stdout.split("plugin problems (skipped):", 1)[1].strip().splitlines()
-    warned = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    listed = _ours(r.stdout.split("plugin problems (skipped):", 1)[1].strip().splitlines())
+    warned = _ours(ln for ln in r.stderr.splitlines() if ln.strip())
     assert len(listed) == len(warned) == 7, (listed, warned)  # stuntman-missing has two broken entry points
     for dist, words in EXPECTED_PROBLEMS:
         assert any(dist in ln and words in ln for ln in listed), (dist, words, listed)
@@ -128,7 +133,7 @@ def test_broken_plugins_are_reported_in_one_line_each_and_skipped(broken_path):
             if ln.strip()}
     assert "[stuntman]" in ctrl["balance"] and "boom" not in ctrl and "crouch2" not in ctrl
     data = json.loads(_cli_with(broken_path, "list", "--json").stdout)
-    assert len(data["plugin_problems"]) == 7
+    assert len(_ours(data["plugin_problems"])) == 7
     assert {c["package"] for c in data["controllers"] if c["name"] == "balance"} == {"stuntman"}
     assert {s["package"] for s in data["scenarios"] if s["name"] == "fig1"} == {"stuntman"}
 
@@ -136,7 +141,7 @@ def test_broken_plugins_are_reported_in_one_line_each_and_skipped(broken_path):
 def test_a_run_works_beside_broken_plugins_and_reports_them_on_first_use(broken_path, tmp_path):
     r = _cli_with(broken_path, "run", "stand-2d", "--duration", "0.3", "--out", str(tmp_path / "r"))
     assert r.returncode == 0, r.stderr
-    warned = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    warned = _ours(ln for ln in r.stderr.splitlines() if ln.strip())
     assert len(warned) == 7 and all(ln.startswith("warning: plugin ") for ln in warned), warned
     summary = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert summary["characters"]["c0"]["sequence"] == ["balance"]  # stuntman's balance, not the clash
