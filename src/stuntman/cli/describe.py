@@ -23,16 +23,13 @@ def register(app: typer.Typer) -> None:
         from stuntman.scenarios import registry as sreg
 
         scenarios, controllers = sreg.names(), creg.names()
-        if name in scenarios:
-            d, text = describe_scenario(name), scenario_text
-            out = {"scenario": d}
-        elif name in controllers:
-            d, text = describe_controller(name), controller_text
-            out = {"controller": d}
-        else:
+        if name not in scenarios and name not in controllers:
             _fail(creg.unknown("scenario or controller", name, scenarios + controllers))
             return
-        if name in scenarios and name in controllers:  # e.g. ``kip``: both
+        out = {}  # a name can be both (``kip``, ``tackle``): then both are described
+        if name in scenarios:
+            out["scenario"] = describe_scenario(name)
+        if name in controllers:
             out["controller"] = describe_controller(name)
         if as_json:
             typer.echo(json.dumps(out, indent=2))
