@@ -36,14 +36,21 @@ def fingerprint(job: tuple[str, int]) -> tuple[str, dict]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--scenarios", nargs="*", default=None, help="default: every scenario in `stuntman list`")
+    ap.add_argument("--scenarios", nargs="*", default=None,
+                    help="default: those in the --compare file, else every scenario in `stuntman list`")
     ap.add_argument("--out", default=None, help="write the fingerprints to this JSON file")
     ap.add_argument("--compare", default=None, help="compare with a JSON file written by --out")
     ap.add_argument("--workers", type=int, default=2)
     a = ap.parse_args()
     from stuntman.scenarios import registry
 
-    names = a.scenarios or registry.names()
+    ref = json.load(open(a.compare)) if a.compare else None
+    if a.scenarios:
+        names = a.scenarios
+    elif ref is not None:  # the scenarios the reference has (new ones have nothing to compare with)
+        names = sorted({k.rsplit("/", 1)[0] for k in ref})
+    else:
+        names = registry.names()
     jobs = [(n, s) for n in names for s in a.seeds]
     with ProcessPoolExecutor(a.workers) as ex:
         got = dict(ex.map(fingerprint, jobs))
@@ -52,8 +59,7 @@ def main() -> int:
     if a.out:
         with open(a.out, "w") as f:
             json.dump(got, f, indent=1, sort_keys=True)
-    if a.compare:
-        ref = json.load(open(a.compare))
+    if ref is not None:
         diff = [k for k in got if k in ref and ref[k]["sha256"] != got[k]["sha256"]]
         for k in diff:
             print(f"DIFFERS {k}: before {ref[k]['sequences']} after {got[k]['sequences']}")
