@@ -14,7 +14,7 @@ import mujoco
 
 import stuntman
 from stuntman.control.actuation import ActuatorBank
-from stuntman.controllers.kneeling import PRONE_LYING_DEG, KneelToStand
+from stuntman.controllers.kneeling import KneelParams, KneelToStand
 from stuntman.learn.episode import HoldPose
 from stuntman.sim.audit import Audit
 from stuntman.sim.perturb import Perturbations, Push
@@ -25,7 +25,7 @@ from stuntman.sim.world import CharacterConfig, World
 
 
 def _lying(pitch_deg, script=(), duration=6.0, pool=("balance", "kneel", "default")):
-    cfg = CharacterConfig("terminator2d", "c0", pose=dict(PRONE_LYING_DEG), placement="ground",
+    cfg = CharacterConfig("terminator2d", "c0", pose=dict(KneelParams().prone_lying_deg), placement="ground",
                           pitch_deg=pitch_deg)
     return Scenario(name="probe-kneel", description="probe", characters=[cfg], duration_s=duration,
                     pools={"c0": list(pool)}, script=list(script))

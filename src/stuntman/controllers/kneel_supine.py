@@ -28,10 +28,12 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
-from stuntman.controllers.kneeling import HANDS_DEG, NOTHING_IN_THE_WAY, SOFT, Kneel, _Planar, _body
+from stuntman.controllers.kneeling import Kneel, KneelParams, _body, _Planar, hands_deg, nothing_in_the_way
 from stuntman.learn.episode import PerturbationBounds
 
 CONTROL_DT_S = 0.02  # supervisor tick (s)
+_KNEEL = KneelParams()  # kneel's values this module shares (its push-up pose, soft gains and clear radius)
+NOTHING_IN_THE_WAY = nothing_in_the_way(_KNEEL.clear_radius_m)
 
 # --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
 # Lying on the back at rest: arms along the trunk, elbows a little bent, feet relaxed (pointed a little).
@@ -156,8 +158,8 @@ class KneelFromBack(Controller):
         self.q_swing = info.pose_vector(SWING_DEG)
         self.q_roll = info.pose_vector(ROLL_DEG)
         self.q_land = info.pose_vector(LAND_DEG)
-        self.kp_soft, self.kv_soft = gain_vectors(info, SOFT)
-        self.q_settle = info.pose_vector(HANDS_DEG)
+        self.kp_soft, self.kv_soft = gain_vectors(info, _KNEEL.soft_gains)
+        self.q_settle = info.pose_vector(hands_deg(_KNEEL))
         self.kneel = Kneel(info)  # the prone get-up, reused for the last stage
         phase_ok = C.Condition("roll_phase_within_safeguard", "R(q)", lambda s, g: self._phase_in_time(s))
         not_back = C.Condition(f"not_rolled_back(<{ROLLED_BACK_DEG:g}deg)", "R(q)",

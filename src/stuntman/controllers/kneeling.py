@@ -22,74 +22,104 @@ section 6.1 (getting-up controllers whose post-conditions feed the next controll
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.params import FrozenMap, Params
 from stuntman.learn.episode import PerturbationBounds
+from stuntman.sim.sensors import GRAVITY
 
 CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
+K2S_FRONT, K2S_REAR = "l", "r"  # kneel-to-stand: the left leg swings forward, the right knee stays down
 
-# --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
-# Lying face down at rest: arms along the trunk, feet pointed (instep on the floor).
-PRONE_LYING_DEG = {"ankle_dorsiflexion": -40.0, "elbow_flexion": 10.0}
-# Push-up hand placement: elbows up and back, hands on the floor beside the chest.
-HANDS_DEG = dict(PRONE_LYING_DEG, shoulder_flexion=-60.0, elbow_flexion=145.0)
-# Leg targets while the arms lift the chest: hips and knees fully folded so the pelvis rises over the
-# knees and travels back over the heels ("child's pose" on straight arms).
-TUCK_DEG = dict(PRONE_LYING_DEG, hip_flexion=125.0, knee_flexion=140.0, waist_flexion=20.0)
-# Upright kneeling (the arms hang relaxed in front): the base targets of the rise and of the hold.
-KNEEL_DEG = {"hip_flexion": 6.0, "knee_flexion": 104.0, "ankle_dorsiflexion": -40.0,
-             "shoulder_flexion": 20.0, "elbow_flexion": 20.0}
 
-# --- gains (per N m of strength) --------------------------------------------------------------------
-STIFF = (GainRow("*", 4.0, 0.15),)
-SOFT = (GainRow("*", 1.0, 0.10),)
+@dataclasses.dataclass(frozen=True)
+class KneelParams(Params):
+    """Tunables of ``kneel``. Defaults: the values it was written and tested with."""
 
-# --- kneel: push-up and tuck ------------------------------------------------------------------------
-HANDS_MIN_S = 0.3  # the arms need this long to fold before the hands can be judged placed
-SHOULDER_HEIGHT_M = 0.60  # shoulder height the arms servo to while they carry the chest
-ARM_FZ_BIAS_N = 250.0  # vertical hand force (both hands) before feedback
-ARM_KZ_N_PER_M = 1500.0  # per m of shoulder height error
-ARM_DZ_NS_PER_M = 150.0  # per m/s of shoulder vertical speed
-ARM_FZ_MAX_N = 500.0
-ARM_KX_N_PER_M = 1500.0  # horizontal: shoulders toward a point HANDS_AHEAD_M behind the hands
-ARM_DX_NS_PER_M = 150.0
-HANDS_AHEAD_M = 0.15  # the hands stay this far ahead of the shoulders (the arms push the body back)
-ARM_FRICTION_USE = 0.6  # |Fx| <= this x Fz (floor friction is 1.0)
-TUCK_HIP_BEHIND_KNEE_M = 0.20  # pelvis this far behind the knees: the tuck is done
-TUCK_DONE_COM_SPEED = 0.1  # m/s
-TUCK_RATE_RAD_S = 3.0  # hip and knee targets move from the sensed angles toward TUCK_DEG at this rate (the
-# knees slide in under the pelvis instead of throwing it up over the hands)
+    # --- poses (degrees; joints not listed are 0) -----------------------------------------------------
+    # Lying face down at rest: arms along the trunk, feet pointed (instep on the floor).
+    prone_lying_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": -40.0, "elbow_flexion": 10.0})
+    # Push-up hand placement (``hands_deg``): prone_lying_deg with the elbows up and back, hands on the
+    # floor beside the chest.
+    hands_shoulder_flexion_deg: float = -60.0
+    hands_elbow_flexion_deg: float = 145.0
+    # Leg targets while the arms lift the chest (``tuck_deg``: prone_lying_deg with these): hips and knees
+    # fully folded so the pelvis rises over the knees and travels back over the heels ("child's pose" on
+    # straight arms).
+    tuck_hip_flexion_deg: float = 125.0
+    tuck_knee_flexion_deg: float = 140.0
+    tuck_waist_flexion_deg: float = 20.0
+    # Upright kneeling (the arms hang relaxed in front): the base targets of the rise and of the hold.
+    kneel_deg: FrozenMap = FrozenMap({"hip_flexion": 6.0, "knee_flexion": 104.0, "ankle_dorsiflexion": -40.0,
+                                      "shoulder_flexion": 20.0, "elbow_flexion": 20.0})
 
-# --- kneel: rise and hold on the knees ---------------------------------------------------------------
-RISE_RATE_RAD_S = 1.0  # the desired trunk pitch goes to upright at this rate
-COM_BEHIND_KNEE_M = 0.05  # reference: the COM this far behind the knee joints (inside knee..toes)
-KNEE_KX_RAD_PER_M = 2.0  # knee target offset per m of COM error (COM too far back -> extend)
-KNEE_KV_RAD_S_PER_M = 0.5  # per m/s of COM velocity
-KNEE_MIN_DEG, KNEE_MAX_DEG = 85.0, 140.0
-RISE_ARM_KZ_N_PER_M = 1500.0  # the arms only push while the shoulders are below SHOULDER_HEIGHT_M
-HANDS_OFF_COM_BEHIND_KNEE_M = 0.02  # release the hands once the COM is this far behind the knees ...
-HANDS_OFF_TRUNK_DEG = 40.0  # ... and the trunk is within this of vertical
+    # --- gains (per N m of strength) ------------------------------------------------------------------
+    stiff_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
+    soft_gains: tuple[GainRow, ...] = (GainRow("*", 1.0, 0.10),)
 
-# --- kneel: conditions -------------------------------------------------------------------------------
-LYING_PELVIS_MAX_M = 0.35  # pelvis below this (with the head or trunk down) counts as lying
+    # --- push-up and tuck -----------------------------------------------------------------------------
+    hands_min_s: float = 0.3  # the arms need this long to fold before the hands can be judged placed
+    shoulder_height_m: float = 0.60  # shoulder height the arms servo to while they carry the chest
+    arm_fz_bias_n: float = 250.0  # vertical hand force (both hands) before feedback
+    arm_kz_n_per_m: float = 1500.0  # per m of shoulder height error
+    arm_dz_ns_per_m: float = 150.0  # per m/s of shoulder vertical speed
+    arm_fz_max_n: float = 500.0
+    arm_kx_n_per_m: float = 1500.0  # horizontal: shoulders toward a point hands_ahead_m behind the hands
+    arm_dx_ns_per_m: float = 150.0
+    hands_ahead_m: float = 0.15  # the hands stay this far ahead of the shoulders (the arms push the body back)
+    arm_friction_use_frac: float = 0.6  # |Fx| <= this x Fz (floor friction is 1.0)
+    tuck_hip_behind_knee_m: float = 0.20  # pelvis this far behind the knees: the tuck is done
+    tuck_done_com_speed_m_s: float = 0.1
+    tuck_rate_rad_s: float = 3.0  # hip and knee targets move from the sensed angles toward tuck_deg at this rate (the
+    # knees slide in under the pelvis instead of throwing it up over the hands)
+
+    # --- rise and hold on the knees -------------------------------------------------------------------
+    rise_rate_rad_s: float = 1.0  # the desired trunk pitch goes to upright at this rate
+    com_behind_knee_m: float = 0.05  # reference: the COM this far behind the knee joints (inside knee..toes)
+    knee_kx_rad_per_m: float = 2.0  # knee target offset per m of COM error (COM too far back -> extend)
+    knee_kv_rad_s_per_m: float = 0.5  # per m/s of COM velocity
+    knee_min_deg: float = 85.0
+    knee_max_deg: float = 140.0
+    rise_arm_kz_n_per_m: float = 1500.0  # the arms only push while the shoulders are below shoulder_height_m
+    hands_off_com_behind_knee_m: float = 0.02  # release the hands once the COM is this far behind the knees ...
+    hands_off_trunk_deg: float = 40.0  # ... and the trunk is within this of vertical
+
+    # --- conditions -----------------------------------------------------------------------------------
+    clear_radius_m: float = 1.5  # no prop within this of the pelvis (the getting-up motions sweep about 1 m around it)
+    lying_pelvis_max_m: float = 0.35  # pelvis below this (with the head or trunk down) counts as lying
+    propped_com_speed_m_s: float = 0.1  # propped on the limbs, the body counts as at rest below this COM speed
+    kneel_tilt_deg: float = 20.0
+    kneel_com_speed_m_s: float = 0.05  # settled: kneel-to-stand starts from a calm kneel
+    fail_tilt_deg: float = 75.0  # on the knees (after the hands left), the trunk falls beyond this: failure
+    # the get-up is a controlled motion (its own COM peaks at about 0.9 m/s in the tuck): a body sliding or
+    # thrown faster than this is out of the controller's competence (e.g. shoved along the floor)
+    fail_com_speed_m_s: float = 1.3
+    # pre-condition sampling (paper 4.2.2): shoves along the floor big enough that some starts slide or
+    # bounce beyond fail_com_speed_m_s, and posture offsets that put arms and legs in varied places, so that the
+    # sampled starts give both outcomes (the default bounds never make kneel fail)
+    sampling_force_max_n: float = 1500.0
+    sampling_duration_s: float = 0.3
+    sampling_target_offset_rad: float = 0.3
+
+
+def hands_deg(p: KneelParams) -> dict[str, float]:
+    """The push-up hand placement: ``prone_lying_deg`` with the ``hands_*`` shoulder and elbow angles."""
+    return dict(p.prone_lying_deg, shoulder_flexion=p.hands_shoulder_flexion_deg,
+                elbow_flexion=p.hands_elbow_flexion_deg)
+
+
+def tuck_deg(p: KneelParams) -> dict[str, float]:
+    """The leg targets of the tuck: ``prone_lying_deg`` with the ``tuck_*`` hip, knee and waist angles."""
+    return dict(p.prone_lying_deg, hip_flexion=p.tuck_hip_flexion_deg, knee_flexion=p.tuck_knee_flexion_deg,
+                waist_flexion=p.tuck_waist_flexion_deg)
+
+
 PROP_BODIES = ("forearm_l", "forearm_r", "thigh_l", "thigh_r", "shank_l", "shank_r")  # non-foot supports
-PROPPED_COM_SPEED = 0.1  # m/s: propped on the limbs, the body counts as at rest below this COM speed
-KNEEL_TILT_DEG = 20.0
-KNEEL_COM_SPEED = 0.05  # m/s (settled: kneel-to-stand starts from a calm kneel)
-FAIL_TILT_DEG = 75.0  # on the knees (after the hands left), the trunk falls beyond this: failure
-# the get-up is a controlled motion (its own COM peaks at about 0.9 m/s in the tuck): a body sliding or
-# thrown faster than this is out of the controller's competence (e.g. shoved along the floor)
-FAIL_COM_SPEED = 1.3  # m/s
-# pre-condition sampling (paper 4.2.2): shoves along the floor big enough that some starts slide or
-# bounce beyond FAIL_COM_SPEED, and posture offsets that put arms and legs in varied places, so that the
-# sampled starts give both outcomes (the default bounds never make kneel fail)
-SAMPLING_FORCE_MAX_N = 1500.0
-SAMPLING_DURATION_S = 0.3
-SAMPLING_TARGET_OFFSET_RAD = 0.3
 
 
 class _Planar:
@@ -168,37 +198,56 @@ def _head_or_trunk_down(s) -> bool:
     return _body(s, "head") or _body(s, "torso")
 
 
-def _nothing_in_the_way(s) -> bool:
-    """No prop within reach of the body (the getting-up motions sweep about 1 m around the pelvis)."""
+def _nothing_in_the_way(s, radius_m: float) -> bool:
+    """No prop within ``radius_m`` of the pelvis (the getting-up motions sweep about 1 m around it)."""
     x = float(s.root_pos[0])
-    return all(abs(p.x - x) > 1.5 for p in s.props)
+    return all(abs(p.x - x) > radius_m for p in s.props)
 
 
-def _lying_down(s) -> bool:
+def _lying_down(s, pelvis_max_m: float) -> bool:
     """Prone on the ground: ``Sensors.lying``, or (e.g. curled up in ``default``'s relaxed posture)
-    trunk beyond 45 deg from vertical with the pelvis low and the head or trunk on the ground. (Supine does
-    not qualify: ``kneel-from-back`` handles it.)"""
+    trunk beyond 45 deg from vertical with the pelvis low (below ``pelvis_max_m``) and the head or trunk on
+    the ground. (Supine does not qualify: ``kneel-from-back`` handles it.)"""
     if s.orientation != "prone":
         return False
-    low = s.pelvis_height < LYING_PELVIS_MAX_M
+    low = s.pelvis_height < pelvis_max_m
     return s.lying or (low and (_head_or_trunk_down(s) or _body(s, "pelvis")))
 
 
-def _prone_propped(s) -> bool:
-    """Prone and low, propped on forearms, thighs or knees (as ``default``'s relaxed posture leaves the
-    body after ``dive``): head, torso and pelvis may be off the ground; the feet alone do not count."""
-    if s.orientation != "prone" or s.pelvis_height >= LYING_PELVIS_MAX_M:
+def _prone_propped(s, pelvis_max_m: float) -> bool:
+    """Prone and low (pelvis below ``pelvis_max_m``), propped on forearms, thighs or knees (as ``default``'s
+    relaxed posture leaves the body after ``dive``): head, torso and pelvis may be off the ground; the feet
+    alone do not count."""
+    if s.orientation != "prone" or s.pelvis_height >= pelvis_max_m:
         return False
     return any(_body(s, b) for b in PROP_BODIES)
 
 
-LYING_DOWN = C.Condition("lying_prone", "C_e", lambda s, g: _lying_down(s))
-PRONE_PROPPED = C.Condition(f"prone_propped_on_limbs(pelvis<{LYING_PELVIS_MAX_M:g}m)", "C_e",
-                            lambda s, g: _prone_propped(s))
-NOTHING_IN_THE_WAY = C.Condition("no_prop_within_1.5m", "C_e", lambda s, g: _nothing_in_the_way(s))
+def nothing_in_the_way(radius_m: float) -> C.Condition:
+    """``C_e``: no prop within ``radius_m`` of the pelvis (shared with ``kneel-from-back``)."""
+    return C.Condition(f"no_prop_within_{radius_m:g}m", "C_e", lambda s, g: _nothing_in_the_way(s, radius_m))
+
+
 KNEES_DOWN = C.Condition("both_knees_on_ground", "C_e", lambda s, g: _knees_down(s))
 HANDS_OFF = C.Condition("hands_off_ground", "C_e", lambda s, g: not _hands_down(s))
 HEAD_TRUNK_OFF = C.Condition("head_and_torso_off_ground", "C_e", lambda s, g: not _head_or_trunk_down(s))
+HANDS_HEAD_TRUNK_OFF = HANDS_OFF & HEAD_TRUNK_OFF
+
+
+def kneel_conditions(p: KneelParams) -> tuple[C.Condition, C.Condition, C.Condition, C.Condition]:
+    """(pre, post, perf_kneeling, perf_controlled) of ``kneel`` for params ``p`` (an instance combines the
+    two performance tests with its phase)."""
+    lying_down = C.Condition("lying_prone", "C_e", lambda s, g: _lying_down(s, p.lying_pelvis_max_m))
+    prone_propped = C.Condition(f"prone_propped_on_limbs(pelvis<{p.lying_pelvis_max_m:g}m)", "C_e",
+                                lambda s, g: _prone_propped(s, p.lying_pelvis_max_m))
+    pre = nothing_in_the_way(p.clear_radius_m) & ((lying_down & C.at_rest())
+                                                  | (prone_propped & C.com_speed_below(p.propped_com_speed_m_s)))
+    post = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(p.kneel_tilt_deg)
+            & C.com_speed_below(p.kneel_com_speed_m_s))
+    perf_kneeling = KNEES_DOWN & HEAD_TRUNK_OFF & C.trunk_tilt_below(p.fail_tilt_deg)
+    perf_controlled = C.Condition(f"|com_vel|<{p.fail_com_speed_m_s:g}m/s", "C_b",
+                                  lambda s, g: s.com_speed < p.fail_com_speed_m_s)
+    return pre, post, perf_kneeling, perf_controlled
 
 
 class Kneel(Controller):
@@ -207,45 +256,45 @@ class Kneel(Controller):
     Description
         From prone: the arms fold into a push-up (elbows up, hands beside the chest); then the arms lift
         the chest (hand forces through the Jacobian transpose hold the shoulders at
-        ``SHOULDER_HEIGHT_M``, HANDS_AHEAD_M behind the hands) while the hips and knees fold fully:
+        ``shoulder_height_m``, ``hands_ahead_m`` behind the hands) while the hips and knees fold fully:
         the pelvis rises over the knees and travels back over the heels (on straight arms); the hip and
-        knee targets move from the sensed angles toward ``TUCK_DEG`` at ``TUCK_RATE_RAD_S`` so the knees
+        knee targets move from the sensed angles toward ``tuck_deg(params)`` at ``tuck_rate_rad_s`` so the knees
         slide in under the pelvis instead of throwing it up over the hands (which, from the curled states
         ``default`` leaves after ``dive``, could leave the body crouched on its toes). Once the
-        pelvis is ``TUCK_HIP_BEHIND_KNEE_M`` behind the knees and the body is slow, the rise starts:
-        the desired trunk pitch goes to upright at ``RISE_RATE_RAD_S`` (hip servos), the knees keep
-        the COM ``COM_BEHIND_KNEE_M`` behind the knee joints (inside the knee-to-toe support), and the
+        pelvis is ``tuck_hip_behind_knee_m`` behind the knees and the body is slow, the rise starts:
+        the desired trunk pitch goes to upright at ``rise_rate_rad_s`` (hip servos), the knees keep
+        the COM ``com_behind_knee_m`` behind the knee joints (inside the knee-to-toe support), and the
         arms push only while the shoulders are low; once the COM is behind the knees and the trunk is
-        within ``HANDS_OFF_TRUNK_DEG`` of vertical the hands leave the floor and the same balance law
+        within ``hands_off_trunk_deg`` of vertical the hands leave the floor and the same balance law
         holds the kneel.
 
     Pre-conditions
-        ``C_e``: nothing within 1.5 m, and either lying prone (``Sensors.lying``, or curled with the
-        pelvis below ``LYING_PELVIS_MAX_M`` and the head or trunk on the ground) at rest (``R(q)``), or
-        prone and propped on the limbs: pelvis below ``LYING_PELVIS_MAX_M`` with forearms, thighs or
+        ``C_e``: nothing within ``clear_radius_m`` (1.5 m), and either lying prone (``Sensors.lying``, or curled with the
+        pelvis below ``lying_pelvis_max_m`` and the head or trunk on the ground) at rest (``R(q)``), or
+        prone and propped on the limbs: pelvis below ``lying_pelvis_max_m`` with forearms, thighs or
         shanks (``PROP_BODIES``) on the ground, head, torso and pelvis possibly off it (the state
-        ``dive`` and ``default``'s relaxed posture leave), with |COM vel| < ``PROPPED_COM_SPEED``
+        ``dive`` and ``default``'s relaxed posture leave), with |COM vel| < ``propped_com_speed_m_s``
         (``C_b``).
 
     Post-conditions
         ``C_e``: both knees on the ground (shank contacts), hands off the ground, head and torso off.
-        ``R(q)``: trunk within ``KNEEL_TILT_DEG`` of vertical. ``C_b``: |COM velocity| <
-        ``KNEEL_COM_SPEED`` (a settled kneel: ``kneel-to-stand`` starts from a calm state; handing over
+        ``R(q)``: trunk within ``kneel_tilt_deg`` of vertical. ``C_b``: |COM velocity| <
+        ``kneel_com_speed_m_s`` (a settled kneel: ``kneel-to-stand`` starts from a calm state; handing over
         at 0.1 m/s, still rising, made the lunge fail in one of ten terminator seeds).
 
     Expected performance (failure test)
         Fails once the hands have left the floor (phase "up", a physical event) when the trunk tilts
-        beyond ``FAIL_TILT_DEG`` or the head or torso touches the ground, or when the knees leave the
+        beyond ``fail_tilt_deg`` or the head or torso touches the ground, or when the knees leave the
         ground; and when ``time_budget_s`` passes before the hands have left the floor (holding the
-        kneel afterwards has no time limit). Throughout: the COM moves faster than ``FAIL_COM_SPEED``
+        kneel afterwards has no time limit). Throughout: the COM moves faster than ``fail_com_speed_m_s``
         (the get-up itself peaks near 0.9 m/s; faster, the body is sliding or thrown, not getting up).
-        ``sampling_bounds`` (``SAMPLING_*``: shoves along the floor, posture offsets) give sampled starts
+        ``sampling_bounds`` (``sampling_*``: shoves along the floor, posture offsets) give sampled starts
         of both outcomes for pre-condition learning (about 60-70 % successes).
 
     Parameters
-        Poses ``HANDS_DEG``, ``TUCK_DEG``, ``KNEEL_DEG``; gains ``STIFF``/``SOFT``; arm force law
-        ``ARM_*``; tuck ramp ``TUCK_RATE_RAD_S``; rise law ``RISE_RATE_RAD_S``, ``COM_BEHIND_KNEE_M``,
-        ``KNEE_K*``; failure speed ``FAIL_COM_SPEED``; sampling bounds ``SAMPLING_*``.
+        ``KneelParams``: poses ``hands_deg(params)``, ``tuck_deg(params)``, ``kneel_deg``; gains ``stiff_gains``/``soft_gains``; arm force law
+        ``arm_*``; tuck ramp ``tuck_rate_rad_s``; rise law ``rise_rate_rad_s``, ``com_behind_knee_m``,
+        ``knee_k*``; failure speed ``fail_com_speed_m_s``; sampling bounds ``sampling_*``.
 
     Source
         Paper Table 1 (LyingOnBellyToKneel), Fig. 4.
@@ -257,33 +306,35 @@ class Kneel(Controller):
     time_budget_s = 8.0
     eval_horizon_s = 8.0
 
-    pre = NOTHING_IN_THE_WAY & ((LYING_DOWN & C.at_rest())
-                                | (PRONE_PROPPED & C.com_speed_below(PROPPED_COM_SPEED)))
-    post = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
-            & C.com_speed_below(KNEEL_COM_SPEED))
-    perf_kneeling = KNEES_DOWN & HEAD_TRUNK_OFF & C.trunk_tilt_below(FAIL_TILT_DEG)
-    perf_controlled = C.Condition(f"|com_vel|<{FAIL_COM_SPEED:g}m/s", "C_b", lambda s, g: s.com_speed < FAIL_COM_SPEED)
-    sampling_bounds = PerturbationBounds(SAMPLING_FORCE_MAX_N, SAMPLING_DURATION_S, SAMPLING_TARGET_OFFSET_RAD)
+    params_cls = KneelParams
+    # class-level conditions are those of the default params; an instance rebuilds them from its own
+    pre, post, perf_kneeling, perf_controlled = kneel_conditions(KneelParams())
+    sampling_bounds = PerturbationBounds(KneelParams.sampling_force_max_n, KneelParams.sampling_duration_s,
+                                         KneelParams.sampling_target_offset_rad)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
         from stuntman.sim.world import CharacterConfig
 
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(PRONE_LYING_DEG), placement="ground",
-                                         pitch_deg=90.0), goal=Goal("kneel"))
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(cls.default_params().prone_lying_deg),
+                                         placement="ground", pitch_deg=90.0), goal=Goal("kneel"))
 
-    def __init__(self, info):
-        super().__init__(info)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != KneelParams():  # the class level already holds the defaults'
+            pre, post, self.perf_kneeling, self.perf_controlled = kneel_conditions(p)
+            self.adopt_conditions(Kneel, (pre, post, Kneel.perf))
         self.kin = _Planar(info)
-        self.kp, self.kv = gain_vectors(info, STIFF)
-        self.kp_soft, self.kv_soft = gain_vectors(info, SOFT)
-        self.q_hands = info.pose_vector(HANDS_DEG)
-        self.q_tuck = info.pose_vector(TUCK_DEG)
-        self.q_kneel = info.pose_vector(KNEEL_DEG)
+        self.kp, self.kv = gain_vectors(info, p.stiff_gains)
+        self.kp_soft, self.kv_soft = gain_vectors(info, p.soft_gains)
+        self.q_hands = info.pose_vector(hands_deg(p))
+        self.q_tuck = info.pose_vector(tuck_deg(p))
+        self.q_kneel = info.pose_vector(p.kneel_deg)
         idx = self.kin.idx
         self.i_hip = [idx["hip_flexion_l"], idx["hip_flexion_r"]]
         self.i_knee = [idx["knee_flexion_l"], idx["knee_flexion_r"]]
-        self.knee_lo, self.knee_hi = math.radians(KNEE_MIN_DEG), math.radians(KNEE_MAX_DEG)
+        self.knee_lo, self.knee_hi = math.radians(p.knee_min_deg), math.radians(p.knee_max_deg)
         self.phase = "hands"
         # once on the knees (phase "up") the physical failure tests apply
         on_knees = C.Condition("hands_left_floor(phase=up)", "R(q)", lambda s, g: self.phase == "up")
@@ -321,16 +372,18 @@ class Kneel(Controller):
             target[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
 
     def _balance_knees(self, s, P, target) -> None:
-        """Hips: trunk pitch toward ``pitch_des``; knees: COM toward COM_BEHIND_KNEE_M behind the knees."""
+        """Hips: trunk pitch toward ``pitch_des``; knees: COM toward ``com_behind_knee_m`` behind the knees."""
+        p = self.params
         pt = P["trunk_pitch"]
         for i in self.i_hip:
             target[i] = s.q[i] + (self.pitch_des - pt)
-        err = float(s.com[0]) - (P["knee_x"] - COM_BEHIND_KNEE_M)
+        err = float(s.com[0]) - (P["knee_x"] - p.com_behind_knee_m)
         for i in self.i_knee:
-            target[i] = min(self.knee_hi, max(self.knee_lo, s.q[i] + KNEE_KX_RAD_PER_M * err
-                                              + KNEE_KV_RAD_S_PER_M * float(s.com_vel[0])))
+            target[i] = min(self.knee_hi, max(self.knee_lo, s.q[i] + p.knee_kx_rad_per_m * err
+                                              + p.knee_kv_rad_s_per_m * float(s.com_vel[0])))
 
     def step(self, s) -> Command:
+        p = self.params
         if self.t_phase is None:
             self.t_phase = s.t
         P = self.kin.points(s)
@@ -340,38 +393,38 @@ class Kneel(Controller):
         self.prev_sh = (sx, sz)
         t = s.t - self.t_phase
         if self.phase == "hands":
-            if t > HANDS_MIN_S and _body(s, "forearm_l") and _body(s, "forearm_r") and s.at_rest:
+            if t > p.hands_min_s and _body(s, "forearm_l") and _body(s, "forearm_r") and s.at_rest:
                 self._go("tuck", s)
                 self.leg_target = {i: float(s.q[i]) for i in self.i_hip + self.i_knee}
             else:
                 return Command("pd", self.q_hands, self.kp_soft, self.kv_soft)
         hand_x = 0.5 * (P["hand_l"][0] + P["hand_r"][0])
         if self.phase == "tuck":
-            if (P["hip"][0] < P["knee_x"] - TUCK_HIP_BEHIND_KNEE_M and s.com_speed < TUCK_DONE_COM_SPEED
+            if (P["hip"][0] < P["knee_x"] - p.tuck_hip_behind_knee_m and s.com_speed < p.tuck_done_com_speed_m_s
                     and _knees_down(s)):
                 self._go("rise", s)
                 self.pitch_des = P["trunk_pitch"]
             else:
                 target = self.q_tuck.copy()
-                step = TUCK_RATE_RAD_S * CONTROL_DT_S
+                step = p.tuck_rate_rad_s * CONTROL_DT_S
                 for i, v in self.leg_target.items():
                     v += max(-step, min(step, float(self.q_tuck[i]) - v))
                     self.leg_target[i] = target[i] = v
-                fz = min(ARM_FZ_MAX_N, max(0.0, ARM_FZ_BIAS_N + ARM_KZ_N_PER_M * (SHOULDER_HEIGHT_M - sz)
-                                           - ARM_DZ_NS_PER_M * vz))
-                fx = ARM_KX_N_PER_M * (hand_x - HANDS_AHEAD_M - sx) - ARM_DX_NS_PER_M * vx
-                fx = max(-ARM_FRICTION_USE * fz, min(ARM_FRICTION_USE * fz, fx))
+                fz = min(p.arm_fz_max_n, max(0.0, p.arm_fz_bias_n + p.arm_kz_n_per_m * (p.shoulder_height_m - sz)
+                                             - p.arm_dz_ns_per_m * vz))
+                fx = p.arm_kx_n_per_m * (hand_x - p.hands_ahead_m - sx) - p.arm_dx_ns_per_m * vx
+                fx = max(-p.arm_friction_use_frac * fz, min(p.arm_friction_use_frac * fz, fx))
                 self._arms(s, P, target, fx, fz)
                 return Command("pd", target, self.kp, self.kv)
         target = self.q_kneel.copy()
-        self.pitch_des = max(0.0, self.pitch_des - RISE_RATE_RAD_S * CONTROL_DT_S)
+        self.pitch_des = max(0.0, self.pitch_des - p.rise_rate_rad_s * CONTROL_DT_S)
         self._balance_knees(s, P, target)
         if self.phase == "rise":
-            if (float(s.com[0]) < P["knee_x"] - HANDS_OFF_COM_BEHIND_KNEE_M
-                    and P["trunk_pitch"] < math.radians(HANDS_OFF_TRUNK_DEG)):
+            if (float(s.com[0]) < P["knee_x"] - p.hands_off_com_behind_knee_m
+                    and P["trunk_pitch"] < math.radians(p.hands_off_trunk_deg)):
                 self._go("up", s)
             else:
-                fz = min(ARM_FZ_MAX_N, max(0.0, RISE_ARM_KZ_N_PER_M * (SHOULDER_HEIGHT_M - sz)))
+                fz = min(p.arm_fz_max_n, max(0.0, p.rise_arm_kz_n_per_m * (p.shoulder_height_m - sz)))
                 self._arms(s, P, target, 0.0, fz)
         return Command("pd", target, self.kp, self.kv)
 
@@ -379,101 +432,127 @@ class Kneel(Controller):
 # ======================================================================================================
 # kneel-to-stand [KneelToStand]: the dynamic lunge (half-kneel, lean, drive up)
 # ======================================================================================================
-K2S_FRONT, K2S_REAR = "l", "r"  # the left leg swings forward, the right knee stays down
-K2S_START_HIP_DEG, K2S_START_KNEE_DEG, K2S_START_PITCH_DEG = 24.0, 116.0, 8.0  # nominal start (deg)
-# --- kneel-to-stand: poses (degrees) -------------------------------------------------------------------
-K2S_ARMS_BACK_DEG = {"shoulder_flexion": -20.0, "elbow_flexion": 10.0}  # arms a little back throughout (COM back;
-# arms forward in the lean was tried and lowered the success rate)
-# The tall kneel as ``kneel`` left it when it handed over at 0.1 m/s (measured at its success over seeds):
-# pelvis pitched a little forward, thighs forward of vertical, so the COM is behind the knees. (Since kneel
-# hands over settled, at KNEEL_COM_SPEED, it ends nearer hip 12 / knee 108 / pitch 2 deg; a placed start at
-# those angles gave the lunge 13/20 against 20/20 here, while the chain from kneel's real end states
-# succeeded in 20/20 dive chains and 10/10 terminator seeds, so the nominal start was kept.)
-K2S_START_DEG = dict(KNEEL_DEG, hip_flexion=K2S_START_HIP_DEG, knee_flexion=K2S_START_KNEE_DEG)
-# --- kneel-to-stand: swinging the front leg into the half-kneel ----------------------------------------
-K2S_FOLD_KNEE_DEG = 140.0  # the front knee folds (shank off the floor) ...
-K2S_FOLD_RATE_RAD_S = 4.0
-K2S_FOLD_MIN_S = 0.16  # the fold lasts at least this long (the foot is pointed before the swing)
-K2S_FOLDED_KNEE_DEG = 136.0  # ... folded this far with no shank or foot contact: swing
-K2S_SWING_ANKLE_DEG = -32.9  # the swinging foot pointed (toes back): it clears the floor
-K2S_SWING_THIGH_DEG = 110.0  # "swing": the folded front thigh swings up to this (deg forward of down) ...
-K2S_SWING_RATE_RAD_S = 13.7  # ... at this rate (fast: the pointed foot skims past the floor)
-K2S_SWING_TOL_DEG = 15.0  # the swing ends once the thigh is within this of K2S_SWING_THIGH_DEG
-K2S_DORSI_THIGH_DEG = 90.0  # the foot stays pointed until the thigh passes this, then dorsiflexes
-K2S_ANKLE_UP_DEG = 20.0  # (its range limit)
-K2S_FOOT_AHEAD_M = 0.609  # "plant": then to this far ahead of the rear knee ...
-K2S_PRESS_M = 0.02  # ... this far below its standing height (presses the foot down) ...
-K2S_PLANT_SPEED_M_S = 0.8  # ... at this speed, the sole level once the ankle is ahead of the hip
-K2S_PLANT_RATE_RAD_S = 2.0
-K2S_PLANT_AHEAD_M = 0.25  # the front foot counts as planted only this far ahead of the rear knee
-K2S_KNEEL_PITCH_DEG = -3.189  # trunk pitch held while on one knee (slightly back: the swing leg goes forward)
-K2S_COM_BEHIND_KNEE_M = 0.069  # the rear knee servo keeps the COM this far behind the rear knee
-K2S_SHIFT_RATE_M_S = 0.1  # "shift": kneel's knee law moves the COM reference back at this rate ...
-K2S_SHIFT_TOL_M = 0.015  # ... until the COM is within this of it ...
-K2S_SHIFT_SPEED = 0.08  # ... and slower than this (m/s)
-K2S_SHIFT_MAX_S = 2.0  # safeguard
-# --- kneel-to-stand: lean and drive ---------------------------------------------------------------------
-K2S_SETTLE_S = 0.124  # the planted foot settles this long (safeguard) before the lean
-K2S_LEAN_PITCH_DEG = 18.8  # trunk pitch of the lean over the front thigh
-K2S_LEAN_RATE_RAD_S = 3.121
-K2S_LEAN_HIP_AHEAD_M = 0.572  # the hip goal moves to this far ahead of the rear knee in the lean
-K2S_HIP_SPEED_M_S = 0.5  # speed of the hip goal in the lean (m/s)
-K2S_DRIVE_COM_BEHIND_M = 0.302  # the drive starts when the COM is within this of the front ankle
-K2S_DRIVE_HIP_AHEAD_M = 0.104  # drive: hip goal this far ahead of the front ankle ...
-K2S_DRIVE_HIP_Z_FRAC = 0.929  # ... at this fraction of the standing hip height above the ankle
-K2S_DRIVE_SPEED_M_S = 0.889  # speed of the hip goal in the drive
-K2S_DRIVE_PITCH_RATE_RAD_S = 1.723  # the trunk comes upright at this rate
-K2S_GATHER_PELVIS_FRAC = 0.834  # "gather": once the pelvis is this high (fraction of standing) ...
-K2S_GATHER_MARGIN_M = 0.068  # ... and the COM this far inside the front foot, the rear foot swings ...
-K2S_GATHER_BEHIND_M = 0.288  # ... to this far behind the front ankle ...
-K2S_GATHER_LIFT_M = 0.071  # ... lifting this high (ankle above its standing height) ...
-K2S_GATHER_SPEED_M_S = 0.3  # ... at this speed
-K2S_GATHER_HIP_AHEAD_M = 0.062  # the hip goal over the front foot meanwhile (ahead of its ankle)
-K2S_PT_TOL_M = 0.02  # the lifted rear ankle target counts as reached within this (m)
-K2S_REAR_ANKLE_DEG = 18.7  # drive: rear ankle target (dorsiflexed: the toes tuck under and push off)
-# front ankle COP law (as balance): COP offset beyond the COM projection per m of COM offset from the
-# reference and per m/s of COM velocity; the random search drove both to 0 (COP under the COM, clamped
-# inside the foot: the ankle holds the body still rather than pushing it back)
-K2S_FRONT_COP_KX = 0.0  # (m/m)
-K2S_FRONT_COP_KV = 0.0  # (s)
-K2S_FRONT_REF_AHEAD_M = 0.04  # COM reference ahead of the front ankle (m)
-K2S_COP_MARGIN_M = 0.02  # the COP stays this far inside heel and toe (m)
-K2S_ANKLE_GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
-# --- kneel-to-stand: conditions -----------------------------------------------------------------------
-K2S_PRE_COM_SPEED = 0.2  # m/s: kneel-to-stand also starts from a slightly moving kneel
-K2S_FEET_APART_M = 0.1  # step stance: ankles at least this far apart along x ...
-K2S_FEET_APART_MAX_M = 0.45  # ... and at most this (a stance step-to-stand can close)
-K2S_POST_SPEED = 0.3  # m/s (step-to-stand allows 0.5)
-# a calm hand-over, not a pass through a step stance on the way up:
-K2S_POST_MARGIN_M = 0.03  # COM and capture point this far inside the support (m)
-K2S_POST_ACC = 1.0  # |COM acc| below this (m/s^2)
-K2S_POST_QD_RAD_S = 0.5  # mean |qd| of the hinges and |pelvis pitch rate| below this (rad/s)
-K2S_POST_HOLD_S = 0.3  # all of the step stance holds this long without a break (s)
-K2S_POST_TILT_DEG = 25.0  # trunk within this of vertical (step-to-stand's pre)
-K2S_POST_PELVIS_FRAC = 0.75  # pelvis above this fraction of the standing height: really up
-K2S_FAIL_TILT_DEG = 70.0  # expected performance: trunk beyond this from vertical is a fall
-GRAVITY = 9.81
+@dataclasses.dataclass(frozen=True)
+class KneelToStandParams(Params):
+    """Tunables of ``kneel-to-stand-lunge`` (the first child of ``kneel-to-stand``). Defaults: the values it
+    was written and tested with."""
+
+    start_hip_deg: float = 24.0  # nominal start (deg; ``start_deg``: kneel_deg with these)
+    start_knee_deg: float = 116.0
+    start_pitch_deg: float = 8.0
+    # --- poses (degrees) -------------------------------------------------------------------
+    arms_back_deg: FrozenMap = FrozenMap({"shoulder_flexion": -20.0, "elbow_flexion": 10.0})  # arms a little back throughout (COM back;
+    # arms forward in the lean was tried and lowered the success rate)
+    # The tall kneel as ``kneel`` left it when it handed over at 0.1 m/s (measured at its success over seeds):
+    # pelvis pitched a little forward, thighs forward of vertical, so the COM is behind the knees. (Since kneel
+    # hands over settled, at its kneel_com_speed_m_s, it ends nearer hip 12 / knee 108 / pitch 2 deg; a placed start at
+    # those angles gave the lunge 13/20 against 20/20 here, while the chain from kneel's real end states
+    # succeeded in 20/20 dive chains and 10/10 terminator seeds, so the nominal start was kept.)
+    # --- swinging the front leg into the half-kneel ----------------------------------------
+    fold_knee_deg: float = 140.0  # the front knee folds (shank off the floor) ...
+    fold_rate_rad_s: float = 4.0
+    fold_min_s: float = 0.16  # the fold lasts at least this long (the foot is pointed before the swing)
+    folded_knee_deg: float = 136.0  # ... folded this far with no shank or foot contact: swing
+    swing_ankle_deg: float = -32.9  # the swinging foot pointed (toes back): it clears the floor
+    swing_thigh_deg: float = 110.0  # "swing": the folded front thigh swings up to this (deg forward of down) ...
+    swing_rate_rad_s: float = 13.7  # ... at this rate (fast: the pointed foot skims past the floor)
+    swing_tol_deg: float = 15.0  # the swing ends once the thigh is within this of swing_thigh_deg
+    dorsi_thigh_deg: float = 90.0  # the foot stays pointed until the thigh passes this, then dorsiflexes
+    ankle_up_deg: float = 20.0  # (its range limit)
+    foot_ahead_m: float = 0.609  # "plant": then to this far ahead of the rear knee ...
+    press_m: float = 0.02  # ... this far below its standing height (presses the foot down) ...
+    plant_speed_m_s: float = 0.8  # ... at this speed, the sole level once the ankle is ahead of the hip
+    plant_rate_rad_s: float = 2.0
+    plant_ahead_m: float = 0.25  # the front foot counts as planted only this far ahead of the rear knee
+    kneel_pitch_deg: float = -3.189  # trunk pitch held while on one knee (slightly back: the swing leg goes forward)
+    com_behind_knee_m: float = 0.069  # the rear knee servo keeps the COM this far behind the rear knee
+    shift_rate_m_s: float = 0.1  # "shift": kneel's knee law moves the COM reference back at this rate ...
+    shift_tol_m: float = 0.015  # ... until the COM is within this of it ...
+    shift_speed_m_s: float = 0.08  # ... and slower than this (m/s)
+    shift_max_s: float = 2.0  # safeguard
+    # --- lean and drive ---------------------------------------------------------------------
+    settle_s: float = 0.124  # the planted foot settles this long (safeguard) before the lean
+    lean_pitch_deg: float = 18.8  # trunk pitch of the lean over the front thigh
+    lean_rate_rad_s: float = 3.121
+    lean_hip_ahead_m: float = 0.572  # the hip goal moves to this far ahead of the rear knee in the lean
+    hip_speed_m_s: float = 0.5  # speed of the hip goal in the lean (m/s)
+    drive_com_behind_m: float = 0.302  # the drive starts when the COM is within this of the front ankle
+    drive_hip_ahead_m: float = 0.104  # drive: hip goal this far ahead of the front ankle ...
+    drive_hip_z_frac: float = 0.929  # ... at this fraction of the standing hip height above the ankle
+    drive_speed_m_s: float = 0.889  # speed of the hip goal in the drive
+    drive_pitch_rate_rad_s: float = 1.723  # the trunk comes upright at this rate
+    gather_pelvis_frac: float = 0.834  # "gather": once the pelvis is this high (fraction of standing) ...
+    gather_margin_m: float = 0.068  # ... and the COM this far inside the front foot, the rear foot swings ...
+    gather_behind_m: float = 0.288  # ... to this far behind the front ankle ...
+    gather_lift_m: float = 0.071  # ... lifting this high (ankle above its standing height) ...
+    gather_speed_m_s: float = 0.3  # ... at this speed
+    gather_hip_ahead_m: float = 0.062  # the hip goal over the front foot meanwhile (ahead of its ankle)
+    pt_tol_m: float = 0.02  # the lifted rear ankle target counts as reached within this (m)
+    rear_ankle_deg: float = 18.7  # drive: rear ankle target (dorsiflexed: the toes tuck under and push off)
+    # front ankle COP law (as balance): COP offset beyond the COM projection per m of COM offset from the
+    # reference and per m/s of COM velocity; the random search drove both to 0 (COP under the COM, clamped
+    # inside the foot: the ankle holds the body still rather than pushing it back)
+    front_cop_kx_m_per_m: float = 0.0  # (m/m)
+    front_cop_kv_s: float = 0.0  # (s)
+    front_ref_ahead_m: float = 0.04  # COM reference ahead of the front ankle (m)
+    cop_margin_m: float = 0.02  # the COP stays this far inside heel and toe (m)
+    ankle_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
+    # --- conditions -----------------------------------------------------------------------
+    pre_com_speed_m_s: float = 0.2  # m/s: kneel-to-stand also starts from a slightly moving kneel
+    feet_apart_m: float = 0.1  # step stance: ankles at least this far apart along x ...
+    feet_apart_max_m: float = 0.45  # ... and at most this (a stance step-to-stand can close)
+    post_speed_m_s: float = 0.3  # m/s (step-to-stand allows 0.5)
+    # a calm hand-over, not a pass through a step stance on the way up:
+    post_margin_m: float = 0.03  # COM and capture point this far inside the support (m)
+    post_acc_m_s2: float = 1.0  # |COM acc| below this (m/s^2)
+    post_qd_rad_s: float = 0.5  # mean |qd| of the hinges and |pelvis pitch rate| below this (rad/s)
+    post_hold_s: float = 0.3  # all of the step stance holds this long without a break (s)
+    post_tilt_deg: float = 25.0  # trunk within this of vertical (step-to-stand's pre)
+    post_pelvis_frac: float = 0.75  # pelvis above this fraction of the standing height: really up
+    fail_tilt_deg: float = 70.0  # expected performance: trunk beyond this from vertical is a fall
+    # --- kneel's values the lunge shares (the kneel pose, its knee balance law and its kneeling tilt) -----
+    kneel_deg: FrozenMap = KneelParams.kneel_deg
+    kneel_tilt_deg: float = KneelParams.kneel_tilt_deg
+    knee_kx_rad_per_m: float = KneelParams.knee_kx_rad_per_m
+    knee_kv_rad_s_per_m: float = KneelParams.knee_kv_rad_s_per_m
+    knee_min_deg: float = KneelParams.knee_min_deg
+    knee_max_deg: float = KneelParams.knee_max_deg
+
+
+def start_deg(p: KneelToStandParams) -> dict[str, float]:
+    """The nominal start of the lunge: ``kneel_deg`` with ``start_hip_deg`` and ``start_knee_deg``."""
+    return dict(p.kneel_deg, hip_flexion=p.start_hip_deg, knee_flexion=p.start_knee_deg)
 
 
 def _feet_apart_x(s) -> float:
     return abs(float(s.ankle_pos["l"][0]) - float(s.ankle_pos["r"][0]))
 
 
-K2S_STEP_STANCE = (C.feet_on_ground() & C.com_in_support(K2S_POST_MARGIN_M)
-                   & C.capture_point_in_support(K2S_POST_MARGIN_M) & C.com_speed_below(K2S_POST_SPEED)
-                   & C.com_acc_below(K2S_POST_ACC) & C.Condition(f"mean|qd|<{K2S_POST_QD_RAD_S:g}rad/s", "R(q)",
-                                                                  lambda s, g: float(abs(s.qd).mean()) < K2S_POST_QD_RAD_S)
-                   & C.Condition(f"|pelvis_pitch_rate|<{K2S_POST_QD_RAD_S:g}rad/s", "R(q)",
-                                 lambda s, g: abs(s.root_pitch_rate) < K2S_POST_QD_RAD_S)
-                   & C.trunk_tilt_below(K2S_POST_TILT_DEG) & C.only_feet_touch()
-                   & C.Condition(f"ankles_apart>{K2S_FEET_APART_M:g}m", "R(q)",
-                                 lambda s, g: _feet_apart_x(s) > K2S_FEET_APART_M)
-                   & C.Condition(f"ankles_apart<{K2S_FEET_APART_MAX_M:g}m", "R(q)",
-                                 lambda s, g: _feet_apart_x(s) < K2S_FEET_APART_MAX_M)
-                   & C.Condition(f"pelvis>{K2S_POST_PELVIS_FRAC:g}*standing", "R(q)",
-                                 lambda s, g: s.pelvis_height > K2S_POST_PELVIS_FRAC
-                                 * s.info.standing_pelvis_height_m))
-HANDS_HEAD_TRUNK_OFF = HANDS_OFF & HEAD_TRUNK_OFF
+def step_stance(p: KneelToStandParams) -> C.Condition:
+    """The lunge's post-condition without the hold time: a calm step stance inside step-to-stand's pre."""
+    return (C.feet_on_ground() & C.com_in_support(p.post_margin_m)
+            & C.capture_point_in_support(p.post_margin_m) & C.com_speed_below(p.post_speed_m_s)
+            & C.com_acc_below(p.post_acc_m_s2) & C.Condition(f"mean|qd|<{p.post_qd_rad_s:g}rad/s", "R(q)",
+                                                             lambda s, g: float(abs(s.qd).mean()) < p.post_qd_rad_s)
+            & C.Condition(f"|pelvis_pitch_rate|<{p.post_qd_rad_s:g}rad/s", "R(q)",
+                          lambda s, g: abs(s.root_pitch_rate) < p.post_qd_rad_s)
+            & C.trunk_tilt_below(p.post_tilt_deg) & C.only_feet_touch()
+            & C.Condition(f"ankles_apart>{p.feet_apart_m:g}m", "R(q)",
+                          lambda s, g: _feet_apart_x(s) > p.feet_apart_m)
+            & C.Condition(f"ankles_apart<{p.feet_apart_max_m:g}m", "R(q)",
+                          lambda s, g: _feet_apart_x(s) < p.feet_apart_max_m)
+            & C.Condition(f"pelvis>{p.post_pelvis_frac:g}*standing", "R(q)",
+                          lambda s, g: s.pelvis_height > p.post_pelvis_frac
+                          * s.info.standing_pelvis_height_m))
+
+
+def lunge_conditions(p: KneelToStandParams) -> tuple[C.Condition, C.Condition, C.Condition]:
+    """(pre, post_stance, perf) of ``kneel-to-stand-lunge`` for params ``p`` (an instance adds the hold
+    time to its post-condition)."""
+    pre = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(p.kneel_tilt_deg)
+           & C.com_speed_below(p.pre_com_speed_m_s))
+    perf = HANDS_HEAD_TRUNK_OFF & C.trunk_tilt_below(p.fail_tilt_deg)
+    return pre, step_stance(p), perf
 
 
 class KneelToStandLunge(Controller):
@@ -482,21 +561,21 @@ class KneelToStandLunge(Controller):
     Description
         A closed-loop FSM (transitions on sensed contacts, COM and joint angles; time only as a
         safeguard). "shift": ``kneel``'s knee balance law moves the COM back to
-        ``K2S_COM_BEHIND_KNEE_M`` behind the knees (reference moving at ``K2S_SHIFT_RATE_M_S``) so the
+        ``com_behind_knee_m`` behind the knees (reference moving at ``shift_rate_m_s``) so the
         rear (right) shank alone can carry the body. "fold": the front (left) knee folds fully with the
         foot pointed until the shank is off the floor. "swing": the folded thigh swings up in front
-        fast (``K2S_SWING_RATE_RAD_S``: the pointed foot skims past the floor, dorsiflexing once the
-        thigh passes ``K2S_DORSI_THIGH_DEG``); the rear hip holds the trunk upright meanwhile. "plant":
-        leg inverse kinematics moves the front ankle to ``K2S_FOOT_AHEAD_M`` ahead of the rear knee, the
+        fast (``swing_rate_rad_s``: the pointed foot skims past the floor, dorsiflexing once the
+        thigh passes ``dorsi_thigh_deg``); the rear hip holds the trunk upright meanwhile. "plant":
+        leg inverse kinematics moves the front ankle to ``foot_ahead_m`` ahead of the rear knee, the
         sole level, until the front foot touches there: the half-kneel. "lean": the trunk pitches to
-        ``K2S_LEAN_PITCH_DEG`` over the front thigh and the hip goal moves forward
-        (``K2S_LEAN_HIP_AHEAD_M``); "drive" (once the COM is within ``K2S_DRIVE_COM_BEHIND_M`` of the
+        ``lean_pitch_deg`` over the front thigh and the hip goal moves forward
+        (``lean_hip_ahead_m``); "drive" (once the COM is within ``drive_com_behind_m`` of the
         front ankle): the hip goal rises over the front foot (both legs by inverse kinematics, the rear
         one extending and pushing off its tucked toes), the trunk comes upright and the front ankle
         places the centre of pressure by ``balance``'s COP law (the search set its gains to 0: COP under the
         COM, clamped inside the foot), arresting the forward motion.
-        "gather" (pelvis above ``K2S_GATHER_PELVIS_FRAC`` of standing, COM inside the front foot):
-        the rear foot swings up and forward to ``K2S_GATHER_BEHIND_M`` behind the front ankle. (In
+        "gather" (pelvis above ``gather_pelvis_frac`` of standing, COM inside the front foot):
+        the rear foot swings up and forward to ``gather_behind_m`` behind the front ankle. (In
         practice the drive alone already ends in the step stance: the rear leg, held at full reach
         toward its own ankle while the hip goal moves forward, lifts the rear foot and carries it
         forward; "gather" did not trigger in the 20 evaluation trials and is kept as a fallback.) The
@@ -505,24 +584,24 @@ class KneelToStandLunge(Controller):
 
     Pre-conditions
         ``kneel``'s post-condition with the speed relaxed: both knees down, hands, head and torso off
-        the ground, trunk within 20 deg of vertical, |COM vel| < ``K2S_PRE_COM_SPEED``.
+        the ground, trunk within 20 deg of vertical, |COM vel| < ``pre_com_speed_m_s``.
 
     Post-conditions
         A step stance within ``step-to-stand``'s pre-condition: both feet down, COM inside the
-        support, |COM vel| < ``K2S_POST_SPEED``, trunk within ``K2S_POST_TILT_DEG``, only the feet
-        touch, ankles between ``K2S_FEET_APART_M`` and ``K2S_FEET_APART_MAX_M`` apart; and the pelvis
-        above ``K2S_POST_PELVIS_FRAC`` of its standing height; calm: COM and capture point
-        ``K2S_POST_MARGIN_M`` inside the support, |COM acc| < ``K2S_POST_ACC``, mean |qd| and the pelvis
-        pitch rate below ``K2S_POST_QD_RAD_S``; all of it held without a break for ``K2S_POST_HOLD_S``
+        support, |COM vel| < ``post_speed_m_s``, trunk within ``post_tilt_deg``, only the feet
+        touch, ankles between ``feet_apart_m`` and ``feet_apart_max_m`` apart; and the pelvis
+        above ``post_pelvis_frac`` of its standing height; calm: COM and capture point
+        ``post_margin_m`` inside the support, |COM acc| < ``post_acc_m_s2``, mean |qd| and the pelvis
+        pitch rate below ``post_qd_rad_s``; all of it held without a break for ``post_hold_s``
         (so that ``step-to-stand`` takes over a settled stance, not a pass through one on the way up).
 
     Expected performance (failure test)
         Fails when the hands, head or torso touch the ground, when the trunk tilts beyond
-        ``K2S_FAIL_TILT_DEG``, or after ``time_budget_s``.
+        ``fail_tilt_deg``, or after ``time_budget_s``.
 
     Parameters
-        ``K2S_START_DEG`` (nominal kneel), ``K2S_*`` (shift, swing and plant targets and rates, lean,
-        drive goal and speeds, COP law, gather step), gains ``K2S_ANKLE_GAINS``.
+        ``KneelToStandParams``: ``start_deg(params)`` (nominal kneel), the rest (shift, swing and plant targets and rates, lean,
+        drive goal and speeds, COP law, gather step), gains ``ankle_gains``.
 
     Source
         Paper Table 1 (KneelToStand), section 6.1; the human half-kneel rise.
@@ -535,33 +614,37 @@ class KneelToStandLunge(Controller):
     time_budget_s = 6.0
     eval_horizon_s = 6.0
 
-    pre = (KNEES_DOWN & HANDS_OFF & HEAD_TRUNK_OFF & C.trunk_tilt_below(KNEEL_TILT_DEG)
-           & C.com_speed_below(K2S_PRE_COM_SPEED))
-    post_stance = K2S_STEP_STANCE
-    post = K2S_STEP_STANCE  # each instance adds "held for K2S_POST_HOLD_S" (see __init__)
-    perf = HANDS_HEAD_TRUNK_OFF & C.trunk_tilt_below(K2S_FAIL_TILT_DEG)
+    params_cls = KneelToStandParams
+    # class-level conditions are those of the default params; an instance rebuilds them from its own
+    pre, post_stance, perf = lunge_conditions(KneelToStandParams())
+    post = post_stance  # each instance adds "held for post_hold_s" (see __init__)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
         """Kneeling upright, as ``kneel`` leaves the body."""
         from stuntman.sim.world import CharacterConfig
 
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(K2S_START_DEG),
-                                         placement="ground", pitch_deg=K2S_START_PITCH_DEG),
+        p = cls.default_params()
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=start_deg(p),
+                                         placement="ground", pitch_deg=p.start_pitch_deg),
                          goal=Goal("kneel-to-stand"))
 
-    def __init__(self, info):
-        super().__init__(info)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != KneelToStandParams():  # the class level already holds the defaults'
+            pre, self.post_stance, perf = lunge_conditions(p)
+            self.adopt_conditions(KneelToStandLunge, (pre, KneelToStandLunge.post, perf))
         self.kin = _Planar(info)
-        self.kp, self.kv = gain_vectors(info, K2S_ANKLE_GAINS)
-        self.q_base = info.pose_vector(dict(KNEEL_DEG, **K2S_ARMS_BACK_DEG))
+        self.kp, self.kv = gain_vectors(info, p.ankle_gains)
+        self.q_base = info.pose_vector(dict(p.kneel_deg, **p.arms_back_deg))
         self.ix = self.kin.idx
         self.lo, self.hi = info.range_rad[:, 0].tolist(), info.range_rad[:, 1].tolist()
         self.weight_n = info.mass_kg * GRAVITY
         self.ankle_h = info.standing_pelvis_height_m - (self.kin.thigh + self.kin.shank)
-        # the step stance must hold without a break for K2S_POST_HOLD_S (sensed each tick in ``step``)
-        self.post = self.post_stance & C.Condition(f"step_stance_held>{K2S_POST_HOLD_S:g}s", "R(q_t)",
-                                                   lambda s, g: self._stance_time(s) >= K2S_POST_HOLD_S)
+        # the step stance must hold without a break for post_hold_s (sensed each tick in ``step``)
+        self.post = self.post_stance & C.Condition(f"step_stance_held>{p.post_hold_s:g}s", "R(q_t)",
+                                                   lambda s, g: self._stance_time(s) >= p.post_hold_s)
         self._reset()
 
     def _reset(self) -> None:
@@ -642,11 +725,12 @@ class KneelToStandLunge(Controller):
 
     def _front_cop(self, s, T) -> None:
         """Front ankle: centre of pressure by ``balance``'s law, about the front ankle, inside the foot."""
+        p = self.params
         i = self._j("ankle_dorsiflexion", K2S_FRONT)
         ax = float(s.ankle_pos[K2S_FRONT][0])
         dx = float(s.com[0]) - ax
-        cop = dx + K2S_FRONT_COP_KX * (dx - K2S_FRONT_REF_AHEAD_M) + K2S_FRONT_COP_KV * float(s.com_vel[0])
-        cop = max(self.info.foot_heel_x + K2S_COP_MARGIN_M, min(self.info.foot_toe_x - K2S_COP_MARGIN_M, cop))
+        cop = dx + p.front_cop_kx_m_per_m * (dx - p.front_ref_ahead_m) + p.front_cop_kv_s * float(s.com_vel[0])
+        cop = max(self.info.foot_heel_x + p.cop_margin_m, min(self.info.foot_toe_x - p.cop_margin_m, cop))
         tau = -self.weight_n * cop
         self._set(T, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
@@ -669,6 +753,7 @@ class KneelToStandLunge(Controller):
             self.hip_des = (hx + dx * stp / dist, hz + dz * stp / dist)
 
     def step(self, s) -> Command:
+        p = self.params
         if self.t_phase is None:
             self.on_activate(s)
         self._stance_time(s)
@@ -677,69 +762,69 @@ class KneelToStandLunge(Controller):
         F, R = K2S_FRONT, K2S_REAR
         if self.phase in ("shift", "fold", "swing", "plant"):
             # weight on the rear knee: the rear hip holds the trunk, the rear knee the COM
-            self.pitch_des = math.radians(0.0 if self.phase == "shift" else K2S_KNEEL_PITCH_DEG)
+            self.pitch_des = math.radians(0.0 if self.phase == "shift" else p.kneel_pitch_deg)
             self._trunk_by_hip(s, T, P, R)
             self._set(T, self._j("knee_flexion", R), self.rear_knee_q)
             if self.phase == "shift":
                 # kneel's balance law on both knees, with the COM reference moving back gradually
-                self.com_ref_behind = min(K2S_COM_BEHIND_KNEE_M, self.com_ref_behind + K2S_SHIFT_RATE_M_S * CONTROL_DT_S)
+                self.com_ref_behind = min(p.com_behind_knee_m, self.com_ref_behind + p.shift_rate_m_s * CONTROL_DT_S)
                 self._trunk_by_hip(s, T, P, R)
                 self._trunk_by_hip(s, T, P, F)
                 err = float(s.com[0]) - (P["knee_x"] - self.com_ref_behind)
                 for side in "lr":
                     ik = self._j("knee_flexion", side)
-                    self._set(T, ik, min(math.radians(KNEE_MAX_DEG), max(math.radians(KNEE_MIN_DEG), s.q[ik]
-                              + KNEE_KX_RAD_PER_M * err + KNEE_KV_RAD_S_PER_M * float(s.com_vel[0]))))
-                if ((abs(err) < K2S_SHIFT_TOL_M and self.com_ref_behind >= K2S_COM_BEHIND_KNEE_M
-                        and s.com_speed < K2S_SHIFT_SPEED) or s.t - self.t_phase > K2S_SHIFT_MAX_S):
+                    self._set(T, ik, min(math.radians(p.knee_max_deg), max(math.radians(p.knee_min_deg), s.q[ik]
+                              + p.knee_kx_rad_per_m * err + p.knee_kv_rad_s_per_m * float(s.com_vel[0]))))
+                if ((abs(err) < p.shift_tol_m and self.com_ref_behind >= p.com_behind_knee_m
+                        and s.com_speed < p.shift_speed_m_s) or s.t - self.t_phase > p.shift_max_s):
                     self._go("fold", s)
                     self.rear_knee_q = float(s.q[self._j("knee_flexion", R)])
                 return Command("pd", T, self.kp, self.kv)
             ihf, ikf, iaf = self._j("hip_flexion", F), self._j("knee_flexion", F), self._j("ankle_dorsiflexion", F)
             if self.phase == "fold":
-                self._ramp(T, ikf, math.radians(K2S_FOLD_KNEE_DEG), K2S_FOLD_RATE_RAD_S)
-                self._ramp(T, iaf, math.radians(K2S_SWING_ANKLE_DEG), K2S_FOLD_RATE_RAD_S)
+                self._ramp(T, ikf, math.radians(p.fold_knee_deg), p.fold_rate_rad_s)
+                self._ramp(T, iaf, math.radians(p.swing_ankle_deg), p.fold_rate_rad_s)
                 if (not (_body(s, f"shank_{F}") or _body(s, f"foot_{F}"))
-                        and s.q[ikf] > math.radians(K2S_FOLDED_KNEE_DEG)
-                        and s.t - self.t_phase >= K2S_FOLD_MIN_S):
+                        and s.q[ikf] > math.radians(p.folded_knee_deg)
+                        and s.t - self.t_phase >= p.fold_min_s):
                     self._go("swing", s)
                     self.swing_pt = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
             elif self.phase == "swing":
                 # knee folded, the thigh swings up in front (the knee rises above the hip)
-                self._ramp(T, ikf, math.radians(K2S_FOLD_KNEE_DEG), K2S_FOLD_RATE_RAD_S)
-                goal = s.root_pitch + math.radians(K2S_SWING_THIGH_DEG)
+                self._ramp(T, ikf, math.radians(p.fold_knee_deg), p.fold_rate_rad_s)
+                goal = s.root_pitch + math.radians(p.swing_thigh_deg)
                 thigh = self._thigh_fwd(P, F)
-                self._set(T, iaf, math.radians(K2S_SWING_ANKLE_DEG if thigh < math.radians(K2S_DORSI_THIGH_DEG)
-                                               else K2S_ANKLE_UP_DEG))
-                if self._ramp(T, ihf, goal, K2S_SWING_RATE_RAD_S) and thigh > math.radians(K2S_SWING_THIGH_DEG - K2S_SWING_TOL_DEG):
+                self._set(T, iaf, math.radians(p.swing_ankle_deg if thigh < math.radians(p.dorsi_thigh_deg)
+                                               else p.ankle_up_deg))
+                if self._ramp(T, ihf, goal, p.swing_rate_rad_s) and thigh > math.radians(p.swing_thigh_deg - p.swing_tol_deg):
                     self._go("plant", s)
                     self.swing_pt = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
             else:
                 # the foot reaches forward and down to the half-kneel point, the sole levelling
-                goal = (self.rear_knee_x + K2S_FOOT_AHEAD_M, self.ankle_h - K2S_PRESS_M)
-                self._move_pt(goal, K2S_PLANT_SPEED_M_S)
+                goal = (self.rear_knee_x + p.foot_ahead_m, self.ankle_h - p.press_m)
+                self._move_pt(goal, p.plant_speed_m_s)
                 self._leg_ik(s, T, F, P["hip"], self.swing_pt)
-                if s.foot_contact[F] and float(s.ankle_pos[F][0]) > P[f"knee_{R}"][0] + K2S_PLANT_AHEAD_M:
+                if s.foot_contact[F] and float(s.ankle_pos[F][0]) > P[f"knee_{R}"][0] + p.plant_ahead_m:
                     self._go("lean", s)
                     self.hip_des = P["hip"]
                     self.front_ankle = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
             return Command("pd", T, self.kp, self.kv)
         ax = self.front_ankle[0]
         if self.phase == "lean":
-            self._ramp_pitch(math.radians(K2S_LEAN_PITCH_DEG), K2S_LEAN_RATE_RAD_S)
-            self._move_hip((self.rear_knee_x + K2S_LEAN_HIP_AHEAD_M, self.hip_des[1]), K2S_HIP_SPEED_M_S)
-            if (s.t - self.t_phase > K2S_SETTLE_S
-                    and float(s.com[0]) > ax - K2S_DRIVE_COM_BEHIND_M):
+            self._ramp_pitch(math.radians(p.lean_pitch_deg), p.lean_rate_rad_s)
+            self._move_hip((self.rear_knee_x + p.lean_hip_ahead_m, self.hip_des[1]), p.hip_speed_m_s)
+            if (s.t - self.t_phase > p.settle_s
+                    and float(s.com[0]) > ax - p.drive_com_behind_m):
                 self._go("drive", s)
         if self.phase in ("drive", "gather"):
-            self._ramp_pitch(0.0, K2S_DRIVE_PITCH_RATE_RAD_S)
-            z = self.front_ankle[1] + K2S_DRIVE_HIP_Z_FRAC * (self.kin.thigh + self.kin.shank)
-            ahead = K2S_DRIVE_HIP_AHEAD_M if self.phase == "drive" else K2S_GATHER_HIP_AHEAD_M
-            self._move_hip((ax + ahead, z), K2S_DRIVE_SPEED_M_S)
+            self._ramp_pitch(0.0, p.drive_pitch_rate_rad_s)
+            z = self.front_ankle[1] + p.drive_hip_z_frac * (self.kin.thigh + self.kin.shank)
+            ahead = p.drive_hip_ahead_m if self.phase == "drive" else p.gather_hip_ahead_m
+            self._move_hip((ax + ahead, z), p.drive_speed_m_s)
         if self.phase == "drive":
             heel, toe = ax + self.info.foot_heel_x, ax + self.info.foot_toe_x
-            if (s.pelvis_height > K2S_GATHER_PELVIS_FRAC * self.info.standing_pelvis_height_m
-                    and heel + K2S_GATHER_MARGIN_M < float(s.com[0]) < toe - K2S_GATHER_MARGIN_M):
+            if (s.pelvis_height > p.gather_pelvis_frac * self.info.standing_pelvis_height_m
+                    and heel + p.gather_margin_m < float(s.com[0]) < toe - p.gather_margin_m):
                 self._go("gather", s)
                 ra = s.ankle_pos[R]
                 self.swing_pt = (float(ra[0]), float(ra[2]))
@@ -752,16 +837,16 @@ class KneelToStandLunge(Controller):
             self._front_cop(s, T)
             ra = s.ankle_pos[R]
             self._leg_ik(s, T, R, self.hip_des, (float(ra[0]), float(ra[2])), flat=False)
-            self._ramp(T, self._j("ankle_dorsiflexion", R), math.radians(K2S_REAR_ANKLE_DEG), K2S_PLANT_RATE_RAD_S)
+            self._ramp(T, self._j("ankle_dorsiflexion", R), math.radians(p.rear_ankle_deg), p.plant_rate_rad_s)
         elif self.phase == "gather":
-            # the rear foot swings up and forward to K2S_GATHER_BEHIND_M behind the front ankle
+            # the rear foot swings up and forward to gather_behind_m behind the front ankle
             self._front_cop(s, T)
-            gx = ax - K2S_GATHER_BEHIND_M
+            gx = ax - p.gather_behind_m
             if not self.gather_lifted:
-                if self._move_pt((gx, self.ankle_h + K2S_GATHER_LIFT_M), K2S_GATHER_SPEED_M_S) < K2S_PT_TOL_M:
+                if self._move_pt((gx, self.ankle_h + p.gather_lift_m), p.gather_speed_m_s) < p.pt_tol_m:
                     self.gather_lifted = True
             else:
-                self._move_pt((gx, self.ankle_h - K2S_PRESS_M), K2S_GATHER_SPEED_M_S)
+                self._move_pt((gx, self.ankle_h - p.press_m), p.gather_speed_m_s)
             self._leg_ik(s, T, R, P["hip"], self.swing_pt)
         else:
             rk = P[f"knee_{R}"]
