@@ -12,7 +12,7 @@ import math
 import sys
 
 import stuntman
-from stuntman.controllers.kneel_supine import SUPINE_LYING_DEG
+from stuntman.controllers.kneel_supine import KneelFromBack
 from stuntman.scenarios.base import Scenario
 from stuntman.sim import sensors
 from stuntman.sim.world import CharacterConfig
@@ -34,7 +34,8 @@ def wrap_root_pitch() -> None:
 
 
 def scenario(duration_s: float = 14.0) -> Scenario:
-    cfg = CharacterConfig("terminator2d", "c0", pose=dict(SUPINE_LYING_DEG), placement="ground", pitch_deg=-90.0)
+    cfg = CharacterConfig("terminator2d", "c0", pose=dict(KneelFromBack.default_params().supine_lying_deg),
+                          placement="ground", pitch_deg=-90.0)
     return Scenario(name="kneel-from-back-chain", description="supine -> kneel -> stand -> balance",
                     characters=[cfg], duration_s=duration_s, pools={"c0": POOL}, script=[])
 

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import stuntman
-from stuntman.controllers.kneel_supine import SUPINE_LYING_DEG, KneelFromBack
+from stuntman.controllers.kneel_supine import KneelFromBack, KneelFromBackParams
+
+SUPINE_LYING_DEG = dict(KneelFromBackParams().supine_lying_deg)  # the nominal supine start pose
 from stuntman.learn.episode import run_episode
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.sensors import SensorSuite

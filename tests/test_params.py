@@ -15,6 +15,7 @@ from stuntman.controllers import registry as creg
 from stuntman.controllers.balance import Balance, BalanceParams
 from stuntman.controllers.fall3d import Fall3DParams
 from stuntman.controllers.falling import DiveParams, FallParams
+from stuntman.controllers.kneel_supine import KneelFromBackParams
 from stuntman.controllers.kneeling import KneelParams, KneelToStandParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
 from stuntman.sim.world import CharacterConfig, World
@@ -53,7 +54,7 @@ def test_params_names_are_unique_per_params_class():
 
 
 @pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, FallParams, DiveParams, Fall3DParams,
-                                  KneelParams, KneelToStandParams])
+                                  KneelParams, KneelToStandParams, KneelFromBackParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
@@ -162,11 +163,12 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import stuntman.controllers.balance as bal
     import stuntman.controllers.fall3d as fall3d
     import stuntman.controllers.falling as falling
+    import stuntman.controllers.kneel_supine as kneel_supine
     import stuntman.controllers.kneeling as kneeling
     import stuntman.controllers.stepping as step
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, falling, fall3d, kneeling):
+    for mod in (bal, step, falling, fall3d, kneeling, kneel_supine):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

@@ -22,68 +22,90 @@ post-conditions feed the next controller's pre-conditions).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
-from stuntman.controllers.kneeling import Kneel, KneelParams, _body, _Planar, hands_deg, nothing_in_the_way
+from stuntman.control.params import FrozenMap, Params
+from stuntman.controllers.kneeling import Kneel, _body, _Planar, nothing_in_the_way
 from stuntman.learn.episode import PerturbationBounds
 
 CONTROL_DT_S = 0.02  # supervisor tick (s)
-_KNEEL = KneelParams()  # kneel's values this module shares (its push-up pose, soft gains and clear radius)
-NOTHING_IN_THE_WAY = nothing_in_the_way(_KNEEL.clear_radius_m)
-
-# --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
-# Lying on the back at rest: arms along the trunk, elbows a little bent, feet relaxed (pointed a little).
-SUPINE_LYING_DEG = {"elbow_flexion": 10.0, "ankle_dorsiflexion": -20.0}
-# "swing": the half-bent legs swing up over the chest (hips fully flexed), the trunk curls, chin to chest,
-# the arms reach up beside the head.
-SWING_DEG = {"waist_flexion": 88.5, "neck_flexion": 45.0, "shoulder_flexion": 40.4, "elbow_flexion": 85.5,
-             "hip_flexion": 125.0, "knee_flexion": 75.5, "ankle_dorsiflexion": -40.0}
-# "roll": over the shoulders; the hips open and the legs extend up over the head (headstand), the hands are
-# planted beside the head (shoulders flexed about 90 deg relative to the trunk, elbows almost straight) and push.
-ROLL_DEG = {"waist_flexion": 82.1, "neck_flexion": 45.0, "shoulder_flexion": 91.6, "elbow_flexion": 15.4,
-            "hip_flexion": 52.2, "knee_flexion": 15.6, "ankle_dorsiflexion": -40.0}
-# "land": the knees fold and the waist stays curled so the shins land beyond the head (the head lifts).
-LAND_DEG = {"waist_flexion": 64.2, "neck_flexion": 0.0, "shoulder_flexion": 91.6, "elbow_flexion": 15.4,
-            "hip_flexion": 40.0, "knee_flexion": 86.1, "ankle_dorsiflexion": -40.0}
-
-# --- gains (per N m of strength) --------------------------------------------------------------------
-STIFF = (GainRow("*", 4.0, 0.15),)  # the roll (the landing settle uses kneel's SOFT gains, toward its HANDS_DEG)
-
-# --- the roll (numbers from a random search over perturbed starts: benchmarks/kneel_supine_search.py) --
-SWING_RATE_RAD_S = 3.8  # joint targets move toward SWING_DEG at this rate (the legs swing up)
-ROLL_RATE_RAD_S = 6.8  # ... toward ROLL_DEG / LAND_DEG at this rate
-ROLL_AT_DEG = 156.8  # pelvis rotated this far backward from standing (supine = 90): start the roll phase
-LAND_AT_DEG = 197.1  # ... this far (past inverted, 180): open the hips, fold the knees
-ROLL_PUSH_FX_N = 314.3  # hand force on the body while the hands touch in "roll" (x: along the roll)
-ROLL_PUSH_FZ_N = 247.2  # ... and up (both hands together; shoulder/elbow torques by J^T)
-LAND_PUSH_FZ_N = 97.0  # in "land": the hands keep pushing up a little
-LANDED_MIN_DEG = 230.0  # landed: rotated past this (prone is 270) ...
-LANDED_COM_SPEED = 0.2  # ... prone, with the COM slower than this (m/s): settle, then the rise
-# --- safeguards and failure tests --------------------------------------------------------------------
-SWING_MAX_S = 2.0  # each phase of the roll must end within this (s)
-ROLL_MAX_S = 1.5
-LAND_MAX_S = 2.5
-SETTLE_MAX_S = 2.0
-ROLLED_BACK_DEG = 60.0  # rotation fell this far back from its peak before landing: rolled back onto the back
-# the roll itself peaks near 1.9 m/s; faster, the body is thrown, not rolling
-FAIL_COM_SPEED = 2.6  # m/s
-SUPINE_PELVIS_MAX_M = 0.35  # lying: pelvis below this
-# pre-condition sampling (paper 4.2.2): shoves along the floor and posture offsets large enough that
-# sampled starts give both outcomes
-SAMPLING_FORCE_MAX_N = 1500.0
-SAMPLING_DURATION_S = 0.3
-SAMPLING_TARGET_OFFSET_RAD = 0.3
 
 
-def _lying_supine(s) -> bool:
-    return s.orientation == "supine" and s.pelvis_height < SUPINE_PELVIS_MAX_M and s.lying
+@dataclasses.dataclass(frozen=True)
+class KneelFromBackParams(Params):
+    """Tunables of ``kneel-from-back`` (the rise uses ``kneel``'s own params). Defaults: the values it was
+    written and tested with."""
+
+    # --- poses (degrees; joints not listed are 0) -----------------------------------------------------
+    # Lying on the back at rest: arms along the trunk, elbows a little bent, feet relaxed (pointed a little).
+    supine_lying_deg: FrozenMap = FrozenMap({"elbow_flexion": 10.0, "ankle_dorsiflexion": -20.0})
+    # "swing": the half-bent legs swing up over the chest (hips fully flexed), the trunk curls, chin to chest,
+    # the arms reach up beside the head.
+    swing_deg: FrozenMap = FrozenMap({"waist_flexion": 88.5, "neck_flexion": 45.0, "shoulder_flexion": 40.4,
+                                      "elbow_flexion": 85.5, "hip_flexion": 125.0, "knee_flexion": 75.5,
+                                      "ankle_dorsiflexion": -40.0})
+    # "roll": over the shoulders; the hips open and the legs extend up over the head (headstand), the hands are
+    # planted beside the head (shoulders flexed about 90 deg relative to the trunk, elbows almost straight) and push.
+    roll_deg: FrozenMap = FrozenMap({"waist_flexion": 82.1, "neck_flexion": 45.0, "shoulder_flexion": 91.6,
+                                     "elbow_flexion": 15.4, "hip_flexion": 52.2, "knee_flexion": 15.6,
+                                     "ankle_dorsiflexion": -40.0})
+    # "land": the knees fold and the waist stays curled so the shins land beyond the head (the head lifts).
+    land_deg: FrozenMap = FrozenMap({"waist_flexion": 64.2, "neck_flexion": 0.0, "shoulder_flexion": 91.6,
+                                     "elbow_flexion": 15.4, "hip_flexion": 40.0, "knee_flexion": 86.1,
+                                     "ankle_dorsiflexion": -40.0})
+    # "settle": soft servos toward kneel's push-up pose (its hands_deg) and with its soft gains
+    settle_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": -40.0, "elbow_flexion": 145.0, "shoulder_flexion": -60.0})
+
+    # --- gains (per N m of strength) ------------------------------------------------------------------
+    stiff_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)  # the roll
+    settle_gains: tuple[GainRow, ...] = (GainRow("*", 1.0, 0.10),)  # the landing settle (kneel's soft gains)
+
+    # --- the roll (numbers from a random search over perturbed starts, once benchmarks/kneel_supine_search.py,
+    # now the tuning spec kneel-from-back) -------------------------------------------------------------
+    swing_rate_rad_s: float = 3.8  # joint targets move toward swing_deg at this rate (the legs swing up)
+    roll_rate_rad_s: float = 6.8  # ... toward roll_deg / land_deg at this rate
+    roll_at_deg: float = 156.8  # pelvis rotated this far backward from standing (supine = 90): start the roll phase
+    land_at_deg: float = 197.1  # ... this far (past inverted, 180): open the hips, fold the knees
+    roll_push_fx_n: float = 314.3  # hand force on the body while the hands touch in "roll" (x: along the roll)
+    roll_push_fz_n: float = 247.2  # ... and up (both hands together; shoulder/elbow torques by J^T)
+    land_push_fz_n: float = 97.0  # in "land": the hands keep pushing up a little
+    landed_min_deg: float = 230.0  # landed: rotated past this (prone is 270) ...
+    landed_com_speed_m_s: float = 0.2  # ... prone, with the COM slower than this: settle, then the rise
+    # --- safeguards and failure tests -----------------------------------------------------------------
+    swing_max_s: float = 2.0  # each phase of the roll must end within this (s)
+    roll_max_s: float = 1.5
+    land_max_s: float = 2.5
+    settle_max_s: float = 2.0
+    rolled_back_deg: float = 60.0  # rotation fell this far back from its peak before landing: rolled back onto the back
+    # the roll itself peaks near 1.9 m/s; faster, the body is thrown, not rolling
+    fail_com_speed_m_s: float = 2.6
+    supine_pelvis_max_m: float = 0.35  # lying: pelvis below this
+    clear_radius_m: float = 1.5  # no prop within this of the pelvis (as kneel)
+    # pre-condition sampling (paper 4.2.2): shoves along the floor and posture offsets large enough that
+    # sampled starts give both outcomes
+    sampling_force_max_n: float = 1500.0
+    sampling_duration_s: float = 0.3
+    sampling_target_offset_rad: float = 0.3
 
 
-LYING_SUPINE = C.Condition(f"lying_supine(pelvis<{SUPINE_PELVIS_MAX_M:g}m)", "C_e", lambda s, g: _lying_supine(s))
+def _lying_supine(s, pelvis_max_m: float) -> bool:
+    return s.orientation == "supine" and s.pelvis_height < pelvis_max_m and s.lying
+
+
+def conditions(p: KneelFromBackParams) -> tuple[C.Condition, C.Condition]:
+    """(pre, perf_controlled) of ``kneel-from-back`` for params ``p`` (its post-condition is ``kneel``'s; an
+    instance builds the rest of its performance test from its phase)."""
+    lying_supine = C.Condition(f"lying_supine(pelvis<{p.supine_pelvis_max_m:g}m)", "C_e",
+                               lambda s, g: _lying_supine(s, p.supine_pelvis_max_m))
+    pre = nothing_in_the_way(p.clear_radius_m) & lying_supine & C.at_rest()
+    perf_controlled = C.Condition(f"|com_vel|<{p.fail_com_speed_m_s:g}m/s", "C_b",
+                                  lambda s, g: s.com_speed < p.fail_com_speed_m_s)
+    return pre, perf_controlled
 
 
 class KneelFromBack(Controller):
@@ -92,22 +114,22 @@ class KneelFromBack(Controller):
     Description
         A closed-loop FSM on the pelvis rotation (the unwrapped pelvis pitch, sensed: 90 deg lying on the back,
         180 inverted, 270 prone) and contacts; time is only a safeguard. "swing": the legs swing up over the
-        chest (hips to 125 deg at ``SWING_RATE_RAD_S``), the trunk curls, the arms reach up beside the head: the
-        body rocks up and rolls back onto the shoulders. "roll" (rotation past ``ROLL_AT_DEG``): the hips open
+        chest (hips to 125 deg at ``swing_rate_rad_s``), the trunk curls, the arms reach up beside the head: the
+        body rocks up and rolls back onto the shoulders. "roll" (rotation past ``roll_at_deg``): the hips open
         (the legs go up into a brief headstand), the hands are planted beside the head and, while they touch,
-        push the floor with ``ROLL_PUSH_F*_N`` (shoulder and elbow torques by the arm Jacobian transpose,
+        push the floor with ``roll_push_f*_n`` (shoulder and elbow torques by the arm Jacobian transpose,
         clamped by the strength table) so the head is unloaded and the hips pass over it. "land" (past
-        ``LAND_AT_DEG``): the knees fold so the shins come down beyond the head; the arms keep pushing
-        (``LAND_PUSH_FZ_N``). "settle" (rotation past ``LANDED_MIN_DEG``, orientation prone, COM slower than
-        ``LANDED_COM_SPEED``): soft gains toward ``kneel``'s push-up pose (``HANDS_DEG``) let the body come down
+        ``land_at_deg``): the knees fold so the shins come down beyond the head; the arms keep pushing
+        (``land_push_fz_n``). "settle" (rotation past ``landed_min_deg``, orientation prone, COM slower than
+        ``landed_com_speed_m_s``): soft gains toward ``kneel``'s push-up pose (``settle_deg``) let the body come down
         on the belly until the prone ``kneel``'s pre-condition holds (lying or propped prone, slow). "rise": an
         internal prone ``kneel`` takes over from its start (hands placed, arms lift the chest while hips and
         knees fold, rise on the knees, hands off) to the balanced kneel. The roll numbers come from a random
-        search over perturbed supine starts (``benchmarks/kneel_supine_search.py``).
+        search over perturbed supine starts (now the tuning spec ``kneel-from-back``).
 
     Pre-conditions
         ``C_e``: lying on the back (orientation supine, ``Sensors.lying``, pelvis below
-        ``SUPINE_PELVIS_MAX_M``), nothing within 1.5 m; ``R(q)``: at rest.
+        ``supine_pelvis_max_m``), nothing within 1.5 m; ``R(q)``: at rest.
 
     Post-conditions
         Those of the prone ``kneel``: ``C_e`` both knees on the ground, hands, head and torso off it;
@@ -115,17 +137,18 @@ class KneelFromBack(Controller):
         pre-condition holds there).
 
     Expected performance (failure test)
-        Fails when a phase of the roll outlasts its safeguard (``SWING_MAX_S``, ``ROLL_MAX_S``,
-        ``LAND_MAX_S``, ``SETTLE_MAX_S``, then ``kneel``'s own budget for the rise), when the COM moves
-        faster than ``FAIL_COM_SPEED`` (thrown), when the rotation falls ``ROLLED_BACK_DEG`` back from its peak
+        Fails when a phase of the roll outlasts its safeguard (``swing_max_s``, ``roll_max_s``,
+        ``land_max_s``, ``settle_max_s``, then ``kneel``'s own budget for the rise), when the COM moves
+        faster than ``fail_com_speed_m_s`` (thrown), when the rotation falls ``rolled_back_deg`` back from its peak
         before landing (rolled back onto the back), and in the rise by ``kneel``'s tests (on the knees:
         knees leave the ground, head or torso down, trunk beyond 75 deg). ``sampling_bounds``
-        (``SAMPLING_*``) give sampled starts of both outcomes.
+        (``sampling_*``) give sampled starts of both outcomes.
 
     Parameters
-        Poses ``SWING_DEG``, ``ROLL_DEG``, ``LAND_DEG``; gains ``STIFF``; rates ``*_RATE_RAD_S``; triggers
-        ``ROLL_AT_DEG``, ``LAND_AT_DEG``, ``LANDED_*``; hand pushes ``*_PUSH_F*_N``; safeguards ``*_MAX_S``,
-        ``ROLLED_BACK_DEG``, ``FAIL_COM_SPEED``; sampling bounds ``SAMPLING_*`` (about 60 % successes
+        ``KneelFromBackParams``: poses ``swing_deg``, ``roll_deg``, ``land_deg``, ``settle_deg``; gains
+        ``stiff_gains``, ``settle_gains``; rates ``*_rate_rad_s``; triggers ``roll_at_deg``, ``land_at_deg``,
+        ``landed_*``; hand pushes ``*_push_f*_n``; safeguards ``*_max_s``,
+        ``rolled_back_deg``, ``fail_com_speed_m_s``; sampling bounds ``sampling_*`` (about 60 % successes
         over 30 sampled starts); the rise uses ``kneel``'s parameters.
 
     Source
@@ -135,34 +158,41 @@ class KneelFromBack(Controller):
     name = "kneel-from-back"
     weight = 12
     characters = ("terminator2d",)
-    time_budget_s = SWING_MAX_S + ROLL_MAX_S + LAND_MAX_S + SETTLE_MAX_S + Kneel.time_budget_s
+    time_budget_s = (KneelFromBackParams.swing_max_s + KneelFromBackParams.roll_max_s
+                     + KneelFromBackParams.land_max_s + KneelFromBackParams.settle_max_s + Kneel.time_budget_s)
     eval_horizon_s = 10.0
+    params_cls = KneelFromBackParams
 
-    pre = NOTHING_IN_THE_WAY & LYING_SUPINE & C.at_rest()
+    # class-level conditions are those of the default params; an instance rebuilds them from its own
+    pre, perf_controlled = conditions(KneelFromBackParams())
     post = Kneel.post
-    perf_controlled = C.Condition(f"|com_vel|<{FAIL_COM_SPEED:g}m/s", "C_b",
-                                  lambda s, g: s.com_speed < FAIL_COM_SPEED)
-    sampling_bounds = PerturbationBounds(SAMPLING_FORCE_MAX_N, SAMPLING_DURATION_S, SAMPLING_TARGET_OFFSET_RAD)
+    sampling_bounds = PerturbationBounds(KneelFromBackParams.sampling_force_max_n,
+                                         KneelFromBackParams.sampling_duration_s,
+                                         KneelFromBackParams.sampling_target_offset_rad)
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
         from stuntman.sim.world import CharacterConfig
 
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(SUPINE_LYING_DEG), placement="ground",
-                                         pitch_deg=-90.0), goal=Goal("kneel-from-back"))
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(cls.default_params().supine_lying_deg),
+                                         placement="ground", pitch_deg=-90.0), goal=Goal("kneel-from-back"))
 
-    def __init__(self, info):
-        super().__init__(info)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != KneelFromBackParams():  # the class level already holds the defaults'
+            pre, self.perf_controlled = conditions(p)
+            self.adopt_conditions(KneelFromBack, (pre, KneelFromBack.post, KneelFromBack.perf))
         self.kin = _Planar(info)
-        self.kp, self.kv = gain_vectors(info, STIFF)
-        self.q_swing = info.pose_vector(SWING_DEG)
-        self.q_roll = info.pose_vector(ROLL_DEG)
-        self.q_land = info.pose_vector(LAND_DEG)
-        self.kp_soft, self.kv_soft = gain_vectors(info, _KNEEL.soft_gains)
-        self.q_settle = info.pose_vector(hands_deg(_KNEEL))
+        self.kp, self.kv = gain_vectors(info, p.stiff_gains)
+        self.q_swing = info.pose_vector(p.swing_deg)
+        self.q_roll = info.pose_vector(p.roll_deg)
+        self.q_land = info.pose_vector(p.land_deg)
+        self.kp_soft, self.kv_soft = gain_vectors(info, p.settle_gains)
+        self.q_settle = info.pose_vector(p.settle_deg)
         self.kneel = Kneel(info)  # the prone get-up, reused for the last stage
         phase_ok = C.Condition("roll_phase_within_safeguard", "R(q)", lambda s, g: self._phase_in_time(s))
-        not_back = C.Condition(f"not_rolled_back(<{ROLLED_BACK_DEG:g}deg)", "R(q)",
+        not_back = C.Condition(f"not_rolled_back(<{p.rolled_back_deg:g}deg)", "R(q)",
                                lambda s, g: not self._rolled_back())
         in_rise = C.Condition("rising(phase=rise)", "R(q)", lambda s, g: self.phase == "rise")
         kneel_ok = C.Condition("kneel_performance", "R(q)",
@@ -200,12 +230,13 @@ class KneelFromBack(Controller):
                 + (", ".join(failed) if failed else "unspecified"))
 
     def _phase_in_time(self, s) -> bool:
-        limit = {"swing": SWING_MAX_S, "roll": ROLL_MAX_S, "land": LAND_MAX_S,
-                 "settle": SETTLE_MAX_S}.get(self.phase, math.inf)
+        p = self.params
+        limit = {"swing": p.swing_max_s, "roll": p.roll_max_s, "land": p.land_max_s,
+                 "settle": p.settle_max_s}.get(self.phase, math.inf)
         return self.t_phase is None or s.t - self.t_phase <= limit
 
     def _rolled_back(self) -> bool:
-        return self.rot is not None and self.rot < self.rot_peak - math.radians(ROLLED_BACK_DEG)
+        return self.rot is not None and self.rot < self.rot_peak - math.radians(self.params.rolled_back_deg)
 
     def _track(self, s) -> None:
         """Unwraps the pelvis pitch into a rotation that grows as the body rolls backward."""
@@ -229,18 +260,19 @@ class KneelFromBack(Controller):
         self._go("rise", s)
 
     def step(self, s) -> Command:
+        prm = self.params
         if self.t_phase is None:
             self.on_activate(s)
         self._track(s)
         if self.target is None:
             self.target = np.array(s.q, dtype=float)
         deg = math.degrees(self.rot)
-        if self.phase == "swing" and deg > ROLL_AT_DEG:
+        if self.phase == "swing" and deg > prm.roll_at_deg:
             self._go("roll", s)
-        if self.phase == "roll" and deg > LAND_AT_DEG:
+        if self.phase == "roll" and deg > prm.land_at_deg:
             self._go("land", s)
-        if (self.phase == "land" and deg > LANDED_MIN_DEG and s.orientation == "prone"
-                and s.com_speed < LANDED_COM_SPEED):
+        if (self.phase == "land" and deg > prm.landed_min_deg and s.orientation == "prone"
+                and s.com_speed < prm.landed_com_speed_m_s):
             self._go("settle", s)
         if self.phase == "settle":
             if self.kneel.preconditions(s) > 0:
@@ -249,13 +281,13 @@ class KneelFromBack(Controller):
                 return Command("pd", self.q_settle, self.kp_soft, self.kv_soft)
         if self.phase == "rise":
             return self.kneel.step(s)
-        goal, rate = {"swing": (self.q_swing, SWING_RATE_RAD_S), "roll": (self.q_roll, ROLL_RATE_RAD_S),
-                      "land": (self.q_land, ROLL_RATE_RAD_S)}[self.phase]
+        goal, rate = {"swing": (self.q_swing, prm.swing_rate_rad_s), "roll": (self.q_roll, prm.roll_rate_rad_s),
+                      "land": (self.q_land, prm.roll_rate_rad_s)}[self.phase]
         stp = rate * CONTROL_DT_S
         self.target += np.clip(goal - self.target, -stp, stp)
         T = self.target.copy()
         if self.phase in ("roll", "land") and (_body(s, "forearm_l") or _body(s, "forearm_r")):
-            fx, fz = (ROLL_PUSH_FX_N, ROLL_PUSH_FZ_N) if self.phase == "roll" else (0.0, LAND_PUSH_FZ_N)
+            fx, fz = (prm.roll_push_fx_n, prm.roll_push_fz_n) if self.phase == "roll" else (0.0, prm.land_push_fz_n)
             for i, tau in self.kin.arm_torques(s, fx, fz):
                 T[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
         return Command("pd", T, self.kp, self.kv)
