@@ -4,7 +4,7 @@
     .venv/bin/python benchmarks/step3d_table.py push [--seeds 0 1 2]
 
 ``lean``: the lean-and-release test: standing tilted forward by L degrees over flat feet
-(CharacterConfig(pose=lean_pose_deg(L), pitch_deg=L)), released at t = 0 with the pool
+(CharacterConfig(pose=lean_pose_deg(L, params), pitch_deg=L), with protective-step's params), released at t = 0 with the pool
 balance, protective-step, fall, default for 5 s; success = standing at the end with balance active and a
 clean audit. ``push``: the chain balance -> protective-step -> balance after a 0.2 s pelvis push at
 t = 1 s, forward / back / left / right at several magnitudes (stood: ends standing in balance with a
@@ -17,7 +17,7 @@ import argparse
 import json
 
 import stuntman
-import stuntman.controllers.step3d as S
+from stuntman.controllers.step3d import ProtectiveStep, lean_pose_deg
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig
 
@@ -33,7 +33,8 @@ def _ok(r) -> bool:
 
 def lean_run(lean_deg: float, seed: int, duration: float = 5.0):
     sc = Scenario(name="ps-lean", description="lean and release",
-                  characters=[CharacterConfig("skeleton3d", "c0", pose=S.lean_pose_deg(lean_deg), pitch_deg=lean_deg)],
+                  characters=[CharacterConfig("skeleton3d", "c0", pose=lean_pose_deg(lean_deg, ProtectiveStep.default_params()),
+                                             pitch_deg=lean_deg)],
                   duration_s=duration, pools={"c0": POOL}, script=[])
     return stuntman.run(sc, seed=seed, write=False)
 

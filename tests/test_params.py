@@ -17,6 +17,7 @@ from stuntman.controllers.fall3d import Fall3DParams
 from stuntman.controllers.falling import DiveParams, FallParams
 from stuntman.controllers.kneel_supine import KneelFromBackParams
 from stuntman.controllers.kneeling import KneelParams, KneelToStandParams
+from stuntman.controllers.step3d import ProtectiveStepParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
 from stuntman.sim.world import CharacterConfig, World
 
@@ -54,7 +55,8 @@ def test_params_names_are_unique_per_params_class():
 
 
 @pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, FallParams, DiveParams, Fall3DParams,
-                                  KneelParams, KneelToStandParams, KneelFromBackParams])
+                                  KneelParams, KneelToStandParams, KneelFromBackParams,
+                                  ProtectiveStepParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
@@ -165,10 +167,11 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import stuntman.controllers.falling as falling
     import stuntman.controllers.kneel_supine as kneel_supine
     import stuntman.controllers.kneeling as kneeling
+    import stuntman.controllers.step3d as step3d
     import stuntman.controllers.stepping as step
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, falling, fall3d, kneeling, kneel_supine):
+    for mod in (bal, step, falling, fall3d, kneeling, kneel_supine, step3d):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

@@ -11,27 +11,27 @@ Description
     SWING: the stepping leg is the one on the side to which the capture point lies (a sideways fall
     steps with the leg on that side; a forward or backward fall with the leg on the side it leans to,
     the left one on a tie). Its ankle follows a lift-and-reach path to a
-    target re-planned every tick from the current capture point (``STEP_GAIN`` x its offset from the
-    stance ankle plus ``STEP_BEYOND_M`` in the fall direction; at least ``MIN_STEP_SAGITTAL_M`` along
-    the heading, at least the hip width sideways, clamped to ``MAX_STEP_*``), by an analytic leg
+    target re-planned every tick from the current capture point (``step_gain_m_per_m`` x its offset from the
+    stance ankle plus ``step_beyond_m`` in the fall direction; at least ``min_step_sagittal_m`` along
+    the heading, at least the hip width sideways, clamped to ``max_step_*``), by an analytic leg
     inverse kinematics from the sensed pelvis pose; late in the swing an out-of-reach target is pulled
     in horizontally, so the foot still reaches the floor. The stance leg keeps the pelvis level (its
     targets are the inverse kinematics for an upright pelvis, plus a hip-abductor feed-forward against
     the pelvis drop; a stance foot already tipped off the floor is pressed back onto it, sole level),
     the waist keeps the trunk vertical, and the stance ankle puts the centre of
-    pressure (COP) under the COM with feedback, clamped ``SWING_COP_MARGIN_M`` inside the foot (no
+    pressure (COP) under the COM with feedback, clamped ``swing_cop_margin_m`` inside the foot (no
     push-off). Touch-down is the swing foot's ground contact after lift-off, once the foot is within
-    ``TOUCHDOWN_NEAR_M`` of its target past ``TOUCHDOWN_MIN_U`` of the path (an earlier contact is a
+    ``touchdown_near_m`` of its target past ``touchdown_min_frac`` of the path (an earlier contact is a
     scuff and the swing goes on).
     CATCH: both feet down: the ``balance`` law itself (stiff ``stand`` servos, COP control of the
     centre of mass over the new support polygon with both ankles, lateral hip strategy) until
     ``balance``'s pre-conditions hold.
 
 Pre-conditions
-    ``C_b``: the capture point is outside the support polygon, or will be within ``LOOKAHEAD_S`` (the
+    ``C_b``: the capture point is outside the support polygon, or will be within ``lookahead_s`` (the
     supervisor's poll interval) at its current rate com_vel + com_acc / omega0, but less than
-    ``REACH_M`` beyond it. ``R(q)``: trunk within ``PRE_TILT_DEG`` of vertical. ``C_e``: both feet on
-    the ground, or one on it and the other less than ``LIFTED_TOL_M`` above its standing height (a
+    ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
+    the ground, or one on it and the other less than ``lifted_tol_m`` above its standing height (a
     sideways push tips the body onto one foot's outer edge, and balance fails on its COM test, before
     the next poll), nothing else touching. (Weight 16, one above balance: the supervisor polls a
     holding balance every 0.1 s and the step must take over before balance declares failure.)
@@ -43,20 +43,21 @@ Post-conditions
     over (this controller is a transition, ``sustaining = False``).
 
 Expected performance (failure test)
-    Fails if anything but the feet touches the ground, the trunk tilts beyond ``FAIL_TILT_DEG``, the
-    pelvis drops below ``FAIL_PELVIS_FRAC`` of its standing height, while a foot is down the capture
-    point runs more than ``FAIL_REACH_M`` beyond the support (no step reaches it), after touch-down the
-    capture point leaves the two-foot support by more than ``CAPTURE_TOLERANCE_M`` (one step was not
+    Fails if anything but the feet touches the ground, the trunk tilts beyond ``fail_tilt_deg``, the
+    pelvis drops below ``fail_pelvis_frac`` of its standing height, while a foot is down the capture
+    point runs more than ``fail_reach_m`` beyond the support (no step reaches it), after touch-down the
+    capture point leaves the two-foot support by more than ``capture_tolerance_m`` (one step was not
     enough), or ``time_budget_s`` passes.
 
 Parameters
-    Foot placement ``STEP_GAIN``, ``STEP_BEYOND_M``, ``MIN_STEP_SAGITTAL_M``, ``MAX_STEP_FWD_M``,
-    ``MAX_STEP_BACK_M``, ``MAX_STEP_SIDE_M``; swing ``SWING_TIME_S``, ``LIFT_M``,
-    ``SWING_KNEE_DEG``, ``PRESS_M``, ``LOWER_SPEED_M_S``, ``TOUCHDOWN_*``, ``STANCE_DROP_M``, ``LIFTED_TOL_M``,
-    ``STANCE_ABD_FF``; stance ankle ``COP_KX``, ``COP_KV``, ``COP_LAT_*``, ``SWING_COP_MARGIN_M``;
-    gain tables ``GAINS`` and ``SWING_GAINS`` (the swinging leg only). The swing and placement values
-    were found by random search (``benchmarks/step3d_search.py``: 120 candidates scored by the chain
-    balance -> protective-step -> balance over 7 pushes x 2 seeds).
+    ``ProtectiveStepParams``: foot placement ``step_gain_m_per_m``, ``step_beyond_m``, ``min_step_sagittal_m``, ``max_step_fwd_m``,
+    ``max_step_back_m``, ``max_step_side_m``; swing ``swing_time_s``, ``lift_m``,
+    ``swing_knee_deg``, ``press_m``, ``lower_speed_m_s``, ``touchdown_*``, ``stance_drop_m``, ``lifted_tol_m``,
+    ``stance_abd_ff_frac``; stance ankle ``cop_kx_m_per_m``, ``cop_kv_s``, ``cop_lat_*``, ``swing_cop_margin_m``;
+    gain tables ``gains`` and ``swing_gains(params)`` (the swinging leg only). The swing and placement values
+    were found by random search (then ``benchmarks/step3d_search.py``: 120 candidates scored by the chain
+    balance -> protective-step -> balance over 7 pushes x 2 seeds; now the tuning specs ``protective-step``
+    and ``protective-step-lean`` of ``stuntman tune``).
 
 Source
     Paper section 6.1 ("shifting its weight, taking a step"), Table 1 (StandToStep), section 6.3 and
@@ -66,6 +67,7 @@ Source
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -74,75 +76,87 @@ from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
+from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers import balance as B
 from stuntman.sim.geometry import signed_distance
+from stuntman.sim.sensors import GRAVITY
 
-GRAVITY = 9.81
+@dataclasses.dataclass(frozen=True)
+class ProtectiveStepParams(Params):
+    """Tunables of ``protective-step`` (skeleton3d). Defaults: the values it was written and tested with (the
+    swing and placement values from a random search, once ``benchmarks/step3d_search.py``, now the tuning specs
+    ``protective-step`` and ``protective-step-lean``)."""
 
-# --- gains (per N m of strength) ------------------------------------------------------------------------
-GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
-         GainRow("ankle_inversion", 2.0, 0.10), GainRow("shoulder_flexion", 1.0, 0.08),
-         GainRow("shoulder_abduction", 1.0, 0.08), GainRow("elbow_flexion", 1.0, 0.08))
-SWING_GAINS = GAINS + (GainRow("hip_flexion", 6.0, 0.2), GainRow("hip_abduction", 6.0, 0.2),
-                       GainRow("knee_flexion", 6.0, 0.2))  # applied to the swinging leg only
+    # --- gains (per N m of strength) --------------------------------------------------------------------
+    gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
+                                  GainRow("ankle_inversion", 2.0, 0.10), GainRow("shoulder_flexion", 1.0, 0.08),
+                                  GainRow("shoulder_abduction", 1.0, 0.08), GainRow("elbow_flexion", 1.0, 0.08))
+    # the swinging leg's rows, appended to ``gains`` for its joints only (``swing_gains``)
+    swing_leg_gains: tuple[GainRow, ...] = (GainRow("hip_flexion", 6.0, 0.2), GainRow("hip_abduction", 6.0, 0.2),
+                                            GainRow("knee_flexion", 6.0, 0.2))
 
-# --- poses (degrees) ------------------------------------------------------------------------------------
-STAND_DEG = {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
-             "shoulder_abduction": 11.0, "elbow_flexion": 12.0}
-NOMINAL_LEAN_DEG = 12.0  # nominal start: the whole body leans forward this much over flat feet
-MAX_LEAN_DEG = 15.0  # the ankle's dorsiflexion range (20 deg) minus the stand pose's 5 deg
+    # --- poses (degrees) --------------------------------------------------------------------------------
+    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
+                                      "shoulder_abduction": 11.0, "elbow_flexion": 12.0})
+    nominal_lean_deg: float = 12.0  # lean start: the whole body leans forward this much over flat feet
+    max_lean_deg: float = 15.0  # the ankle's dorsiflexion range (20 deg) minus the stand pose's 5 deg
+    nominal_start_velocity_m_s: tuple[float, float] = (-0.25, 0.0)  # nominal start: moving backward (heading frame)
+
+    # --- foot placement -----------------------------------------------------------------------------------
+    step_gain_m_per_m: float = 1.65  # step (ankle to ankle) per m of capture point offset from the stance ankle
+    step_beyond_m: float = 0.0294  # plus this, in the fall direction (m)
+    foot_centre_m: float = 0.06  # the foot's centre of pressure at rest lies this far ahead of the ankle (m)
+    max_step_fwd_m: float = 0.60  # ankle-to-ankle limits of the step in the heading frame (m)
+    max_step_back_m: float = 0.45
+    max_step_side_m: float = 0.55  # lateral ankle distance, at most (m)
+    min_step_sagittal_m: float = 0.152  # a forward / back step moves the foot at least this far (m)
+
+    # --- swing --------------------------------------------------------------------------------------------
+    swing_time_s: float = 0.203  # lift-off to target (s)
+    lift_m: float = 0.0518  # clearance at mid-swing (m)
+    swing_knee_deg: float = 32.8  # at least this knee bend at mid-swing (deg)
+    press_m: float = 0.0399  # after the path the ankle target sinks this far below the floor until contact (m)
+    lower_speed_m_s: float = 1.0  # at this speed (m/s)
+    touchdown_min_frac: float = 0.5  # contact counts as touch-down after this fraction of the path, with the foot
+    touchdown_near_m: float = 0.15  # within this of its target (else at the end of the path; earlier: a scuff) (m)
+    stance_drop_m: float = 0.00563  # the stance knee lowers the pelvis this much during the swing (m)
+    reach_frac: float = 0.9995  # inverse kinematics asks for at most this fraction of the full leg length
+    stance_abd_ff_frac: float = 0.655  # stance hip abduction feed-forward (fraction of body weight x hip half width)
+    trunk_gain_rad_per_rad: float = 1.0  # waist target correction per rad of trunk tilt
+
+    # --- stance ankle during the swing (the law of balance, on one foot) ------------------------------------
+    ref_ahead_m: float = 0.04  # COM reference ahead of the stance ankle (m)
+    cop_kx_m_per_m: float = 1.5  # COP offset per m of COM offset from the reference
+    cop_kv_s: float = 0.35  # per m/s of COM velocity (s)
+    swing_cop_margin_m: float = 0.0342  # the stance foot's COP stays this far inside heel and toe (no push-off)
+    cop_lat_ky_m_per_m: float = 1.5
+    cop_lat_kv_s: float = 0.35
+    cop_lat_max_m: float = 0.015  # lateral COP within this of the ankle (the contact spheres sit at 0.028 m)
+
+    # --- conditions ---------------------------------------------------------------------------------------
+    lookahead_s: float = 0.1  # predicted capture point: the supervisor's poll interval (s)
+    lifted_tol_m: float = 0.05  # pre: a foot lifted less than this counts as down (m)
+    reach_m: float = 0.6  # pre: the capture point at most this far beyond the support (m)
+    pre_tilt_deg: float = 30.0
+    fail_tilt_deg: float = 40.0
+    fail_pelvis_frac: float = 0.7
+    fail_reach_m: float = 0.8  # (m)
+    capture_tolerance_m: float = 0.0849  # after touch-down (m)
 
 
-def lean_pose_deg(lean_deg: float) -> dict[str, float]:
+def swing_gains(p: ProtectiveStepParams) -> tuple[GainRow, ...]:
+    """The swinging leg's gain table: ``gains`` followed by ``swing_leg_gains``."""
+    return p.gains + p.swing_leg_gains
+
+
+def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams) -> dict[str, float]:
     """The stand pose with the ankles dorsiflexed by ``lean_deg``: with ``pitch_deg=lean_deg`` and the
-    "stand" placement the body leans forward by that angle over flat feet (up to ``MAX_LEAN_DEG``)."""
-    if not 0.0 <= lean_deg <= MAX_LEAN_DEG:
-        raise ValueError(f"lean {lean_deg} deg outside [0, {MAX_LEAN_DEG}] (the ankle's range)")
-    out = dict(STAND_DEG)
-    out["ankle_dorsiflexion"] = STAND_DEG["ankle_dorsiflexion"] + lean_deg
+    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg``)."""
+    if not 0.0 <= lean_deg <= p.max_lean_deg:
+        raise ValueError(f"lean {lean_deg} deg outside [0, {p.max_lean_deg}] (the ankle's range)")
+    out = dict(p.stand_deg)
+    out["ankle_dorsiflexion"] = p.stand_deg["ankle_dorsiflexion"] + lean_deg
     return out
-
-
-# --- foot placement ---------------------------------------------------------------------------------------
-STEP_GAIN = 1.65  # step (ankle to ankle) per m of capture point offset from the stance ankle (m/m)
-STEP_BEYOND_M = 0.0294  # plus this, in the fall direction (m)
-FOOT_CENTRE_M = 0.06  # the foot's centre of pressure at rest lies this far ahead of the ankle (m)
-MAX_STEP_FWD_M = 0.60  # ankle-to-ankle limits of the step in the heading frame (m)
-MAX_STEP_BACK_M = 0.45
-MAX_STEP_SIDE_M = 0.55  # lateral ankle distance, at most (m)
-MIN_STEP_SAGITTAL_M = 0.152  # a forward / back step moves the foot at least this far (m)
-
-# --- swing ------------------------------------------------------------------------------------------------
-SWING_TIME_S = 0.203  # lift-off to target (s)
-LIFT_M = 0.0518  # clearance at mid-swing (m)
-SWING_KNEE_DEG = 32.8  # at least this knee bend at mid-swing (deg)
-PRESS_M = 0.0399  # after the path the ankle target sinks this far below the floor until contact (m)
-LOWER_SPEED_M_S = 1.0  # at this speed (m/s)
-TOUCHDOWN_MIN_U = 0.5  # contact counts as touch-down after this fraction of the path, with the foot
-TOUCHDOWN_NEAR_M = 0.15  # within this of its target (else at the end of the path; earlier: a scuff) (m)
-STANCE_DROP_M = 0.00563  # the stance knee lowers the pelvis this much during the swing (m)
-REACH_FRAC = 0.9995  # inverse kinematics asks for at most this fraction of the full leg length
-STANCE_ABD_FF = 0.655  # stance hip abduction feed-forward (units of body weight x hip half width)
-TRUNK_GAIN = 1.0  # waist target correction per rad of trunk tilt (rad/rad)
-
-# --- stance ankle during the swing (the law of balance, on one foot) ----------------------------------------
-REF_AHEAD_M = 0.04  # COM reference ahead of the stance ankle (m)
-COP_KX = 1.5  # COP offset per m of COM offset from the reference (m/m)
-COP_KV = 0.35  # per m/s of COM velocity (s)
-SWING_COP_MARGIN_M = 0.0342  # the stance foot's COP stays this far inside heel and toe (no push-off)
-COP_LAT_KY = 1.5
-COP_LAT_KV = 0.35
-COP_LAT_MAX_M = 0.015  # lateral COP within this of the ankle (the contact spheres sit at 0.028 m)
-
-# --- conditions -------------------------------------------------------------------------------------------
-LOOKAHEAD_S = 0.1  # predicted capture point: the supervisor's poll interval (s)
-LIFTED_TOL_M = 0.05  # pre: a foot lifted less than this counts as down (m)
-REACH_M = 0.6  # pre: the capture point at most this far beyond the support (m)
-PRE_TILT_DEG = 30.0
-FAIL_TILT_DEG = 40.0
-FAIL_PELVIS_FRAC = 0.7
-FAIL_REACH_M = 0.8  # (m)
-CAPTURE_TOLERANCE_M = 0.0849  # after touch-down (m)
 
 
 def _rx(a):
@@ -169,26 +183,28 @@ def _capture_point(s) -> tuple[float, float]:
     return float(s.com[0]) + float(s.com_vel[0]) / w, float(s.com[1]) + float(s.com_vel[1]) / w
 
 
-def _predicted_capture_margin(s) -> float:
-    """Signed distance to the support of the capture point LOOKAHEAD_S ahead (rate com_vel + com_acc /
+def _predicted_capture_margin(s, lookahead_s: float) -> float:
+    """Signed distance to the support of the capture point ``lookahead_s`` ahead (rate com_vel + com_acc /
     omega0)."""
     w = _omega(s)
     cx, cy = _capture_point(s)
-    cx += LOOKAHEAD_S * (float(s.com_vel[0]) + float(s.com_acc[0]) / w)
-    cy += LOOKAHEAD_S * (float(s.com_vel[1]) + float(s.com_acc[1]) / w)
+    cx += lookahead_s * (float(s.com_vel[0]) + float(s.com_acc[0]) / w)
+    cy += lookahead_s * (float(s.com_vel[1]) + float(s.com_acc[1]) / w)
     return signed_distance(s.support, (cx, cy)) if s.support else -math.inf
 
 
-def _needs_step(s) -> bool:
-    return min(s.capture_margin, _predicted_capture_margin(s)) < 0.0
+def _needs_step(s, lookahead_s: float) -> bool:
+    return min(s.capture_margin, _predicted_capture_margin(s, lookahead_s)) < 0.0
 
 
 class _Legs3D:
     """Leg kinematics of one skeleton3d from its sensors (not a controller): pelvis orientation from the
     torso and waist angles, hip joints, analytic inverse kinematics (hip flexion, abduction, knee) and the
-    ankle angles that level a sole."""
+    ankle angles that level a sole. ``reach_frac``: the inverse kinematics asks for at most this fraction of
+    the full leg length."""
 
-    def __init__(self, info):
+    def __init__(self, info, reach_frac: float):
+        self.reach_frac = reach_frac
         sh = info.height_m / anth.REFERENCE_HEIGHT_M
         self.lt = anth.SEGMENTS["thigh"].length_m * sh
         self.ls = anth.SEGMENTS["shank"].length_m * sh
@@ -221,7 +237,7 @@ class _Legs3D:
             dy = -dy
         lt, ls = self.lt, self.ls
         d = math.sqrt(dx * dx + dy * dy + dz * dz)
-        dmax = REACH_FRAC * (lt + ls)
+        dmax = self.reach_frac * (lt + ls)
         if d > dmax:
             dx, dy, dz, d = dx * dmax / d, dy * dmax / d, dz * dmax / d, dmax
         d = max(d, abs(lt - ls) + 0.05)
@@ -248,7 +264,7 @@ class _Legs3D:
         floor, nearer), otherwise along the line to the hip."""
         d = np.asarray(ankle_world, float) - hip_world
         if keep_height:
-            dmax = REACH_FRAC * (self.lt + self.ls)
+            dmax = self.reach_frac * (self.lt + self.ls)
             horiz = math.hypot(float(d[0]), float(d[1]))
             if horiz > 1e-9 and horiz * horiz + float(d[2]) ** 2 > dmax * dmax:
                 k = math.sqrt(max(0.0, dmax * dmax - float(d[2]) ** 2)) / horiz
@@ -267,8 +283,8 @@ class _Legs3D:
             t[j["ankle_inversion"]] = inv
 
 
-def _feet_down_or_just_lifted(s) -> bool:
-    """Both feet on the ground, or one of them and the other less than LIFTED_TOL_M above its standing
+def _feet_down_or_just_lifted(s, lifted_tol_m: float) -> bool:
+    """Both feet on the ground, or one of them and the other less than ``lifted_tol_m`` above its standing
     height (a sideways push tips the body onto one foot's edge before the supervisor's next poll)."""
     if s.feet_on_ground:
         return True
@@ -276,17 +292,19 @@ def _feet_down_or_just_lifted(s) -> bool:
     if not (fc["l"] or fc["r"]):
         return False
     up = "r" if fc["l"] else "l"
-    return float(s.ankle_pos[up][2]) - float(s.info.foot_sole_z) < LIFTED_TOL_M
+    return float(s.ankle_pos[up][2]) - float(s.info.foot_sole_z) < lifted_tol_m
 
 
-feet_down_or_just_lifted = Condition(f"both_feet_down(or_one_lifted<{LIFTED_TOL_M:g}m)", "C_e",
-                                     lambda s, g: _feet_down_or_just_lifted(s))
-needs_step = Condition(f"capture_point_leaving_support(now or within {LOOKAHEAD_S:g}s)", "C_b",
-                       lambda s, g: _needs_step(s))
-within_reach = C.capture_point_in_support(-REACH_M)
-
-
-NOMINAL_START_VELOCITY_MPS = (-0.25, 0.0)  # nominal start: moving backward (m/s, heading frame)
+def pre_condition(p: ProtectiveStepParams) -> Condition:
+    """The pre-condition of ``protective-step`` for params ``p`` (its post-condition is balance's pre; an
+    instance builds its performance test)."""
+    feet_down_or_just_lifted = Condition(f"both_feet_down(or_one_lifted<{p.lifted_tol_m:g}m)", "C_e",
+                                         lambda s, g: _feet_down_or_just_lifted(s, p.lifted_tol_m))
+    needs_step = Condition(f"capture_point_leaving_support(now or within {p.lookahead_s:g}s)", "C_b",
+                           lambda s, g: _needs_step(s, p.lookahead_s))
+    within_reach = C.capture_point_in_support(-p.reach_m)
+    return (needs_step & within_reach & C.trunk_tilt_below(p.pre_tilt_deg) & feet_down_or_just_lifted
+            & C.only_feet_touch())
 
 
 class ProtectiveStep(Controller):
@@ -302,38 +320,42 @@ class ProtectiveStep(Controller):
     time_budget_s = 5.0
     eval_horizon_s = 5.0
 
-    pre = (needs_step & within_reach & C.trunk_tilt_below(PRE_TILT_DEG) & feet_down_or_just_lifted
-           & C.only_feet_touch())
+    params_cls = ProtectiveStepParams
+    pre = pre_condition(ProtectiveStepParams())  # the defaults'; an instance rebuilds it from its own params
     post = B.Balance.pre
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        """Standing, just pushed: the whole body moving at NOMINAL_START_VELOCITY_MPS (heading frame), so the
+        """Standing, just pushed: the whole body moving at ``nominal_start_velocity_m_s`` (heading frame), so the
         capture point is outside the support and a step is needed. (The lean-and-release start,
         ``lean_start``, is the harder test reported separately.)"""
         from stuntman.sim.world import CharacterConfig
-        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=NOMINAL_START_VELOCITY_MPS))
+        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=cls.default_params().nominal_start_velocity_m_s))
 
     @classmethod
     def lean_start(cls, kind: str) -> StartSpec:
-        """Lean-and-release: standing tilted forward by NOMINAL_LEAN_DEG over flat feet, held there by
+        """Lean-and-release: standing tilted forward by ``nominal_lean_deg`` over flat feet, held there by
         the PD servos during the perturbation process, then released to this controller."""
         from stuntman.sim.world import CharacterConfig
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=lean_pose_deg(NOMINAL_LEAN_DEG),
-                                         pitch_deg=NOMINAL_LEAN_DEG))
+        p = cls.default_params()
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=lean_pose_deg(p.nominal_lean_deg, p),
+                                         pitch_deg=p.nominal_lean_deg))
 
     @classmethod
     def start_variants(cls, kind: str) -> dict:
         return {"lean": cls.lean_start(kind)}
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.legs = _Legs3D(info)
-        self.kp, self.kv = gain_vectors(info, GAINS)
-        self.q_stand = info.pose_vector(STAND_DEG)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != ProtectiveStepParams():  # the class level already holds the defaults'
+            self.adopt_conditions(ProtectiveStep, (pre_condition(p), ProtectiveStep.post, ProtectiveStep.perf))
+        self.legs = _Legs3D(info, p.reach_frac)
+        self.kp, self.kv = gain_vectors(info, p.gains)
+        self.q_stand = info.pose_vector(p.stand_deg)
         self.target = self.q_stand.copy()
-        # swing-leg gain vectors: SWING_GAINS on the joints of the swinging leg only
-        kps, kvs = gain_vectors(info, SWING_GAINS)
+        # swing-leg gain vectors: swing_gains(p) on the joints of the swinging leg only
+        kps, kvs = gain_vectors(info, swing_gains(p))
         self._swing_cmd = {}
         for k in "lr":
             kp, kv = self.kp.copy(), self.kv.copy()
@@ -345,19 +367,19 @@ class ProtectiveStep(Controller):
             self._swing_cmd[k] = Command("pd", self.target, kp, kv)
         self.weight_n = info.mass_kg * GRAVITY
         self.width = 2.0 * self.legs.hip_w
-        self.abd_ff_nm = STANCE_ABD_FF * self.weight_n * self.legs.hip_w
+        self.abd_ff_nm = p.stance_abd_ff_frac * self.weight_n * self.legs.hip_w
         self.balance = B.Balance(info)  # the catch runs balance's own law over the new support
         self.phase = "swing"
         self.landed = False
         self.swing, self.stance = "l", "r"
-        pelvis_up = Condition(f"pelvis>{FAIL_PELVIS_FRAC:g}*standing", "R(q)",
-                              lambda s, g: s.pelvis_height > FAIL_PELVIS_FRAC * info.standing_pelvis_height_m)
-        self.perf = (C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG) & pelvis_up
-                     & Condition(f"capture_point_within_reach(margin>-{FAIL_REACH_M:g}m;foot_down)", "C_b",
-                                 lambda s, g: not s.support or s.capture_margin > -FAIL_REACH_M)
-                     & Condition(f"after_touchdown:capture_point_in_support(margin>-{CAPTURE_TOLERANCE_M:g}m)",
+        pelvis_up = Condition(f"pelvis>{p.fail_pelvis_frac:g}*standing", "R(q)",
+                              lambda s, g: s.pelvis_height > p.fail_pelvis_frac * info.standing_pelvis_height_m)
+        self.perf = (C.only_feet_touch() & C.trunk_tilt_below(p.fail_tilt_deg) & pelvis_up
+                     & Condition(f"capture_point_within_reach(margin>-{p.fail_reach_m:g}m;foot_down)", "C_b",
+                                 lambda s, g: not s.support or s.capture_margin > -p.fail_reach_m)
+                     & Condition(f"after_touchdown:capture_point_in_support(margin>-{p.capture_tolerance_m:g}m)",
                                  "C_b", lambda s, g: not (self.landed and s.feet_on_ground)
-                                 or s.capture_margin > -CAPTURE_TOLERANCE_M))
+                                 or s.capture_margin > -p.capture_tolerance_m))
 
     # --- heading frame ----------------------------------------------------------------------------------
     @staticmethod
@@ -389,35 +411,37 @@ class ProtectiveStep(Controller):
     # --- pieces -------------------------------------------------------------------------------------------
     def _step_target(self, s) -> np.ndarray:
         """World ankle target of the swing foot from the current capture point."""
+        p = self.params
         st = np.array(s.ankle_pos[self.stance], float)
         cx, cy = _capture_point(s)
         rx, ry = self._to_h(s, cx - st[0], cy - st[1])
-        rx -= FOOT_CENTRE_M
+        rx -= p.foot_centre_m
         sg = 1.0 if self.swing == "l" else -1.0
-        dx = STEP_GAIN * rx + STEP_BEYOND_M * (1.0 if rx >= 0 else -1.0)
-        dy = STEP_GAIN * ry
-        if abs(dx) < MIN_STEP_SAGITTAL_M and abs(sg * dy) < 1.5 * self.width:
-            dx = MIN_STEP_SAGITTAL_M * (1.0 if rx >= 0 else -1.0)
-        dx = max(-MAX_STEP_BACK_M, min(MAX_STEP_FWD_M, dx))
-        dy = sg * max(self.width, min(MAX_STEP_SIDE_M, sg * dy))
+        dx = p.step_gain_m_per_m * rx + p.step_beyond_m * (1.0 if rx >= 0 else -1.0)
+        dy = p.step_gain_m_per_m * ry
+        if abs(dx) < p.min_step_sagittal_m and abs(sg * dy) < 1.5 * self.width:
+            dx = p.min_step_sagittal_m * (1.0 if rx >= 0 else -1.0)
+        dx = max(-p.max_step_back_m, min(p.max_step_fwd_m, dx))
+        dy = sg * max(self.width, min(p.max_step_side_m, sg * dy))
         wx, wy = self._from_h(s, dx, dy)
         return np.array([st[0] + wx, st[1] + wy, self.legs.ankle_h])
 
     def _stance_ankle(self, s, side) -> None:
         """The ankle law of balance on the one stance foot (full body weight): COP under the COM plus
-        feedback, clamped SWING_COP_MARGIN_M inside the foot, in both planes."""
+        feedback, clamped ``swing_cop_margin_m`` inside the foot, in both planes."""
+        p = self.params
         L = self.legs
         a = s.ankle_pos[side]
         dx, dy = self._to_h(s, float(s.com[0]) - float(a[0]), float(s.com[1]) - float(a[1]))
         vx, vy = self._to_h(s, float(s.com_vel[0]), float(s.com_vel[1]))
-        cop = dx + COP_KX * (dx - REF_AHEAD_M) + COP_KV * vx
-        cop = max(L.heel + SWING_COP_MARGIN_M, min(L.toe - SWING_COP_MARGIN_M, cop))
+        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * vx
+        cop = max(L.heel + p.swing_cop_margin_m, min(L.toe - p.swing_cop_margin_m, cop))
         t = self.target
         j = L.j[side]
         i = j["ankle_dorsiflexion"]
         t[i] = torque_target(s.q[i], s.qd[i], -self.weight_n * cop, self.kp[i], self.kv[i])
-        cy = dy + COP_LAT_KY * dy + COP_LAT_KV * vy
-        cy = max(-COP_LAT_MAX_M, min(COP_LAT_MAX_M, cy))
+        cy = dy + p.cop_lat_ky_m_per_m * dy + p.cop_lat_kv_s * vy
+        cy = max(-p.cop_lat_max_m, min(p.cop_lat_max_m, cy))
         i = j["ankle_inversion"]
         tau = self.weight_n * cy * (1.0 if side == "l" else -1.0)
         t[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
@@ -434,13 +458,15 @@ class ProtectiveStep(Controller):
         ux, uy = self._to_h(s, float(up[0]), float(up[1]))
         uz = float(up[2])
         w = self.legs.waist
-        self.target[w[0]] = float(s.q[w[0]]) - TRUNK_GAIN * math.atan2(ux, uz)
-        self.target[w[1]] = float(s.q[w[1]]) - TRUNK_GAIN * math.atan2(uy, uz)
+        gain = self.params.trunk_gain_rad_per_rad
+        self.target[w[0]] = float(s.q[w[0]]) - gain * math.atan2(ux, uz)
+        self.target[w[1]] = float(s.q[w[1]]) - gain * math.atan2(uy, uz)
 
     # --- the FSM --------------------------------------------------------------------------------------------
     def step(self, s) -> Command:
         if self.phase == "catch":
             return self.balance.step(s)
+        p = self.params
         L = self.legs
         t = self.target
         t[:] = self.q_stand
@@ -451,30 +477,30 @@ class ProtectiveStep(Controller):
         sw, st = self.swing, self.stance
         if not s.foot_contact[sw]:
             self.lifted = True
-        u = min(1.0, el / SWING_TIME_S)
+        u = min(1.0, el / p.swing_time_s)
         goal = self._step_target(s)
         blend = 0.5 - 0.5 * math.cos(math.pi * u)
         a = self.start + (goal - self.start) * blend
         if u < 1.0:
-            a[2] = self.start[2] + (L.ankle_h - self.start[2]) * blend + LIFT_M * math.sin(math.pi * u)
+            a[2] = self.start[2] + (L.ankle_h - self.start[2]) * blend + p.lift_m * math.sin(math.pi * u)
         else:
-            a[2] = L.ankle_h - min(PRESS_M, LOWER_SPEED_M_S * (el - SWING_TIME_S))
-        knee_min = math.radians(SWING_KNEE_DEG) * math.sin(math.pi * u) if u < 1.0 else 0.0
+            a[2] = L.ankle_h - min(p.press_m, p.lower_speed_m_s * (el - p.swing_time_s))
+        knee_min = math.radians(p.swing_knee_deg) * math.sin(math.pi * u) if u < 1.0 else 0.0
         L.set_leg(t, sw, R, L.hip(root, R, sw), a, knee_min=knee_min, keep_height=u >= 0.5)
         # stance leg: level the pelvis (targets for an upright pelvis), lowered a little for reach
-        drop = STANCE_DROP_M * u
+        drop = p.stance_drop_m * u
         hip_st = np.array([root[0], root[1], min(float(root[2]), self.hip_z0 - drop)])
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
-            a_st[2] = L.ankle_h - PRESS_M
+            a_st[2] = L.ankle_h - p.press_m
         L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), a_st, level=not s.foot_contact[st])
         self._stance_hip_ff(st)
         self._stance_ankle(s, st)
         self._trunk_upright(s)
         np.clip(t, L.lo, L.hi, out=t)
         fa = s.ankle_pos[sw]
-        near = math.hypot(float(fa[0]) - goal[0], float(fa[1]) - goal[1]) < TOUCHDOWN_NEAR_M
-        if self.lifted and s.foot_contact[sw] and (u >= 1.0 or (u >= TOUCHDOWN_MIN_U and near)):
+        near = math.hypot(float(fa[0]) - goal[0], float(fa[1]) - goal[1]) < p.touchdown_near_m
+        if self.lifted and s.foot_contact[sw] and (u >= 1.0 or (u >= p.touchdown_min_frac and near)):
             self.landed = True  # touch-down: balance's law over the two-foot support from now on
             self.phase, self.t_phase = "catch", s.t
             self.balance.on_activate(s)
