@@ -113,3 +113,23 @@ def test_spec_fields_must_be_real_float_params():
         from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1}}, "distribution": {"body": {"mass": 1.2}}})
     ok = from_dict({**base, "fields": {"gains[1].kp_per_nm": {"lo": 1, "hi": 3}}})
     assert ok.fields[0].path == "gains[1].kp_per_nm"
+
+
+def test_tied_fields_take_the_value_of_their_field():
+    from stuntman.tuning import candidate_params
+    from stuntman.tuning.spec import from_dict
+
+    base = {"name": "t", "controller": "balance", "character": "terminator2d"}
+    spec = from_dict({**base, "fields": {"cop_kx_m_per_m": {"lo": 1.0, "hi": 3.0,
+                                                            "also": ["lateral_cop_ky_m_per_m"]}}})
+    p = candidate_params(spec, BalanceParams(), [0.75])
+    assert p.cop_kx_m_per_m == 2.5 and p.lateral_cop_ky_m_per_m == 2.5  # the tie moves both
+    assert p.cop_kv_s == BalanceParams().cop_kv_s and BalanceParams().lateral_cop_ky_m_per_m != 2.5
+    assert spec.to_dict()["fields"]["cop_kx_m_per_m"]["also"] == ["lateral_cop_ky_m_per_m"]  # kept in checkpoints
+    with pytest.raises(SpecError, match="only float fields"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1, "also": ["posture_joints"]}}})
+    with pytest.raises(SpecError, match="no field 'nope'"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1, "also": ["nope"]}}})
+    with pytest.raises(SpecError, match="cop_kv_s is named twice"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1},
+                                      "cop_kx_m_per_m": {"lo": 1, "hi": 2, "also": ["cop_kv_s"]}}})

@@ -84,7 +84,9 @@ def _episode_task(controller: str, kind: str, params: Params, rng_key: tuple[int
 def candidate_params(spec: TuningSpec, base: Params, x) -> Params:
     p = base
     for f, xi in zip(spec.fields, x):
-        p = set_path(p, f.path, f.to_value(xi))
+        v = f.to_value(xi)
+        for path in (f.path, *f.also):  # a tied field takes the same value
+            p = set_path(p, path, v)
     return p
 
 

@@ -15,7 +15,8 @@ A spec is data: a JSON file in ``stuntman/tuning/specs/<name>.json`` (or anywher
 
 ``fields`` maps a path into the controller's params dataclass to its bounds: a top-level float field
 (``cop_kv_s``), a field of a nested dataclass in a tuple (``stiff_gains[1].kp_per_nm``) or an entry of a
-``FrozenMap`` (``stand_deg.knee_flexion``). The search works in coordinates normalised to [0, 1] per field
+``FrozenMap`` (``stand_deg.knee_flexion``); ``"also": [path, ...]`` ties further float fields to it (they take the same value:
+a pose angle that two keyframes share). The search works in coordinates normalised to [0, 1] per field
 (``scale`` ``linear``: lo + x (hi - lo); ``log``: lo (hi / lo)^x, lo > 0); ``sigma0`` is the initial step in
 those coordinates; the start point is the controller's current params (its params file or defaults).
 
@@ -57,6 +58,7 @@ class FieldRange:
     lo: float
     hi: float
     scale: str = "linear"
+    also: tuple[str, ...] = ()  # further paths tied to this one (set to the same value)
 
     def to_value(self, x: float) -> float:
         x = min(1.0, max(0.0, float(x)))
@@ -95,7 +97,8 @@ class TuningSpec:
     def to_dict(self) -> dict:
         return {"name": self.name, "controller": self.controller, "character": self.character,
                 "description": self.description,
-                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale} for f in self.fields},
+                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale, **({"also": list(f.also)} if f.also else {})}
+                           for f in self.fields},
                 "sigma0": self.sigma0,
                 "distribution": {"episodes": self.episodes, "variant": self.variant,
                                  "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
@@ -128,8 +131,11 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
     body = _keys(dist.get("body", {}) or {}, BODY_KEYS, f"{where}.distribution.body")
     fields = []
     for path, r in _keys(d["fields"], tuple(d["fields"]), f"{where}.fields").items():
-        r = _keys(r, ("lo", "hi", "scale"), f"{where}.fields.{path}")
-        fields.append(FieldRange(path, float(r["lo"]), float(r["hi"]), r.get("scale", "linear")))
+        r = _keys(r, ("lo", "hi", "scale", "also"), f"{where}.fields.{path}")
+        also = r.get("also", [])
+        if not isinstance(also, list) or not all(isinstance(a, str) for a in also):
+            raise SpecError(f"{where}: field {path}: also must be a list of field paths")
+        fields.append(FieldRange(path, float(r["lo"]), float(r["hi"]), r.get("scale", "linear"), tuple(also)))
     spec = TuningSpec(
         name=d["name"], controller=d["controller"], character=d["character"], fields=tuple(fields),
         sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=dist.get("variant"),
@@ -156,10 +162,15 @@ def validate(spec: TuningSpec, where: str = "spec") -> TuningSpec:
     base = cls.params_cls()
     if not spec.fields:
         raise SpecError(f"{where}: fields is empty; valid: {', '.join(cls.params_cls.field_names())}")
+    seen: set[str] = set()
     for f in spec.fields:
-        v = get_path(base, f.path, where)
-        if not isinstance(v, float):
-            raise SpecError(f"{where}: field {f.path} is {type(v).__name__}, only float fields can be tuned")
+        for path in (f.path, *f.also):
+            v = get_path(base, path, where)
+            if not isinstance(v, float):
+                raise SpecError(f"{where}: field {path} is {type(v).__name__}, only float fields can be tuned")
+            if path in seen:
+                raise SpecError(f"{where}: field {path} is named twice (as a field or in an also)")
+            seen.add(path)
         if not f.lo < f.hi or f.scale not in ("linear", "log") or (f.scale == "log" and f.lo <= 0):
             raise SpecError(f"{where}: field {f.path}: need lo < hi (lo > 0 for scale log), scale linear or log")
     bad = sorted(set(dict(spec.bounds)) - {x.name for x in dataclasses.fields(PerturbationBounds)})
