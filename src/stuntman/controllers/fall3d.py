@@ -250,7 +250,8 @@ class Fall3D(Controller):
         rather than fallen), or after ``time_budget_s``.
 
     Parameters
-        ``Fall3DParams`` (params file ``fall-3d.json``): keyframes ``fwd_brace_deg``, ``side_left_brace_deg`` (mirrored for the right), ``back_brace_deg``,
+        ``Fall3DParams`` (params file ``fall-3d.json``): keyframes ``fwd_brace_deg``, ``side_left_brace_deg``
+        (mirrored for the right), ``back_brace_deg``,
         ``settle_deg``, ``settle_prone_deg``, ``recline_deg``; head ``neck_*_deg``, ``head_*_deg``; arm
         reach ``reach_ahead_deg``, ``back_reach_ahead_deg``, ``reach_spread_deg``, ``far_arm_forward_frac``,
         ``elbow_*_deg``, ``pronation_deg``, ``wrist_extension_deg``; gain tables
@@ -411,7 +412,8 @@ class Fall3D(Controller):
     def step(self, s) -> Command:
         p = self.params
         if self.phase == "brace":
-            self.direction = fall_direction(s, p.fall_dir_min_speed_m_s)  # respond to the current fall until the first touch-down
+            # respond to the current fall until the first touch-down
+            self.direction = fall_direction(s, p.fall_dir_min_speed_m_s)
         self._transitions(s)
         t = self.target
         if self.phase == "settle":

@@ -91,8 +91,10 @@ class DiveParams(Params):
     crouch_knee_deg: float = 20.0  # crouch -> launch once both knees are bent this far ...
     crouch_safeguard_s: float = 0.8  # ... or after this long
     crouch_ramp_s: float = 0.4  # the crouch targets move from the standing posture to dive_crouch_deg over this time
-    lean_capture_m: float = 0.25  # lean -> launch once the capture point is this far past the toe line (moving forward) ...
-    lean_cop_heel_m: float = 0.015  # while leaning, the ankles put the centre of pressure this far in front of the heels
+    # lean -> launch once the capture point is this far past the toe line (moving forward) ...
+    lean_capture_m: float = 0.25
+    # while leaning, the ankles put the centre of pressure this far in front of the heels
+    lean_cop_heel_m: float = 0.015
     legs_extended_deg: float = 10.0  # launch -> flight also when knees and hips are straighter than this (and a
     launch_tilt_min_s: float = 0.15  # forward lean of launch_tilt_deg), after at least this long pushing
     lean_safeguard_s: float = 1.5  # ... or after this long
@@ -104,7 +106,8 @@ class DiveParams(Params):
     reach_ahead_deg: float = 25.0  # in flight the arms point this far ahead of straight down (world frame)
     reach_max_deg: float = 170.0
     landed_max_sink_speed_m_s: float = 0.3  # the COM no longer drops faster than this: the impact has been absorbed
-    landed_max_pelvis_frac: float = 0.5  # of the standing pelvis height: the body is down, not still on its knees or feet
+    # of the standing pelvis height: the body is down, not still on its knees or feet
+    landed_max_pelvis_frac: float = 0.5
     # the crouch's ankles run balance's ankle strategy (balance's default COP law)
     balance_cop_kx_m_per_m: float = 1.5
     balance_ref_ahead_m: float = 0.04
@@ -268,7 +271,8 @@ class Fall(_Phased):
         faster than ``fall_max_com_speed_m_s`` (thrown rather than fallen), or after ``time_budget_s``.
 
     Parameters
-        ``FallParams`` (params file ``fall-2d.json``): keyframes ``fwd_*_deg`` and ``back_*_deg`` (brace / impact / settle), gain tables
+        ``FallParams`` (params file ``fall-2d.json``): keyframes ``fwd_*_deg`` and ``back_*_deg`` (brace / impact /
+        settle), gain tables
         ``brace_gains`` / ``impact_gains`` / ``settle_gains``, ``impact_safeguard_s``, ``brace_safeguard_s``.
         ``evaluate fall`` starts from standing tipped ``fall_nominal_pitch_deg`` forward (feet flat).
 
@@ -483,7 +487,8 @@ class Dive(_Phased):
         p = self.params
         if cop is None:
             dx = float(s.com[0]) - float(s.ankle_mid[0])
-            cop = dx + p.balance_cop_kx_m_per_m * (dx - p.balance_ref_ahead_m) + p.balance_cop_kv_s * float(s.com_vel[0])
+            cop = (dx + p.balance_cop_kx_m_per_m * (dx - p.balance_ref_ahead_m)
+                   + p.balance_cop_kv_s * float(s.com_vel[0]))
         cop = min(self.info.foot_toe_x - p.lean_cop_heel_m, max(self.info.foot_heel_x + p.lean_cop_heel_m, cop))
         tau = -0.5 * self.info.mass_kg * GRAVITY * cop  # per ankle; a COP ahead of the ankle needs plantarflexion
         kp, kv = self._gains(rows)

@@ -627,7 +627,7 @@ class ProneToStanding(_KeyframeFSM):
         self.settle_law = Balance(info)  # "settle" runs balance's control law (not its conditions)
         from stuntman.controllers.step3d import ProtectiveStepParams, _Legs3D
 
-        self.legs = _Legs3D(info, ProtectiveStepParams().reach_frac)  # leg inverse kinematics for "narrow" (step3d's reach)
+        self.legs = _Legs3D(info, ProtectiveStepParams().reach_frac)  # leg IK for "narrow" (step3d's reach)
         self.kp_n, self.kv_n = gain_vectors(info, NARROW_GAINS)
         self.kp_hop, self.kv_hop = gain_vectors(info, HOP_GAINS)
         self.q_narrow = self.q_stand.copy()  # "narrow": joint targets

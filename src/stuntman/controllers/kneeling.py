@@ -269,7 +269,8 @@ class Kneel(Controller):
         holds the kneel.
 
     Pre-conditions
-        ``C_e``: nothing within ``clear_radius_m`` (1.5 m), and either lying prone (``Sensors.lying``, or curled with the
+        ``C_e``: nothing within ``clear_radius_m`` (1.5 m), and either lying prone (``Sensors.lying``, or curled with
+        the
         pelvis below ``lying_pelvis_max_m`` and the head or trunk on the ground) at rest (``R(q)``), or
         prone and propped on the limbs: pelvis below ``lying_pelvis_max_m`` with forearms, thighs or
         shanks (``PROP_BODIES``) on the ground, head, torso and pelvis possibly off it (the state
@@ -292,7 +293,8 @@ class Kneel(Controller):
         of both outcomes for pre-condition learning (about 60-70 % successes).
 
     Parameters
-        ``KneelParams``: poses ``hands_deg(params)``, ``tuck_deg(params)``, ``kneel_deg``; gains ``stiff_gains``/``soft_gains``; arm force law
+        ``KneelParams``: poses ``hands_deg(params)``, ``tuck_deg(params)``, ``kneel_deg``; gains
+        ``stiff_gains``/``soft_gains``; arm force law
         ``arm_*``; tuck ramp ``tuck_rate_rad_s``; rise law ``rise_rate_rad_s``, ``com_behind_knee_m``,
         ``knee_k*``; failure speed ``fail_com_speed_m_s``; sampling bounds ``sampling_*``.
 
@@ -441,8 +443,8 @@ class KneelToStandParams(Params):
     start_knee_deg: float = 116.0
     start_pitch_deg: float = 8.0
     # --- poses (degrees) -------------------------------------------------------------------
-    arms_back_deg: FrozenMap = FrozenMap({"shoulder_flexion": -20.0, "elbow_flexion": 10.0})  # arms a little back throughout (COM back;
-    # arms forward in the lean was tried and lowered the success rate)
+    # arms a little back throughout (COM back; arms forward in the lean was tried and lowered the success rate)
+    arms_back_deg: FrozenMap = FrozenMap({"shoulder_flexion": -20.0, "elbow_flexion": 10.0})
     # The tall kneel as ``kneel`` left it when it handed over at 0.1 m/s (measured at its success over seeds):
     # pelvis pitched a little forward, thighs forward of vertical, so the COM is behind the knees. (Since kneel
     # hands over settled, at its kneel_com_speed_m_s, it ends nearer hip 12 / knee 108 / pitch 2 deg; a placed start at
@@ -600,7 +602,8 @@ class KneelToStandLunge(Controller):
         ``fail_tilt_deg``, or after ``time_budget_s``.
 
     Parameters
-        ``KneelToStandParams``: ``start_deg(params)`` (nominal kneel), the rest (shift, swing and plant targets and rates, lean,
+        ``KneelToStandParams``: ``start_deg(params)`` (nominal kneel), the rest (shift, swing and plant targets and
+        rates, lean,
         drive goal and speeds, COP law, gather step), gains ``ankle_gains``.
 
     Source
@@ -796,7 +799,8 @@ class KneelToStandLunge(Controller):
                 thigh = self._thigh_fwd(P, F)
                 self._set(T, iaf, math.radians(p.swing_ankle_deg if thigh < math.radians(p.dorsi_thigh_deg)
                                                else p.ankle_up_deg))
-                if self._ramp(T, ihf, goal, p.swing_rate_rad_s) and thigh > math.radians(p.swing_thigh_deg - p.swing_tol_deg):
+                if (self._ramp(T, ihf, goal, p.swing_rate_rad_s)
+                        and thigh > math.radians(p.swing_thigh_deg - p.swing_tol_deg)):
                     self._go("plant", s)
                     self.swing_pt = (float(s.ankle_pos[F][0]), float(s.ankle_pos[F][2]))
             else:

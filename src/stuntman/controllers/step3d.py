@@ -50,7 +50,8 @@ Expected performance (failure test)
     enough), or ``time_budget_s`` passes.
 
 Parameters
-    ``ProtectiveStepParams``: foot placement ``step_gain_m_per_m``, ``step_beyond_m``, ``min_step_sagittal_m``, ``max_step_fwd_m``,
+    ``ProtectiveStepParams``: foot placement ``step_gain_m_per_m``, ``step_beyond_m``, ``min_step_sagittal_m``,
+    ``max_step_fwd_m``,
     ``max_step_back_m``, ``max_step_side_m``; swing ``swing_time_s``, ``lift_m``,
     ``swing_knee_deg``, ``press_m``, ``lower_speed_m_s``, ``touchdown_*``, ``stance_drop_m``, ``lifted_tol_m``,
     ``stance_abd_ff_frac``; stance ankle ``cop_kx_m_per_m``, ``cop_kv_s``, ``cop_lat_*``, ``swing_cop_margin_m``;
@@ -330,7 +331,8 @@ class ProtectiveStep(Controller):
         capture point is outside the support and a step is needed. (The lean-and-release start,
         ``lean_start``, is the harder test reported separately.)"""
         from stuntman.sim.world import CharacterConfig
-        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=cls.default_params().nominal_start_velocity_m_s))
+        v = cls.default_params().nominal_start_velocity_m_s
+        return StartSpec(CharacterConfig(kind=kind, name="c0", velocity=v))
 
     @classmethod
     def lean_start(cls, kind: str) -> StartSpec:

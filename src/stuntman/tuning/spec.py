@@ -15,8 +15,8 @@ A spec is data: a JSON file in ``stuntman/tuning/specs/<name>.json`` (or anywher
 
 ``fields`` maps a path into the controller's params dataclass to its bounds: a top-level float field
 (``cop_kv_s``), a field of a nested dataclass in a tuple (``stiff_gains[1].kp_per_nm``) or an entry of a
-``FrozenMap`` (``stand_deg.knee_flexion``); ``"also": [path, ...]`` ties further float fields to it (they take the same value:
-a pose angle that two keyframes share). The search works in coordinates normalised to [0, 1] per field
+``FrozenMap`` (``stand_deg.knee_flexion``); ``"also": [path, ...]`` ties further float fields to it (they
+take the same value: a pose angle that two keyframes share). The search works in coordinates normalised to [0, 1] per field
 (``scale`` ``linear``: lo + x (hi - lo); ``log``: lo (hi / lo)^x, lo > 0); ``sigma0`` is the initial step in
 those coordinates; the start point is the controller's current params (its params file or defaults).
 
@@ -97,8 +97,8 @@ class TuningSpec:
     def to_dict(self) -> dict:
         return {"name": self.name, "controller": self.controller, "character": self.character,
                 "description": self.description,
-                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale, **({"also": list(f.also)} if f.also else {})}
-                           for f in self.fields},
+                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale,
+                                    **({"also": list(f.also)} if f.also else {})} for f in self.fields},
                 "sigma0": self.sigma0,
                 "distribution": {"episodes": self.episodes, "variant": self.variant,
                                  "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
