@@ -82,3 +82,14 @@ def test_kneel_from_back_fails_when_pushed_hard_during_the_roll():
     # (lying supine at rest) holds again and the supervisor retries it
     after = _kinds(r)[_kinds(r).index(("failure", "kneel-from-back")):]
     assert ("success", "default") in after and ("activate", "kneel-from-back") in after, after
+
+
+def test_relaxed_start_variant_is_lying_on_the_back_at_rest():
+    from stuntman.learn.episode import start_spec
+
+    cfg = start_spec(KneelFromBack, "terminator2d", "relaxed").character
+    w = World([cfg])
+    w.reset(np.random.default_rng(0))
+    s = SensorSuite(w).update()[0]
+    c = KneelFromBack(w.characters[0].info)
+    assert c.preconditions(s) > 0, c.explain_pre(s)

@@ -133,3 +133,18 @@ def test_tied_fields_take_the_value_of_their_field():
     with pytest.raises(SpecError, match="cop_kv_s is named twice"):
         from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1},
                                       "cop_kx_m_per_m": {"lo": 1, "hi": 2, "also": ["cop_kv_s"]}}})
+
+
+def test_a_list_of_starts_is_cycled_over_a_candidates_episodes():
+    from stuntman.tuning.spec import from_dict
+
+    base = {"name": "t", "controller": "kneel-from-back", "character": "terminator2d",
+            "fields": {"roll_at_deg": {"lo": 120.0, "hi": 175.0}}}
+    spec = from_dict({**base, "distribution": {"episodes": 4, "variant": [None, "relaxed"]}})
+    assert [spec.episode_variant(i) for i in range(4)] == [None, "relaxed", None, "relaxed"]
+    assert spec.to_dict()["distribution"]["variant"] == [None, "relaxed"]  # kept in checkpoints
+    assert from_dict({**base, "distribution": {"variant": "relaxed"}}).episode_variant(3) == "relaxed"
+    with pytest.raises(SpecError, match="no start variant 'sitting'; valid: relaxed"):
+        from_dict({**base, "distribution": {"variant": [None, "sitting"]}})
+    with pytest.raises(SpecError, match="non-empty list"):
+        from_dict({**base, "distribution": {"variant": []}})

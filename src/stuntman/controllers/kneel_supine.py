@@ -177,6 +177,14 @@ class KneelFromBack(Controller):
         return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(cls.default_params().supine_lying_deg),
                                          placement="ground", pitch_deg=-90.0), goal=Goal("kneel-from-back"))
 
+    @classmethod
+    def start_variants(cls, kind: str) -> dict[str, StartSpec]:
+        """``relaxed``: on the back in ``default``'s relaxed posture (the state a retry starts from)."""
+        from stuntman.sim.world import CharacterConfig
+
+        return {"relaxed": StartSpec(CharacterConfig(kind=kind, name="c0", pose="relaxed", placement="ground",
+                                                     pitch_deg=-90.0), goal=Goal("kneel-from-back"))}
+
     def __init__(self, info, params=None):
         super().__init__(info, params)
         p = self.params

@@ -226,7 +226,7 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
             g = len(history)
             X = es.ask()
             cands = [candidate_params(spec, base, xi) for xi in X]
-            tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.variant)
+            tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.episode_variant(i))
                      for p in cands for i in range(spec.episodes)]
             res = runner.map(tasks)
             gen = []
@@ -263,7 +263,9 @@ def provenance(r: TuneResult, spec_ref: str, workers: int) -> dict:
         "objective": {"minimise": "-success_rate + time_weight * mean(time to label / eval_horizon_s; 1 for a failure)",
                       "success": "post-conditions hold within eval_horizon_s (learn.episode.run_until_labelled)",
                       "time_weight": s.time_weight},
-        "distribution": {"character": s.character, "start": s.variant or "nominal_start",
+        "distribution": {"character": s.character,
+                         "start": ([v or "nominal_start" for v in s.variant] if isinstance(s.variant, tuple)
+                                   else s.variant or "nominal_start"),
                          "perturbation_bounds": dataclasses.asdict(s.perturbation_bounds()),
                          "episodes_per_candidate": s.episodes, "body": dict(s.body) or "nominal body"},
         "seeds": {"cma": s.seed, "episodes": "numpy.random.default_rng([seed, generation, episode])"},

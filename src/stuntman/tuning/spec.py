@@ -21,7 +21,8 @@ take the same value: a pose angle that two keyframes share). The search works in
 those coordinates; the start point is the controller's current params (its params file or defaults).
 
 ``distribution``: each candidate runs ``episodes`` episodes of ``learn.episode`` (the controller's nominal
-start, or the named start ``variant``, then the paper's perturbation process within ``bounds``);
+start, or the named start ``variant``, then the paper's perturbation process within ``bounds``; a list of
+starts, e.g. ``[null, "relaxed"]``, is cycled over a candidate's episodes: episode i starts from entry i mod n);
 ``body`` is reserved for body size, mass and floor friction (the body issue adds them; a non-empty value
 is refused until then). ``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
 times the mean time to the label). ``budget``: CMA-ES generations and population size.
@@ -80,7 +81,7 @@ class TuningSpec:
     fields: tuple[FieldRange, ...]
     sigma0: float = 0.25
     episodes: int = 8
-    variant: str | None = None
+    variant: str | None | tuple[str | None, ...] = None  # a start, or starts cycled over the episodes
     bounds: tuple[tuple[str, float], ...] = ()  # PerturbationBounds overrides
     body: tuple[tuple[str, float], ...] = ()
     time_weight: float = 0.05
@@ -88,6 +89,10 @@ class TuningSpec:
     popsize: int = 8
     seed: int = 1
     description: str = ""
+
+    def episode_variant(self, i: int) -> str | None:
+        """The start of a candidate's episode ``i`` (None: the nominal start)."""
+        return self.variant[i % len(self.variant)] if isinstance(self.variant, tuple) else self.variant
 
     def perturbation_bounds(self):
         from stuntman.learn.episode import PerturbationBounds
@@ -100,7 +105,8 @@ class TuningSpec:
                 "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale,
                                     **({"also": list(f.also)} if f.also else {})} for f in self.fields},
                 "sigma0": self.sigma0,
-                "distribution": {"episodes": self.episodes, "variant": self.variant,
+                "distribution": {"episodes": self.episodes,
+                                 "variant": list(self.variant) if isinstance(self.variant, tuple) else self.variant,
                                  "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
                 "objective": {"time_weight": self.time_weight},
                 "budget": {"generations": self.generations, "popsize": self.popsize},
@@ -129,6 +135,11 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
     obj = _keys(d.get("objective", {}), OBJECTIVE_KEYS, f"{where}.objective")
     bud = _keys(d.get("budget", {}), BUDGET_KEYS, f"{where}.budget")
     body = _keys(dist.get("body", {}) or {}, BODY_KEYS, f"{where}.distribution.body")
+    variant = dist.get("variant")
+    if isinstance(variant, list):
+        if not variant or not all(v is None or isinstance(v, str) for v in variant):
+            raise SpecError(f"{where}.distribution.variant: a start name, null, or a non-empty list of those")
+        variant = tuple(variant)
     fields = []
     for path, r in _keys(d["fields"], tuple(d["fields"]), f"{where}.fields").items():
         r = _keys(r, ("lo", "hi", "scale", "also"), f"{where}.fields.{path}")
@@ -138,7 +149,7 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
         fields.append(FieldRange(path, float(r["lo"]), float(r["hi"]), r.get("scale", "linear"), tuple(also)))
     spec = TuningSpec(
         name=d["name"], controller=d["controller"], character=d["character"], fields=tuple(fields),
-        sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=dist.get("variant"),
+        sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=variant,
         bounds=tuple((k, float(v)) for k, v in (dist.get("bounds") or {}).items()),
         body=tuple(body.items()), time_weight=float(obj.get("time_weight", 0.05)),
         generations=int(bud.get("generations", 10)), popsize=int(bud.get("popsize", 8)),
@@ -177,9 +188,10 @@ def validate(spec: TuningSpec, where: str = "spec") -> TuningSpec:
     if bad:
         raise SpecError(f"{where}: unknown perturbation bound(s) {', '.join(bad)}; valid: "
                         f"{', '.join(x.name for x in dataclasses.fields(PerturbationBounds))}")
-    if spec.variant is not None and spec.variant not in cls.start_variants(spec.character):
-        raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {spec.variant!r}; valid: "
-                        f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
+    for v in spec.variant if isinstance(spec.variant, tuple) else (spec.variant,):
+        if v is not None and v not in cls.start_variants(spec.character):
+            raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {v!r}; valid: "
+                            f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
     if spec.episodes < 1 or spec.generations < 1 or spec.popsize < 2 or not spec.sigma0 > 0:
         raise SpecError(f"{where}: need episodes >= 1, generations >= 1, popsize >= 2, sigma0 > 0")
     return spec
