@@ -16,6 +16,11 @@ from stuntman.controllers.balance import Balance, BalanceParams
 from stuntman.controllers.chair import Chair2DParams
 from stuntman.controllers.chair3d import Chair3DParams
 from stuntman.controllers.default import DefaultParams
+from stuntman.controllers.fall3d import Fall3DParams
+from stuntman.controllers.falling import DiveParams, FallParams
+from stuntman.controllers.kneel_supine import KneelFromBackParams
+from stuntman.controllers.kneeling import KneelParams, KneelToStandParams
+from stuntman.controllers.step3d import ProtectiveStepParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
 from stuntman.controllers.walk import WalkParams
 from stuntman.controllers.walk3d import Walk3DParams
@@ -55,7 +60,8 @@ def test_params_names_are_unique_per_params_class():
 
 
 @pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, DefaultParams, WalkParams, Walk3DParams,
-                                  Chair2DParams, Chair3DParams])
+                                  Chair2DParams, Chair3DParams, FallParams, DiveParams, Fall3DParams,
+                                  KneelParams, KneelToStandParams, KneelFromBackParams, ProtectiveStepParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
@@ -170,12 +176,18 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import stuntman.controllers.chair3d as chair3d
     import stuntman.controllers.default as default
     import stuntman.controllers.stand as stand
+    import stuntman.controllers.fall3d as fall3d
+    import stuntman.controllers.falling as falling
+    import stuntman.controllers.kneel_supine as kneel_supine
+    import stuntman.controllers.kneeling as kneeling
+    import stuntman.controllers.step3d as step3d
     import stuntman.controllers.stepping as step
     import stuntman.controllers.walk as walk
     import stuntman.controllers.walk3d as walk3d
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, default, stand, gait_common, walk, walk3d, chair_common, chair, chair3d):
+    for mod in (bal, step, default, stand, gait_common, walk, walk3d, chair_common, chair, chair3d,
+                falling, fall3d, kneeling, kneel_supine, step3d):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

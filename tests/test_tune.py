@@ -148,3 +148,38 @@ def test_episode_travel_is_the_com_displacement_in_the_heading_frame():
     e = run_episode("stand-to-step", "terminator2d", np.random.default_rng(0), PerturbationBounds(0.0, 0.3, 0.0))
     fwd, left = e.travel_m
     assert fwd < -0.02 and left == 0.0
+
+
+def test_tied_fields_take_the_value_of_their_field():
+    from stuntman.tuning import candidate_params
+    from stuntman.tuning.spec import from_dict
+
+    base = {"name": "t", "controller": "balance", "character": "terminator2d"}
+    spec = from_dict({**base, "fields": {"cop_kx_m_per_m": {"lo": 1.0, "hi": 3.0,
+                                                            "also": ["lateral_cop_ky_m_per_m"]}}})
+    p = candidate_params(spec, BalanceParams(), [0.75])
+    assert p.cop_kx_m_per_m == 2.5 and p.lateral_cop_ky_m_per_m == 2.5  # the tie moves both
+    assert p.cop_kv_s == BalanceParams().cop_kv_s and BalanceParams().lateral_cop_ky_m_per_m != 2.5
+    assert spec.to_dict()["fields"]["cop_kx_m_per_m"]["also"] == ["lateral_cop_ky_m_per_m"]  # kept in checkpoints
+    with pytest.raises(SpecError, match="only float fields"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1, "also": ["posture_joints"]}}})
+    with pytest.raises(SpecError, match="no field 'nope'"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1, "also": ["nope"]}}})
+    with pytest.raises(SpecError, match="cop_kv_s is named twice"):
+        from_dict({**base, "fields": {"cop_kv_s": {"lo": 0.1, "hi": 1},
+                                      "cop_kx_m_per_m": {"lo": 1, "hi": 2, "also": ["cop_kv_s"]}}})
+
+
+def test_a_list_of_starts_is_cycled_over_a_candidates_episodes():
+    from stuntman.tuning.spec import from_dict
+
+    base = {"name": "t", "controller": "kneel-from-back", "character": "terminator2d",
+            "fields": {"roll_at_deg": {"lo": 120.0, "hi": 175.0}}}
+    spec = from_dict({**base, "distribution": {"episodes": 4, "variant": [None, "relaxed"]}})
+    assert [spec.episode_variant(i) for i in range(4)] == [None, "relaxed", None, "relaxed"]
+    assert spec.to_dict()["distribution"]["variant"] == [None, "relaxed"]  # kept in checkpoints
+    assert from_dict({**base, "distribution": {"variant": "relaxed"}}).episode_variant(3) == "relaxed"
+    with pytest.raises(SpecError, match="no start variant 'sitting'; valid: relaxed"):
+        from_dict({**base, "distribution": {"variant": [None, "sitting"]}})
+    with pytest.raises(SpecError, match="non-empty list"):
+        from_dict({**base, "distribution": {"variant": []}})

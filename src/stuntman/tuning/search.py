@@ -91,7 +91,9 @@ def _episode_task(controller: str, kind: str, params: Params, rng_key: tuple[int
 def candidate_params(spec: TuningSpec, base: Params, x) -> Params:
     p = base
     for f, xi in zip(spec.fields, x):
-        p = set_path(p, f.path, f.to_value(xi))
+        v = f.to_value(xi)
+        for path in (f.path, *f.also):  # a tied field takes the same value
+            p = set_path(p, path, v)
     return p
 
 
@@ -236,7 +238,7 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
             g = len(history)
             X = es.ask()
             cands = [candidate_params(spec, base, xi) for xi in X]
-            tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.variant)
+            tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.episode_variant(i))
                      for p in cands for i in range(spec.episodes)]
             res = runner.map(tasks)
             gen = []
@@ -276,7 +278,9 @@ def provenance(r: TuneResult, spec_ref: str, workers: int) -> dict:
                                   + (" + drift_weight * mean|sideways COM travel|" if s.drift_weight else ""),
                       "success": "post-conditions hold within eval_horizon_s (learn.episode.run_until_labelled)",
                       **s.objective()},
-        "distribution": {"character": s.character, "start": s.variant or "nominal_start",
+        "distribution": {"character": s.character,
+                         "start": ([v or "nominal_start" for v in s.variant] if isinstance(s.variant, tuple)
+                                   else s.variant or "nominal_start"),
                          "perturbation_bounds": dataclasses.asdict(s.perturbation_bounds()),
                          "episodes_per_candidate": s.episodes, "body": dict(s.body) or "nominal body"},
         "seeds": {"cma": s.seed, "episodes": "numpy.random.default_rng([seed, generation, episode])"},

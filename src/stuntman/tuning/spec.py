@@ -15,12 +15,14 @@ A spec is data: a JSON file in ``stuntman/tuning/specs/<name>.json`` (or anywher
 
 ``fields`` maps a path into the controller's params dataclass to its bounds: a top-level float field
 (``cop_kv_s``), a field of a nested dataclass in a tuple (``stiff_gains[1].kp_per_nm``) or an entry of a
-``FrozenMap`` (``stand_deg.knee_flexion``). The search works in coordinates normalised to [0, 1] per field
+``FrozenMap`` (``stand_deg.knee_flexion``); ``"also": [path, ...]`` ties further float fields to it (they
+take the same value: a pose angle that two keyframes share). The search works in coordinates normalised to [0, 1] per field
 (``scale`` ``linear``: lo + x (hi - lo); ``log``: lo (hi / lo)^x, lo > 0); ``sigma0`` is the initial step in
 those coordinates; the start point is the controller's current params (its params file or defaults).
 
 ``distribution``: each candidate runs ``episodes`` episodes of ``learn.episode`` (the controller's nominal
-start, or the named start ``variant``, then the paper's perturbation process within ``bounds``);
+start, or the named start ``variant``, then the paper's perturbation process within ``bounds``; a list of
+starts, e.g. ``[null, "relaxed"]``, is cycled over a candidate's episodes: episode i starts from entry i mod n);
 ``body`` is reserved for body size, mass and floor friction (the body issue adds them; a non-empty value
 is refused until then). ``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
 times the mean time to the label; for locomotion also ``speed_weight`` times the mean |forward COM speed -
@@ -61,6 +63,7 @@ class FieldRange:
     lo: float
     hi: float
     scale: str = "linear"
+    also: tuple[str, ...] = ()  # further paths tied to this one (set to the same value)
 
     def to_value(self, x: float) -> float:
         x = min(1.0, max(0.0, float(x)))
@@ -82,7 +85,7 @@ class TuningSpec:
     fields: tuple[FieldRange, ...]
     sigma0: float = 0.25
     episodes: int = 8
-    variant: str | None = None
+    variant: str | None | tuple[str | None, ...] = None  # a start, or starts cycled over the episodes
     bounds: tuple[tuple[str, float], ...] = ()  # PerturbationBounds overrides
     body: tuple[tuple[str, float], ...] = ()
     time_weight: float = 0.05
@@ -94,6 +97,10 @@ class TuningSpec:
     seed: int = 1
     description: str = ""
 
+    def episode_variant(self, i: int) -> str | None:
+        """The start of a candidate's episode ``i`` (None: the nominal start)."""
+        return self.variant[i % len(self.variant)] if isinstance(self.variant, tuple) else self.variant
+
     def perturbation_bounds(self):
         from stuntman.learn.episode import PerturbationBounds
 
@@ -102,9 +109,11 @@ class TuningSpec:
     def to_dict(self) -> dict:
         return {"name": self.name, "controller": self.controller, "character": self.character,
                 "description": self.description,
-                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale} for f in self.fields},
+                "fields": {f.path: {"lo": f.lo, "hi": f.hi, "scale": f.scale,
+                                    **({"also": list(f.also)} if f.also else {})} for f in self.fields},
                 "sigma0": self.sigma0,
-                "distribution": {"episodes": self.episodes, "variant": self.variant,
+                "distribution": {"episodes": self.episodes,
+                                 "variant": list(self.variant) if isinstance(self.variant, tuple) else self.variant,
                                  "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
                 "objective": self.objective(),
                 "budget": {"generations": self.generations, "popsize": self.popsize},
@@ -140,13 +149,21 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
     obj = _keys(d.get("objective", {}), OBJECTIVE_KEYS, f"{where}.objective")
     bud = _keys(d.get("budget", {}), BUDGET_KEYS, f"{where}.budget")
     body = _keys(dist.get("body", {}) or {}, BODY_KEYS, f"{where}.distribution.body")
+    variant = dist.get("variant")
+    if isinstance(variant, list):
+        if not variant or not all(v is None or isinstance(v, str) for v in variant):
+            raise SpecError(f"{where}.distribution.variant: a start name, null, or a non-empty list of those")
+        variant = tuple(variant)
     fields = []
     for path, r in _keys(d["fields"], tuple(d["fields"]), f"{where}.fields").items():
-        r = _keys(r, ("lo", "hi", "scale"), f"{where}.fields.{path}")
-        fields.append(FieldRange(path, float(r["lo"]), float(r["hi"]), r.get("scale", "linear")))
+        r = _keys(r, ("lo", "hi", "scale", "also"), f"{where}.fields.{path}")
+        also = r.get("also", [])
+        if not isinstance(also, list) or not all(isinstance(a, str) for a in also):
+            raise SpecError(f"{where}: field {path}: also must be a list of field paths")
+        fields.append(FieldRange(path, float(r["lo"]), float(r["hi"]), r.get("scale", "linear"), tuple(also)))
     spec = TuningSpec(
         name=d["name"], controller=d["controller"], character=d["character"], fields=tuple(fields),
-        sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=dist.get("variant"),
+        sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=variant,
         bounds=tuple((k, float(v)) for k, v in (dist.get("bounds") or {}).items()),
         body=tuple(body.items()), time_weight=float(obj.get("time_weight", 0.05)),
         **{k: float(obj.get(k, v)) for k, v in _LOCOMOTION_DEFAULTS.items()},
@@ -171,19 +188,25 @@ def validate(spec: TuningSpec, where: str = "spec") -> TuningSpec:
     base = cls.params_cls()
     if not spec.fields:
         raise SpecError(f"{where}: fields is empty; valid: {', '.join(cls.params_cls.field_names())}")
+    seen: set[str] = set()
     for f in spec.fields:
-        v = get_path(base, f.path, where)
-        if not isinstance(v, float):
-            raise SpecError(f"{where}: field {f.path} is {type(v).__name__}, only float fields can be tuned")
+        for path in (f.path, *f.also):
+            v = get_path(base, path, where)
+            if not isinstance(v, float):
+                raise SpecError(f"{where}: field {path} is {type(v).__name__}, only float fields can be tuned")
+            if path in seen:
+                raise SpecError(f"{where}: field {path} is named twice (as a field or in an also)")
+            seen.add(path)
         if not f.lo < f.hi or f.scale not in ("linear", "log") or (f.scale == "log" and f.lo <= 0):
             raise SpecError(f"{where}: field {f.path}: need lo < hi (lo > 0 for scale log), scale linear or log")
     bad = sorted(set(dict(spec.bounds)) - {x.name for x in dataclasses.fields(PerturbationBounds)})
     if bad:
         raise SpecError(f"{where}: unknown perturbation bound(s) {', '.join(bad)}; valid: "
                         f"{', '.join(x.name for x in dataclasses.fields(PerturbationBounds))}")
-    if spec.variant is not None and spec.variant not in cls.start_variants(spec.character):
-        raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {spec.variant!r}; valid: "
-                        f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
+    for v in spec.variant if isinstance(spec.variant, tuple) else (spec.variant,):
+        if v is not None and v not in cls.start_variants(spec.character):
+            raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {v!r}; valid: "
+                            f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
     if not (spec.time_weight >= 0 and spec.speed_weight >= 0 and spec.drift_weight >= 0):
         raise SpecError(f"{where}: objective weights (time_weight, speed_weight, drift_weight) must be >= 0")
     if spec.episodes < 1 or spec.generations < 1 or spec.popsize < 2 or not spec.sigma0 > 0:
