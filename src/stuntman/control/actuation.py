@@ -20,6 +20,7 @@ class ActuatorBank:
         self.m, self.d = model, data
         self.sl = character.act_slice
         self.nu = character.nu
+        self._ctrl = data.ctrl[self.sl]  # a view of this character's controls (MjData's buffer does not move)
         self._kp = np.full(self.nu, np.nan)
         self._kv = np.full(self.nu, np.nan)
         self._mode = None
@@ -51,9 +52,9 @@ class ActuatorBank:
     def apply(self, cmd: Command) -> None:
         if cmd.mode == "pd":
             self._set_gains(cmd.kp, cmd.kv)
-            self.d.ctrl[self.sl] = cmd.target
+            self._ctrl[:] = cmd.target
         elif cmd.mode == "torque":
             self._set_torque_mode()
-            self.d.ctrl[self.sl] = cmd.torque
+            self._ctrl[:] = cmd.torque
         else:
             raise ValueError(f"unknown command mode {cmd.mode!r}; valid: pd, torque")

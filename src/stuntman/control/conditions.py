@@ -101,7 +101,10 @@ class All(_Compound):
     symbol, kind_name = "&", "all"
 
     def holds(self, s, goal=None) -> bool:
-        return all(p.holds(s, goal) for p in self.parts)
+        for p in self.parts:  # a plain loop: about half the cost of all(<generator>) at this size
+            if not p.holds(s, goal):
+                return False
+        return True
 
     def failed(self, s, goal=None) -> list[str]:
         return [k for p in self.parts if not p.holds(s, goal) for k in p.failed(s, goal)]
@@ -113,7 +116,10 @@ class Any_(_Compound):
     symbol, kind_name = "|", "any"
 
     def holds(self, s, goal=None) -> bool:
-        return any(p.holds(s, goal) for p in self.parts)
+        for p in self.parts:
+            if p.holds(s, goal):
+                return True
+        return False
 
     def failed(self, s, goal=None) -> list[str]:
         return [] if self.holds(s, goal) else [k for p in self.parts for k in p.failed(s, goal)]

@@ -69,15 +69,18 @@ class Sensors:
     """Sensor values of one character. Updated in place by ``SensorSuite.update``; the support-polygon
     values are derived on first use in a tick and cached until the next update."""
 
-    def __init__(self, world: World, ch: Character):
+    def __init__(self, world: World, ch: Character, buffers: dict[str, np.ndarray] | None = None):
         self.character = ch
         self.info = ch.info
         self.planar = ch.info.planar
         self.t = 0.0
         self.props: tuple = ()
-        # private buffers written by the suite; controllers get read-only views of them
-        self._q, self._qd = np.zeros(ch.nu), np.zeros(ch.nu)
-        self._root_pos, self._com, self._com_vel, self._com_acc = (np.zeros(3) for _ in range(4))
+        # private buffers written by the suite (``buffers``: views of the suite's gather buffers for "q",
+        # "qd", "com", "com_vel", "root_pos"); controllers get read-only views of them
+        b = buffers or {}
+        self._q, self._qd = b.get("q", np.zeros(ch.nu)), b.get("qd", np.zeros(ch.nu))
+        self._root_pos, self._com, self._com_vel = (b.get(k, np.zeros(3)) for k in ("root_pos", "com", "com_vel"))
+        self._com_acc = np.zeros(3)
         self._ankle_mid = np.zeros(3)
         self.q, self.qd = _readonly(self._q), _readonly(self._qd)
         self.root_pos, self.com = _readonly(self._root_pos), _readonly(self._com)
@@ -93,7 +96,9 @@ class Sensors:
         self._capture_margin = None
         self._at_rest = None
         self._cx = self._cy = self._cz = self._vx = self._vy = 0.0  # com, com_vel as Python floats
-        self.body_contact = np.zeros(len(ch.body_ids), dtype=bool)
+        self._body_contact = np.zeros(len(ch.body_ids), dtype=bool)
+        self.body_contact = _readonly(self._body_contact)
+        self._contact_bodies: list[int] = []  # the bodies set in _body_contact (in touch order)
         self.foot_contact = {"l": False, "r": False}
         self._trunk_R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
         self.trunk_tilt = 0.0
@@ -286,7 +291,19 @@ class SensorSuite:
     def __init__(self, world: World):
         self.world = world
         m = world.model
-        self.sensors = [Sensors(world, ch) for ch in world.characters]
+        # gather buffers: the values every update copies from MjData, for all characters at once; each
+        # character's private arrays are views of them (see _gather_indices)
+        nus = [ch.nu for ch in world.characters]
+        offs = np.concatenate([[0], np.cumsum(nus)]).astype(int).tolist()
+        self._q_buf, self._qd_buf = np.zeros(offs[-1]), np.zeros(offs[-1])
+        self._sd_buf = np.zeros(6 * len(world.characters))  # com, com_vel per character
+        self._xpos_buf = np.zeros(9 * len(world.characters))  # root, left foot, right foot per character
+        self.sensors = [Sensors(world, ch, {"q": self._q_buf[offs[i]:offs[i + 1]],
+                                            "qd": self._qd_buf[offs[i]:offs[i + 1]],
+                                            "com": self._sd_buf[6 * i:6 * i + 3],
+                                            "com_vel": self._sd_buf[6 * i + 3:6 * i + 6],
+                                            "root_pos": self._xpos_buf[9 * i:9 * i + 3]})
+                        for i, ch in enumerate(world.characters)]
         props = []
         for i, p in enumerate(world.prop_configs):
             seat_h = front = None
@@ -345,6 +362,8 @@ class SensorSuite:
                 pitch_q.append(ch.root_qslice.start + 2)
                 pitch_v.append(ch.root_dslice.start + 2)
         self._sd_idx, self._xpos_idx = np.array(sd_idx), np.array(xpos_idx)
+        self._q_idx = np.concatenate([ch.hinge_qadr for ch in world.characters]).astype(np.int64)
+        self._qd_idx = np.concatenate([ch.hinge_dadr for ch in world.characters]).astype(np.int64)
         self._xmat_idx, self._xipos_idx = np.array(xmat_idx), np.array(xipos_idx)
         self._pitch_q, self._pitch_v = np.array(pitch_q, dtype=np.int64), np.array(pitch_v, dtype=np.int64)
         self._bind(world.data)
@@ -387,24 +406,24 @@ class SensorSuite:
                     touches[o1].append((body[g1], side[g1], p, g1, fr))
                     if hand_side[g1] >= 0:
                         hands[o1][hand_side[g1]] = True
-        # the scalars of every character, one gather per source array (as Python floats)
-        sd = self._sensordata.take(self._sd_idx).tolist()
-        xp = self._xpos.take(self._xpos_idx).tolist()
+        # every character's values, one gather per source array (``mode="clip"``: the indices are valid,
+        # and the default mode would copy through a temporary buffer), then as Python floats
+        qpos, qvel = self._qpos, self._qvel
+        qpos.take(self._q_idx, out=self._q_buf, mode="clip")
+        qvel.take(self._qd_idx, out=self._qd_buf, mode="clip")
+        self._sensordata.take(self._sd_idx, out=self._sd_buf, mode="clip")
+        sd = self._sd_buf.tolist()
+        self._xpos.take(self._xpos_idx, out=self._xpos_buf, mode="clip")
+        xp = self._xpos_buf.tolist()
         xm = self._xmat.take(self._xmat_idx).tolist()
         head_z = self._xipos.take(self._xipos_idx).tolist()
         if len(self._pitch_q):
             pitch_q, pitch_v = self._qpos.take(self._pitch_q).tolist(), self._qvel.take(self._pitch_v).tolist()
         ip = 0  # index into the planar characters' root pitch values
-        qpos, qvel = self._qpos, self._qvel
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
             s.t = t
             s._posture_cache.clear()
-            qpos.take(ch.hinge_qadr, out=s._q)
-            qvel.take(ch.hinge_dadr, out=s._qd)
             cx, cy, cz, vx, vy, vz = sd[6 * ci:6 * ci + 6]
-            c, v = s._com, s._com_vel
-            c[0], c[1], c[2] = cx, cy, cz
-            v[0], v[1], v[2] = vx, vy, vz
             s._cx, s._cy, s._cz, s._vx, s._vy = cx, cy, cz, vx, vy
             s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if s.planar else vy * vy))
             a = s._com_acc
@@ -429,8 +448,6 @@ class SensorSuite:
             ax_, ay_, az_ = s._acc
             s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if s.planar else ay_ * ay_))
             k = 9 * ci
-            rp = s._root_pos
-            rp[0], rp[1], rp[2] = xp[k], xp[k + 1], xp[k + 2]
             al, ar = xp[k + 3:k + 6], xp[k + 6:k + 9]
             k = 11 * ci
             R = s._trunk_R = xm[k:k + 9]  # row-major 3x3
@@ -458,8 +475,7 @@ class SensorSuite:
                 s.root_pitch_rate = pitch_v[ip]
                 ip += 1
             # contacts between this character and anything else (world, props, other characters)
-            bc = s.body_contact
-            bc[:] = False
+            bodies = []
             pts: list = []
             left = right = False
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
@@ -467,7 +483,7 @@ class SensorSuite:
             non_foot = False
             mine = touches[ci]
             for b, side_, p, g, fr in mine:
-                bc[b] = True
+                bodies.append(b)
                 if side_ < 0:
                     non_foot = True
                 else:
@@ -491,6 +507,11 @@ class SensorSuite:
                         h = (c0 - p[0]) * n[0] + (c1 - p[1]) * n[1] + (c2 - p[2]) * n[2] - r
                         if h < FOOT_CONTACT_TOLERANCE_M:
                             pts.append((c0 - (h + r) * n[0], c1 - (h + r) * n[1]))
+            if bodies != s._contact_bodies:  # rewrite body_contact only when the touching bodies changed
+                bc = s._body_contact
+                bc[s._contact_bodies] = False
+                bc[bodies] = True
+                s._contact_bodies = bodies
             s.foot_contact["l"], s.foot_contact["r"] = left, right
             s._non_foot_contact = non_foot
             # how long neither foot has touched (a hop or a rebound), from the same clock
