@@ -16,6 +16,9 @@ state (the same random stream; the features are checked equal) and labelled by t
 * ``both, predicted success``: ``--arbitration success`` (``control.supervisor.rank_by_success``);
 * ``oracle``: a chosen-able controller that succeeded exists (an upper bound for any rule).
 
+And "ungated" (pre-conditions ignored, a controller always runs): ``balance``, ``policy-balance``, the
+higher calibrated probability (``predicted success``), and the oracle (either succeeded).
+
 A start counts as a success for a rule when the rule chose a controller and that controller succeeded
 (choosing none means the fallback takes over, which does not balance). Also printed: each controller's
 success rate when run unconditionally. Not collected by pytest; minutes of CPU.
@@ -81,6 +84,13 @@ def run(learned: Path, n: int, seed: int, bounds: PerturbationBounds) -> dict:
         "oracle": rate(lambda r: any(r["scores"][k] > 0 and r["label"][k] for k in POOL)),
     }
     unconditional = {k: rate(lambda r, k=k: r["label"][k]) for k in POOL}
+
+    def by_p(r) -> str:  # ungated: the higher calibrated probability (unknown counts as 0; ties: pool order)
+        return max(POOL, key=lambda k: -1.0 if r["p"][k] is None else r["p"][k])
+
+    ungated = {"balance": unconditional["balance"], "policy-balance": unconditional["policy-balance"],
+               "predicted success": rate(lambda r: r["label"][by_p(r)]),
+               "oracle": rate(lambda r: any(r["label"].values()))}
     chosen = {
         "balance alone": rate(lambda r: r["scores"]["balance"] > 0),
         "policy alone": rate(lambda r: r["scores"]["policy-balance"] > 0),
@@ -97,7 +107,7 @@ def run(learned: Path, n: int, seed: int, bounds: PerturbationBounds) -> dict:
                         "observed": float(np.mean([r["label"][k] for r in known])),
                         "brier": float(np.mean([(r["p"][k] - r["label"][k]) ** 2 for r in known]))}
     return {"n": n, "seed": seed, "bounds": bounds.__dict__, "success_rate": table, "chosen_rate": chosen,
-            "unconditional_success_rate": unconditional, "rule_changed_choice": switched, "calibration": calib,
+            "unconditional_success_rate": unconditional, "ungated_success_rate": ungated, "rule_changed_choice": switched, "calibration": calib,
             "wall_s": round(wall, 1), "rows": rows}
 
 
@@ -116,7 +126,8 @@ def main() -> None:
     for k, v in res["success_rate"].items():
         c = res["chosen_rate"].get(k)
         print(f"{k:<26} {'' if c is None else f'{100 * c:.0f}%':>18} {100 * v:>16.0f}%")
-    print("run unconditionally: " + ", ".join(f"{k} {100 * v:.0f}%" for k, v in res["unconditional_success_rate"].items()))
+    print("ungated (always run; pre-conditions ignored): "
+          + ", ".join(f"{k} {100 * v:.0f}%" for k, v in res["ungated_success_rate"].items()))
     print(f"predicted success changed the integer rule's choice at {res['rule_changed_choice']} starts")
     for k, c in res["calibration"].items():
         print(f"calibration {k}: n={c['n']} mean P {c['mean_p']:.2f} vs observed {c['observed']:.2f}, "

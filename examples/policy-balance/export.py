@@ -60,6 +60,12 @@ def export(model_zip: Path, vecnorm_pkl: Path, out: Path, provenance: dict) -> P
     m = onnx.load(str(tmp))
     info = World([CharacterConfig(KIND)]).characters[0].info
     provenance = dict(provenance, exported_from="stable-baselines3 PPO MlpPolicy (deterministic action mean)")
+    bc = provenance.get("behaviour_cloning") or {}
+    if bc.get("steps"):  # say what actually trained it
+        stages = [f"behaviour cloning + {bc.get('dagger_rounds', 0)} DAgger rounds (teacher: {bc.get('teacher')})"]
+        if provenance.get("steps"):
+            stages.append(f"PPO ({provenance['steps']} steps)")
+        provenance["algorithm"] = "; then ".join(stages)
     for k, v in metadata_block(info, SKILL, env.action_spec, provenance).items():
         p = m.metadata_props.add()
         p.key, p.value = k, v
@@ -82,9 +88,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("run", type=Path, help="training output directory (ppo.zip, vecnormalize.pkl, training.json)")
     ap.add_argument("--out", type=Path, default=None, help="policy file (default: RUN/balance2d.onnx)")
+    ap.add_argument("--prefix", default="", help="checkpoint prefix, e.g. 'cloned-' for the imitation stage")
     args = ap.parse_args()
-    prov = json.loads((args.run / "training.json").read_text())
-    path = export(args.run / "ppo.zip", args.run / "vecnormalize.pkl", args.out or args.run / "balance2d.onnx", prov)
+    r, p = args.run, args.prefix
+    prov = json.loads((r / f"{p}training.json").read_text())
+    path = export(r / f"{p}ppo.zip", r / f"{p}vecnormalize.pkl", args.out or r / "balance2d.onnx", prov)
     print(f"wrote {path} ({path.stat().st_size} bytes)")
 
 
