@@ -3,7 +3,10 @@
 Prints, for ``stand-3d`` (and ``stand-2d``):
   * the real-time factor of the supervised run (simulated s per wall s, one core);
   * the ratio of its wall time to the time spent inside ``mj_step`` (framework overhead; 1.0 = none);
-  * the real-time factor of the engine alone on the same steps (simulated time / time inside mj_step).
+  * the real-time factor of the engine alone on the same steps (simulated time / time inside mj_step);
+  * the Python time per control tick (wall time outside mj_step / control ticks).
+Of ``--repeats`` runs the fastest is shown. On a shared machine compare trees interleaved, not one after the
+other (``benchmarks/tick_breakdown.py`` splits the tick into its parts).
 Aims (issue 2): 3D at 2 ms steps >= 20x real time on one core; overhead ratio <= 1.25.
 """
 
@@ -38,6 +41,9 @@ def main() -> None:
         print(f"  wall / time in mj_step: {sp['wall_over_mj_step']:.3f}")
         print(f"  mj_step alone       : {r.summary['sim_time'] / engine:.1f}x real time "
               f"({engine / steps * 1e6:.1f} us/step)")
+        ticks = r.summary["sim_time"] / sp["control_dt_s"]
+        print(f"  Python per tick     : {(r.summary['wall_time'] - engine) / ticks * 1e6:.1f} us "
+              f"(wall time outside mj_step per {sp['control_dt_s'] * 1e3:g} ms control tick)")
 
 
 if __name__ == "__main__":
