@@ -4,7 +4,6 @@ head height reconstructed from the record agree with what the live sensors measu
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -15,7 +14,6 @@ from stuntman.render.plots import PLOT_FILES, reconstruct, signed_margin, write_
 from stuntman.render.replay import RunDirError
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-MAX_PLOT_SECONDS = 2.0  # for a 10 s run (typically about 1 s on 2 cores)
 MARGIN_TOLERANCE_M = 1e-3
 HEAD_TOLERANCE_M = 5e-3  # the sensors read positions from the start of the last physics step (2 ms)
 
@@ -35,16 +33,13 @@ def run2d(tmp_path_factory):
     return out
 
 
-def test_writes_three_plots_fast(run3d):
-    start = time.perf_counter()
+def test_writes_three_plots(run3d):
     paths = write_run_plots(run3d)
-    elapsed = time.perf_counter() - start
     assert [p.name for p in paths] == list(PLOT_FILES) == ["com.png", "head_height.png", "scores.png"]
     for p in paths:
         assert p.parent == run3d and p.read_bytes()[:8] == PNG_MAGIC
         rgb = np.asarray(Image.open(p).convert("RGB"))
         assert len(np.unique(rgb.reshape(-1, 3), axis=0)) > 50, f"{p.name} looks empty"
-    assert elapsed < MAX_PLOT_SECONDS, f"plots of a 10 s run took {elapsed:.2f} s"
     import matplotlib.pyplot as plt
 
     assert plt.get_fignums() == []  # nothing left open

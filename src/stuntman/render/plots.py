@@ -29,6 +29,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from stuntman.sim.record import load_trajectory, read_events, trajectory_keys
@@ -40,6 +41,7 @@ from .timeline import controller_segments
 SUPPORT_RATE_HZ = 50.0
 FOOT_SPHERE_TOLERANCE_M = 0.003  # sim.sensors.FOOT_CONTACT_TOLERANCE_M
 TOP_VIEW_PERIOD_S = 1.0  # support polygon outlines in the top view, one per this many seconds
+MAX_TOP_VIEW_OUTLINES = 120  # at most this many (a long run's outlines are spread over it)
 FIGURE_DPI = 90
 PANEL_WIDTH_IN = 7.0
 PANEL_HEIGHT_IN = 2.1
@@ -230,10 +232,17 @@ def _spans(t: np.ndarray, mask: np.ndarray) -> list[tuple[float, float]]:
 
 
 def _mark_events(ax, events: list[dict], character: str) -> None:
+    """One vertical line per event, drawn as one collection per event kind (a figure's size does not grow
+    with the number of events of a long run)."""
+    times: dict[str, list[float]] = {}
     for e in events:
-        style = EVENT_LINES.get(e.get("event"))
-        if style and str(e.get("character")) == character and "t" in e:
-            ax.axvline(float(e["t"]), color=style[0], linestyle=style[1], linewidth=0.9, alpha=0.8)
+        kind = e.get("event")
+        if kind in EVENT_LINES and str(e.get("character")) == character and "t" in e:
+            times.setdefault(kind, []).append(float(e["t"]))
+    for kind, ts in times.items():
+        colour, style = EVENT_LINES[kind]
+        ax.vlines(ts, 0.0, 1.0, transform=ax.get_xaxis_transform(), colors=colour, linestyles=style,
+                  linewidth=0.9, alpha=0.8)
 
 
 def _figure(rows: int, cols: int, height_scale: float = 1.0) -> tuple[Figure, np.ndarray]:
@@ -293,12 +302,16 @@ def _plot_com(recon: dict, events: list[dict], path: Path) -> Path:
             top.axis("on")
             top.plot(com[:, 0], com[:, 1], color="black", linewidth=1.0, label="COM ground track")
             next_t = -np.inf
+            span = float(st[-1] - st[0]) if len(st) else 0.0
+            period = max(TOP_VIEW_PERIOD_S, span / MAX_TOP_VIEW_OUTLINES)  # long runs: fewer outlines
+            outlines = []
             for ts, hull in zip(st, rec["hulls"]):
                 if ts >= next_t and len(hull) >= 3:
-                    closed = np.vstack([hull, hull[:1]])
-                    top.plot(closed[:, 0], closed[:, 1], color=SUPPORT_COLOUR, linewidth=0.8, alpha=0.8)
-                    next_t = ts + TOP_VIEW_PERIOD_S
-            top.plot([], [], color=SUPPORT_COLOUR, label=f"support polygon every {TOP_VIEW_PERIOD_S:g} s")
+                    outlines.append(np.vstack([hull, hull[:1]]))
+                    next_t = ts + period
+            if outlines:
+                top.add_collection(LineCollection(outlines, colors=SUPPORT_COLOUR, linewidths=0.8, alpha=0.8))
+            top.plot([], [], color=SUPPORT_COLOUR, label=f"support polygon every {period:g} s")
             top.set_aspect("equal", adjustable="datalim")
             top.set_xlabel("x [m]")
             top.set_ylabel("y [m]")

@@ -122,26 +122,34 @@ def plot_timeline(
     FigureCanvasAgg(figure)  # explicit Agg canvas; never touches pyplot or a display
     axes = figure.add_subplot()
 
+    # one collection per (row, controller) and one line per event kind: a figure's size does not grow with
+    # the number of segments and events of a long run
     for character, character_segments in segments.items():
         y = row_index[character]
+        spans: dict[str, list[tuple[float, float]]] = {}
         for t_start, t_end, name in character_segments:
-            axes.barh(y, t_end - t_start, left=t_start, height=BAR_HEIGHT_ROWS,
-                      color=colours[name], edgecolor="white", linewidth=0.5)
+            spans.setdefault(name, []).append((t_start, t_end - t_start))
             if x_max > 0 and t_end - t_start >= label_min_width_s:
                 axes.text(0.5 * (t_start + t_end), y, name, ha="center", va="center",
                           fontsize=BAR_LABEL_FONT_PT, clip_on=True)
+        for name, xranges in spans.items():
+            axes.broken_barh(xranges, (y - 0.5 * BAR_HEIGHT_ROWS, BAR_HEIGHT_ROWS), facecolors=colours[name],
+                             edgecolor="white", linewidth=0.5)
 
     used_kinds: list[str] = []
+    marks: dict[str, tuple[list[float], list[float]]] = {}
     for event in events:
         kind = event.get("event")
         if kind not in EVENT_MARKERS or "t" not in event:
             continue
-        marker, colour, _ = EVENT_MARKERS[kind]
-        y = row_index[_event_character(event)] + MARKER_OFFSET_ROWS
-        axes.plot([float(event["t"])], [y], linestyle="none", marker=marker, color=colour,
-                  markersize=MARKER_SIZE_PT, zorder=3)
+        xs, ys = marks.setdefault(kind, ([], []))
+        xs.append(float(event["t"]))
+        ys.append(row_index[_event_character(event)] + MARKER_OFFSET_ROWS)
         if kind not in used_kinds:
             used_kinds.append(kind)
+    for kind, (xs, ys) in marks.items():
+        marker, colour, _ = EVENT_MARKERS[kind]
+        axes.plot(xs, ys, linestyle="none", marker=marker, color=colour, markersize=MARKER_SIZE_PT, zorder=3)
 
     handles = [Patch(facecolor=colour, label=name) for name, colour in colours.items()]
     for kind in used_kinds:
