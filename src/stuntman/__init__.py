@@ -5,7 +5,8 @@ Animation", SIGGRAPH 2001. Public API::
 
     import stuntman
     r = stuntman.run("stand-3d", seed=0, out="runs/demo", video=True)
-    r.summary["characters"]["c0"]["sequence"]   # ['balance', 'default']
+    r.summary["characters"]["c0"]["sequence"]
+    # ['balance', 'fall', 'default', 'rollover', 'prone-to-standing', 'balance']
 
 Subpackages: ``characters`` (models), ``sim`` (world, sensors, audit, record), ``control`` (contract,
 supervisor), ``controllers`` (repertoire), ``scenarios``, ``render``, ``envs`` (Gymnasium environments,

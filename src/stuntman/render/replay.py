@@ -90,7 +90,8 @@ def require_run_files(run_dir: str | Path, names: tuple[str, ...] = RUN_FILES) -
     """``Path(run_dir)`` if it is a directory holding every file in ``names``; else RunDirError."""
     path = Path(run_dir)
     if not path.is_dir():
-        raise RunDirError(f"{str(path)!r} is not a run directory (no such directory)")
+        why = "it is a file" if path.exists() else "no such directory"
+        raise RunDirError(f"{str(path)!r} is not a run directory ({why})")
     missing = [n for n in names if not (path / n).is_file()]
     if missing:
         raise RunDirError(f"{str(path)!r} is not a complete run directory: missing {', '.join(missing)}")
