@@ -1,7 +1,7 @@
-"""Segment inertia parameters of an adult male, from de Leva (1996).
+"""Segment inertia parameters of an adult male and an adult female, from de Leva (1996).
 
 Source: P. de Leva, "Adjustments to Zatsiorsky-Seluyanov's segment inertia parameters",
-J. Biomechanics 29(9):1223-1230, 1996, Table 4 (male). Reference subject 73.0 kg, 1.741 m; the lengths
+J. Biomechanics 29(9):1223-1230, 1996, Table 4 (male; the female columns are ``SEGMENTS_FEMALE``). Reference subject 73.0 kg, 1.741 m; the lengths
 below are scaled to a 1.74 m stature (see ``shared/reference/anthropometry.md``).
 
 Conventions used by the model builders:
@@ -50,17 +50,56 @@ _ROWS = (
 
 SEGMENTS: dict[str, Segment] = {row[0]: Segment(*row) for row in _ROWS}
 
+# Adult female, the same source: de Leva 1996, Table 4 (female). Reference subject 61.99 kg, 1.735 m; the
+# lengths are as published (mm / 1000 at 1.735 m) and are rescaled to REFERENCE_HEIGHT_M below, so both
+# tables share one convention. Same segment endpoints as the male rows.
+FEMALE_REFERENCE_HEIGHT_M = 1.735
+FEMALE_REFERENCE_MASS_KG = 61.99
+# name          L (m)    mass    CM      r_sag   r_trans r_long
+_ROWS_FEMALE = (
+    ("head",        0.2002, 0.0668, 0.5894, 0.330, 0.359, 0.318),
+    ("upper_trunk", 0.1425, 0.1545, 0.2077, 0.746, 0.502, 0.718),
+    ("mid_trunk",   0.2053, 0.1465, 0.4512, 0.433, 0.354, 0.415),
+    ("lower_trunk", 0.1815, 0.1247, 0.4920, 0.433, 0.402, 0.444),
+    ("upper_arm",   0.2751, 0.0255, 0.5754, 0.278, 0.260, 0.148),
+    ("forearm",     0.2643, 0.0138, 0.4559, 0.261, 0.257, 0.094),
+    ("hand",        0.0780, 0.0056, 0.7474, 0.531, 0.454, 0.335),
+    ("thigh",       0.3685, 0.1478, 0.3612, 0.369, 0.364, 0.162),
+    ("shank",       0.4323, 0.0481, 0.4416, 0.271, 0.267, 0.093),
+    ("foot",        0.2283, 0.0129, 0.4014, 0.299, 0.279, 0.139),
+)
+# The published female mass fractions sum to 0.9999 (rounding); they are divided by that sum so the
+# segments add up to the body mass.
+_FEMALE_MASS_SUM = sum(r[2] * (1 if r[0] in ("head", "upper_trunk", "mid_trunk", "lower_trunk") else 2)
+                       for r in _ROWS_FEMALE)
+SEGMENTS_FEMALE: dict[str, Segment] = {
+    row[0]: Segment(row[0], row[1] * REFERENCE_HEIGHT_M / FEMALE_REFERENCE_HEIGHT_M, row[2] / _FEMALE_MASS_SUM,
+                    *row[3:], SEGMENTS[row[0]].endpoints)
+    for row in _ROWS_FEMALE
+}
+
+SEXES = ("male", "female")
+
+
+def segments(sex: str = "male") -> dict[str, Segment]:
+    """The segment table of ``sex`` (one of ``SEXES``), lengths at ``REFERENCE_HEIGHT_M``."""
+    if sex == "male":
+        return SEGMENTS
+    if sex == "female":
+        return SEGMENTS_FEMALE
+    raise ValueError(f"unknown sex {sex!r}; valid: {', '.join(SEXES)}")
+
 #: Segments that appear once; all others appear on the left and on the right.
 AXIAL_SEGMENTS = ("head", "upper_trunk", "mid_trunk", "lower_trunk")
 
 
-def total_mass_fraction() -> float:
-    """Sum of all mass fractions, counting paired segments twice (1.0 for de Leva's table)."""
-    return sum(s.mass_frac * (1 if s.name in AXIAL_SEGMENTS else 2) for s in SEGMENTS.values())
+def total_mass_fraction(sex: str = "male") -> float:
+    """Sum of all mass fractions, counting paired segments twice (1.0 for de Leva's tables)."""
+    return sum(s.mass_frac * (1 if s.name in AXIAL_SEGMENTS else 2) for s in segments(sex).values())
 
 
 # Other body dimensions (fractions of stature) that de Leva's table does not give. Values are typical
-# adult-male proportions (Drillis & Contini, "Body segment parameters", NYU Tech. Rep. 1166-03, 1966).
+# adult-male proportions, used for both sexes (a known simplification: e.g. a woman's hips are relatively wider) (Drillis & Contini, "Body segment parameters", NYU Tech. Rep. 1166-03, 1966).
 ANKLE_HEIGHT_FRAC = 0.039  # floor to lateral malleolus
 HIP_HALF_WIDTH_FRAC = 0.052  # midline to hip joint centre
 SHOULDER_HALF_WIDTH_FRAC = 0.105  # midline to gleno-humeral joint centre

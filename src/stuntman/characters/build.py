@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 
 from stuntman.characters import anthropometry as anth
+from stuntman.characters import body as body_law
 from stuntman.characters import joints as jt
 from stuntman.characters.poses import POSES_DEG
 
@@ -89,6 +90,10 @@ class CharacterInfo:
     foot_heel_x: float  # contact point of the heel spheres, ahead of the ankle (m, negative)
     foot_toe_x: float  # contact point of the toe spheres, ahead of the ankle (m)
     standing_pelvis_height_m: float  # pelvis (hip centre) height in the "stand" pose, feet flat
+    sex: str = "male"
+    # servo-gain basis per actuator (N m): the reference strength scaled by body size only (characters.body)
+    gain_strength: np.ndarray | None = None
+    time_scale: float = 1.0  # sqrt(h / h_ref): damping gains are multiplied by it (characters.body)
 
     @property
     def nu(self) -> int:
@@ -161,11 +166,12 @@ def _geom(body, name: str, gtype, size, pos=(0, 0, 0), fromto=None, bits=BIT_TRU
 
 
 def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
-                    mass_kg: float = anth.REFERENCE_MASS_KG) -> tuple[mujoco.MjSpec, CharacterInfo]:
+                    mass_kg: float = anth.REFERENCE_MASS_KG, sex: str = "male") -> tuple[mujoco.MjSpec, CharacterInfo]:
     """Build one character as a standalone spec whose root body is ``pelvis`` at the world origin.
 
     The returned spec has actuators (position servos with torque limits) and named keyframes per pose.
-    Attach it to a world with ``stuntman.sim.world``.
+    Segments come from de Leva's table for ``sex``; torque limits and default servo gains follow the
+    strength scaling law of ``characters.body``. Attach it to a world with ``stuntman.sim.world``.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown character {kind!r}; valid: {', '.join(KINDS)}")
@@ -174,7 +180,7 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
                          "(1.2-2.2 m, 30-150 kg)")
     planar = kind == "terminator2d"
     sh = height_m / anth.REFERENCE_HEIGHT_M  # length scale
-    S = anth.SEGMENTS
+    S = anth.segments(sex)
 
     def L(seg: str) -> float:
         return S[seg].length_m * sh
@@ -333,6 +339,7 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
     bodies = {b.name: b for b in spec.bodies}
     head_nod_z = neck_len  # mid-gonion level above the suprasternale
     hinges, t_lo, t_hi, ranges = [], [], [], []
+    inertia_scale = (mass_kg / anth.REFERENCE_MASS_KG) * sh * sh  # exactly 1.0 for the reference body
     for row, jname, bname, axis in hinge_rows:
         if planar and row.body == "hand":
             continue
@@ -342,17 +349,23 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
         j.range = [np.deg2rad(row.range_deg[0]), np.deg2rad(row.range_deg[1])]
         j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         j.damping = [JOINT_DAMPING_NMS, 0.0, 0.0]  # linear term only
-        j.armature = row.armature
+        j.armature = row.armature * inertia_scale  # scales as the segments' inertia (m h^2)
         j.solref_limit = [0.01, 1.0]
         hinges.append(jname)
         t_lo.append(row.torque_nm[0])
         t_hi.append(row.torque_nm[1])
         ranges.append(np.deg2rad(row.range_deg))
+    # strength that scales with the body (characters.body): exactly the table for the reference body
+    size = body_law.size_scale(height_m, mass_kg)
+    t_scale = body_law.time_scale(height_m)
+    gain_strength = np.maximum(np.array(t_lo, float), np.array(t_hi, float)) * size
+    strength = size * body_law.sex_factors(hinges, sex)
+    t_lo = list(np.array(t_lo, float) * strength)
+    t_hi = list(np.array(t_hi, float) * strength)
     # actuators in hinge order
-    for jname, lo, hi in zip(hinges, t_lo, t_hi):
+    for jname, lo, hi, g in zip(hinges, t_lo, t_hi, gain_strength):
         a = spec.add_actuator(name=jname, target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
-        tmax = max(lo, hi)
-        a.set_to_position(kp=KP_PER_NM * tmax, kv=KV_PER_NM * tmax)
+        a.set_to_position(kp=KP_PER_NM * float(g), kv=KV_PER_NM * float(g) * t_scale)
         a.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
         a.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         a.forcerange = [-lo, hi]
@@ -370,6 +383,7 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
         range_rad=np.array(ranges), bodies=tuple(b.name for b in spec.bodies if b.name != "world"),
         body_mass_expected=expected, foot_geoms=foot_geoms, foot_sole_z=ankle_h,
         foot_heel_x=heel_x + r_sphere, foot_toe_x=toe_x - r_sphere,
-        standing_pelvis_height_m=float(standing_pelvis),
+        standing_pelvis_height_m=float(standing_pelvis), sex=sex, gain_strength=gain_strength,
+        time_scale=t_scale,
     )
     return spec, info

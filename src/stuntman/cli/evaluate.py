@@ -8,6 +8,7 @@ from typing import List, Optional
 
 import typer
 
+from stuntman.cli import body_options
 from stuntman.cli.common import EXIT_UNSTABLE
 from stuntman.cli.common import fail as _fail
 
@@ -22,6 +23,9 @@ def register(app: typer.Typer) -> None:
         force_max: float = typer.Option(40.0, help="Perturbation: max pelvis force (N), random direction."),
         offset_max: float = typer.Option(0.03, help="Perturbation: max PD target offset per joint (rad)."),
         duration: float = typer.Option(0.3, help="Perturbation: duration (s) before hand-over."),
+        height: Optional[float] = body_options.HEIGHT,
+        mass: Optional[float] = body_options.MASS,
+        sex: Optional[str] = body_options.SEX,
     ) -> None:
         """Success rate of controllers started from their nominal start after the paper's perturbation
         process (section 4.2.2), judged by their post-conditions, with the reasons for the failures."""
@@ -42,6 +46,10 @@ def register(app: typer.Typer) -> None:
         if trials <= 0 or force_max < 0 or offset_max < 0 or duration <= 0:
             _fail("--trials and --duration must be positive, --force-max and --offset-max non-negative")
         bounds = PerturbationBounds(force_max, duration, offset_max)
+        try:
+            body = body_options.character_kwargs(height, mass, sex)
+        except ValueError as e:
+            _fail(str(e))
         typer.echo(f"perturbation: pelvis force U[0, {force_max:g}] N in a random direction for {duration:g} s, "
                    f"PD target offsets U[-{offset_max:g}, {offset_max:g}] rad; {trials} trials, seed {seed}")
         typer.echo(f"{'controller':<16} {'character':<13} {'success':>8} {'rate':>6}  main failure")
@@ -51,7 +59,7 @@ def register(app: typer.Typer) -> None:
                     if controller == "all":
                         continue
                     _fail(f"controller {n!r} does not support {kind!r}; it supports: {', '.join(supported[n])}")
-                r = summarize(run_eval(n, kind, trials, seed, bounds))
+                r = summarize(run_eval(n, kind, trials, seed, bounds, body=body or None))
                 main = next(iter(r["failures"].items()), None)
                 why = f"{main[1]}x {main[0]}" if main else "-"
                 audit = "" if r["audit_clean"] else "  [AUDIT NOT CLEAN]"

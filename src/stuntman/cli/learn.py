@@ -9,6 +9,7 @@ from typing import Optional
 
 import typer
 
+from stuntman.cli import body_options
 from stuntman.cli.common import fail as _fail
 
 learn_app = typer.Typer(no_args_is_help=True, help="Learned pre-conditions (paper section 4.2).")
@@ -27,6 +28,9 @@ def sample_cmd(
     variant: Optional[str] = typer.Option(None, help="Named start variant of the controller (e.g. prone)."),
     force_max: Optional[float] = typer.Option(None, help="Override: max pelvis force (N)."),
     offset_max: Optional[float] = typer.Option(None, help="Override: max PD target offset (rad)."),
+    height: Optional[float] = body_options.HEIGHT,
+    mass: Optional[float] = body_options.MASS,
+    sex: Optional[str] = body_options.SEX,
 ) -> None:
     """Sample labelled episodes (paper 4.2.2) into chunked files, in parallel, resumable."""
     from stuntman.learn.episode import PerturbationBounds
@@ -38,9 +42,10 @@ def sample_cmd(
         bounds = PerturbationBounds(force_max if force_max is not None else b.force_max_n, b.duration_s,
                                     offset_max if offset_max is not None else b.target_offset_rad)
     try:
+        body = body_options.character_kwargs(height, mass, sex) or None
         r = sample(controller, character, n, out, seed=seed, bounds=bounds, workers=workers, chunk=chunk, ray=ray,
-                   progress=True, variant=variant)
-    except (DatasetError, KeyError) as e:
+                   progress=True, variant=variant, body=body)
+    except (DatasetError, KeyError, ValueError) as e:
         _fail(e.args[0] if e.args else str(e))
         return
     typer.echo(f"{r.n} episodes in {r.out} ({r.made} made now, {r.n - r.made} resumed); "

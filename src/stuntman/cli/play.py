@@ -21,6 +21,8 @@ from typing import Optional
 
 import typer
 
+from stuntman.cli import body_options
+
 STATUS_PERIOD_S = 0.5
 
 
@@ -59,6 +61,10 @@ def play(
     duration: Optional[float] = typer.Option(None, help="Session length in simulated seconds (default: the scenario's)."),
     speed: float = typer.Option(1.0, help="Simulated seconds per wall second."),
     viewer: bool = typer.Option(False, "--viewer", help="Open MuJoCo's viewer (needs a display)."),
+    height: Optional[float] = body_options.HEIGHT,
+    mass: Optional[float] = body_options.MASS,
+    sex: Optional[str] = body_options.SEX,
+    friction: Optional[float] = body_options.FRICTION,
 ) -> None:
     """Run a scenario in real time, reading commands from a prompt while it runs."""
     from stuntman.control.commands import CommandError
@@ -68,7 +74,8 @@ def play(
         typer.echo("error: --speed must be positive", err=True)
         raise typer.Exit(2)
     try:
-        session = Session(scenario, seed=seed, out=out, duration=duration)
+        params = body_options.overrides(height, mass, sex, friction)
+        session = Session(scenario, seed=seed, out=out, duration=duration, params=params or None)
     except (KeyError, CommandError, RunDirError, ValueError) as e:
         typer.echo(f"error: {e.args[0] if isinstance(e, KeyError) and e.args else e}", err=True)
         raise typer.Exit(2) from None

@@ -8,6 +8,7 @@ from typing import List, Optional
 
 import typer
 
+from stuntman.cli import body_options
 from stuntman.cli.common import EXIT_UNSTABLE
 from stuntman.cli.common import fail as _fail
 
@@ -28,6 +29,10 @@ def register(app: typer.Typer) -> None:
                                                "(<controller>-<kind>.skops, e.g. from `stuntman learn table1`)."),
         param: Optional[List[str]] = typer.Option(None, "--param", help="NAME=VALUE for a parametrised scenario "
                                                   "(e.g. falls: direction=left). Repeatable."),
+        height: Optional[float] = body_options.HEIGHT,
+        mass: Optional[float] = body_options.MASS,
+        sex: Optional[str] = body_options.SEX,
+        friction: Optional[float] = body_options.FRICTION,
     ) -> None:
         """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
         timeline.png, and video.mp4 with --video)."""
@@ -46,6 +51,7 @@ def register(app: typer.Typer) -> None:
                     raise CommandError(f"--param {p!r} must look like NAME=VALUE")
                 k, v = p.split("=", 1)
                 params[k.strip()] = v.strip()
+            params.update(body_options.overrides(height, mass, sex, friction))
             r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video, duration=duration,
                              params=params or None, learned=learned)
         except (KeyError, CommandError, RunDirError, ValueError) as e:

@@ -80,8 +80,13 @@ class GainRow:
 
 
 def gain_vectors(info, rows: tuple[GainRow, ...]) -> tuple[np.ndarray, np.ndarray]:
-    """Per-actuator kp, kv from a gain table scaled by each joint's strength."""
+    """Per-actuator kp, kv from a gain table scaled by each joint's strength (for a scaled body: the
+    size-scaled strength, kv also by the body's time scale; see ``characters.body``)."""
     strength = np.maximum(info.torque_lo, info.torque_hi)
+    gs = getattr(info, "gain_strength", None)
+    if gs is not None:
+        strength = gs
+    ts = getattr(info, "time_scale", 1.0)
     kp = np.zeros(info.nu)
     kv = np.zeros(info.nu)
     table = {r.joint: r for r in rows}
@@ -91,7 +96,7 @@ def gain_vectors(info, rows: tuple[GainRow, ...]) -> tuple[np.ndarray, np.ndarra
         if r is None:
             raise KeyError(f"gain table has no row for {name} and no '*' row")
         kp[i] = r.kp_per_nm * strength[i]
-        kv[i] = r.kv_per_nm * strength[i]
+        kv[i] = r.kv_per_nm * strength[i] * ts
     kp.setflags(write=False)  # read-only: the actuator bank then skips rewriting unchanged gains
     kv.setflags(write=False)
     return kp, kv

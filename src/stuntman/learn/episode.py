@@ -89,11 +89,11 @@ class PerturbedStart:
     ``finish()`` runs the controller). Lets active sampling look at many starts and finish only some."""
 
     def __init__(self, controller: str, kind: str, rng: np.random.Generator, bounds: PerturbationBounds,
-                 variant: str | None = None):
+                 variant: str | None = None, body: dict | None = None):
         self.controller, self.kind = controller, kind
         self.cls = cls = creg.get_class(controller, kind)
         self.spec = spec = start_spec(cls, kind, variant)
-        cfg = dataclasses.replace(spec.character, name="c0")
+        cfg = dataclasses.replace(spec.character, name="c0", **(body or {}))  # body: CharacterConfig keywords
         others = [dataclasses.replace(o, name=f"other{i}") for i, o in enumerate(spec.others)]
         self.world = world = World([cfg] + others, spec.props)
         world.reset(rng)
@@ -175,15 +175,18 @@ def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tic
 
 
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
-                bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> Episode:
-    return PerturbedStart(controller, kind, rng, bounds, variant).finish()
+                bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
+                body: dict | None = None) -> Episode:
+    return PerturbedStart(controller, kind, rng, bounds, variant, body).finish()
 
 
 def evaluate(controller: str, kind: str, trials: int = 20, seed: int = 0,
-             bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None) -> list[Episode]:
-    """``trials`` independent episodes; trial i uses ``SeedSequence(seed).spawn`` stream i."""
+             bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
+             body: dict | None = None) -> list[Episode]:
+    """``trials`` independent episodes; trial i uses ``SeedSequence(seed).spawn`` stream i. ``body``:
+    ``CharacterConfig`` keywords (``height_m``, ``mass_kg``, ``sex``) for the evaluated character."""
     streams = np.random.SeedSequence(seed).spawn(trials)
-    return [run_episode(controller, kind, np.random.default_rng(ss), bounds, variant) for ss in streams]
+    return [run_episode(controller, kind, np.random.default_rng(ss), bounds, variant, body) for ss in streams]
 
 
 def summarize(episodes: list[Episode]) -> dict:

@@ -52,7 +52,7 @@ def _versions() -> dict:
             "scikit-learn": sklearn.__version__, "python": platform.python_version()}
 
 
-def _manifest(controller, kind, n, seed, bounds, chunk, variant=None) -> dict:
+def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None) -> dict:
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
 
@@ -61,11 +61,11 @@ def _manifest(controller, kind, n, seed, bounds, chunk, variant=None) -> dict:
     return {"format": "stuntman-dataset/1", "controller": controller, "controller_class": cls.__qualname__,
             "character": kind, "start_variant": variant, "feature_spec": FEATURE_SPEC_VERSION, "feature_names": feature_names(info),
             "n": n, "seed": seed, "chunk_size": chunk, "bounds": dataclasses.asdict(bounds),
-            "versions": _versions()}
+            "body": body or None, "versions": _versions()}
 
 
 _IDENTITY = ("format", "controller", "character", "start_variant", "feature_spec", "n", "seed", "chunk_size",
-             "bounds")
+             "bounds", "body")
 
 
 def _chunk_path(out: Path, k: int) -> Path:
@@ -73,13 +73,14 @@ def _chunk_path(out: Path, k: int) -> Path:
 
 
 def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int, bounds: dict,
-              variant: str | None = None) -> dict:
-    """Episodes of chunk k (a pure function of its arguments; runs in a worker)."""
+              variant: str | None = None, body: dict | None = None) -> dict:
+    """Episodes of chunk k (a pure function of its arguments; runs in a worker). ``body``:
+    ``CharacterConfig`` keywords of the sampled character (default body if None)."""
     streams = np.random.SeedSequence(seed).spawn(n)
     b = PerturbationBounds(**bounds)
     rows = []
     for i in range(k * chunk, min(n, (k + 1) * chunk)):
-        e = run_episode(controller, kind, np.random.default_rng(streams[i]), b, variant)
+        e = run_episode(controller, kind, np.random.default_rng(streams[i]), b, variant, body)
         rows.append((i, e))
     return {
         "index": np.array([i for i, _ in rows], dtype=np.int64),
@@ -114,7 +115,8 @@ class SampleReport:
 
 def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
            bounds: PerturbationBounds | None = None, workers: int | None = None, chunk: int = DEFAULT_CHUNK,
-           ray: str | None = None, progress: bool = False, variant: str | None = None) -> SampleReport:
+           ray: str | None = None, progress: bool = False, variant: str | None = None,
+           body: dict | None = None) -> SampleReport:
     """Make (or complete) a dataset of ``n`` labelled episodes in ``out``."""
     from stuntman.controllers import registry as creg
 
@@ -127,7 +129,7 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     bounds = bounds or cls.sampling_bounds or DEFAULT_SAMPLING_BOUNDS
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    man = _manifest(controller, kind, n, seed, bounds, chunk, variant)
+    man = _manifest(controller, kind, n, seed, bounds, chunk, variant, body)
     mpath = out / "dataset.json"
     if mpath.exists():
         old = json.loads(mpath.read_text())
@@ -146,15 +148,15 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     t0 = time.perf_counter()
     bar = _progress(progress, made)
     if ray is not None:
-        _run_ray(ray, out, todo, args, chunk, cb, variant, bar)
+        _run_ray(ray, out, todo, args, chunk, cb, variant, bar, body)
     elif workers == 1 or len(todo) <= 1:
         for k in todo:
-            res = run_chunk(*args, k, chunk, cb, variant)
+            res = run_chunk(*args, k, chunk, cb, variant, body)
             _save_chunk(out, k, res)
             _advance(bar, len(res["y"]))
     else:
         with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant): k for k in todo}
+            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant, body): k for k in todo}
             for f in cf.as_completed(futs):
                 res = f.result()
                 _save_chunk(out, futs[f], res)
@@ -164,14 +166,15 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     return SampleReport(out, n, made, time.perf_counter() - t0, workers)
 
 
-def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar) -> None:
+def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar,
+             body=None) -> None:
     try:
         import ray
     except ImportError:
         raise DatasetError("--ray needs the 'ray' package (pip install 'ray[default]')") from None
     ray.init(address=None if address == "local" else address, ignore_reinit_error=True, log_to_driver=False)
     remote = ray.remote(run_chunk)
-    refs = {remote.remote(*args, k, chunk, bounds, variant): k for k in todo}
+    refs = {remote.remote(*args, k, chunk, bounds, variant, body): k for k in todo}
     pending = list(refs)
     while pending:
         done, pending = ray.wait(pending, num_returns=1)

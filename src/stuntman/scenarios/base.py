@@ -28,3 +28,4 @@ class Scenario:
     command_jitter_s: float = 0.1
     fallback: str = "default"
     expected_sequence: dict[str, list[str]] = dataclasses.field(default_factory=dict)  # documentation/tests
+    floor_friction: float = 1.0  # sliding friction of every floor (and stairs) contact; see sim.world

@@ -22,10 +22,12 @@ from typing import Iterable
 import mujoco
 import numpy as np
 
+from stuntman.characters.body import body_summary
 from stuntman.control.actuation import ActuatorBank
 from stuntman.control.commands import PERTURBATION_VERBS, CommandError, TimedCommand, parse
 from stuntman.control.supervisor import Supervisor
 from stuntman.controllers import registry as controller_registry
+from stuntman.scenarios import overrides as scenario_overrides
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.audit import Audit
@@ -130,12 +132,14 @@ class Session:
     def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
                  commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
                  params: dict | None = None, learned: str | Path | None = None):
-        sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
+        over, params = scenario_overrides.split(params)  # height, mass, sex, friction: every scenario takes them
+        sc = scenario_registry.get(scenario, **params) if isinstance(scenario, str) else scenario
+        scenario_overrides.apply(sc, over)
         self.scenario, self.seed = sc, seed
         rng = np.random.default_rng(seed)
         for cfg in sc.characters:
             cfg.joint_noise_rad = sc.joint_noise_rad
-        self.world = world = World(sc.characters, sc.props)
+        self.world = world = World(sc.characters, sc.props, sc.floor_friction)
         self.pools = pools = _pools(sc, world)
         self.learned: dict[str, list[str]] = {}
         if learned is not None:
@@ -244,10 +248,11 @@ class Session:
             "characters": {},
             "commands": [c.text() for c in self.queue],
             "learned_preconditions": self.learned,
+            "floor": {"friction": world.floor_friction},
         }
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
-                "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
+                "kind": ch.info.kind, "body": body_summary(ch.info), "sequence": sup.sequence, "final": s.as_dict(),
                 "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
             }
         for ch, sup in zip(world.characters, sups):

@@ -18,7 +18,14 @@ from stuntman.characters import CharacterInfo, build_character
 from stuntman.characters.build import BIT_WORLD, COLLIDES_WITH, CONTACT_SOLIMP, CONTACT_SOLREF
 
 TIMESTEP_S = 0.002
-GROUND_FRICTION = 1.0
+GROUND_FRICTION = 1.0  # default sliding friction coefficient of the floor (and the stairs)
+# The floor's friction is the one every floor contact uses: floor (and stairs) geoms have a higher contact
+# priority than the body's, so MuJoCo takes their friction, solref and solimp instead of mixing (the
+# element-wise maximum would make any floor friction below the body geoms' 1.0 ineffective). With equal
+# solref/solimp on both sides and the default friction, priority and mixing give the same numbers.
+FLOOR_PRIORITY = 1
+FRICTION_RANGE = (0.1, 2.0)  # accepted floor friction coefficients (ice-like to rubber on concrete)
+FLOOR_PROPS = ("stairs",)  # props whose surfaces are floor (take the floor friction); chair and ball keep 1.0
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")
 INITIAL_FOOT_PENETRATION_M = 0.0005
@@ -36,6 +43,7 @@ class CharacterConfig:
     name: str = "c0"
     height_m: float = 1.74
     mass_kg: float = 73.0
+    sex: str = "male"  # de Leva's segment table and the strength factor (characters.body)
     x: float = 0.0
     y: float = 0.0
     yaw_deg: float = 0.0
@@ -105,7 +113,23 @@ class Character:
         return self.info.nu
 
 
-def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int) -> None:
+def check_friction(mu: float) -> float:
+    """The floor friction coefficient as a float; ``ValueError`` (one line naming the range) if outside
+    ``FRICTION_RANGE``."""
+    mu = float(mu)
+    lo, hi = FRICTION_RANGE
+    if not lo <= mu <= hi:  # also rejects NaN
+        raise ValueError(f"floor friction {mu:g} is outside the valid range {lo:g}-{hi:g}")
+    return mu
+
+
+def _floor_surface(g, friction: float) -> None:
+    """Make ``g`` a floor surface: its friction (and contact parameters) win every contact."""
+    g.friction = [friction, 0.005, 0.0001]
+    g.priority = FLOOR_PRIORITY
+
+
+def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction: float = GROUND_FRICTION) -> None:
     yaw = math.radians(prop.yaw_deg)
     quat = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
     wb = spec.worldbody
@@ -114,6 +138,8 @@ def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int) -> None:
         g = body.add_geom(name=name, type=gtype, size=list(size) + [0] * (3 - len(size)), pos=list(pos))
         g.contype, g.conaffinity = BIT_WORLD, COLLIDES_WITH[BIT_WORLD]
         g.friction = [GROUND_FRICTION, 0.005, 0.0001]
+        if prop.kind in FLOOR_PROPS:
+            _floor_surface(g, floor_friction)
         g.solref, g.solimp = list(CONTACT_SOLREF), list(CONTACT_SOLIMP)
         g.rgba = list(rgba)
         return g
@@ -141,8 +167,11 @@ def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int) -> None:
         raise ValueError(f"unknown prop {prop.kind!r}; valid: {', '.join(PROPS)}")
 
 
-def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] = ()) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
-    """Assemble floor, light, props and characters into one spec."""
+def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] = (),
+                     floor_friction: float = GROUND_FRICTION) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
+    """Assemble floor, light, props and characters into one spec. ``floor_friction`` is the sliding
+    friction of every contact with the floor and the stairs (see ``FLOOR_PRIORITY``)."""
+    floor_friction = check_friction(floor_friction)
     names = [c.name for c in characters]
     if len(set(names)) != len(names):
         raise ValueError(f"character names must be unique, got {names}")
@@ -168,14 +197,14 @@ def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] 
     floor = wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
                         size=[GROUND_HALF_SIZE_M, GROUND_HALF_SIZE_M, 0.1], material="grid")
     floor.contype, floor.conaffinity = BIT_WORLD, COLLIDES_WITH[BIT_WORLD]
-    floor.friction = [GROUND_FRICTION, 0.005, 0.0001]
+    _floor_surface(floor, floor_friction)
     floor.solref, floor.solimp = list(CONTACT_SOLREF), list(CONTACT_SOLIMP)
     wb.add_light(name="sun", pos=[0, 0, 6], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=0, diffuse=[0.8, 0.8, 0.8])
     for i, p in enumerate(props):
-        _add_prop(spec, p, i)
+        _add_prop(spec, p, i, floor_friction)
     infos = []
     for c in characters:
-        cspec, info = build_character(c.kind, c.height_m, c.mass_kg)
+        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex)
         frame = wb.add_frame(pos=[0, 0, 0])
         frame.attach_body(cspec.body("pelvis"), f"{c.name}/", "")
         infos.append(info)
@@ -185,10 +214,12 @@ def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] 
 class World:
     """Compiled model + data + per-character index maps."""
 
-    def __init__(self, characters: list[CharacterConfig], props: list[PropConfig] = ()):
+    def __init__(self, characters: list[CharacterConfig], props: list[PropConfig] = (),
+                 floor_friction: float = GROUND_FRICTION):
         self.character_configs = list(characters)
         self.prop_configs = list(props)
-        self.spec, infos = build_world_spec(self.character_configs, self.prop_configs)
+        self.floor_friction = check_friction(floor_friction)
+        self.spec, infos = build_world_spec(self.character_configs, self.prop_configs, self.floor_friction)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.characters = [Character(self.model, c.name, info, c)
