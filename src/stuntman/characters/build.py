@@ -28,6 +28,7 @@ import numpy as np
 from stuntman.characters import anthropometry as anth
 from stuntman.characters import body as body_law
 from stuntman.characters import joints as jt
+from stuntman.characters import torque_velocity as tv
 from stuntman.characters.poses import POSES_DEG
 
 # Collision bits.
@@ -94,6 +95,10 @@ class CharacterInfo:
     # servo-gain basis per actuator (N m): the reference strength scaled by body size only (characters.body)
     gain_strength: np.ndarray | None = None
     time_scale: float = 1.0  # sqrt(h / h_ref): damping gains are multiplied by it (characters.body)
+    w_max_rad_s: np.ndarray | None = None  # (nu,) torque-velocity w_max per hinge (characters.torque_velocity)
+    # (nu,) torque-velocity damping c = T0 / w_max in each hinge's dof_damping (zeros unless enabled); the
+    # actuator bank takes it out of the servos' derivative gains
+    tv_damping: np.ndarray | None = None
 
     @property
     def nu(self) -> int:
@@ -166,12 +171,14 @@ def _geom(body, name: str, gtype, size, pos=(0, 0, 0), fromto=None, bits=BIT_TRU
 
 
 def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
-                    mass_kg: float = anth.REFERENCE_MASS_KG, sex: str = "male") -> tuple[mujoco.MjSpec, CharacterInfo]:
+                    mass_kg: float = anth.REFERENCE_MASS_KG, sex: str = "male",
+                    torque_velocity: bool = False) -> tuple[mujoco.MjSpec, CharacterInfo]:
     """Build one character as a standalone spec whose root body is ``pelvis`` at the world origin.
 
     The returned spec has actuators (position servos with torque limits) and named keyframes per pose.
     Segments come from de Leva's table for ``sex``; torque limits and default servo gains follow the
-    strength scaling law of ``characters.body``. Attach it to a world with ``stuntman.sim.world``.
+    strength scaling law of ``characters.body``. ``torque_velocity`` adds the torque-velocity limit of
+    ``characters.torque_velocity`` (a joint damping T0 / w_max per hinge; off by default). Attach it to a world with ``stuntman.sim.world``.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown character {kind!r}; valid: {', '.join(KINDS)}")
@@ -362,6 +369,11 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
     strength = size * body_law.sex_factors(hinges, sex)
     t_lo = list(np.array(t_lo, float) * strength)
     t_hi = list(np.array(t_hi, float) * strength)
+    w_max = np.array([tv.w_max(j) for j in hinges])
+    tv_c = np.maximum(t_lo, t_hi) / w_max if torque_velocity else np.zeros(len(hinges))
+    if torque_velocity:
+        for jname, c in zip(hinges, tv_c):
+            spec.joint(jname).damping = [JOINT_DAMPING_NMS + float(c), 0.0, 0.0]
     # actuators in hinge order
     for jname, lo, hi, g in zip(hinges, t_lo, t_hi, gain_strength):
         a = spec.add_actuator(name=jname, target=jname, trntype=mujoco.mjtTrn.mjTRN_JOINT)
@@ -375,6 +387,16 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
                     objtype=mujoco.mjtObj.mjOBJ_BODY, objname="pelvis")
     spec.add_sensor(name="com_vel", type=mujoco.mjtSensor.mjSENS_SUBTREELINVEL,
                     objtype=mujoco.mjtObj.mjOBJ_BODY, objname="pelvis")
+    # for the loads audit (sim.loads), evaluated by MuJoCo every step and read once per 10 ms; sensors act on
+    # nothing: joint-stop forces per hinge, and the net contact force on each body (any contact it has)
+    for jname in hinges:
+        spec.add_sensor(name=f"limit_{jname}", type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=jname)
+    contact_force_netforce = [1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), 3, 1]  # data, reduce, num
+    for b in spec.bodies:
+        if b.name != "world":
+            spec.add_sensor(name=f"contact_{b.name}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=mujoco.mjtObj.mjOBJ_BODY, objname=b.name, intprm=contact_force_netforce)
 
     standing_pelvis = ankle_h + (L("shank") + L("thigh")) * np.cos(np.deg2rad(2.5))
     info = CharacterInfo(
@@ -384,6 +406,6 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
         body_mass_expected=expected, foot_geoms=foot_geoms, foot_sole_z=ankle_h,
         foot_heel_x=heel_x + r_sphere, foot_toe_x=toe_x - r_sphere,
         standing_pelvis_height_m=float(standing_pelvis), sex=sex, gain_strength=gain_strength,
-        time_scale=t_scale,
+        time_scale=t_scale, w_max_rad_s=w_max, tv_damping=tv_c,
     )
     return spec, info

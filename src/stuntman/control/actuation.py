@@ -20,6 +20,10 @@ class ActuatorBank:
         self.m, self.d = model, data
         self.sl = character.act_slice
         self.nu = character.nu
+        # torque-velocity damping in the joints (characters.torque_velocity; zeros unless enabled): the servos'
+        # derivative gains give it up (kv - c), torque mode cancels it (+c qd) inside the force clamp
+        tvd = getattr(character.info, "tv_damping", None)
+        self._c = np.zeros(self.nu) if tvd is None else np.asarray(tvd, float)
         self._kp = np.full(self.nu, np.nan)
         self._kv = np.full(self.nu, np.nan)
         self._mode = None
@@ -33,7 +37,7 @@ class ActuatorBank:
         m.actuator_gainprm[sl, 0] = kp
         m.actuator_biasprm[sl, 0] = 0.0
         m.actuator_biasprm[sl, 1] = -kp
-        m.actuator_biasprm[sl, 2] = -kv
+        m.actuator_biasprm[sl, 2] = -(kv - self._c)
         self._kp[:] = kp
         self._kv[:] = kv
         self._kp_src, self._kv_src = kp, kv
@@ -44,7 +48,8 @@ class ActuatorBank:
             return
         m, sl = self.m, self.sl
         m.actuator_gainprm[sl, 0] = 1.0
-        m.actuator_biasprm[sl, :3] = 0.0
+        m.actuator_biasprm[sl, :2] = 0.0
+        m.actuator_biasprm[sl, 2] = self._c
         self._mode = "torque"
         self._kp_src = self._kv_src = None
 

@@ -14,7 +14,8 @@ from stuntman.characters import body as body_mod
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import check_friction
 
-NAMES = ("height", "mass", "sex", "friction")
+NAMES = ("height", "mass", "sex", "friction", "torque_velocity")
+_TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
 
 
 def split(params: dict | None) -> tuple[dict, dict]:
@@ -34,6 +35,12 @@ def apply(sc: Scenario, over: dict) -> Scenario:
         except (TypeError, ValueError):
             raise ValueError(f"friction {over['friction']!r} is not a number") from None
         sc.floor_friction = check_friction(mu)
+    if "torque_velocity" in over:
+        v = str(over["torque_velocity"]).lower()
+        if v not in _TRUE + _FALSE:
+            raise ValueError(f"torque_velocity {over['torque_velocity']!r}: valid: {', '.join(_TRUE + _FALSE)}")
+        for cfg in sc.characters:
+            cfg.torque_velocity = v in _TRUE
     for cfg in sc.characters:
         h = float(over["height"]) if "height" in over else cfg.height_m
         m = float(over["mass"]) if "mass" in over else cfg.mass_kg

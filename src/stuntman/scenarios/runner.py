@@ -31,6 +31,7 @@ from stuntman.scenarios import overrides as scenario_overrides
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.audit import Audit
+from stuntman.sim.loads import Loads
 from stuntman.sim.perturb import DEFAULT_PUSH_DURATION_S, Perturbations, Push, Throw, launch, parse_direction
 from stuntman.sim.record import EventLog, Trajectory, write_json
 from stuntman.sim.sensors import SensorSuite
@@ -57,6 +58,7 @@ class Run:
     summary: dict
     trajectory: dict[str, np.ndarray]
     world: World
+    loads: dict[str, np.ndarray] | None = None  # the loads audit's time series (sim.loads; loads.npz)
 
     @property
     def ok(self) -> bool:
@@ -174,6 +176,7 @@ class Session:
                                [ch.name for ch in world.characters], names)
         self.sensors.update()
         self.audit = Audit(world)
+        self.loads = Loads(world, self.n_ticks * self.chunks_per_tick, self.steps_per_chunk)  # steps the physics
         self.status, self.reason = "ok", ""
         self.step_time = 0.0
         self.wall = 0.0
@@ -220,7 +223,7 @@ class Session:
         self.audit.before_step(self.perturb.expected)
         for k in range(self.chunks_per_tick):
             t0 = time.perf_counter()
-            mujoco.mj_step(m, d, self.steps_per_chunk)
+            self.loads.step(self.steps_per_chunk)  # mj_step, at the physics rate one by one during impacts
             self.step_time += time.perf_counter() - t0
             if k < self.chunks_per_tick - 1:
                 _record(self.traj, float(d.time), d, world, None, active)
@@ -235,9 +238,10 @@ class Session:
         """Summarise, write the record (if any) and return the ``Run``."""
         self.log.close()
         m, d, world, sups = self.m, self.d, self.world, self.sups
-        sc, wall, step_time, traj = self.scenario, self.wall, self.step_time, self.traj
+        sc, wall, step_time, traj = self.scenario, self.wall, self.loads.mj_step_s, self.traj
         ss = self.sensors.update() if self.status == "ok" else self.sensors.sensors
         rep = self.audit.report()
+        loads = self.loads.report()
         summary = {
             "scenario": sc.name, "seed": self.seed, "status": self.status, "reason": self.reason,
             "sim_time": round(float(d.time), 4), "wall_time": round(wall, 4),
@@ -253,11 +257,12 @@ class Session:
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
                 "kind": ch.info.kind, "body": body_summary(ch.info), "sequence": sup.sequence, "final": s.as_dict(),
-                "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name]},
+                "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name], "loads": loads[ch.name]},
             }
         for ch, sup in zip(world.characters, sups):
             traj.scores[ch.name] = (np.array(sup.score_times), np.array(sup.score_history, dtype=np.int16))
-        result = Run(sc.name, self.seed, self.out_dir, self.status, self.log.events, summary, traj.arrays(), world)
+        result = Run(sc.name, self.seed, self.out_dir, self.status, self.log.events, summary, traj.arrays(), world,
+                     self.loads.series())
         if self.out_dir is not None:
             _write(result, traj, world, video)
         return result
@@ -340,6 +345,11 @@ def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
     from stuntman.render.plots import write_run_plots
 
     write_run_plots(out)
+    if result.loads is not None:
+        from stuntman.render.loads_plot import plot_loads
+
+        np.savez_compressed(out / "loads.npz", **result.loads)
+        plot_loads(result.loads, result.summary, out / "loads.png")
     if video:
         from stuntman.render import render_video
 

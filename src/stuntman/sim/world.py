@@ -44,6 +44,7 @@ class CharacterConfig:
     height_m: float = 1.74
     mass_kg: float = 73.0
     sex: str = "male"  # de Leva's segment table and the strength factor (characters.body)
+    torque_velocity: bool = False  # torque-velocity limits (characters.torque_velocity); off by default
     x: float = 0.0
     y: float = 0.0
     yaw_deg: float = 0.0
@@ -204,7 +205,7 @@ def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] 
         _add_prop(spec, p, i, floor_friction)
     infos = []
     for c in characters:
-        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex)
+        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex, c.torque_velocity)
         frame = wb.add_frame(pos=[0, 0, 0])
         frame.attach_body(cspec.body("pelvis"), f"{c.name}/", "")
         infos.append(info)

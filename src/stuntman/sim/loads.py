@@ -1,0 +1,479 @@
+"""The loads audit: what the body's tissues would have to take, against documented human tolerances.
+
+``Loads(world, n_chunks)`` steps the physics for the run loop (``step(n)`` replaces ``mj_step(m, d, n)``)
+and samples, for every character:
+
+* **contact force by body part** (N, reported in body weights): the net force of every contact the body
+  has (a ``contact`` sensor per body, ``reduce="netforce"``, that the character builder adds), averaged
+  over 10 ms;
+* **joint-stop torques** per hinge: the force of the joint-limit constraints (``jointlimitfrc`` sensors
+  the character builder adds), against the joint's strength in the direction the stop pushes;
+* **joint speed, torque and power** per hinge (actuator torque, plus the torque-velocity damping where
+  ``control.actuation`` applies it), at the 100 Hz samples, against strength, ``w_max`` and peak power;
+* **neck loads**: the stop moments of ``neck_flexion`` and ``head_flexion`` in flexion and extension, and
+  the axial force the trunk transmits to the head (``cfrc_int`` of the head along its long axis; sampled
+  in the chunks stepped at the physics rate, i.e. in impacts);
+* **head impacts**, only while the head body touches something, at the physics rate: the head's proper
+  acceleration (what an accelerometer reads: the COM acceleration from successive 2 ms velocities, less
+  gravity), its peak in g, HIC(15 ms) and the head's speed just before the contact.
+
+Cost. Most chunks (``RECORD_DT_S``, 5 physics steps) are stepped in one ``mj_step`` call and sampled once
+at their end (one gather of the sensors MuJoCo evaluates every step + a few array operations: the
+instantaneous force there stands for the 10 ms average, which it equals for quasi-static loads). A chunk is stepped one physics step at a time
+and sampled after every step (true 10 ms moving averages, head accelerations at the physics rate) only
+when an impact is under way or about to start: some body part takes more than ``REFINE_FORCE_BW`` body
+weights and its load changed by more than ``REFINE_CHANGE_BW`` since the last sample, or some collision geom moves towards the floor (or a static prop's top)
+faster than ``REFINE_APPROACH_MPS`` and is within ``REFINE_HORIZON_S`` of reaching it (its bounding
+sphere's lowest point). Head contacts that start in a chunk that was not refined are counted
+(``head_contacts_unresolved``), not guessed. Nothing here writes to the model or the state.
+
+Tolerances (``TOLERANCES``; sources beside each): exceeding one is an *exceedance*, named in the report.
+They do not enter ``audit.clean``, which keeps meaning "no assist".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import mujoco
+import numpy as np
+
+G = 9.81
+REFINE_FORCE_BW = 1.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
+REFINE_CHANGE_BW = 0.5  # last sample (an impact under way, not a sustained load): physics rate
+REFINE_APPROACH_MPS = 0.5  # approach speed (down, towards a surface) that can make an impact
+REFINE_HORIZON_S = 0.02  # ... when the surface is this close in time (plus REFINE_MARGIN_M)
+REFINE_MARGIN_M = 0.02
+HEAD_MOVING_MPS = 0.3  # a head in contact and moving this fast keeps the stepping at the physics rate
+AVERAGE_WINDOW_S = 0.01  # contact forces are averaged over this window
+HIC_WINDOW_S = 0.015
+
+
+@dataclasses.dataclass(frozen=True)
+class Tolerance:
+    limit: float
+    unit: str
+    kind: str  # "injury" (a documented injury threshold) or "typical_max" (the upper end of normal activity)
+    source: str
+
+
+TOLERANCES: dict[str, Tolerance] = {
+    "neck_flexion_moment": Tolerance(310.0, "N m", "injury",
+        "Nij critical intercept, flexion, Hybrid III 50th male: Eppinger et al., 'Development of improved "
+        "injury criteria for the assessment of advanced automotive restraint systems II', NHTSA, 1999/2000"),
+    "neck_extension_moment": Tolerance(135.0, "N m", "injury", "Nij critical intercept, extension (Eppinger et al.)"),
+    "neck_tension": Tolerance(6806.0, "N", "injury", "Nij critical intercept, tension (Eppinger et al.)"),
+    "neck_compression": Tolerance(6160.0, "N", "injury", "Nij critical intercept, compression (Eppinger et al.)"),
+    "head_hic15": Tolerance(700.0, "", "injury", "HIC(15 ms) limit of FMVSS 208 (US 49 CFR 571.208)"),
+    "head_peak_acceleration": Tolerance(80.0, "g", "injury",
+        "peak linear head acceleration at which concussion risk rises (about 80-100 g; the lower end: "
+        "shared/reference/human-motion.md)"),
+    "wrist_force": Tolerance(2000.0, "N", "injury",
+        "distal radius fracture loads in cadaver tests, roughly 2-4 kN (the lower end; e.g. Frykman, Acta "
+        "Orthop. Scand. Suppl. 108, 1967)"),
+    "landing_force": Tolerance(6.0, "BW", "typical_max",
+        "per foot: drop landings from 0.5-0.6 m give about 3-6 body weights at the feet (the upper end; "
+        "shared/reference/human-motion.md)"),
+}
+
+NECK_JOINTS = ("neck_flexion", "head_flexion")
+
+
+class _Char:
+    """Index maps of one character for the loads audit."""
+
+    def __init__(self, m, ch, body_cols: slice, hinge_cols: slice):
+        self.name = ch.name
+        self.weight_n = ch.mass * G
+        self.body_names = list(ch.body_names)
+        self.body_cols = body_cols
+        self.hinge_cols = hinge_cols
+        self.hinges = list(ch.info.hinges)
+        self.lo = np.asarray(ch.info.torque_lo, float)
+        self.hi = np.asarray(ch.info.torque_hi, float)
+        self.head_body = int(ch.head_body)
+        self.head_col = body_cols.start + self.body_names.index("head")
+        self.root = int(m.body_rootid[ch.head_body])
+        hand = "hand" if not ch.info.planar else "forearm"
+        self.hand_cols = [body_cols.start + self.body_names.index(f"{hand}_{s}") for s in ("l", "r")]
+        self.foot_cols = [body_cols.start + self.body_names.index(f"foot_{s}") for s in ("l", "r")]
+        self.neck_cols = [hinge_cols.start + self.hinges.index(j) for j in NECK_JOINTS if j in self.hinges]
+        nu = len(self.hinges)
+        tv = getattr(ch.info, "tv_damping", None)  # torque-velocity damping (control.actuation), N m s / rad
+        self.tv_damping = np.zeros(nu) if tv is None else np.asarray(tv, float)
+        w_max = getattr(ch.info, "w_max_rad_s", None)
+        self.w_max = np.full(nu, np.nan) if w_max is None else np.asarray(w_max, float)
+
+
+class Loads:
+    """Steps the physics for a run loop and audits the loads (see the module docstring)."""
+
+    def __init__(self, world, n_chunks: int, steps_per_chunk: int):
+        m, d = world.model, world.data
+        self.m, self.d = m, d
+        self.dt = float(m.opt.timestep)
+        self.n_avg = max(1, int(round(AVERAGE_WINDOW_S / self.dt)))
+        self.chunk_dt = steps_per_chunk * self.dt
+        self.chars: list[_Char] = []
+        bodies, hinge_jnts, lim_adr, con_adr, b0, h0 = [], [], [], [], 0, 0
+        sensor = lambda name: int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)])  # noqa: E731
+        for ch in world.characters:
+            nb, nh = len(ch.body_ids), ch.nu
+            self.chars.append(_Char(m, ch, slice(b0, b0 + nb), slice(h0, h0 + nh)))
+            bodies.extend(int(b) for b in ch.body_ids)
+            hinge_jnts.extend(int(m.dof_jntid[a]) for a in ch.hinge_dadr)
+            lim_adr.extend(sensor(f"{ch.prefix}limit_{h}") for h in ch.info.hinges)
+            for b in ch.body_names:
+                a = sensor(f"{ch.prefix}contact_{b}")
+                con_adr.extend((a, a + 1, a + 2))
+            b0, h0 = b0 + nb, h0 + nh
+        nb_all = len(bodies)
+        w = np.concatenate([np.full(c.body_cols.stop - c.body_cols.start, c.weight_n) for c in self.chars])
+        self.weight = w
+        self.refine_f2 = (REFINE_FORCE_BW * w) ** 2  # squared force thresholds per body
+        self.hinge_jnts = np.array(hinge_jnts, dtype=np.intp)
+        self.hinge_qadr = m.jnt_qposadr[self.hinge_jnts]
+        self.hinge_dadr = m.jnt_dofadr[self.hinge_jnts]
+        self.hinge_mid = m.jnt_range[self.hinge_jnts].mean(axis=1)
+        # one gather per sample: the joint-stop sensors, then the contact sensors (3 per body)
+        self.sidx = np.array(lim_adr + con_adr, dtype=np.intp)
+        self.nh = len(lim_adr)
+        self.act_ids = np.concatenate([np.asarray(ch.actuator_ids, dtype=np.intp) for ch in world.characters])
+        self.act_all = bool(np.array_equal(self.act_ids, np.arange(m.nu)))
+        self.head_ids = np.array([c.head_body for c in self.chars], dtype=np.intp)
+        self.head_cols = np.array([c.head_col for c in self.chars], dtype=np.intp)
+        # collision geoms of every character (one block of geom ids), for the impact look-ahead
+        own = set(bodies)
+        gids = [g for g in range(m.ngeom) if int(m.geom_bodyid[g]) in own]
+        self.gslice = slice(gids[0], gids[-1] + 1)
+        gb = m.geom_bodyid[self.gslice]
+        collide = np.array([int(b) in own for b in gb]) & (m.geom_contype[self.gslice] != 0)
+        self.rbound = np.where(collide, m.geom_rbound[self.gslice], -np.inf)  # -inf: never "low"
+        self._boxes = self._static_tops(m, d, own)
+        # views into MjData's fixed buffers, made once (each attribute access would make a new array)
+        self._gz = d.geom_xpos[self.gslice, 2]
+        self._qpos, self._qvel, self._sdata, self._afrc = d.qpos, d.qvel, d.sensordata, d.actuator_force
+        self._z_prev = self._gz.copy()
+        self._approach = np.zeros_like(self._z_prev)
+        self._v = np.zeros(6)
+        self._head_v_prev = [self._head_velocity(c) for c in self.chars]
+        # series, one row per chunk (the plot, the peaks and their times)
+        n = n_chunks + 1
+        nh_all = len(hinge_jnts)
+        self.t = np.zeros(n)
+        self.f2 = np.zeros((n, nb_all))  # squared contact force (N^2): 10 ms average where refined
+        self.sens = np.zeros((n, len(self.sidx)))  # the gathered sensors (stops: max of the chunk where refined)
+        self.stop = self.sens[:, :self.nh]  # N m, |force| of the joint-limit constraint
+        self._tmp = np.zeros(len(self.sidx))
+        self.q = np.zeros((n, nh_all))  # rad (which stop: the side of the mid-range)
+        self.speed = np.zeros((n, nh_all))  # rad/s
+        self.act_torque = np.zeros((n, nh_all))  # N m, the actuators' (the muscles')
+        self.head_f = np.zeros((n, len(self.chars), 3))  # N, force of the trunk on the head (world)
+        self.head_z = np.zeros((n, len(self.chars), 3))  # the head's long axis (world)
+        self.refined = np.zeros(n, bool)
+        self.i = 0
+        self._ring = np.zeros((self.n_avg, nb_all))
+        self._ring_k = 0
+        self._ring_n = 0
+        self._refine = False
+        self._f_prev = np.zeros(nb_all)
+        self.refined_steps = 0
+        self.triggers = {"force": 0, "approach": 0, "head": 0}  # chunks refined by each rule
+        self.mj_step_s = 0.0  # wall time inside mj_step
+        self._impacts: dict[str, list[dict]] = {c.name: [] for c in self.chars}
+        self._open: list[dict | None] = [None] * len(self.chars)
+        self.unresolved = {c.name: 0 for c in self.chars}
+        self._touch_prev = [False] * len(self.chars)
+
+    # --- static surfaces ---------------------------------------------------------------------------
+    @staticmethod
+    def _static_tops(m, d, own: set) -> np.ndarray | None:
+        """(k, 5) rows x_lo, x_hi, y_lo, y_hi, z_top of the static box geoms (props other than the floor)."""
+        rows = []
+        for g in range(m.ngeom):
+            b = int(m.geom_bodyid[g])
+            if b in own or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX or not m.geom_contype[g]:
+                continue
+            if m.body_dofnum[b] > 0 or m.body_weldid[b] != 0:  # moving prop (the ball is a sphere anyway)
+                continue
+            half = np.abs(d.geom_xmat[g].reshape(3, 3)) @ m.geom_size[g]
+            c = d.geom_xpos[g]
+            rows.append((c[0] - half[0], c[0] + half[0], c[1] - half[1], c[1] + half[1], c[2] + half[2]))
+        return np.array(rows) if rows else None
+
+    def _surface_below(self, xy: np.ndarray) -> np.ndarray:
+        h = np.zeros(len(xy))
+        if self._boxes is None:
+            return h
+        bx = self._boxes
+        r = np.where(np.isfinite(self.rbound), self.rbound, 0.0)[:, None]
+        inside = ((xy[:, :1] >= bx[None, :, 0] - r) & (xy[:, :1] <= bx[None, :, 1] + r)
+                  & (xy[:, 1:2] >= bx[None, :, 2] - r) & (xy[:, 1:2] <= bx[None, :, 3] + r))
+        tops = np.where(inside, bx[None, :, 4], 0.0)
+        return tops.max(axis=1)
+
+    # --- sampling ----------------------------------------------------------------------------------
+    def _head_velocity(self, c: _Char) -> np.ndarray:
+        """World linear velocity of the head's centre of mass (of the state the last step started from)."""
+        mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, c.head_body, self._v, 0)
+        return self._v[3:].copy()
+
+    def _gather(self, row: np.ndarray, q: np.ndarray, f2: np.ndarray) -> np.ndarray:
+        """The sensors of the last step into ``row`` (stops, contact forces), the hinge angles into ``q`` and
+        the squared net contact force of each body into ``f2`` (returned)."""
+        np.take(self._sdata, self.sidx, out=row)
+        np.take(self._qpos, self.hinge_qadr, out=q)
+        F = row[self.nh:].reshape(-1, 3)
+        return np.einsum("ij,ij->i", F, F, out=f2)
+
+    def _step_sample(self) -> None:
+        """After one physics step in a refined chunk: 10 ms moving average, stops, neck, head impacts."""
+        m, d = self.m, self.d
+        mujoco.mj_rnePostConstraint(m, d)  # cfrc_int: the neck's axial force
+        slot = self._ring[self._ring_k]
+        self._gather(self._tmp, self._tmp_q, slot)
+        np.sqrt(slot, out=slot)
+        self._ring_k = (self._ring_k + 1) % self.n_avg
+        self._ring_n += 1
+        avg = self._ring.mean(axis=0) if self._ring_n >= self.n_avg else slot
+        np.maximum(self._chunk_avg, avg, out=self._chunk_avg)
+        stop = self._tmp[:self.nh]
+        big = stop > self._chunk_stop
+        self._chunk_stop[big] = stop[big]
+        self._chunk_q[big] = self._tmp_q[big]
+        hf = d.cfrc_int[self.head_ids, 3:]
+        hz = d.xmat[self.head_ids][:, 2::3]
+        ax = np.abs(np.einsum("ij,ij->i", hf, hz))
+        for k in np.flatnonzero(ax > self._chunk_axial):
+            self._chunk_axial[k] = ax[k]
+            self._chunk_hf[k], self._chunk_hz[k] = hf[k], hz[k]
+        t = float(d.time) - self.dt  # the state the sample belongs to (before the step's integration)
+        for k, c in enumerate(self.chars):
+            v = self._head_velocity(c)
+            a = (v - self._head_v_prev[k]) / self.dt
+            a[2] += G  # proper acceleration: what an accelerometer reads
+            self._head_v_prev[k] = v
+            fh = float(slot[c.head_col])
+            ep = self._open[k]
+            if fh > 0.0:
+                if ep is None:
+                    ep = self._open[k] = {"t": round(t, 4), "speed_mps": float(np.linalg.norm(v)), "acc_g": [],
+                                          "peak_force_n": 0.0}
+                ep["acc_g"].append(float(np.linalg.norm(a)) / G)
+                ep["peak_force_n"] = max(ep["peak_force_n"], fh)
+            elif ep is not None:
+                self._close(k)
+            self._touch_prev[k] = fh > 0.0
+
+    def _close(self, k: int) -> None:
+        ep = self._open[k]
+        self._open[k] = None
+        acc = np.array(ep.pop("acc_g"))
+        ep["duration_s"] = round(len(acc) * self.dt, 4)
+        ep["peak_g"] = round(float(acc.max()), 2)
+        ep["hic15"] = round(hic(acc, self.dt, HIC_WINDOW_S), 1)
+        ep["speed_mps"] = round(ep["speed_mps"], 3)
+        ep["peak_force_n"] = round(ep["peak_force_n"], 1)
+        self._impacts[self.chars[k].name].append(ep)
+
+    def step(self, n: int) -> None:
+        """Advance ``n`` physics steps (one chunk) and sample the loads."""
+        m, d = self.m, self.d
+        i = self.i = min(self.i + 1, len(self.t) - 1)
+        f2 = self.f2[i]
+        if self._refine:
+            nh, nc = len(self.hinge_jnts), len(self.chars)
+            self._chunk_avg = np.zeros(len(f2))
+            self._chunk_stop, self._chunk_q = np.zeros(nh), np.zeros(nh)
+            self._tmp_q = np.zeros(nh)
+            self._chunk_axial, self._chunk_hf, self._chunk_hz = np.zeros(nc), np.zeros((nc, 3)), np.zeros((nc, 3))
+            for _ in range(n):
+                t0 = time.perf_counter()
+                mujoco.mj_step(m, d, 1)
+                self.mj_step_s += time.perf_counter() - t0
+                self._step_sample()
+            self.refined_steps += n
+            self.refined[i] = True
+            np.multiply(self._chunk_avg, self._chunk_avg, out=f2)
+            f_now2 = self._ring[(self._ring_k - 1) % self.n_avg] ** 2
+            self.sens[i] = self._tmp
+            self.stop[i], self.q[i] = self._chunk_stop, self._chunk_q
+            self.head_f[i], self.head_z[i] = self._chunk_hf, self._chunk_hz
+        else:
+            t0 = time.perf_counter()
+            mujoco.mj_step(m, d, n)
+            self.mj_step_s += time.perf_counter() - t0
+            f_now2 = self._gather(self.sens[i], self.q[i], f2)  # (the neck's axial force: refined chunks only)
+            self._ring_n = 0
+            for k, c in enumerate(self.chars):
+                if self._open[k] is not None:
+                    self._close(k)
+                touch = f_now2[c.head_col] > 0.0
+                if touch and not self._touch_prev[k] and \
+                        np.linalg.norm(self._head_velocity(c)) > HEAD_MOVING_MPS:
+                    self.unresolved[c.name] += 1
+                self._touch_prev[k] = touch
+        self.t[i] = float(d.time) - self.dt
+        np.take(self._qvel, self.hinge_dadr, out=self.speed[i])
+        np.take(self._afrc, self.act_ids, out=self.act_torque[i])
+        self._refine = self._look_ahead(f_now2)
+        if self._refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
+            self._head_v_prev = [self._head_velocity(c) for c in self.chars]
+
+    def _look_ahead(self, f_now2: np.ndarray) -> bool:
+        """Whether the next chunk must be stepped at the physics rate (an impact under way or coming)."""
+        d = self.d
+        refine = False
+        big = f_now2 > self.refine_f2
+        if big.any():
+            f = np.sqrt(f_now2)
+            refine = bool(np.any(big & (np.abs(f - self._f_prev) > REFINE_CHANGE_BW * self.weight)))
+            self._f_prev = f
+        else:
+            self._f_prev[:] = 0.0
+        if refine:
+            self.triggers["force"] += 1
+        z = self._gz
+        np.subtract(self._z_prev, z, out=self._approach)
+        self._z_prev[:] = z
+        if not refine and self._approach.max() > REFINE_APPROACH_MPS * self.chunk_dt:
+            fast = self._approach > REFINE_APPROACH_MPS * self.chunk_dt
+            speed = self._approach / self.chunk_dt
+            low = z - self.rbound - self._surface_below(d.geom_xpos[self.gslice, :2])
+            refine = bool(np.any(fast & (low < speed * REFINE_HORIZON_S + REFINE_MARGIN_M)))
+            self.triggers["approach"] += refine
+        if not refine:
+            for k, c in enumerate(self.chars):
+                if f_now2[c.head_col] > 0.0 and np.linalg.norm(self._head_velocity(c)) > HEAD_MOVING_MPS:
+                    refine = True
+                    self.triggers["head"] += 1
+                    break
+        return refine
+
+    # --- report ------------------------------------------------------------------------------------
+    def finish(self) -> None:
+        for k in range(len(self.chars)):
+            if self._open[k] is not None:
+                self._close(k)
+
+    def _derived(self, n: int):
+        """Contact forces (N), signed stop torques (N m, what the stop applies: negative at the upper end)
+        and neck axial forces (N, > 0 compression) of the first n samples."""
+        F = np.sqrt(np.nan_to_num(self.f2[:n]))
+        S = np.where(self.q[:n] > self.hinge_mid, -1.0, 1.0) * np.nan_to_num(self.stop[:n])
+        A = np.nan_to_num(np.einsum("tkj,tkj->tk", self.head_f[:n], self.head_z[:n]))
+        return F, S, A
+
+    def series(self) -> dict[str, np.ndarray]:
+        """The sampled time series (for ``loads.npz`` and the plot)."""
+        n = self.i + 1
+        F, S, A = self._derived(n)
+        out = {"time": self.t[:n], "refined": self.refined[:n]}
+        for k, c in enumerate(self.chars):
+            out[f"force_bw_{c.name}"] = (F[:, c.body_cols] / c.weight_n).astype(np.float32)
+            out[f"stop_nm_{c.name}"] = S[:, c.hinge_cols].astype(np.float32)
+            out[f"neck_axial_n_{c.name}"] = A[:, k].astype(np.float32)
+            out[f"speed_rad_s_{c.name}"] = self.speed[:n, c.hinge_cols].astype(np.float32)
+        return out
+
+    def report(self) -> dict[str, dict]:
+        self.finish()
+        n = self.i + 1
+        t = self.t[:n]
+        F_all, S_all, A_all = self._derived(n)
+        out = {}
+        for k, c in enumerate(self.chars):
+            F = F_all[:, c.body_cols]
+            S = S_all[:, c.hinge_cols]
+            A = A_all[:, k]
+            exceed: list[dict] = []
+
+            def flag(load: str, where: str, value: float, when: float, scale: float = 1.0):
+                tol = TOLERANCES[load]
+                if value > tol.limit * scale:
+                    exceed.append({"load": load, "where": where, "value": round(value / scale, 2),
+                                   "limit": tol.limit, "unit": tol.unit, "t": round(when, 3)})
+
+            peak_bw = {}
+            for j, b in enumerate(c.body_names):
+                peak_bw[b] = round(float(F[:, j].max(initial=0.0)) / c.weight_n, 3)
+            for col in c.foot_cols:
+                j = col - c.body_cols.start
+                flag("landing_force", c.body_names[j], float(F[:, j].max(initial=0.0)), float(t[F[:, j].argmax()]),
+                     scale=c.weight_n)
+            for col in c.hand_cols:
+                j = col - c.body_cols.start
+                flag("wrist_force", c.body_names[j], float(F[:, j].max(initial=0.0)), float(t[F[:, j].argmax()]))
+            stops, ratios = {}, {}
+            for j, h in enumerate(c.hinges):
+                pos, neg = float(S[:, j].max(initial=0.0)), float(-S[:, j].min(initial=0.0))
+                stops[h] = abs(round(max(pos, neg), 1))
+                ratios[h] = abs(round(max(pos / c.hi[j], neg / c.lo[j]), 2))
+            neck = {"flexion_moment_nm": 0.0, "extension_moment_nm": 0.0,
+                    "tension_n": round(float(-A.min(initial=0.0)), 1),
+                    "compression_n": round(float(A.max(initial=0.0)), 1)}
+            for col in c.neck_cols:
+                j = col - c.hinge_cols.start
+                # the upper stop (flexed) pushes negative: that is a flexion load on the neck
+                flex, ext = -S[:, j].min(initial=0.0), S[:, j].max(initial=0.0)
+                if flex > neck["flexion_moment_nm"]:
+                    neck["flexion_moment_nm"] = round(float(flex), 1)
+                    flag("neck_flexion_moment", c.hinges[j], float(flex), float(t[S[:, j].argmin()]))
+                if ext > neck["extension_moment_nm"]:
+                    neck["extension_moment_nm"] = round(float(ext), 1)
+                    flag("neck_extension_moment", c.hinges[j], float(ext), float(t[S[:, j].argmax()]))
+            flag("neck_tension", "neck", float(-A.min(initial=0.0)), float(t[A.argmin()]) if n else 0.0)
+            flag("neck_compression", "neck", float(A.max(initial=0.0)), float(t[A.argmax()]) if n else 0.0)
+            impacts = self._impacts[c.name]
+            for ep in impacts:
+                flag("head_peak_acceleration", "head", ep["peak_g"], ep["t"])
+                flag("head_hic15", "head", ep["hic15"], ep["t"])
+            W = self.speed[:n, c.hinge_cols]
+            T = self.act_torque[:n, c.hinge_cols] - W * c.tv_damping  # the muscles' torque
+            P = T * W
+            joints = {}
+            for j, h in enumerate(c.hinges):
+                strength = max(c.lo[j], c.hi[j])
+                row = {"peak_speed_rad_s": round(float(np.abs(W[:, j]).max(initial=0.0)), 2),
+                       "peak_torque_nm": round(float(np.abs(T[:, j]).max(initial=0.0)), 1),
+                       "peak_power_w": round(float(P[:, j].max(initial=0.0)), 1),
+                       "strength_nm": round(float(strength), 1)}
+                if np.isfinite(c.w_max[j]):
+                    row["w_max_rad_s"] = round(float(c.w_max[j]), 2)
+                    row["power_limit_w"] = round(float(strength * c.w_max[j] / 4.0), 1)
+                joints[h] = row
+            jmax = max(joints, key=lambda h: joints[h]["peak_power_w"]) if joints else None
+            out[c.name] = {
+                "exceedances": exceed,
+                "ok": not exceed,
+                "contact_peak_bw": peak_bw,
+                "joint_stop_peak_nm": stops,
+                "joint_stop_ratio_to_strength": ratios,
+                "joints": joints,
+                "peak_power": {"joint": jmax, "w": joints[jmax]["peak_power_w"] if jmax else 0.0},
+                "neck": neck,
+                "head_impacts": impacts,
+                "head_contacts_unresolved": self.unresolved[c.name],
+                "physics_rate_s": round(self.refined_steps * self.dt, 3),
+                "physics_rate_triggers": dict(self.triggers),
+                "body_weight_n": round(c.weight_n, 1),
+                "tolerances": {k2: dataclasses.asdict(v) for k2, v in TOLERANCES.items()},
+            }
+        return out
+
+
+def hic(acc_g: np.ndarray, dt: float, window_s: float = HIC_WINDOW_S) -> float:
+    """Head injury criterion: max over windows [t1, t2] no longer than ``window_s`` of
+    (t2 - t1) (mean acceleration in g over the window)^2.5, for samples ``acc_g`` every ``dt`` seconds."""
+    a = np.asarray(acc_g, float)
+    if a.size == 0:
+        return 0.0
+    cum = np.concatenate([[0.0], np.cumsum(a) * dt])
+    best = 0.0
+    w_max = max(1, int(window_s / dt + 1e-9))  # windows no longer than window_s
+    for w in range(1, min(w_max, a.size) + 1):
+        T = w * dt
+        mean = (cum[w:] - cum[:-w]) / T
+        best = max(best, float((T * mean ** 2.5).max()))
+    return best

@@ -1,0 +1,71 @@
+"""The loads audit (sim.loads): planted impacts are flagged against the tolerances, quiet standing is not,
+head impacts are measured only while the head touches, and HIC follows its definition."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import stuntman
+from stuntman.scenarios.base import Scenario
+from stuntman.sim.loads import TOLERANCES, hic
+from stuntman.sim.world import CharacterConfig
+
+
+def _drop(z_m: float, **cfg) -> dict:
+    sc = Scenario(name="drop", description="planted drop", characters=[CharacterConfig("skeleton3d", "c0", z=z_m, **cfg)],
+                  duration_s=1.2, pools={"c0": ["default"]}, joint_noise_rad=0.0, command_jitter_s=0.0)
+    r = stuntman.run(sc, write=False)
+    return r.summary["characters"]["c0"]["audit"]["loads"]
+
+
+def test_drop_from_2m_is_flagged():
+    loads = _drop(2.0)
+    assert not loads["ok"]
+    flagged = {e["load"] for e in loads["exceedances"]}
+    assert "landing_force" in flagged, loads["exceedances"]
+    feet = max(loads["contact_peak_bw"]["foot_l"], loads["contact_peak_bw"]["foot_r"])
+    assert feet > TOLERANCES["landing_force"].limit
+    assert loads["physics_rate_s"] > 0.02  # the landing was stepped at the physics rate
+
+
+def test_quiet_standing_has_no_exceedance_and_no_head_impact():
+    r = stuntman.run("stand-3d", duration=2.0, write=False)
+    loads = r.summary["characters"]["c0"]["audit"]["loads"]
+    assert loads["ok"] and loads["exceedances"] == []
+    assert loads["head_impacts"] == [] and loads["head_contacts_unresolved"] == 0
+    # both feet carry the body: about half a body weight each, never several
+    assert 0.3 < loads["contact_peak_bw"]["foot_l"] < 1.5
+    assert loads["physics_rate_s"] < 0.2  # standing needs no physics-rate sampling
+    assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_head_impact_measured_only_when_the_head_touches():
+    loads = _drop(0.4, placement="ground", pitch_deg=-90.0, pose="stand")  # supine, 0.4 m above the floor
+    impacts = loads["head_impacts"]
+    assert impacts, "a supine body dropped from 0.4 m hits the floor with its head"
+    first = impacts[0]
+    # the trunk lands first (the head is not the lowest point lying supine): the head's own speed when it
+    # touches is measured, never more than a free fall of 0.4 m gives (sqrt(2 g h) = 2.8 m/s)
+    assert 0.0 < first["speed_mps"] < 2.9
+    assert first["peak_g"] > 1.0 and first["peak_force_n"] > 0.0 and first["hic15"] >= 0.0
+    assert first["t"] > 0.28  # not before it can have fallen 0.4 m
+    assert max(loads["contact_peak_bw"]["pelvis"], loads["contact_peak_bw"]["torso"]) > 3.0
+
+
+def test_hic_of_a_constant_pulse():
+    dt = 0.002
+    a = np.concatenate([np.zeros(10), np.full(30, 50.0), np.zeros(10)])
+    # the best window is the longest one allowed: 7 samples (14 ms <= 15 ms) at 50 g
+    assert hic(a, dt) == pytest.approx(0.014 * 50.0 ** 2.5, rel=1e-9)
+    assert hic(np.zeros(5), dt) == 0.0
+
+
+def test_run_record_has_loads_plot_and_series(tmp_path):
+    r = stuntman.run("stand-2d", duration=0.3, out=tmp_path / "r")
+    assert (tmp_path / "r" / "loads.png").stat().st_size > 0
+    z = np.load(tmp_path / "r" / "loads.npz")
+    assert z["force_bw_c0"].shape[0] == len(z["time"]) == 31
+    loads = r.summary["characters"]["c0"]["audit"]["loads"]
+    assert set(loads["joints"]) == set(r.world.characters[0].info.hinges)
+    assert all(set(v) >= {"peak_speed_rad_s", "peak_torque_nm", "peak_power_w"} for v in loads["joints"].values())
