@@ -25,7 +25,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--param", action="append", default=[])
+    ap.add_argument("--solref", type=float, nargs=2, default=None, help="try other contact solref (probe)")
+    ap.add_argument("--solimp", type=float, nargs=5, default=None, help="try other contact solimp (probe)")
     a = ap.parse_args()
+    from stuntman.sim import world as world_mod
+    for mod in (build, world_mod):  # probe only: the contact parameters every geom is built with
+        if a.solref:
+            mod.CONTACT_SOLREF = tuple(a.solref)
+        if a.solimp:
+            mod.CONTACT_SOLIMP = tuple(a.solimp)
     params = dict(p.split("=", 1) for p in a.param)
     s = Session("walk-3d", seed=a.seed, write=False, params=params or None)
     m, d = s.m, s.d
@@ -58,7 +66,9 @@ def main() -> None:
     edges = np.flatnonzero(np.diff(np.concatenate([[0], lost.astype(int), [0]])))
     durs = (edges[1::2] - edges[::2]) * m.opt.timestep
     quiet = (t > 0.5) & (t < 1.0)
-    print(f"contact parameters: solref {build.CONTACT_SOLREF}, solimp {build.CONTACT_SOLIMP}")
+    sr, si = world_mod.FLOOR_CONTACTS[s.world.floor_contact] if not (a.solref or a.solimp) else (
+        build.CONTACT_SOLREF, build.CONTACT_SOLIMP)
+    print(f"floor contact {s.world.floor_contact!r}: solref {sr}, solimp {si}")
     print(f"walking {walking.sum() * m.opt.timestep:.1f} s: both feet lost all floor contact {len(durs)} times"
           + (f", {1000 * durs.min():.0f}-{1000 * durs.max():.0f} ms each (mean {1000 * durs.mean():.0f} ms)"
              if len(durs) else ""))

@@ -69,10 +69,10 @@ def test_friction_scenario_parameter_and_summary():
     import stuntman
 
     r = stuntman.run("stand-3d", duration=0.1, write=False, params={"friction": "0.7"})
-    assert r.summary["floor"] == {"friction": 0.7}
+    assert r.summary["floor"] == {"friction": 0.7, "contact": "stiff"}
     assert r.world.model.geom_friction[0, 0] == 0.7
     r = stuntman.run("stand-3d", duration=0.1, write=False)
-    assert r.summary["floor"] == {"friction": 1.0}
+    assert r.summary["floor"] == {"friction": 1.0, "contact": "stiff"}
 
 
 # --- body parameters -------------------------------------------------------------------------------
@@ -217,3 +217,19 @@ def test_perturbed_episodes_use_the_given_body():
                         body={"height_m": 1.6, "mass_kg": 50.0, "sex": "female"})
     ch = st.world.characters[0]
     assert ch.mass == pytest.approx(50.0) and ch.info.sex == "female" and ch.info.height_m == 1.6
+
+
+def test_floor_contact_profile_reaches_the_compiled_contacts():
+    from stuntman.sim.world import FLOOR_CONTACTS
+
+    for name, (solref, solimp) in FLOOR_CONTACTS.items():
+        w = World([CharacterConfig("skeleton3d")], floor_contact=name)
+        m, d = w.model, w.data
+        w.reset()
+        mujoco.mj_step(m, d, 20)
+        rows = [i for i in range(d.ncon) if 0 in (m.geom_bodyid[d.contact.geom1[i]], m.geom_bodyid[d.contact.geom2[i]])]
+        assert rows
+        np.testing.assert_array_equal(d.contact.solref[rows], np.tile(solref, (len(rows), 1)))
+        np.testing.assert_array_equal(d.contact.solimp[rows], np.tile(solimp, (len(rows), 1)))
+    with pytest.raises(ValueError, match="valid: stiff, damped"):
+        World([CharacterConfig("skeleton3d")], floor_contact="bouncy")

@@ -70,6 +70,11 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"{name}: {' -> '.join(c['sequence'])}; standing={c['final']['standing']}; "
                        f"audit clean={a['clean']} (peak torque {a['peak_torque_ratio']:.2f} of limit, "
                        f"external force {a['external_force_outside_perturbations']:g} N, state writes {a['state_writes']})")
+            over = a.get("loads", {}).get("exceedances", [])
+            if over:
+                typer.echo(f"{name}: loads over tolerance: " + "; ".join(
+                    f"{e['load']} at {e['where']} {e['value']:g} {e['unit']} (limit {e['limit']:g}, t={e['t']:.2f} s)"
+                    for e in over))
         typer.echo(f"{s['sim_time']:.2f} s simulated in {s['wall_time']:.2f} s "
                    f"({s['speed']['real_time_factor']}x real time); record in {r.out_dir}")
         if r.status != "ok":

@@ -1,4 +1,5 @@
-"""Body and floor overrides that every scenario takes: ``height``, ``mass``, ``sex`` and ``friction``.
+"""Body and floor overrides that every scenario takes: ``height``, ``mass``, ``sex``, ``friction``, and the
+opt-in ``torque_velocity`` (0/1: characters.torque_velocity) and ``floor_contact`` (sim.world.FLOOR_CONTACTS).
 
 They are scenario parameters like any other (``stuntman run fig1 --param friction=0.8`` is the same as
 ``--friction 0.8``), but they are not the scenario factory's own: ``split`` takes them out of a parameter
@@ -12,9 +13,9 @@ from __future__ import annotations
 
 from stuntman.characters import body as body_mod
 from stuntman.scenarios.base import Scenario
-from stuntman.sim.world import check_friction
+from stuntman.sim.world import check_floor_contact, check_friction
 
-NAMES = ("height", "mass", "sex", "friction", "torque_velocity")
+NAMES = ("height", "mass", "sex", "friction", "torque_velocity", "floor_contact")
 _TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
 
 
@@ -35,6 +36,8 @@ def apply(sc: Scenario, over: dict) -> Scenario:
         except (TypeError, ValueError):
             raise ValueError(f"friction {over['friction']!r} is not a number") from None
         sc.floor_friction = check_friction(mu)
+    if "floor_contact" in over:
+        sc.floor_contact = check_floor_contact(str(over["floor_contact"]))
     if "torque_velocity" in over:
         v = str(over["torque_velocity"]).lower()
         if v not in _TRUE + _FALSE:

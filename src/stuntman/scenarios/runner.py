@@ -141,7 +141,7 @@ class Session:
         rng = np.random.default_rng(seed)
         for cfg in sc.characters:
             cfg.joint_noise_rad = sc.joint_noise_rad
-        self.world = world = World(sc.characters, sc.props, sc.floor_friction)
+        self.world = world = World(sc.characters, sc.props, sc.floor_friction, sc.floor_contact)
         self.pools = pools = _pools(sc, world)
         self.learned: dict[str, list[str]] = {}
         if learned is not None:
@@ -252,7 +252,7 @@ class Session:
             "characters": {},
             "commands": [c.text() for c in self.queue],
             "learned_preconditions": self.learned,
-            "floor": {"friction": world.floor_friction},
+            "floor": {"friction": world.floor_friction, "contact": world.floor_contact},
         }
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {

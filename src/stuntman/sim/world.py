@@ -26,6 +26,16 @@ GROUND_FRICTION = 1.0  # default sliding friction coefficient of the floor (and 
 FLOOR_PRIORITY = 1
 FRICTION_RANGE = (0.1, 2.0)  # accepted floor friction coefficients (ice-like to rubber on concrete)
 FLOOR_PROPS = ("stairs",)  # props whose surfaces are floor (take the floor friction); chair and ball keep 1.0
+# Floor contact parameters, by name (solref, solimp): every contact with the floor or the stairs uses the
+# floor's (priority). "stiff" is the default, the body geoms' own (characters.build.CONTACT_SOLREF/SOLIMP).
+# "damped" (opt-in, scenario parameter floor_contact=damped): a 12 ms time constant and a 5 mm impedance
+# ramp from 0.90 to 0.95. Measured in walk-3d seed 0 (benchmarks/foot_contacts.py, every physics step):
+# "stiff" 269 losses of all foot contact during the walk (2-16 ms each), deepest foot penetration 7.0 mm
+# walking, 0.12 mm standing; "damped" 25 losses, 10.3 mm walking, 0.56 mm standing.
+FLOOR_CONTACTS = {
+    "stiff": (CONTACT_SOLREF, CONTACT_SOLIMP),
+    "damped": ((0.012, 1.0), (0.9, 0.95, 0.005, 0.5, 2.0)),
+}
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")
 INITIAL_FOOT_PENETRATION_M = 0.0005
@@ -124,13 +134,22 @@ def check_friction(mu: float) -> float:
     return mu
 
 
-def _floor_surface(g, friction: float) -> None:
-    """Make ``g`` a floor surface: its friction (and contact parameters) win every contact."""
+def check_floor_contact(name: str) -> str:
+    if name not in FLOOR_CONTACTS:
+        raise ValueError(f"unknown floor contact {name!r}; valid: {', '.join(FLOOR_CONTACTS)}")
+    return name
+
+
+def _floor_surface(g, friction: float, contact: str = "stiff") -> None:
+    """Make ``g`` a floor surface: its friction and contact parameters win every contact."""
     g.friction = [friction, 0.005, 0.0001]
     g.priority = FLOOR_PRIORITY
+    solref, solimp = FLOOR_CONTACTS[contact]
+    g.solref, g.solimp = list(solref), list(solimp)
 
 
-def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction: float = GROUND_FRICTION) -> None:
+def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction: float = GROUND_FRICTION,
+              floor_contact: str = "stiff") -> None:
     yaw = math.radians(prop.yaw_deg)
     quat = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
     wb = spec.worldbody
@@ -139,9 +158,9 @@ def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction:
         g = body.add_geom(name=name, type=gtype, size=list(size) + [0] * (3 - len(size)), pos=list(pos))
         g.contype, g.conaffinity = BIT_WORLD, COLLIDES_WITH[BIT_WORLD]
         g.friction = [GROUND_FRICTION, 0.005, 0.0001]
-        if prop.kind in FLOOR_PROPS:
-            _floor_surface(g, floor_friction)
         g.solref, g.solimp = list(CONTACT_SOLREF), list(CONTACT_SOLIMP)
+        if prop.kind in FLOOR_PROPS:
+            _floor_surface(g, floor_friction, floor_contact)
         g.rgba = list(rgba)
         return g
 
@@ -169,10 +188,13 @@ def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction:
 
 
 def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] = (),
-                     floor_friction: float = GROUND_FRICTION) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
+                     floor_friction: float = GROUND_FRICTION,
+                     floor_contact: str = "stiff") -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
     """Assemble floor, light, props and characters into one spec. ``floor_friction`` is the sliding
-    friction of every contact with the floor and the stairs (see ``FLOOR_PRIORITY``)."""
+    friction of every contact with the floor and the stairs, ``floor_contact`` names their contact
+    parameters in ``FLOOR_CONTACTS`` (see ``FLOOR_PRIORITY``)."""
     floor_friction = check_friction(floor_friction)
+    check_floor_contact(floor_contact)
     names = [c.name for c in characters]
     if len(set(names)) != len(names):
         raise ValueError(f"character names must be unique, got {names}")
@@ -198,11 +220,11 @@ def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] 
     floor = wb.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE,
                         size=[GROUND_HALF_SIZE_M, GROUND_HALF_SIZE_M, 0.1], material="grid")
     floor.contype, floor.conaffinity = BIT_WORLD, COLLIDES_WITH[BIT_WORLD]
-    _floor_surface(floor, floor_friction)
     floor.solref, floor.solimp = list(CONTACT_SOLREF), list(CONTACT_SOLIMP)
+    _floor_surface(floor, floor_friction, floor_contact)
     wb.add_light(name="sun", pos=[0, 0, 6], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=0, diffuse=[0.8, 0.8, 0.8])
     for i, p in enumerate(props):
-        _add_prop(spec, p, i, floor_friction)
+        _add_prop(spec, p, i, floor_friction, floor_contact)
     infos = []
     for c in characters:
         cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex, c.torque_velocity)
@@ -216,11 +238,13 @@ class World:
     """Compiled model + data + per-character index maps."""
 
     def __init__(self, characters: list[CharacterConfig], props: list[PropConfig] = (),
-                 floor_friction: float = GROUND_FRICTION):
+                 floor_friction: float = GROUND_FRICTION, floor_contact: str = "stiff"):
         self.character_configs = list(characters)
         self.prop_configs = list(props)
         self.floor_friction = check_friction(floor_friction)
-        self.spec, infos = build_world_spec(self.character_configs, self.prop_configs, self.floor_friction)
+        self.floor_contact = check_floor_contact(floor_contact)
+        self.spec, infos = build_world_spec(self.character_configs, self.prop_configs, self.floor_friction,
+                                            self.floor_contact)
         self.model = self.spec.compile()
         self.data = mujoco.MjData(self.model)
         self.characters = [Character(self.model, c.name, info, c)
