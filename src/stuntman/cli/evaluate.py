@@ -8,7 +8,7 @@ from typing import List, Optional
 
 import typer
 
-from stuntman.cli import body_options
+from stuntman.cli import body_options, vary_options
 from stuntman.cli.common import EXIT_UNSTABLE
 from stuntman.cli.common import fail as _fail
 
@@ -26,6 +26,12 @@ def register(app: typer.Typer) -> None:
         height: Optional[float] = body_options.HEIGHT,
         mass: Optional[float] = body_options.MASS,
         sex: Optional[str] = body_options.SEX,
+        vary: bool = vary_options.VARY,
+        height_range: Optional[str] = vary_options.HEIGHT_RANGE,
+        bmi_range: Optional[str] = vary_options.BMI_RANGE,
+        friction_range: Optional[str] = vary_options.FRICTION_RANGE,
+        sexes: Optional[str] = vary_options.SEXES,
+        vary_spec: Optional[Path] = vary_options.VARY_SPEC,
     ) -> None:
         """Success rate of controllers started from their nominal start after the paper's perturbation
         process (section 4.2.2), judged by their post-conditions, with the reasons for the failures."""
@@ -33,6 +39,7 @@ def register(app: typer.Typer) -> None:
         from stuntman.controllers import registry as creg
         from stuntman.learn.episode import PerturbationBounds
         from stuntman.learn.episode import evaluate as run_eval
+        from stuntman.learn.binning import bin_outcomes, table_lines
         from stuntman.learn.episode import summarize
 
         reg = creg.registry()
@@ -48,10 +55,15 @@ def register(app: typer.Typer) -> None:
         bounds = PerturbationBounds(force_max, duration, offset_max)
         try:
             body = body_options.character_kwargs(height, mass, sex)
+            dist = vary_options.distribution(vary, height_range, bmi_range, friction_range, sexes, vary_spec)
         except ValueError as e:
             _fail(str(e))
+        if dist is not None and body:
+            _fail("--vary draws the body; it cannot be combined with --height, --mass or --sex")
         typer.echo(f"perturbation: pelvis force U[0, {force_max:g}] N in a random direction for {duration:g} s, "
                    f"PD target offsets U[-{offset_max:g}, {offset_max:g}] rad; {trials} trials, seed {seed}")
+        if dist is not None:
+            typer.echo(f"bodies and floors drawn per trial: {dist.describe()}")
         typer.echo(f"{'controller':<16} {'character':<13} {'success':>8} {'rate':>6}  main failure")
         for n in names:
             for kind in ([character] if character else [k for k in KINDS if k in supported[n]]):
@@ -59,8 +71,12 @@ def register(app: typer.Typer) -> None:
                     if controller == "all":
                         continue
                     _fail(f"controller {n!r} does not support {kind!r}; it supports: {', '.join(supported[n])}")
-                r = summarize(run_eval(n, kind, trials, seed, bounds, body=body or None))
+                episodes = run_eval(n, kind, trials, seed, bounds, body=body or None, vary=dist)
+                r = summarize(episodes)
                 main = next(iter(r["failures"].items()), None)
                 why = f"{main[1]}x {main[0]}" if main else "-"
                 audit = "" if r["audit_clean"] else "  [AUDIT NOT CLEAN]"
                 typer.echo(f"{n:<16} {kind:<13} {r['successes']:>3}/{r['trials']:<4} {100 * r['rate']:>5.0f}%  {why}{audit}")
+                if dist is not None:
+                    for line in table_lines(bin_outcomes(episodes, dist)):
+                        typer.echo(line)

@@ -26,7 +26,7 @@ from stuntman.learn.features import features
 from stuntman.sim.audit import Audit
 from stuntman.sim.perturb import Perturbations, Push
 from stuntman.sim.sensors import SensorSuite
-from stuntman.sim.world import World
+from stuntman.sim.world import GROUND_FRICTION, World
 
 CONTROL_DT_S = 0.02
 TIMESTEP_STEPS = 10  # physics steps per control tick (2 ms each)
@@ -55,6 +55,11 @@ class Episode:
     push_dir_deg: float
     audit_clean: bool
     pre_held: bool  # the controller's hand-written pre-conditions held at hand-over
+    # the evaluated character's body and the floor (what ``--vary`` draws; the defaults otherwise)
+    height_m: float = math.nan
+    mass_kg: float = math.nan
+    sex: str = ""
+    friction: float = math.nan
 
 
 class HoldPose(Controller):
@@ -89,13 +94,14 @@ class PerturbedStart:
     ``finish()`` runs the controller). Lets active sampling look at many starts and finish only some."""
 
     def __init__(self, controller: str, kind: str, rng: np.random.Generator, bounds: PerturbationBounds,
-                 variant: str | None = None, body: dict | None = None):
+                 variant: str | None = None, body: dict | None = None, floor_friction: float | None = None):
         self.controller, self.kind = controller, kind
         self.cls = cls = creg.get_class(controller, kind)
         self.spec = spec = start_spec(cls, kind, variant)
         cfg = dataclasses.replace(spec.character, name="c0", **(body or {}))  # body: CharacterConfig keywords
         others = [dataclasses.replace(o, name=f"other{i}") for i, o in enumerate(spec.others)]
-        self.world = world = World([cfg] + others, spec.props)
+        friction = GROUND_FRICTION if floor_friction is None else floor_friction
+        self.world = world = World([cfg] + others, spec.props, friction)
         world.reset(rng)
         self.m, self.d = world.model, world.data
         self.ch = ch = world.characters[0]
@@ -149,8 +155,10 @@ class PerturbedStart:
                                                    cls.eval_horizon_s)
             except FloatingPointError as e:
                 label, reason = -1, f"unstable: {e}"
+        info = self.ch.info
         return Episode(self.controller, self.kind, label, reason, t0, float(self.d.time), self.features,
-                       self.magnitude, self.direction, bool(self.audit.report()["clean"]), bool(pre_held))
+                       self.magnitude, self.direction, bool(self.audit.report()["clean"]), bool(pre_held),
+                       info.height_m, info.mass_kg, info.sex, self.world.floor_friction)
 
 
 def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tick=None) -> tuple[int, str]:
@@ -176,17 +184,31 @@ def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tic
 
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
                 bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
-                body: dict | None = None) -> Episode:
-    return PerturbedStart(controller, kind, rng, bounds, variant, body).finish()
+                body: dict | None = None, floor_friction: float | None = None) -> Episode:
+    return PerturbedStart(controller, kind, rng, bounds, variant, body, floor_friction).finish()
+
+
+def run_stream_episode(controller: str, kind: str, ss: np.random.SeedSequence,
+                       bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
+                       body: dict | None = None, vary=None) -> Episode:
+    """The episode of seed sequence ``ss``. With ``vary`` (a ``learn.variation.BodyFloorDistribution``)
+    the evaluated character's body and the floor friction are drawn from ``ss``'s body stream
+    (``variation.body_stream``) and replace ``body``; the perturbation draws are the same either way."""
+    friction = None
+    if vary is not None:
+        bf = vary.sample_for(ss)
+        body, friction = bf.character_kwargs(), bf.friction
+    return run_episode(controller, kind, np.random.default_rng(ss), bounds, variant, body, friction)
 
 
 def evaluate(controller: str, kind: str, trials: int = 20, seed: int = 0,
              bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
-             body: dict | None = None) -> list[Episode]:
+             body: dict | None = None, vary=None) -> list[Episode]:
     """``trials`` independent episodes; trial i uses ``SeedSequence(seed).spawn`` stream i. ``body``:
-    ``CharacterConfig`` keywords (``height_m``, ``mass_kg``, ``sex``) for the evaluated character."""
+    ``CharacterConfig`` keywords (``height_m``, ``mass_kg``, ``sex``) for the evaluated character;
+    ``vary``: a body-and-floor distribution drawn from per trial instead (see ``run_stream_episode``)."""
     streams = np.random.SeedSequence(seed).spawn(trials)
-    return [run_episode(controller, kind, np.random.default_rng(ss), bounds, variant, body) for ss in streams]
+    return [run_stream_episode(controller, kind, ss, bounds, variant, body, vary) for ss in streams]
 
 
 def summarize(episodes: list[Episode]) -> dict:
