@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from stuntman.cli import body_options
+from stuntman.cli import body_options, vary_options
 from stuntman.cli.common import fail as _fail
 
 learn_app = typer.Typer(no_args_is_help=True, help="Learned pre-conditions (paper section 4.2).")
@@ -31,6 +31,12 @@ def sample_cmd(
     height: Optional[float] = body_options.HEIGHT,
     mass: Optional[float] = body_options.MASS,
     sex: Optional[str] = body_options.SEX,
+    vary: bool = vary_options.VARY,
+    height_range: Optional[str] = vary_options.HEIGHT_RANGE,
+    bmi_range: Optional[str] = vary_options.BMI_RANGE,
+    friction_range: Optional[str] = vary_options.FRICTION_RANGE,
+    sexes: Optional[str] = vary_options.SEXES,
+    vary_spec: Optional[Path] = vary_options.VARY_SPEC,
 ) -> None:
     """Sample labelled episodes (paper 4.2.2) into chunked files, in parallel, resumable."""
     from stuntman.learn.episode import PerturbationBounds
@@ -43,8 +49,11 @@ def sample_cmd(
                                     offset_max if offset_max is not None else b.target_offset_rad)
     try:
         body = body_options.character_kwargs(height, mass, sex) or None
+        dist = vary_options.distribution(vary, height_range, bmi_range, friction_range, sexes, vary_spec)
+        if dist is not None:
+            typer.echo(f"bodies and floors drawn per episode: {dist.describe()}")
         r = sample(controller, character, n, out, seed=seed, bounds=bounds, workers=workers, chunk=chunk, ray=ray,
-                   progress=True, variant=variant, body=body)
+                   progress=True, variant=variant, body=body, vary=dist)
     except (DatasetError, KeyError, ValueError) as e:
         _fail(e.args[0] if e.args else str(e))
         return

@@ -8,7 +8,12 @@ A dataset is a directory:
 ``chunk_NNNNN.npz``       episodes ``[k * chunk_size, (k + 1) * chunk_size)``: ``index`` (int64), ``X``
                           (float64, features at hand-over), ``y`` (+1 success / -1 failure), ``t_handover``,
                           ``duration`` (s of controller time until the label was known), ``push_n``,
-                          ``push_dir_deg``, ``audit_clean``; written atomically (temporary file + rename).
+                          ``push_dir_deg``, ``audit_clean``, and the body and floor of each episode:
+                          ``height_m``, ``mass_kg``, ``sex``, ``friction``; written atomically (temporary
+                          file + rename).
+
+With ``vary`` (a ``learn.variation.BodyFloorDistribution``, recorded in the manifest as ``vary``) episode
+``i`` draws its body and floor from its own stream too (``variation.body_stream``).
 
 Episode ``i`` draws all its randomness from ``SeedSequence(seed).spawn(n)[i]``, so which worker runs it and
 in what order does not matter: a run that is killed and started again with the same arguments skips the
@@ -30,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from stuntman.learn.episode import PerturbationBounds, run_episode
+from stuntman.learn.episode import PerturbationBounds, run_stream_episode
 from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 
 DEFAULT_CHUNK = 50
@@ -52,7 +57,7 @@ def _versions() -> dict:
             "scikit-learn": sklearn.__version__, "python": platform.python_version()}
 
 
-def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None) -> dict:
+def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None, vary=None) -> dict:
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
 
@@ -61,11 +66,11 @@ def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None)
     return {"format": "stuntman-dataset/1", "controller": controller, "controller_class": cls.__qualname__,
             "character": kind, "start_variant": variant, "feature_spec": FEATURE_SPEC_VERSION, "feature_names": feature_names(info),
             "n": n, "seed": seed, "chunk_size": chunk, "bounds": dataclasses.asdict(bounds),
-            "body": body or None, "versions": _versions()}
+            "body": body or None, "vary": vary, "versions": _versions()}
 
 
 _IDENTITY = ("format", "controller", "character", "start_variant", "feature_spec", "n", "seed", "chunk_size",
-             "bounds", "body")
+             "bounds", "body", "vary")
 
 
 def _chunk_path(out: Path, k: int) -> Path:
@@ -73,14 +78,18 @@ def _chunk_path(out: Path, k: int) -> Path:
 
 
 def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int, bounds: dict,
-              variant: str | None = None, body: dict | None = None) -> dict:
+              variant: str | None = None, body: dict | None = None, vary: dict | None = None) -> dict:
     """Episodes of chunk k (a pure function of its arguments; runs in a worker). ``body``:
-    ``CharacterConfig`` keywords of the sampled character (default body if None)."""
+    ``CharacterConfig`` keywords of the sampled character (default body if None); ``vary``: a
+    ``BodyFloorDistribution.as_dict()`` to draw each episode's body and floor from instead."""
+    from stuntman.learn.variation import BodyFloorDistribution
+
     streams = np.random.SeedSequence(seed).spawn(n)
     b = PerturbationBounds(**bounds)
+    dist = BodyFloorDistribution.from_dict(vary) if vary is not None else None
     rows = []
     for i in range(k * chunk, min(n, (k + 1) * chunk)):
-        e = run_episode(controller, kind, np.random.default_rng(streams[i]), b, variant, body)
+        e = run_stream_episode(controller, kind, streams[i], b, variant, body, dist)
         rows.append((i, e))
     return {
         "index": np.array([i for i, _ in rows], dtype=np.int64),
@@ -91,6 +100,10 @@ def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int,
         "push_n": np.array([e.push_n for _, e in rows]),
         "push_dir_deg": np.array([e.push_dir_deg for _, e in rows]),
         "audit_clean": np.array([e.audit_clean for _, e in rows]),
+        "height_m": np.array([e.height_m for _, e in rows]),
+        "mass_kg": np.array([e.mass_kg for _, e in rows]),
+        "sex": np.array([e.sex for _, e in rows]),
+        "friction": np.array([e.friction for _, e in rows]),
     }
 
 
@@ -116,8 +129,9 @@ class SampleReport:
 def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
            bounds: PerturbationBounds | None = None, workers: int | None = None, chunk: int = DEFAULT_CHUNK,
            ray: str | None = None, progress: bool = False, variant: str | None = None,
-           body: dict | None = None) -> SampleReport:
-    """Make (or complete) a dataset of ``n`` labelled episodes in ``out``."""
+           body: dict | None = None, vary=None) -> SampleReport:
+    """Make (or complete) a dataset of ``n`` labelled episodes in ``out``; ``vary``: a
+    ``BodyFloorDistribution`` to draw each episode's body and floor from (not with ``body``)."""
     from stuntman.controllers import registry as creg
 
     try:
@@ -126,10 +140,13 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
         raise DatasetError(e.args[0]) from None
     if n <= 0 or chunk <= 0:
         raise DatasetError("n and chunk must be positive")
+    if vary is not None and body:
+        raise DatasetError("--vary draws the body; it cannot be combined with --height, --mass or --sex")
+    vary = vary.validate().as_dict() if vary is not None else None
     bounds = bounds or cls.sampling_bounds or DEFAULT_SAMPLING_BOUNDS
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    man = _manifest(controller, kind, n, seed, bounds, chunk, variant, body)
+    man = _manifest(controller, kind, n, seed, bounds, chunk, variant, body, vary)
     mpath = out / "dataset.json"
     if mpath.exists():
         old = json.loads(mpath.read_text())
@@ -148,15 +165,15 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     t0 = time.perf_counter()
     bar = _progress(progress, made)
     if ray is not None:
-        _run_ray(ray, out, todo, args, chunk, cb, variant, bar, body)
+        _run_ray(ray, out, todo, args, chunk, cb, variant, bar, body, vary)
     elif workers == 1 or len(todo) <= 1:
         for k in todo:
-            res = run_chunk(*args, k, chunk, cb, variant, body)
+            res = run_chunk(*args, k, chunk, cb, variant, body, vary)
             _save_chunk(out, k, res)
             _advance(bar, len(res["y"]))
     else:
         with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant, body): k for k in todo}
+            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant, body, vary): k for k in todo}
             for f in cf.as_completed(futs):
                 res = f.result()
                 _save_chunk(out, futs[f], res)
@@ -167,14 +184,14 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
 
 
 def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar,
-             body=None) -> None:
+             body=None, vary=None) -> None:
     try:
         import ray
     except ImportError:
         raise DatasetError("--ray needs the 'ray' package (pip install 'ray[default]')") from None
     ray.init(address=None if address == "local" else address, ignore_reinit_error=True, log_to_driver=False)
     remote = ray.remote(run_chunk)
-    refs = {remote.remote(*args, k, chunk, bounds, variant, body): k for k in todo}
+    refs = {remote.remote(*args, k, chunk, bounds, variant, body, vary): k for k in todo}
     pending = list(refs)
     while pending:
         done, pending = ray.wait(pending, num_returns=1)
