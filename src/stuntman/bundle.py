@@ -178,7 +178,7 @@ def check_compatible(manifest: dict) -> list[str]:
     """Raise BundleError if this installation cannot use the bundle; return warnings otherwise."""
     from stuntman.characters import KINDS
     from stuntman.controllers import registry as creg
-    from stuntman.learn.features import FEATURE_SPEC_VERSION
+    from stuntman.learn.features import FEATURE_SPEC_VERSION, spec_mismatch_message
 
     import stuntman
 
@@ -211,8 +211,7 @@ def check_compatible(manifest: dict) -> list[str]:
         raise BundleError(f"controller {ctrl!r} is provided here by {cls.__module__}.{cls.__qualname__}, the bundle "
                           f"was made with {want.get('module')}.{want.get('qualname')}")
     if "feature_spec" in manifest and manifest["feature_spec"] != FEATURE_SPEC_VERSION:
-        raise BundleError(f"bundle's learned pre-condition uses feature spec {manifest['feature_spec']}; this stuntman "
-                          f"uses {FEATURE_SPEC_VERSION}")
+        raise BundleError(spec_mismatch_message("bundle's learned pre-condition", manifest["feature_spec"]))
     warnings = []
     mine = parameters(cls)
     theirs = manifest.get("parameters", {})

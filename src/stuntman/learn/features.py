@@ -4,7 +4,7 @@ Independent of the character's horizontal position and heading: positions and ve
 are expressed in the heading frame (x forward, y left) relative to the midpoint of the ankles, so a
 state and the same state moved or turned on the floor have the same features.
 
-Spec ``FEATURE_SPEC_VERSION = 1`` (names from ``feature_names``):
+Spec ``FEATURE_SPEC_VERSION = 2`` (names from ``feature_names``):
 
 * ``q:<hinge>`` and ``qd:<hinge>``: every hinge angle (rad) and rate (rad/s), actuator order;
 * ``com_x``, ``com_y`` (3D only), ``com_z``: COM relative to the ankle midpoint, heading frame (m);
@@ -14,7 +14,13 @@ Spec ``FEATURE_SPEC_VERSION = 1`` (names from ``feature_names``):
 * ``pelvis_z``, ``head_z`` (m);
 * ``support_margin``: signed distance of the COM projection to the support boundary, clipped to
   [-1, 1] m (-1 without foot contact);
-* ``contact:<body>``: 1 if that body touches the environment.
+* ``contact:<body>``: 1 if that body touches the environment;
+* (new in spec 2) the body and the floor, so that one model can be sampled over bodies and floors
+  (``learn sample --vary``): ``body_height_m``, ``body_mass_kg``, ``body_female`` (1 for de Leva's female
+  table, 0 for the male), ``floor_friction`` (the floor's sliding friction coefficient).
+
+Spec 1 (up to the contacts, no body or floor) is not read any more: its models, bundles and datasets are
+refused with ``spec_mismatch_message``.
 """
 
 from __future__ import annotations
@@ -23,8 +29,9 @@ import math
 
 import numpy as np
 
-FEATURE_SPEC_VERSION = 1
+FEATURE_SPEC_VERSION = 2
 MARGIN_CLIP_M = 1.0
+BODY_FLOOR_FEATURES = ("body_height_m", "body_mass_kg", "body_female", "floor_friction")
 
 
 def feature_names(info) -> list[str]:
@@ -34,7 +41,15 @@ def feature_names(info) -> list[str]:
     names += [f"com_{a}" for a in xyz] + [f"com_v{a}" for a in xyz] + [f"up_{a}" for a in xyz]
     names += ["fwd_z", "pelvis_z", "head_z", "support_margin"]
     names += [f"contact:{b}" for b in info.bodies]
+    names += list(BODY_FLOOR_FEATURES)
     return names
+
+
+def spec_mismatch_message(what: str, version) -> str:
+    """The one-line refusal of a model, bundle or dataset made with another feature spec."""
+    return (f"{what} uses feature spec {version!r}, this stuntman uses spec {FEATURE_SPEC_VERSION} (body and "
+            f"floor features added); re-sample the dataset (stuntman learn sample) and re-train the model "
+            f"(stuntman learn train)")
 
 
 def features(s) -> np.ndarray:
@@ -55,4 +70,6 @@ def features(s) -> np.ndarray:
     margin = -MARGIN_CLIP_M if not np.isfinite(margin) else max(-MARGIN_CLIP_M, min(MARGIN_CLIP_M, margin))
     parts.append(np.array([s.trunk_fwd[2], s.pelvis_height, s.head_height, margin]))
     parts.append(s.body_contact.astype(float))
+    info = s.info
+    parts.append(np.array([info.height_m, info.mass_kg, 1.0 if info.sex == "female" else 0.0, s.floor_friction]))
     return np.concatenate(parts)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import skops.io as sio
 
-from stuntman.learn.features import FEATURE_SPEC_VERSION
+from stuntman.learn.features import FEATURE_SPEC_VERSION, spec_mismatch_message
 
 FORMAT = "stuntman-precondition/1"
 _SAFE_PREFIXES = ("sklearn.", "numpy.", "scipy.", "builtins.")
@@ -51,8 +51,7 @@ def load_model(path: str | Path, controller: str | None = None, character: str |
         if want is not None and meta.get(key) != want:
             raise ModelFileError(f"{path} was trained for {key} {meta.get(key)!r}, not {want!r}")
     if meta.get("feature_spec") != FEATURE_SPEC_VERSION:
-        raise ModelFileError(f"{path} uses feature spec {meta.get('feature_spec')!r}; this stuntman uses "
-                             f"{FEATURE_SPEC_VERSION}")
+        raise ModelFileError(spec_mismatch_message(f"model file {path}", meta.get("feature_spec")))
     if feature_names is not None and meta.get("feature_names") != list(feature_names):
         raise ModelFileError(f"{path} was trained on other features ({len(meta.get('feature_names', []))} names) "
                              f"than this character has ({len(feature_names)})")

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from stuntman.learn.episode import PerturbationBounds, run_stream_episode
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
+from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names, spec_mismatch_message
 
 DEFAULT_CHUNK = 50
 # The paper's process with bounds wide enough that both success and failure occur for most controllers.
@@ -239,6 +239,8 @@ def load(out: str | Path) -> Dataset:
         raise DatasetError(f"{mpath} is not valid JSON: {e}") from None
     if man.get("format") != "stuntman-dataset/1":
         raise DatasetError(f"{mpath} is not a stuntman dataset manifest")
+    if man.get("feature_spec") != FEATURE_SPEC_VERSION:
+        raise DatasetError(spec_mismatch_message(f"dataset {out}", man.get("feature_spec")))
     n_chunks = (man["n"] + man["chunk_size"] - 1) // man["chunk_size"]
     missing = [k for k in range(n_chunks) if not _chunk_path(out, k).exists()]
     if missing:

@@ -73,6 +73,7 @@ class Sensors:
         self.character = ch
         self.info = ch.info
         self.planar = ch.info.planar
+        self.floor_friction = float(world.floor_friction)  # of the compiled world; constant during a run
         self.t = 0.0
         self.props: tuple = ()
         # private buffers written by the suite; controllers get read-only views of them
