@@ -186,3 +186,20 @@ def test_spec_1_dataset_is_refused_by_train(tmp_path):
     r = _run("learn", "train", str(ds), "--out", str(tmp_path / "m.skops"))
     assert r.returncode == 2 and "re-sample" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "m.skops").exists()
+
+
+def test_learn_sample_vary_draws_bodies_into_the_features(tmp_path):
+    from stuntman.learn.sampling import DatasetError, load, sample
+
+    dist = var.BodyFloorDistribution(friction_range=(0.7, 0.9))
+    sample("balance", "terminator2d", 3, tmp_path / "ds", seed=2, workers=1, chunk=3, vary=dist)
+    ds = load(tmp_path / "ds")
+    assert ds.manifest["vary"] == dist.as_dict() and ds.manifest["feature_spec"] == 2
+    drawn = _draws(dist, 2, 3)
+    want = [[d.height_m, d.mass_kg, float(d.sex == "female"), d.friction] for d in drawn]
+    assert np.allclose(ds.X[:, -4:], want)
+    chunk = np.load(tmp_path / "ds" / "chunk_00000.npz")
+    assert list(chunk["sex"]) == [d.sex for d in drawn] and np.allclose(chunk["friction"], [d.friction for d in drawn])
+    with pytest.raises(DatasetError, match="vary"):  # same directory, another distribution: refused
+        sample("balance", "terminator2d", 3, tmp_path / "ds", seed=2, workers=1, chunk=3,
+               vary=var.BodyFloorDistribution())
