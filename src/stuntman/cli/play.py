@@ -32,6 +32,8 @@ from typing import List, Optional
 
 import typer
 
+from stuntman.cli import body_options
+
 STATUS_PERIOD_S = 0.5  # status line refresh (wall time)
 QUIT_WORDS = ("quit", "exit")
 HELP_WORDS = ("help", "?")
@@ -257,6 +259,10 @@ def play(
     viewer: bool = typer.Option(False, "--viewer", help="Open MuJoCo's viewer (needs a display)."),
     pool: Optional[List[str]] = typer.Option(None, "--pool", help="Change the controller pool: +NAME adds a "
                                              "controller, -NAME removes one (c0:+NAME for one character). Repeatable."),
+    height: Optional[float] = body_options.HEIGHT,
+    mass: Optional[float] = body_options.MASS,
+    sex: Optional[str] = body_options.SEX,
+    friction: Optional[float] = body_options.FRICTION,
 ) -> None:
     """Run a scenario in real time, reading commands from a prompt while it runs."""
     from stuntman.control.commands import CommandError
@@ -266,7 +272,9 @@ def play(
         typer.echo("error: --speed must be a positive number", err=True)
         raise typer.Exit(2)
     try:
-        session = Session(scenario, seed=seed, out=out, duration=duration, pool=pool or ())
+        params = body_options.overrides(height, mass, sex, friction)
+        session = Session(scenario, seed=seed, out=out, duration=duration, pool=pool or (),
+                          params=params or None)
     except (KeyError, CommandError, RunDirError, ValueError) as e:
         typer.echo(f"error: {e.args[0] if isinstance(e, KeyError) and e.args else e}", err=True)
         raise typer.Exit(2) from None

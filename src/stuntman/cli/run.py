@@ -10,6 +10,7 @@ from typing import List, Optional
 
 import typer
 
+from stuntman.cli import body_options
 from stuntman.cli.common import EXIT_UNSTABLE
 from stuntman.cli.common import fail as _fail
 
@@ -44,6 +45,10 @@ def register(app: typer.Typer) -> None:
                                         "controllers that serve the same goal: score (the paper's integer "
                                         "scores) or success (the highest calibrated success probability from "
                                         "the --learned models)."),
+        height: Optional[float] = body_options.HEIGHT,
+        mass: Optional[float] = body_options.MASS,
+        sex: Optional[str] = body_options.SEX,
+        friction: Optional[float] = body_options.FRICTION,
     ) -> None:
         """Run a scenario and write its record (events.jsonl, summary.json, trajectory.npz, model.xml,
         timeline.png, and video.mp4 with --video)."""
@@ -66,6 +71,7 @@ def register(app: typer.Typer) -> None:
                     raise CommandError(f"--param {p!r} must look like NAME=VALUE")
                 k, v = p.split("=", 1)
                 params[k.strip()] = v.strip()
+            params.update(body_options.overrides(height, mass, sex, friction))
             r = stuntman.run(scenario, seed=seed, out=out, commands=cmds, video=video_opts, duration=duration,
                              params=params or None, learned=learned, pool=pool or (), handle_signals=True,
                              arbitration=arbitration)
@@ -88,6 +94,11 @@ def register(app: typer.Typer) -> None:
             typer.echo(f"{name}: {' -> '.join(c['sequence'])}; standing={c['final']['standing']}; "
                        f"audit clean={a['clean']} (peak torque {a['peak_torque_ratio']:.2f} of limit, "
                        f"external force {a['external_force_outside_perturbations']:g} N, state writes {a['state_writes']})")
+            over = a.get("loads", {}).get("exceedances", [])
+            if over:
+                typer.echo(f"{name}: loads over tolerance: " + "; ".join(
+                    f"{e['load']} at {e['where']} {e['value']:g} {e['unit']} (limit {e['limit']:g}, t={e['t']:.2f} s)"
+                    for e in over))
         typer.echo(f"{s['sim_time']:.2f} s simulated in {s['wall_time']:.2f} s "
                    f"({s['speed']['real_time_factor']}x real time); record in {r.out_dir}")
         if "video" in s:

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import skops.io as sio
 
-from stuntman.learn.features import FEATURE_SPEC_VERSION
+from stuntman.learn.features import FEATURE_SPEC_VERSION, spec_mismatch_message
 from stuntman.safezip import ZipLimitError, read_members, rebuild
 
 FORMAT = "stuntman-precondition/1"
@@ -269,8 +269,7 @@ def _load(source, path: str, controller, character, feature_names) -> dict:
         if want is not None and meta.get(key) != want:
             raise ModelFileError(f"{path} was trained for {key} {meta.get(key)!r}, not {want!r}")
     if meta.get("feature_spec") != FEATURE_SPEC_VERSION:
-        raise ModelFileError(f"{path} uses feature spec {meta.get('feature_spec')!r}; this stuntman uses "
-                             f"{FEATURE_SPEC_VERSION}")
+        raise ModelFileError(spec_mismatch_message(f"model file {path}", meta.get("feature_spec")))
     problem = _estimator_problem(obj)
     if problem is not None:
         raise ModelFileError(f"{path}: the estimator does not match its metadata ({problem}); refused")

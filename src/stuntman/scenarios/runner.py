@@ -33,10 +33,12 @@ from typing import Iterable
 import mujoco
 import numpy as np
 
+from stuntman.characters.body import body_summary
 from stuntman.control.actuation import ActuatorBank
 from stuntman.control.commands import MAX_COMMANDS, PERTURBATION_VERBS, CommandError, TimedCommand, parse
 from stuntman.control.supervisor import ARBITRATIONS, Supervisor
 from stuntman.controllers import registry as controller_registry
+from stuntman.scenarios import overrides as scenario_overrides
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.audit import Audit
@@ -44,6 +46,7 @@ from stuntman.sim.perturb import (MAX_TOTAL_PUSH_FORCE_N, Perturbations, launch,
                                    throw_from_args)
 from stuntman.sim.record import (PARTS_DIR, EventLog, LazyEvents, LazyTrajectory, Trajectory, load_trajectory,
                                  write_json)
+from stuntman.sim.loads import Loads
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import World
 
@@ -70,6 +73,7 @@ class Run:
     summary: dict
     trajectory: dict[str, np.ndarray]  # a written run: members read from the record on first use
     world: World
+    loads: dict[str, np.ndarray] | None = None  # the loads audit's time series (sim.loads; loads.npz)
 
     @property
     def ok(self) -> bool:
@@ -253,12 +257,14 @@ class Session:
             duration = check_duration(duration)
         if out is not None and write:
             check_out(out)
-        sc = scenario_registry.get(scenario, **(params or {})) if isinstance(scenario, str) else scenario
+        over, params = scenario_overrides.split(params)  # height, mass, sex, friction: every scenario takes them
+        sc = scenario_registry.get(scenario, **params) if isinstance(scenario, str) else scenario
+        scenario_overrides.apply(sc, over)
         self.scenario, self.seed = sc, seed
         rng = np.random.default_rng(seed)
         for cfg in sc.characters:
             cfg.joint_noise_rad = sc.joint_noise_rad
-        self.world = world = World(sc.characters, sc.props)
+        self.world = world = World(sc.characters, sc.props, sc.floor_friction, sc.floor_contact)
         self.pools = pools = _pools(sc, world, pool)
         self.learned: dict[str, list[str]] = {}
         self.learned_models: list[dict] = []  # what --learned attached: controller, character, kind, source
@@ -303,6 +309,7 @@ class Session:
                                               for ch, sup in zip(world.characters, self.sups)})
         self.sensors.update()
         self.audit = Audit(world)
+        self.loads = Loads(world, self.n_ticks * self.chunks_per_tick, self.steps_per_chunk)  # steps the physics
         self.status, self.reason = "ok", ""
         self.step_time = 0.0
         self.wall = 0.0
@@ -350,7 +357,7 @@ class Session:
         audit = self.audit
         for k in range(self.chunks_per_tick):
             t0 = time.perf_counter()
-            mujoco.mj_step(m, d, self.steps_per_chunk)
+            self.loads.step(self.steps_per_chunk)  # mj_step, at the physics rate one by one during impacts
             self.step_time += time.perf_counter() - t0
             if audit.diverged():  # stop before the engine integrates a state it cannot (it may crash)
                 break
@@ -375,9 +382,10 @@ class Session:
         """Summarise, write the record (if any) and return the ``Run``."""
         self.log.close()
         m, d, world, sups = self.m, self.d, self.world, self.sups
-        sc, wall, step_time, traj = self.scenario, self.wall, self.step_time, self.traj
+        sc, wall, step_time, traj = self.scenario, self.wall, self.loads.mj_step_s, self.traj
         ss = self.sensors.update() if self.status != "unstable" else self.sensors.sensors
         rep = self.audit.report(self.perturb.peak_force_n)
+        loads = self.loads.report()
         summary = {
             "scenario": sc.name, "seed": self.seed, "status": self.status, "reason": self.reason,
             "sim_time": round(float(d.time), 4), "wall_time": round(wall, 4),
@@ -390,21 +398,24 @@ class Session:
             "learned_preconditions": self.learned,
             "learned_models": self.learned_models,
             "arbitration": self.arbitration,
+            "floor": {"friction": world.floor_friction, "contact": world.floor_contact},
         }
         if self.status == "interrupted":
             summary["signal"] = signal.Signals(self.signum).name
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
-                "kind": ch.info.kind, "sequence": sup.sequence, "final": s.as_dict(),
+                "kind": ch.info.kind, "body": body_summary(ch.info), "sequence": sup.sequence, "final": s.as_dict(),
                 "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name],
-                          "max_total_perturbation_force_n": rep["max_total_perturbation_force_n"][ch.name]},
+                          "max_total_perturbation_force_n": rep["max_total_perturbation_force_n"][ch.name],
+                          "loads": loads[ch.name]},
             }
         if self.out_dir is None:
-            result = Run(sc.name, self.seed, None, self.status, self.log.events, summary, traj.arrays(), world)
+            result = Run(sc.name, self.seed, None, self.status, self.log.events, summary, traj.arrays(), world,
+                         self.loads.series())
         else:
             traj.close()
             result = Run(sc.name, self.seed, self.out_dir, self.status, LazyEvents(self.out_dir / "events.jsonl"),
-                         summary, LazyTrajectory(self.out_dir), world)
+                         summary, LazyTrajectory(self.out_dir), world, self.loads.series())
             _write(result, traj, world, video)
         return result
 
@@ -496,6 +507,11 @@ def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
     from stuntman.render.plots import write_run_plots
 
     write_run_plots(out)
+    if result.loads is not None:
+        from stuntman.render.loads_plot import plot_loads
+
+        np.savez_compressed(out / "loads.npz", **result.loads)
+        plot_loads(result.loads, result.summary, out / "loads.png")
     if video:
         from stuntman.render import VideoOptions, render_video
 
