@@ -10,12 +10,15 @@ import numpy as np
 import pytest
 
 import stuntman
-from stuntman.controllers.getup3d import PRONE_LYING_DEG, STANCE_MAX_M, SUPINE_LYING_DEG
+from stuntman.controllers.getup3d import ProneToStandingParams, RolloverParams
 from stuntman.learn.episode import run_episode
 from stuntman.scenarios.base import Scenario
-from stuntman.sim.world import CharacterConfig
+from stuntman.sim.world import CharacterConfig, World
 
 KIND = "skeleton3d"
+SUPINE_LYING_DEG = RolloverParams().supine_lying_deg
+PRONE_LYING_DEG = ProneToStandingParams().prone_lying_deg
+STANCE_MAX_M = ProneToStandingParams().stance_max_m
 POOL = ["balance", "rollover", "prone-to-standing", "prone-to-all-fours", "default"]
 HUMAN_STANCE_M = (0.15, STANCE_MAX_M)  # ankle-to-ankle distance of a person standing (m)
 
@@ -185,3 +188,20 @@ def test_fig1_repush_recovers_and_ends_standing():
     assert fails and fails[0] > REPUSH_AT_S
     c0 = r.summary["characters"]["c0"]
     assert c0["audit"]["clean"] and c0["final"]["standing"]
+
+
+def test_params_reach_conditions_and_control():
+    from stuntman.controllers import registry as creg
+    from stuntman.controllers.getup3d import ProneToAllFours, ProneToStanding, Rollover
+
+    info = World([CharacterConfig(KIND, "c0")]).characters[0].info
+    assert creg.make("prone-to-all-fours", info).post is ProneToAllFours.post  # defaults: the class's own
+    a4 = creg.make("prone-to-all-fours", info, params={"pts_push_pelvis_m": 0.3})
+    assert "pelvis>0.3m" in a4.post.label and "pelvis>0.38m" in ProneToAllFours.post.label  # its own post follows
+    pts = creg.make("prone-to-standing", info, params={"stance_max_m": 0.5})
+    assert "ankle_distance<0.5m" in pts.post.label and "ankle_distance<0.4m" in ProneToStanding.post.label
+    roll = creg.make("rollover", info, params=RolloverParams().replace(roll_fail_pelvis_m=0.5))
+    assert "pelvis_below_0.5m" in roll.perf.label and roll.pre.label == Rollover.pre.label
+    # a hands phase allowed only 0.1 s cannot put both hands down: its safeguard fails the episode
+    ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), params={"pts_hands_max_s": 0.1})
+    assert ep.pre_held and ep.label < 0 and "phase_within_safeguard" in ep.reason, ep.reason

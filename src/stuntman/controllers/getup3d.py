@@ -1,7 +1,8 @@
 """Getting up on the 3D skeleton (paper Fig. 1, frames 4-9): ``rollover``, ``prone-to-standing`` (and its
 first stage ``prone-to-all-fours``) and the composite ``supine-to-standing``.
 
-The first three are closed-loop finite state machines over keyframe poses (module-level dicts of degrees below): each
+The first three are closed-loop finite state machines over keyframe poses (degrees, in ``RolloverParams`` and
+``ProneToStandingParams``): each
 phase drives the PD servos toward its keyframe, and the phase changes when a *sensed* event happens (the
 trunk has turned past its side, the hands touch the floor, the knees carry the weight, the centre of
 mass (COM) is over the support formed by the current contact points); elapsed time is only a safeguard
@@ -21,7 +22,7 @@ servoed by the arms) -> deep crouch on the feet alone -> rise with the ankle COP
 hop that brings the feet from ~0.75 m to hip width ("narrow") -> settle -> ``balance``. The knees-out tuck
 still lets the feet slide apart (0.18 -> 0.54 m, then ~0.75 m in the rise); the hop brings them to
 0.25-0.33 m (mean 0.29 m over 40 perturbed starts, ``benchmarks/getup3d_narrow_probe.py``), and the
-post-condition requires ``STANCE_MAX_M``.
+post-condition requires ``stance_max_m``.
 
 Sign conventions (``characters.joints``): positive = the named anatomical motion; ``waist_rotation`` > 0
 turns the chest to the left, ``hip_abduction`` < 0 adducts (crosses the leg over the other one).
@@ -29,6 +30,7 @@ turns the chest to the left, ``hip_abduction`` < 0 adducts (crosses the leg over
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -37,14 +39,238 @@ from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.params import FrozenMap, Params
 from stuntman.sim.geometry import convex_hull, signed_distance
+from stuntman.sim.sensors import GRAVITY
 
 CHARACTERS = ("skeleton3d",)
 CONTROL_DT_S = 0.02
 
-# --- poses (degrees; joints not listed are 0) -------------------------------------------------------------
-# Lying on the back at rest (the nominal start of rollover, as ``default`` leaves a supine body).
-SUPINE_LYING_DEG = {"ankle_dorsiflexion": -20.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
+
+@dataclasses.dataclass(frozen=True)
+class RolloverParams(Params):
+    """Tunables of ``rollover``. Defaults: the values it was written and tested with (poses in degrees;
+    joints not listed are 0; gains per N m of strength).
+
+    Rolls to the left (the body turns about its long axis, left side down). Three keyframes (CMA-ES) after
+    a coil that readies the limbs: ``roll_prep_deg``: left arm overhead (the body rolls over it, not onto
+    it), right arm and right leg reach across the body, chest and head turn left; held until the trunk has
+    turned ``roll_side_cos``. ``roll_over_deg``: the right leg and arm carry on over; held until the
+    anterior axis points down (trunk_fwd z < ``roll_prone_cos``). ``roll_land_deg``: extend into prone
+    lying with medium then soft gains until at rest."""
+
+    # Lying on the back at rest (the nominal start of rollover, as ``default`` leaves a supine body; the pose
+    # rollover relaxes into before a second attempt). ``supine_config`` uses the defaults' value.
+    supine_lying_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": -20.0, "shoulder_abduction": 10.0,
+                                             "elbow_flexion": 10.0})
+    roll_coil_deg: FrozenMap = FrozenMap({  # (CMA-ES)
+        "shoulder_flexion_l": 142.9, "shoulder_abduction_l": 26.0, "elbow_flexion_l": 0.6,
+        "shoulder_flexion_r": 31.7, "shoulder_abduction_r": 26.1, "elbow_flexion_r": 69.0,
+        "hip_flexion_r": 99.4, "hip_abduction_r": -11.6, "hip_rotation_r": 8.6, "knee_flexion_r": 95.6,
+        "hip_flexion_l": 38.7, "knee_flexion_l": 5.9, "waist_rotation": 28.1, "waist_lateral": 2.0,
+        "neck_rotation": -5.1, "neck_flexion": 45, "ankle_dorsiflexion": -16.8})
+    roll_prep_deg: FrozenMap = FrozenMap({  # (CMA-ES)
+        "shoulder_flexion_l": 160.4, "shoulder_abduction_l": 1.7, "elbow_flexion_l": 0,
+        "shoulder_flexion_r": 109.6, "shoulder_abduction_r": -14.5, "elbow_flexion_r": 3.5,
+        "hip_flexion_r": 68.5, "hip_abduction_r": -5.2, "hip_rotation_r": 40, "knee_flexion_r": 77.6,
+        "hip_flexion_l": 69.3, "knee_flexion_l": 0, "waist_rotation": 30, "waist_lateral": 10.9,
+        "neck_rotation": 63.9, "neck_flexion": -45, "ankle_dorsiflexion": -21.7})
+    roll_over_deg: FrozenMap = FrozenMap({  # (CMA-ES)
+        "shoulder_flexion_l": 176.3, "shoulder_abduction_l": 5.5, "elbow_flexion_l": 0,
+        "shoulder_flexion_r": 149.9, "shoulder_abduction_r": 8.7, "elbow_flexion_r": 11.4,
+        "hip_flexion_r": 18.9, "hip_abduction_r": -21.2, "hip_rotation_r": -12.5, "knee_flexion_r": 19.8,
+        "hip_flexion_l": 29.9, "knee_flexion_l": 65.1, "waist_rotation": 30, "waist_lateral": 2.4,
+        "neck_rotation": 6.1, "neck_flexion": -7.1, "ankle_dorsiflexion": -34.0})
+    # lying face down, extended: arms along the trunk, feet pointed (instep down); the end pose of rollover
+    roll_land_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": -40.0, "shoulder_abduction": 10.0,
+                                          "elbow_flexion": 10.0})
+    roll_reset_max_s: float = 3.0  # safeguard of the relax-before-retry phase
+    roll_attempts: int = 2  # a roll that reaches the side and falls back onto the back is tried once more
+    roll_side_cos: float = 0.0  # trunk_fwd z below this: the trunk has turned onto its side -> over
+    roll_prone_cos: float = -0.7  # below this: face down -> land
+    roll_coil_tol_rad: float = 0.15  # coil -> prep once the mean |q - coil| of the moving joints is below this ...
+    roll_coil_max_s: float = 0.8  # ... or after this long (the coil only readies the limbs; nothing is judged by it)
+    roll_prep_max_s: float = 2.5  # safeguards: a phase that lasts longer has failed
+    roll_over_max_s: float = 2.5
+    roll_land_medium_s: float = 0.6  # after landing: medium gains this long, then soft (lets the body settle)
+    roll_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)  # coil, prep, over, the start of land
+    soft_gains: tuple[GainRow, ...] = (GainRow("*", 0.6, 0.06),)  # land (after roll_land_medium_s), reset
+    roll_free_abd_deg: float = 70.0  # "free": an arm the body came to rest on (adducted under it) is drawn out sideways ...
+    roll_free_done_deg: float = 30.0  # ... until both shoulders are abducted this far, then "land" again
+    roll_free_max_s: float = 2.0
+    roll_free_gains: tuple[GainRow, ...] = (GainRow("*", 0.6, 0.06),)
+    roll_free_flex_deg: float = 60.0  # shoulder flexion of the arm being drawn out
+    # post-condition: prone, extended and fairly straight, at rest
+    straight_hip_flex_deg: tuple[float, float] = (-20.0, 30.0)
+    straight_knee_max_deg: float = 35.0
+    straight_hip_abd_deg: tuple[float, float] = (-12.0, 30.0)  # no crossed legs
+    straight_shoulder_abd_min_deg: float = -10.0  # no arm across (under) the body
+    straight_shoulder_flex_deg: tuple[float, float] = (-60.0, 60.0)  # arms along the trunk (not overhead, not under the chest)
+    straight_waist_rot_max_deg: float = 15.0
+    roll_still_com_speed_m_s: float = 0.02  # pre: the body lies still (the paper: "no movement of the COM") ...
+    roll_still_joint_speed_rad_s: float = 0.05  # ... and the limbs have settled (mean |qd|): after a fall, ``default``
+    # relaxes the body first (Fig. 3: fall -> default -> rollover)
+    roll_fail_pelvis_m: float = 0.35  # failure: the pelvis above this (something pushed the body up)
+
+
+@dataclasses.dataclass(frozen=True)
+class ProneToStandingParams(Params):
+    """Tunables of ``prone-to-standing`` and of its first stage ``prone-to-all-fours`` (one dataclass; each
+    loads its own file). Defaults: the values they were written and tested with (poses in degrees, joints
+    not listed are 0; gains per N m of strength).
+
+    Phase keyframes (CMA-ES where marked). "hands": the hands go to the floor beside the chest (elbows up
+    and back). "push": the arms straighten and the hips and knees fold under the body: hands and knees
+    (toes tucked). Then the squat route from all fours (paper Fig. 1 frames 6-9):
+    "tuck": knees out (hips abducted), hips and knees folded, toes tucked, arms straight forward-overhead
+    (CMA-ES, ``benchmarks/getup3d_squat_probe.py``): the body rises onto hands and tucked toes.
+    "back": the hips are pushed back over the feet (toward ``squat_back_deg``) while the elbows and shoulders
+    servo the COM's backward speed: ``squat_back_speed_m_s`` far from the feet, falling to 0 as the COM
+    reaches ``squat_margin_m`` inside the feet's support polygon (a COM that arrives fast cannot be stopped
+    by the ankles: dorsiflexors are 50 N m).
+    "crouch": the COM is over the feet and still: hold that posture with the ankle COP law until the hands
+    are off the floor (after at least ``squat_crouch_min_s``).
+    "rise": targets follow crouch -> ``squat_up_deg`` (legs straightening, trunk folded) -> stand; the
+    progress advances only while the COM is not behind its reference over the ankles and not moving back,
+    with the ankle COP law and hip feedback.
+    "settle": balance's own control law until balance's pre-conditions hold and the body has settled.
+    "narrow": bring the feet to hip width after the rise (the tuck leaves them ~0.75 m apart): a small
+    two-footed hop, each sub-phase ended by a sensed state: "dip" (both feet planted; leg inverse kinematics
+    lowers a pelvis reference by ``hop_dip_m`` while it centres the COM between the feet and the ankle COP
+    law holds it over them) -> "push" once the pelvis is down, the COM centred and still (legs extend,
+    ankles plantarflex) -> "flight" once neither foot touches (the legs put the feet ``narrow_step_m`` apart
+    under the predicted COM, soles level) -> "land" (one foot down) -> "center" once both touch (the pelvis
+    reference rises to standing and centres the COM over the new support) -> phase "settle" again
+    (balance's law). Why a hop and not a step: at ~0.75 m the legs are straight in an A-frame (0.86 m long,
+    hips 0.18 m apart), so any weight shift toward one foot needs the pelvis lower; carrying the COM over one
+    foot needs ~0.2 m lower, a single-leg squat that the ankle's 20 deg dorsiflexion range does not allow
+    (measured: the shifts tried fell backward with the ankles on their limit, or slid the unloaded foot
+    outward). A hop only needs a 3.5 cm dip."""
+
+    # Lying face down, extended: arms along the trunk, feet pointed (instep down). The nominal start and the
+    # pose a failed route retreats toward.
+    prone_lying_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": -40.0, "shoulder_abduction": 10.0,
+                                            "elbow_flexion": 10.0})
+    straight_shoulder_abd_min_deg: float = -10.0  # pre: not lying on an arm (no shoulder adducted below this)
+    pre_com_speed_max_m_s: float = 0.1  # pre: |COM velocity| below this
+    pts_hands_deg: FrozenMap = FrozenMap({  # (CMA-ES)
+        "shoulder_flexion": -56.4, "shoulder_abduction": 120.3, "elbow_flexion": 138.8, "elbow_pronation": -13.2,
+        "wrist_flexion": -55.9, "ankle_dorsiflexion": -45, "neck_flexion": -45})
+    pts_push_deg: FrozenMap = FrozenMap({  # (CMA-ES)
+        "shoulder_flexion": 81.5, "shoulder_abduction": 7.6, "elbow_flexion": 3.9, "wrist_flexion": -50.3,
+        "hip_flexion": 125, "knee_flexion": 100.1, "ankle_dorsiflexion": 20, "waist_flexion": -29.0,
+        "neck_flexion": -19.6})
+    pts_stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
+                                          "shoulder_abduction": 11.0, "elbow_flexion": 12.0})  # = characters.poses "stand"
+    pts_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
+    medium_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12),)  # retreat
+    pts_move_rate_rad_s: float = 2.5  # keyframe phases: the targets move toward the keyframe at most this fast
+    pts_hands_max_s: float = 1.5  # safeguards (s)
+    pts_hands_tol_rad: float = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of hands
+    pts_push_max_s: float = 3.0
+    pts_push_pelvis_m: float = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this
+    pts_ref_ahead_m: float = 0.05  # COM reference ahead of the ankles during the crouch, rise and settle (m)
+    pts_cop_kx_m_per_m: float = 1.5  # COP law of the rise (as balance): m/m and s
+    pts_cop_kv_s: float = 0.35
+    pts_cop_margin_m: float = 0.015
+    pts_hip_kx_rad_per_m: float = 2.0  # hip flexion offset per m of COM error (COM ahead of the reference -> flex, hips back)
+    pts_hip_kv_rad_s_per_m: float = 0.5
+    pts_fail_pelvis_m: float = 0.25  # holding all fours: trunk down and the pelvis below this -> collapsed
+    all_fours_com_speed_m_s: float = 0.1  # on all fours and this still -> prone-to-all-fours' post-condition
+    squat_tuck_deg: FrozenMap = FrozenMap({  # (CMA-ES; targets beyond a range press that joint on its limit)
+        "shoulder_flexion": 140.3, "shoulder_abduction": 5.0, "elbow_flexion": -26.0, "wrist_flexion": -25.9,
+        "hip_flexion": 128.6, "knee_flexion": 96.9, "ankle_dorsiflexion": 63.4, "waist_flexion": 81.5,
+        "hip_abduction": 73.4, "hip_rotation": -38.5, "neck_flexion": -1.4})
+    squat_back_deg: FrozenMap = FrozenMap({  # (CMA-ES)
+        "shoulder_flexion": 152.6, "shoulder_abduction": 0.8, "elbow_flexion": -42.6, "wrist_flexion": 5.4,
+        "hip_flexion": 118.9, "knee_flexion": 105.4, "ankle_dorsiflexion": 28.3, "waist_flexion": 77.6,
+        "hip_abduction": 44.7, "hip_rotation": 8.2, "neck_flexion": -22.4})
+    squat_up_deg: FrozenMap = FrozenMap({
+        "shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0, "hip_flexion": 110.0,
+        "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0, "waist_flexion": 60.0, "hip_abduction": 10.0})
+    squat_move_rate_rad_s: float = 1.5  # tuck: targets move toward the keyframe at most this fast
+    squat_tuck_pelvis_m: float = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this
+    # ... and not before this: the fold of the waist must be complete. In nominal runs the state tests hold
+    # from about 1.3 s, so this minimum times the transition; starting "back" earlier (tried: waist angle and
+    # waist-rate triggers) lets the head hit the floor when the hands unload.
+    squat_tuck_min_s: float = 1.5
+    squat_back_rate_per_s: float = 0.5  # back: blend progress per s toward squat_back_deg
+    squat_back_speed_m_s: float = 0.2  # desired backward COM speed far from the feet ...
+    squat_approach_m: float = -0.15  # ... falling linearly between this feet margin and squat_margin_m ...
+    squat_back_min_speed_m_s: float = 0.0  # ... to no less than this (m/s)
+    squat_margin_m: float = 0.03  # back -> crouch: the COM this far inside the feet's support polygon ...
+    squat_still_speed_m_s: float = 0.1  # ... and slower than this (m/s)
+    squat_elbow_kv_rad_s_per_m: float = 3.0  # elbow target offset per m/s of backward-speed error (rad per m/s)
+    squat_elbow_straight_deg: float = 8.0  # once the elbows are this straight, the shoulders take over the servo ...
+    squat_shoulder_rate_rad_s: float = 1.0  # ... moving their targets at this rate (rad/s; less flexion -> COM back)
+    squat_shoulder_max_rad: float = 0.8  # ... at most this far from squat_back_deg
+    squat_crouch_min_s: float = 0.5  # crouch -> rise: hands off, COM inside the feet by squat_crouch_margin_m, after this long
+    squat_crouch_margin_m: float = 0.02
+    squat_rise_rate_per_s: float = 0.4  # rise: path progress per s while the COM is not behind its reference
+    squat_rise_behind_m: float = -0.05  # progress only while (COM - ankles) - pts_ref_ahead_m exceeds this ...
+    squat_rise_back_speed_m_s: float = 0.075  # ... and the COM moves back slower than this (m/s)
+    squat_unfold_rate_per_s: float = 0.25  # ... in the second half (squat_up_deg -> stand: the trunk unfolds)
+    squat_rise_toe_margin_m: float = 0.0  # rise: the commanded COP stays this much further back from the toes
+    squat_rise_hip_kx_rad_per_m: float = 1.5  # hip feedback during the rise (rad per m and per m/s of COM error)
+    squat_rise_hip_kv_rad_s_per_m: float = 0.375
+    squat_tuck_max_s: float = 3.0  # safeguards (s)
+    squat_back_max_s: float = 8.0
+    squat_crouch_max_s: float = 3.0
+    squat_rise_max_s: float = 6.0
+    squat_settle_max_s: float = 4.0
+    settle_with_balance_law: bool = True  # settle: run balance's ankle/hip law (else the rise's sagittal law at stand)
+    squat_support_loss_m: float = 0.05  # back: the COM this far outside the hull of all contacts ...
+    squat_support_loss_s: float = 0.3  # ... for this long: the route has failed
+    retreat_max_s: float = 3.0  # a failed route lowers the body toward prone lying for at most this long ...
+    retreat_speed_m_s: float = 0.1  # ... and reports failure once lying with the COM slower than this (m/s)
+    squat_capture_tolerance_m: float = 0.03  # on the feet: the capture point this far outside the feet ...
+    squat_capture_loss_s: float = 0.12  # ... for this long -> failed (falling; a foot that rocks for a tick is no fall)
+    # post-condition, part 1: balance's pre-conditions (Appendix A; the values balance was written with)
+    ready_com_acc_max_m_s2: float = 0.1
+    ready_com_speed_max_m_s: float = 0.3
+    posture_joints: tuple[str, ...] = ("hip_flexion", "knee_flexion", "waist_flexion")  # hips, knees and waist
+    ready_posture_tol_rad: float = 0.1  # mean |q - q_stand| over posture_joints
+    ready_tilt_max_deg: float = 20.0  # trunk within this of vertical
+    # part 2: handed over only once settled well inside the feet (a hand-over at the edge of balance's
+    # pre-conditions, COM near the support boundary or still moving, was seen to fail balance's capture-point
+    # test at once)
+    handover_margin_m: float = 0.02  # COM and capture point at least this far inside the feet's support polygon
+    handover_com_speed_m_s: float = 0.1
+    handover_posture_rad: float = 0.05  # mean |q - q_stand| over posture_joints (half of balance's tolerance)
+    # part 3 and "narrow" (see the class docstring)
+    stance_max_m: float = 0.40  # post-condition: ankle-to-ankle distance (horizontal) below this (a human stance)
+    narrow_step_m: float = 0.18  # the feet land this far apart (ankle to ankle, heading frame lateral, m)
+    narrow_drop_m: float = 0.01  # center: the pelvis reference rises to this much below the standing height (m)
+    narrow_shift_rate_m_s: float = 0.15  # the pelvis reference moves at most this fast (m/s) ...
+    narrow_shift_gain_per_s: float = 2.0  # ... toward the COM target: reference speed per m of lateral COM error (1/s)
+    narrow_shift_kv_m_s_per_m_s: float = 0.5  # ... less this per m/s of lateral COM velocity (damping)
+    narrow_z_rate_m_s: float = 0.15  # the pelvis reference's height moves at most this fast (m/s)
+    narrow_reach_frac: float = 0.995  # a planted leg is never asked to reach beyond this fraction of its length
+    narrow_center_m: float = 0.02  # center -> settle: the COM within this of the ankles' midpoint (lateral, m) ...
+    narrow_center_speed_m_s: float = 0.1  # ... and slower than this (m/s)
+    hop_center_min_s: float = 0.3  # ... at least this long after landing
+    hop_dip_m: float = 0.035  # dip: the pelvis reference comes down this far (m) ...
+    hop_dip_tol_m: float = 0.01  # ... push once the pelvis is within this of it ...
+    hop_center_m: float = 0.03  # ... the COM within this of the feet's midpoint (lateral, m) ...
+    hop_still_speed_m_s: float = 0.1  # ... and slower than this (m/s)
+    hop_push_m: float = 0.10  # push: the legs extend toward a pelvis this far above its standing height (m) ...
+    hop_push_ankle_deg: float = -15.0  # ... with the ankles plantarflexed to this (deg)
+    hop_land_lead_s: float = 0.1  # flight: the feet go under the COM predicted this far ahead (s) ...
+    hop_ankle_behind_m: float = -0.02  # ... the ankles this far behind it (m) ...
+    hop_leg_z_m: float = 0.85  # ... and this far below the pelvis (legs almost straight, m)
+    hop_flight_max_s: float = 0.35  # from take-off until both feet are down the capture-point test is suspended,
+    # at most this long (s)
+    narrow_max_s: float = 6.0  # safeguard of the whole narrowing (s)
+    narrow_attempts: int = 2  # a stance still wider than stance_max_m after a hop is hopped once more
+    narrow_blend_s: float = 0.5  # the targets blend in from the posture at the start of the narrowing over this (s)
+    narrow_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
+                                         GainRow("ankle_inversion", 2.0, 0.10))
+    hop_gains: tuple[GainRow, ...] = (  # push, flight, landing
+        GainRow("*", 4.0, 0.15), GainRow("hip_abduction", 6.0, 0.5), GainRow("hip_flexion", 6.0, 0.2),
+        GainRow("knee_flexion", 6.0, 0.2))
+
+
+_ROLL = RolloverParams()  # the defaults: the supine start of the scenarios and nominal starts (supine_config)
 
 
 def two_stage_path(q0: np.ndarray, q1: np.ndarray, q2: np.ndarray, p: float) -> np.ndarray:
@@ -56,20 +282,13 @@ def two_stage_path(q0: np.ndarray, q1: np.ndarray, q2: np.ndarray, p: float) -> 
     return (1.0 - a) * q1 + a * q2
 
 
-def supine_config(kind: str, name: str = "c0"):
-    """A character lying on its back at rest in ``SUPINE_LYING_DEG`` (the start of rollover, supine-to-standing,
-    kip and the supine scenarios)."""
+def supine_config(kind: str, name: str = "c0", pose_deg=None):
+    """A character lying on its back at rest in ``pose_deg`` (default: ``RolloverParams().supine_lying_deg``;
+    the start of rollover, supine-to-standing, kip and the supine scenarios)."""
     from stuntman.sim.world import CharacterConfig
 
-    return CharacterConfig(kind=kind, name=name, pose=dict(SUPINE_LYING_DEG), placement="ground", pitch_deg=-90.0)
-# Lying face down, extended: arms along the trunk, feet pointed (instep down). The end pose of rollover
-# and the nominal start of prone-to-standing.
-PRONE_LYING_DEG = {"ankle_dorsiflexion": -40.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0}
-
-# --- gains (per N m of strength) -------------------------------------------------------------------------
-STIFF = (GainRow("*", 4.0, 0.15),)
-MEDIUM = (GainRow("*", 2.0, 0.12),)
-SOFT = (GainRow("*", 0.6, 0.06),)
+    pose = _ROLL.supine_lying_deg if pose_deg is None else pose_deg
+    return CharacterConfig(kind=kind, name=name, pose=dict(pose), placement="ground", pitch_deg=-90.0)
 
 
 def _body(s, name: str) -> bool:
@@ -81,7 +300,7 @@ def _any_body(s, names) -> bool:
     return any(bool(s.body_contact[bi[n]]) for n in names)
 
 
-def _deg_vec(info, pose: dict) -> np.ndarray:
+def _deg_vec(info, pose) -> np.ndarray:
     return info.pose_vector(dict(pose))
 
 
@@ -92,8 +311,8 @@ class _KeyframeFSM(Controller):
     characters = CHARACTERS
     sustaining = False
 
-    def __init__(self, info):
-        super().__init__(info)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
         self.idx = {n: i for i, n in enumerate(info.hinges)}
         self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
         self.phase = None
@@ -113,57 +332,10 @@ class _KeyframeFSM(Controller):
 # =========================================================================================================
 # rollover
 # =========================================================================================================
-# Rolls to the left (the body turns about its long axis, left side down). Three keyframes (CMA-ES):
-#   ROLL_PREP: left arm overhead (the body rolls over it, not onto it), right arm and right leg reach
-#              across the body, chest and head turn left; held until the trunk has turned ROLL_SIDE_COS.
-#   ROLL_OVER: the right leg and arm carry on over; held until the anterior axis points down
-#              (trunk_fwd z < ROLL_PRONE_COS).
-#   ROLL_LAND: extend into PRONE_LYING_DEG with medium then soft gains until at rest.
-ROLL_COIL_DEG = {"shoulder_flexion_l": 142.9, "shoulder_abduction_l": 26.0, "elbow_flexion_l": 0.6,
-                 "shoulder_flexion_r": 31.7, "shoulder_abduction_r": 26.1, "elbow_flexion_r": 69.0,
-                 "hip_flexion_r": 99.4, "hip_abduction_r": -11.6, "hip_rotation_r": 8.6, "knee_flexion_r":
-                 95.6, "hip_flexion_l": 38.7, "knee_flexion_l": 5.9, "waist_rotation": 28.1, "waist_lateral":
-                 2.0, "neck_rotation": -5.1, "neck_flexion": 45, "ankle_dorsiflexion": -16.8}  # (CMA-ES)
-ROLL_PREP_DEG = {"shoulder_flexion_l": 160.4, "shoulder_abduction_l": 1.7, "elbow_flexion_l": 0,
-                 "shoulder_flexion_r": 109.6, "shoulder_abduction_r": -14.5, "elbow_flexion_r": 3.5,
-                 "hip_flexion_r": 68.5, "hip_abduction_r": -5.2, "hip_rotation_r": 40, "knee_flexion_r": 77.6,
-                 "hip_flexion_l": 69.3, "knee_flexion_l": 0, "waist_rotation": 30, "waist_lateral": 10.9,
-                 "neck_rotation": 63.9, "neck_flexion": -45, "ankle_dorsiflexion": -21.7}  # (CMA-ES)
-ROLL_OVER_DEG = {"shoulder_flexion_l": 176.3, "shoulder_abduction_l": 5.5, "elbow_flexion_l": 0,
-                 "shoulder_flexion_r": 149.9, "shoulder_abduction_r": 8.7, "elbow_flexion_r": 11.4,
-                 "hip_flexion_r": 18.9, "hip_abduction_r": -21.2, "hip_rotation_r": -12.5, "knee_flexion_r":
-                 19.8, "hip_flexion_l": 29.9, "knee_flexion_l": 65.1, "waist_rotation": 30, "waist_lateral":
-                 2.4, "neck_rotation": 6.1, "neck_flexion": -7.1, "ankle_dorsiflexion": -34.0}  # (CMA-ES)
-ROLL_LAND_DEG = dict(PRONE_LYING_DEG)
-ROLL_RESET_MAX_S = 3.0  # safeguard of the relax-before-retry phase
-ROLL_ATTEMPTS = 2  # a roll that reaches the side and falls back onto the back is tried once more
-ROLL_SIDE_COS = 0.0  # trunk_fwd z below this: the trunk has turned onto its side -> ROLL_OVER
-ROLL_PRONE_COS = -0.7  # below this: face down -> ROLL_LAND
-ROLL_COIL_TOL_RAD = 0.15  # coil -> prep once the mean |q - coil| of the moving joints is below this ...
-ROLL_COIL_MAX_S = 0.8  # ... or after this long (the coil only readies the limbs; nothing is judged by it)
-ROLL_PREP_MAX_S = 2.5  # safeguards: a phase that lasts longer has failed
-ROLL_OVER_MAX_S = 2.5
-ROLL_LAND_MEDIUM_S = 0.6  # after landing: medium gains this long, then soft (lets the body settle)
-ROLL_GAINS = STIFF
-ROLL_FREE_ABD_DEG = 70.0  # "free": an arm the body came to rest on (adducted under it) is drawn out sideways ...
-ROLL_FREE_DONE_DEG = 30.0  # ... until both shoulders are abducted this far, then "land" again
-ROLL_FREE_MAX_S = 2.0
-ROLL_FREE_GAINS = SOFT
-ROLL_FREE_FLEX_DEG = 60.0  # shoulder flexion of the arm being drawn out
-
-# rollover post-condition: prone, extended and fairly straight, at rest
-STRAIGHT_HIP_FLEX_DEG = (-20.0, 30.0)
-STRAIGHT_KNEE_MAX_DEG = 35.0
-STRAIGHT_HIP_ABD_DEG = (-12.0, 30.0)  # no crossed legs
-STRAIGHT_SHOULDER_ABD_MIN_DEG = -10.0  # no arm across (under) the body
-STRAIGHT_SHOULDER_FLEX_DEG = (-60.0, 60.0)  # arms along the trunk (not overhead, not under the chest)
-STRAIGHT_WAIST_ROT_MAX_DEG = 15.0
-
-
 MIRROR_NEGATE = ("waist_rotation", "waist_lateral", "neck_rotation", "neck_lateral")  # odd under left <-> right
 
 
-def _mirror(pose: dict) -> dict:
+def _mirror(pose) -> dict:
     """The left-right mirror image of a pose (swap _l and _r; negate the trunk's rotations and side bends)."""
     out = {}
     for k, v in pose.items():
@@ -176,76 +348,79 @@ def _mirror(pose: dict) -> dict:
     return out
 
 
-def _straight(s) -> bool:
+def _straight(s, p: RolloverParams) -> bool:
     q = s.q
     ix = s.character.info.hinges.index
     d = math.degrees
     for side in ("l", "r"):
         hf, ha = d(q[ix(f"hip_flexion_{side}")]), d(q[ix(f"hip_abduction_{side}")])
-        if not (STRAIGHT_HIP_FLEX_DEG[0] < hf < STRAIGHT_HIP_FLEX_DEG[1]):
+        if not (p.straight_hip_flex_deg[0] < hf < p.straight_hip_flex_deg[1]):
             return False
-        if not (STRAIGHT_HIP_ABD_DEG[0] < ha < STRAIGHT_HIP_ABD_DEG[1]):
+        if not (p.straight_hip_abd_deg[0] < ha < p.straight_hip_abd_deg[1]):
             return False
-        if d(q[ix(f"knee_flexion_{side}")]) > STRAIGHT_KNEE_MAX_DEG:
+        if d(q[ix(f"knee_flexion_{side}")]) > p.straight_knee_max_deg:
             return False
-        if d(q[ix(f"shoulder_abduction_{side}")]) < STRAIGHT_SHOULDER_ABD_MIN_DEG:
+        if d(q[ix(f"shoulder_abduction_{side}")]) < p.straight_shoulder_abd_min_deg:
             return False
         sf = d(q[ix(f"shoulder_flexion_{side}")])
-        if not (STRAIGHT_SHOULDER_FLEX_DEG[0] < sf < STRAIGHT_SHOULDER_FLEX_DEG[1]):
+        if not (p.straight_shoulder_flex_deg[0] < sf < p.straight_shoulder_flex_deg[1]):
             return False
-    return abs(d(q[ix("waist_rotation")])) < STRAIGHT_WAIST_ROT_MAX_DEG
+    return abs(d(q[ix("waist_rotation")])) < p.straight_waist_rot_max_deg
 
 
 SUPINE = Condition("supine_lying", "C_e", lambda s, g: s.orientation == "supine" and s.lying)
 SIDE = Condition("side_lying", "C_e", lambda s, g: s.orientation == "side" and s.lying)
 PRONE = Condition("prone_lying", "C_e", lambda s, g: s.orientation == "prone" and s.lying)
-STRAIGHT = Condition("extended_straight(no crossed legs/arms)", "R(q)", lambda s, g: _straight(s))
-COM_STILL = C.com_speed_below(0.1)
-ROLL_STILL_COM_SPEED = 0.02  # rollover's pre: the body lies still (the paper: "no movement of the COM") ...
-ROLL_STILL_JOINT_SPEED = 0.05  # ... and the limbs have settled (mean |qd|, rad/s): after a fall, ``default``
-# relaxes the body first (Fig. 3: fall -> default -> rollover)
-LYING_STILL = Condition(f"lying_still(|com_vel|<{ROLL_STILL_COM_SPEED}m/s, mean|qd|<{ROLL_STILL_JOINT_SPEED}rad/s)",
-                        "C_b", lambda s, g: s.com_speed < ROLL_STILL_COM_SPEED
-                        and float(np.mean(np.abs(s.qd))) < ROLL_STILL_JOINT_SPEED)
-FEET_UP = Condition("pelvis_below_0.35m", "C_e", lambda s, g: s.pelvis_height < 0.35)
+
+
+def rollover_conditions(p: RolloverParams) -> tuple[Condition, Condition]:
+    """(pre, post) of ``rollover`` for params ``p`` (its perf is built per instance: it reads the phase)."""
+    straight = Condition("extended_straight(no crossed legs/arms)", "R(q)", lambda s, g: _straight(s, p))
+    lying_still = Condition(f"lying_still(|com_vel|<{p.roll_still_com_speed_m_s}m/s, "
+                            f"mean|qd|<{p.roll_still_joint_speed_rad_s}rad/s)",
+                            "C_b", lambda s, g: s.com_speed < p.roll_still_com_speed_m_s
+                            and float(np.mean(np.abs(s.qd))) < p.roll_still_joint_speed_rad_s)
+    pre = (SUPINE | SIDE) & lying_still
+    post = PRONE & straight & C.at_rest()
+    return pre, post
 
 
 class Rollover(_KeyframeFSM):
     """``rollover``: from lying on the back to lying face down (paper 6.1.5, Fig. 1 frame 4).
 
     Description
-        A three-keyframe roll to the left, each keyframe held until a sensed event: ``ROLL_PREP_DEG``
+        A three-keyframe roll to the left, each keyframe held until a sensed event: ``roll_prep_deg``
         (left arm overhead, right arm and right leg reaching across, chest and head turned left) until the
-        trunk has turned onto its side (``trunk_fwd`` z < ``ROLL_SIDE_COS``); ``ROLL_OVER_DEG`` (right leg
-        and arm carry on over) until it faces down (z < ``ROLL_PRONE_COS``); then ``ROLL_LAND_DEG``
+        trunk has turned onto its side (``trunk_fwd`` z < ``roll_side_cos``); ``roll_over_deg`` (right leg
+        and arm carry on over) until it faces down (z < ``roll_prone_cos``); then ``roll_land_deg``
         (extended prone, arms along the trunk) with medium, then soft gains until the body comes to rest.
         If it comes to rest lying on an arm (shoulder adducted under the trunk), "free" draws that arm
-        out sideways (``ROLL_FREE_*``, soft gains) and lands again.
+        out sideways (``roll_free_*``, soft gains) and lands again.
 
     Pre-conditions
         ``C_e``: lying supine or on a side (``orientation`` "supine" or "side" and ``lying``; from a side it
-        starts at "over", with ``ROLL_OVER_DEG`` or its mirror image for the side that is down). ``C_b``:
+        starts at "over", with ``roll_over_deg`` or its mirror image for the side that is down). ``C_b``:
         lying still:
-        |COM velocity| < ``ROLL_STILL_COM_SPEED`` and mean |qd| < ``ROLL_STILL_JOINT_SPEED`` (no movement
+        |COM velocity| < ``roll_still_com_speed_m_s`` and mean |qd| < ``roll_still_joint_speed_rad_s`` (no movement
         of the COM, as in the paper; after a fall ``default`` relaxes the body first, Fig. 3).
 
     Post-conditions
         ``C_e``: lying prone. ``R(q)``: extended and fairly straight: hips within
-        ``STRAIGHT_HIP_FLEX_DEG`` / ``STRAIGHT_HIP_ABD_DEG`` (no crossed legs), knees below
-        ``STRAIGHT_KNEE_MAX_DEG``, arms along the trunk (``STRAIGHT_SHOULDER_*``), waist untwisted;
+        ``straight_hip_flex_deg`` / ``straight_hip_abd_deg`` (no crossed legs), knees below
+        ``straight_knee_max_deg``, arms along the trunk (``straight_shoulder_*``), waist untwisted;
         at rest (``Sensors.at_rest``).
 
     Expected performance (failure test)
-        Fails when the body gets up off the ground (pelvis above 0.35 m: something pushed it), when a phase
-        outlasts its safeguard (``ROLL_PREP_MAX_S``, ``ROLL_OVER_MAX_S``: the roll stalled, e.g. pinned
-        by a push; ``ROLL_FREE_MAX_S``), or when it rolls back to supine after having reached its side on its
-        last attempt (``ROLL_ATTEMPTS``: a roll that falls back relaxes until still, then starts again from the coil); and when
+        Fails when the body gets up off the ground (pelvis above ``roll_fail_pelvis_m``: something pushed it), when a phase
+        outlasts its safeguard (``roll_prep_max_s``, ``roll_over_max_s``: the roll stalled, e.g. pinned
+        by a push; ``roll_free_max_s``), or when it rolls back to supine after having reached its side on its
+        last attempt (``roll_attempts``: a roll that falls back relaxes until still, then starts again from the coil); and when
         ``time_budget_s`` passes.
 
     Parameters
-        Keyframes ``ROLL_PREP_DEG``, ``ROLL_OVER_DEG``, ``ROLL_LAND_DEG`` (CMA-ES), thresholds
-        ``ROLL_SIDE_COS``, ``ROLL_PRONE_COS``, ``ROLL_STILL_*``, arm release ``ROLL_FREE_*``, gains
-        ``ROLL_GAINS``, ``SOFT``.
+        ``RolloverParams``: keyframes ``roll_prep_deg``, ``roll_over_deg``, ``roll_land_deg`` (CMA-ES), thresholds
+        ``roll_side_cos``, ``roll_prone_cos``, ``roll_still_*``, arm release ``roll_free_*``, gains
+        ``roll_gains``, ``soft_gains``.
 
     Source
         Paper section 6.1.5, Fig. 1 (frame 4), Fig. 3 (default -> rollover -> prone-to-standing).
@@ -257,36 +432,41 @@ class Rollover(_KeyframeFSM):
     time_budget_s = 8.0
     eval_horizon_s = 8.0
 
-    pre = (SUPINE | SIDE) & LYING_STILL
-    post = PRONE & STRAIGHT & C.at_rest()
+    params_cls = RolloverParams
+    pre, post = rollover_conditions(RolloverParams())  # the defaults'; an instance rebuilds them from its params
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        return StartSpec(supine_config(kind), goal=Goal("rollover"))
+        return StartSpec(supine_config(kind, pose_deg=cls.default_params().supine_lying_deg), goal=Goal("rollover"))
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.kp, self.kv = gain_vectors(info, ROLL_GAINS)
-        self.kp_soft, self.kv_soft = gain_vectors(info, SOFT)
-        self.q_coil = _deg_vec(info, ROLL_COIL_DEG)
-        self.i_coil = np.array([self.idx[k if k in self.idx else k + "_l"] for k in ROLL_COIL_DEG
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != RolloverParams():  # the class-level conditions are those of the defaults
+            self.adopt_conditions(Rollover, rollover_conditions(p))
+        self.kp, self.kv = gain_vectors(info, p.roll_gains)
+        self.kp_soft, self.kv_soft = gain_vectors(info, p.soft_gains)
+        self.q_coil = _deg_vec(info, p.roll_coil_deg)
+        self.i_coil = np.array([self.idx[k if k in self.idx else k + "_l"] for k in p.roll_coil_deg
                                 if (k in self.idx or k + "_l" in self.idx)])
-        self.q_prep = _deg_vec(info, ROLL_PREP_DEG)
-        self.q_over_l = _deg_vec(info, ROLL_OVER_DEG)  # rolling with the left side down ...
-        self.q_over_r = _deg_vec(info, _mirror(ROLL_OVER_DEG))  # ... and its mirror image (right side down)
+        self.q_prep = _deg_vec(info, p.roll_prep_deg)
+        self.q_over_l = _deg_vec(info, p.roll_over_deg)  # rolling with the left side down ...
+        self.q_over_r = _deg_vec(info, _mirror(p.roll_over_deg))  # ... and its mirror image (right side down)
         self.q_over = self.q_over_l
-        self.q_land = _deg_vec(info, ROLL_LAND_DEG)
-        self.q_reset = _deg_vec(info, SUPINE_LYING_DEG)
+        self.q_land = _deg_vec(info, p.roll_land_deg)
+        self.q_reset = _deg_vec(info, p.supine_lying_deg)
         self.q_free = self.q_land.copy()
-        self.kp_free, self.kv_free = gain_vectors(info, ROLL_FREE_GAINS)
-        self.free_below = math.radians(STRAIGHT_SHOULDER_ABD_MIN_DEG)
+        self.kp_free, self.kv_free = gain_vectors(info, p.roll_free_gains)
+        self.free_below = math.radians(p.straight_shoulder_abd_min_deg)
         self.max_reached_side = False
         self.attempts = 1
         rolled_back = Condition("not_rolled_back_to_supine", "C_e",
                                 lambda s, g: not (self.max_reached_side and s.orientation == "supine"
-                                                  and self.attempts >= ROLL_ATTEMPTS))
+                                                  and self.attempts >= p.roll_attempts))
         stalled = Condition("phase_within_safeguard", "R(q)", lambda s, g: not self._stalled(s))
-        self.perf = FEET_UP & rolled_back & stalled
+        feet_up = Condition(f"pelvis_below_{p.roll_fail_pelvis_m:g}m", "C_e",
+                            lambda s, g: s.pelvis_height < p.roll_fail_pelvis_m)
+        self.perf = feet_up & rolled_back & stalled
         self.phase = "coil"
 
     def on_activate(self, s) -> None:
@@ -301,146 +481,63 @@ class Rollover(_KeyframeFSM):
             self._go("over", s)
 
     def _stalled(self, s) -> bool:
+        p = self.params
         t = s.t - self.t_phase
-        return ((self.phase == "prep" and t > ROLL_PREP_MAX_S) or (self.phase == "over" and t > ROLL_OVER_MAX_S)
-                or (self.phase == "free" and t > ROLL_FREE_MAX_S) or (self.phase == "reset" and t > ROLL_RESET_MAX_S))
+        return ((self.phase == "prep" and t > p.roll_prep_max_s) or (self.phase == "over" and t > p.roll_over_max_s)
+                or (self.phase == "free" and t > p.roll_free_max_s) or (self.phase == "reset" and t > p.roll_reset_max_s))
 
     def step(self, s) -> Command:
+        p = self.params
         fz = float(s.trunk_fwd[2])
         if self.phase == "coil":
             err = float(np.mean(np.abs(s.q[self.i_coil] - self.q_coil[self.i_coil])))
-            if err < ROLL_COIL_TOL_RAD or self.phase_time(s) > ROLL_COIL_MAX_S:
+            if err < p.roll_coil_tol_rad or self.phase_time(s) > p.roll_coil_max_s:
                 self._go("prep", s)
             else:
                 return Command("pd", self.q_coil, self.kp, self.kv)
-        if self.max_reached_side and s.orientation == "supine" and self.attempts < ROLL_ATTEMPTS:
+        if self.max_reached_side and s.orientation == "supine" and self.attempts < p.roll_attempts:
             # reached the side but fell back onto the back: coil and heave again (a second attempt)
             self.attempts += 1
             self.max_reached_side = False
             self._go("reset", s)
         if self.phase == "reset":  # relax onto the back until still, then coil again as from the start
-            if s.at_rest and s.com_speed < ROLL_STILL_COM_SPEED:
+            if s.at_rest and s.com_speed < p.roll_still_com_speed_m_s:
                 self._go("coil", s)
             else:
                 return Command("pd", self.q_reset, self.kp_soft, self.kv_soft)
-        if self.phase == "prep" and fz < ROLL_SIDE_COS:
+        if self.phase == "prep" and fz < p.roll_side_cos:
             self._go("over", s)
             self.max_reached_side = True
-        if self.phase == "over" and fz < ROLL_PRONE_COS:
+        if self.phase == "over" and fz < p.roll_prone_cos:
             self._go("land", s)
         if self.phase == "prep":
             return Command("pd", self.q_prep, self.kp, self.kv)
         if self.phase == "over":
             return Command("pd", self.q_over, self.kp, self.kv)
-        if self.phase == "land" and self.phase_time(s) > ROLL_LAND_MEDIUM_S and s.at_rest:
+        if self.phase == "land" and self.phase_time(s) > p.roll_land_medium_s and s.at_rest:
             pinned = [x for x in "lr" if s.q[self.idx[f"shoulder_abduction_{x}"]] < self.free_below]
             if pinned:  # came to rest on an arm: draw it out sideways ("free"), then land again
                 self._go("free", s)
                 self.q_free[:] = self.q_land
                 for x in pinned:
-                    self.q_free[self.idx[f"shoulder_abduction_{x}"]] = math.radians(ROLL_FREE_ABD_DEG)
-                    self.q_free[self.idx[f"shoulder_flexion_{x}"]] = math.radians(ROLL_FREE_FLEX_DEG)
+                    self.q_free[self.idx[f"shoulder_abduction_{x}"]] = math.radians(p.roll_free_abd_deg)
+                    self.q_free[self.idx[f"shoulder_flexion_{x}"]] = math.radians(p.roll_free_flex_deg)
         if self.phase == "free":
-            if all(s.q[self.idx[f"shoulder_abduction_{x}"]] > math.radians(ROLL_FREE_DONE_DEG) for x in "lr"):
+            if all(s.q[self.idx[f"shoulder_abduction_{x}"]] > math.radians(p.roll_free_done_deg) for x in "lr"):
                 self._go("land", s)
             else:
                 return Command("pd", self.q_free, self.kp_free, self.kv_free)
-        if self.phase_time(s) < ROLL_LAND_MEDIUM_S:
+        if self.phase_time(s) < p.roll_land_medium_s:
             return Command("pd", self.q_land, self.kp, self.kv)
         return Command("pd", self.q_land, self.kp_soft, self.kv_soft)
+
 
 
 # =========================================================================================================
 # prone-to-standing
 # =========================================================================================================
-# Phase keyframes (CMA-ES where marked). "hands": the hands go to the floor beside the chest (elbows up and
-# back). "push": the arms straighten and the hips and knees fold under the body: hands and knees (toes
-# tucked). Then the squat route below (see ProneToStanding).
-PTS_HANDS_DEG = {"shoulder_flexion": -56.4, "shoulder_abduction": 120.3, "elbow_flexion": 138.8,
-                 "elbow_pronation": -13.2, "wrist_flexion": -55.9, "ankle_dorsiflexion": -45, "neck_flexion":
-                 -45}  # (CMA-ES)
-PTS_PUSH_DEG = {"shoulder_flexion": 81.5, "shoulder_abduction": 7.6, "elbow_flexion": 3.9, "wrist_flexion":
-                -50.3, "hip_flexion": 125, "knee_flexion": 100.1, "ankle_dorsiflexion": 20, "waist_flexion":
-                -29.0, "neck_flexion": -19.6}  # (CMA-ES)
-PTS_STAND_DEG = {"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
-                 "shoulder_abduction": 11.0, "elbow_flexion": 12.0}  # = characters.poses "stand"
-PTS_GAINS = STIFF
-PTS_MOVE_RATE_RAD_S = 2.5  # keyframe phases: the targets move toward the keyframe at most this fast
-PTS_HANDS_MAX_S = 1.5  # safeguards (s)
-PTS_HANDS_TOL_RAD = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of HANDS
-PTS_PUSH_MAX_S = 3.0
-PTS_PUSH_PELVIS_M = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this
-PTS_REF_AHEAD_M = 0.05  # COM reference ahead of the ankles during the crouch, rise and settle (m)
-PTS_COP_KX = 1.5  # COP law of the rise (as balance): m/m and s
-PTS_COP_KV = 0.35
-PTS_COP_MARGIN_M = 0.015
-PTS_HIP_KX = 2.0  # hip flexion offset per m of COM error (COM ahead of the reference -> flex, hips back)
-PTS_HIP_KV = 0.5
-PTS_FAIL_PELVIS_M = 0.25  # holding all fours: trunk down and the pelvis below this -> collapsed
-ALL_FOURS_COM_SPEED = 0.1  # m/s: on all fours and this still -> prone-to-all-fours' post-condition
-GRAVITY = 9.81
-
-# --- the squat route from all fours (paper Fig. 1 frames 6-9) -----------------------------------------
-# "tuck": knees out (hips abducted), hips and knees folded, toes tucked, arms straight forward-overhead
-#         (CMA-ES, ``benchmarks/getup3d_squat_probe.py``): the body rises onto hands and tucked toes.
-# "back": the hips are pushed back over the feet (toward SQUAT_BACK_DEG) while the elbows and shoulders
-#         servo the COM's backward speed: SQUAT_BACK_SPEED far from the feet, falling to 0 as the COM
-#         reaches SQUAT_MARGIN_M inside the feet's support polygon (a COM that arrives fast cannot be
-#         stopped by the ankles: dorsiflexors are 50 N m).
-# "crouch": the COM is over the feet and still: hold that posture with the ankle COP law until the hands
-#         are off the floor (after at least SQUAT_CROUCH_MIN_S).
-# "rise": targets follow crouch -> SQUAT_UP_DEG (legs straightening, trunk folded) -> stand; the progress
-#         advances only while the COM is not behind its reference over the ankles and not moving back,
-#         with the ankle COP law and hip feedback.
-# "settle": balance's own control law until balance's pre-conditions hold and the body has settled.
-SQUAT_TUCK_DEG = {"shoulder_flexion": 140.3, "shoulder_abduction": 5.0, "elbow_flexion": -26.0,
-                  "wrist_flexion": -25.9, "hip_flexion": 128.6, "knee_flexion": 96.9, "ankle_dorsiflexion": 63.4,
-                  "waist_flexion": 81.5, "hip_abduction": 73.4, "hip_rotation": -38.5,
-                  "neck_flexion": -1.4}  # (CMA-ES; targets beyond a range press that joint on its limit)
-SQUAT_BACK_DEG = {"shoulder_flexion": 152.6, "shoulder_abduction": 0.8, "elbow_flexion": -42.6, "wrist_flexion": 5.4,
-                  "hip_flexion": 118.9, "knee_flexion": 105.4, "ankle_dorsiflexion": 28.3, "waist_flexion": 77.6,
-                  "hip_abduction": 44.7, "hip_rotation": 8.2, "neck_flexion": -22.4}  # (CMA-ES)
-SQUAT_UP_DEG = {"shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0, "hip_flexion": 110.0,
-                "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0, "waist_flexion": 60.0, "hip_abduction": 10.0}
-SQUAT_MOVE_RATE_RAD_S = 1.5  # tuck: targets move toward the keyframe at most this fast
-SQUAT_TUCK_PELVIS_M = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this
-# ... and not before this: the fold of the waist must be complete. In nominal runs the state tests hold
-# from about 1.3 s, so this minimum times the transition; starting "back" earlier (tried: waist angle and
-# waist-rate triggers) lets the head hit the floor when the hands unload.
-SQUAT_TUCK_MIN_S = 1.5
-SQUAT_BACK_RATE = 0.5  # back: blend progress per s toward SQUAT_BACK_DEG
-SQUAT_BACK_SPEED = 0.2  # m/s: desired backward COM speed far from the feet ...
-SQUAT_APPROACH_M = -0.15  # ... falling linearly between this feet margin and SQUAT_MARGIN_M ...
-SQUAT_BACK_MIN_SPEED = 0.0  # ... to no less than this (m/s)
-SQUAT_MARGIN_M = 0.03  # back -> crouch: the COM this far inside the feet's support polygon ...
-SQUAT_STILL_SPEED = 0.1  # ... and slower than this (m/s)
-SQUAT_ELBOW_KV = 3.0  # elbow target offset per m/s of backward-speed error (rad per m/s)
-SQUAT_ELBOW_STRAIGHT_DEG = 8.0  # once the elbows are this straight, the shoulders take over the servo ...
-SQUAT_SHOULDER_RATE = 1.0  # ... moving their targets at this rate (rad/s; less flexion -> COM back)
-SQUAT_SHOULDER_MAX_RAD = 0.8  # ... at most this far from SQUAT_BACK_DEG
-SQUAT_CROUCH_MIN_S = 0.5  # crouch -> rise: hands off, COM inside the feet by CROUCH_MARGIN, after this long
-SQUAT_CROUCH_MARGIN_M = 0.02
-SQUAT_RISE_RATE = 0.4  # rise: path progress per s while the COM is not behind its reference
-SQUAT_RISE_BEHIND_M = -0.05  # progress only while (COM - ankles) - PTS_REF_AHEAD_M exceeds this ...
-SQUAT_RISE_BACK_SPEED = 0.075  # ... and the COM moves back slower than this (m/s)
-SQUAT_UNFOLD_RATE = 0.25  # ... in the second half (SQUAT_UP_DEG -> stand: the trunk unfolds)
-SQUAT_RISE_TOE_MARGIN_M = 0.0  # rise: the commanded COP stays this much further back from the toes
-SQUAT_RISE_HIP_KX = 1.5  # hip feedback during the rise (rad per m and per m/s of COM error)
-SQUAT_RISE_HIP_KV = 0.375
-SQUAT_TUCK_MAX_S = 3.0  # safeguards (s)
-SQUAT_BACK_MAX_S = 8.0
-SQUAT_CROUCH_MAX_S = 3.0
-SQUAT_RISE_MAX_S = 6.0
-SQUAT_SETTLE_MAX_S = 4.0
-SETTLE_WITH_BALANCE_LAW = True  # settle: run balance's ankle/hip law (else the rise's sagittal law at stand)
-SQUAT_SUPPORT_LOSS_M = 0.05  # back: the COM this far outside the hull of all contacts ...
-SQUAT_SUPPORT_LOSS_S = 0.3  # ... for this long: the route has failed
-RETREAT_MAX_S = 3.0  # a failed route lowers the body toward prone lying for at most this long ...
-RETREAT_SPEED = 0.1  # ... and reports failure once lying with the COM slower than this (m/s)
 SQUAT_PHASES = ("tuck", "back", "crouch", "rise", "settle", "narrow")
 ON_FEET_PHASES = ("crouch", "rise", "settle", "narrow")  # the body stands on its feet alone
-SQUAT_CAPTURE_TOLERANCE_M = 0.03  # on the feet: the capture point this far outside the feet ...
-SQUAT_CAPTURE_LOSS_S = 0.12  # ... for this long -> failed (falling; a foot that rocks for a tick is no fall)
 
 
 def _knees_down(s) -> bool:
@@ -451,76 +548,17 @@ def _trunk_down(s) -> bool:
     return _any_body(s, ("pelvis", "torso", "head"))
 
 
-def _not_on_arms(s) -> bool:
+def _not_on_arms(s, p: ProneToStandingParams) -> bool:
     """Prone and not lying on the arms: the upper arms are beside the trunk (not adducted under it)."""
     q, ix = s.q, s.character.info.hinges.index
-    return all(q[ix(f"shoulder_abduction_{x}")] > math.radians(STRAIGHT_SHOULDER_ABD_MIN_DEG) for x in "lr")
+    return all(q[ix(f"shoulder_abduction_{x}")] > math.radians(p.straight_shoulder_abd_min_deg) for x in "lr")
 
 
-def _all_fours(s) -> bool:
+def _all_fours(s, p: ProneToStandingParams) -> bool:
     """Hands and knees (or tucked toes) carry the body; pelvis, torso and head are off the floor."""
     legs = _knees_down(s) or s.feet_on_ground
     return (s.hand_contact["l"] and s.hand_contact["r"] and legs and not _trunk_down(s)
-            and s.pelvis_height > PTS_PUSH_PELVIS_M)
-
-
-ALL_FOURS = Condition("on_all_fours(hands+knees|feet, trunk off, pelvis>0.38m)", "C_e", lambda s, g: _all_fours(s))
-NOT_ON_ARMS = Condition("not_lying_on_arms", "R(q)", lambda s, g: _not_on_arms(s))
-BALANCE_READY = (C.com_acc_below(0.1) & C.com_speed_below(0.3) & C.com_in_support()
-                 & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), 0.1)
-                 & C.trunk_tilt_below(20.0) & C.feet_on_ground() & C.only_feet_touch())
-
-
-# Handed over only once settled well inside the feet (a hand-over at the edge of balance's pre-conditions,
-# COM near the support boundary or still moving, was seen to fail balance's capture-point test at once).
-HANDOVER_MARGIN_M = 0.02  # COM and capture point at least this far inside the feet's support polygon
-HANDOVER_COM_SPEED = 0.1  # m/s
-HANDOVER_POSTURE_RAD = 0.05  # mean |q - q_stand| over hips, knees and waist (half of balance's tolerance)
-SETTLED_ON_FEET = (C.com_in_support(HANDOVER_MARGIN_M) & C.capture_point_in_support(HANDOVER_MARGIN_M)
-                   & C.com_speed_below(HANDOVER_COM_SPEED)
-                   & C.posture_near("stand", ("hip_flexion", "knee_flexion", "waist_flexion"), HANDOVER_POSTURE_RAD))
-
-# --- "narrow": bring the feet to hip width after the rise (the tuck leaves them ~0.75 m apart) -----------------
-# A small two-footed hop, each sub-phase ended by a sensed state: "dip" (both feet planted; leg inverse
-# kinematics lowers a pelvis reference by HOP_DIP_M while it centres the COM between the feet and the ankle COP
-# law holds it over them) -> "push" once the pelvis is down, the COM centred and still (legs extend, ankles
-# plantarflex) -> "flight" once neither foot touches (the legs put the feet NARROW_STEP_M apart under the
-# predicted COM, soles level) -> "land" (one foot down) -> "center" once both touch (the pelvis reference
-# rises to standing and centres the COM over the new support) -> phase "settle" again (balance's law).
-# Why a hop and not a step: at ~0.75 m the legs are straight in an A-frame (0.86 m long, hips 0.18 m
-# apart), so any weight shift toward one foot needs the pelvis lower; carrying the COM over one foot needs
-# ~0.2 m lower, a single-leg squat that the ankle's 20 deg dorsiflexion range does not allow (measured: the
-# shifts tried fell backward with the ankles on their limit, or slid the unloaded foot outward). A hop
-# only needs a 3.5 cm dip.
-STANCE_MAX_M = 0.40  # post-condition: ankle-to-ankle distance (horizontal) below this (a human stance)
-NARROW_STEP_M = 0.18  # the feet land this far apart (ankle to ankle, heading frame lateral, m)
-NARROW_DROP_M = 0.01  # center: the pelvis reference rises to this much below the standing height (m)
-NARROW_SHIFT_RATE_M_S = 0.15  # the pelvis reference moves at most this fast (m/s) ...
-NARROW_SHIFT_GAIN = 2.0  # ... toward the COM target: reference speed per m of lateral COM error (1/s)
-NARROW_SHIFT_KV = 0.5  # ... less this per m/s of lateral COM velocity (damping, m per m/s per s)
-NARROW_Z_RATE_M_S = 0.15  # the pelvis reference's height moves at most this fast (m/s)
-NARROW_REACH_FRAC = 0.995  # a planted leg is never asked to reach beyond this fraction of its length
-NARROW_CENTER_M = 0.02  # center -> settle: the COM within this of the ankles' midpoint (lateral, m) ...
-NARROW_CENTER_SPEED = 0.1  # ... and slower than this (m/s)
-HOP_CENTER_MIN_S = 0.3  # ... at least this long after landing
-HOP_DIP_M = 0.035  # dip: the pelvis reference comes down this far (m) ...
-HOP_DIP_TOL_M = 0.01  # ... push once the pelvis is within this of it ...
-HOP_CENTER_M = 0.03  # ... the COM within this of the feet's midpoint (lateral, m) ...
-HOP_STILL_SPEED = 0.1  # ... and slower than this (m/s)
-HOP_PUSH_M = 0.10  # push: the legs extend toward a pelvis this far above its standing height (m) ...
-HOP_PUSH_ANKLE_DEG = -15.0  # ... with the ankles plantarflexed to this (deg)
-HOP_LAND_LEAD_S = 0.1  # flight: the feet go under the COM predicted this far ahead (s) ...
-HOP_ANKLE_BEHIND_M = -0.02  # ... the ankles this far behind it (m) ...
-HOP_LEG_Z_M = 0.85  # ... and this far below the pelvis (legs almost straight, m)
-HOP_FLIGHT_MAX_S = 0.35  # from take-off until both feet are down the capture-point test is suspended, at most
-# this long (s)
-NARROW_MAX_S = 6.0  # safeguard of the whole narrowing (s)
-NARROW_ATTEMPTS = 2  # a stance still wider than STANCE_MAX_M after a hop is hopped once more
-NARROW_BLEND_S = 0.5  # the targets blend in from the posture at the start of the narrowing over this (s)
-NARROW_GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),
-                GainRow("ankle_inversion", 2.0, 0.10))
-HOP_GAINS = (GainRow("*", 4.0, 0.15), GainRow("hip_abduction", 6.0, 0.5), GainRow("hip_flexion", 6.0, 0.2),
-             GainRow("knee_flexion", 6.0, 0.2))  # push, flight, landing
+            and s.pelvis_height > p.pts_push_pelvis_m)
 
 
 def _ankle_distance(s) -> float:
@@ -528,7 +566,43 @@ def _ankle_distance(s) -> float:
     return math.hypot(float(a[0]) - float(b[0]), float(a[1]) - float(b[1]))
 
 
-NARROW_STANCE = Condition(f"ankle_distance<{STANCE_MAX_M:g}m", "R(q)", lambda s, g: _ankle_distance(s) < STANCE_MAX_M)
+def all_fours(p: ProneToStandingParams) -> Condition:
+    """On all fours (``_all_fours``)."""
+    return Condition(f"on_all_fours(hands+knees|feet, trunk off, pelvis>{p.pts_push_pelvis_m:g}m)", "C_e",
+                     lambda s, g: _all_fours(s, p))
+
+
+def balance_ready(p: ProneToStandingParams) -> Condition:
+    """``balance``'s pre-conditions (Appendix A) with the values of ``p`` (``ready_*``)."""
+    return (C.com_acc_below(p.ready_com_acc_max_m_s2) & C.com_speed_below(p.ready_com_speed_max_m_s)
+            & C.com_in_support() & C.posture_near("stand", p.posture_joints, p.ready_posture_tol_rad)
+            & C.trunk_tilt_below(p.ready_tilt_max_deg) & C.feet_on_ground() & C.only_feet_touch())
+
+
+def settled_on_feet(p: ProneToStandingParams) -> Condition:
+    """Settled well inside the feet (``handover_*``): the hand-over to ``balance``."""
+    return (C.com_in_support(p.handover_margin_m) & C.capture_point_in_support(p.handover_margin_m)
+            & C.com_speed_below(p.handover_com_speed_m_s)
+            & C.posture_near("stand", p.posture_joints, p.handover_posture_rad))
+
+
+def narrow_stance(p: ProneToStandingParams) -> Condition:
+    """A human stance: the ankles less than ``stance_max_m`` apart."""
+    return Condition(f"ankle_distance<{p.stance_max_m:g}m", "R(q)", lambda s, g: _ankle_distance(s) < p.stance_max_m)
+
+
+def prone_to_standing_conditions(p: ProneToStandingParams) -> tuple[Condition, Condition]:
+    """(pre, post) of ``prone-to-standing`` for params ``p`` (its perf is built per instance: it reads the phase)."""
+    not_on_arms = Condition("not_lying_on_arms", "R(q)", lambda s, g: _not_on_arms(s, p))
+    pre = PRONE & not_on_arms & C.com_speed_below(p.pre_com_speed_max_m_s)
+    post = balance_ready(p) & settled_on_feet(p) & narrow_stance(p)
+    return pre, post
+
+
+def prone_to_all_fours_conditions(p: ProneToStandingParams) -> tuple[Condition, Condition]:
+    """(pre, post) of ``prone-to-all-fours``: the pre-condition of ``prone-to-standing``, held on all fours."""
+    pre = prone_to_standing_conditions(p)[0]
+    return pre, all_fours(p) & C.com_speed_below(p.all_fours_com_speed_m_s)
 
 
 class ProneToStanding(_KeyframeFSM):
@@ -537,59 +611,59 @@ class ProneToStanding(_KeyframeFSM):
     Description
         A state-triggered FSM (Fig. 1 frames 5-9) along a squat route. "hands": the hands go to the floor beside
         the chest; once both touch, "push": the arms straighten while hips and knees fold under the body. Once
-        hands and knees/toes carry the body (``ALL_FOURS``), "tuck": knees out, hips and knees folded, toes
-        tucked, arms straight ahead (``SQUAT_TUCK_DEG``) until the body rests on hands and feet with the knees
-        off the floor and the pelvis above ``SQUAT_TUCK_PELVIS_M``, after at least ``SQUAT_TUCK_MIN_S`` (in
+        hands and knees/toes carry the body (on all fours), "tuck": knees out, hips and knees folded, toes
+        tucked, arms straight ahead (``squat_tuck_deg``) until the body rests on hands and feet with the knees
+        off the floor and the pelvis above ``squat_tuck_pelvis_m``, after at least ``squat_tuck_min_s`` (in
         nominal runs this minimum, not the state, times the transition). "back": the hips move back over the
-        feet toward ``SQUAT_BACK_DEG`` while the elbows (then the shoulders, once the elbows are straight) servo
-        the COM's backward speed, which is brought to zero as the COM reaches ``SQUAT_MARGIN_M`` inside the
+        feet toward ``squat_back_deg`` while the elbows (then the shoulders, once the elbows are straight) servo
+        the COM's backward speed, which is brought to zero as the COM reaches ``squat_margin_m`` inside the
         feet's support polygon. "crouch": a deep squat on the feet alone, held with the ankle centre-of-pressure
         (COP) law of ``balance``, until the hands are off the floor. "rise": the targets follow crouch ->
-        ``SQUAT_UP_DEG`` (legs straightening, trunk still folded) -> ``stand``, advancing only while the COM is
+        ``squat_up_deg`` (legs straightening, trunk still folded) -> ``stand``, advancing only while the COM is
         not behind its reference over the ankles and not moving back, with the COP law and hip feedback.
         "settle": ``balance``'s own control law (stand pose, ankle COP and lateral hip/inversion feedback).
         The rise leaves the feet ~0.75 m apart, so once settled wide (all post-conditions but the stance
         width) "narrow" brings them to hip width with a small two-footed hop (sub-phases, each ended by a
         sensed state: "dip" -- leg inverse kinematics (``step3d._Legs3D``) lowers a pelvis reference by
-        ``HOP_DIP_M`` and centres the COM between the planted feet, ankle COP law in the sagittal plane;
+        ``hop_dip_m`` and centres the COM between the planted feet, ankle COP law in the sagittal plane;
         "push" once down, centred and still -- legs extend, ankles plantarflex; "flight" once neither foot
-        touches -- the feet go ``NARROW_STEP_M`` apart under the predicted COM, soles level; "land";
+        touches -- the feet go ``narrow_step_m`` apart under the predicted COM, soles level; "land";
         "center" once both feet touch -- the pelvis reference rises and centres the COM over the new
-        support; see the comment at ``STANCE_MAX_M`` for why a hop and not a step). Then "settle" again,
+        support; see ``ProneToStandingParams`` for why a hop and not a step). Then "settle" again,
         so the hand-over is bumpless, until ``balance``'s pre-conditions hold, the body has settled and the
         stance is narrow (then the supervisor hands over to ``balance``).
 
     Pre-conditions
-        ``C_e``: lying prone, not lying on the arms. ``C_b``: |COM velocity| < 0.1 m/s.
+        ``C_e``: lying prone, not lying on the arms. ``C_b``: |COM velocity| < ``pre_com_speed_max_m_s``.
 
     Post-conditions
-        ``balance``'s pre-conditions (Appendix A): |COM acc| < 0.1 m/s^2, |COM vel| < 0.3 m/s, COM inside
-        the feet's support polygon, hips/knees/waist within 0.1 rad of ``stand``, trunk within 20 deg of
-        vertical, both feet on the ground and nothing else touching; and settled (``SETTLED_ON_FEET``):
-        COM and capture point ``HANDOVER_MARGIN_M`` inside the feet, |COM vel| < ``HANDOVER_COM_SPEED``,
-        hips/knees/waist within ``HANDOVER_POSTURE_RAD`` of ``stand``; and a human stance
-        (``NARROW_STANCE``): ankles less than ``STANCE_MAX_M`` apart.
+        ``balance``'s pre-conditions (Appendix A, ``ready_*``): |COM acc| < 0.1 m/s^2, |COM vel| < 0.3 m/s,
+        COM inside the feet's support polygon, hips/knees/waist within 0.1 rad of ``stand``, trunk within
+        20 deg of vertical, both feet on the ground and nothing else touching; and settled (``settled_on_feet``):
+        COM and capture point ``handover_margin_m`` inside the feet, |COM vel| < ``handover_com_speed_m_s``,
+        hips/knees/waist within ``handover_posture_rad`` of ``stand``; and a human stance
+        (``narrow_stance``): ankles less than ``stance_max_m`` apart.
 
     Expected performance (failure test)
-        In "hands"/"push": fails at once when a phase outlasts its safeguard (``PTS_*_MAX_S``). On the feet
+        In "hands"/"push": fails at once when a phase outlasts its safeguard (``pts_*_max_s``). On the feet
         (crouch, rise, settle, narrow): fails at once when the capture point stays more than
-        ``SQUAT_CAPTURE_TOLERANCE_M`` outside the feet's support polygon for ``SQUAT_CAPTURE_LOSS_S`` (falling:
+        ``squat_capture_tolerance_m`` outside the feet's support polygon for ``squat_capture_loss_s`` (falling:
         a protective ``fall`` can take over; suspended from the hop's take-off until both feet are down
-        again, for at most ``HOP_FLIGHT_MAX_S``), when the pelvis, trunk, head, a thigh or a knee touches, or
-        when a safeguard passes (``NARROW_MAX_S`` for the narrowing; a stance still wide after
-        ``NARROW_ATTEMPTS`` hops fails by the settle safeguard). On hands and feet (tuck, back) the route has
-        failed when a phase outlasts its safeguard (``SQUAT_*_MAX_S``), the pelvis or torso (after the tuck
+        again, for at most ``hop_flight_max_s``), when the pelvis, trunk, head, a thigh or a knee touches, or
+        when a safeguard passes (``narrow_max_s`` for the narrowing; a stance still wide after
+        ``narrow_attempts`` hops fails by the settle safeguard). On hands and feet (tuck, back) the route has
+        failed when a phase outlasts its safeguard (``squat_*_max_s``), the pelvis or torso (after the tuck
         also the head, a thigh or a knee) touches the floor, or (back) the COM stays more than
-        ``SQUAT_SUPPORT_LOSS_M`` outside the hull of all contact points for ``SQUAT_SUPPORT_LOSS_S``; the
+        ``squat_support_loss_m`` outside the hull of all contact points for ``squat_support_loss_s``; the
         controller then lowers the body toward prone lying ("retreat") and reports failure once lying with
-        the COM still (or after ``RETREAT_MAX_S``). And when ``time_budget_s`` passes.
+        the COM still (or after ``retreat_max_s``). And when ``time_budget_s`` passes.
 
     Parameters
-        Keyframes ``PTS_HANDS_DEG``, ``PTS_PUSH_DEG``, ``SQUAT_TUCK_DEG``, ``SQUAT_BACK_DEG`` (CMA-ES),
-        ``SQUAT_UP_DEG``; speed servo ``SQUAT_BACK_*``, ``SQUAT_ELBOW_*``, ``SQUAT_SHOULDER_*``; rise
-        ``SQUAT_RISE_*``, ``SQUAT_UNFOLD_RATE``, COP law ``PTS_COP_*``, ``PTS_REF_AHEAD_M``; settle law
-        ``SETTLE_WITH_BALANCE_LAW``; hand-over ``HANDOVER_*``; thresholds and safeguards ``SQUAT_*``;
-        narrowing ``STANCE_MAX_M``, ``NARROW_*``, ``HOP_*`` (hand-tuned on ``benchmarks/getup3d_narrow_probe.py``).
+        ``ProneToStandingParams``: keyframes ``pts_hands_deg``, ``pts_push_deg``, ``squat_tuck_deg``, ``squat_back_deg`` (CMA-ES),
+        ``squat_up_deg``; speed servo ``squat_back_*``, ``squat_elbow_*``, ``squat_shoulder_*``; rise
+        ``squat_rise_*``, ``squat_unfold_rate_per_s``, COP law ``pts_cop_*``, ``pts_ref_ahead_m``; settle law
+        ``settle_with_balance_law``; hand-over ``handover_*``; thresholds and safeguards ``squat_*``;
+        narrowing ``stance_max_m``, ``narrow_*``, ``hop_*`` (hand-tuned on ``benchmarks/getup3d_narrow_probe.py``).
 
     Source
         Paper section 6.1.6, Fig. 1 (frames 5-9), Fig. 3.
@@ -603,33 +677,44 @@ class ProneToStanding(_KeyframeFSM):
     time_budget_s = 20.0
     eval_horizon_s = 20.0
 
-    pre = PRONE & NOT_ON_ARMS & COM_STILL
-    post = BALANCE_READY & SETTLED_ON_FEET & NARROW_STANCE
+    params_cls = ProneToStandingParams
+    pre, post = prone_to_standing_conditions(ProneToStandingParams())  # the defaults'; instances rebuild theirs
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
         from stuntman.sim.world import CharacterConfig
 
-        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(PRONE_LYING_DEG), placement="ground",
+        prm = cls.default_params()
+        return StartSpec(CharacterConfig(kind=kind, name="c0", pose=dict(prm.prone_lying_deg), placement="ground",
                                          pitch_deg=90.0), goal=Goal("prone-to-standing"))
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.kp, self.kv = gain_vectors(info, PTS_GAINS)
-        self.q_hands = _deg_vec(info, PTS_HANDS_DEG)
-        self.q_push = _deg_vec(info, PTS_PUSH_DEG)
-        self.q_tuck = _deg_vec(info, SQUAT_TUCK_DEG)
-        self.q_back = _deg_vec(info, SQUAT_BACK_DEG)
-        self.q_up = _deg_vec(info, SQUAT_UP_DEG)
-        self.q_stand = _deg_vec(info, PTS_STAND_DEG)
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        prm = self.params  # (``self.p`` is the blend progress)
+        if prm != ProneToStandingParams():  # the class-level conditions are those of the defaults
+            self.adopt_conditions(ProneToStanding, prone_to_standing_conditions(prm))
+            self.adopt_conditions(ProneToAllFours, prone_to_all_fours_conditions(prm))
+        self.balance_ready = balance_ready(prm)  # "narrow" starts once these hold (all of post but the stance)
+        self.settled_on_feet = settled_on_feet(prm)
+        self.limits = {"hands": prm.pts_hands_max_s, "push": prm.pts_push_max_s, "tuck": prm.squat_tuck_max_s,
+                       "back": prm.squat_back_max_s, "crouch": prm.squat_crouch_max_s, "rise": prm.squat_rise_max_s,
+                       "settle": prm.squat_settle_max_s, "narrow": prm.narrow_max_s, "retreat": math.inf,
+                       "hold": math.inf}  # phase safeguards (s)
+        self.kp, self.kv = gain_vectors(info, prm.pts_gains)
+        self.q_hands = _deg_vec(info, prm.pts_hands_deg)
+        self.q_push = _deg_vec(info, prm.pts_push_deg)
+        self.q_tuck = _deg_vec(info, prm.squat_tuck_deg)
+        self.q_back = _deg_vec(info, prm.squat_back_deg)
+        self.q_up = _deg_vec(info, prm.squat_up_deg)
+        self.q_stand = _deg_vec(info, prm.pts_stand_deg)
         from stuntman.controllers.balance import Balance
 
         self.settle_law = Balance(info)  # "settle" runs balance's control law (not its conditions)
         from stuntman.controllers.step3d import _Legs3D
 
         self.legs = _Legs3D(info)  # leg inverse kinematics for "narrow"
-        self.kp_n, self.kv_n = gain_vectors(info, NARROW_GAINS)
-        self.kp_hop, self.kv_hop = gain_vectors(info, HOP_GAINS)
+        self.kp_n, self.kv_n = gain_vectors(info, prm.narrow_gains)
+        self.kp_hop, self.kv_hop = gain_vectors(info, prm.hop_gains)
         self.q_narrow = self.q_stand.copy()  # "narrow": joint targets
         self.nphase = ""  # "narrow": sub-phase (dip, push, flight, land, center)
         self.t_takeoff = -math.inf  # "narrow": when both feet left the floor
@@ -641,47 +726,44 @@ class ProneToStanding(_KeyframeFSM):
         self.i_elbow = [ix["elbow_flexion_l"], ix["elbow_flexion_r"]]
         self.i_shoulder = [ix["shoulder_flexion_l"], ix["shoulder_flexion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + PTS_COP_MARGIN_M
-        self.cop_hi = info.foot_toe_x - PTS_COP_MARGIN_M
+        self.cop_lo = info.foot_heel_x + prm.pts_cop_margin_m
+        self.cop_hi = info.foot_toe_x - prm.pts_cop_margin_m
         self.target = np.zeros(info.nu)
         self.cur = np.zeros(info.nu)
         self.q_from = np.zeros(info.nu)  # back: the blend starts here; rise: the crouch posture
         self.p = 0.0  # back / rise: blend progress
-        self.d_shoulder = 0.0  # back: shoulder target offset from SQUAT_BACK_DEG (rad)
+        self.d_shoulder = 0.0  # back: shoulder target offset from squat_back_deg (rad)
         self.phase = "hands"
-        self.kp_med, self.kv_med = gain_vectors(info, MEDIUM)
-        self.q_lying = _deg_vec(info, PRONE_LYING_DEG)
+        self.kp_med, self.kv_med = gain_vectors(info, prm.medium_gains)
+        self.q_lying = _deg_vec(info, prm.prone_lying_deg)
         self.route_failure = ""  # which test of the squat route failed (kept for traces)
         self.n_out = 0  # ticks in a row with the COM outside the contacts' hull
         self.n_capture_out = 0  # on the feet: ticks in a row with the capture point outside the feet
         self.fwd0 = None  # forward direction frozen when the body is on all fours
         # In the hands/push phases a failed test ends the controller at once; on the squat route (body up
         # off the floor) it first lowers itself toward prone lying (medium gains) and reports failure once
-        # lying with the COM still, or after RETREAT_MAX_S: the pool then starts from a body at rest.
+        # lying with the COM still, or after retreat_max_s: the pool then starts from a body at rest.
         # On the feet (crouch, rise, settle) a failure is reported at once, so that a protective ``fall``
         # can take over while the body is still going down.
         direct = lambda: (self.phase in ("hands", "push", "hold") + ON_FEET_PHASES  # noqa: E731
                           or not self.retreat_on_failure)
         stalled = Condition("phase_within_safeguard", "R(q)", lambda s, g: not (direct() and self._stalled(s)))
         collapsed = Condition("not_collapsed", "C_e", lambda s, g: not (direct() and self._collapsed(s)))
-        on_feet = Condition(f"on_feet: capture_point_in_feet(margin>-{SQUAT_CAPTURE_TOLERANCE_M:g}m"
-                            f" within {SQUAT_CAPTURE_LOSS_S:g}s)", "C_b",
-                            lambda s, g: self.n_capture_out * CONTROL_DT_S < SQUAT_CAPTURE_LOSS_S)
+        on_feet = Condition(f"on_feet: capture_point_in_feet(margin>-{prm.squat_capture_tolerance_m:g}m"
+                            f" within {prm.squat_capture_loss_s:g}s)", "C_b",
+                            lambda s, g: self.n_capture_out * CONTROL_DT_S < prm.squat_capture_loss_s)
         retreated = Condition("not(lowered_back_to_lying_after_failed_route)", "C_b",
                               lambda s, g: not self._retreat_done(s))
         self.perf = stalled & collapsed & on_feet & retreated
 
     # --- failure tests -------------------------------------------------------------------------------
-    LIMITS = {"hands": PTS_HANDS_MAX_S, "push": PTS_PUSH_MAX_S, "tuck": SQUAT_TUCK_MAX_S, "back": SQUAT_BACK_MAX_S,
-              "crouch": SQUAT_CROUCH_MAX_S, "rise": SQUAT_RISE_MAX_S, "settle": SQUAT_SETTLE_MAX_S,
-              "narrow": NARROW_MAX_S, "retreat": math.inf, "hold": math.inf}
-
     def _stalled(self, s) -> bool:
-        return s.t - self.t_phase > self.LIMITS[self.phase]
+        return s.t - self.t_phase > self.limits[self.phase]
 
     def _collapsed(self, s) -> bool:
+        prm = self.params
         if self.phase == "hold":
-            return _trunk_down(s) and s.pelvis_height < PTS_FAIL_PELVIS_M
+            return _trunk_down(s) and s.pelvis_height < prm.pts_fail_pelvis_m
         if self.phase in ("hands", "push", "retreat"):
             return False
         if self.phase == "tuck":  # the head may brush the floor while the hips rise over it
@@ -689,20 +771,22 @@ class ProneToStanding(_KeyframeFSM):
         return _trunk_down(s) or _any_body(s, ("shank_l", "shank_r", "thigh_l", "thigh_r"))
 
     def _route_failed(self, s) -> str:
+        prm = self.params
         if self._stalled(s):
             return "phase_within_safeguard"
         if self._collapsed(s):
             return "not_collapsed"
-        out = self.phase != "tuck" and self._hull_margin(s) < -SQUAT_SUPPORT_LOSS_M
+        out = self.phase != "tuck" and self._hull_margin(s) < -prm.squat_support_loss_m
         self.n_out = self.n_out + 1 if out else 0  # contacts flicker: the COM must stay outside a while
-        if self.n_out * CONTROL_DT_S >= SQUAT_SUPPORT_LOSS_S:
+        if self.n_out * CONTROL_DT_S >= prm.squat_support_loss_s:
             return "com_over_contacts"
         return ""
 
     def _retreat_done(self, s) -> bool:
+        prm = self.params
         if self.phase != "retreat":
             return False
-        return (s.lying and s.com_speed < RETREAT_SPEED) or self.phase_time(s) > RETREAT_MAX_S
+        return (s.lying and s.com_speed < prm.retreat_speed_m_s) or self.phase_time(s) > prm.retreat_max_s
 
     def on_activate(self, s) -> None:
         self.p = 0.0
@@ -714,7 +798,7 @@ class ProneToStanding(_KeyframeFSM):
         self.n_capture_out = 0
         self.fwd0 = None
         self.cur[:] = s.q
-        if _all_fours(s):  # already on all fours: skip the push
+        if _all_fours(s, self.params):  # already on all fours: skip the push
             self._start_route(s)
         else:
             self._go("hands", s)
@@ -753,9 +837,10 @@ class ProneToStanding(_KeyframeFSM):
     def _feet_control(self, s, t: np.ndarray, hip_kx: float, hip_kv: float, toe_margin: float = 0.0) -> None:
         """Ankle COP law (as ``balance``) and hip feedback keeping the COM over the feet (forward frame);
         ``toe_margin`` keeps the commanded COP that much further back from the toes."""
+        prm = self.params
         dx, vx = self._com_fwd(s)
-        err = dx - PTS_REF_AHEAD_M
-        cop = max(self.cop_lo, min(self.cop_hi - toe_margin, dx + PTS_COP_KX * err + PTS_COP_KV * vx))
+        err = dx - prm.pts_ref_ahead_m
+        cop = max(self.cop_lo, min(self.cop_hi - toe_margin, dx + prm.pts_cop_kx_m_per_m * err + prm.pts_cop_kv_s * vx))
         tau = -0.5 * self.weight_n * cop
         for x in "lr":
             i = self.idx[f"ankle_dorsiflexion_{x}"]
@@ -763,45 +848,51 @@ class ProneToStanding(_KeyframeFSM):
             j = self.idx[f"hip_flexion_{x}"]
             t[j] = min(self.hi[j], max(self.lo[j], t[j] + hip_kx * err + hip_kv * vx))
 
-    def _toward(self, q_key: np.ndarray, rate: float = PTS_MOVE_RATE_RAD_S) -> Command:
+    def _toward(self, q_key: np.ndarray, rate: float | None = None) -> Command:
+        """Moves the targets toward ``q_key`` at most ``rate`` rad/s (default ``pts_move_rate_rad_s``)."""
+        if rate is None:
+            rate = self.params.pts_move_rate_rad_s
         step = rate * CONTROL_DT_S
         self.cur += np.clip(q_key - self.cur, -step, step)
         return Command("pd", self.cur, self.kp, self.kv)
 
     def _back(self, s) -> Command:
         """Hips back over the feet, the COM's backward speed servoed by the arms."""
+        prm = self.params
         dx, v = self._com_fwd(s)
         m = s.support_margin if math.isfinite(s.support_margin) else -1.0
-        frac = (SQUAT_MARGIN_M - m) / (SQUAT_MARGIN_M - SQUAT_APPROACH_M)
-        v_des = max(SQUAT_BACK_MIN_SPEED, SQUAT_BACK_SPEED * min(1.0, max(0.0, frac)))  # desired backward speed
-        self.p = min(1.0, self.p + SQUAT_BACK_RATE * CONTROL_DT_S)
+        frac = (prm.squat_margin_m - m) / (prm.squat_margin_m - prm.squat_approach_m)
+        v_des = max(prm.squat_back_min_speed_m_s, prm.squat_back_speed_m_s * min(1.0, max(0.0, frac)))  # desired backward speed
+        self.p = min(1.0, self.p + prm.squat_back_rate_per_s * CONTROL_DT_S)
         c = self.cur
         c[:] = (1.0 - self.p) * self.q_from + self.p * self.q_back
         for i in self.i_elbow:  # too fast backward -> bend the elbows (push less), too slow -> straighten
-            c[i] = min(self.hi[i], max(self.lo[i], s.q[i] + SQUAT_ELBOW_KV * (-v - v_des)))
-        if max(s.q[self.i_elbow]) < math.radians(SQUAT_ELBOW_STRAIGHT_DEG):
-            step = SQUAT_SHOULDER_RATE * CONTROL_DT_S
+            c[i] = min(self.hi[i], max(self.lo[i], s.q[i] + prm.squat_elbow_kv_rad_s_per_m * (-v - v_des)))
+        if max(s.q[self.i_elbow]) < math.radians(prm.squat_elbow_straight_deg):
+            step = prm.squat_shoulder_rate_rad_s * CONTROL_DT_S
             self.d_shoulder += -step if -v < v_des else step
-            self.d_shoulder = max(-SQUAT_SHOULDER_MAX_RAD, min(SQUAT_SHOULDER_MAX_RAD, self.d_shoulder))
+            self.d_shoulder = max(-prm.squat_shoulder_max_rad, min(prm.squat_shoulder_max_rad, self.d_shoulder))
         for i in self.i_shoulder:
             c[i] = self.q_back[i] + self.d_shoulder
         return Command("pd", c, self.kp, self.kv)
 
     # --- narrowing the stance (after the rise) -------------------------------------------------------
     def _narrow_ready(self, s) -> bool:
-        """settle -> narrow: the stance is wider than STANCE_MAX_M and the body has settled over the feet
+        """settle -> narrow: the stance is wider than ``stance_max_m`` and the body has settled over the feet
         (all of the post-conditions but the stance width hold)."""
-        return (self.narrowed < NARROW_ATTEMPTS and _ankle_distance(s) >= STANCE_MAX_M
-                and BALANCE_READY.holds(s, None) and SETTLED_ON_FEET.holds(s, None))
+        prm = self.params
+        return (self.narrowed < prm.narrow_attempts and _ankle_distance(s) >= prm.stance_max_m
+                and self.balance_ready.holds(s, None) and self.settled_on_feet.holds(s, None))
 
     def _start_narrow(self, s) -> None:
+        prm = self.params
         self._go("narrow", s)
         self.narrowed += 1
         self.nphase = "dip"
         self.t_sub = s.t
         self.p_ref[:] = s.root_pos
         self.z_stand = float(s.root_pos[2])
-        self.z_top = self.z_stand - HOP_DIP_M  # the dip: the pelvis reference comes down to here
+        self.z_top = self.z_stand - prm.hop_dip_m  # the dip: the pelvis reference comes down to here
         # the planted feet: where the inverse kinematics keeps them (flat on the floor; a foot that tips
         # must not drag the targets with it)
         self.planted = {x: np.array([s.ankle_pos[x][0], s.ankle_pos[x][1], self.legs.ankle_h]) for x in "lr"}
@@ -813,12 +904,13 @@ class ProneToStanding(_KeyframeFSM):
 
     def _z_goal(self, s, p, planted) -> float:
         """Highest pelvis height (at most ``z_top``) at which every planted leg reaches its foot from ``p``."""
+        prm = self.params
         from stuntman.controllers.step3d import _rz
 
         L = self.legs
         Rl = _rz(s.heading)
         z = self.z_top
-        lmax = NARROW_REACH_FRAC * (L.lt + L.ls)
+        lmax = prm.narrow_reach_frac * (L.lt + L.ls)
         for x in planted:
             h = L.hip(np.array([p[0], p[1], 0.0]), Rl, x)
             a = self.planted[x]
@@ -829,14 +921,15 @@ class ProneToStanding(_KeyframeFSM):
     def _servo_pelvis(self, s, target_xy, planted) -> float:
         """Moves the pelvis reference so that the COM goes (laterally) to ``target_xy``, lowering it where
         a planted leg could not reach its foot; returns the lateral COM error."""
+        prm = self.params
         e = self._lateral(s, target_xy[0] - float(s.com[0]), target_xy[1] - float(s.com[1]))
         v = self._lateral(s, float(s.com_vel[0]), float(s.com_vel[1]))
-        rate = max(-NARROW_SHIFT_RATE_M_S, min(NARROW_SHIFT_RATE_M_S, NARROW_SHIFT_GAIN * e - NARROW_SHIFT_KV * v))
+        rate = max(-prm.narrow_shift_rate_m_s, min(prm.narrow_shift_rate_m_s, prm.narrow_shift_gain_per_s * e - prm.narrow_shift_kv_m_s_per_m_s * v))
         p = self.p_ref.copy()
         p[0] += -math.sin(s.heading) * rate * CONTROL_DT_S
         p[1] += math.cos(s.heading) * rate * CONTROL_DT_S
         zg = self._z_goal(s, p, planted)
-        step = NARROW_Z_RATE_M_S * CONTROL_DT_S
+        step = prm.narrow_z_rate_m_s * CONTROL_DT_S
         if zg < self.p_ref[2] - step:  # the pelvis must come down first: hold it laterally meanwhile
             p[:2] = self.p_ref[:2]
             zg = self._z_goal(s, p, planted)
@@ -846,10 +939,11 @@ class ProneToStanding(_KeyframeFSM):
 
     def _sagittal_ankles(self, s, t, sides, origin) -> None:
         """Ankle COP law (as ``balance``) in the heading frame about ``origin``, the load shared by ``sides``."""
+        prm = self.params
         c, sn = math.cos(s.heading), math.sin(s.heading)
         dx = c * (float(s.com[0]) - origin[0]) + sn * (float(s.com[1]) - origin[1])
         vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
-        cop = max(self.cop_lo, min(self.cop_hi, dx + PTS_COP_KX * (dx - PTS_REF_AHEAD_M) + PTS_COP_KV * vx))
+        cop = max(self.cop_lo, min(self.cop_hi, dx + prm.pts_cop_kx_m_per_m * (dx - prm.pts_ref_ahead_m) + prm.pts_cop_kv_s * vx))
         w = self.weight_n / len(sides)
         for x in sides:
             i = self.idx[f"ankle_dorsiflexion_{x}"]
@@ -858,6 +952,7 @@ class ProneToStanding(_KeyframeFSM):
     def _narrow(self, s):
         """One tick of "narrow" (a hop that brings the feet together); None once it is over (then "settle"
         runs balance's law)."""
+        prm = self.params
         from stuntman.controllers.step3d import _rz
 
         L = self.legs
@@ -869,37 +964,37 @@ class ProneToStanding(_KeyframeFSM):
         mid = 0.5 * (self.planted["l"] + self.planted["r"])
         if self.nphase == "dip":  # knees bend, COM centred between the feet, still
             e = self._servo_pelvis(s, mid, ("l", "r"))
-            if (self.p_ref[2] <= self.z_top + 1e-6 and float(s.root_pos[2]) < self.z_top + HOP_DIP_TOL_M
-                    and abs(e) < HOP_CENTER_M and s.com_speed < HOP_STILL_SPEED
-                    and s.t - self.t_phase > NARROW_BLEND_S):
+            if (self.p_ref[2] <= self.z_top + 1e-6 and float(s.root_pos[2]) < self.z_top + prm.hop_dip_tol_m
+                    and abs(e) < prm.hop_center_m and s.com_speed < prm.hop_still_speed_m_s
+                    and s.t - self.t_phase > prm.narrow_blend_s):
                 self.nphase, self.t_sub = "push", s.t
         if self.nphase == "push":  # legs extend fast, ankles plantarflex: take-off
             if not (s.foot_contact["l"] or s.foot_contact["r"]):
                 self.nphase, self.t_sub = "flight", s.t
                 self.t_takeoff = s.t
             else:
-                up = np.array([self.p_ref[0], self.p_ref[1], self.z_stand + HOP_PUSH_M])
+                up = np.array([self.p_ref[0], self.p_ref[1], self.z_stand + prm.hop_push_m])
                 for x in "lr":
                     L.set_leg(t, x, Rl, L.hip(up, Rl, x), self.planted[x])
-                    t[L.j[x]["ankle_dorsiflexion"]] = math.radians(HOP_PUSH_ANKLE_DEG)
+                    t[L.j[x]["ankle_dorsiflexion"]] = math.radians(prm.hop_push_ankle_deg)
                 np.clip(t, self.lo, self.hi, out=t)
                 return Command("pd", t, self.kp_hop, self.kv_hop)
-        if self.nphase in ("flight", "land"):  # feet NARROW_STEP_M apart under the predicted COM, soles level
+        if self.nphase in ("flight", "land"):  # feet narrow_step_m apart under the predicted COM, soles level
             R = L.pelvis_R(s)
             root = np.asarray(s.root_pos, float)
-            cx = float(s.com[0]) + HOP_LAND_LEAD_S * float(s.com_vel[0])
-            cy = float(s.com[1]) + HOP_LAND_LEAD_S * float(s.com_vel[1])
+            cx = float(s.com[0]) + prm.hop_land_lead_s * float(s.com_vel[0])
+            cy = float(s.com[1]) + prm.hop_land_lead_s * float(s.com_vel[1])
             for x in "lr":
                 sg = 1.0 if x == "l" else -1.0
-                a = np.array([cx - sn * sg * 0.5 * NARROW_STEP_M - c * HOP_ANKLE_BEHIND_M,
-                              cy + c * sg * 0.5 * NARROW_STEP_M - sn * HOP_ANKLE_BEHIND_M,
-                              root[2] - HOP_LEG_Z_M])
+                a = np.array([cx - sn * sg * 0.5 * prm.narrow_step_m - c * prm.hop_ankle_behind_m,
+                              cy + c * sg * 0.5 * prm.narrow_step_m - sn * prm.hop_ankle_behind_m,
+                              root[2] - prm.hop_leg_z_m])
                 L.set_leg(t, x, R, L.hip(root, R, x), a)
             if s.foot_contact["l"] and s.foot_contact["r"]:
                 self.nphase, self.t_sub = "center", s.t
                 self.planted = {x: np.array([s.ankle_pos[x][0], s.ankle_pos[x][1], L.ankle_h]) for x in "lr"}
                 self.p_ref[:] = s.root_pos
-                self.z_top = self.info.standing_pelvis_height_m - NARROW_DROP_M  # (the legs' reach limits it)
+                self.z_top = self.info.standing_pelvis_height_m - prm.narrow_drop_m  # (the legs' reach limits it)
             else:
                 if s.foot_contact["l"] or s.foot_contact["r"]:
                     self.nphase = "land"
@@ -908,7 +1003,7 @@ class ProneToStanding(_KeyframeFSM):
         if self.nphase == "center":
             mid = 0.5 * (self.planted["l"] + self.planted["r"])
             e = self._servo_pelvis(s, mid, ("l", "r"))
-            if abs(e) < NARROW_CENTER_M and s.com_speed < NARROW_CENTER_SPEED and el > HOP_CENTER_MIN_S:
+            if abs(e) < prm.narrow_center_m and s.com_speed < prm.narrow_center_speed_m_s and el > prm.hop_center_min_s:
                 self.nphase = ""
                 self._go("settle", s)
                 return None
@@ -918,17 +1013,19 @@ class ProneToStanding(_KeyframeFSM):
         return self._narrow_cmd(s, t)
 
     def _narrow_cmd(self, s, t) -> Command:
-        b = min(1.0, (s.t - self.t_phase) / NARROW_BLEND_S)  # blend in from the posture at the start
+        prm = self.params
+        b = min(1.0, (s.t - self.t_phase) / prm.narrow_blend_s)  # blend in from the posture at the start
         if b < 1.0:
             t[:] = self.q_n0 + b * (t - self.q_n0)
         np.clip(t, self.lo, self.hi, out=t)
         return Command("pd", t, self.kp_n, self.kv_n)
 
     def step(self, s) -> Command:
+        prm = self.params
         t = self.target
         flying = (self.phase == "narrow" and self.nphase in ("flight", "land")
-                  and s.t - self.t_takeoff < HOP_FLIGHT_MAX_S)  # a hop: no (or one-foot) support for a moment
-        out = self.phase in ON_FEET_PHASES and s.capture_margin < -SQUAT_CAPTURE_TOLERANCE_M and not flying
+                  and s.t - self.t_takeoff < prm.hop_flight_max_s)  # a hop: no (or one-foot) support for a moment
+        out = self.phase in ON_FEET_PHASES and s.capture_margin < -prm.squat_capture_tolerance_m and not flying
         self.n_capture_out = self.n_capture_out + 1 if out else 0
         if self.phase in SQUAT_PHASES and self.phase not in ON_FEET_PHASES and self.retreat_on_failure:
             why = self._route_failed(s)
@@ -937,19 +1034,19 @@ class ProneToStanding(_KeyframeFSM):
                 self._go("retreat", s)
                 self.cur[:] = s.q
         if self.phase == "retreat":
-            step = PTS_MOVE_RATE_RAD_S * CONTROL_DT_S
+            step = prm.pts_move_rate_rad_s * CONTROL_DT_S
             self.cur += np.clip(self.q_lying - self.cur, -step, step)
             return Command("pd", self.cur, self.kp_med, self.kv_med)
         if self.phase == "hold":
             return self._toward(self.q_push)
         if self.phase == "hands":
             err = float(np.mean(np.abs(s.q[self.i_arm] - self.q_hands[self.i_arm])))
-            if s.hand_contact["l"] and s.hand_contact["r"] and err < PTS_HANDS_TOL_RAD:
+            if s.hand_contact["l"] and s.hand_contact["r"] and err < prm.pts_hands_tol_rad:
                 self._go("push", s)
             else:
                 return self._toward(self.q_hands)
         if self.phase == "push":
-            if not _all_fours(s):
+            if not _all_fours(s, prm):
                 return self._toward(self.q_push)
             self._start_route(s)
             if self.phase == "hold":
@@ -957,17 +1054,17 @@ class ProneToStanding(_KeyframeFSM):
         if self.phase == "tuck":
             on_hands_and_feet = (s.feet_on_ground and (s.hand_contact["l"] or s.hand_contact["r"])
                                  and not _any_body(s, ("shank_l", "shank_r")))
-            if (on_hands_and_feet and s.pelvis_height > SQUAT_TUCK_PELVIS_M
-                    and self.phase_time(s) > SQUAT_TUCK_MIN_S):
+            if (on_hands_and_feet and s.pelvis_height > prm.squat_tuck_pelvis_m
+                    and self.phase_time(s) > prm.squat_tuck_min_s):
                 self._go("back", s)
                 self.q_from[:] = self.cur
                 self.p = 0.0
                 self.d_shoulder = 0.0
             else:
-                return self._toward(self.q_tuck, SQUAT_MOVE_RATE_RAD_S)
+                return self._toward(self.q_tuck, prm.squat_move_rate_rad_s)
         if self.phase == "back":
             dx, v = self._com_fwd(s)
-            if s.feet_on_ground and s.support_margin > SQUAT_MARGIN_M and abs(v) < SQUAT_STILL_SPEED:
+            if s.feet_on_ground and s.support_margin > prm.squat_margin_m and abs(v) < prm.squat_still_speed_m_s:
                 self._go("crouch", s)
                 self.q_from[:] = s.q  # hold the posture in which the COM arrived over the feet
             else:
@@ -976,19 +1073,19 @@ class ProneToStanding(_KeyframeFSM):
             t[:] = self.q_from
             self._feet_control(s, t, 0.0, 0.0)
             hands_off = not (s.hand_contact["l"] or s.hand_contact["r"])
-            if (self.phase_time(s) > SQUAT_CROUCH_MIN_S and hands_off
-                    and s.support_margin > SQUAT_CROUCH_MARGIN_M):
+            if (self.phase_time(s) > prm.squat_crouch_min_s and hands_off
+                    and s.support_margin > prm.squat_crouch_margin_m):
                 self._go("rise", s)
                 self.p = 0.0
             else:
                 return Command("pd", t, self.kp, self.kv)
         if self.phase == "rise":
             dx, v = self._com_fwd(s)
-            if s.feet_on_ground and dx - PTS_REF_AHEAD_M > SQUAT_RISE_BEHIND_M and v > -SQUAT_RISE_BACK_SPEED:
-                rate = SQUAT_RISE_RATE if self.p < 0.5 else SQUAT_UNFOLD_RATE
+            if s.feet_on_ground and dx - prm.pts_ref_ahead_m > prm.squat_rise_behind_m and v > -prm.squat_rise_back_speed_m_s:
+                rate = prm.squat_rise_rate_per_s if self.p < 0.5 else prm.squat_unfold_rate_per_s
                 self.p = min(1.0, self.p + rate * CONTROL_DT_S)
             t[:] = two_stage_path(self.q_from, self.q_up, self.q_stand, self.p)
-            self._feet_control(s, t, SQUAT_RISE_HIP_KX, SQUAT_RISE_HIP_KV, SQUAT_RISE_TOE_MARGIN_M)
+            self._feet_control(s, t, prm.squat_rise_hip_kx_rad_per_m, prm.squat_rise_hip_kv_rad_s_per_m, prm.squat_rise_toe_margin_m)
             if self.p >= 1.0:
                 self._go("settle", s)
             return Command("pd", t, self.kp, self.kv)
@@ -998,10 +1095,10 @@ class ProneToStanding(_KeyframeFSM):
             cmd = self._narrow(s)
             if cmd is not None:
                 return cmd
-        if SETTLE_WITH_BALANCE_LAW:  # the same law balance will run: the hand-over is bumpless
+        if prm.settle_with_balance_law:  # the same law balance will run: the hand-over is bumpless
             return self.settle_law.step(s)
         t[:] = self.q_stand
-        self._feet_control(s, t, PTS_HIP_KX, PTS_HIP_KV)
+        self._feet_control(s, t, prm.pts_hip_kx_rad_per_m, prm.pts_hip_kv_rad_s_per_m)
         return Command("pd", t, self.kp, self.kv)
 
 
@@ -1017,18 +1114,19 @@ class ProneToAllFours(ProneToStanding):
         to the floor and start over.
 
     Pre-conditions
-        As ``prone-to-standing``: lying prone, not lying on the arms, |COM velocity| < 0.1 m/s.
+        As ``prone-to-standing``: lying prone, not lying on the arms, |COM velocity| < ``pre_com_speed_max_m_s``.
 
     Post-conditions
         ``C_e``: both hands and both knees (or both feet) on the floor, pelvis, torso and head off it, pelvis
-        above ``PTS_PUSH_PELVIS_M``. ``C_b``: |COM velocity| < ``ALL_FOURS_COM_SPEED``.
+        above ``pts_push_pelvis_m``. ``C_b``: |COM velocity| < ``all_fours_com_speed_m_s``.
 
     Expected performance (failure test)
-        Phase safeguards ``PTS_HANDS_MAX_S``, ``PTS_PUSH_MAX_S`` (a push that stalls, e.g. knocked off
-        its route); while holding: the trunk on the floor with the pelvis below ``PTS_FAIL_PELVIS_M``.
+        Phase safeguards ``pts_hands_max_s``, ``pts_push_max_s`` (a push that stalls, e.g. knocked off
+        its route); while holding: the trunk on the floor with the pelvis below ``pts_fail_pelvis_m``.
 
     Parameters
-        ``PTS_HANDS_DEG``, ``PTS_PUSH_DEG`` (CMA-ES), ``PTS_MOVE_RATE_RAD_S``, ``PTS_PUSH_PELVIS_M``.
+        ``ProneToStandingParams`` (its own file ``prone-to-all-fours.json``): ``pts_hands_deg``, ``pts_push_deg``
+        (CMA-ES), ``pts_move_rate_rad_s``, ``pts_push_pelvis_m``.
 
     Source
         Paper section 6.1.6 (Fig. 1 frames 5-6: "pushes itself up on all fours").
@@ -1042,7 +1140,7 @@ class ProneToAllFours(ProneToStanding):
     sustaining = True  # holds the all-fours posture (paper 3.5) until a controller that can do better wins
     time_budget_s = math.inf  # sustaining: the phase safeguards bound the push; the hold has no end
     eval_horizon_s = 6.0
-    post = ALL_FOURS & C.com_speed_below(ALL_FOURS_COM_SPEED)
+    pre, post = prone_to_all_fours_conditions(ProneToStandingParams())  # the defaults'
 
 
 

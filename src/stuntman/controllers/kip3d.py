@@ -28,7 +28,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
-from stuntman.controllers.getup3d import SUPINE_LYING_DEG, supine_config, two_stage_path
+from stuntman.controllers.getup3d import RolloverParams, supine_config, two_stage_path
 
 CHARACTERS = ("skeleton3d",)
 CONTROL_DT_S = 0.02
@@ -260,7 +260,7 @@ class Kip(Controller):
         self.q_mid, self.q_stand = pv(RISE_MID_DEG), pv(STAND_DEG)
         self.q_squat = pv(SQUAT_DEG)
         self.q_tuck = pv(TUCK_DEG)
-        self.q_lying = pv(SUPINE_LYING_DEG)
+        self.q_lying = pv(RolloverParams().supine_lying_deg)
         self.tucked = False
         self.i_waist = self.idx["waist_flexion"]
         self.phi_prev = 0.0
