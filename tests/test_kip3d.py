@@ -16,8 +16,7 @@ import numpy as np
 
 import stuntman
 from stuntman.control.controller import Goal
-import stuntman.controllers.kip3d as kip3d
-from stuntman.controllers.kip3d import SUPINE_LYING_DEG, Kip
+from stuntman.controllers.kip3d import Kip, KipParams
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.kip import kip
@@ -87,7 +86,7 @@ def test_kip_refuses_a_standing_start():
 
 
 def _supine(script, duration=4.0, pool=("kip", "default")):
-    cfg = CharacterConfig(KIND, "c0", pose=dict(SUPINE_LYING_DEG), placement="ground", pitch_deg=-90.0)
+    cfg = CharacterConfig(KIND, "c0", pose=dict(KipParams().lying_deg), placement="ground", pitch_deg=-90.0)
     return Scenario(name="probe-kip", description="probe", characters=[cfg], duration_s=duration,
                     pools={"c0": list(pool)}, script=list(script), command_jitter_s=0.0)
 
@@ -129,20 +128,22 @@ def _crouch_sensors(com_behind_m):
                            com=np.array([-com_behind_m, 0.0, 0.5]), com_vel=np.zeros(3))
 
 
-def test_crouch_guard_never_extends_the_trunk_with_the_com_behind(monkeypatch):
+def test_crouch_guard_never_extends_the_trunk_with_the_com_behind():
     world = World([CharacterConfig(KIND, "c0")])
     ctrl = Kip(world.characters[0].info)
     ctrl.fwd = (1.0, 0.0)
     i_hip = ctrl.i_hip[0]
 
-    def hip_target(com_behind_m):
+    def hip_target(com_behind_m, ctrl=ctrl):
         t = ctrl.q_squat.copy()
         ctrl.phi_prev = 150.0
         ctrl._trunk_control(_crouch_sensors(com_behind_m), t, 0.0)
         return t[i_hip]
 
-    far = kip3d.REF_AHEAD_M + kip3d.GUARD_START_M + 0.05  # m behind the ankles: the guard acts
+    p = ctrl.params
+    far = p.ref_ahead_m + p.guard_start_m + 0.05  # m behind the ankles: the guard acts
     assert hip_target(far) >= ctrl.q_squat[i_hip] - 1e-9  # the trunk feedback only flexes
     assert hip_target(-0.1) < ctrl.q_squat[i_hip]  # COM ahead: folded past the reference -> extends
-    monkeypatch.setattr(kip3d, "GUARD_NO_EXTEND", False)
-    assert hip_target(far) < ctrl.q_squat[i_hip]  # without the guard it would extend
+    unguarded = Kip(world.characters[0].info, params=p.replace(guard_no_extend=False))
+    unguarded.fwd = (1.0, 0.0)
+    assert hip_target(far, unguarded) < ctrl.q_squat[i_hip]  # without the guard it would extend

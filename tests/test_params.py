@@ -14,6 +14,7 @@ from stuntman.control.params import (PARAMS_DIR, PROVENANCE_KEYS, FrozenMap, Par
 from stuntman.controllers import registry as creg
 from stuntman.controllers.balance import Balance, BalanceParams
 from stuntman.controllers.getup3d import ProneToStandingParams, RolloverParams
+from stuntman.controllers.kip3d import KipParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
 from stuntman.sim.world import CharacterConfig, World
 
@@ -50,7 +51,8 @@ def test_params_names_are_unique_per_params_class():
         assert other.params_cls is cls.params_cls, f"{params_name(cls)}: two params classes share one file name"
 
 
-@pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, RolloverParams, ProneToStandingParams])
+@pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, RolloverParams, ProneToStandingParams,
+                                  KipParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
@@ -158,10 +160,11 @@ def test_converted_modules_keep_no_tunables_as_globals():
 
     import stuntman.controllers.balance as bal
     import stuntman.controllers.getup3d as getup3d
+    import stuntman.controllers.kip3d as kip3d
     import stuntman.controllers.stepping as step
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, getup3d):
+    for mod in (bal, step, getup3d, kip3d):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []
