@@ -15,7 +15,9 @@ from stuntman.controllers import registry as creg
 from stuntman.controllers.balance import Balance, BalanceParams
 from stuntman.controllers.getup3d import ProneToStandingParams, RolloverParams
 from stuntman.controllers.kip3d import KipParams
+from stuntman.controllers.stunts3d import PlungeAndRollParams
 from stuntman.controllers.stepping import StepToStand, SteppingParams
+from stuntman.controllers.tackle3d import TackleParams
 from stuntman.sim.world import CharacterConfig, World
 
 
@@ -52,7 +54,7 @@ def test_params_names_are_unique_per_params_class():
 
 
 @pytest.mark.parametrize("pcls", [BalanceParams, SteppingParams, RolloverParams, ProneToStandingParams,
-                                  KipParams])
+                                  KipParams, PlungeAndRollParams, TackleParams])
 def test_params_round_trip_and_stay_immutable(pcls):
     p = pcls()
     assert pcls.from_json(p.to_json()) == p
@@ -162,9 +164,11 @@ def test_converted_modules_keep_no_tunables_as_globals():
     import stuntman.controllers.getup3d as getup3d
     import stuntman.controllers.kip3d as kip3d
     import stuntman.controllers.stepping as step
+    import stuntman.controllers.stunts3d as stunts3d
+    import stuntman.controllers.tackle3d as tackle3d
 
     allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, getup3d, kip3d):
+    for mod in (bal, step, getup3d, kip3d, stunts3d, tackle3d):
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

@@ -86,3 +86,20 @@ def test_stairs_dive_scenario():
     fin = r.summary["characters"]["c0"]["final"]
     assert fin["pelvis_height"] < 0.4 and fin["com"][0] > 1.2  # down at the foot of the stairs
     assert r.summary["characters"]["c0"]["audit"]["clean"]
+
+
+def test_params_reach_the_conditions_and_tackle_shares_the_takeoff():
+    from stuntman.controllers import registry as creg
+    from stuntman.controllers.tackle3d import Tackle, TackleParams
+    from stuntman.sim.world import World
+
+    info = World([CharacterConfig("skeleton3d", "c0")]).characters[0].info
+    dive = creg.make("plunge-and-roll", info, params={"min_travel_m": 1.5, "posture_tol_rad": 0.2})
+    assert "travelled>1.5m" in dive.post.label and "travelled>0.8m" in creg.make("plunge-and-roll", info).post.label
+    assert dive.pre.label != stunts3d.PlungeAndRoll.pre.label  # the posture tolerance is in the label
+    tackle = creg.make("tackle", info)
+    assert isinstance(tackle.params, TackleParams) and tackle.pre is Tackle.pre
+    assert tackle.params.takeoff_deg_default == 12.0  # its own flat takeoff ...
+    assert tackle.params.crouch_deg == stunts3d.PlungeAndRollParams().crouch_deg  # ... plunge-and-roll's keyframes
+    far = creg.make("tackle", info, params={"strike_min_z_m": 0.6, "posture_tol_rad": 0.2})
+    assert "struck_above_0.6m" in far.post.label and far.pre.label != Tackle.pre.label

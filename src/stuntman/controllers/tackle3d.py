@@ -1,7 +1,7 @@
 """``tackle`` on the 3D skeleton (paper 6.2.2, Fig. 11): a diving tackle into another character.
 
 From standing, the takeoff is ``plunge-and-roll``'s (lean, crouch, push: ``stunts3d``), at a flat takeoff
-angle; from a walk it is a lunge step and a drive off the lead foot (``STRIDE_*``, ``DRIVE_*``); then the
+angle; from a walk it is a lunge step and a drive off the lead foot (``stride_*``, ``drive_*`` of ``TackleParams``); then the
 arms reach forward at chest height, close around whatever they strike (another character, sensed as a
 contact well above the floor) and the body falls with the struck one; the hands then brace the landing and
 the body relaxes until at rest. Every phase change is a sensed event; time only bounds each phase.
@@ -9,61 +9,83 @@ the body relaxes until at rest. Every phase change is a sensed event; time only 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, Goal, StartSpec, gain_vectors
+from stuntman.control.params import FrozenMap
 from stuntman.controllers import stunts3d as P
 
 STRIKE_BODIES = ("hand_l", "hand_r", "forearm_l", "forearm_r", "upper_arm_l", "upper_arm_r", "torso", "head")
-STRIKE_MIN_Z_M = 0.45  # a contact this high above the floor during the flight is a strike (a body, not the floor)
-FLOOR_Z_M = 0.15  # a contact below this is the floor
-TAKEOFF_DEG_DEFAULT = 12.0  # flat: at the other character's waist and chest
-NOMINAL_TARGET_DISTANCE_M = 1.5  # nominal start: the other character this far ahead (pelvis to pelvis) ...
-NOMINAL_TARGET_YAW_DEG = 90.0  # ... facing across the tackler's path
-REST_COM_SPEED = 0.1
-# --- keyframes (deg) -------------------------------------------------------------------------------------
-REACH_DEG = {"hip_flexion": 20.0, "knee_flexion": 20.0, "ankle_dorsiflexion": -30.0, "waist_flexion": 10.0,
-             "shoulder_flexion": 85.0, "shoulder_abduction": 25.0, "elbow_flexion": 20.0, "neck_flexion": 10.0}
-WRAP_DEG = {"hip_flexion": 30.0, "knee_flexion": 30.0, "ankle_dorsiflexion": -20.0, "waist_flexion": 20.0,
-            "shoulder_flexion": 80.0, "shoulder_abduction": -10.0, "elbow_flexion": 90.0, "neck_flexion": 30.0}
-BRACE_DEG = {"hip_flexion": 30.0, "knee_flexion": 40.0, "waist_flexion": 10.0, "shoulder_flexion": 90.0,
-             "shoulder_abduction": 20.0, "elbow_flexion": 30.0, "wrist_flexion": -30.0, "neck_flexion": -20.0}
-WRAP_GAINS = (GainRow("*", 4.0, 0.15), GainRow("elbow_flexion", 2.0, 0.1), GainRow("shoulder_flexion", 2.0, 0.1))
-BRACE_GAINS = (GainRow("*", 1.0, 0.08), GainRow("elbow_flexion", 0.8, 0.08), GainRow("shoulder_flexion", 1.5, 0.1))
-# --- safeguards (s) ----------------------------------------------------------------------------------------
-REACH_MAX_S = 1.0  # airborne this long without striking anything: missed
-WRAP_MAX_S = 2.0
-SETTLE_MAX_S = 5.0
 
 
-MOVING_SPEED_MPS = (0.4, 3.0)  # forward COM speed of a walking or running start
-MOVING_MAX_TILT_DEG = 25.0
-# --- the moving takeoff (from a walk or run): one long lunge step, then the drive off the front foot ----------
-# Keyframes by leg role: "lead" is the leg that steps (the swing leg when the command comes), "trail" the
-# stance leg that pushes the lunge step; in the drive the lead knee stays bent and the trail leg extends hard.
-STRIDE_DEG = {"waist_flexion": 25.0, "shoulder_flexion": 80.0, "shoulder_abduction": 20.0, "elbow_flexion": 20.0,
-              "neck_flexion": -10.0}
-STRIDE_LEG_DEG = {"lead": {"hip_flexion": 55.0, "knee_flexion": 25.0, "ankle_dorsiflexion": 5.0},
-                  "trail": {"hip_flexion": -15.0, "knee_flexion": 5.0, "ankle_dorsiflexion": -25.0}}
-DRIVE_DEG = {"waist_flexion": 30.0, "shoulder_flexion": 85.0, "shoulder_abduction": 25.0, "elbow_flexion": 20.0,
-             "neck_flexion": -10.0}
-DRIVE_LEG_DEG = {"lead": {"hip_flexion": 40.0, "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0},
-                 "trail": {"hip_flexion": -20.0, "knee_flexion": 0.0, "ankle_dorsiflexion": -40.0}}
-STRIDE_MIN_S = 0.15  # a lead-foot contact counts as the lunge step's landing only after this long
-STRIDE_MAX_S = 0.8  # safeguards (s)
-DRIVE_MAX_S = 0.8
-DRIVE_LEAN_DEG = 5.0  # drive -> reach once the COM leans this far ahead of the lead toes (deg from vertical) ...
-DRIVE_MIN_S = 0.1  # ... or both feet are off the ground after this long (a bounce at the landing is no takeoff)
+@dataclasses.dataclass(frozen=True)
+class TackleParams(P.PlungeAndRollParams):
+    """Tunables of ``tackle``: its own below, and the takeoff's (lean, crouch, push: ``PlungeAndRollParams``,
+    whose defaults it shares except ``takeoff_deg_default``). Defaults: the values it was written and tested
+    with (poses in degrees, gains per N m of strength)."""
+
+    takeoff_deg_default: float = 12.0  # flat: at the other character's waist and chest
+    strike_min_z_m: float = 0.45  # a contact this high above the floor during the flight is a strike (a body, not the floor)
+    floor_z_m: float = 0.15  # a contact below this is the floor
+    nominal_target_distance_m: float = 1.5  # nominal start: the other character this far ahead (pelvis to pelvis) ...
+    nominal_target_yaw_deg: float = 90.0  # ... facing across the tackler's path
+    down_pelvis_max_m: float = 0.4  # post: lying, or not standing with the pelvis below this
+    # --- keyframes ---
+    reach_deg: FrozenMap = FrozenMap({"hip_flexion": 20.0, "knee_flexion": 20.0, "ankle_dorsiflexion": -30.0,
+                                      "waist_flexion": 10.0, "shoulder_flexion": 85.0, "shoulder_abduction": 25.0,
+                                      "elbow_flexion": 20.0, "neck_flexion": 10.0})
+    wrap_deg: FrozenMap = FrozenMap({"hip_flexion": 30.0, "knee_flexion": 30.0, "ankle_dorsiflexion": -20.0,
+                                     "waist_flexion": 20.0, "shoulder_flexion": 80.0, "shoulder_abduction": -10.0,
+                                     "elbow_flexion": 90.0, "neck_flexion": 30.0})
+    brace_deg: FrozenMap = FrozenMap({"hip_flexion": 30.0, "knee_flexion": 40.0, "waist_flexion": 10.0,
+                                      "shoulder_flexion": 90.0, "shoulder_abduction": 20.0, "elbow_flexion": 30.0,
+                                      "wrist_flexion": -30.0, "neck_flexion": -20.0})
+    wrap_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15), GainRow("elbow_flexion", 2.0, 0.1),
+                                       GainRow("shoulder_flexion", 2.0, 0.1))
+    brace_gains: tuple[GainRow, ...] = (GainRow("*", 1.0, 0.08), GainRow("elbow_flexion", 0.8, 0.08),
+                                        GainRow("shoulder_flexion", 1.5, 0.1))
+    # --- safeguards (s) ---
+    reach_max_s: float = 1.0  # airborne this long without striking anything: missed
+    wrap_max_s: float = 2.0
+    brace_max_s: float = 5.0
+    # --- the moving start (pre-condition) ---
+    moving_speed_m_s: tuple[float, float] = (0.4, 3.0)  # forward COM speed of a walking or running start
+    moving_max_tilt_deg: float = 25.0
+    moving_pelvis_frac: float = 0.85  # the pelvis above this share of its standing height
+    # --- the moving takeoff (from a walk or run): one long lunge step, then the drive off the front foot ---
+    # Keyframes by leg role: "lead" is the leg that steps (the swing leg when the command comes), "trail" the
+    # stance leg that pushes the lunge step; in the drive the lead knee stays bent and the trail leg extends hard.
+    stride_deg: FrozenMap = FrozenMap({"waist_flexion": 25.0, "shoulder_flexion": 80.0, "shoulder_abduction": 20.0,
+                                       "elbow_flexion": 20.0, "neck_flexion": -10.0})
+    stride_lead_deg: FrozenMap = FrozenMap({"hip_flexion": 55.0, "knee_flexion": 25.0, "ankle_dorsiflexion": 5.0})
+    stride_trail_deg: FrozenMap = FrozenMap({"hip_flexion": -15.0, "knee_flexion": 5.0, "ankle_dorsiflexion": -25.0})
+    drive_deg: FrozenMap = FrozenMap({"waist_flexion": 30.0, "shoulder_flexion": 85.0, "shoulder_abduction": 25.0,
+                                      "elbow_flexion": 20.0, "neck_flexion": -10.0})
+    drive_lead_deg: FrozenMap = FrozenMap({"hip_flexion": 40.0, "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0})
+    drive_trail_deg: FrozenMap = FrozenMap({"hip_flexion": -20.0, "knee_flexion": 0.0, "ankle_dorsiflexion": -40.0})
+    stride_min_s: float = 0.15  # a lead-foot contact counts as the lunge step's landing only after this long
+    stride_max_s: float = 0.8  # safeguards (s)
+    drive_max_s: float = 0.8
+    drive_lean_deg: float = 5.0  # drive -> reach once the COM leans this far ahead of the lead toes (deg from vertical) ...
+    drive_min_s: float = 0.1  # ... or both feet are off the ground after this long (a bounce at the landing is no takeoff)
 
 
-def _moving_forward(s, g) -> bool:
+def _moving_forward(s, p: TackleParams) -> bool:
     """Upright, on at least one foot, nothing else touching, the COM moving forward (walking, running)."""
     v = float(s.com_vel[0]) * math.cos(s.heading) + float(s.com_vel[1]) * math.sin(s.heading)
-    return (MOVING_SPEED_MPS[0] < v < MOVING_SPEED_MPS[1] and math.degrees(s.trunk_tilt) < MOVING_MAX_TILT_DEG
+    return (p.moving_speed_m_s[0] < v < p.moving_speed_m_s[1] and math.degrees(s.trunk_tilt) < p.moving_max_tilt_deg
             and (s.foot_contact["l"] or s.foot_contact["r"]) and not s.non_foot_contact
-            and s.pelvis_height > 0.85 * s.info.standing_pelvis_height_m)
+            and s.pelvis_height > p.moving_pelvis_frac * s.info.standing_pelvis_height_m)
+
+
+def pre_condition(p: TackleParams) -> Condition:
+    """``tackle``'s pre-condition for params ``p``: standing still (as ``plunge-and-roll``) or moving forward."""
+    return (((P.standing_still(p) & C.posture_near("stand", p.posture_joints, p.posture_tol_rad))
+             | Condition("walking_or_running_forward", "C_b", lambda s, g: _moving_forward(s, p)))
+            & C.commanded("tackle"))
 
 
 class Tackle(P.PlungeAndRoll):
@@ -71,38 +93,38 @@ class Tackle(P.PlungeAndRoll):
 
     Description
         On the command ``tackle [ANGLE]`` (takeoff above the horizontal, deg, default
-        ``TAKEOFF_DEG_DEFAULT``) from standing: ``plunge-and-roll``'s lean, crouch and push. From a walk or
+        ``takeoff_deg_default``) from standing: ``plunge-and-roll``'s lean, crouch and push. From a walk or
         run (the moving takeoff): "stride" (one long lunge step: the airborne foot, or the rear one if both
         are down, is the lead leg and swings far forward, the trailing stance leg extends and pushes, the trunk
-        pitches forward and the arms reach: ``STRIDE_DEG``/``STRIDE_LEG_DEG``) until the lead foot lands
-        (after ``STRIDE_MIN_S``); "drive" (a lunge: lead knee bent, the trailing leg extends hard at hip,
-        knee and ankle, trunk pitched further: ``DRIVE_DEG``/``DRIVE_LEG_DEG``) until the feet leave the
-        ground (after ``DRIVE_MIN_S``) or the COM leans ``DRIVE_LEAN_DEG`` ahead of the lead toes; a strike
+        pitches forward and the arms reach: ``stride_deg``/``stride_lead_deg``/``stride_trail_deg``) until the lead foot lands
+        (after ``stride_min_s``); "drive" (a lunge: lead knee bent, the trailing leg extends hard at hip,
+        knee and ankle, trunk pitched further: ``drive_deg``/``drive_lead_deg``/``drive_trail_deg``) until the feet leave the
+        ground (after ``drive_min_s``) or the COM leans ``drive_lean_deg`` ahead of the lead toes; a strike
         during the stride or the drive goes straight to "wrap". Then "reach"
-        (arms forward at chest height, ``REACH_DEG``) until an arm, the torso or the head strikes something
-        at least ``STRIKE_MIN_Z_M`` above the floor (the other character: the floor is lower); "wrap" (the
-        arms close, elbows bend, chin tucked, ``WRAP_DEG``) until the body reaches the floor; "brace" (soft
-        arms ahead, ``BRACE_DEG``) until at rest. The struck character is another character with its own
+        (arms forward at chest height, ``reach_deg``) until an arm, the torso or the head strikes something
+        at least ``strike_min_z_m`` above the floor (the other character: the floor is lower); "wrap" (the
+        arms close, elbows bend, chin tucked, ``wrap_deg``) until the body reaches the floor; "brace" (soft
+        arms ahead, ``brace_deg``) until at rest. The struck character is another character with its own
         supervisor; nothing but the contact forces of the simulation passes between them.
 
     Pre-conditions
         ``C_b``/``R(q)``: as ``plunge-and-roll`` (standing still and balanced, hips/knees/waist near the stand
-        pose), or walking/running forward: forward COM speed in ``MOVING_SPEED_MPS``, trunk within
-        ``MOVING_MAX_TILT_DEG``, a foot down and nothing else touching, pelvis high. ``R(q_t)``: commanded.
+        pose), or walking/running forward: forward COM speed in ``moving_speed_m_s``, trunk within
+        ``moving_max_tilt_deg``, a foot down and nothing else touching, pelvis high. ``R(q_t)``: commanded.
 
     Post-conditions
         ``C_e``: struck something above the floor during the flight (sensed contact), now lying on the
-        ground; ``C_b``: COM at rest (< ``REST_COM_SPEED``).
+        ground; ``C_b``: COM at rest (< ``rest_com_speed_m_s``).
 
     Expected performance (failure test)
         Fails when the hands or the body reach the floor without a strike (missed: nobody was there), or
-        when a phase outlasts its safeguard (``*_MAX_S``); and when ``time_budget_s`` passes.
+        when a phase outlasts its safeguard (``*_max_s``); and when ``time_budget_s`` passes.
 
     Parameters
-        ``TAKEOFF_DEG_DEFAULT``, ``STRIKE_MIN_Z_M``, ``FLOOR_Z_M``, keyframes ``REACH_DEG``, ``WRAP_DEG``,
-        moving takeoff ``STRIDE_*``, ``DRIVE_*`` (hand-set, role-based: lead/trail leg),
-        ``BRACE_DEG``, gains ``WRAP_GAINS``, ``BRACE_GAINS``, safeguards; the takeoff's parameters are
-        ``stunts3d``'s.
+        ``TackleParams``: ``takeoff_deg_default``, ``strike_min_z_m``, ``floor_z_m``, keyframes ``reach_deg``,
+        ``wrap_deg``, moving takeoff ``stride_*``, ``drive_*`` (hand-set, role-based: lead/trail leg),
+        ``brace_deg``, gains ``wrap_gains``, ``brace_gains``, safeguards; the takeoff's parameters are
+        ``PlungeAndRollParams``' (inherited fields).
 
     Measured
         ``stuntman evaluate tackle --character skeleton3d --trials 20`` (standing start, target 1.5 m ahead
@@ -119,29 +141,32 @@ class Tackle(P.PlungeAndRoll):
     weight = 12
     time_budget_s = 10.0
     eval_horizon_s = 10.0
-    takeoff_default_deg = TAKEOFF_DEG_DEFAULT
-    pre = (((Condition("standing_still", "C_b", P._standing_still)
-             & C.posture_near("stand", P.BalanceParams().posture_joints, P.BalanceParams().posture_tol_rad))
-            | Condition("walking_or_running_forward", "C_b", _moving_forward))
-           & C.commanded("tackle"))
+    params_cls = TackleParams
+    pre = pre_condition(TackleParams())  # the defaults'; an instance rebuilds it from its params
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
-        """Standing, with another standing character ``NOMINAL_TARGET_DISTANCE_M`` ahead, side on (as the
+        """Standing, with another standing character ``nominal_target_distance_m`` ahead, side on (as the
         ``tackle`` scenario); ``stuntman evaluate`` runs that one with ``balance``."""
         from stuntman.sim.world import CharacterConfig
 
+        p = cls.default_params()
         return StartSpec(CharacterConfig(kind=kind, name="c0"), goal=Goal("tackle"),
-                         others=[CharacterConfig(kind=kind, name="target", x=NOMINAL_TARGET_DISTANCE_M,
-                                                 yaw_deg=NOMINAL_TARGET_YAW_DEG)])
+                         others=[CharacterConfig(kind=kind, name="target", x=p.nominal_target_distance_m,
+                                                 yaw_deg=p.nominal_target_yaw_deg)])
 
-    def __init__(self, info):
-        super().__init__(info)
-        self.q.update({k: info.pose_vector(dict(v)) for k, v in (("reach", REACH_DEG), ("wrap", WRAP_DEG),
-                                                                  ("brace", BRACE_DEG))})
-        self.kp_w, self.kv_w = gain_vectors(info, WRAP_GAINS)
-        self.kp_b, self.kv_b = gain_vectors(info, BRACE_GAINS)
-        for phase, upper, legs in (("stride", STRIDE_DEG, STRIDE_LEG_DEG), ("drive", DRIVE_DEG, DRIVE_LEG_DEG)):
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        p = self.params
+        if p != TackleParams():  # the class-level condition is the defaults'
+            self.adopt_conditions(Tackle, (pre_condition(p),))
+        self.q.update({k: info.pose_vector(dict(v)) for k, v in (("reach", p.reach_deg), ("wrap", p.wrap_deg),
+                                                                  ("brace", p.brace_deg))})
+        self.kp_w, self.kv_w = gain_vectors(info, p.wrap_gains)
+        self.kp_b, self.kv_b = gain_vectors(info, p.brace_gains)
+        stride_legs = {"lead": p.stride_lead_deg, "trail": p.stride_trail_deg}
+        drive_legs = {"lead": p.drive_lead_deg, "trail": p.drive_trail_deg}
+        for phase, upper, legs in (("stride", p.stride_deg, stride_legs), ("drive", p.drive_deg, drive_legs)):
             for lead, trail in (("l", "r"), ("r", "l")):
                 pose = dict(upper)
                 for role, side in (("lead", lead), ("trail", trail)):
@@ -153,13 +178,15 @@ class Tackle(P.PlungeAndRoll):
         stalled = Condition("phase_within_safeguard", "R(q)", lambda s, g: not self._stalled(s))
         hit = Condition("no_miss(floor before any strike)", "C_e", lambda s, g: not self.missed)
         self.perf = stalled & hit
-        struck = Condition(f"struck_above_{STRIKE_MIN_Z_M}m", "C_e", lambda s, g: self.struck)
-        down = Condition("on_the_ground", "C_e", lambda s, g: s.lying or (not s.standing and s.pelvis_height < 0.4))
-        self.post = struck & down & C.com_speed_below(REST_COM_SPEED)
+        struck = Condition(f"struck_above_{p.strike_min_z_m}m", "C_e", lambda s, g: self.struck)
+        down = Condition("on_the_ground", "C_e",
+                         lambda s, g: s.lying or (not s.standing and s.pelvis_height < p.down_pelvis_max_m))
+        self.post = struck & down & C.com_speed_below(p.rest_com_speed_m_s)
 
     def _stalled(self, s) -> bool:
-        limits = {"reach": REACH_MAX_S, "wrap": WRAP_MAX_S, "brace": SETTLE_MAX_S, "stride": STRIDE_MAX_S,
-                  "drive": DRIVE_MAX_S}
+        p = self.params
+        limits = {"reach": p.reach_max_s, "wrap": p.wrap_max_s, "brace": p.brace_max_s, "stride": p.stride_max_s,
+                  "drive": p.drive_max_s}
         if self.phase in limits:
             return s.t - self.t_phase > limits[self.phase]
         return super()._stalled(s)
@@ -167,7 +194,7 @@ class Tackle(P.PlungeAndRoll):
     def on_activate(self, s) -> None:
         super().on_activate(s)
         self.struck = self.missed = False
-        if _moving_forward(s, None):  # already on the move: one long lunge step with the swing leg
+        if _moving_forward(s, self.params):  # already on the move: one long lunge step with the swing leg
             fc = s.foot_contact
             if fc["l"] != fc["r"]:
                 self.lead = "r" if fc["l"] else "l"  # the airborne foot steps
@@ -178,13 +205,14 @@ class Tackle(P.PlungeAndRoll):
             self._go("stride", s)
 
     def _contacts(self, s):
+        prm = self.params
         pts = s.contact_points
         high = low = False
         for b in STRIKE_BODIES:
             for p in pts.get(b, ()):
-                if p[2] > STRIKE_MIN_Z_M:
+                if p[2] > prm.strike_min_z_m:
                     high = True
-                elif p[2] < FLOOR_Z_M:
+                elif p[2] < prm.floor_z_m:
                     low = True
         return high, low
 
@@ -196,6 +224,7 @@ class Tackle(P.PlungeAndRoll):
         return math.degrees(math.atan2(fwd, max(1e-3, float(s.com[2]))))
 
     def step(self, s) -> Command:
+        p = self.params
         if self.phase in ("stride", "drive"):  # the moving takeoff; a strike may come before the feet leave
             high, low = self._contacts(s)
             if high:
@@ -204,10 +233,10 @@ class Tackle(P.PlungeAndRoll):
             elif low:
                 self.missed = True
                 self._go("brace", s)
-            elif (self.phase == "stride" and s.t - self.t_phase > STRIDE_MIN_S and s.foot_contact[self.lead]):
+            elif (self.phase == "stride" and s.t - self.t_phase > p.stride_min_s and s.foot_contact[self.lead]):
                 self._go("drive", s)
-            elif self.phase == "drive" and (self._lead_lean_deg(s) > DRIVE_LEAN_DEG
-                                            or (s.t - self.t_phase > DRIVE_MIN_S
+            elif self.phase == "drive" and (self._lead_lean_deg(s) > p.drive_lean_deg
+                                            or (s.t - self.t_phase > p.drive_min_s
                                                 and not (s.foot_contact["l"] or s.foot_contact["r"]))):
                 self._go("reach", s)
             if self.phase in ("stride", "drive"):
