@@ -7,9 +7,10 @@ phase drives the PD servos toward its keyframe, and the phase changes when a *se
 trunk has turned past its side, the hands touch the floor, the knees carry the weight, the centre of
 mass (COM) is over the support formed by the current contact points); elapsed time is only a safeguard
 (each phase has a maximum duration after which the controller reports failure). The keyframe angles and
-gains marked "(CMA-ES)" were found by ``benchmarks/optimise_getup3d.py`` and
+gains marked "(CMA-ES)" were found by the former ``benchmarks/optimise_getup3d.py`` and
 ``benchmarks/getup3d_squat_probe.py`` (a compact CMA-ES scored by the post-conditions, or by progress toward
-them, over several perturbed starts).
+them, over several perturbed starts); those searches are now the tuning specs ``rollover``,
+``prone-to-all-fours`` and ``prone-to-standing-squat`` of ``stuntman tune``.
 
 Orientation of a lying body: ``Sensors.heading`` (the pelvis yaw) is undefined when the pelvis is on its
 back or front, so these controllers use the torso's axes instead: ``trunk_fwd[2]`` (the anterior axis' z
@@ -68,18 +69,18 @@ class RolloverParams(Params):
         "shoulder_flexion_r": 31.7, "shoulder_abduction_r": 26.1, "elbow_flexion_r": 69.0,
         "hip_flexion_r": 99.4, "hip_abduction_r": -11.6, "hip_rotation_r": 8.6, "knee_flexion_r": 95.6,
         "hip_flexion_l": 38.7, "knee_flexion_l": 5.9, "waist_rotation": 28.1, "waist_lateral": 2.0,
-        "neck_rotation": -5.1, "neck_flexion": 45, "ankle_dorsiflexion": -16.8})
+        "neck_rotation": -5.1, "neck_flexion": 45.0, "ankle_dorsiflexion": -16.8})
     roll_prep_deg: FrozenMap = FrozenMap({  # (CMA-ES)
-        "shoulder_flexion_l": 160.4, "shoulder_abduction_l": 1.7, "elbow_flexion_l": 0,
+        "shoulder_flexion_l": 160.4, "shoulder_abduction_l": 1.7, "elbow_flexion_l": 0.0,
         "shoulder_flexion_r": 109.6, "shoulder_abduction_r": -14.5, "elbow_flexion_r": 3.5,
-        "hip_flexion_r": 68.5, "hip_abduction_r": -5.2, "hip_rotation_r": 40, "knee_flexion_r": 77.6,
-        "hip_flexion_l": 69.3, "knee_flexion_l": 0, "waist_rotation": 30, "waist_lateral": 10.9,
-        "neck_rotation": 63.9, "neck_flexion": -45, "ankle_dorsiflexion": -21.7})
+        "hip_flexion_r": 68.5, "hip_abduction_r": -5.2, "hip_rotation_r": 40.0, "knee_flexion_r": 77.6,
+        "hip_flexion_l": 69.3, "knee_flexion_l": 0.0, "waist_rotation": 30.0, "waist_lateral": 10.9,
+        "neck_rotation": 63.9, "neck_flexion": -45.0, "ankle_dorsiflexion": -21.7})
     roll_over_deg: FrozenMap = FrozenMap({  # (CMA-ES)
-        "shoulder_flexion_l": 176.3, "shoulder_abduction_l": 5.5, "elbow_flexion_l": 0,
+        "shoulder_flexion_l": 176.3, "shoulder_abduction_l": 5.5, "elbow_flexion_l": 0.0,
         "shoulder_flexion_r": 149.9, "shoulder_abduction_r": 8.7, "elbow_flexion_r": 11.4,
         "hip_flexion_r": 18.9, "hip_abduction_r": -21.2, "hip_rotation_r": -12.5, "knee_flexion_r": 19.8,
-        "hip_flexion_l": 29.9, "knee_flexion_l": 65.1, "waist_rotation": 30, "waist_lateral": 2.4,
+        "hip_flexion_l": 29.9, "knee_flexion_l": 65.1, "waist_rotation": 30.0, "waist_lateral": 2.4,
         "neck_rotation": 6.1, "neck_flexion": -7.1, "ankle_dorsiflexion": -34.0})
     # lying face down, extended: arms along the trunk, feet pointed (instep down); the end pose of rollover
     roll_land_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": -40.0, "shoulder_abduction": 10.0,
@@ -123,7 +124,7 @@ class ProneToStandingParams(Params):
     and back). "push": the arms straighten and the hips and knees fold under the body: hands and knees
     (toes tucked). Then the squat route from all fours (paper Fig. 1 frames 6-9):
     "tuck": knees out (hips abducted), hips and knees folded, toes tucked, arms straight forward-overhead
-    (CMA-ES, ``benchmarks/getup3d_squat_probe.py``): the body rises onto hands and tucked toes.
+    (CMA-ES, the former ``benchmarks/getup3d_squat_probe.py``): the body rises onto hands and tucked toes.
     "back": the hips are pushed back over the feet (toward ``squat_back_deg``) while the elbows and shoulders
     servo the COM's backward speed: ``squat_back_speed_m_s`` far from the feet, falling to 0 as the COM
     reaches ``squat_margin_m`` inside the feet's support polygon (a COM that arrives fast cannot be stopped
@@ -155,10 +156,10 @@ class ProneToStandingParams(Params):
     pre_com_speed_max_m_s: float = 0.1  # pre: |COM velocity| below this
     pts_hands_deg: FrozenMap = FrozenMap({  # (CMA-ES)
         "shoulder_flexion": -56.4, "shoulder_abduction": 120.3, "elbow_flexion": 138.8, "elbow_pronation": -13.2,
-        "wrist_flexion": -55.9, "ankle_dorsiflexion": -45, "neck_flexion": -45})
+        "wrist_flexion": -55.9, "ankle_dorsiflexion": -45.0, "neck_flexion": -45.0})
     pts_push_deg: FrozenMap = FrozenMap({  # (CMA-ES)
         "shoulder_flexion": 81.5, "shoulder_abduction": 7.6, "elbow_flexion": 3.9, "wrist_flexion": -50.3,
-        "hip_flexion": 125, "knee_flexion": 100.1, "ankle_dorsiflexion": 20, "waist_flexion": -29.0,
+        "hip_flexion": 125.0, "knee_flexion": 100.1, "ankle_dorsiflexion": 20.0, "waist_flexion": -29.0,
         "neck_flexion": -19.6})
     pts_stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
                                           "shoulder_abduction": 11.0, "elbow_flexion": 12.0})  # = characters.poses "stand"
