@@ -1,5 +1,7 @@
-"""Probe of ``prone-to-standing``'s stance narrowing: runs perturbed episodes (as ``evaluate``) and prints the
-phase sequence, the ankle distance at each phase change and at the end, and the outcome.
+"""Benchmark of ``prone-to-standing``'s stance narrowing (a quality table): runs perturbed episodes (as
+``evaluate``, the controller with its params file or defaults) and prints the phase sequence, the ankle distance
+at each phase change and at the end, and the outcome; last line: the success count and the mean and maximum
+final ankle distance (``stance_max_m`` is the post-condition's bound).
 
     .venv/bin/python benchmarks/getup3d_narrow_probe.py [n_trials] [seed] [extra_s]
 ``extra_s`` > 0 keeps running the settle law that long after success (is the final stance held?).

@@ -3,7 +3,8 @@
 A state-triggered FSM over keyframe poses, from lying on the back to standing. Every phase change is
 triggered by a sensed event (the trunk has rolled back onto the shoulders, the body has rotated forward past
 a pitch, a foot touches the floor, the COM is over the feet); elapsed time only bounds each phase as a
-safeguard. The keyframes, triggers and gains marked "(CMA-ES)" were tuned by ``benchmarks/kip_cma.py``.
+safeguard. The keyframes, triggers and gains marked "(CMA-ES)" were tuned by the former ``benchmarks/kip_cma.py``
+(now the tuning spec ``kip-landing`` of ``stuntman tune``).
 
 Body pitch ``phi`` (deg): the angle of the trunk's long axis (pelvis -> head) above the horizontal, measured in
 the sagittal plane of the start, positive when the head is up on the side away from the feet' start
@@ -14,7 +15,8 @@ raises the arm forward (180: overhead), ``waist_flexion`` < 0 arches the back, `
 the palm back.
 
 Status: the roll back, the kick, the flight and the touchdown on the feet work; an in-flight tuck with
-capture-point foot placement (``tuck_*``, ``flight_*`` of ``KipParams``, tuned by ``benchmarks/kip_flight_cma.py``) lands the body in
+capture-point foot placement (``tuck_*``, ``flight_*`` of ``KipParams``, tuned by the former ``benchmarks/kip_flight_cma.py``, now the
+tuning spec ``kip-flight``) lands the body in
 a deep crouch over the feet, from which the rise (with a crouch guard against sitting back) stands up in most of the
 trials (see ``Kip``'s "Measured").
 """
@@ -111,7 +113,7 @@ class KipParams(Params):
     rise_max_s: float = 5.0
     settle_max_s: float = 4.0
     # squat and rise: ankle COP law (as balance) and hip strategy, forward axis frozen at activation (the values
-    # with three decimals are from benchmarks/kip_flight_cma.py)
+    # with three decimals are from the former benchmarks/kip_flight_cma.py: tuning spec kip-flight)
     ref_ahead_m: float = 0.048
     cop_kx_m_per_m: float = 2.102
     cop_kv_s: float = 0.35
@@ -144,7 +146,7 @@ class KipParams(Params):
     # the COM feedback on the waist only flexing; from 0-0.04 m behind: 5-13/20, from 0.08: 14/20, from 0.12: no
     # change), arm offsets (guard_k_shoulder_rad_per_m 3: slightly worse) and guard offsets on the hips (at their
     # 125 deg range in the squat: no effect) did not help; a CMA-ES over the guard and squat gains
-    # (benchmarks/kip_guard_cma.py, 6 min) did not beat these values either.
+    # (the former benchmarks/kip_guard_cma.py, 6 min; tuning spec kip-guard) did not beat these values either.
     guard_start_m: float = 0.05
     guard_k_shoulder_rad_per_m: float = 0.0  # shoulder flexion offset (rad) per m of COM behind (beyond guard_start_m)
     guard_max_rad: float = 0.6  # the shoulder guard offset is clamped to this (rad)
