@@ -16,8 +16,9 @@ Description
     has fallen.
 
 ``policy-balance`` [terminator2d]
-    Balance under pushes for the planar character, trained with PPO in ``stuntman/Balance2D-v0``
-    (``examples/policy-balance/``); the committed file is ``stuntman/data/policies/balance2d.onnx``.
+    Balance under pushes for the planar character, learned in ``stuntman/Balance2D-v0`` by imitation of
+    ``balance`` (behaviour cloning + DAgger) and then PPO (``examples/policy-balance/``); the committed file
+    is ``stuntman/data/policies/balance2d.onnx`` (its metadata records the training).
 
     Pre-conditions: ``C_e`` both feet on the ground and nothing else touching it; ``C_b`` COM projection
     inside the support polygon and |COM velocity| < ``PRE_COM_SPEED``; ``R(q)`` trunk within

@@ -2,6 +2,8 @@
 
 Built-in controllers are found automatically: every concrete ``Controller`` subclass defined in a module
 of ``stuntman.controllers`` (private classes, ``_Name``, and those with ``builtin = False`` are left out).
+Those with ``default_pool = False`` (the learned policies) are registered but join a scenario's pool only
+when it names them (``pool_names``).
 Third-party packages register through the entry-point group ``stuntman.controllers`` (each entry point
 names a ``Controller`` subclass).
 
