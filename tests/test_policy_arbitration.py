@@ -23,12 +23,12 @@ def _standing():
     return world, suite.update()[0]
 
 
-def _model(x0: np.ndarray, threshold_std: float, seed: int) -> SuccessModel:
+def _model(x0: np.ndarray, threshold_std: float, seed: int, n: int = 80) -> SuccessModel:
     """An SVM trained on states around x0 whose success depends on one feature: success iff that feature
     exceeds x0's by more than ``threshold_std`` noise standard deviations (so P(success | x0) is high for a
     negative threshold, low for a positive one)."""
     rng = np.random.default_rng(seed)
-    noise = rng.normal(0.0, 0.02, size=(80, x0.size))
+    noise = rng.normal(0.0, 0.02, size=(n, x0.size))
     X = x0 + noise
     y = np.where(noise[:, 0] > threshold_std * 0.02, 1, -1)
     t = train_svm(X, y, "linear", seed=seed)
@@ -102,3 +102,36 @@ def test_run_refuses_bad_arbitration_before_simulating(tmp_path):
     with pytest.raises(KeyError, match="--learned"):
         stuntman.run("stand-2d", out=tmp_path / "b", arbitration="success")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_run_with_success_arbitration_logs_and_explains_the_choice(tmp_path):
+    """stuntman.run(..., learned=DIR, arbitration="success"): the models in DIR (real SVM files, trained on
+    states around the standing start) give the policy the higher success probability, so the supervisor
+    activates it over balance, which the paper's rule would pick (pool order)."""
+    import json
+
+    import stuntman
+    from stuntman.explain import explain
+    from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
+    from stuntman.learn.modelfile import save_model
+
+    world, s = _standing()
+    info = world.characters[0].info
+    for name, threshold in (("balance", -1.2), ("policy-balance", -2.0)):  # both likely, the policy more so
+        _, trained, _ = _model(features(s), threshold, 3, n=300)
+        save_model(tmp_path / "models" / f"{name}-terminator2d.skops", trained,
+                   {"controller": name, "character": "terminator2d", "feature_spec": FEATURE_SPEC_VERSION,
+                    "feature_names": feature_names(info), "classifier": trained.kind, "n_train": 80})
+    r = stuntman.run("stand-2d", seed=0, out=tmp_path / "run", duration=0.2, pool=["+policy-balance"],
+                     learned=tmp_path / "models", arbitration="success")
+    assert r.sequence() == ["policy-balance"] and r.summary["arbitration"] == "success"
+    first = [e for e in r.events if e["event"] == "activate"][0]
+    assert first["scores"]["balance"] == first["scores"]["policy-balance"] > 0  # a tie for the paper's rule
+    assert first["success_probabilities"]["policy-balance"] > first["success_probabilities"]["balance"]
+    plain = stuntman.run("stand-2d", seed=0, write=False, duration=0.2, pool=["+policy-balance"],
+                         learned=tmp_path / "models")
+    assert plain.sequence() == ["balance"]
+    events = [json.loads(x) for x in (tmp_path / "run" / "events.jsonl").read_text().splitlines()]
+    assert any(e.get("success_probabilities") for e in events)
+    text = explain(tmp_path / "run", t=0.0)
+    assert "predicted success" in text and "policy-balance has the highest predicted success" in text
