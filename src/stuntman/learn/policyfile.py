@@ -83,11 +83,16 @@ class PDOffsetAction:
         self.target = self.q0.copy()
         self.cmd = Command("pd", self.target, kp, kv)
         self.nu = info.nu
+        self._a = np.zeros(info.nu)
 
     def command(self, action: np.ndarray) -> Command:
-        """The servo command for one action (the same Command object every call; its target is updated)."""
-        a = np.clip(np.asarray(action, dtype=float).reshape(self.nu), -1.0, 1.0)
-        np.clip(self.q0 + self.scale * a, self.lo, self.hi, out=self.target)
+        """The servo command for one action (the same Command object every call; its target is updated in
+        place, no allocation per tick)."""
+        a, t = self._a, self.target
+        np.clip(np.reshape(action, self.nu), -1.0, 1.0, out=a)
+        np.multiply(a, self.scale, out=t)
+        t += self.q0
+        np.clip(t, self.lo, self.hi, out=t)
         return self.cmd
 
 
