@@ -5,13 +5,13 @@ from __future__ import annotations
 
 from stuntman.control import conditions as C
 from stuntman.controllers.balance import Balance, BalanceParams
+from stuntman.sim.constants import CONTROL_DT_S
 
 # joint angles (deg) of the crouch; joints not listed are 0
 CROUCH_POSE = {"ankle_dorsiflexion": 20.0, "knee_flexion": 55.0, "hip_flexion": 45.0, "waist_flexion": 15.0,
                "shoulder_flexion": 30.0, "shoulder_abduction": 11.0, "elbow_flexion": 30.0}
 POSTURE_TOL_RAD = 0.15
 LOWERING_S = 1.5  # the stance reference moves from the upright stance to the crouch over this time
-CONTROL_DT_S = 0.02  # the supervisor calls step() at 50 Hz
 POSTURE_JOINTS = BalanceParams().posture_joints  # balance's posture joints: hips, knees, waist
 
 

@@ -23,9 +23,8 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import Params
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
-CONTROL_DT_S = 0.02  # the supervisor's tick (50 Hz): keyframe progress advances by rate * this per step
 
 
 @dataclasses.dataclass(frozen=True)

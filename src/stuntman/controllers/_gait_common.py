@@ -19,7 +19,7 @@ import numpy as np
 from stuntman.characters import anthropometry as anth
 from stuntman.control.controller import Command, Controller, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import Params
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import GRAVITY
 
 
 @dataclasses.dataclass(frozen=True)

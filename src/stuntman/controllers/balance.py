@@ -43,7 +43,7 @@ import math
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, gain_vectors, torque_target
 from stuntman.control.params import Params
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import GRAVITY
 
 @dataclasses.dataclass(frozen=True)
 class BalanceParams(Params):

@@ -30,7 +30,7 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow
 from stuntman.control.params import FrozenMap
 from stuntman.controllers import _chair_common as K
-from stuntman.controllers._chair_common import CONTROL_DT_S
+from stuntman.sim.constants import CONTROL_DT_S
 
 CHARACTERS = ("terminator2d",)
 SEAT_LEG_JOINTS = ("knee_flexion", "ankle_dorsiflexion")  # sit's settling keeps these where they landed

@@ -35,7 +35,7 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
 from stuntman.controllers import _chair_common as K
-from stuntman.controllers._chair_common import CONTROL_DT_S
+from stuntman.sim.constants import CONTROL_DT_S
 
 CHARACTERS = ("skeleton3d",)
 

@@ -20,6 +20,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.controllers.balance import BalanceParams
+from stuntman.sim.constants import GRAVITY
 
 # --- shared sensing -----------------------------------------------------------------------------------------
 ARM_BODIES = ("forearm_l", "forearm_r", "upper_arm_l", "upper_arm_r")  # the hands are forearm geoms
@@ -265,7 +266,6 @@ CROUCH_SAFEGUARD_S = 0.8  # ... or after this long
 CROUCH_RAMP_S = 0.4  # the crouch targets move from the standing posture to DIVE_CROUCH_DEG over this time
 LEAN_CAPTURE_M = 0.25  # lean -> launch once the capture point is this far past the toe line (moving forward) ...
 LEAN_COP_HEEL_M = 0.015  # while leaning, the ankles put the centre of pressure this far in front of the heels
-GRAVITY = 9.81
 LEGS_EXTENDED_DEG = 10.0  # launch -> flight also when knees and hips are straighter than this (and a
 LAUNCH_TILT_MIN_S = 0.15  # forward lean of LAUNCH_TILT_DEG), after at least this long pushing
 LEAN_SAFEGUARD_S = 1.5  # ... or after this long

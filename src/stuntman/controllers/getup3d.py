@@ -37,10 +37,10 @@ from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 from stuntman.sim.geometry import convex_hull, signed_distance
 
 CHARACTERS = ("skeleton3d",)
-CONTROL_DT_S = 0.02
 
 # --- poses (degrees; joints not listed are 0) -------------------------------------------------------------
 # Lying on the back at rest (the nominal start of rollover, as ``default`` leaves a supine body).
@@ -378,7 +378,6 @@ PTS_HIP_KX = 2.0  # hip flexion offset per m of COM error (COM ahead of the refe
 PTS_HIP_KV = 0.5
 PTS_FAIL_PELVIS_M = 0.25  # holding all fours: trunk down and the pelvis below this -> collapsed
 ALL_FOURS_COM_SPEED = 0.1  # m/s: on all fours and this still -> prone-to-all-fours' post-condition
-GRAVITY = 9.81
 
 # --- the squat route from all fours (paper Fig. 1 frames 6-9) -----------------------------------------
 # "tuck": knees out (hips abducted), hips and knees folded, toes tucked, arms straight forward-overhead

@@ -29,10 +29,9 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.controllers.getup3d import SUPINE_LYING_DEG, supine_config, two_stage_path
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
 CHARACTERS = ("skeleton3d",)
-CONTROL_DT_S = 0.02
-GRAVITY = 9.81
 
 # --- poses (deg; joints not listed are 0; a name without _l/_r applies to both sides) ---------------------
 # prepare: knees to the chest and the pelvis curled up (waist flexed) so the body rocks back onto the shoulders

@@ -30,8 +30,8 @@ from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.controllers.kneeling import HANDS_DEG, NOTHING_IN_THE_WAY, SOFT, Kneel, _Planar, _body
 from stuntman.learn.episode import PerturbationBounds
+from stuntman.sim.constants import CONTROL_DT_S
 
-CONTROL_DT_S = 0.02  # supervisor tick (s)
 
 # --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
 # Lying on the back at rest: arms along the trunk, elbows a little bent, feet relaxed (pointed a little).

@@ -29,8 +29,8 @@ from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.learn.episode import PerturbationBounds
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
-CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
 
 # --- poses (degrees; joints not listed are 0) ---------------------------------------------------------
 # Lying face down at rest: arms along the trunk, feet pointed (instep on the floor).
@@ -452,7 +452,6 @@ K2S_POST_HOLD_S = 0.3  # all of the step stance holds this long without a break 
 K2S_POST_TILT_DEG = 25.0  # trunk within this of vertical (step-to-stand's pre)
 K2S_POST_PELVIS_FRAC = 0.75  # pelvis above this fraction of the standing height: really up
 K2S_FAIL_TILT_DEG = 70.0  # expected performance: trunk beyond this from vertical is a fall
-GRAVITY = 9.81
 
 
 def _feet_apart_x(s) -> float:

@@ -75,9 +75,9 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.controllers import balance as B
+from stuntman.sim.constants import GRAVITY
 from stuntman.sim.geometry import signed_distance
 
-GRAVITY = 9.81
 
 # --- gains (per N m of strength) ------------------------------------------------------------------------
 GAINS = (GainRow("*", 4.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10),

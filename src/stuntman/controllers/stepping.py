@@ -103,9 +103,8 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers import balance as B
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
-CONTROL_DT_S = 0.02  # the control tick (s): not a tunable (the loop's timestep, defined once in a later phase)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -3,8 +3,9 @@
 Every episode is an episode of the paper's evaluation (``stuntman.learn.episode``): ``reset`` builds the
 reference controller's nominal start and runs the perturbation process (``PerturbedStart``: a declared push
 on the pelvis and random PD target offsets, then hand-over), and ``step`` advances one control tick of
-``CONTROL_DT_S`` through the same tick as evaluation and sampling (``PerturbedStart._tick``: declared
-perturbations, the ``ActuatorBank`` with the strength limits, ``mj_step``, the ``Audit``). The agent's action
+``CONTROL_DT_S`` through the same tick as scenarios, evaluation and sampling (``PerturbedStart._tick``, the
+one control tick of ``stuntman.sim.loop.Stepper``: declared perturbations, the ``ActuatorBank`` with the
+strength limits, ``mj_step``, the ``Audit``). The agent's action
 becomes a servo ``Command`` through ``PDOffsetAction`` (``stuntman.learn.policyfile``), so a learned policy
 acts through exactly the path a hand-written controller does. Nothing writes to the state after reset.
 
@@ -25,9 +26,10 @@ import gymnasium as gym
 import numpy as np
 
 from stuntman.controllers import registry as creg
-from stuntman.learn.episode import CONTROL_DT_S, PerturbationBounds, PerturbedStart
+from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.learn.features import features, feature_names
 from stuntman.learn.policyfile import PDOffsetAction, action_spec
+from stuntman.sim.constants import CONTROL_DT_S
 from stuntman.sim.perturb import Push
 
 PUSH_DURATION_S = 0.2  # pushes during an episode (the reset's push lasts bounds.duration_s)

@@ -8,7 +8,9 @@
 3. The state is handed to the controller under test, which runs until its post-conditions hold
    (label +1), its expected performance fails (label -1) or ``eval_horizon_s`` passes (label -1).
 The episode stops as soon as its label is known. Only joint torques within the strength table and the
-declared push act on the body; the audit of the episode is returned with it.
+declared push act on the body; the audit of the episode is returned with it. Every tick is the one control
+tick of ``stuntman.sim.loop.Stepper`` (one chunk of ``PHYSICS_STEPS_PER_TICK`` steps; the controller under
+test, or the perturbation process's hold, drives ``c0``; bystanders run their own controller).
 """
 
 from __future__ import annotations
@@ -16,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import mujoco
 import numpy as np
 
 from stuntman.control.actuation import ActuatorBank
@@ -24,12 +25,13 @@ from stuntman.control.controller import Command, Controller, GainRow, gain_vecto
 from stuntman.controllers import registry as creg
 from stuntman.learn.features import features
 from stuntman.sim.audit import Audit
+from stuntman.sim.constants import CONTROL_DT_S, PHYSICS_STEPS_PER_TICK
+from stuntman.sim.loop import Stepper
 from stuntman.sim.perturb import Perturbations, Push
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import World
 
-CONTROL_DT_S = 0.02
-TIMESTEP_STEPS = 10  # physics steps per control tick (2 ms each)
+TIMESTEP_STEPS = PHYSICS_STEPS_PER_TICK  # physics steps per control tick (the name scripts import)
 HOLD_GAINS = (GainRow("*", 4.0, 0.15),)
 
 
@@ -117,6 +119,9 @@ class PerturbedStart:
         if self.magnitude > 0:
             self.perturb.add_push(Push("c0", 0.0, self.magnitude, self.direction, bounds.duration_s), s.heading)
         self.audit = Audit(world)
+        self.stepper = Stepper(world, self.perturb, self.audit,
+                               [self.bank] + [bank for bank, _ in self.others])
+        self._bystanders = [ctrl.step for _, ctrl in self.others]
         self.unstable = ""
         try:
             for _ in range(int(round(bounds.duration_s / CONTROL_DT_S))):
@@ -128,14 +133,9 @@ class PerturbedStart:
         self.features = features(self.s)
 
     def _tick(self, cmd_source) -> None:
-        d = self.d
-        self.perturb.apply(float(d.time))
-        self.bank.apply(cmd_source.step(self.suite.sensors[0]))
-        for i, (bank, ctrl) in enumerate(self.others, start=1):
-            bank.apply(ctrl.step(self.suite.sensors[i]))
-        self.audit.before_step(self.perturb.expected)
-        mujoco.mj_step(self.m, d, TIMESTEP_STEPS)
-        if not self.audit.after_step():
+        """One control tick with ``cmd_source.step`` driving ``c0`` on the sensors as last updated (the
+        caller updates them after the tick); FloatingPointError if the simulation went unstable."""
+        if not self.stepper.tick([cmd_source.step, *self._bystanders], self.suite.sensors):
             raise FloatingPointError(self.audit.unstable_reason)
 
     def finish(self, on_tick=None) -> Episode:

@@ -1,4 +1,5 @@
-"""Runs a scenario: the control loop of Fig. 2, once per control tick of ``CONTROL_DT_S``.
+"""Runs a scenario: the control loop of Fig. 2 (``stuntman.sim.loop.Stepper``), once per control tick of
+``CONTROL_DT_S``, with a supervisor per character as the command source.
 
     world --(SensorSuite.update)--> sensors --(Supervisor.tick)--> active controller.step --> Command
           --(ActuatorBank.apply)--> actuators --(mj_step, 2 chunks of RECORD_DT_S)--> world
@@ -7,7 +8,8 @@
 Timed commands and perturbations are dispatched at the start of the tick whose time reaches them. The
 record is written as the run goes (``model.xml`` and a ``status: "running"`` summary first, then events and
 trajectory parts, see ``stuntman.sim.record``) and completed at the end (summary, trajectory.npz,
-timeline, plots, video); memory does not grow with the run's length.
+timeline, plots, video: ``scenarios.record_writer``, the only part of a run that renders); memory does not
+grow with the run's length.
 
 Safety: every command is validated completely before anything is simulated or written (``_validate``:
 verbs, characters, the ``sim.perturb`` limits on push/throw arguments, the total push load at any
@@ -39,16 +41,16 @@ from stuntman.control.supervisor import ARBITRATIONS, Supervisor
 from stuntman.controllers import registry as controller_registry
 from stuntman.scenarios import registry as scenario_registry
 from stuntman.scenarios.base import Scenario
+from stuntman.scenarios.record_writer import write_record
 from stuntman.sim.audit import Audit
+from stuntman.sim.constants import CONTROL_DT_S, RECORD_DT_S
+from stuntman.sim.loop import Stepper
 from stuntman.sim.perturb import (MAX_TOTAL_PUSH_FORCE_N, Perturbations, launch, peak_push_load, push_from_args,
                                    throw_from_args)
-from stuntman.sim.record import (PARTS_DIR, EventLog, LazyEvents, LazyTrajectory, Trajectory, load_trajectory,
-                                 write_json)
+from stuntman.sim.record import PARTS_DIR, EventLog, LazyEvents, LazyTrajectory, Trajectory, write_json
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import World
 
-CONTROL_DT_S = 0.02  # supervisor + controllers at 50 Hz; the PD servos run at the 500 Hz physics rate
-RECORD_DT_S = 0.01  # trajectory samples at 100 Hz (two per control tick)
 RUNS_DIR = Path("runs")
 MAX_DURATION_S = 86400.0  # one simulated day (= control.commands.MAX_COMMAND_TIME_S); the soak runs 6 h
 PSEUDO_FILESYSTEMS = ("/proc", "/sys", "/dev")  # never a place for a run record
@@ -303,8 +305,9 @@ class Session:
                                               for ch, sup in zip(world.characters, self.sups)})
         self.sensors.update()
         self.audit = Audit(world)
+        self.stepper = Stepper(world, self.perturb, self.audit, self.banks, self.chunks_per_tick, self.steps_per_chunk)
+        self._active: list[int] = []  # the active controller's pool index per character, this tick
         self.status, self.reason = "ok", ""
-        self.step_time = 0.0
         self.wall = 0.0
         self._tick = 0
         self._qi = 0
@@ -313,6 +316,11 @@ class Session:
     @property
     def t(self) -> float:
         return float(self.d.time)
+
+    @property
+    def step_time(self) -> float:
+        """Wall time spent inside ``mj_step`` so far (s)."""
+        return self.stepper.step_time
 
     def submit(self, text: str, character: str | None = None) -> TimedCommand:
         """Queue a command (``"sit"``, ``"c1: push 200 left"``) for the next control tick; returns it with
@@ -330,38 +338,33 @@ class Session:
         if self.done:
             return False
         w0 = time.perf_counter()
-        m, d, world = self.m, self.d, self.world
+        d, world = self.d, self.world
         t = float(d.time)
         queue = self.queue
         while self._qi < len(queue) and queue[self._qi].t <= t + 1e-9:
             _dispatch(queue[self._qi], world, self.sups, self.perturb, self.sensors, self.log, t, self.audit)
             self._qi += 1
-        self.perturb.apply(t)
         ss = self.sensors.update()
-        for sup, bank, s in zip(self.sups, self.banks, ss):
-            bank.apply(sup.tick(s))
-        active = [self.index[ch.name][sup.active.name.split("/")[0]] for ch, sup in zip(world.characters, self.sups)]
+        self.stepper.act([sup.tick for sup in self.sups], ss)  # perturbations at t, then each supervisor's command
+        self._active = active = [self.index[ch.name][sup.active.name.split("/")[0]]
+                                 for ch, sup in zip(world.characters, self.sups)]
         _record(self.traj, t, d, world, ss, active)
         if self._tick == self.n_ticks:
             self.done = True
             self.wall += time.perf_counter() - w0
             return False
-        self.audit.before_step(self.perturb.expected)
-        audit = self.audit
-        for k in range(self.chunks_per_tick):
-            t0 = time.perf_counter()
-            mujoco.mj_step(m, d, self.steps_per_chunk)
-            self.step_time += time.perf_counter() - t0
-            if audit.diverged():  # stop before the engine integrates a state it cannot (it may crash)
-                break
-            if k < self.chunks_per_tick - 1:
-                _record(self.traj, float(d.time), d, world, None, active)
+        stable = self.stepper.advance(self._record_between)
         self._tick += 1
-        if not audit.after_step():
+        if not stable:
             self.status, self.reason = "unstable", self.audit.unstable_reason
             self.done = True
         self.wall += time.perf_counter() - w0
         return not self.done
+
+    def _record_between(self) -> None:
+        """A trajectory sample between the tick's physics chunks (COMs from MuJoCo)."""
+        d = self.d
+        _record(self.traj, float(d.time), d, self.world, None, self._active)
 
     def interrupt(self, signum: int) -> None:
         """Stop at the end of the current tick with ``status: "interrupted"`` (a signal handler's action)."""
@@ -405,7 +408,7 @@ class Session:
             traj.close()
             result = Run(sc.name, self.seed, self.out_dir, self.status, LazyEvents(self.out_dir / "events.jsonl"),
                          summary, LazyTrajectory(self.out_dir), world)
-            _write(result, traj, world, video)
+            write_record(result, traj, world, video)
         return result
 
 
@@ -482,33 +485,6 @@ def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, senso
         log({"t": round(t, 4), "character": c.character, "event": "command", "controller": c.verb,
              "scores": None, "reason": f"received {' '.join((c.verb,) + c.args)!r}"})
         sups[ci].command(c.verb, c.args)
-
-
-def _write(result: Run, traj: Trajectory, world: World, video: bool) -> None:
-    from stuntman.render import controller_segments, plot_timeline
-
-    out = result.out_dir
-    traj.save(out / "trajectory.npz")
-    write_json(out / "summary.json", result.summary)
-    sim_time = result.summary["sim_time"]
-    segs = controller_segments(result.events, sim_time)
-    plot_timeline(segs, result.events, sim_time, out / "timeline.png")
-    from stuntman.render.plots import write_run_plots
-
-    write_run_plots(out)
-    if video:
-        from stuntman.render import VideoOptions, render_video
-
-        opts = video if isinstance(video, VideoOptions) else VideoOptions()  # video=True: the defaults
-        track = [ch.root_body for ch in world.characters]
-        tr = load_trajectory(out, keys=("time", "qpos"))
-        info = render_video(world.spec, tr["time"], tr["qpos"], out / "video.mp4", captions=segs,
-                            track_bodies=track, fps=opts.fps, width=opts.width, height=opts.height,
-                            camera=opts.camera, progress=opts.progress)
-        result.summary["video"] = {"frames": info["frames"], "fps_render": round(info["fps_render"], 1),
-                                   "seconds": round(info["seconds"], 2), "size": f"{opts.width}x{opts.height}",
-                                   "camera": opts.camera}
-        write_json(out / "summary.json", result.summary)
 
 
 os.environ.setdefault("MUJOCO_GL", "egl")

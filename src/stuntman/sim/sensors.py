@@ -39,10 +39,10 @@ import math
 import mujoco
 import numpy as np
 
+from stuntman.sim.constants import GRAVITY  # noqa: F401 (also imported from here)
 from stuntman.sim.geometry import convex_hull, hull_edges, interval_signed_distance, signed_distance
 from stuntman.sim.world import Character, World  # noqa: F401
 
-GRAVITY = 9.81
 COM_ACC_FILTER_S = 0.05  # time constant of the low-pass filter on the finite-difference COM acceleration
 UPRIGHT_TILT_RAD = math.radians(45.0)  # torso within this of vertical -> "upright"
 LYING_FACE_COS = 0.5  # |anterior axis . z| above this -> supine / prone

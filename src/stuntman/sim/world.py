@@ -16,8 +16,8 @@ import numpy as np
 
 from stuntman.characters import CharacterInfo, build_character
 from stuntman.characters.build import BIT_WORLD, COLLIDES_WITH, CONTACT_SOLIMP, CONTACT_SOLREF
+from stuntman.sim.constants import TIMESTEP_S
 
-TIMESTEP_S = 0.002
 GROUND_FRICTION = 1.0
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")

@@ -1,0 +1,73 @@
+"""The control tick (Fig. 2 of the paper), one implementation for every layer that advances a world:
+scenarios (``scenarios.runner.Session``), evaluation, sampling and tuning (``learn.episode``) and the
+Gymnasium environments (``envs.base.SkillEnv``, through ``learn.episode.PerturbedStart``).
+
+    world --(SensorSuite.update, by the caller)--> sensors --(command source: Supervisor.tick, or one
+          controller's step)--> Command --(ActuatorBank.apply)--> actuators
+          --(Audit.before_step; mj_step in chunks, Audit.diverged after each; Audit.after_step)--> world
+
+``Stepper.act`` applies the declared perturbations at the current time and each character's command;
+``Stepper.advance`` integrates one control tick of physics under the audit. What differs between the
+layers is a parameter: the command sources (a supervisor per character, or a controller under test plus
+bystanders), the chunking of the tick's steps (a scenario records a trajectory sample between chunks:
+``between``), and when the sensors are read (the caller passes them). The sensors are not updated here:
+a scenario reads them at the start of its tick, an episode after its tick (to test the post-conditions
+before the next one); each reads them once per tick.
+
+Physics is only ever advanced through here; nothing here writes the state or the model.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+import mujoco
+
+from stuntman.sim.constants import PHYSICS_STEPS_PER_TICK
+
+
+class Stepper:
+    """Advances one world tick by tick. ``banks``: one ``ActuatorBank`` per character that is driven, in
+    the order of the command sources given to ``act``; ``chunks_per_tick`` x ``steps_per_chunk`` physics
+    steps make one tick. ``step_time`` accumulates the wall time spent inside ``mj_step`` (s)."""
+
+    __slots__ = ("m", "d", "perturb", "audit", "banks", "chunks_per_tick", "steps_per_chunk", "step_time")
+
+    def __init__(self, world, perturb, audit, banks: Sequence, chunks_per_tick: int = 1,
+                 steps_per_chunk: int = PHYSICS_STEPS_PER_TICK):
+        self.m, self.d = world.model, world.data
+        self.perturb, self.audit = perturb, audit
+        self.banks = list(banks)
+        self.chunks_per_tick, self.steps_per_chunk = int(chunks_per_tick), int(steps_per_chunk)
+        self.step_time = 0.0
+
+    def act(self, sources: Sequence[Callable], sensors: Sequence) -> None:
+        """Apply the declared perturbations active now, then ``bank.apply(source(s))`` for each character
+        (``sources[i]`` maps that character's sensors to a ``Command``)."""
+        self.perturb.apply(float(self.d.time))
+        for bank, source, s in zip(self.banks, sources, sensors):
+            bank.apply(source(s))
+
+    def advance(self, between: Callable[[], None] | None = None) -> bool:
+        """One control tick of physics under the audit; ``between()``, if given, is called after each chunk
+        but the last (a scenario's trajectory samples). Stops early when the audit sees divergence after a
+        chunk (before the engine integrates a state it cannot). False if the run went unstable."""
+        audit, m, d, n = self.audit, self.m, self.d, self.steps_per_chunk
+        audit.before_step(self.perturb.expected)
+        last = self.chunks_per_tick - 1
+        clock = time.perf_counter
+        for k in range(self.chunks_per_tick):
+            t0 = clock()
+            mujoco.mj_step(m, d, n)
+            self.step_time += clock() - t0
+            if audit.diverged():
+                break
+            if k < last and between is not None:
+                between()
+        return audit.after_step()
+
+    def tick(self, sources: Sequence[Callable], sensors: Sequence) -> bool:
+        """``act`` then ``advance``: one whole control tick with no samples between chunks."""
+        self.act(sources, sensors)
+        return self.advance()
