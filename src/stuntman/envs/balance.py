@@ -25,7 +25,7 @@ Action
 Reward (per 20 ms tick)
     ``ALIVE`` - ``W_POSTURE`` * mean |q - q_stand| over hips, knees and waist (rad)
     - ``W_COM_SPEED`` * |COM velocity| (m/s) - ``W_COM_OFFSET`` * |horizontal COM offset from a point
-    ``REF_AHEAD_M`` ahead of the ankles| (m) - ``W_ACTION`` * mean(a^2). Each term stays in [0, 1] (clipped),
+    balance's ``ref_ahead_m`` ahead of the ankles| (m) - ``W_ACTION`` * mean(a^2). Each term stays in [0, 1] (clipped),
     so a tick's reward lies in [``ALIVE`` - sum of weights, ``ALIVE``].
 
 Termination
@@ -45,8 +45,10 @@ import math
 import numpy as np
 
 from stuntman.control import conditions as C
-from stuntman.controllers.balance import POSTURE_JOINTS, REF_AHEAD_M, Balance
+from stuntman.controllers.balance import Balance, BalanceParams
 from stuntman.envs.base import PushProcess, SkillEnv
+
+_BALANCE = BalanceParams()  # balance's defaults: the reward's reference point and posture joints
 
 ALIVE = 1.0
 W_POSTURE = 1.0
@@ -69,9 +71,9 @@ class BalanceEnv(SkillEnv):
     def _reward(self, s, action: np.ndarray) -> float:
         c, sn = math.cos(s.heading), math.sin(s.heading)
         ex, ey = float(s.com[0] - s.ankle_mid[0]), float(s.com[1] - s.ankle_mid[1])
-        dx, dy = c * ex + sn * ey - REF_AHEAD_M, -sn * ex + c * ey
+        dx, dy = c * ex + sn * ey - _BALANCE.ref_ahead_m, -sn * ex + c * ey
         offset = math.hypot(dx, 0.0 if s.planar else dy)
-        posture = s.posture_deviation("stand", POSTURE_JOINTS)
+        posture = s.posture_deviation("stand", _BALANCE.posture_joints)
         return (ALIVE - W_POSTURE * min(1.0, posture) - W_COM_SPEED * min(1.0, s.com_speed)
                 - W_COM_OFFSET * min(0.5, offset) - W_ACTION * min(1.0, float(action @ action) / len(action)))
 

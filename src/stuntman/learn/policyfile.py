@@ -45,9 +45,9 @@ class PolicyFileError(ValueError):
 def gain_table(name: str):
     """The servo gain table named in an action spec (the hand-written controllers' own tables)."""
     if name == "balance":
-        from stuntman.controllers.balance import GAINS
+        from stuntman.controllers.balance import BalanceParams
 
-        return GAINS
+        return BalanceParams().gains  # the servo gains of balance's defaults
     raise PolicyFileError(f"unknown gain table {name!r}; valid: {', '.join(GAIN_TABLES)}")
 
 
