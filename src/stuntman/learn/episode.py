@@ -124,12 +124,13 @@ class PerturbedStart:
         self._bystanders = [ctrl.step for _, ctrl in self.others]
         self.unstable = ""
         try:
-            for _ in range(int(round(bounds.duration_s / CONTROL_DT_S))):
-                self.suite.update()
+            for _ in range(int(round(bounds.duration_s / CONTROL_DT_S))):  # the sensors are current here
                 self._tick(hold)
+                self.suite.update()
         except FloatingPointError as e:
             self.unstable = str(e)
-        self.s = self.suite.update()[0]
+            self.suite.update()
+        self.s = self.suite.sensors[0]
         self.features = features(self.s)
 
     def _tick(self, cmd_source) -> None:

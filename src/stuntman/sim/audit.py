@@ -72,8 +72,12 @@ class Audit:
         for c in chars:
             self._inv_hi[c.act_slice] = 1.0 / c.torque_limit_hi
             self._neg_inv_lo[c.act_slice] = -1.0 / c.torque_limit_lo
-        self._peak = np.zeros(m.nu)
-        self._tmp = np.zeros((2, m.nu))
+        # the largest and the smallest actuator force seen (N m; start 0): the peak ratio is formed from them
+        # when read (multiplying by a fixed limit is monotonic, so max(f * 1/hi, f * -1/lo) over the run
+        # equals max(max f * 1/hi, min f * -1/lo) exactly), two ufuncs per tick instead of four
+        self._f_max = np.zeros(m.nu)
+        self._f_min = np.zeros(m.nu)
+        self._qfrc_zero = bytes(d.qfrc_applied.nbytes)
         self.unstable = False
         self.unstable_reason = ""
         self._qvel = d.qvel  # live views, read after every chunk by diverged()
@@ -102,7 +106,10 @@ class Audit:
         d = self.d
         if d.qpos.tobytes() != self._q_bytes or d.qvel.tobytes() != self._v_bytes:
             self.state_writes += 1
-        if not np.array_equal(d.xfrc_applied, expected_xfrc) or d.qfrc_applied.any():
+        # byte comparisons first (a C memcmp each): equal bytes mean equal arrays, so only a difference
+        # (or a -0.0) goes on to the exact test
+        if (d.xfrc_applied.tobytes() != expected_xfrc.tobytes() or d.qfrc_applied.tobytes() != self._qfrc_zero) and (
+                not np.array_equal(d.xfrc_applied, expected_xfrc) or d.qfrc_applied.any()):
             ext = max(float(np.abs(d.xfrc_applied - expected_xfrc).max()), float(np.abs(d.qfrc_applied).max()))
             self.max_external = max(self.max_external, ext)
 
@@ -112,10 +119,8 @@ class Audit:
         self._q_bytes = d.qpos.tobytes()
         self._v_bytes = d.qvel.tobytes()
         f = d.actuator_force
-        np.multiply(f, self._inv_hi, out=self._tmp[0])
-        np.multiply(f, self._neg_inv_lo, out=self._tmp[1])
-        np.fmax(self._tmp[0], self._tmp[1], out=self._tmp[0])
-        np.maximum(self._peak, self._tmp[0], out=self._peak)
+        np.maximum(self._f_max, f, out=self._f_max)
+        np.minimum(self._f_min, f, out=self._f_min)
         # MuJoCo checks qpos/qvel/qacc for NaN, Inf and huge values on every step and counts warnings
         if self._wnum.tobytes() != self._w_zero:
             self._check_warnings()
@@ -147,7 +152,9 @@ class Audit:
 
     @property
     def peak_ratio(self) -> dict[str, float]:
-        return {n: float(self._peak[sl].max()) if sl.stop > sl.start else 0.0 for n, sl in self._slices.items()}
+        """Per character: the largest |actuator force| / strength limit in its direction seen so far."""
+        peak = np.maximum(np.zeros(len(self._f_max)), np.fmax(self._f_max * self._inv_hi, self._f_min * self._neg_inv_lo))
+        return {n: float(peak[sl].max()) if sl.stop > sl.start else 0.0 for n, sl in self._slices.items()}
 
     def warnings(self) -> dict[str, int]:
         out = {}
