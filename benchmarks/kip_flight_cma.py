@@ -41,11 +41,12 @@ class ScenarioStart:
     """The ``kip`` scenario's start: lying supine, ``default`` holding (soft servos) until the command."""
 
     def __init__(self, seed):
-        import mujoco
-
         from stuntman.control.actuation import ActuatorBank
         from stuntman.controllers import registry as creg
         from stuntman.scenarios.kip import COMMAND_JITTER_S, KIP_AT_S, kip
+        from stuntman.sim.audit import Audit
+        from stuntman.sim.loop import Stepper
+        from stuntman.sim.perturb import Perturbations
         from stuntman.sim.sensors import SensorSuite
         from stuntman.sim.world import World
 
@@ -55,9 +56,8 @@ class ScenarioStart:
         w.reset(rng)
         self.suite, self.ch = SensorSuite(w), w.characters[0]
         self.bank = ActuatorBank(w.model, w.data, self.ch)
-        self._step = lambda: mujoco.mj_step(w.model, w.data, 1)
-        from stuntman.learn.episode import TIMESTEP_STEPS
-        self._n = TIMESTEP_STEPS
+        self.audit = Audit(w)
+        self.stepper = Stepper(w, Perturbations(w), self.audit, [self.bank])  # the one control tick
         d = creg.make("default", self.ch.info)
         s = self.suite.update()[0]
         d.on_activate(s)
@@ -69,9 +69,8 @@ class ScenarioStart:
         self.spec = type("Spec", (), {"goal": K.Goal("kip")})
 
     def _tick(self, ctrl):
-        import mujoco
-        self.bank.apply(ctrl.step(self.suite.sensors[0]))
-        mujoco.mj_step(self.world.model, self.world.data, self._n)
+        if not self.stepper.tick([ctrl.step], self.suite.sensors):
+            raise FloatingPointError(self.audit.unstable_reason)
 
 
 def episode(seed, trace=False):
