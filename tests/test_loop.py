@@ -54,3 +54,17 @@ def test_the_loop_modules_do_not_import_render():
             "print(sorted(m for m in sys.modules if m.startswith('stuntman.render')))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_audit_peak_torque_ratio_is_the_largest_force_over_limit_seen():
+    from stuntman.scenarios.runner import Session
+
+    s = Session("stand-2d", seed=0, write=False, duration=0.5)
+    ch = s.world.characters[0]
+    peak = 0.0
+    while s.tick():
+        f = s.d.actuator_force[ch.act_slice]
+        # the audit's definition: f * (1 / limit) in the force's direction, the largest over the run
+        peak = max(peak, float(np.max(np.maximum(f * (1.0 / ch.torque_limit_hi), f * (-1.0 / ch.torque_limit_lo)))))
+    assert peak > 0.0
+    assert s.audit.peak_ratio[ch.name] == peak  # bit for bit: the running max/min gives the same number

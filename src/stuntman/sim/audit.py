@@ -153,7 +153,8 @@ class Audit:
     @property
     def peak_ratio(self) -> dict[str, float]:
         """Per character: the largest |actuator force| / strength limit in its direction seen so far."""
-        peak = np.maximum(np.zeros(len(self._f_max)), np.fmax(self._f_max * self._inv_hi, self._f_min * self._neg_inv_lo))
+        ratio = np.fmax(self._f_max * self._inv_hi, self._f_min * self._neg_inv_lo)
+        peak = np.maximum(np.zeros(len(ratio)), ratio)
         return {n: float(peak[sl].max()) if sl.stop > sl.start else 0.0 for n, sl in self._slices.items()}
 
     def warnings(self) -> dict[str, int]:
