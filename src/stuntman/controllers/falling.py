@@ -21,7 +21,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import GRAVITY
 
 # --- shared sensing (body groups, not tunables) -----------------------------------------------------------
 ARM_BODIES = ("forearm_l", "forearm_r", "upper_arm_l", "upper_arm_r")  # the hands are forearm geoms

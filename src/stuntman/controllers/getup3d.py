@@ -42,10 +42,9 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
 from stuntman.sim.geometry import convex_hull, signed_distance
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
 CHARACTERS = ("skeleton3d",)
-CONTROL_DT_S = 0.02
 
 
 @dataclasses.dataclass(frozen=True)

@@ -32,8 +32,8 @@ from stuntman.control.controller import Command, Controller, GainRow, Goal, Star
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.kneeling import Kneel, _body, _Planar, nothing_in_the_way
 from stuntman.learn.episode import PerturbationBounds
+from stuntman.sim.constants import CONTROL_DT_S
 
-CONTROL_DT_S = 0.02  # supervisor tick (s)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -31,9 +31,8 @@ from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
 from stuntman.learn.episode import PerturbationBounds
-from stuntman.sim.sensors import GRAVITY
+from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
-CONTROL_DT_S = 0.02  # supervisor tick (finite differences of the shoulder position)
 K2S_FRONT, K2S_REAR = "l", "r"  # kneel-to-stand: the left leg swings forward, the right knee stays down
 
 

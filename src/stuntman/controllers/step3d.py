@@ -79,8 +79,8 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers import balance as B
+from stuntman.sim.constants import GRAVITY
 from stuntman.sim.geometry import signed_distance
-from stuntman.sim.sensors import GRAVITY
 
 @dataclasses.dataclass(frozen=True)
 class ProtectiveStepParams(Params):

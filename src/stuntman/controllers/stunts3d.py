@@ -20,9 +20,9 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
 from stuntman.control.params import FrozenMap, Params
+from stuntman.sim.constants import CONTROL_DT_S
 
 CHARACTERS = ("skeleton3d",)
-CONTROL_DT_S = 0.02
 HAND_BODIES = ("hand_l", "hand_r", "forearm_l", "forearm_r")
 
 

@@ -39,7 +39,9 @@ import time
 import mujoco
 import numpy as np
 
-G = 9.81
+from stuntman.sim.constants import GRAVITY
+
+G = GRAVITY  # m/s2 (sim.constants)
 REFINE_FORCE_BW = 1.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
 REFINE_CHANGE_BW = 0.5  # last sample (an impact under way, not a sustained load): physics rate
 REFINE_APPROACH_MPS = 0.5  # approach speed (down, towards a surface) that can make an impact

@@ -16,8 +16,8 @@ import numpy as np
 
 from stuntman.characters import CharacterInfo, build_character
 from stuntman.characters.build import BIT_WORLD, COLLIDES_WITH, CONTACT_SOLIMP, CONTACT_SOLREF
+from stuntman.sim.constants import TIMESTEP_S
 
-TIMESTEP_S = 0.002
 GROUND_FRICTION = 1.0  # default sliding friction coefficient of the floor (and the stairs)
 # The floor's friction is the one every floor contact uses: floor (and stairs) geoms have a higher contact
 # priority than the body's, so MuJoCo takes their friction, solref and solimp instead of mixing (the
