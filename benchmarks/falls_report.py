@@ -73,10 +73,11 @@ def main(argv=()) -> None:
         fs = [r for r in rs if _fwd_side(r)]
         hit = [r for r in rs if r["head_touched"]]
         mean = lambda k: float(np.mean([r[k] for r in hit])) if hit else math.nan  # noqa: E731
+        head = (f"the head touched in {len(hit)}/{len(rs)} runs (mean speed before contact {mean('head_speed'):.2f} "
+                f"m/s, mean peak {mean('head_peak_g'):.1f} g, mean HIC15 {mean('head_hic15'):.1f})") if hit else \
+            f"the head never touched (0/{len(rs)} runs)"
         print(f"{mode:8}: hands/arms first in {100 * sum(r['arms_first'] for r in fs) / max(1, len(fs)):.0f} % of "
-              f"forward and sideways falls; the head touched in {len(hit)}/{len(rs)} runs (mean speed before "
-              f"contact {mean('head_speed'):.2f} m/s, mean peak {mean('head_peak_g'):.1f} g, mean HIC15 "
-              f"{mean('head_hic15'):.1f}); head contacts not resolved at the physics rate: "
+              f"forward and sideways falls; {head}; head contacts not resolved at the physics rate: "
               f"{sum(r['head_unresolved'] for r in rs)}; mean peak trunk contact "
               f"{np.mean([r['trunk_bw'] for r in rs]):.1f} BW, hands {np.mean([r['hands_bw'] for r in rs]):.1f} BW")
     fall_ok = [r["fall_success"] for r in rows if r["mode"] == "fall"]
