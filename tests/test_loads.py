@@ -41,16 +41,16 @@ def test_quiet_standing_has_no_exceedance_and_no_head_impact():
 
 
 def test_head_impact_measured_only_when_the_head_touches():
-    loads = _drop(0.4, placement="ground", pitch_deg=-90.0, pose="stand")  # supine, 0.4 m above the floor
-    impacts = loads["head_impacts"]
-    assert impacts, "a supine body dropped from 0.4 m hits the floor with its head"
-    first = impacts[0]
-    # the trunk lands first (the head is not the lowest point lying supine): the head's own speed when it
-    # touches is measured, never more than a free fall of 0.4 m gives (sqrt(2 g h) = 2.8 m/s)
-    assert 0.0 < first["speed_mps"] < 2.9
-    assert first["peak_g"] > 1.0 and first["peak_force_n"] > 0.0 and first["hic15"] >= 0.0
-    assert first["t"] > 0.28  # not before it can have fallen 0.4 m
+    # supine, 0.4 m above the floor: the trunk lands first and the head follows slowly - no head impact
+    loads = _drop(0.4, placement="ground", pitch_deg=-90.0, pose="stand")
     assert max(loads["contact_peak_bw"]["pelvis"], loads["contact_peak_bw"]["torso"]) > 3.0
+    assert all(h["speed_mps"] < 1.0 for h in loads["head_impacts"]), loads["head_impacts"]
+    # upside down, 0.3 m above the floor: the head lands first, at about the free-fall speed sqrt(2 g h)
+    loads = _drop(0.3, placement="ground", pitch_deg=180.0, pose="stand")
+    first = loads["head_impacts"][0]
+    assert 2.0 < first["speed_mps"] < 3.2 and first["t"] > 0.2  # not before it can have fallen 0.3 m (0.25 s)
+    assert first["peak_g"] > 20.0 and first["hic15"] > 10.0 and first["peak_force_n"] > 5000.0
+    assert "neck_compression" in {e["load"] for e in loads["exceedances"]}
 
 
 def test_hic_of_a_constant_pulse():

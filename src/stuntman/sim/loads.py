@@ -34,18 +34,19 @@ They do not enter ``audit.clean``, which keeps meaning "no assist".
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 
 import mujoco
 import numpy as np
 
 G = 9.81
-REFINE_FORCE_BW = 1.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
-REFINE_CHANGE_BW = 0.5  # last sample (an impact under way, not a sustained load): physics rate
-REFINE_APPROACH_MPS = 0.5  # approach speed (down, towards a surface) that can make an impact
+REFINE_FORCE_BW = 2.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
+REFINE_CHANGE_BW = 1.0  # last sample (an impact under way, not a sustained load): physics rate
+REFINE_APPROACH_MPS = 1.0  # approach speed (down, towards a surface) that can make an impact worth resolving
 REFINE_HORIZON_S = 0.02  # ... when the surface is this close in time (plus REFINE_MARGIN_M)
 REFINE_MARGIN_M = 0.02
-HEAD_MOVING_MPS = 0.3  # a head in contact and moving this fast keeps the stepping at the physics rate
+HEAD_MOVING_MPS = 0.5  # a head in contact and moving this fast keeps the stepping at the physics rate
 AVERAGE_WINDOW_S = 0.01  # contact forces are averaged over this window
 HIC_WINDOW_S = 0.015
 
@@ -131,7 +132,8 @@ class Loads:
         nb_all = len(bodies)
         w = np.concatenate([np.full(c.body_cols.stop - c.body_cols.start, c.weight_n) for c in self.chars])
         self.weight = w
-        self.refine_f2 = (REFINE_FORCE_BW * w) ** 2  # squared force thresholds per body
+        self.refine_f = REFINE_FORCE_BW * w  # force thresholds per body (N)
+        self._component_thr = float(self.refine_f.min()) / math.sqrt(3.0)  # no component above: no force above
         self.hinge_jnts = np.array(hinge_jnts, dtype=np.intp)
         self.hinge_qadr = m.jnt_qposadr[self.hinge_jnts]
         self.hinge_dadr = m.jnt_dofadr[self.hinge_jnts]
@@ -157,7 +159,9 @@ class Loads:
         self._z_prev = self._gz.copy()
         self._approach = np.zeros_like(self._z_prev)
         self._v = np.zeros(6)
-        self._head_v_prev = [self._head_velocity(c) for c in self.chars]
+        self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
+        self._cfrc_int_head = [d.cfrc_int[c.head_body, 3:] for c in self.chars]  # views
+        self._xmat_head = [d.xmat[c.head_body] for c in self.chars]
         # series, one row per chunk (the plot, the peaks and their times)
         n = n_chunks + 1
         nh_all = len(hinge_jnts)
@@ -169,8 +173,7 @@ class Loads:
         self.q = np.zeros((n, nh_all))  # rad (which stop: the side of the mid-range)
         self.speed = np.zeros((n, nh_all))  # rad/s
         self.act_torque = np.zeros((n, nh_all))  # N m, the actuators' (the muscles')
-        self.head_f = np.zeros((n, len(self.chars), 3))  # N, force of the trunk on the head (world)
-        self.head_z = np.zeros((n, len(self.chars), 3))  # the head's long axis (world)
+        self.neck_axial = np.zeros((n, len(self.chars)))  # N, > 0 compression (refined chunks: largest |.|)
         self.refined = np.zeros(n, bool)
         self.i = 0
         self._ring = np.zeros((self.n_avg, nb_all))
@@ -178,6 +181,9 @@ class Loads:
         self._ring_n = 0
         self._refine = False
         self._f_prev = np.zeros(nb_all)
+        self._f_prev_zero = True
+        self._absbuf = np.zeros((nb_all, 3))
+        self._tmp_q = np.zeros(nh_all)
         self.refined_steps = 0
         self.triggers = {"force": 0, "approach": 0, "head": 0}  # chunks refined by each rule
         self.mj_step_s = 0.0  # wall time inside mj_step
@@ -219,48 +225,50 @@ class Loads:
         mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, c.head_body, self._v, 0)
         return self._v[3:].copy()
 
-    def _gather(self, row: np.ndarray, q: np.ndarray, f2: np.ndarray) -> np.ndarray:
-        """The sensors of the last step into ``row`` (stops, contact forces), the hinge angles into ``q`` and
-        the squared net contact force of each body into ``f2`` (returned)."""
-        np.take(self._sdata, self.sidx, out=row)
-        np.take(self._qpos, self.hinge_qadr, out=q)
-        F = row[self.nh:].reshape(-1, 3)
-        return np.einsum("ij,ij->i", F, F, out=f2)
+    def _gather(self, row: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The sensors of the last step into ``row`` (stops, then contact forces, 3 per body) and the hinge
+        angles into ``q``; returns the contact part of ``row`` as (bodies, 3)."""
+        self._sdata.take(self.sidx, out=row)
+        self._qpos.take(self.hinge_qadr, out=q)
+        return row[self.nh:].reshape(-1, 3)
+
+    def _head_touches(self, F3: np.ndarray, c: _Char) -> bool:
+        f = F3[c.head_col]
+        return bool(f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0)
 
     def _step_sample(self) -> None:
         """After one physics step in a refined chunk: 10 ms moving average, stops, neck, head impacts."""
         m, d = self.m, self.d
         mujoco.mj_rnePostConstraint(m, d)  # cfrc_int: the neck's axial force
         slot = self._ring[self._ring_k]
-        self._gather(self._tmp, self._tmp_q, slot)
+        F3 = self._gather(self._tmp, self._tmp_q)
+        np.einsum("ij,ij->i", F3, F3, out=slot)
         np.sqrt(slot, out=slot)
         self._ring_k = (self._ring_k + 1) % self.n_avg
         self._ring_n += 1
-        avg = self._ring.mean(axis=0) if self._ring_n >= self.n_avg else slot
-        np.maximum(self._chunk_avg, avg, out=self._chunk_avg)
-        stop = self._tmp[:self.nh]
-        big = stop > self._chunk_stop
-        self._chunk_stop[big] = stop[big]
-        self._chunk_q[big] = self._tmp_q[big]
-        hf = d.cfrc_int[self.head_ids, 3:]
-        hz = d.xmat[self.head_ids][:, 2::3]
-        ax = np.abs(np.einsum("ij,ij->i", hf, hz))
-        for k in np.flatnonzero(ax > self._chunk_axial):
-            self._chunk_axial[k] = ax[k]
-            self._chunk_hf[k], self._chunk_hz[k] = hf[k], hz[k]
+        np.maximum(self._chunk_avg, self._ring.mean(axis=0) if self._ring_n >= self.n_avg else slot,
+                   out=self._chunk_avg)
+        np.maximum(self._chunk_stop, self._tmp[:self.nh], out=self._chunk_stop)
         t = float(d.time) - self.dt  # the state the sample belongs to (before the step's integration)
         for k, c in enumerate(self.chars):
-            v = self._head_velocity(c)
-            a = (v - self._head_v_prev[k]) / self.dt
-            a[2] += G  # proper acceleration: what an accelerometer reads
-            self._head_v_prev[k] = v
+            hf, hx = self._cfrc_int_head[k], self._xmat_head[k]
+            f0, f1, f2_ = float(hf[0]), float(hf[1]), float(hf[2])
+            z0, z1, z2 = float(hx[2]), float(hx[5]), float(hx[8])
+            ax = f0 * z0 + f1 * z1 + f2_ * z2
+            if abs(ax) > abs(self._chunk_axial[k]):
+                self._chunk_axial[k] = ax
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, c.head_body, self._v, 0)
+            vx, vy, vz = float(self._v[3]), float(self._v[4]), float(self._v[5])
+            px, py, pz = self._head_v_prev[k]
+            ax_, ay_, az_ = (vx - px) / self.dt, (vy - py) / self.dt, (vz - pz) / self.dt + G  # proper acc.
+            self._head_v_prev[k] = (vx, vy, vz)
             fh = float(slot[c.head_col])
             ep = self._open[k]
             if fh > 0.0:
                 if ep is None:
-                    ep = self._open[k] = {"t": round(t, 4), "speed_mps": float(np.linalg.norm(v)), "acc_g": [],
-                                          "peak_force_n": 0.0}
-                ep["acc_g"].append(float(np.linalg.norm(a)) / G)
+                    ep = self._open[k] = {"t": round(t, 4), "speed_mps": math.sqrt(vx * vx + vy * vy + vz * vz),
+                                          "acc_g": [], "peak_force_n": 0.0}
+                ep["acc_g"].append(math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_) / G)
                 ep["peak_force_n"] = max(ep["peak_force_n"], fh)
             elif ep is not None:
                 self._close(k)
@@ -281,13 +289,10 @@ class Loads:
         """Advance ``n`` physics steps (one chunk) and sample the loads."""
         m, d = self.m, self.d
         i = self.i = min(self.i + 1, len(self.t) - 1)
-        f2 = self.f2[i]
         if self._refine:
-            nh, nc = len(self.hinge_jnts), len(self.chars)
-            self._chunk_avg = np.zeros(len(f2))
-            self._chunk_stop, self._chunk_q = np.zeros(nh), np.zeros(nh)
-            self._tmp_q = np.zeros(nh)
-            self._chunk_axial, self._chunk_hf, self._chunk_hz = np.zeros(nc), np.zeros((nc, 3)), np.zeros((nc, 3))
+            self._chunk_avg = np.zeros(self.f2.shape[1])
+            self._chunk_stop = np.zeros(self.nh)
+            self._chunk_axial = np.zeros(len(self.chars))
             for _ in range(n):
                 t0 = time.perf_counter()
                 mujoco.mj_step(m, d, 1)
@@ -295,43 +300,56 @@ class Loads:
                 self._step_sample()
             self.refined_steps += n
             self.refined[i] = True
-            np.multiply(self._chunk_avg, self._chunk_avg, out=f2)
-            f_now2 = self._ring[(self._ring_k - 1) % self.n_avg] ** 2
-            self.sens[i] = self._tmp
-            self.stop[i], self.q[i] = self._chunk_stop, self._chunk_q
-            self.head_f[i], self.head_z[i] = self._chunk_hf, self._chunk_hz
+            np.multiply(self._chunk_avg, self._chunk_avg, out=self.f2[i])
+            f_now = self._ring[(self._ring_k - 1) % self.n_avg]
+            row = self.sens[i]
+            row[:] = self._tmp
+            row[:self.nh] = self._chunk_stop  # the largest stop forces of the chunk's steps
+            self.q[i] = self._tmp_q
+            self.neck_axial[i] = self._chunk_axial
+            F3 = None
         else:
             t0 = time.perf_counter()
             mujoco.mj_step(m, d, n)
             self.mj_step_s += time.perf_counter() - t0
-            f_now2 = self._gather(self.sens[i], self.q[i], f2)  # (the neck's axial force: refined chunks only)
+            F3 = self._gather(self.sens[i], self.q[i])  # (the neck's axial force: refined chunks only)
+            f_now = None
             self._ring_n = 0
             for k, c in enumerate(self.chars):
                 if self._open[k] is not None:
                     self._close(k)
-                touch = f_now2[c.head_col] > 0.0
-                if touch and not self._touch_prev[k] and \
-                        np.linalg.norm(self._head_velocity(c)) > HEAD_MOVING_MPS:
+                touch = self._head_touches(F3, c)
+                if touch and not self._touch_prev[k] and self._head_speed(c) > HEAD_MOVING_MPS:
                     self.unresolved[c.name] += 1
                 self._touch_prev[k] = touch
         self.t[i] = float(d.time) - self.dt
-        np.take(self._qvel, self.hinge_dadr, out=self.speed[i])
-        np.take(self._afrc, self.act_ids, out=self.act_torque[i])
-        self._refine = self._look_ahead(f_now2)
+        self._qvel.take(self.hinge_dadr, out=self.speed[i])
+        self._afrc.take(self.act_ids, out=self.act_torque[i])
+        self._refine = self._look_ahead(F3, f_now)
         if self._refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
-            self._head_v_prev = [self._head_velocity(c) for c in self.chars]
+            self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
 
-    def _look_ahead(self, f_now2: np.ndarray) -> bool:
-        """Whether the next chunk must be stepped at the physics rate (an impact under way or coming)."""
-        d = self.d
+    def _head_speed(self, c: _Char) -> float:
+        v = self._head_velocity(c)
+        return math.sqrt(float(v @ v))
+
+    def _look_ahead(self, F3: np.ndarray | None, f_now: np.ndarray | None) -> bool:
+        """Whether the next chunk must be stepped at the physics rate (an impact under way or coming).
+        ``F3``: this sample's contact forces (bodies, 3), or ``f_now``: their magnitudes."""
         refine = False
-        big = f_now2 > self.refine_f2
-        if big.any():
-            f = np.sqrt(f_now2)
-            refine = bool(np.any(big & (np.abs(f - self._f_prev) > REFINE_CHANGE_BW * self.weight)))
-            self._f_prev = f
-        else:
+        if f_now is None:  # cheap first: no component above the smallest threshold / sqrt(3), no big force
+            np.abs(F3, out=self._absbuf)
+            if self._absbuf.max() > self._component_thr:
+                f_now = np.sqrt(np.einsum("ij,ij->i", F3, F3))
+        if f_now is not None:
+            big = f_now > self.refine_f
+            if big.any():
+                refine = bool(np.any(big & (np.abs(f_now - self._f_prev) > REFINE_CHANGE_BW * self.weight)))
+            self._f_prev[:] = f_now
+            self._f_prev_zero = False
+        elif not self._f_prev_zero:
             self._f_prev[:] = 0.0
+            self._f_prev_zero = True
         if refine:
             self.triggers["force"] += 1
         z = self._gz
@@ -340,12 +358,13 @@ class Loads:
         if not refine and self._approach.max() > REFINE_APPROACH_MPS * self.chunk_dt:
             fast = self._approach > REFINE_APPROACH_MPS * self.chunk_dt
             speed = self._approach / self.chunk_dt
-            low = z - self.rbound - self._surface_below(d.geom_xpos[self.gslice, :2])
+            low = z - self.rbound - self._surface_below(self.d.geom_xpos[self.gslice, :2])
             refine = bool(np.any(fast & (low < speed * REFINE_HORIZON_S + REFINE_MARGIN_M)))
             self.triggers["approach"] += refine
         if not refine:
-            for k, c in enumerate(self.chars):
-                if f_now2[c.head_col] > 0.0 and np.linalg.norm(self._head_velocity(c)) > HEAD_MOVING_MPS:
+            for c in self.chars:
+                touch = self._head_touches(F3, c) if F3 is not None else f_now[c.head_col] > 0.0
+                if touch and self._head_speed(c) > HEAD_MOVING_MPS:
                     refine = True
                     self.triggers["head"] += 1
                     break
@@ -360,9 +379,12 @@ class Loads:
     def _derived(self, n: int):
         """Contact forces (N), signed stop torques (N m, what the stop applies: negative at the upper end)
         and neck axial forces (N, > 0 compression) of the first n samples."""
-        F = np.sqrt(np.nan_to_num(self.f2[:n]))
+        C = np.nan_to_num(self.sens[:n, self.nh:]).reshape(n, -1, 3)
+        F = np.sqrt(np.einsum("tbj,tbj->tb", C, C))  # the 100 Hz samples ...
+        ref = self.refined[:n]
+        F[ref] = np.sqrt(np.nan_to_num(self.f2[:n][ref]))  # ... and the 10 ms averages where refined
         S = np.where(self.q[:n] > self.hinge_mid, -1.0, 1.0) * np.nan_to_num(self.stop[:n])
-        A = np.nan_to_num(np.einsum("tkj,tkj->tk", self.head_f[:n], self.head_z[:n]))
+        A = np.nan_to_num(self.neck_axial[:n])
         return F, S, A
 
     def series(self) -> dict[str, np.ndarray]:
