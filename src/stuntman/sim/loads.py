@@ -41,9 +41,9 @@ import mujoco
 import numpy as np
 
 G = 9.81
-REFINE_FORCE_BW = 2.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
-REFINE_CHANGE_BW = 1.0  # last sample (an impact under way, not a sustained load): physics rate
-REFINE_APPROACH_MPS = 1.0  # approach speed (down, towards a surface) that can make an impact worth resolving
+REFINE_FORCE_BW = 1.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
+REFINE_CHANGE_BW = 0.5  # last sample (an impact under way, not a sustained load): physics rate
+REFINE_APPROACH_MPS = 0.5  # approach speed (down, towards a surface) that can make an impact worth resolving
 REFINE_HORIZON_S = 0.02  # ... when the surface is this close in time (plus REFINE_MARGIN_M)
 REFINE_MARGIN_M = 0.02
 HEAD_MOVING_MPS = 0.5  # a head in contact and moving this fast keeps the stepping at the physics rate
