@@ -171,33 +171,21 @@ def _sensed(world):
     return SensorSuite(world).update()[0], None
 
 
-def test_converted_modules_keep_no_tunables_as_globals():
+def test_no_controller_module_keeps_tunables_as_globals():
+    """Every module of stuntman.controllers (found, not listed: a new one is checked too) keeps its numbers in
+    params dataclasses, never as module-level names."""
     import ast
+    import importlib
     import inspect
+    import pkgutil
 
-    import stuntman.controllers._chair_common as chair_common
-    import stuntman.controllers._gait_common as gait_common
-    import stuntman.controllers.balance as bal
-    import stuntman.controllers.chair as chair
-    import stuntman.controllers.chair3d as chair3d
-    import stuntman.controllers.default as default
-    import stuntman.controllers.stand as stand
-    import stuntman.controllers.fall3d as fall3d
-    import stuntman.controllers.falling as falling
-    import stuntman.controllers.getup3d as getup3d
-    import stuntman.controllers.kip3d as kip3d
-    import stuntman.controllers.kneel_supine as kneel_supine
-    import stuntman.controllers.kneeling as kneeling
-    import stuntman.controllers.step3d as step3d
-    import stuntman.controllers.stepping as step
-    import stuntman.controllers.stunts3d as stunts3d
-    import stuntman.controllers.tackle3d as tackle3d
-    import stuntman.controllers.walk as walk
-    import stuntman.controllers.walk3d as walk3d
+    import stuntman.controllers as pkg
 
-    allowed = {"CONTROL_DT_S"}  # the loop's tick, not a tunable (defined once by the one-loop phase)
-    for mod in (bal, step, default, stand, gait_common, walk, walk3d, chair_common, chair, chair3d,
-                falling, fall3d, kneeling, kneel_supine, step3d, getup3d, kip3d, stunts3d, tackle3d):
+    allowed = {"CONTROL_DT_S"}  # imported from sim.constants where used; never a tunable
+    modules = [importlib.import_module(f"{pkg.__name__}.{m.name}") for m in pkgutil.iter_modules(pkg.__path__)
+               if m.name != "registry"]
+    assert len(modules) >= 20
+    for mod in modules:
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
             targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(node, ast.AnnAssign) else []

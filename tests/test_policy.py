@@ -9,6 +9,7 @@ import stuntman
 from stuntman.controllers import registry as creg
 from stuntman.controllers.policy import PolicyBalance, policy_controller_class
 from stuntman.learn.episode import PerturbationBounds, run_episode
+from stuntman.learn.features import BODY_FLOOR_FEATURES
 from stuntman.learn.policyfile import PolicyFileError, load_policy, read_metadata
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig, World
@@ -91,7 +92,7 @@ def test_policy_is_evaluated_and_sampled_like_any_controller(tmp_path):
     from stuntman.learn.sampling import load, sample
 
     e = run_episode("policy-balance", "terminator2d", np.random.default_rng(0), PerturbationBounds())
-    assert e.label in (-1, 1) and e.audit_clean and e.features.shape == (49,)
+    assert e.label in (-1, 1) and e.audit_clean and e.features.shape == (49 + len(BODY_FLOOR_FEATURES),)  # the sampler sees spec 2
     rep = sample("policy-balance", "terminator2d", n=3, out=tmp_path / "ds", workers=1, chunk=3)
     ds = load(rep.out)
     assert ds.n == 3 and set(np.unique(ds.y)) <= {-1, 1}

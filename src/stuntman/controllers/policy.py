@@ -21,10 +21,10 @@ Description
     is ``stuntman/data/policies/balance2d.onnx`` (its metadata records the training).
 
     Pre-conditions: ``C_e`` both feet on the ground and nothing else touching it; ``C_b`` COM projection
-    inside the support polygon and |COM velocity| < ``PRE_COM_SPEED``; ``R(q)`` trunk within
-    ``PRE_TILT_DEG`` of vertical (a wider region than ``balance``'s: the learned model narrows it).
+    inside the support polygon and |COM velocity| < ``pre_com_speed_max_m_s``; ``R(q)`` trunk within
+    ``pre_tilt_max_deg`` of vertical (a wider region than ``balance``'s: the learned model narrows it).
     Post-conditions: ``balance``'s (Appendix A). Expected performance: fails when a body other than the
-    feet touches the ground or the trunk tilts more than ``FAIL_TILT_DEG``.
+    feet touches the ground or the trunk tilts more than ``fail_tilt_deg`` (``PolicyBalanceParams``).
 
 Not in the default pool
     Policy controllers set ``default_pool = False``: a scenario includes one only by naming it in its pool,
@@ -46,12 +46,19 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, StartSpec
-from stuntman.learn.features import features
+from stuntman.control.params import Params
+from stuntman.learn.features import observation
 
 POLICY_DIR = Path(__file__).resolve().parent.parent / "data" / "policies"
-PRE_COM_SPEED = 0.6  # m/s
-PRE_TILT_DEG = 20.0
-FAIL_TILT_DEG = 45.0  # the environment's fall test (stuntman.envs.balance.FALL_TILT_DEG)
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyBalanceParams(Params):
+    """The balance skill's conditions for a learned policy (what it promises; the policy file is the control)."""
+
+    pre_com_speed_max_m_s: float = 0.6  # a wider region than balance's: the learned model narrows it
+    pre_tilt_max_deg: float = 20.0
+    fail_tilt_deg: float = 45.0  # the environment's fall test (stuntman.envs.balance.FALL_TILT_DEG)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,12 +74,12 @@ class Skill:
     eval_horizon_s: float
 
 
-def _balance_skill() -> Skill:
+def _balance_skill(p: PolicyBalanceParams = PolicyBalanceParams()) -> Skill:
     from stuntman.controllers.balance import Balance
 
-    pre = (C.feet_on_ground() & C.only_feet_touch() & C.com_in_support() & C.com_speed_below(PRE_COM_SPEED)
-           & C.trunk_tilt_below(PRE_TILT_DEG))
-    perf = C.only_feet_touch() & C.trunk_tilt_below(FAIL_TILT_DEG)
+    pre = (C.feet_on_ground() & C.only_feet_touch() & C.com_in_support() & C.com_speed_below(p.pre_com_speed_max_m_s)
+           & C.trunk_tilt_below(p.pre_tilt_max_deg))
+    perf = C.only_feet_touch() & C.trunk_tilt_below(p.fail_tilt_deg)
     return Skill("balance", pre, Balance.post, perf, Balance.weight, True, Balance.eval_horizon_s)
 
 
@@ -114,7 +121,7 @@ class PolicyController(Controller):
         return dict(self.policy.meta["provenance"])
 
     def step(self, s) -> Command:
-        self._x[:] = features(s)
+        self._x[:] = observation(s, self.policy.feature_spec)
         return self.policy.action.command(self.policy.act(self._x))
 
 

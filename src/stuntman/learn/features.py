@@ -73,3 +73,22 @@ def features(s) -> np.ndarray:
     info = s.info
     parts.append(np.array([info.height_m, info.mass_kg, 1.0 if info.sex == "female" else 0.0, s.floor_friction]))
     return np.concatenate(parts)
+
+
+# Policies (learn.policyfile) declare the feature spec they observe. Spec 1 is spec 2 without the body and
+# floor features (the same values in the same order), so a policy trained before spec 2 keeps working.
+OBSERVATION_FEATURE_SPECS = (1, 2)
+
+
+def observation_names(info, spec: int = FEATURE_SPEC_VERSION) -> list[str]:
+    """The feature names a policy observing feature spec ``spec`` sees."""
+    if spec not in OBSERVATION_FEATURE_SPECS:
+        raise ValueError(f"unknown feature spec {spec!r}; valid: {', '.join(map(str, OBSERVATION_FEATURE_SPECS))}")
+    names = feature_names(info)
+    return names[:-len(BODY_FLOOR_FEATURES)] if spec == 1 else names
+
+
+def observation(s, spec: int = FEATURE_SPEC_VERSION) -> np.ndarray:
+    """The features of sensors ``s`` as a policy observing feature spec ``spec`` sees them."""
+    x = features(s)
+    return x[:-len(BODY_FLOOR_FEATURES)] if spec == 1 else x

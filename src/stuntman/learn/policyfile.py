@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from stuntman.control.controller import Command, gain_vectors
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
+from stuntman.learn.features import FEATURE_SPEC_VERSION, OBSERVATION_FEATURE_SPECS, feature_names, observation_names
 
 FORMAT = "stuntman-policy/1"
 OBSERVATION_SPEC = "stuntman-features"
@@ -145,6 +145,7 @@ class Policy:
 
     def __init__(self, path: Path, session, meta: dict, info):
         self.path, self.session, self.meta = path, session, meta
+        self.feature_spec = int(meta["observation"]["feature_spec"])  # what ``learn.features.observation`` gives it
         self.action = PDOffsetAction(info, meta["action"])
         self._x = np.zeros((1, len(meta["observation"]["names"])), dtype=np.float32)
         self._feed = {INPUT_NAME: self._x}
@@ -176,12 +177,14 @@ def _checked(sess, path: Path, info, skill: str | None) -> Policy:
     if skill is not None and meta.get("skill") != skill:
         raise PolicyFileError(f"{path.name} serves skill {meta.get('skill')!r}, not {skill!r}")
     obs = meta["observation"]
-    if obs.get("spec") != OBSERVATION_SPEC or obs.get("feature_spec") != FEATURE_SPEC_VERSION:
-        raise PolicyFileError(f"{path.name} observes {obs.get('spec')!r} spec {obs.get('feature_spec')!r}; this "
-                              f"stuntman provides {OBSERVATION_SPEC} spec {FEATURE_SPEC_VERSION}")
-    if obs.get("names") != feature_names(info):
+    spec = obs.get("feature_spec")
+    if obs.get("spec") != OBSERVATION_SPEC or spec not in OBSERVATION_FEATURE_SPECS:
+        raise PolicyFileError(f"{path.name} observes {obs.get('spec')!r} spec {spec!r}; this stuntman provides "
+                              f"{OBSERVATION_SPEC} specs {', '.join(map(str, OBSERVATION_FEATURE_SPECS))}")
+    names = observation_names(info, spec)
+    if obs.get("names") != names:
         raise PolicyFileError(f"{path.name} was trained on other features ({len(obs.get('names') or [])} names) "
-                              f"than this character has ({len(feature_names(info))})")
+                              f"than this character has ({len(names)} in spec {spec})")
     ins, outs = sess.get_inputs(), sess.get_outputs()
     if [i.name for i in ins] != [INPUT_NAME] or [o.name for o in outs] != [OUTPUT_NAME]:
         raise PolicyFileError(f"{path.name} must have one input {INPUT_NAME!r} and one output {OUTPUT_NAME!r}; "
