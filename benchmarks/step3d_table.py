@@ -31,10 +31,17 @@ def _ok(r) -> bool:
     return bool(c0["final"]["standing"] and r.sequence()[-1] == "balance" and c0["audit"]["clean"])
 
 
+def tilt_scenario(pitch_deg: float = 0.0, roll_deg: float = 0.0, pose: dict | str = "stand",
+                  duration: float = 5.0) -> Scenario:
+    """The lean-and-release scenario: standing tilted about the ankles by ``pitch_deg`` (+ forward) and
+    ``roll_deg`` over flat feet (the world levels the soles), released at t = 0 with ``POOL``."""
+    cfg = CharacterConfig("skeleton3d", "c0", pose=pose, pitch_deg=pitch_deg, roll_deg=roll_deg)
+    return Scenario(name="ps-lean", description="lean and release", characters=[cfg],
+                    duration_s=duration, pools={"c0": POOL}, script=[])
+
+
 def lean_run(lean_deg: float, seed: int, duration: float = 5.0):
-    sc = Scenario(name="ps-lean", description="lean and release",
-                  characters=[CharacterConfig("skeleton3d", "c0", pose=S.lean_pose_deg(lean_deg), pitch_deg=lean_deg)],
-                  duration_s=duration, pools={"c0": POOL}, script=[])
+    sc = tilt_scenario(pitch_deg=lean_deg, pose=S.lean_pose_deg(lean_deg), duration=duration)
     return stuntman.run(sc, seed=seed, write=False)
 
 
