@@ -39,7 +39,7 @@ BODIES = {"default": {}, "small": {"height": 1.55, "mass": round(18.5 * 1.55 ** 
           "large": {"height": 1.95, "mass": round(30.0 * 1.95 ** 2, 1), "sex": "male"}}
 DEFAULT_HEIGHT_M, DEFAULT_MASS_KG = 1.80, 73.0
 SECTIONS = ("getup", "walk", "lean", "falls", "stunts")
-LEANS_DEG = {"forward": (8, 12, 15), "backward": (8, 12, 15), "sideways": (4, 8, 12, 15)}
+LEANS_DEG = {"forward": (4, 6, 7, 8, 10, 12, 15), "backward": (4, 6, 8, 10, 12, 15), "sideways": (2, 3, 4, 6, 8, 12, 15)}
 KNEE_STRAIGHT_DEG = 20.0  # knees flexed less than this: "straight legs"
 STOOP_TILT_DEG = 45.0  # a trunk further than this from vertical on straight legs is a stoop
 TRUNK_UP_DEG = 45.0  # "the trunk is up" for a flight phase in a get-up
@@ -78,11 +78,11 @@ class Figure:
 
     def target(self) -> str:
         if self.lo is not None and self.hi is not None:
-            return f"{self.lo:g}-{self.hi:g}"
+            return f"{self.lo:.3g}-{self.hi:.3g}"
         if self.lo is not None:
-            return f">= {self.lo:g}"
+            return f">= {self.lo:.3g}"
         if self.hi is not None:
-            return f"<= {self.hi:g}"
+            return f"<= {self.hi:.3g}"
         return "-"
 
 
@@ -317,7 +317,9 @@ def fall_figures(r, t_from: float) -> dict:
             speed = speed_before(t, kin[f"{ch.name}/hand_{side}"]["pos"], first)
     L = r.summary["characters"][ch.name]["audit"]["loads"]
     hits = L["head_impacts"]
+    arms = hands + [names.index("forearm_l"), names.index("forearm_r")]
     return {"hand_speed": speed, "hand_bw": float(F[after][:, hands].max(initial=0.0)),
+            "arm_bw": float(F[after][:, arms].max(initial=0.0)),
             "head_g": max((h["peak_g"] for h in hits), default=0.0),
             "hic": max((h["hic15"] for h in hits), default=0.0), "head_hits": len(hits)}
 
@@ -343,7 +345,8 @@ def section_falls(body: dict, workers: int) -> list[Figure]:
                           "no anchor in shared/reference (issue: 4.2 measured)", "-",
                           note=" -> ".join(seq)))
         out.append(Figure("falls", f"fall {deg} deg: peak hand force", f["hand_bw"], "BW",
-                          f"wrist fracture ~2-4 kN = {wrist_bw:.1f}-{2 * wrist_bw:.1f} BW", SRC_TOL, hi=wrist_bw))
+                          f"wrist fracture ~2-4 kN = {wrist_bw:.1f}-{2 * wrist_bw:.1f} BW", SRC_TOL, hi=wrist_bw,
+                          note=f"hands or forearms {f['arm_bw']:.2f} BW"))
         out.append(Figure("falls", f"fall {deg} deg: head peak g / HIC15", f["head_g"], "g",
                           f"<= {TOLERANCES['head_peak_acceleration'].limit:g} g, HIC <= "
                           f"{TOLERANCES['head_hic15'].limit:g}", SRC_TOL,
