@@ -72,7 +72,8 @@ class Figure:
         if (self.lo is None or v >= self.lo) and (self.hi is None or v <= self.hi):
             return "ok"
         if body != "default":  # the other bodies: within 20 % of the target
-            if (self.lo is None or v >= 0.8 * self.lo) and (self.hi is None or v <= 1.2 * self.hi):
+            if (self.lo is None or v >= self.lo - 0.2 * abs(self.lo)) and (
+                    self.hi is None or v <= self.hi + 0.2 * abs(self.hi)):
                 return "near"
         return "FAIL"
 
@@ -113,6 +114,12 @@ def _hinge(r, joint: str) -> np.ndarray:
     return r.trajectory["qpos"][:, r.world.model.jnt_qposadr[j]]
 
 
+def _seq(r, n: int = 7) -> str:
+    """The controller sequence, its first ``n`` entries (and how many more)."""
+    seq = r.sequence()
+    return " -> ".join(seq[:n]) + (f" ... ({len(seq) - n} more)" if len(seq) > n else "")
+
+
 def _weight_n(r) -> float:
     return float(r.world.characters[0].mass) * G
 
@@ -139,7 +146,7 @@ def _getup_figures(r, label: str, start_ctrl: str, t_from: float) -> dict:
     zp = kin[f"{r.world.characters[0].name}/pelvis"]["pos"][:, 2]
     risen = zp > 0.6 * zp[win][-1] if win.any() else np.zeros_like(win)
     straight = win & (knee < KNEE_STRAIGHT_DEG) & risen
-    stoop = float(tilt[straight].max()) if straight.any() else 0.0
+    stoop = None if t_end is None else float(tilt[straight].max()) if straight.any() else 0.0  # never rose: n/a
     return {"flights": flights, "stoop_deg": stoop, "t_end": t_end}
 
 
@@ -170,7 +177,7 @@ def section_getup(body: dict) -> list[Figure]:
                                                     e["controller"] in ("rollover", "prone-to-standing")), None)
         g = _getup_figures(r, label, ctrl or "", t_rise if t_rise is not None else 0.0)
         out.append(Figure("getup", what, dt, "s", "4.1 +- 1.1 s (50-90 y); ~2-3 s young", SRC_GETUP, hi=limit_s,
-                          note=" -> ".join(r.sequence())))
+                          note=_seq(r)))
         fl = g["flights"]
         out.append(Figure("getup", f"{label}: flight phases (count; longest s)", float(len(fl)), "",
                           "0 (people keep a support)", "issue 15 target", hi=0.0,
@@ -187,9 +194,11 @@ def _walk_window(r):
     t_walk = _first(r.events, "activate", "walk")
     if t_walk is None:
         return None
-    t_next = next((e["t"] for e in r.events if e["t"] > t_walk and e["event"] in ("activate", "failure", "preempt")
-                   and e["controller"] != "walk"), r.trajectory["time"][-1])
-    return t_walk + WALK_SKIP_S, t_next
+    end = next((e for e in r.events if e["t"] > t_walk and (e["event"] in ("failure", "preempt") or (
+        e["event"] == "activate" and e["controller"] != "walk"))), None)
+    t_next = end["t"] if end is not None else float(r.trajectory["time"][-1])
+    how = "run end" if end is None else f"{end['event']} {end['controller']}"
+    return t_walk + WALK_SKIP_S, t_next, how
 
 
 def walk_figures(r, height_m: float) -> dict:
@@ -235,7 +244,8 @@ def section_walk(body: dict) -> list[Figure]:
         ln = f["step_length_m"]
         out += [
             Figure("walk", f"{tag}: speed", f["speed"], "m/s", "1.2-1.4", SRC_WALK, lo=1.2, hi=1.4,
-                   note=f"window {f['window'][0]:.1f}-{f['window'][1]:.1f} s, {f['steps']} steps"),
+                   note=f"window {f['window'][0]:.1f}-{f['window'][1]:.1f} s (to {f['window'][2]}), "
+                        f"{f['steps']} steps"),
             Figure("walk", f"{tag}: cadence", f["cadence_steps_s"], "steps/s", "1.8-2.0", SRC_WALK, lo=1.7, hi=2.1),
             Figure("walk", f"{tag}: step length / height", None if ln is None else ln / h_m, "",
                    "0.41", SRC_WALK, lo=0.41 * 0.85, hi=0.41 * 1.15,
@@ -343,7 +353,7 @@ def section_falls(body: dict, workers: int) -> list[Figure]:
     for deg, f, seq in rows:
         out.append(Figure("falls", f"fall {deg} deg: hand impact speed", f["hand_speed"], "m/s",
                           "no anchor in shared/reference (issue: 4.2 measured)", "-",
-                          note=" -> ".join(seq)))
+                          note=" -> ".join(seq[:7])))
         out.append(Figure("falls", f"fall {deg} deg: peak hand force", f["hand_bw"], "BW",
                           f"wrist fracture ~2-4 kN = {wrist_bw:.1f}-{2 * wrist_bw:.1f} BW", SRC_TOL, hi=wrist_bw,
                           note=f"hands or forearms {f['arm_bw']:.2f} BW"))
@@ -365,7 +375,7 @@ def section_stunts(body: dict) -> list[Figure]:
         neck = L["neck"]
         ratio = L["joint_stop_ratio_to_strength"]
         stop_x = max(ratio.get(j, 0.0) for j in ("neck_flexion", "head_flexion"))
-        seq = " -> ".join(r.sequence())
+        seq = _seq(r)
         for key, tol in (("flexion_moment_nm", "neck_flexion_moment"), ("extension_moment_nm", "neck_extension_moment"),
                          ("compression_n", "neck_compression")):
             T = TOLERANCES[tol]
