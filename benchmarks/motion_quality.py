@@ -10,7 +10,7 @@ success, flight phases, trunk tilt while the knees are straight in the rise), ``
 pitch, peak foot force), ``lean`` (lean-and-release forward / backward / sideways at several angles,
 ``--lean-seeds`` seeds each, the setup of benchmarks/step3d_table.py), ``falls`` (the ``falls`` scenario
 in 8 directions: hand impact speed and peak hand force, head impacts) and ``stunts`` (kip and stairs-dive
-neck loads). Bodies: ``default`` (1.80 m, 73 kg male), ``small`` (1.55 m, BMI 18.5, female) and
+neck loads). Bodies: ``default`` (the reference body: 1.74 m, 73 kg, male), ``small`` (1.55 m, BMI 18.5, female) and
 ``large`` (1.95 m, BMI 30, male): the ends of the body issue's range.
 
 Every figure is measured from the run's record (events, 100 Hz qpos replayed with mj_kinematics, the
@@ -37,7 +37,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # step3d_table: the le
 G = 9.81
 BODIES = {"default": {}, "small": {"height": 1.55, "mass": round(18.5 * 1.55 ** 2, 1), "sex": "female"},
           "large": {"height": 1.95, "mass": round(30.0 * 1.95 ** 2, 1), "sex": "male"}}
-DEFAULT_HEIGHT_M, DEFAULT_MASS_KG = 1.80, 73.0
+from stuntman.characters.anthropometry import REFERENCE_HEIGHT_M as DEFAULT_HEIGHT_M  # noqa: E402
+from stuntman.characters.anthropometry import REFERENCE_MASS_KG as DEFAULT_MASS_KG  # noqa: E402
 SECTIONS = ("getup", "walk", "lean", "falls", "stunts")
 LEANS_DEG = {"forward": (4, 6, 7, 8, 10, 12, 15), "backward": (4, 6, 8, 10, 12, 15), "sideways": (2, 3, 4, 6, 8, 12, 15)}
 KNEE_STRAIGHT_DEG = 20.0  # knees flexed less than this: "straight legs"
