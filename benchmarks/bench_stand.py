@@ -19,6 +19,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import stuntman  # noqa: E402
 
+# The workload the speed figures have always been measured on: balance, a small push absorbed, a large one
+# knocks the body down and default holds it (stand-3d's pool before it learned to get up).
+WORKLOAD_POOL = {"stand-3d": ("-fall", "-rollover", "-prone-to-standing")}
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -28,7 +32,7 @@ def main() -> None:
     for name in ("stand-3d", "stand-2d"):
         best = None
         for _ in range(a.repeats):
-            r = stuntman.run(name, seed=0, write=False, duration=a.duration)
+            r = stuntman.run(name, seed=0, write=False, duration=a.duration, pool=WORKLOAD_POOL.get(name, ()))
             sp = r.summary["speed"]
             if best is None or sp["real_time_factor"] > best[0]["real_time_factor"]:
                 best = (sp, r)
