@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from stuntman.control import conditions as C
 from stuntman.controllers.balance import Balance, BalanceParams
-from stuntman.sim.constants import CONTROL_DT_S
+from stuntman.sim.constants import CONTROL_DT_S  # the control tick: the supervisor calls step() at 50 Hz
 
 # joint angles (deg) of the crouch; joints not listed are 0
 CROUCH_POSE = {"ankle_dorsiflexion": 20.0, "knee_flexion": 55.0, "hip_flexion": 45.0, "waist_flexion": 15.0,
