@@ -33,6 +33,7 @@ import numpy as np
 import skops.io as sio
 
 from stuntman.learn.features import FEATURE_SPEC_VERSION, spec_mismatch_message
+from stuntman.outpaths import nearest_existing, pseudo_filesystem
 from stuntman.safezip import ZipLimitError, read_members, rebuild
 
 FORMAT = "stuntman-precondition/1"
@@ -73,7 +74,6 @@ class ModelFileError(ValueError):
     pass
 
 
-PSEUDO_FILESYSTEMS = ("/proc", "/sys", "/dev")  # no model file can live there
 
 
 def check_model_out(path: str | Path, force: bool = False) -> Path:
@@ -83,19 +83,17 @@ def check_model_out(path: str | Path, force: bool = False) -> Path:
     Raises ModelFileError with one line."""
     path = Path(path)
     resolved = Path(os.path.abspath(path))
-    if any(resolved == Path(p) or Path(p) in resolved.parents for p in PSEUDO_FILESYSTEMS):
+    if pseudo_filesystem(resolved) is not None:
         raise ModelFileError(f"cannot write a model to {path}: it is under {resolved.parts[0]}{resolved.parts[1]}, "
                              "a system pseudo filesystem")
     if path.is_dir():
         raise ModelFileError(f"--out {path} is a directory; give a file name such as {path / 'model.skops'}")
     if path.exists() and not force:
         raise ModelFileError(f"{path} already exists; use --force to overwrite it or choose another --out")
-    parent = resolved.parent
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
+    parent, problem = nearest_existing(resolved.parent)
+    if problem == "file":
         raise ModelFileError(f"cannot write a model to {path}: {parent} is a file, not a folder")
-    if not os.access(parent, os.W_OK | os.X_OK):
+    if problem is not None:
         raise ModelFileError(f"cannot write a model to {path}: {parent} is not writable")
     return path
 

@@ -46,6 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from stuntman.learn.episode import PerturbationBounds, run_stream_episode
+from stuntman.outpaths import pseudo_filesystem
 from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names, spec_mismatch_message
 
 DEFAULT_CHUNK = 50
@@ -242,7 +243,7 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     bounds = bounds or cls.sampling_bounds or DEFAULT_SAMPLING_BOUNDS
     out = Path(out)
     resolved = Path(os.path.abspath(out))
-    if any(resolved == Path(p) or Path(p) in resolved.parents for p in ("/proc", "/sys", "/dev")):
+    if pseudo_filesystem(resolved) is not None:
         raise DatasetError(f"cannot write a dataset under {out}: a system pseudo filesystem")
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -46,6 +46,7 @@ from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.record_writer import write_record
 from stuntman.sim.audit import Audit
 from stuntman.sim.constants import CONTROL_DT_S, RECORD_DT_S
+from stuntman.outpaths import nearest_existing, pseudo_filesystem
 from stuntman.sim.loop import Stepper
 from stuntman.sim.perturb import (MAX_TOTAL_PUSH_FORCE_N, Perturbations, launch, peak_push_load, push_from_args,
                                    throw_from_args)
@@ -56,7 +57,6 @@ from stuntman.sim.world import World
 
 RUNS_DIR = Path("runs")
 MAX_DURATION_S = 86400.0  # one simulated day (= control.commands.MAX_COMMAND_TIME_S); the soak runs 6 h
-PSEUDO_FILESYSTEMS = ("/proc", "/sys", "/dev")  # never a place for a run record
 
 
 class RunDirError(ValueError):
@@ -95,19 +95,17 @@ def check_out(out: str | Path) -> Path:
         resolved = path.resolve()
     except (OSError, RuntimeError) as e:
         raise RunDirError(f"--out {str(path)!r} cannot be resolved: {e}") from None
-    for pseudo in PSEUDO_FILESYSTEMS:
-        if resolved == Path(pseudo) or Path(pseudo) in resolved.parents:
-            raise RunDirError(f"--out {str(path)!r} is under {pseudo}, a pseudo filesystem; choose a directory "
-                              "on a real disk")
+    pseudo = pseudo_filesystem(resolved)
+    if pseudo is not None:
+        raise RunDirError(f"--out {str(path)!r} is under {pseudo}, a pseudo filesystem; choose a directory "
+                          "on a real disk")
     if path.exists() and (not path.is_dir() or any(path.iterdir())):
         raise RunDirError(f"output directory {str(path)!r} exists and is not empty; choose another --out "
                           "(runs are never overwritten)")
-    parent = resolved
-    while not parent.exists():
-        parent = parent.parent
-    if not parent.is_dir():
+    parent, problem = nearest_existing(resolved)
+    if problem == "file":
         raise RunDirError(f"--out {str(path)!r} is under {str(parent)!r}, which is a file, not a directory")
-    if not os.access(parent, os.W_OK | os.X_OK):
+    if problem is not None:
         raise RunDirError(f"--out {str(path)!r}: {str(parent)!r} is not writable")
     return path
 
