@@ -33,7 +33,6 @@ from __future__ import annotations
 import datetime
 import hashlib
 import inspect
-import io
 import json
 import os
 import re

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-from typing import List, Optional
+from typing import Optional
 
 import typer
 
 from stuntman.cli import body_options, vary_options
-from stuntman.cli.common import EXIT_UNSTABLE
 from stuntman.cli.common import fail as _fail
 
 
