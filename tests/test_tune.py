@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -75,6 +76,17 @@ def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
     (["balance", "--spec", "no-such-spec"], "valid: balance-2d"),
     (["stand-to-step", "--spec", "balance-2d"], "tunes 'balance'"),
     (["balance", "--spec", "balance-2d", "--character", "skeleton3d", "--popsize", "1"], "popsize >= 2"),
+    (["balance", "--spec", "balance-2d", "--vary", "--height-range", "1.2-1.9"], "valid range 1.5-2"),
+    (["balance", "--spec", "balance-2d", "--vary", "--bmi-range", "30-20"], "LO <= HI"),
+    (["balance", "--spec", "balance-2d", "--vary", "--friction-range", "0.6"], "form LO-HI"),
+    (["balance", "--spec", "balance-2d", "--vary", "--sexes", "male,robot"], "valid: male, female"),
+    (["balance", "--spec", "balance-2d", "--height-range", "1.6-1.8"], "needs --vary"),
+    (["balance", "--spec", "balance-2d", "--no-vary", "--sexes", "male"], "not --no-vary"),
+    (["balance", "--spec", "balance-2d", "--vary", "--height", "1.7"], "--no-vary"),
+    (["balance", "--spec", "balance-2d", "--height", "2.3"], "valid range 1.50-2.00 m"),
+    (["balance", "--spec", "balance-2d", "--mass", "200"], "valid: BMI 17-32"),
+    (["balance", "--spec", "balance-2d", "--friction", "9"], "valid range"),
+    (["balance", "--spec", "balance-2d", "--sex", "robot"], "valid: male, female"),
 ])
 def test_tune_bad_input_is_one_line_exit_2(args, needle):
     from typer.testing import CliRunner
@@ -183,3 +195,76 @@ def test_a_list_of_starts_is_cycled_over_a_candidates_episodes():
         from_dict({**base, "distribution": {"variant": [None, "sitting"]}})
     with pytest.raises(SpecError, match="non-empty list"):
         from_dict({**base, "distribution": {"variant": []}})
+
+
+TINY = dict(generations=2, popsize=4, episodes=2, seed=5)  # 16 episodes of the 2D balance: seconds
+
+
+def test_vary_draws_a_body_per_episode_reproducibly_per_seed_and_records_it(tmp_path):
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    dist = BodyFloorDistribution(height_range_m=(1.6, 1.9), bmi_range=(19.0, 28.0), friction_range=(0.7, 1.1))
+    spec = load_spec("balance-2d").with_overrides(**TINY).with_vary(dist)
+    a = tune(spec, out=tmp_path / "a.json", workers=1)
+    assert sorted(a.bodies) == [(g, k, i) for g in range(2) for k in range(4) for i in range(2)]
+    per_episode = {}
+    for (g, k, i), b in a.bodies.items():  # what each episode's own record says it ran with
+        assert 1.6 <= b.height_m <= 1.9 and 19.0 <= b.bmi <= 28.0 and 0.7 <= b.friction <= 1.1
+        per_episode.setdefault((g, i), set()).add(b)
+        drawn = spec.episode_body(g, i)
+        assert (b.height_m, b.mass_kg, b.sex, b.friction) == pytest.approx(
+            (drawn[0]["height_m"], drawn[0]["mass_kg"], drawn[0]["sex"], drawn[1]))
+    assert all(len(v) == 1 for v in per_episode.values())  # every candidate of a generation: the same bodies
+    assert len({next(iter(v)).height_m for v in per_episode.values()}) == 4  # a different body per episode
+    b = tune(spec, out=tmp_path / "b.json", workers=2)  # the same seed, on a process pool
+    assert b.bodies == a.bodies and b.params == a.params and b.best.f == a.best.f
+    other = spec.with_overrides(seed=6)
+    assert other.episode_body(0, 0) != spec.episode_body(0, 0)  # another seed, other bodies
+    assert load_spec("balance-2d").with_overrides(**TINY).episode_body(0, 0) == (None, None)  # default body
+    _, prov = read_params_file(tmp_path / "a.json", BalanceParams)
+    d = prov["distribution"]
+    assert d["vary"]["height_range_m"] == [1.6, 1.9] and d["vary"]["friction_range"] == [0.7, 1.1]
+    assert d["vary"]["drawn"]["bodies"] == 4 and 1.6 <= d["vary"]["drawn"]["height_m"][0]
+    assert "--vary --height-range 1.6-1.9 --bmi-range 19.0-28.0 --friction-range 0.7-1.1" in prov["command"]
+    assert prov["spec"]["distribution"]["vary"]["sexes"] == ["male", "female"]
+
+
+def test_tune_cli_body_and_vary_options_and_a_spec_vary_block(tmp_path):
+    from typer.testing import CliRunner
+
+    from stuntman.cli import app
+
+    spec_doc = json.loads((Path(__file__).resolve().parents[1] / "src" / "stuntman" / "tuning" / "specs"
+                           / "balance-2d.json").read_text())
+    spec_doc["distribution"]["body"] = {}
+    spec_doc["distribution"]["vary"] = {"height_range_m": [1.6, 1.7], "sexes": ["female"]}
+    path = tmp_path / "varied.json"
+    path.write_text(json.dumps(spec_doc))
+    small = ["--generations", "1", "--popsize", "2", "--episodes", "2", "--workers", "1"]
+
+    def run(name, *args):
+        r = CliRunner().invoke(app, ["tune", "balance", *small, "--out", str(tmp_path / name), *args])
+        assert r.exit_code == 0, r.output
+        return read_params_file(tmp_path / name, BalanceParams)[1]
+
+    # the spec's vary block, one part of it replaced by the command line
+    p = run("spec.json", "--spec", str(path), "--friction-range", "0.8-0.9")
+    v = p["distribution"]["vary"]
+    assert v["height_range_m"] == [1.6, 1.7] and v["sexes"] == ["female"] and v["friction_range"] == [0.8, 0.9]
+    assert v["drawn"]["sexes"] == {"female": 2} and 0.8 <= v["drawn"]["friction"][0] <= v["drawn"]["friction"][1] <= 0.9
+    # --no-vary with a fixed body: nothing drawn, the body recorded, and the command reproduces it
+    p = run("fixed.json", "--spec", str(path), "--no-vary", "--height", "1.62", "--mass", "55", "--friction", "0.8")
+    assert "vary" not in p["distribution"] and p["distribution"]["body"] == {"height_m": 1.62, "mass_kg": 55.0,
+                                                                              "friction": 0.8}
+    assert "--height 1.62 --mass 55.0 --friction 0.8 --no-vary" in p["command"]
+    # a spec's bad vary block or body: one line, exit 2
+    for dist, needle in (({"vary": {"height_range_m": [1.0, 1.7]}}, "valid range"),
+                         ({"vary": {"heights": [1.6, 1.7]}}, "valid: height_range_m"),
+                         ({"vary": {}, "body": {"height_m": 1.7}}, "not both"),
+                         ({"body": {"height": 1.7}}, "valid: height_m, mass_kg, sex, friction")):
+        bad = dict(spec_doc, distribution={"episodes": 2, **dist})
+        path.write_text(json.dumps(bad))
+        r = CliRunner().invoke(app, ["tune", "balance", "--spec", str(path), "--out", str(tmp_path / "no.json")])
+        lines = r.stderr.strip().splitlines()
+        assert r.exit_code == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], r.stderr
+    assert not (tmp_path / "no.json").exists()

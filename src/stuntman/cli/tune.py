@@ -8,7 +8,13 @@ from typing import Optional
 
 import typer
 
+from stuntman.cli import body_options, vary_options
 from stuntman.cli.common import fail as _fail
+
+VARY = typer.Option(None, "--vary/--no-vary", help="Draw each episode's body and floor from a distribution: "
+                    "the spec's vary block, else the defaults (height 1.55-1.95 m, BMI 18.5-30, both sexes, "
+                    "friction 0.6-1.2), parts replaced by the range options; --no-vary: one fixed body, "
+                    "ignoring the spec's vary block.")
 
 
 def tune_cmd(
@@ -27,8 +33,19 @@ def tune_cmd(
     resume: bool = typer.Option(False, "--resume", help="Continue the search in an existing checkpoint."),
     workers: Optional[int] = typer.Option(None, help="Local worker processes (default: all cores)."),
     ray: Optional[str] = typer.Option(None, "--ray", help="Run episodes on Ray: 'auto', 'local' or a cluster address."),
+    height: Optional[float] = body_options.HEIGHT,
+    mass: Optional[float] = body_options.MASS,
+    sex: Optional[str] = body_options.SEX,
+    friction: Optional[float] = body_options.FRICTION,
+    vary: Optional[bool] = VARY,
+    height_range: Optional[str] = vary_options.HEIGHT_RANGE,
+    bmi_range: Optional[str] = vary_options.BMI_RANGE,
+    friction_range: Optional[str] = vary_options.FRICTION_RANGE,
+    sexes: Optional[str] = vary_options.SEXES,
+    vary_spec: Optional[Path] = vary_options.VARY_SPEC,
 ) -> None:
-    """Tune a controller's params by CMA-ES over its tuning spec's distribution of perturbed starts."""
+    """Tune a controller's params by CMA-ES over its tuning spec's distribution of perturbed starts (and of
+    bodies and floors: the spec's ``body``/``vary``, or --height/--mass/--sex/--friction, --vary)."""
     from stuntman.controllers import registry as creg
     from stuntman.tuning import SpecError, load_spec, spec_names, specs_for, tune
 
@@ -47,10 +64,15 @@ def tune_cmd(
                   f"{', '.join(specs_for(controller)) or 'none'}")
         s = s.with_overrides(character=character, generations=generations, popsize=popsize, episodes=episodes,
                              seed=seed)
-    except SpecError as e:
+        s = _body_and_floor(s, height, mass, sex, friction, vary,
+                            (height_range, bmi_range, friction_range, sexes, vary_spec))
+    except (SpecError, ValueError) as e:
         _fail(str(e))
         return
     n_workers = max(1, workers or (os.cpu_count() or 1))
+
+    if s.vary is not None:
+        typer.echo(f"bodies and floors drawn per episode: {s.vary.describe()}", err=True)
 
     def show(g, cands, best):
         top = min(cands, key=lambda c: c.f)
@@ -66,6 +88,27 @@ def tune_cmd(
         return
     typer.echo(f"{r.out}: success {r.best.success_rate:.0%}, objective {r.best.f:.4f} after {r.generations} "
                f"generations ({r.evaluations} episodes; {r.seconds:.1f} s on {n_workers} worker(s))")
+
+
+def _body_and_floor(s, height, mass, sex, friction, vary, ranges):
+    """The spec with the command line's body and floor: ``--vary`` (the spec's vary block, else the default
+    ranges, with the given range options replacing parts; or ``--vary-spec``) or ``--no-vary``; a fixed body
+    (``--height``/``--mass``/``--sex``/``--friction``, over the spec's ``body``) only where nothing is drawn.
+    ``ValueError``/``SpecError`` with one line on a conflict or a bad range."""
+    drawing = vary is True or (vary is None and s.vary is not None)
+    fixed = [o for o, v in (("--height", height), ("--mass", mass), ("--sex", sex), ("--friction", friction))
+             if v is not None]
+    if not drawing:
+        if vary is False and any(r is not None for r in ranges):
+            raise ValueError("the range options (--height-range, --bmi-range, --friction-range, --sexes, "
+                             "--vary-spec) need --vary, not --no-vary")
+        vary_options.distribution(False, *ranges)  # a range option without --vary: the same error as evaluate's
+        return s.with_vary(None).with_body(height, mass, sex, friction)
+    if fixed:
+        source = "--vary" if vary else "the spec's vary block"
+        raise ValueError(f"{fixed[0]}: the body and floor are drawn from {source}; pass --no-vary to tune one "
+                         "fixed body and floor")
+    return s.with_vary(vary_options.distribution(True, *ranges, base=s.vary))
 
 
 def register(app: typer.Typer) -> None:

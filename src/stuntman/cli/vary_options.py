@@ -28,7 +28,10 @@ VARY_SPEC = typer.Option(None, "--vary-spec", help="With --vary: JSON file with 
 
 def distribution(vary: bool, height_range: Optional[str] = None, bmi_range: Optional[str] = None,
                  friction_range: Optional[str] = None, sexes: Optional[str] = None,
-                 vary_spec: Optional[Path] = None) -> Optional[var.BodyFloorDistribution]:
+                 vary_spec: Optional[Path] = None,
+                 base: Optional[var.BodyFloorDistribution] = None) -> Optional[var.BodyFloorDistribution]:
+    """The distribution of the options; the range options replace those parts of ``base`` (default: the
+    default ranges)."""
     given = {k: v for k, v in (("--height-range", height_range), ("--bmi-range", bmi_range),
                                ("--friction-range", friction_range), ("--sexes", sexes)) if v is not None}
     if not vary:
@@ -48,4 +51,4 @@ def distribution(vary: bool, height_range: Optional[str] = None, bmi_range: Opti
         kw["friction_range"] = var.parse_range(friction_range, "--friction-range")
     if sexes is not None:
         kw["sexes"] = var.parse_sexes(sexes)
-    return dataclasses.replace(var.BodyFloorDistribution(), **kw).validate()
+    return dataclasses.replace(base or var.BodyFloorDistribution(), **kw).validate()

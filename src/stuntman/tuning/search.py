@@ -17,6 +17,10 @@ Objective (minimised)
 Starts
     All candidates of generation g see the same starts (common random numbers): episode i of generation g
     uses ``numpy.random.default_rng([seed, g, i])`` for the perturbation process (``learn.episode``).
+    Bodies and floors: the spec's fixed ``body`` (default: the default body and floor), or with its
+    ``vary`` distribution one drawn per episode from the body stream of ``SeedSequence([seed, g, i])``
+    (``TuningSpec.episode_body``): the same for every candidate of the generation, reproducible per seed,
+    independent of the perturbation draws. The provenance records the distribution and what was drawn.
 
 Resuming
     After every generation the checkpoint (JSON: the spec, every candidate's normalised coordinates and
@@ -48,7 +52,9 @@ from typing import Callable
 import numpy as np
 
 from stuntman.control.params import Params, params_path, write_params_file
+from stuntman.learn.variation import BodyFloor
 from stuntman.tuning.spec import SpecError, TuningSpec, get_path, set_path
+from stuntman.tuning.spec import load as load_spec
 
 CHECKPOINT_FORMAT = "stuntman-tune-checkpoint/1"
 
@@ -74,18 +80,25 @@ class TuneResult:
     stop: dict
     out: Path | None
     history: list[list[Candidate]]
+    # (generation, candidate, episode) -> the body and floor that episode ran with, as its own record reports
+    # it (``learn.episode.Episode``); the generations run in this call (not those replayed from a checkpoint)
+    bodies: dict[tuple[int, int, int], BodyFloor] = dataclasses.field(default_factory=dict)
 
 
 def _episode_task(controller: str, kind: str, params: Params, rng_key: tuple[int, int, int], bounds,
-                  variant: str | None) -> tuple[int, float, float, str, tuple[float, float]]:
-    """One episode of ``controller`` with ``params`` (runs in a worker): (label, duration_s, horizon_s,
-    reason, travel_m)."""
+                  variant: str | None, body: dict | None = None, friction: float | None = None
+                  ) -> tuple[int, float, float, str, tuple[float, float], BodyFloor]:
+    """One episode of ``controller`` with ``params`` on ``body`` (``CharacterConfig`` keywords) and a floor
+    of ``friction`` (None: the defaults); runs in a worker: (label, duration_s, horizon_s, reason, travel_m,
+    the body and floor the episode reports)."""
     from stuntman.controllers import registry as creg
     from stuntman.learn.episode import run_episode
 
-    e = run_episode(controller, kind, np.random.default_rng(list(rng_key)), bounds, variant, params=params)
+    e = run_episode(controller, kind, np.random.default_rng(list(rng_key)), bounds, variant, params=params,
+                    body=body, floor_friction=friction)
     horizon = creg.get_class(controller, kind).eval_horizon_s
-    return e.label, e.t_end - e.t_handover, horizon, e.reason, e.travel_m
+    return (e.label, e.t_end - e.t_handover, horizon, e.reason, e.travel_m,
+            BodyFloor(e.height_m, e.mass_kg, e.sex, e.friction))
 
 
 def candidate_params(spec: TuningSpec, base: Params, x) -> Params:
@@ -195,6 +208,22 @@ def command_line(spec: TuningSpec, spec_ref: str, out: Path | None, workers: int
     parts = ["stuntman", "tune", spec.controller, "--spec", spec_ref, "--character", spec.character,
              "--generations", str(spec.generations), "--popsize", str(spec.popsize),
              "--episodes", str(spec.episodes), "--seed", str(spec.seed)]
+    b = dict(spec.body)
+    for k, opt in (("height_m", "--height"), ("mass_kg", "--mass"), ("sex", "--sex"), ("friction", "--friction")):
+        if k in b:
+            parts += [opt, str(b[k])]
+    if spec.vary is not None:
+        v = spec.vary
+        parts += ["--vary", "--height-range", f"{v.height_range_m[0]!r}-{v.height_range_m[1]!r}",
+                  "--bmi-range", f"{v.bmi_range[0]!r}-{v.bmi_range[1]!r}",
+                  "--friction-range", f"{v.friction_range[0]!r}-{v.friction_range[1]!r}", "--sexes", ",".join(v.sexes)]
+    else:
+        try:
+            declared = load_spec(spec_ref).vary
+        except SpecError:
+            declared = None
+        if declared is not None:  # the spec file draws bodies; this search did not
+            parts.append("--no-vary")
     if out is not None:
         parts += ["--out", str(out)]
     return shlex.join(parts)
@@ -219,6 +248,7 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
     base = base if base is not None else cls.default_params()
     x0 = [min(1.0, max(0.0, f.to_unit(get_path(base, f.path)))) for f in spec.fields]
     history: list[list[Candidate]] = []
+    drawn: dict[tuple[int, int, int], BodyFloor] = {}
     if checkpoint.exists():
         if not resume:
             raise SpecError(f"checkpoint {checkpoint} exists; pass --resume to continue that search or "
@@ -238,13 +268,16 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
             g = len(history)
             X = es.ask()
             cands = [candidate_params(spec, base, xi) for xi in X]
-            tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.episode_variant(i))
-                     for p in cands for i in range(spec.episodes)]
+            bodies = [spec.episode_body(g, i) for i in range(spec.episodes)]  # common to the generation
+            tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.episode_variant(i),
+                      *bodies[i]) for p in cands for i in range(spec.episodes)]
             res = runner.map(tasks)
             gen = []
             for k, xi in enumerate(X):
-                f, rate, mt = _score(spec, res[k * spec.episodes:(k + 1) * spec.episodes])
+                mine = res[k * spec.episodes:(k + 1) * spec.episodes]
+                f, rate, mt = _score(spec, mine)
                 gen.append(Candidate(g, k, list(map(float, xi)), f, rate, mt))
+                drawn.update({(g, k, i): r[5] for i, r in enumerate(mine)})
             es.tell(X, [c.f for c in gen])
             history.append(gen)
             _write_checkpoint(checkpoint, spec, x0, history)
@@ -256,7 +289,7 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
     params = candidate_params(spec, base, best.x)
     stop = {"generations": len(history), **{f"cma_{k}": str(v) for k, v in es.stop().items()}}
     result = TuneResult(spec, best, params, len(history), len(history) * spec.popsize * spec.episodes,
-                        time.perf_counter() - t_start, stop, out, history)
+                        time.perf_counter() - t_start, stop, out, history, drawn)
     prov = provenance(result, spec_ref or spec.name, workers)
     write_params_file(out, spec.controller, params, prov, overwrite=overwrite)
     checkpoint.unlink(missing_ok=True)  # the params file now holds the result and its provenance
@@ -265,6 +298,22 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
 
 def _best(history: list[list[Candidate]]) -> Candidate:
     return min((c for gen in history for c in gen), key=lambda c: (c.f, c.generation, c.index))
+
+
+def vary_provenance(s: TuningSpec, generations: int) -> dict:
+    """The body-and-floor distribution of a search and a summary of what it drew (one body per generation
+    and episode index, shared by the generation's candidates)."""
+    drawn = [s.episode_body(g, i) for g in range(generations) for i in range(s.episodes)]
+    h = [b["height_m"] for b, _ in drawn]
+    m = [b["mass_kg"] for b, _ in drawn]
+    mu = [f for _, f in drawn]
+    return {**s.vary.as_dict(),
+            "sampling": "uniform height, BMI and friction, sex uniform over sexes; episode i of generation g from "
+                        "learn.variation.body_stream(numpy.random.SeedSequence([seed, g, i])), common to the "
+                        "generation's candidates",
+            "drawn": {"bodies": len(drawn), "height_m": [min(h), max(h)], "mass_kg": [min(m), max(m)],
+                      "friction": [min(mu), max(mu)],
+                      "sexes": {x: sum(b["sex"] == x for b, _ in drawn) for x in s.vary.sexes}}}
 
 
 def provenance(r: TuneResult, spec_ref: str, workers: int) -> dict:
@@ -282,7 +331,9 @@ def provenance(r: TuneResult, spec_ref: str, workers: int) -> dict:
                          "start": ([v or "nominal_start" for v in s.variant] if isinstance(s.variant, tuple)
                                    else s.variant or "nominal_start"),
                          "perturbation_bounds": dataclasses.asdict(s.perturbation_bounds()),
-                         "episodes_per_candidate": s.episodes, "body": dict(s.body) or "nominal body"},
+                         "episodes_per_candidate": s.episodes,
+                         "body": dict(s.body) or ("drawn per episode (vary)" if s.vary is not None else "nominal body"),
+                         **({"vary": vary_provenance(s, r.generations)} if s.vary is not None else {})},
         "seeds": {"cma": s.seed, "episodes": "numpy.random.default_rng([seed, generation, episode])"},
         "budget": {"generations": r.generations, "popsize": s.popsize, "episodes": r.evaluations,
                    "optimiser": "cma.CMAEvolutionStrategy", "sigma0": s.sigma0},

@@ -8,7 +8,7 @@ A spec is data: a JSON file in ``stuntman/tuning/specs/<name>.json`` (or anywher
      "sigma0": 0.25,
      "distribution": {"episodes": 8, "variant": null,
                       "bounds": {"force_max_n": 80.0, "duration_s": 0.3, "target_offset_rad": 0.05},
-                      "body": {}},
+                      "body": {}, "vary": {"height_range_m": [1.6, 1.9]}},
      "objective": {"time_weight": 0.05},
      "budget": {"generations": 12, "popsize": 8},
      "seed": 1}
@@ -23,8 +23,16 @@ those coordinates; the start point is the controller's current params (its param
 ``distribution``: each candidate runs ``episodes`` episodes of ``learn.episode`` (the controller's nominal
 start, or the named start ``variant``, then the paper's perturbation process within ``bounds``; a list of
 starts, e.g. ``[null, "relaxed"]``, is cycled over a candidate's episodes: episode i starts from entry i mod n);
-``body`` is reserved for body size, mass and floor friction (the body issue adds them; a non-empty value
-is refused until then). ``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
+``body`` fixes the evaluated character's body and the floor for every episode (any of ``height_m``,
+``mass_kg``, ``sex``, ``friction``; missing ones: the default body and floor); ``vary`` instead draws a body
+and floor per episode from a distribution (``learn.variation.BodyFloorDistribution``: any of
+``height_range_m``, ``bmi_range``, ``sexes``, ``friction_range``; ``{}`` or ``true``: the issue's defaults,
+height 1.55-1.95 m, BMI 18.5-30, both sexes, friction 0.6-1.2). Episode i of generation g draws from
+``variation.body_stream(SeedSequence([seed, g, i]))``: every candidate of a generation sees the same bodies,
+the perturbation draws are the same as without ``vary``, and the bodies depend only on the seed. A spec
+gives ``body`` or ``vary``, not both; ``stuntman tune``'s ``--height``/``--mass``/``--sex``/``--friction``
+and ``--vary``/``--no-vary`` with the range options override them (``TuningSpec.with_body``, ``with_vary``).
+``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
 times the mean time to the label; for locomotion also ``speed_weight`` times the mean |forward COM speed -
 ``speed_target_m_s``| and ``drift_weight`` times the mean |sideways COM displacement| (m), both measured
 from hand-over to the label in the heading frame at hand-over; both weights default to 0, off).
@@ -41,13 +49,19 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from stuntman.characters import anthropometry as anth
+from stuntman.characters import body as body_mod
 from stuntman.control.params import FrozenMap, Params
+from stuntman.learn.variation import BodyFloorDistribution
+from stuntman.sim.world import check_friction
 
 SPECS_DIR = Path(__file__).resolve().parent / "specs"
 SPEC_KEYS = ("name", "controller", "character", "description", "fields", "sigma0", "distribution", "objective",
              "budget", "seed")
-DIST_KEYS = ("episodes", "variant", "bounds", "body")
-BODY_KEYS: tuple[str, ...] = ()  # body size / mass / floor friction: added by the body issue
+DIST_KEYS = ("episodes", "variant", "bounds", "body", "vary")
+BODY_KEYS = ("height_m", "mass_kg", "sex", "friction")  # a fixed body and floor (defaults: the default body)
 OBJECTIVE_KEYS = ("time_weight", "speed_target_m_s", "speed_weight", "drift_weight")
 _LOCOMOTION_DEFAULTS = {"speed_target_m_s": 0.0, "speed_weight": 0.0, "drift_weight": 0.0}
 BUDGET_KEYS = ("generations", "popsize")
@@ -87,7 +101,8 @@ class TuningSpec:
     episodes: int = 8
     variant: str | None | tuple[str | None, ...] = None  # a start, or starts cycled over the episodes
     bounds: tuple[tuple[str, float], ...] = ()  # PerturbationBounds overrides
-    body: tuple[tuple[str, float], ...] = ()
+    body: tuple[tuple[str, Any], ...] = ()  # BODY_KEYS: a fixed body and floor
+    vary: BodyFloorDistribution | None = None  # or: a body and floor drawn per episode
     time_weight: float = 0.05
     speed_target_m_s: float = 0.0  # locomotion terms (search._score); weights 0: off
     speed_weight: float = 0.0
@@ -100,6 +115,33 @@ class TuningSpec:
     def episode_variant(self, i: int) -> str | None:
         """The start of a candidate's episode ``i`` (None: the nominal start)."""
         return self.variant[i % len(self.variant)] if isinstance(self.variant, tuple) else self.variant
+
+    def episode_body(self, generation: int, i: int) -> tuple[dict | None, float | None]:
+        """(``CharacterConfig`` keywords of the body, floor friction) of episode ``i`` of ``generation``;
+        None: the default. With ``vary``, drawn from the episode's body stream (module docstring)."""
+        if self.vary is not None:
+            bf = self.vary.sample_for(np.random.SeedSequence([self.seed, generation, i]))
+            return bf.character_kwargs(), bf.friction
+        b = dict(self.body)
+        kw = {k: b[k] for k in ("height_m", "mass_kg", "sex") if k in b}
+        return kw or None, b.get("friction")
+
+    def with_body(self, height_m: float | None = None, mass_kg: float | None = None, sex: str | None = None,
+                  friction: float | None = None) -> "TuningSpec":
+        """The spec with the given parts of its fixed body and floor replaced (the others kept), validated."""
+        kw = {k: v for k, v in (("height_m", height_m), ("mass_kg", mass_kg), ("sex", sex),
+                                ("friction", friction)) if v is not None}
+        if not kw:
+            return self
+        return validate(dataclasses.replace(self, body=_body_items({**dict(self.body), **kw}, "body")),
+                        f"spec {self.name}")
+
+    def with_vary(self, vary: "BodyFloorDistribution | Mapping | bool | None") -> "TuningSpec":
+        """The spec drawing its bodies and floors from ``vary`` (a distribution, its dict form, or True for
+        the defaults), its fixed body dropped; ``None``/False: one fixed body again (``body``)."""
+        dist = _vary(vary, "vary")
+        return validate(dataclasses.replace(self, vary=dist, body=() if dist is not None else self.body),
+                        f"spec {self.name}")
 
     def perturbation_bounds(self):
         from stuntman.learn.episode import PerturbationBounds
@@ -114,7 +156,8 @@ class TuningSpec:
                 "sigma0": self.sigma0,
                 "distribution": {"episodes": self.episodes,
                                  "variant": list(self.variant) if isinstance(self.variant, tuple) else self.variant,
-                                 "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body)},
+                                 "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body),
+                                 **({"vary": self.vary.as_dict()} if self.vary is not None else {})},
                 "objective": self.objective(),
                 "budget": {"generations": self.generations, "popsize": self.popsize},
                 "seed": self.seed}
@@ -138,6 +181,35 @@ def _keys(d: Any, valid: tuple[str, ...], where: str) -> Mapping:
     if bad:
         raise SpecError(f"{where}: unknown key(s) {', '.join(bad)}; valid: {', '.join(valid) or 'none yet'}")
     return d
+
+
+def _body_items(body: Mapping, where: str) -> tuple[tuple[str, Any], ...]:
+    out = []
+    for k in BODY_KEYS:
+        if k in body:
+            v = body[k]
+            if k == "sex":
+                if not isinstance(v, str):
+                    raise SpecError(f"{where}.sex: one of {', '.join(anth.SEXES)}")
+            elif isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise SpecError(f"{where}.{k}: expected a number, got {v!r}")
+            else:
+                v = float(v)
+            out.append((k, v))
+    return tuple(out)
+
+
+def _vary(v: Any, where: str) -> BodyFloorDistribution | None:
+    if v is None or v is False:
+        return None
+    if v is True:
+        return BodyFloorDistribution()
+    try:
+        if isinstance(v, BodyFloorDistribution):
+            return v.validate()
+        return BodyFloorDistribution.from_dict(dict(v) if isinstance(v, Mapping) else v)
+    except ValueError as e:
+        raise SpecError(f"{where}: {e}") from None
 
 
 def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
@@ -165,7 +237,8 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
         name=d["name"], controller=d["controller"], character=d["character"], fields=tuple(fields),
         sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=variant,
         bounds=tuple((k, float(v)) for k, v in (dist.get("bounds") or {}).items()),
-        body=tuple(body.items()), time_weight=float(obj.get("time_weight", 0.05)),
+        body=_body_items(body, f"{where}.distribution.body"),
+        vary=_vary(dist.get("vary"), f"{where}.distribution.vary"), time_weight=float(obj.get("time_weight", 0.05)),
         **{k: float(obj.get(k, v)) for k, v in _LOCOMOTION_DEFAULTS.items()},
         generations=int(bud.get("generations", 10)), popsize=int(bud.get("popsize", 8)),
         seed=int(d.get("seed", 1)), description=d.get("description", ""))
@@ -207,6 +280,18 @@ def validate(spec: TuningSpec, where: str = "spec") -> TuningSpec:
         if v is not None and v not in cls.start_variants(spec.character):
             raise SpecError(f"{where}: controller {spec.controller!r} has no start variant {v!r}; valid: "
                             f"{', '.join(cls.start_variants(spec.character)) or 'none'}")
+    if spec.vary is not None and spec.body:
+        raise SpecError(f"{where}: distribution.body fixes the body, distribution.vary draws it; give one, not both")
+    if spec.vary is not None:
+        _vary(spec.vary, f"{where}: vary")
+    b = dict(spec.body)
+    try:
+        body_mod.check_body(b.get("height_m", anth.REFERENCE_HEIGHT_M), b.get("mass_kg", anth.REFERENCE_MASS_KG),
+                            b.get("sex", "male"))
+        if "friction" in b:
+            check_friction(b["friction"])
+    except ValueError as e:
+        raise SpecError(f"{where}: {e}") from None
     if not (spec.time_weight >= 0 and spec.speed_weight >= 0 and spec.drift_weight >= 0):
         raise SpecError(f"{where}: objective weights (time_weight, speed_weight, drift_weight) must be >= 0")
     if spec.episodes < 1 or spec.generations < 1 or spec.popsize < 2 or not spec.sigma0 > 0:
