@@ -6,7 +6,9 @@ from __future__ import annotations
 import json
 import os
 import re
+import shutil
 import subprocess
+import zipfile
 import sys
 from importlib import metadata
 from pathlib import Path
@@ -53,11 +55,15 @@ def test_every_command_line_in_the_guide_runs_as_written(tmp_path):
     if not gl_available():
         pytest.skip("no OpenGL context for the guide's --video (set MUJOCO_GL=egl, install Mesa EGL)")
     work = tmp_path / "work"
-    work.mkdir()
-    (work / "examples").symlink_to(ROOT / "examples")  # "from the repository's root", without writing into it
+    # "from the repository's root", without writing into it: a copy of the example plugin, so that what the
+    # guide writes into the plugin's folder (its tuned params file) lands in the copy
+    shutil.copytree(EXAMPLE, work / "examples" / EXAMPLE.name,
+                    ignore=shutil.ignore_patterns("*.egg-info", "__pycache__", "build"))
     env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MUJOCO_GL="egl",
                STUNTMAN_HOME=str(tmp_path / "home"))
     was_installed = _installed()
+    real_params = EXAMPLE / "stuntman_crouch" / "params" / "crouch.json"
+    had_params = real_params.exists()
     out = {}
     try:
         for line in command_lines():
@@ -85,5 +91,21 @@ def test_every_command_line_in_the_guide_runs_as_written(tmp_path):
     assert "-> crouch" in output("stuntman explain runs/crouch --t 1.0")
     m = re.search(r"crouch\s+skeleton3d\s+(\d+)/(\d+)", output("stuntman evaluate crouch"))
     assert m and int(m.group(1)) / int(m.group(2)) >= MIN_EVALUATE_RATE, output("stuntman evaluate crouch")
+    # "tune it": the plugin's params file, beside its module, with its provenance; crouch runs with it from
+    # then on (the evaluate after it) and the bundle carries it
+    from stuntman.control.params import PROVENANCE_KEYS
+
+    tuned = work / "examples" / EXAMPLE.name / "stuntman_crouch" / "params" / "crouch.json"
+    assert real_params.exists() == had_params  # nothing written into the repository's example
+    doc = json.loads(tuned.read_text())
+    assert doc["controller"] == "crouch" and doc["params_class"] == "CrouchParams"
+    prov = doc["provenance"]
+    assert all(prov[k] for k in PROVENANCE_KEYS) and prov["command"].startswith("stuntman tune crouch --spec")
+    assert prov["distribution"]["vary"]["height_range_m"] == [1.55, 1.95] and prov["budget"]["episodes"] == 16
+    tuned_eval = output("stuntman evaluate crouch --character skeleton3d --trials 10")
+    assert re.search(r"crouch\s+skeleton3d\s+\d+/10", tuned_eval) and "bodies and floors drawn" in tuned_eval
+    with zipfile.ZipFile(work / "crouch.zip") as z:
+        shipped = json.loads(z.read("bundle.json"))["parameters"]
+    assert shipped["params_class"] == "CrouchParams" and shipped["provenance"] == prov
     assert (work / "models" / "crouch.skops").is_file() and (work / "crouch.zip").is_file()
     assert (tmp_path / "home" / "bundles" / "crouch").is_dir()  # imported into the bundle store

@@ -268,3 +268,14 @@ def test_tune_cli_body_and_vary_options_and_a_spec_vary_block(tmp_path):
         lines = r.stderr.strip().splitlines()
         assert r.exit_code == 2 and len(lines) == 1 and lines[0].startswith("error: ") and needle in lines[0], r.stderr
     assert not (tmp_path / "no.json").exists()
+
+
+def test_tune_makes_the_params_folder_and_refuses_unwritable_places_first(tmp_path):
+    # a plugin's params/ folder (or stuntman's controllers/params/) does not exist before its first tune
+    spec = load_spec("balance-2d").with_overrides(generations=1, popsize=2, episodes=1)
+    r = tune(spec, out=tmp_path / "new" / "params" / "balance.json")
+    assert r.out.is_file() and not (tmp_path / "new" / "params" / "balance.tune-checkpoint.json").exists()
+    (tmp_path / "plain").write_text("")
+    for bad, needle in ((tmp_path / "plain" / "b.json", "is a file"), ("/proc/stuntman-b.json", "pseudo filesystem")):
+        with pytest.raises(SpecError, match=needle):
+            tune(spec, out=bad, on_generation=lambda *a: pytest.fail("ran episodes before refusing"))

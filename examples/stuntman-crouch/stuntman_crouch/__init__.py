@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig
-from stuntman_crouch.crouch import CROUCH_POSE, Crouch
+from stuntman_crouch.crouch import Crouch, CrouchParams
 
-__all__ = ["CROUCH_POSE", "Crouch", "crouch_demo"]
+__all__ = ["Crouch", "CrouchParams", "crouch_demo"]
 
 
 def crouch_demo() -> Scenario:

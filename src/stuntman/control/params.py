@@ -12,7 +12,9 @@ Loading
     ``Controller(info, params=None)``: ``None`` means the controller's params file if it exists, else the
     dataclass defaults (``load_default(cls)``). Params files live beside the controllers in
     ``stuntman/controllers/params/<params name>.json`` (the params name is the controller's name unless the
-    class sets ``params_name``, e.g. where two characters have a controller of one name). A file is
+    class sets ``params_name``, e.g. where two characters have a controller of one name); a plugin's
+    controller (a class defined outside the ``stuntman`` package) keeps its params file in ``params/``
+    beside its own module instead (``params_dir``), so the plugin ships and finds its tuned values. A file is
     ``{"controller": ..., "params_class": ..., "params": {field: value}, "provenance": {...}}``; only the
     fields it names differ from the defaults; an unknown field is an error naming the valid ones.
 
@@ -27,6 +29,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import sys
 import types
 import typing
 from collections.abc import Mapping
@@ -192,8 +195,18 @@ def params_name(ctrl_cls) -> str:
     return getattr(ctrl_cls, "params_name", None) or ctrl_cls.name
 
 
+def params_dir(ctrl_cls) -> Path:
+    """The folder of a controller class's params file: ``PARAMS_DIR`` for stuntman's own controllers,
+    ``params/`` beside the module of a plugin's (a class defined outside the ``stuntman`` package)."""
+    mod = ctrl_cls.__module__
+    f = getattr(sys.modules.get(mod), "__file__", None)
+    if mod == "stuntman" or mod.startswith("stuntman.") or not f:
+        return PARAMS_DIR
+    return Path(f).resolve().parent / "params"
+
+
 def params_path(ctrl_cls, directory: str | os.PathLike | None = None) -> Path:
-    return Path(directory or PARAMS_DIR) / f"{params_name(ctrl_cls)}.json"
+    return Path(directory or params_dir(ctrl_cls)) / f"{params_name(ctrl_cls)}.json"
 
 
 def check_provenance(prov: Any, where: str) -> None:

@@ -245,6 +245,8 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
     if out.exists() and not overwrite:
         raise SpecError(f"{out} exists; choose another --out or pass --overwrite")
     checkpoint = Path(checkpoint) if checkpoint is not None else out.with_name(out.stem + ".tune-checkpoint.json")
+    for path in (out, checkpoint):  # before any episode runs: both can be written (their folders made)
+        _check_writable(path)
     base = base if base is not None else cls.default_params()
     x0 = [min(1.0, max(0.0, f.to_unit(get_path(base, f.path)))) for f in spec.fields]
     history: list[list[Candidate]] = []
@@ -294,6 +296,20 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
     write_params_file(out, spec.controller, params, prov, overwrite=overwrite)
     checkpoint.unlink(missing_ok=True)  # the params file now holds the result and its provenance
     return result
+
+
+def _check_writable(path: Path) -> None:
+    """Make ``path``'s folder (a plugin's ``params/`` folder may not exist yet), or raise ``SpecError``
+    with one line where nothing can be written there."""
+    from stuntman.outpaths import nearest_existing, pseudo_filesystem
+
+    resolved = path.resolve()
+    pseudo = pseudo_filesystem(resolved)
+    where, why = nearest_existing(resolved.parent)
+    if pseudo is not None or why is not None:
+        raise SpecError(f"cannot write {path}: " + (f"{pseudo} is a pseudo filesystem" if pseudo else
+                                                     f"{where} is {'a file' if why == 'file' else why}"))
+    resolved.parent.mkdir(parents=True, exist_ok=True)
 
 
 def _best(history: list[list[Candidate]]) -> Candidate:
