@@ -109,3 +109,27 @@ def test_every_command_line_in_the_guide_runs_as_written(tmp_path):
     assert shipped["params_class"] == "CrouchParams" and shipped["provenance"] == prov
     assert (work / "models" / "crouch.skops").is_file() and (work / "crouch.zip").is_file()
     assert (tmp_path / "home" / "bundles" / "crouch").is_dir()  # imported into the bundle store
+
+
+def test_the_plugin_controller_takes_its_params_and_keeps_its_params_file_beside_its_module():
+    if not _installed():
+        pytest.skip("the example plugin is not installed (pip install -e examples/stuntman-crouch)")
+    from stuntman.control.params import PARAMS_DIR, ParamsError, params_path
+    from stuntman.controllers import registry as creg
+    from stuntman.sim.world import CharacterConfig, World
+    from stuntman.tuning import load_spec
+
+    cls = creg.get_class("crouch", "skeleton3d")
+    assert cls.params_cls.__name__ == "CrouchParams" and cls.params_cls().crouch_tol_rad == 0.15
+    import stuntman_crouch
+
+    assert params_path(cls) == Path(stuntman_crouch.__file__).resolve().parent / "params" / "crouch.json"
+    assert params_path(creg.get_class("balance", "skeleton3d")).parent == PARAMS_DIR  # stuntman's own: unchanged
+    with pytest.raises(ParamsError, match="valid: .*crouch_tol_rad"):
+        cls.params_cls().replace(crouch_tol=0.2)
+    info = World([CharacterConfig("skeleton3d", "c0")]).characters[0].info
+    loose = cls(info, params={"crouch_tol_rad": 0.3, "lowering_s": 2.0})
+    assert "posture(crouch)<0.3rad" in str(loose.post) and "posture(crouch)<0.15rad" in str(cls.post)
+    assert loose.params.lowering_s == 2.0 and cls(info).params == cls.default_params()
+    spec = load_spec(EXAMPLE / "stuntman_crouch" / "specs" / "crouch-3d.json")  # the spec the plugin ships
+    assert spec.controller == "crouch" and spec.vary is not None and {f.path for f in spec.fields} >= {"lowering_s"}
