@@ -15,11 +15,11 @@ checkpoints are described in ``stuntman.tuning.search``; the result is a params 
 (``stuntman.control.params``).
 """
 
-from stuntman.tuning.search import Candidate, TuneResult, candidate_params, tune
 from stuntman.learn.variation import BodyFloorDistribution
+from stuntman.tuning.search import Candidate, TuneResult, candidate_params, tune
 from stuntman.tuning.spec import SpecError, TuningSpec, get_path, set_path, specs_for
 from stuntman.tuning.spec import load as load_spec
 from stuntman.tuning.spec import names as spec_names
 
-__all__ = ["BodyFloorDistribution", "Candidate", "SpecError", "TuneResult", "TuningSpec", "candidate_params", "get_path", "load_spec",
-           "set_path", "spec_names", "specs_for", "tune"]
+__all__ = ["BodyFloorDistribution", "Candidate", "SpecError", "TuneResult", "TuningSpec", "candidate_params",
+           "get_path", "load_spec", "set_path", "spec_names", "specs_for", "tune"]
