@@ -279,3 +279,27 @@ def test_tune_makes_the_params_folder_and_refuses_unwritable_places_first(tmp_pa
     for bad, needle in ((tmp_path / "plain" / "b.json", "is a file"), ("/proc/stuntman-b.json", "pseudo filesystem")):
         with pytest.raises(SpecError, match=needle):
             tune(spec, out=bad, on_generation=lambda *a: pytest.fail("ran episodes before refusing"))
+
+
+def test_a_varied_search_stopped_after_a_generation_resumes_to_the_same_result(tmp_path):
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    spec = load_spec("balance-2d").with_overrides(**TINY).with_vary(BodyFloorDistribution(height_range_m=(1.6, 1.9)))
+    whole = tune(spec, out=tmp_path / "whole.json", workers=1)
+
+    class Stop(Exception):
+        pass
+
+    def stop_after_first(g, cands, best):
+        if g == 0:
+            raise Stop
+
+    out, ckpt = tmp_path / "part.json", tmp_path / "part.ckpt.json"
+    with pytest.raises(Stop):
+        tune(spec, out=out, checkpoint=ckpt, workers=1, on_generation=stop_after_first)
+    assert ckpt.exists() and not out.exists()
+    with pytest.raises(SpecError, match="another search"):  # another distribution: not this search's checkpoint
+        tune(spec.with_vary(None), out=out, checkpoint=ckpt, resume=True)
+    rest = tune(spec, out=out, checkpoint=ckpt, resume=True, workers=1)
+    assert rest.params == whole.params and rest.best.f == whole.best.f
+    assert rest.bodies == {k: v for k, v in whole.bodies.items() if k[0] == 1}  # only generation 2 re-ran
