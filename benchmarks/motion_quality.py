@@ -152,7 +152,7 @@ def _getup_figures(r, label: str, start_ctrl: str, t_from: float) -> dict:
 
 
 def section_getup(body: dict) -> list[Figure]:
-    from stuntman.controllers.getup3d import ProneToStanding
+    from stuntman.controllers.getup.prone_to_standing import ProneToStanding
     from stuntman.scenarios.base import Scenario
     from stuntman.sim.motion_metrics import time_to_success
 

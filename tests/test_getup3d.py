@@ -1,4 +1,4 @@
-"""3D getting up (``stuntman.controllers.getup3d``): ``rollover`` (supine -> prone), ``prone-to-standing``
+"""3D getting up (``stuntman.controllers.getup``): ``rollover`` (supine -> prone), ``prone-to-standing``
 (prone -> all fours -> squat -> standing, handed to ``balance``), its first stage ``prone-to-all-fours``, the
 composite ``supine-to-standing``; their failure tests, and the paper's Fig. 1 chain (exact sequence); the
 stance at the end of the get-up is a human one (ankles ``HUMAN_STANCE_M`` apart, after the hop "narrow").
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import stuntman
-from stuntman.controllers.getup3d import ProneToStandingParams, RolloverParams
+from stuntman.controllers.getup.prone_to_standing import ProneToStandingParams
+from stuntman.controllers.getup.rollover import RolloverParams
 from stuntman.learn.episode import run_episode
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig, World
@@ -192,7 +193,8 @@ def test_fig1_repush_recovers_and_ends_standing():
 
 def test_params_reach_conditions_and_control():
     from stuntman.controllers import registry as creg
-    from stuntman.controllers.getup3d import ProneToAllFours, ProneToStanding, Rollover
+    from stuntman.controllers.getup.prone_to_standing import ProneToAllFours, ProneToStanding
+    from stuntman.controllers.getup.rollover import Rollover
 
     info = World([CharacterConfig(KIND, "c0")]).characters[0].info
     assert creg.make("prone-to-all-fours", info).post is ProneToAllFours.post  # defaults: the class's own

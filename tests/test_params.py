@@ -18,7 +18,8 @@ from stuntman.controllers.chair3d import Chair3DParams
 from stuntman.controllers.default import DefaultParams
 from stuntman.controllers.fall3d import Fall3DParams
 from stuntman.controllers.falling import DiveParams, FallParams
-from stuntman.controllers.getup3d import ProneToStandingParams, RolloverParams
+from stuntman.controllers.getup.prone_to_standing import ProneToStandingParams
+from stuntman.controllers.getup.rollover import RolloverParams
 from stuntman.controllers.kneel_supine import KneelFromBackParams
 from stuntman.controllers.kip3d import KipParams
 from stuntman.controllers.kneeling import KneelParams, KneelToStandParams

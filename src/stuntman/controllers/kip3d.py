@@ -32,7 +32,8 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
-from stuntman.controllers.getup3d import supine_config, two_stage_path
+from stuntman.controllers.getup.common import two_stage_path
+from stuntman.controllers.getup.rollover import supine_config
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
 CHARACTERS = ("skeleton3d",)

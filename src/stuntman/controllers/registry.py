@@ -1,7 +1,9 @@
 """The controller registry: names -> classes, with errors that list what exists.
 
 Built-in controllers are found automatically: every concrete ``Controller`` subclass defined in a module
-of ``stuntman.controllers`` (private classes, ``_Name``, and those with ``builtin = False`` are left out).
+of ``stuntman.controllers`` or of its skill-family subpackages (``standing/``, ``getup/``, ...), searched
+recursively; private modules (``_name``), the families' ``common`` modules and this one are skipped, and so
+are private classes, ``_Name``, and those with ``builtin = False``.
 Those with ``default_pool = False`` (the learned policies) are registered but join a scenario's pool only
 when it names them (``pool_names``).
 Third-party packages register through the entry-point group ``stuntman.controllers`` (each entry point
@@ -51,15 +53,30 @@ def unknown(what: str, name: str, valid) -> str:
     return f"unknown {what} {name!r}; {did_you_mean(name, valid)}valid: {', '.join(valid)}"
 
 
+SKIPPED_MODULES = ("registry", "common")  # not controller modules (the registry; a family's shared helpers)
+
+
+def controller_modules() -> list[str]:
+    """The dotted names of the modules that may define built-in controllers, sorted: every module of this
+    package and of its subpackages (recursively) but private ones (``_name``, at any level) and
+    ``SKIPPED_MODULES``; a subpackage's ``__init__`` defines none (it documents its family)."""
+    out = []
+    for mod in pkgutil.walk_packages(_pkg.__path__, prefix=f"{_pkg.__name__}."):
+        last = mod.name.rsplit(".", 1)[-1]
+        parts = mod.name[len(_pkg.__name__) + 1:].split(".")
+        if mod.ispkg or last in SKIPPED_MODULES or any(p.startswith("_") for p in parts):
+            continue
+        out.append(mod.name)
+    return sorted(out)
+
+
 def _discover() -> dict[str, list[type[Controller]]]:
-    """Every concrete Controller subclass defined in a module of this package (one file per controller
-    family), keyed by its ``name``. One name may have one implementation per character kind (``fall``
+    """Every concrete Controller subclass defined in a controller module (``controller_modules``: one file
+    per controller or per small family), keyed by its ``name``. One name may have one implementation per character kind (``fall``
     for the terminator and for the skeleton), never two for the same kind."""
     found: dict[str, list[type[Controller]]] = {}
-    for mod in sorted(pkgutil.iter_modules(_pkg.__path__), key=lambda m: m.name):
-        if mod.name in ("registry",) or mod.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{_pkg.__name__}.{mod.name}")
+    for name in controller_modules():
+        module = importlib.import_module(name)
         for _, obj in inspect.getmembers(module, inspect.isclass):
             if (issubclass(obj, Controller) and obj.__module__ == module.__name__
                     and not inspect.isabstract(obj) and not obj.__name__.startswith("_")

@@ -35,7 +35,7 @@ import math
 
 import numpy as np
 
-from stuntman.controllers.getup3d import ProneToStanding
+from stuntman.controllers.getup.prone_to_standing import ProneToStanding
 from stuntman.envs.base import SkillEnv
 
 W_HEAD = 1.0

@@ -9,7 +9,7 @@ lying state. Expected sequence: supine-to-standing -> balance (the composite's c
 
 from __future__ import annotations
 
-from stuntman.controllers.getup3d import supine_config
+from stuntman.controllers.getup.rollover import supine_config
 from stuntman.scenarios.base import Scenario
 
 POOL = ["balance", "supine-to-standing", "default"]

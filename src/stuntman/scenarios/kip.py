@@ -11,7 +11,7 @@ default -> kip -> balance (a stunt: in the trials where the landing does not hol
 
 from __future__ import annotations
 
-from stuntman.controllers.getup3d import supine_config
+from stuntman.controllers.getup.rollover import supine_config
 from stuntman.scenarios.base import Scenario
 
 POOL = ["balance", "kip", "default"]
