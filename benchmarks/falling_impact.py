@@ -1,4 +1,4 @@
-"""Impact measures of a fall, from a run's record (falling.py's fall/dive vs. a passive body).
+"""Impact measures of a fall, from a run's record (controllers/falling/planar.py's fall/dive vs. a passive body).
 
 For each recorded sample (100 Hz) the state is replayed into a scratch ``MjData`` (the run's own data is
 not touched) to find which collision geoms touch the world, and the head's vertical velocity. Reported:

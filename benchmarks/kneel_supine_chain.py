@@ -12,7 +12,7 @@ import math
 import sys
 
 import stuntman
-from stuntman.controllers.kneel_supine import KneelFromBack
+from stuntman.controllers.getup.kneel_from_back import KneelFromBack
 from stuntman.scenarios.base import Scenario
 from stuntman.sim import sensors
 from stuntman.sim.world import CharacterConfig

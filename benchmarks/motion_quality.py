@@ -270,7 +270,7 @@ def _lean_ok(job) -> bool:
     direction, angle, seed, body = job
     import stuntman
     import step3d_table as T
-    import stuntman.controllers.step3d as S
+    import stuntman.controllers.stepping.protective_step as S
 
     if direction == "forward":
         sc = T.tilt_scenario(pitch_deg=angle, pose=S.lean_pose_deg(angle, S.ProtectiveStep.default_params()))
@@ -293,7 +293,7 @@ def largest_recovered(results: dict[float, int], need: int) -> float:
 
 
 def section_lean(body: dict, seeds: list[int]) -> list[Figure]:
-    import stuntman.controllers.step3d as S
+    import stuntman.controllers.stepping.protective_step as S
 
     need = max(1, math.ceil(len(seeds) * 5 / 6))
     out: list[Figure] = []

@@ -1,4 +1,4 @@
-"""Measurement tables of the 3D protective step (stuntman.controllers.step3d).
+"""Measurement tables of the 3D protective step (stuntman.controllers.stepping.protective_step).
 
     .venv/bin/python benchmarks/step3d_table.py lean [--leans 4 6 8 10 12 15] [--seeds 0 1 2]
     .venv/bin/python benchmarks/step3d_table.py push [--seeds 0 1 2]
@@ -17,7 +17,7 @@ import argparse
 import json
 
 import stuntman
-from stuntman.controllers.step3d import ProtectiveStep, lean_pose_deg
+from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg
 from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig
 

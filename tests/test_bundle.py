@@ -10,8 +10,8 @@ import pytest
 
 from stuntman.bundle import BundleError, export_bundle, import_bundle, read_bundle
 from stuntman.learn.classify import train_svm
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.learn.modelfile import load_model, save_model
+from stuntman.sim.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.sim.world import CharacterConfig, World
 
 
@@ -111,7 +111,7 @@ def _one_line(e) -> str:
 
 @pytest.mark.parametrize("field,value", [
     ("characters", "terminator2d"), ("characters", [1]), ("characters", []), ("characters", {"a": 1}),
-    ("class", "stuntman.controllers.balance.Balance"), ("class", {"module": 1, "qualname": "x"}),
+    ("class", "stuntman.controllers.standing.balance.Balance"), ("class", {"module": 1, "qualname": "x"}),
     ("files", ["model.skops"]), ("files", {"model.skops": 5}), ("files", {"../evil": "0" * 64}),
     ("metadata", {"author": 5}), ("metadata", "Ada"), ("parameters", [1, 2]),
     ("feature_names", "q:waist"), ("feature_names", [1.5]), ("feature_spec", "1"), ("feature_spec", True),

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stuntman.learn.episode import PerturbationBounds, evaluate, run_episode, summarize
-from stuntman.learn.features import feature_names, features
+from stuntman.sim.features import feature_names, features
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import CharacterConfig, World
 

@@ -1,4 +1,4 @@
-"""fall on skeleton3d (controllers/fall3d.py) and the falls scenario: chains, physical outcomes, failure tests."""
+"""fall on skeleton3d (controllers/falling/fall_skeleton.py) and the falls scenario: chains, physical outcomes, failure tests."""
 
 from __future__ import annotations
 

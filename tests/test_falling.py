@@ -1,4 +1,4 @@
-"""fall and dive (controllers/falling.py) on terminator2d: chains, physical outcomes, failure tests."""
+"""fall and dive (controllers/falling/planar.py) on terminator2d: chains, physical outcomes, failure tests."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The 3D kip-up (``stuntman.controllers.kip3d``).
+"""The 3D kip-up (``stuntman.controllers.stunts.kip``).
 
 What is measured (see the controller's docstring): from the nominal start (supine at rest, small perturbations)
 the roll back, the kick into flight and the landing on the feet work for most seeds; with the in-flight tuck and
@@ -16,7 +16,7 @@ import numpy as np
 
 import stuntman
 from stuntman.control.controller import Goal
-from stuntman.controllers.kip3d import Kip, KipParams
+from stuntman.controllers.stunts.kip import Kip, KipParams
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.kip import kip

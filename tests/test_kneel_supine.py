@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import stuntman
-from stuntman.controllers.kneel_supine import KneelFromBack, KneelFromBackParams
+from stuntman.controllers.getup.kneel_from_back import KneelFromBack, KneelFromBackParams
 
 SUPINE_LYING_DEG = dict(KneelFromBackParams().supine_lying_deg)  # the nominal supine start pose
 from stuntman.learn.episode import run_episode

@@ -14,13 +14,13 @@ import mujoco
 
 import stuntman
 from stuntman.control.actuation import ActuatorBank
-from stuntman.controllers.kneeling import KneelParams, KneelToStand
+from stuntman.controllers.getup.kneeling import KneelParams, KneelToStand
 from stuntman.learn.episode import HoldPose
+from stuntman.learn.episode import run_episode
+from stuntman.scenarios.base import Scenario
 from stuntman.sim.audit import Audit
 from stuntman.sim.perturb import Perturbations, Push
 from stuntman.sim.sensors import SensorSuite
-from stuntman.learn.episode import run_episode
-from stuntman.scenarios.base import Scenario
 from stuntman.sim.world import CharacterConfig, World
 
 
@@ -72,7 +72,7 @@ def _dive_scenario(pool, duration):
 def test_kneel_pre_holds_where_default_leaves_the_body_after_dive():
     """After ``dive`` and ``default``'s relaxed posture the body rests prone, propped on forearms and
     thighs with head, torso and pelvis off the floor: ``kneel``'s pre-condition must hold there."""
-    from stuntman.controllers.kneeling import Kneel
+    from stuntman.controllers.getup.kneeling import Kneel
 
     r = stuntman.run(_dive_scenario(("balance", "dive", "default"), 7.0), seed=0, write=False)
     assert r.sequence()[-1] == "default" and "dive" in r.sequence()
@@ -144,7 +144,7 @@ def test_kneel_from_resting_prone_states_that_default_leaves(pose):
 def test_kneel_pre_rejects_supine_and_sampling_gives_both_outcomes():
     """No supine branch: a supine body at rest does not satisfy kneel's pre-conditions. The sampling bounds
     (hard shoves along the floor) make some starts fail kneel's physical test (|COM velocity|), others succeed."""
-    from stuntman.controllers.kneeling import Kneel
+    from stuntman.controllers.getup.kneeling import Kneel
     from stuntman.learn.episode import evaluate
 
     r = stuntman.run(_lying(-90.0, duration=3.0), seed=0, write=False)

@@ -12,8 +12,8 @@ from typer.testing import CliRunner
 from stuntman.bundle import export_bundle
 from stuntman.cli import app
 from stuntman.learn.classify import train_svm
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.learn.modelfile import save_model
+from stuntman.sim.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.sim.world import CharacterConfig, World
 
 KIND = "terminator2d"

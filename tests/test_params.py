@@ -12,23 +12,23 @@ import pytest
 from stuntman.control.params import (PARAMS_DIR, PROVENANCE_KEYS, FrozenMap, Params, ParamsError, params_name,
                                      read_params_file, write_params_file)
 from stuntman.controllers import registry as creg
-from stuntman.controllers.balance import Balance, BalanceParams
-from stuntman.controllers.chair import Chair2DParams
-from stuntman.controllers.chair3d import Chair3DParams
-from stuntman.controllers.default import DefaultParams
-from stuntman.controllers.fall3d import Fall3DParams
-from stuntman.controllers.falling import DiveParams, FallParams
+from stuntman.controllers.chair.planar import Chair2DParams
+from stuntman.controllers.chair.skeleton import Chair3DParams
+from stuntman.controllers.falling.fall_skeleton import Fall3DParams
+from stuntman.controllers.falling.planar import DiveParams, FallParams
+from stuntman.controllers.gait.walk_planar import WalkParams
+from stuntman.controllers.gait.walk_skeleton import Walk3DParams
+from stuntman.controllers.getup.kneel_from_back import KneelFromBackParams
+from stuntman.controllers.getup.kneeling import KneelParams, KneelToStandParams
 from stuntman.controllers.getup.prone_to_standing import ProneToStandingParams
 from stuntman.controllers.getup.rollover import RolloverParams
-from stuntman.controllers.kneel_supine import KneelFromBackParams
-from stuntman.controllers.kip3d import KipParams
-from stuntman.controllers.kneeling import KneelParams, KneelToStandParams
-from stuntman.controllers.step3d import ProtectiveStepParams
-from stuntman.controllers.stepping import StepToStand, SteppingParams
-from stuntman.controllers.stunts3d import PlungeAndRollParams
-from stuntman.controllers.tackle3d import TackleParams
-from stuntman.controllers.walk import WalkParams
-from stuntman.controllers.walk3d import Walk3DParams
+from stuntman.controllers.standing.balance import Balance, BalanceParams
+from stuntman.controllers.standing.default import DefaultParams
+from stuntman.controllers.stepping.planar import StepToStand, SteppingParams
+from stuntman.controllers.stepping.protective_step import ProtectiveStepParams
+from stuntman.controllers.stunts.kip import KipParams
+from stuntman.controllers.stunts.plunge_and_roll import PlungeAndRollParams
+from stuntman.controllers.stunts.tackle import TackleParams
 from stuntman.sim.world import CharacterConfig, World
 
 

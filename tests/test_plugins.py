@@ -73,7 +73,7 @@ BROKEN = {
     "stuntman-notaclass": ("def crouch2(info):\n    return None\nVALUE = 42\n",
                            {"stuntman.controllers": {"crouch2": "stuntman_notaclass:crouch2"},
                             "stuntman.scenarios": {"number": "stuntman_notaclass:VALUE"}}),
-    "stuntman-clash": ("from stuntman.controllers.default import Default\n"
+    "stuntman-clash": ("from stuntman.controllers.standing.default import Default\n"
                        "from stuntman.scenarios.stand import stand_2d\n\n\n"
                        "class Balance(Default):\n    name = 'balance'\n\n\n"
                        "def fig1():\n    return stand_2d()\n",

@@ -7,11 +7,11 @@ import pytest
 
 import stuntman
 from stuntman.controllers import registry as creg
-from stuntman.controllers.policy import PolicyBalance, policy_controller_class
+from stuntman.controllers.learned.policy_balance import PolicyBalance, policy_controller_class
+from stuntman.controllers.learned.policy_file import PolicyFileError, load_policy, read_metadata
 from stuntman.learn.episode import PerturbationBounds, run_episode
-from stuntman.learn.features import BODY_FLOOR_FEATURES
-from stuntman.learn.policyfile import PolicyFileError, load_policy, read_metadata
 from stuntman.scenarios.base import Scenario
+from stuntman.sim.features import BODY_FLOOR_FEATURES
 from stuntman.sim.world import CharacterConfig, World
 
 POLICY = PolicyBalance.policy_path()

@@ -9,8 +9,8 @@ from stuntman.control.supervisor import Supervisor, rank_by_success, score_pool
 from stuntman.controllers import registry as creg
 from stuntman.explain import explain_text
 from stuntman.learn.classify import train_svm
-from stuntman.learn.features import features
 from stuntman.learn.success import SuccessModel
+from stuntman.sim.features import features
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import CharacterConfig, World
 
@@ -112,7 +112,7 @@ def test_run_with_success_arbitration_logs_and_explains_the_choice(tmp_path):
 
     import stuntman
     from stuntman.explain import explain
-    from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
+    from stuntman.sim.features import FEATURE_SPEC_VERSION, feature_names
     from stuntman.learn.modelfile import save_model
 
     world, s = _standing()

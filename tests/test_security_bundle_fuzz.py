@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 from stuntman.bundle import MANIFEST_SCHEMA, BundleError, export_bundle, import_bundle, read_bundle
 from stuntman.learn.classify import train_svm
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.learn.modelfile import save_model
+from stuntman.sim.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.sim.world import CharacterConfig, World
 
 FUZZ_EXAMPLES = 60

@@ -25,8 +25,8 @@ from typer.testing import CliRunner
 from stuntman.bundle import BundleError, export_bundle, import_bundle
 from stuntman.cli import app
 from stuntman.learn.classify import train_svm
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.learn.modelfile import ALLOWED_TYPES, ModelFileError, load_model, save_model, schema_types
+from stuntman.sim.features import FEATURE_SPEC_VERSION, feature_names
 from stuntman.sim.world import CharacterConfig, World
 
 CTRL, KIND = "balance", "terminator2d"

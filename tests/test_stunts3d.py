@@ -7,7 +7,7 @@ import math
 import pytest
 
 import stuntman
-from stuntman.controllers import stunts3d
+from stuntman.controllers.stunts import plunge_and_roll
 from stuntman.learn.episode import evaluate
 from stuntman.scenarios import registry as sr
 from stuntman.scenarios.base import Scenario
@@ -18,19 +18,19 @@ POOL = ["balance", "plunge-and-roll", "fall", "default"]
 
 def _dive(script, seed=0, duration=7.0):
     inst = []
-    orig = stunts3d.PlungeAndRoll.on_activate
+    orig = plunge_and_roll.PlungeAndRoll.on_activate
 
     def spy(self, s):
         inst.append(self)
         orig(self, s)
 
-    stunts3d.PlungeAndRoll.on_activate = spy
+    plunge_and_roll.PlungeAndRoll.on_activate = spy
     try:
         sc = Scenario(name="dive", description="test", characters=[CharacterConfig("skeleton3d", "c0")],
                       duration_s=duration, pools={"c0": list(POOL)}, script=list(script))
         r = stuntman.run(sc, seed=seed, write=False)
     finally:
-        stunts3d.PlungeAndRoll.on_activate = orig
+        plunge_and_roll.PlungeAndRoll.on_activate = orig
     return r, inst
 
 
@@ -90,16 +90,16 @@ def test_stairs_dive_scenario():
 
 def test_params_reach_the_conditions_and_tackle_shares_the_takeoff():
     from stuntman.controllers import registry as creg
-    from stuntman.controllers.tackle3d import Tackle, TackleParams
+    from stuntman.controllers.stunts.tackle import Tackle, TackleParams
     from stuntman.sim.world import World
 
     info = World([CharacterConfig("skeleton3d", "c0")]).characters[0].info
     dive = creg.make("plunge-and-roll", info, params={"min_travel_m": 1.5, "posture_tol_rad": 0.2})
     assert "travelled>1.5m" in dive.post.label and "travelled>0.8m" in creg.make("plunge-and-roll", info).post.label
-    assert dive.pre.label != stunts3d.PlungeAndRoll.pre.label  # the posture tolerance is in the label
+    assert dive.pre.label != plunge_and_roll.PlungeAndRoll.pre.label  # the posture tolerance is in the label
     tackle = creg.make("tackle", info)
     assert isinstance(tackle.params, TackleParams) and tackle.pre is Tackle.pre
     assert tackle.params.takeoff_deg_default == 12.0  # its own flat takeoff ...
-    assert tackle.params.crouch_deg == stunts3d.PlungeAndRollParams().crouch_deg  # ... plunge-and-roll's keyframes
+    assert tackle.params.crouch_deg == plunge_and_roll.PlungeAndRollParams().crouch_deg  # ... plunge-and-roll's keyframes
     far = creg.make("tackle", info, params={"strike_min_z_m": 0.6, "posture_tol_rad": 0.2})
     assert "struck_above_0.6m" in far.post.label and far.pre.label != Tackle.pre.label

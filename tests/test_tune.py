@@ -12,7 +12,7 @@ import time
 import pytest
 
 from stuntman.control.params import PROVENANCE_KEYS, read_params_file
-from stuntman.controllers.balance import BalanceParams
+from stuntman.controllers.standing.balance import BalanceParams
 from stuntman.tuning import SpecError, get_path, load_spec, tune
 
 STUNTMAN = [sys.executable, "-m", "stuntman.cli"]

@@ -13,7 +13,7 @@ import pytest
 from stuntman.characters import body as body_mod
 from stuntman.learn import variation as var
 from stuntman.learn.episode import evaluate
-from stuntman.learn.features import BODY_FLOOR_FEATURES, FEATURE_SPEC_VERSION, feature_names, features
+from stuntman.sim.features import BODY_FLOOR_FEATURES, FEATURE_SPEC_VERSION, feature_names, features
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import FRICTION_RANGE, CharacterConfig, World
 
@@ -164,7 +164,7 @@ def test_spec_1_model_is_refused_with_a_retrain_message(tmp_path):
     with pytest.raises(BundleError, match="re-train"):
         check_compatible({"controller": "balance", "characters": ["terminator2d"], "feature_spec": 1,
                           "package": "stuntman", "requires": ">=0", "stuntman": ">=0",
-                          "class": {"module": "stuntman.controllers.balance", "qualname": "Balance"}})
+                          "class": {"module": "stuntman.controllers.standing.balance", "qualname": "Balance"}})
     r = _run("run", "stand-2d", "--learned", str(path.parent), "--out", str(tmp_path / "run"))
     assert r.returncode == 2, r.stderr
     lines = r.stderr.strip().splitlines()

@@ -4,7 +4,7 @@
 
 The ONNX graph is: observation normalisation (VecNormalize's running mean and variance, clipped like in
 training) -> the policy MLP -> the action mean (the deterministic action). The metadata block
-(``stuntman.learn.policyfile``) records the character, the observation and action specs and the training
+(``stuntman.controllers.learned.policy_file``) records the character, the observation and action specs and the training
 provenance. Needs the ``[rl]`` extra.
 """
 
@@ -19,7 +19,7 @@ import numpy as np
 import onnx
 import torch
 
-from stuntman.learn.policyfile import INPUT_NAME, OUTPUT_NAME, metadata_block
+from stuntman.controllers.learned.policy_file import INPUT_NAME, OUTPUT_NAME, metadata_block
 from stuntman.sim.world import CharacterConfig, World
 
 KIND = "terminator2d"

@@ -9,10 +9,11 @@ A bundle is a zip file with
                   ``feature_names`` when a learned pre-condition is included, ``metadata`` (author, version,
                   created, description), and ``files``: the SHA-256 of every other member.
 ``model.skops``   optional learned pre-condition (see ``stuntman.learn.modelfile``).
-``policy.onnx``   the policy file of a learned-policy controller (``stuntman.controllers.policy``), with the
-                  manifest field ``policy`` (character, skill, observation and action specs, provenance). On
-                  import it is loaded from memory and checked (``stuntman.learn.policyfile``: ONNX, metadata
-                  for the bundle's character) before anything is written; stored as
+``policy.onnx``   the policy file of a learned-policy controller
+                  (``stuntman.controllers.learned.policy_balance``), with the manifest field ``policy``
+                  (character, skill, observation and action specs, provenance). On import it is loaded from
+                  memory and checked (``stuntman.controllers.learned.policy_file``: ONNX, metadata for the
+                  bundle's character) before anything is written; stored as
                   ``<store>/<controller>/policy.onnx``, it runs with ``policy_controller_class(path)``.
 
 Importing never executes code from the file: the manifest is JSON, checked against ``MANIFEST_SCHEMA``
@@ -167,7 +168,7 @@ def export_bundle(controller: str, path: str | Path, model: str | Path | None = 
         members[MODEL_MEMBER] = Path(model).read_bytes()
     policy_path = getattr(cls, "policy_path", None)
     if policy_path is not None:  # a learned-policy controller: its policy file travels with it
-        from stuntman.learn.policyfile import PolicyFileError, read_metadata
+        from stuntman.controllers.learned.policy_file import PolicyFileError, read_metadata
 
         try:
             pmeta = read_metadata(policy_path())
@@ -316,7 +317,7 @@ def check_compatible(manifest: dict) -> list[str]:
     """Raise BundleError if this installation cannot use the bundle; return warnings otherwise."""
     from stuntman.characters import KINDS
     from stuntman.controllers import registry as creg
-    from stuntman.learn.features import FEATURE_SPEC_VERSION, spec_mismatch_message
+    from stuntman.sim.features import FEATURE_SPEC_VERSION, spec_mismatch_message
 
     import stuntman
 
@@ -345,7 +346,8 @@ def check_compatible(manifest: dict) -> list[str]:
     except KeyError as e:
         raise BundleError(e.args[0]) from None
     want = manifest.get("class", {})
-    if (cls.__module__, cls.__qualname__) != (want.get("module"), want.get("qualname")):
+    # (a bundle made before the skill-family layout names the class by its module's former name)
+    if (cls.__module__, cls.__qualname__) != creg.current_class_path(want.get("module"), want.get("qualname")):
         raise BundleError(f"controller {ctrl!r} is provided here by {cls.__module__}.{cls.__qualname__}, the bundle "
                           f"was made with {want.get('module')}.{want.get('qualname')}")
     if "feature_spec" in manifest and manifest["feature_spec"] != FEATURE_SPEC_VERSION:
@@ -381,7 +383,7 @@ def _check_policy_member(path, manifest: dict, data: bytes) -> list[str]:
     """Load the bundle's policy file from memory for the bundle's character and skill (refused otherwise);
     warn if it differs from the installed controller's own policy file."""
     from stuntman.controllers import registry as creg
-    from stuntman.learn.policyfile import PolicyFileError, load_policy_bytes
+    from stuntman.controllers.learned.policy_file import PolicyFileError, load_policy_bytes
     from stuntman.sim.world import CharacterConfig, World
 
     pol = manifest["policy"]
@@ -397,7 +399,7 @@ def _check_policy_member(path, manifest: dict, data: bytes) -> list[str]:
     mine = getattr(cls, "policy_path", None)
     if mine is not None and mine().is_file() and hashlib.sha256(mine().read_bytes()).digest() != hashlib.sha256(data).digest():
         return [f"the bundle's policy file differs from the installed {manifest['controller']}'s; it is stored beside "
-                "the manifest (run it with stuntman.controllers.policy.policy_controller_class)"]
+                "the manifest (run it with stuntman.controllers.learned.policy_balance.policy_controller_class)"]
     return []
 
 

@@ -149,6 +149,8 @@ def character_info(kind: str):
 
 
 def _implementation(cls, pkg: str) -> dict:
+    from stuntman.controllers import registry as creg
+
     kind = cls.characters[0]
     try:
         c = cls(character_info(kind))  # conditions may be built per instance (in __init__)
@@ -159,7 +161,8 @@ def _implementation(cls, pkg: str) -> dict:
     except Exception as e:  # a plugin's nominal_start must not break describe
         start = f"unavailable ({type(e).__name__}: {e})"
     return {
-        "class": f"{cls.__module__}.{cls.__qualname__}", "package": pkg, "characters": list(cls.characters),
+        "class": f"{cls.__module__}.{cls.__qualname__}", "file": creg.source_file(cls), "package": pkg,
+        "characters": list(cls.characters),
         "summary": summary(cls),
         "preconditions": c.pre.tree(), "postconditions": c.post.tree(), "expected_performance": c.perf.tree(),
         "nominal_start": start,
@@ -243,6 +246,8 @@ def controller_text(d: dict) -> str:
     for impl in d["implementations"]:
         s = impl["settings"]
         lines.append(f"controller {d['name']} [{impl['package']}] ({', '.join(impl['characters'])}): {impl['summary']}")
+        if impl.get("file"):
+            lines.append(f"  file {impl['file']}")
         lines.append(f"  class {impl['class']}; weight {s['weight']}; "
                      f"{'sustaining (keeps control on success)' if s['sustaining'] else 'transition (hands over on success)'}"
                      + (f"; time budget {s['time_budget_s']} s" if s["time_budget_s"] != "inf" else "")

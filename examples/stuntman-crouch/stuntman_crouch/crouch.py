@@ -4,7 +4,7 @@
 from __future__ import annotations
 
 from stuntman.control import conditions as C
-from stuntman.controllers.balance import Balance, BalanceParams
+from stuntman.controllers.standing.balance import Balance, BalanceParams
 from stuntman.sim.constants import CONTROL_DT_S  # the control tick: the supervisor calls step() at 50 Hz
 
 # joint angles (deg) of the crouch; joints not listed are 0

@@ -42,7 +42,7 @@ def register(app: typer.Typer) -> None:
         typer.echo("controllers:")
         for n, entries in sorted(ctrls.items()):
             for c, pkg in entries:
-                typer.echo(f"  {n:<20} [{pkg}] ({', '.join(c.characters)}) {summary(c)}")
+                typer.echo(f"  {n:<20} [{pkg}] ({', '.join(c.characters)}) {creg.source_file(c)}: {summary(c)}")
         typer.echo("scenarios:")
         for s in scenarios:
             typer.echo(f"  {s['name']:<20} [{s['package']}] {s['description']}")

@@ -2,7 +2,9 @@
 
 ``rx``, ``ry``, ``rz``: rotations about the world axes (radians). ``Legs3D``: pelvis orientation from the
 torso and waist angles, hip positions, analytic leg inverse kinematics and the ankle angles that level a
-sole; used by ``protective-step`` and by ``prone-to-standing``'s hop.
+sole; used by ``protective-step`` and by ``prone-to-standing``'s hop. ``Planar2D``: the planar forward
+kinematics of ``terminator2d`` (joint positions and the arms' Jacobian-transpose torques), used by ``kneel``,
+``kneel-to-stand`` and ``kneel-from-back``.
 """
 
 from __future__ import annotations
@@ -113,3 +115,63 @@ class Legs3D:
             dorsi, inv = self.level_ankle(side, R, flex, abd, knee)
             t[j["ankle_dorsiflexion"]] = dorsi
             t[j["ankle_inversion"]] = inv
+
+
+class Planar2D:
+    """Planar forward kinematics of ``terminator2d`` from the sensors (segment lengths from the
+    anthropometric table scaled to the character's height). ``points(s)`` returns x, z of the hips,
+    knees, ankles, shoulder, elbows and hands and the trunk pitch (rad, + forward)."""
+
+    def __init__(self, info):
+        sh = info.height_m / anth.REFERENCE_HEIGHT_M
+        seg = anth.SEGMENTS
+        self.thigh = seg["thigh"].length_m * sh
+        self.shank = seg["shank"].length_m * sh
+        self.upper_arm = seg["upper_arm"].length_m * sh
+        self.forearm = (seg["forearm"].length_m + 0.9 * seg["hand"].length_m) * sh  # to the palm
+        self.omph = seg["lower_trunk"].length_m * sh
+        self.shoulder = (seg["mid_trunk"].length_m + seg["upper_trunk"].length_m) * sh \
+            - anth.SHOULDER_DROP_FRAC * info.height_m
+        self.idx = {n: i for i, n in enumerate(info.hinges)}
+
+    def trunk_pitch(self, s) -> float:
+        up = s.trunk_up
+        return math.atan2(float(up[0]), float(up[2]))
+
+    def points(self, s) -> dict:
+        q, i = s.q, self.idx
+        pt = self.trunk_pitch(s)
+        p = pt - float(q[i["waist_flexion"]])
+        hx, hz = float(s.root_pos[0]), float(s.root_pos[2])
+        out = {"hip": (hx, hz), "trunk_pitch": pt}
+        ox, oz = hx + self.omph * math.sin(p), hz + self.omph * math.cos(p)
+        sx, sz = ox + self.shoulder * math.sin(pt), oz + self.shoulder * math.cos(pt)
+        out["shoulder"] = (sx, sz)
+        for side in "lr":
+            a = p - float(q[i[f"hip_flexion_{side}"]])
+            kx, kz = hx - self.thigh * math.sin(a), hz - self.thigh * math.cos(a)
+            b = a + float(q[i[f"knee_flexion_{side}"]])
+            out[f"knee_{side}"] = (kx, kz)
+            out[f"ankle_{side}"] = (kx - self.shank * math.sin(b), kz - self.shank * math.cos(b))
+            u = pt - float(q[i[f"shoulder_flexion_{side}"]])
+            ex, ez = sx - self.upper_arm * math.sin(u), sz - self.upper_arm * math.cos(u)
+            f = u - float(q[i[f"elbow_flexion_{side}"]])
+            out[f"hand_{side}"] = (ex - self.forearm * math.sin(f), ez - self.forearm * math.cos(f))
+        out["knee_x"] = 0.5 * (out["knee_l"][0] + out["knee_r"][0])
+        return out
+
+    def arm_torques(self, s, fx: float, fz: float) -> list[tuple[int, float]]:
+        """Shoulder and elbow torques that make the two hands push the body with (fx, fz) in total
+        (N, world frame, acting on the body): tau = J^T f_hand with f_hand = -(fx, fz) / 2 per hand."""
+        pt = self.trunk_pitch(s)
+        out = []
+        hx, hz = -0.5 * fx, -0.5 * fz
+        for side in "lr":
+            ish, iel = self.idx[f"shoulder_flexion_{side}"], self.idx[f"elbow_flexion_{side}"]
+            u = pt - float(s.q[ish])
+            f = u - float(s.q[iel])
+            j_el = (self.forearm * math.cos(f), -self.forearm * math.sin(f))
+            j_sh = (self.upper_arm * math.cos(u) + j_el[0], -self.upper_arm * math.sin(u) + j_el[1])
+            out.append((ish, j_sh[0] * hx + j_sh[1] * hz))
+            out.append((iel, j_el[0] * hx + j_el[1] * hz))
+        return out

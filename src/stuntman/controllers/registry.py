@@ -25,9 +25,14 @@ import inspect
 import logging
 import pkgutil
 from importlib import metadata
+from pathlib import Path
 
 import stuntman.controllers as _pkg
 from stuntman.control.controller import Controller
+from stuntman.controllers._moved import current_class_path  # re-exported: bundles made before the layout
+
+__all__ = ["current_class_path", "did_you_mean", "get_class", "lookup", "make", "names", "pool_names", "registry",
+           "source_file", "unknown"]
 
 ENTRY_POINT_GROUP = "stuntman.controllers"
 BUILTIN_PACKAGE = "stuntman"
@@ -68,6 +73,23 @@ def controller_modules() -> list[str]:
             continue
         out.append(mod.name)
     return sorted(out)
+
+
+def source_file(cls) -> str:
+    """Where a controller class is defined: its file relative to the ``stuntman`` package for a built-in
+    (``controllers/getup/rollover.py``), the file's full path for a plugin (its module's name where the
+    file is unknown)."""
+    try:
+        path = Path(inspect.getsourcefile(cls) or "")
+    except TypeError:  # a class without a file (built in a session, a C extension)
+        return cls.__module__
+    if not path.name:
+        return cls.__module__
+    root = Path(_pkg.__file__).resolve().parent.parent  # .../stuntman
+    try:
+        return path.resolve().relative_to(root).as_posix()
+    except ValueError:
+        return str(path)
 
 
 def _discover() -> dict[str, list[type[Controller]]]:

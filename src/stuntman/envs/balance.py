@@ -15,7 +15,7 @@ Pushes during the episode
     ``PushProcess``: Poisson, ``rate_hz`` (default 0.25 Hz), U[0, 150] N, 0.2 s; all declared perturbations.
 
 Observation
-    The learned-feature vector (``stuntman.learn.features``, spec 1; 49 values for ``terminator2d``, 117 for
+    The learned-feature vector (``stuntman.sim.features``, spec 1; 49 values for ``terminator2d``, 117 for
     ``skeleton3d``), float32, unbounded.
 
 Action
@@ -45,7 +45,7 @@ import math
 import numpy as np
 
 from stuntman.control import conditions as C
-from stuntman.controllers.balance import Balance, BalanceParams
+from stuntman.controllers.standing.balance import Balance, BalanceParams
 from stuntman.envs.base import PushProcess, SkillEnv
 
 _BALANCE = BalanceParams()  # balance's defaults: the reward's reference point and posture joints

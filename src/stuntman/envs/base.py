@@ -6,10 +6,10 @@ on the pelvis and random PD target offsets, then hand-over), and ``step`` advanc
 ``CONTROL_DT_S`` through the same tick as scenarios, evaluation and sampling (``PerturbedStart._tick``, the
 one control tick of ``stuntman.sim.loop.Stepper``: declared perturbations, the ``ActuatorBank`` with the
 strength limits, ``mj_step``, the ``Audit``). The agent's action
-becomes a servo ``Command`` through ``PDOffsetAction`` (``stuntman.learn.policyfile``), so a learned policy
+becomes a servo ``Command`` through ``PDOffsetAction`` (``stuntman.controllers.learned.policy_file``), so a learned policy
 acts through exactly the path a hand-written controller does. Nothing writes to the state after reset.
 
-Observations are the learned-feature vector (``stuntman.learn.features``, spec 1: joint angles and rates,
+Observations are the learned-feature vector (``stuntman.sim.features``, spec 1: joint angles and rates,
 COM and its velocity relative to the ankles in the heading frame, trunk axes, heights, support margin,
 contacts) as float32; its names are ``env.unwrapped.observation_names``.
 
@@ -26,10 +26,10 @@ import gymnasium as gym
 import numpy as np
 
 from stuntman.controllers import registry as creg
+from stuntman.controllers.learned.policy_file import PDOffsetAction, action_spec
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
-from stuntman.learn.features import features, feature_names
-from stuntman.learn.policyfile import PDOffsetAction, action_spec
 from stuntman.sim.constants import CONTROL_DT_S
+from stuntman.sim.features import features, feature_names
 from stuntman.sim.perturb import Push
 
 PUSH_DURATION_S = 0.2  # pushes during an episode (the reset's push lasts bounds.duration_s)

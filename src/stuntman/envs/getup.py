@@ -10,7 +10,7 @@ Starting state
     process (``bounds``; default the controller's sampling bounds or 150 N, 0.3 s, 0.08 rad).
 
 Observation
-    The learned-feature vector (``stuntman.learn.features``, spec 1; 117 values), float32, unbounded.
+    The learned-feature vector (``stuntman.sim.features``, spec 1; 117 values), float32, unbounded.
 
 Action
     ``Box(-1, 1, (nu,))``: PD target offsets of up to ``action_scale_rad`` = 1.5 rad around the ``stand``

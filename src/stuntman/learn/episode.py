@@ -23,25 +23,16 @@ import numpy as np
 from stuntman.control.actuation import ActuatorBank
 from stuntman.control.controller import Command, Controller, GainRow, gain_vectors
 from stuntman.controllers import registry as creg
-from stuntman.learn.features import features
 from stuntman.sim.audit import Audit
 from stuntman.sim.constants import CONTROL_DT_S, PHYSICS_STEPS_PER_TICK
+from stuntman.sim.features import features
 from stuntman.sim.loop import Stepper
-from stuntman.sim.perturb import Perturbations, Push
+from stuntman.sim.perturb import PerturbationBounds, Perturbations, Push  # PerturbationBounds: re-exported
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import GROUND_FRICTION, World
 
 TIMESTEP_STEPS = PHYSICS_STEPS_PER_TICK  # physics steps per control tick (the name scripts import)
 HOLD_GAINS = (GainRow("*", 4.0, 0.15),)
-
-
-@dataclasses.dataclass(frozen=True)
-class PerturbationBounds:
-    """Bounds of the paper's perturbation process. Defaults are the 'small perturbations' of evaluate."""
-
-    force_max_n: float = 40.0
-    duration_s: float = 0.3
-    target_offset_rad: float = 0.03
 
 
 @dataclasses.dataclass

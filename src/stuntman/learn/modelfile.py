@@ -32,9 +32,9 @@ from pathlib import Path
 import numpy as np
 import skops.io as sio
 
-from stuntman.learn.features import FEATURE_SPEC_VERSION, spec_mismatch_message
 from stuntman.outpaths import nearest_existing, pseudo_filesystem
 from stuntman.safezip import ZipLimitError, read_members, rebuild
+from stuntman.sim.features import FEATURE_SPEC_VERSION, spec_mismatch_message
 
 FORMAT = "stuntman-precondition/1"
 MAX_MODEL_BYTES = 256 * 1024 * 1024  # decompressed, all members together (stuntman's models: a few MB)

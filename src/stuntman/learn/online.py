@@ -29,8 +29,8 @@ import numpy as np
 
 from stuntman.control.conditions import Condition
 from stuntman.learn.classify import FastSVM
-from stuntman.learn.features import feature_names, features
 from stuntman.learn.modelfile import load_model
+from stuntman.sim.features import feature_names, features
 
 
 DOMAIN_TOL_STD = 1.0  # the sampled domain: support-vector box widened by this many training standard deviations

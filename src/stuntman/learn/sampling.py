@@ -47,7 +47,7 @@ import numpy as np
 
 from stuntman.learn.episode import PerturbationBounds, run_stream_episode
 from stuntman.outpaths import pseudo_filesystem
-from stuntman.learn.features import FEATURE_SPEC_VERSION, feature_names, spec_mismatch_message
+from stuntman.sim.features import FEATURE_SPEC_VERSION, feature_names, spec_mismatch_message
 
 DEFAULT_CHUNK = 50
 PARENT_POLL_S = 0.5  # how often a pool worker checks that the sampling process is still alive

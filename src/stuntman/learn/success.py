@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 
 from stuntman.learn.classify import FastSVM
-from stuntman.learn.features import feature_names, features
 from stuntman.learn.modelfile import ModelFileError, load_model
 from stuntman.learn.online import LearnedCondition, resolve_learned
+from stuntman.sim.features import feature_names, features
 
 
 class SuccessModel:

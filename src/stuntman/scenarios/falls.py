@@ -1,7 +1,7 @@
 """``falls``: the 3D skeleton is pushed over in a chosen direction and falls protectively.
 
 Sequence: ``balance`` holds the stance; a large pelvis push drives the capture point out of the support
-(balance reports failure); ``fall`` (controllers/fall3d.py) reacts to the direction of the fall, puts
+(balance reports failure); ``fall`` (controllers/falling/fall_skeleton.py) reacts to the direction of the fall, puts
 the arms out (or sits back and tucks the chin when falling backward) and ends when the body lies at rest;
 ``default`` then holds the body on the ground.
 

@@ -31,8 +31,8 @@ from stuntman.scenarios.kip import kip
 from stuntman.scenarios.stand import stand_2d, stand_3d
 from stuntman.scenarios.stunts import stairs_dive
 from stuntman.scenarios.tackle import tackle
-from stuntman.scenarios.walk3d import walk_3d
 from stuntman.scenarios.terminator import terminator, terminator_ball
+from stuntman.scenarios.walk3d import walk_3d
 from stuntman.sim.perturb import DIRECTIONS_DEG, MAX_PUSH_FORCE_N
 
 ENTRY_POINT_GROUP = "stuntman.scenarios"
@@ -94,7 +94,7 @@ def _range(lo, hi, unit: str) -> str:
     return f"a number from {lo:g} to {hi:g}{unit}"
 
 
-TAKEOFF_RANGE_DEG = (10.0, 60.0)  # plunge-and-roll clamps its takeoff angle to this (controllers/stunts3d.py)
+TAKEOFF_RANGE_DEG = (10.0, 60.0)  # plunge-and-roll clamps its takeoff angle to this (controllers/stunts/plunge_and_roll.py)
 # the built-ins' parameters: (scenario, parameter) -> (allowed values in words, parse)
 PARAMETERS: dict[tuple[str, str], tuple[str, Callable[[str], Any]]] = {
     ("falls", "direction"): (", ".join(DIRECTIONS_DEG) + " or an angle in degrees from the heading (90 = left)",

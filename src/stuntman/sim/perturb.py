@@ -131,6 +131,17 @@ def peak_push_load(pushes: list[tuple[float, float, float]], slack_s: float = 0.
     return peak, when
 
 
+@dataclasses.dataclass(frozen=True)
+class PerturbationBounds:
+    """Bounds of the paper's perturbation process (the push a sampled or evaluated episode draws: force up to
+    ``force_max_n`` for ``duration_s``, servo targets offset by up to ``target_offset_rad``). Defaults are the
+    'small perturbations' of evaluate; a controller may declare its own (``sampling_bounds``)."""
+
+    force_max_n: float = 40.0
+    duration_s: float = 0.3
+    target_offset_rad: float = 0.03
+
+
 @dataclasses.dataclass
 class Push:
     character: str

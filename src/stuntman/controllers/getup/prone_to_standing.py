@@ -42,8 +42,8 @@ from stuntman.control.kinematics import Legs3D, rz
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.getup.common import (PRONE, KeyframeFSM, any_body_touches, body_touches, deg_vec,
                                                two_stage_path)
-from stuntman.sim.geometry import convex_hull, signed_distance
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
+from stuntman.sim.geometry import convex_hull, signed_distance
 
 
 @dataclasses.dataclass(frozen=True)
@@ -374,12 +374,12 @@ class ProneToStanding(KeyframeFSM):
         self.q_back = deg_vec(info, prm.squat_back_deg)
         self.q_up = deg_vec(info, prm.squat_up_deg)
         self.q_stand = deg_vec(info, prm.pts_stand_deg)
-        from stuntman.controllers.balance import Balance
+        from stuntman.controllers.standing.balance import Balance
 
         self.settle_law = Balance(info)  # "settle" runs balance's control law (not its conditions)
-        from stuntman.controllers.step3d import ProtectiveStepParams
+        from stuntman.controllers.stepping.protective_step import ProtectiveStepParams
 
-        self.legs = Legs3D(info, ProtectiveStepParams().reach_frac)  # leg IK for "narrow" (step3d's reach)
+        self.legs = Legs3D(info, ProtectiveStepParams().reach_frac)  # leg IK for "narrow" (protective-step's reach)
         self.kp_n, self.kv_n = gain_vectors(info, prm.narrow_gains)
         self.kp_hop, self.kv_hop = gain_vectors(info, prm.hop_gains)
         self.q_narrow = self.q_stand.copy()  # "narrow": joint targets

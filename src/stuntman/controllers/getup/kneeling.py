@@ -2,12 +2,12 @@
 
 Implemented: ``kneel`` from prone and ``kneel-to-stand`` (KneelToStand, a dynamic lunge through the
 half-kneel into a step stance for ``step-to-stand``). From supine (LyingOnBackToKneel) a separate controller,
-``kneel-from-back`` (``kneel_supine.py``), rolls backward onto the belly and then runs this ``kneel``: here the
+``kneel-from-back`` (``kneel_from_back.py``), rolls backward onto the belly and then runs this ``kneel``: here the
 forward route (tucked sit -> over the feet) cannot work (with 20 deg of ankle dorsiflexion the COM stays about
 0.33 m behind the ankles), so ``kneel``'s pre-conditions do not accept a supine body. The controller is a closed-loop finite state machine whose
 transitions are triggered by sensed contacts, angles and the COM relative to the current support
 (knees, feet, hands); elapsed time is only a safeguard (``time_budget_s``). It uses a small planar
-forward-kinematics helper (``_Planar``) that turns the hinge angles, the pelvis position and the trunk
+forward-kinematics helper (``control.kinematics.Planar2D``) that turns the hinge angles, the pelvis position and the trunk
 orientation into joint positions (hips, knees, ankles, shoulders, hands): proprioception, read from
 ``Sensors`` only.
 
@@ -25,13 +25,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.kinematics import Planar2D
 from stuntman.control.params import FrozenMap, Params
-from stuntman.learn.episode import PerturbationBounds
+from stuntman.controllers.getup.common import body_touches
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
+from stuntman.sim.perturb import PerturbationBounds
 
 K2S_FRONT, K2S_REAR = "l", "r"  # kneel-to-stand: the left leg swings forward, the right knee stays down
 
@@ -121,80 +122,16 @@ def tuck_deg(p: KneelParams) -> dict[str, float]:
 PROP_BODIES = ("forearm_l", "forearm_r", "thigh_l", "thigh_r", "shank_l", "shank_r")  # non-foot supports
 
 
-class _Planar:
-    """Planar forward kinematics of ``terminator2d`` from the sensors (segment lengths from the
-    anthropometric table scaled to the character's height). ``points(s)`` returns x, z of the hips,
-    knees, ankles, shoulder, elbows and hands and the trunk pitch (rad, + forward)."""
-
-    def __init__(self, info):
-        sh = info.height_m / anth.REFERENCE_HEIGHT_M
-        seg = anth.SEGMENTS
-        self.thigh = seg["thigh"].length_m * sh
-        self.shank = seg["shank"].length_m * sh
-        self.upper_arm = seg["upper_arm"].length_m * sh
-        self.forearm = (seg["forearm"].length_m + 0.9 * seg["hand"].length_m) * sh  # to the palm
-        self.omph = seg["lower_trunk"].length_m * sh
-        self.shoulder = (seg["mid_trunk"].length_m + seg["upper_trunk"].length_m) * sh \
-            - anth.SHOULDER_DROP_FRAC * info.height_m
-        self.idx = {n: i for i, n in enumerate(info.hinges)}
-
-    def trunk_pitch(self, s) -> float:
-        up = s.trunk_up
-        return math.atan2(float(up[0]), float(up[2]))
-
-    def points(self, s) -> dict:
-        q, i = s.q, self.idx
-        pt = self.trunk_pitch(s)
-        p = pt - float(q[i["waist_flexion"]])
-        hx, hz = float(s.root_pos[0]), float(s.root_pos[2])
-        out = {"hip": (hx, hz), "trunk_pitch": pt}
-        ox, oz = hx + self.omph * math.sin(p), hz + self.omph * math.cos(p)
-        sx, sz = ox + self.shoulder * math.sin(pt), oz + self.shoulder * math.cos(pt)
-        out["shoulder"] = (sx, sz)
-        for side in "lr":
-            a = p - float(q[i[f"hip_flexion_{side}"]])
-            kx, kz = hx - self.thigh * math.sin(a), hz - self.thigh * math.cos(a)
-            b = a + float(q[i[f"knee_flexion_{side}"]])
-            out[f"knee_{side}"] = (kx, kz)
-            out[f"ankle_{side}"] = (kx - self.shank * math.sin(b), kz - self.shank * math.cos(b))
-            u = pt - float(q[i[f"shoulder_flexion_{side}"]])
-            ex, ez = sx - self.upper_arm * math.sin(u), sz - self.upper_arm * math.cos(u)
-            f = u - float(q[i[f"elbow_flexion_{side}"]])
-            out[f"hand_{side}"] = (ex - self.forearm * math.sin(f), ez - self.forearm * math.cos(f))
-        out["knee_x"] = 0.5 * (out["knee_l"][0] + out["knee_r"][0])
-        return out
-
-    def arm_torques(self, s, fx: float, fz: float) -> list[tuple[int, float]]:
-        """Shoulder and elbow torques that make the two hands push the body with (fx, fz) in total
-        (N, world frame, acting on the body): tau = J^T f_hand with f_hand = -(fx, fz) / 2 per hand."""
-        pt = self.trunk_pitch(s)
-        out = []
-        hx, hz = -0.5 * fx, -0.5 * fz
-        for side in "lr":
-            ish, iel = self.idx[f"shoulder_flexion_{side}"], self.idx[f"elbow_flexion_{side}"]
-            u = pt - float(s.q[ish])
-            f = u - float(s.q[iel])
-            j_el = (self.forearm * math.cos(f), -self.forearm * math.sin(f))
-            j_sh = (self.upper_arm * math.cos(u) + j_el[0], -self.upper_arm * math.sin(u) + j_el[1])
-            out.append((ish, j_sh[0] * hx + j_sh[1] * hz))
-            out.append((iel, j_el[0] * hx + j_el[1] * hz))
-        return out
-
-
-def _body(s, name: str) -> bool:
-    return bool(s.body_contact[s.character.body_index[name]])
-
-
 def _knees_down(s) -> bool:
-    return _body(s, "shank_l") and _body(s, "shank_r")
+    return body_touches(s, "shank_l") and body_touches(s, "shank_r")
 
 
 def _hands_down(s) -> bool:
-    return _body(s, "forearm_l") or _body(s, "forearm_r")
+    return body_touches(s, "forearm_l") or body_touches(s, "forearm_r")
 
 
 def _head_or_trunk_down(s) -> bool:
-    return _body(s, "head") or _body(s, "torso")
+    return body_touches(s, "head") or body_touches(s, "torso")
 
 
 def _nothing_in_the_way(s, radius_m: float) -> bool:
@@ -210,7 +147,7 @@ def _lying_down(s, pelvis_max_m: float) -> bool:
     if s.orientation != "prone":
         return False
     low = s.pelvis_height < pelvis_max_m
-    return s.lying or (low and (_head_or_trunk_down(s) or _body(s, "pelvis")))
+    return s.lying or (low and (_head_or_trunk_down(s) or body_touches(s, "pelvis")))
 
 
 def _prone_propped(s, pelvis_max_m: float) -> bool:
@@ -219,7 +156,7 @@ def _prone_propped(s, pelvis_max_m: float) -> bool:
     alone do not count."""
     if s.orientation != "prone" or s.pelvis_height >= pelvis_max_m:
         return False
-    return any(_body(s, b) for b in PROP_BODIES)
+    return any(body_touches(s, b) for b in PROP_BODIES)
 
 
 def nothing_in_the_way(radius_m: float) -> C.Condition:
@@ -326,7 +263,7 @@ class Kneel(Controller):
         if p != KneelParams():  # the class level already holds the defaults'
             pre, post, self.perf_kneeling, self.perf_controlled = kneel_conditions(p)
             self.adopt_conditions(Kneel, (pre, post, Kneel.perf))
-        self.kin = _Planar(info)
+        self.kin = Planar2D(info)
         self.kp, self.kv = gain_vectors(info, p.stiff_gains)
         self.kp_soft, self.kv_soft = gain_vectors(info, p.soft_gains)
         self.q_hands = info.pose_vector(hands_deg(p))
@@ -394,7 +331,7 @@ class Kneel(Controller):
         self.prev_sh = (sx, sz)
         t = s.t - self.t_phase
         if self.phase == "hands":
-            if t > p.hands_min_s and _body(s, "forearm_l") and _body(s, "forearm_r") and s.at_rest:
+            if t > p.hands_min_s and body_touches(s, "forearm_l") and body_touches(s, "forearm_r") and s.at_rest:
                 self._go("tuck", s)
                 self.leg_target = {i: float(s.q[i]) for i in self.i_hip + self.i_knee}
             else:
@@ -637,7 +574,7 @@ class KneelToStandLunge(Controller):
         if p != KneelToStandParams():  # the class level already holds the defaults'
             pre, self.post_stance, perf = lunge_conditions(p)
             self.adopt_conditions(KneelToStandLunge, (pre, KneelToStandLunge.post, perf))
-        self.kin = _Planar(info)
+        self.kin = Planar2D(info)
         self.kp, self.kv = gain_vectors(info, p.ankle_gains)
         self.q_base = info.pose_vector(dict(p.kneel_deg, **p.arms_back_deg))
         self.ix = self.kin.idx
@@ -786,7 +723,7 @@ class KneelToStandLunge(Controller):
             if self.phase == "fold":
                 self._ramp(T, ikf, math.radians(p.fold_knee_deg), p.fold_rate_rad_s)
                 self._ramp(T, iaf, math.radians(p.swing_ankle_deg), p.fold_rate_rad_s)
-                if (not (_body(s, f"shank_{F}") or _body(s, f"foot_{F}"))
+                if (not (body_touches(s, f"shank_{F}") or body_touches(s, f"foot_{F}"))
                         and s.q[ikf] > math.radians(p.folded_knee_deg)
                         and s.t - self.t_phase >= p.fold_min_s):
                     self._go("swing", s)
@@ -890,7 +827,7 @@ class KneelToStand(CompositeController):
     time_budget_s = float("inf")
 
     def __init__(self, info):
-        from stuntman.controllers.stepping import StepToStand
+        from stuntman.controllers.stepping.planar import StepToStand
 
         self.lunge = KneelToStandLunge(info)
         super().__init__(info, "kneel-to-stand", [self.lunge, StepToStand(info)], weight=KneelToStandLunge.weight)

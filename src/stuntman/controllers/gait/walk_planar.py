@@ -73,8 +73,8 @@ import math
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
-from stuntman.controllers import _gait_common as G
-from stuntman.controllers._gait_common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
+from stuntman.controllers.gait import common as G
+from stuntman.controllers.gait.common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
 
 @dataclasses.dataclass(frozen=True)
 class Gait(G.GaitKeyframes):
@@ -210,7 +210,7 @@ class Walk(G._GaitController):
     eval_horizon_s = 15.0
     eval_steps = 20  # steps the evaluation goal asks for
     params_cls = WalkParams
-    params_name = "walk-2d"  # walk3d's Walk3D is also "walk"
+    params_name = "walk-2d"  # walk_skeleton.py's Walk3D is also "walk"
 
     pre, post, perf = conditions(WalkParams())
 

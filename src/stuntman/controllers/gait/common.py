@@ -1,7 +1,7 @@
 """Shared machinery of the SIMBICON-style ``walk`` controllers (Yin, Loken and van de Panne 2007).
 
-``walk.py`` (terminator2d) and ``walk3d.py`` (skeleton3d) run the same pose-control state machine
-(LAUNCH from standing, LIFT / STRIKE steps, a stop); this private module (the registry skips it) holds
+``walk_planar.py`` (terminator2d) and ``walk_skeleton.py`` (skeleton3d) run the same pose-control state machine
+(LAUNCH from standing, LIFT / STRIKE steps, a stop); this common module (the registry skips it) holds
 what is the same in both: the gait keyframe fields, the per-stance-side gain tables, the FSM bookkeeping
 (reset, the step-count goal, ``stop``, the post-condition gate), the LAUNCH ankle law and its end test,
 the level swing foot, the clamped swing-hip torque and the arm swing, and ``GaitParams``, the tunables

@@ -1,7 +1,7 @@
 """Shared machinery of the chair family (``sit``, ``lean-forward``, ``rise``; paper 6.1.3, 6.3).
 
-``chair.py`` (terminator2d) and ``chair3d.py`` (skeleton3d) implement the same three closed-loop pose
-controllers; this private module (the registry skips it) holds what is the same law in both: the seat and
+``planar.py`` (terminator2d) and ``skeleton.py`` (skeleton3d) implement the same three closed-loop pose
+controllers; this common module (the registry skips it) holds what is the same law in both: the seat and
 contact tests, the conditions built from them, the seated nominal start, the ankle centre-of-pressure (COP)
 law and the hip strategy, the keyframe blend, and the finite-state machines of ``sit``, ``lean-forward`` and
 the keyframe-path part of ``rise``, and ``ChairParams``, the tunables both share, which each family

@@ -1,6 +1,6 @@
 """``tackle`` on the 3D skeleton (paper 6.2.2, Fig. 11): a diving tackle into another character.
 
-From standing, the takeoff is ``plunge-and-roll``'s (lean, crouch, push: ``stunts3d``), at a flat takeoff
+From standing, the takeoff is ``plunge-and-roll``'s (lean, crouch, push: ``plunge_and_roll.py``), at a flat takeoff
 angle; from a walk it is a lunge step and a drive off the lead foot (``stride_*``, ``drive_*`` of ``TackleParams``); then the
 arms reach forward at chest height, close around whatever they strike (another character, sensed as a
 contact well above the floor) and the body falls with the struck one; the hands then brace the landing and
@@ -16,7 +16,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, Goal, StartSpec, gain_vectors
 from stuntman.control.params import FrozenMap
-from stuntman.controllers import stunts3d as P
+from stuntman.controllers.stunts import plunge_and_roll as P
 
 STRIKE_BODIES = ("hand_l", "hand_r", "forearm_l", "forearm_r", "upper_arm_l", "upper_arm_r", "torso", "head")
 

@@ -29,7 +29,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow
 from stuntman.control.params import FrozenMap
-from stuntman.controllers import _chair_common as K
+from stuntman.controllers.chair import common as K
 from stuntman.sim.constants import CONTROL_DT_S
 
 CHARACTERS = ("terminator2d",)
@@ -198,7 +198,7 @@ def _com_over_feet(p: Chair2DParams) -> Condition:
 
 # --- the controllers ---------------------------------------------------------------------------------------
 class _ChairController(K._ChairBase):
-    """Shared machinery (_chair_common) in the plane: the COM relative to the ankles along x."""
+    """Shared machinery (chair.common) in the plane: the COM relative to the ankles along x."""
 
     builtin = False
     characters = CHARACTERS
@@ -258,7 +258,7 @@ class Sit(_ChairController, K._SitBase):
     """
 
     builtin = True
-    params_name = "sit-2d"  # chair3d's Sit3D is also "sit"
+    params_name = "sit-2d"  # skeleton.py's Sit3D is also "sit"
     time_budget_s = 6.0
     eval_horizon_s = 6.0
 
@@ -306,7 +306,7 @@ class LeanForward(_ChairController, K._LeanForwardBase):
     """
 
     builtin = True
-    params_name = "lean-forward-2d"  # chair3d's LeanForward3D is also "lean-forward"
+    params_name = "lean-forward-2d"  # skeleton.py's LeanForward3D is also "lean-forward"
     time_budget_s = 4.0
     eval_horizon_s = 4.0
 
@@ -360,7 +360,7 @@ class Rise(_ChairController, K._RiseBase):
     """
 
     builtin = True
-    params_name = "rise-2d"  # chair3d's Rise3D is also "rise"
+    params_name = "rise-2d"  # skeleton.py's Rise3D is also "rise"
     time_budget_s = 6.0
     eval_horizon_s = 6.0
 

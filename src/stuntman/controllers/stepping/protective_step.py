@@ -78,7 +78,7 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.kinematics import Legs3D, rz
 from stuntman.control.params import FrozenMap, Params
-from stuntman.controllers import balance as B
+from stuntman.controllers.standing import balance as B
 from stuntman.sim.constants import GRAVITY
 from stuntman.sim.geometry import signed_distance
 

@@ -71,9 +71,9 @@ import math
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
-from stuntman.controllers import _gait_common as G
-from stuntman.controllers import balance as B
-from stuntman.controllers._gait_common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
+from stuntman.controllers.gait import common as G
+from stuntman.controllers.gait.common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
+from stuntman.controllers.standing import balance as B
 
 @dataclasses.dataclass(frozen=True)
 class Gait(G.GaitKeyframes):

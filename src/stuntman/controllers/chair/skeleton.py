@@ -34,7 +34,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
-from stuntman.controllers import _chair_common as K
+from stuntman.controllers.chair import common as K
 from stuntman.sim.constants import CONTROL_DT_S
 
 CHARACTERS = ("skeleton3d",)
@@ -290,7 +290,7 @@ def rise_conditions(p: Chair3DParams) -> tuple[Condition, Condition, Condition, 
 
 # --- the controllers ---------------------------------------------------------------------------------------
 class _Chair3DController(K._ChairBase):
-    """Shared machinery (_chair_common) in the heading frame, plus frontal-plane balance and a time budget
+    """Shared machinery (chair.common) in the heading frame, plus frontal-plane balance and a time budget
     that a holding posture may lift."""
 
     builtin = False

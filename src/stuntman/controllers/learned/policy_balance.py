@@ -1,9 +1,9 @@
 """Learned policies as pool members: ``PolicyController`` and the named ``policy-balance``.
 
 Description
-    A ``PolicyController`` runs a policy file (``stuntman.learn.policyfile``: ONNX through onnxruntime, a
+    A ``PolicyController`` runs a policy file (``stuntman.controllers.learned.policy_file``: ONNX through onnxruntime, a
     metadata block, no pickle and no code from the file). Each tick it computes the learned-feature vector
-    of the sensors (heading frame, ``stuntman.learn.features``), runs the network once, and turns its action
+    of the sensors (heading frame, ``stuntman.sim.features``), runs the network once, and turns its action
     into a servo command (``PDOffsetAction``: PD target offsets around the ``stand`` pose with the gains of
     the hand-written controller for the same skill), which the actuators clamp to the strength table like
     every other command. A file made for another character, observation spec or skill is refused with a
@@ -47,7 +47,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, StartSpec
 from stuntman.control.params import Params
-from stuntman.learn.features import observation
+from stuntman.sim.features import observation
 
 POLICY_DIR = Path(__file__).resolve().parent.parent / "data" / "policies"
 
@@ -75,7 +75,7 @@ class Skill:
 
 
 def _balance_skill(p: PolicyBalanceParams = PolicyBalanceParams()) -> Skill:
-    from stuntman.controllers.balance import Balance
+    from stuntman.controllers.standing.balance import Balance
 
     pre = (C.feet_on_ground() & C.only_feet_touch() & C.com_in_support() & C.com_speed_below(p.pre_com_speed_max_m_s)
            & C.trunk_tilt_below(p.pre_tilt_max_deg))
@@ -110,7 +110,7 @@ class PolicyController(Controller):
 
     def __init__(self, info):
         super().__init__(info)
-        from stuntman.learn.policyfile import load_policy
+        from stuntman.controllers.learned.policy_file import load_policy
 
         self.policy = load_policy(self.policy_path(), info, skill=self.skill)
         self.serves = SKILLS[self.skill]().reference  # the goal it shares (supervisor: rank_by_success)
@@ -149,7 +149,7 @@ class PolicyBalance(PolicyController):
 def policy_controller_class(path: str | Path, name: str | None = None) -> type[PolicyController]:
     """A controller class running the policy file ``path`` (its skill and character from the metadata);
     raises ``PolicyFileError`` for a file that is not a stuntman policy or serves an unknown skill."""
-    from stuntman.learn.policyfile import PolicyFileError, read_metadata
+    from stuntman.controllers.learned.policy_file import PolicyFileError, read_metadata
 
     path = Path(path).resolve()
     meta = read_metadata(path)

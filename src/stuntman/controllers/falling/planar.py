@@ -281,7 +281,7 @@ class Fall(_Phased):
     """
 
     name = "fall"
-    params_name = "fall-2d"  # fall3d.Fall3D is ``fall`` on skeleton3d, with other params
+    params_name = "fall-2d"  # fall_skeleton.Fall3D is ``fall`` on skeleton3d, with other params
     weight = 8
     time_budget_s = 5.0
     eval_horizon_s = 5.0

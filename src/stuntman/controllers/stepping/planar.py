@@ -102,7 +102,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
-from stuntman.controllers import balance as B
+from stuntman.controllers.standing import balance as B
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
 

@@ -1,7 +1,7 @@
 """``fall`` on the 3D skeleton: a protective fall in any direction (paper 6.1.2, Fig. 6).
 
 One controller class, ``Fall3D`` (name ``fall``, character ``skeleton3d``); the planar ``fall`` lives in
-``falling.py``. It is a short state-triggered FSM: every phase change is triggered by a sensed contact or
+``falling/planar.py``. It is a short state-triggered FSM: every phase change is triggered by a sensed contact or
 trunk state; time only bounds a phase as a safeguard.
 
 Geometry used by the arm reach (verified against the model): with the torso frame x forward, y left, z up,

@@ -6,7 +6,7 @@ about 0.33 m behind the ankles), so the controller rolls over backwards: the leg
 the body rolls back onto the shoulders and up into a brief headstand on head and hands, the hands planted
 beside the head pushing the floor so the hips pass over it (without the push the roll stalls in a "candle"
 on the head), and the legs come down beyond the head onto the shins. It comes down prone, lets the body
-settle softly on the belly until the prone ``kneel``'s (``stuntman.controllers.kneeling.Kneel``)
+settle softly on the belly until the prone ``kneel``'s (``stuntman.controllers.getup.kneeling.Kneel``)
 pre-condition holds, and then hands the push-up, tuck and rise to an internal ``Kneel`` instance (composition,
 no copy), so the kneeling end state is exactly the one ``kneel-to-stand`` is built to take over.
 
@@ -29,10 +29,12 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.kinematics import Planar2D
 from stuntman.control.params import FrozenMap, Params
-from stuntman.controllers.kneeling import Kneel, _body, _Planar, nothing_in_the_way
-from stuntman.learn.episode import PerturbationBounds
+from stuntman.controllers.getup.common import body_touches
+from stuntman.controllers.getup.kneeling import Kneel, nothing_in_the_way
 from stuntman.sim.constants import CONTROL_DT_S
+from stuntman.sim.perturb import PerturbationBounds
 
 
 
@@ -191,7 +193,7 @@ class KneelFromBack(Controller):
         if p != KneelFromBackParams():  # the class level already holds the defaults'
             pre, self.perf_controlled = conditions(p)
             self.adopt_conditions(KneelFromBack, (pre, KneelFromBack.post, KneelFromBack.perf))
-        self.kin = _Planar(info)
+        self.kin = Planar2D(info)
         self.kp, self.kv = gain_vectors(info, p.stiff_gains)
         self.q_swing = info.pose_vector(p.swing_deg)
         self.q_roll = info.pose_vector(p.roll_deg)
@@ -294,7 +296,7 @@ class KneelFromBack(Controller):
         stp = rate * CONTROL_DT_S
         self.target += np.clip(goal - self.target, -stp, stp)
         T = self.target.copy()
-        if self.phase in ("roll", "land") and (_body(s, "forearm_l") or _body(s, "forearm_r")):
+        if self.phase in ("roll", "land") and (body_touches(s, "forearm_l") or body_touches(s, "forearm_r")):
             fx, fz = (prm.roll_push_fx_n, prm.roll_push_fz_n) if self.phase == "roll" else (0.0, prm.land_push_fz_n)
             for i, tau in self.kin.arm_torques(s, fx, fz):
                 T[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])

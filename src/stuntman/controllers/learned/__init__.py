@@ -1,0 +1,11 @@
+"""Learned policies: controllers whose action comes from a trained network (ONNX) rather than a hand-written law.
+
+==================  ============  =====================
+controller          character     file
+==================  ============  =====================
+``policy-balance``  terminator2d  ``policy_balance.py``
+==================  ============  =====================
+
+``policy_file.py`` is the policy-file format (ONNX with a metadata block, the observation and action specs);
+``stuntman.learn.policyfile`` re-exports it under its former name.
+"""
