@@ -7,7 +7,7 @@ import dataclasses
 
 from stuntman.control import conditions as C
 from stuntman.control.params import FrozenMap
-from stuntman.controllers.balance import Balance, BalanceParams
+from stuntman.controllers.standing.balance import Balance, BalanceParams
 from stuntman.sim.constants import CONTROL_DT_S  # the control tick: the supervisor calls step() at 50 Hz
 
 

@@ -1,7 +1,9 @@
 """The controller registry: names -> classes, with errors that list what exists.
 
 Built-in controllers are found automatically: every concrete ``Controller`` subclass defined in a module
-of ``stuntman.controllers`` (private classes, ``_Name``, and those with ``builtin = False`` are left out).
+of ``stuntman.controllers`` or of its skill-family subpackages (``standing/``, ``getup/``, ...), searched
+recursively; private modules (``_name``), the families' ``common`` modules and this one are skipped, and so
+are private classes, ``_Name``, and those with ``builtin = False``.
 Those with ``default_pool = False`` (the learned policies) are registered but join a scenario's pool only
 when it names them (``pool_names``).
 Third-party packages register through the entry-point group ``stuntman.controllers`` (each entry point
@@ -23,9 +25,14 @@ import inspect
 import logging
 import pkgutil
 from importlib import metadata
+from pathlib import Path
 
 import stuntman.controllers as _pkg
 from stuntman.control.controller import Controller
+from stuntman.controllers._moved import current_class_path  # re-exported: bundles made before the layout
+
+__all__ = ["current_class_path", "did_you_mean", "get_class", "lookup", "make", "names", "pool_names", "registry",
+           "source_file", "unknown"]
 
 ENTRY_POINT_GROUP = "stuntman.controllers"
 BUILTIN_PACKAGE = "stuntman"
@@ -51,15 +58,47 @@ def unknown(what: str, name: str, valid) -> str:
     return f"unknown {what} {name!r}; {did_you_mean(name, valid)}valid: {', '.join(valid)}"
 
 
+SKIPPED_MODULES = ("registry", "common")  # not controller modules (the registry; a family's shared helpers)
+
+
+def controller_modules() -> list[str]:
+    """The dotted names of the modules that may define built-in controllers, sorted: every module of this
+    package and of its subpackages (recursively) but private ones (``_name``, at any level) and
+    ``SKIPPED_MODULES``; a subpackage's ``__init__`` defines none (it documents its family)."""
+    out = []
+    for mod in pkgutil.walk_packages(_pkg.__path__, prefix=f"{_pkg.__name__}."):
+        last = mod.name.rsplit(".", 1)[-1]
+        parts = mod.name[len(_pkg.__name__) + 1:].split(".")
+        if mod.ispkg or last in SKIPPED_MODULES or any(p.startswith("_") for p in parts):
+            continue
+        out.append(mod.name)
+    return sorted(out)
+
+
+def source_file(cls) -> str:
+    """Where a controller class is defined: its file relative to the ``stuntman`` package for a built-in
+    (``controllers/getup/rollover.py``), the file's full path for a plugin (its module's name where the
+    file is unknown)."""
+    try:
+        path = Path(inspect.getsourcefile(cls) or "")
+    except TypeError:  # a class without a file (built in a session, a C extension)
+        return cls.__module__
+    if not path.name:
+        return cls.__module__
+    root = Path(_pkg.__file__).resolve().parent.parent  # .../stuntman
+    try:
+        return path.resolve().relative_to(root).as_posix()
+    except ValueError:
+        return str(path)
+
+
 def _discover() -> dict[str, list[type[Controller]]]:
-    """Every concrete Controller subclass defined in a module of this package (one file per controller
-    family), keyed by its ``name``. One name may have one implementation per character kind (``fall``
+    """Every concrete Controller subclass defined in a controller module (``controller_modules``: one file
+    per controller or per small family), keyed by its ``name``. One name may have one implementation per character kind (``fall``
     for the terminator and for the skeleton), never two for the same kind."""
     found: dict[str, list[type[Controller]]] = {}
-    for mod in sorted(pkgutil.iter_modules(_pkg.__path__), key=lambda m: m.name):
-        if mod.name in ("registry",) or mod.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{_pkg.__name__}.{mod.name}")
+    for name in controller_modules():
+        module = importlib.import_module(name)
         for _, obj in inspect.getmembers(module, inspect.isclass):
             if (issubclass(obj, Controller) and obj.__module__ == module.__name__
                     and not inspect.isabstract(obj) and not obj.__name__.startswith("_")
