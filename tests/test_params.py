@@ -183,9 +183,9 @@ def test_no_controller_module_keeps_tunables_as_globals():
     import stuntman.controllers as pkg
 
     allowed = {"CONTROL_DT_S"}  # imported from sim.constants where used; never a tunable
-    modules = [importlib.import_module(f"{pkg.__name__}.{m.name}") for m in pkgutil.iter_modules(pkg.__path__)
-               if m.name != "registry"]
-    assert len(modules) >= 20
+    modules = [importlib.import_module(m.name) for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + ".")
+               if not m.name.endswith(".registry")]
+    assert len(modules) >= 30  # the family packages and every module in them
     for mod in modules:
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
@@ -194,7 +194,8 @@ def test_no_controller_module_keeps_tunables_as_globals():
                 numbers = [c for c in ast.walk(node) if isinstance(c, ast.Constant)
                            and isinstance(c.value, (int, float)) and not isinstance(c.value, bool) and c.value != 0]
                 if isinstance(t, ast.Name) and numbers:  # a module-level name holding numbers: a tunable
-                    assert t.id in allowed, f"{mod.__name__}.{t.id} is a module-level tunable"
+                    # a file-format version number (learned/policy_file.py) is not a tunable
+                    assert t.id in allowed or t.id.endswith("_VERSION"), f"{mod.__name__}.{t.id} is a module-level tunable"
 
 
 def test_params_base_is_what_converted_classes_use():
