@@ -59,13 +59,27 @@ def test_hands_land_before_head_and_trunk_in_forward_and_sideways_falls(directio
     assert not m["head_touched"] or g["head"] > g["trunk"], g  # the head never strikes first
 
 
+def _head_hits(r) -> list[dict]:
+    """The head's own impacts as the loads audit measures them (only while the head touches, physics rate)."""
+    return r.summary["characters"]["c0"]["audit"]["loads"]["head_impacts"]
+
+
 @pytest.mark.parametrize("direction", ["forward", "left", "back"])
-def test_head_lands_slower_than_a_passive_body(direction):
-    active = impact_measures(_run(direction))
-    passive = impact_measures(_run(direction, passive=True))
-    assert passive["head_touched"]  # the relaxed body strikes its head
-    assert active["head_impact_speed"] < 0.7 * passive["head_impact_speed"], (active, passive)
-    assert active["head_peak_decel"] < passive["head_peak_decel"], (active, passive)
+def test_head_spared_compared_with_a_passive_body(direction):
+    """The relaxed body strikes its head; with ``fall`` the head does not touch, or touches slower and with
+    a lower peak acceleration. Forward and backward the head also comes down slower as the trunk lands (the
+    proxy ``impact_measures`` reports; sideways the bent, yielding arms that keep the wrists within their
+    tolerance let the trunk land about as fast as a passive one, the head held off the floor)."""
+    hits_p, hits_a = _head_hits(_run(direction, passive=True)), _head_hits(_run(direction))
+    assert hits_p  # the relaxed body strikes its head
+    if hits_a:
+        assert max(h["speed_mps"] for h in hits_a) < 0.7 * max(h["speed_mps"] for h in hits_p), (hits_a, hits_p)
+        assert max(h["peak_g"] for h in hits_a) < max(h["peak_g"] for h in hits_p), (hits_a, hits_p)
+    if direction != "left":
+        active = impact_measures(_run(direction))
+        passive = impact_measures(_run(direction, passive=True))
+        assert active["head_impact_speed"] < 0.7 * passive["head_impact_speed"], (active, passive)
+        assert active["head_peak_decel"] < passive["head_peak_decel"], (active, passive)
 
 
 def test_falls_to_the_side_turns_toward_the_fall():
@@ -113,4 +127,29 @@ def test_falls_report_rows_and_summary():
     rows = falls_report(seeds=(0,), directions=(90,))
     assert {r["mode"] for r in rows} == {"fall", "passive"}
     s = summarize_report(rows)
-    assert s["fall"]["arms_first_fwd_side"] == 1.0 and s["head_speed_reduction"] >= 0.3
+    assert s["fall"]["arms_first_fwd_side"] == 1.0
+    assert s["passive"]["head_touched"] == 1.0 and s["fall"]["head_touched"] == 0.0, s
+
+
+def test_forward_fall_keeps_the_wrists_within_their_tolerance():
+    """The arms land bent and yield: each hand's peak contact force (10 ms average, loads audit) stays below
+    the distal-radius fracture load (``sim.loads.TOLERANCES["wrist_force"]``; straight arms took 3.7 kN)."""
+    from stuntman.sim.loads import TOLERANCES
+
+    r = _run("forward")
+    loads = r.summary["characters"]["c0"]["audit"]["loads"]
+    weight_n = r.world.characters[0].info.mass_kg * 9.81
+    limit = TOLERANCES["wrist_force"].limit
+    for hand in ("hand_l", "hand_r"):
+        peak_n = loads["contact_peak_bw"][hand] * weight_n
+        assert 0.3 * limit < peak_n < limit, (hand, peak_n)  # the hand did take load, below the tolerance
+    assert not [e for e in loads["exceedances"] if e["load"] == "wrist_force"], loads["exceedances"]
+
+
+def test_hard_backward_push_rolls_back_without_a_head_first_impact():
+    """A 700 N backward push (fig1's at 450 N): the body sits and rolls back on its rounded back, chin
+    tucked; ``fall`` does not fail its own head-first check and reaches its post-condition."""
+    r = _run("back", script=("2.0 push 700 back 0.2",))
+    fails = [e["reason"] for e in r.events if e["event"] == "failure" and e["controller"] == "fall"]
+    assert not fails, fails
+    assert ("success", "fall") in _events(r)

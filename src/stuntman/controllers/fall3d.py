@@ -22,6 +22,7 @@ import numpy as np
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
 from stuntman.control.params import FrozenMap, Params
+from stuntman.sim.constants import GRAVITY
 
 # --- body groups (skeleton3d body names) ----------------------------------------------------------------
 HAND_BODIES = ("hand_l", "hand_r")
@@ -51,12 +52,18 @@ class Fall3DParams(Params):
     side_weight_min: float = 0.25  # |sin(direction)| below this: no sideways component in the posture blend
 
     # --- arm reach (world frame) ------------------------------------------------------------------------
-    reach_ahead_deg: float = 30.0  # the arms point this far from straight down toward the fall direction
+    reach_ahead_deg: float = 25.0  # the arms point this far from straight down toward the fall direction
     back_reach_ahead_deg: float = 35.0  # backward: the arms reach down and back behind the hips
     reach_spread_deg: float = 15.0  # forward falls: each arm points this far out to its own side (hands apart)
     far_arm_forward_frac: float = 0.8  # sideways falls: the arm away from the fall reaches forward across by this share
-    elbow_brace_deg: float = 15.0  # elbows slightly bent while reaching
-    elbow_impact_deg: float = 35.0  # ... and yield to this after touch-down
+    elbow_brace_deg: float = 65.0  # elbows bent while reaching: a bent arm yields at touch-down, a straight one is a strut
+    elbow_impact_deg: float = 110.0  # the most the elbows yield to after touch-down (eccentric extensors)
+    # yielding arms (impact): each arm holds a share of the body weight, the elbow extensors giving way under
+    # more; the elbow's target lags the measured angle by elbow_yield_lag_deg and its stiffness is set so that
+    # the servo's extension torque is arm_support_bw x body weight x (forearm length x sin(elbow angle)) (the
+    # moment of that force at the elbow)
+    arm_support_bw: float = 0.35
+    elbow_yield_lag_deg: float = 20.0
     pronation_deg: float = 70.0  # forearms turned so the palms face the ground in forward and sideways falls
     wrist_extension_deg: float = -35.0  # wrists extended (heel of the hand first)
     shoulder_flex_range_deg: tuple[float, float] = (-60.0, 175.0)
@@ -97,14 +104,17 @@ class Fall3DParams(Params):
     neck_lateral_deg: float = 40.0
     head_full_cos: float = 0.4
 
-    brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 3.0, 0.12),
-                                        GainRow("shoulder_abduction", 3.0, 0.12), GainRow("elbow_flexion", 2.0, 0.12),
+    # compliant arms from the start of the reach: the gains at touch-down set the arm's stiffness in the first
+    # milliseconds of the impact (the next control tick comes 20 ms later)
+    brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
+                                        GainRow("shoulder_abduction", 1.0, 0.10), GainRow("elbow_flexion", 0.5, 0.06),
+                                        GainRow("wrist_flexion", 0.5, 0.05),
                                         GainRow("neck_flexion", 4.0, 0.15), GainRow("neck_lateral", 4.0, 0.15),
                                         GainRow("head_flexion", 4.0, 0.15))
     # falling backward the legs give way softly (a controlled sit), instead of folding under the body
-    back_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 3.0, 0.12),
-                                             GainRow("shoulder_abduction", 3.0, 0.12),
-                                             GainRow("elbow_flexion", 2.0, 0.12),
+    back_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
+                                             GainRow("shoulder_abduction", 1.0, 0.10),
+                                             GainRow("elbow_flexion", 0.5, 0.06), GainRow("wrist_flexion", 0.5, 0.05),
                                              GainRow("hip_flexion", 1.0, 0.12), GainRow("knee_flexion", 1.0, 0.12),
                                              GainRow("ankle_dorsiflexion", 1.0, 0.12),
                                              GainRow("neck_flexion", 4.0, 0.15), GainRow("neck_lateral", 4.0, 0.15),
@@ -117,6 +127,24 @@ class Fall3DParams(Params):
                                          GainRow("head_flexion", 4.0, 0.15))
     settle_gains: tuple[GainRow, ...] = (GainRow("*", 0.5, 0.10), GainRow("neck_flexion", 2.0, 0.12),
                                          GainRow("neck_lateral", 2.0, 0.12), GainRow("head_flexion", 2.0, 0.12))
+
+    # --- backward falls: sit, then roll back on the rounded back (judo's ushiro ukemi) --------------------
+    # after the buttocks land the trunk stays curled and the thighs come up to the chest (the back rolls
+    # down instead of the trunk slamming flat), the chin is tucked, and the arms go out to the sides, palms
+    # down, so they slap the floor beside the trunk as the back lands
+    # (a deeper curl, hips 70-100 deg, rolls the body on over its shoulders: the head then lands alone)
+    roll_deg: FrozenMap = FrozenMap({"waist_flexion": 30.0, "hip_flexion": 40.0, "knee_flexion": 60.0,
+                                     "ankle_dorsiflexion": 0.0, "shoulder_flexion": -30.0, "shoulder_abduction": 45.0,
+                                     "elbow_flexion": 10.0, "elbow_pronation": 0.0, "wrist_flexion": 0.0})
+    roll_gains: tuple[GainRow, ...] = (GainRow("*", 1.5, 0.12), GainRow("waist_flexion", 2.0, 0.15),
+                                       GainRow("shoulder_flexion", 1.0, 0.10), GainRow("shoulder_abduction", 1.0, 0.10),
+                                       GainRow("elbow_flexion", 0.5, 0.06), GainRow("wrist_flexion", 0.5, 0.05),
+                                       GainRow("neck_flexion", 4.0, 0.15), GainRow("neck_lateral", 4.0, 0.15),
+                                       GainRow("head_flexion", 4.0, 0.15))
+    roll_lying_tilt_deg: float = 100.0  # the roll ends (settle) once the trunk is this far from vertical and down
+    # (past horizontal: the back has rolled down and the rocking has turned; ending at 70 deg let the soft
+    # settle servos release the curl while the body still rolled back)
+    roll_safeguard_s: float = 1.2  # s in the roll at the latest
 
     impact_safeguard_s: float = 0.8  # s after the first protective contact the settle phase starts at the latest
     brace_safeguard_s: float = 1.5  # s without any contact: settle anyway
@@ -306,9 +334,18 @@ class Fall3D(Controller):
         self.q_settle = info.pose_vector(p.settle_deg)
         self.q_recline = info.pose_vector(p.recline_deg)
         self.q_settle_prone = info.pose_vector(p.settle_prone_deg)
+        self.q_roll = info.pose_vector(p.roll_deg)
         self.gains = {"brace": gain_vectors(info, p.brace_gains), "back-brace": gain_vectors(info, p.back_brace_gains),
-                      "impact": gain_vectors(info, p.impact_gains),
+                      "impact": gain_vectors(info, p.impact_gains), "roll": gain_vectors(info, p.roll_gains),
                       "settle": gain_vectors(info, p.settle_gains)}
+        self.kp_impact = self.gains["impact"][0].copy()  # the impact gains, elbows from the yield law
+        # body-relative yield law: the elbow moment of arm_support_bw x body weight at the hand
+        from stuntman.characters import anthropometry as anth
+
+        seg = anth.segments(info.sex)
+        scale = info.height_m / anth.REFERENCE_HEIGHT_M
+        forearm_m = seg["forearm"].length_m * scale
+        self.support_moment_nm = p.arm_support_bw * info.mass_kg * GRAVITY * forearm_m
         self.arm = {side: {j: self.idx[f"{j}_{side}"] for j in
                            ("shoulder_flexion", "shoulder_abduction", "elbow_flexion", "elbow_pronation",
                             "wrist_flexion")} for side in ("l", "r")}
@@ -332,20 +369,30 @@ class Fall3D(Controller):
 
     def _transitions(self, s) -> None:
         p = self.params
+        rolling = math.cos(self.direction) < p.back_cos  # a backward fall: sit, then roll back
         if self.phase == "brace":
             backward = math.cos(self.direction) < 0.0
             protective = ARM_BODIES + LEG_BODIES + (("pelvis",) if backward else ())
-            if _touching(s, protective):
+            if rolling and _touching(s, TRUNK_BODIES):
+                self._enter(s, "roll", "buttocks on the ground")
+            elif _touching(s, protective):
                 self._enter(s, "impact", "protective contact with the ground")
             elif _touching(s, TRUNK_BODIES + HEAD_BODIES):
                 self._enter(s, "settle", "trunk or head on the ground")
             elif s.t - self.t_phase > p.brace_safeguard_s:
                 self._enter(s, "settle", "safeguard: no contact")
         if self.phase == "impact":
-            if _touching(s, TRUNK_BODIES) or s.lying:
+            if rolling and _touching(s, TRUNK_BODIES) and not s.lying:
+                self._enter(s, "roll", "buttocks on the ground")
+            elif _touching(s, TRUNK_BODIES) or s.lying:
                 self._enter(s, "settle", "trunk on the ground")
             elif s.t - self.t_phase > p.impact_safeguard_s:
                 self._enter(s, "settle", "safeguard after impact")
+        if self.phase == "roll":
+            if s.lying and s.trunk_tilt > math.radians(p.roll_lying_tilt_deg):
+                self._enter(s, "settle", "back on the ground")
+            elif s.t - self.t_phase > p.roll_safeguard_s:
+                self._enter(s, "settle", "safeguard in the roll")
 
     # --- targets ------------------------------------------------------------------------------------------
     def _posture(self) -> np.ndarray:
@@ -358,7 +405,10 @@ class Fall3D(Controller):
         return (w_f * self.q_fwd + w_b * self.q_back + w_s * self.q_side[side]) / total
 
     def _reach(self, s, t: np.ndarray, elbow_deg: float) -> None:
-        """Shoulder angles that point each arm toward the ground in the fall direction (world frame)."""
+        """Shoulder angles that point each upper arm toward the ground in the fall direction (world frame);
+        the elbow bent ``elbow_deg`` beyond it, so the forearm meets the ground just after the palm and the
+        arm lands folded rather than as a strut (pointing the shoulder-palm line instead doubled the peak
+        wrist force: 3.3-3.5 kN forward at a 60 deg elbow)."""
         p = self.params
         c, sn = math.cos(self.direction), math.sin(self.direction)
         hc, hs = math.cos(s.heading), math.sin(s.heading)
@@ -389,6 +439,20 @@ class Fall3D(Controller):
             t[j["elbow_flexion"]] = math.radians(elbow_deg)
             t[j["elbow_pronation"]] = 0.0 if backward else math.radians(p.pronation_deg)
             t[j["wrist_flexion"]] = math.radians(p.wrist_extension_deg)
+
+    def _yield_elbows(self, s, t: np.ndarray) -> None:
+        """Eccentric elbows: each elbow's target lags its measured angle by ``elbow_yield_lag_deg`` with the
+        stiffness at which the servo's extension torque equals the moment of ``arm_support_bw`` body weights
+        at the hand, so the arm gives way under more than that share of the body's weight (the servo's
+        damping slowing it) and stops yielding at ``elbow_impact_deg``. Sets ``self.kp_impact``'s elbows."""
+        kp = self.kp_impact
+        top = math.radians(self.params.elbow_impact_deg)
+        lag = math.radians(self.params.elbow_yield_lag_deg)
+        for side in ("l", "r"):
+            i = self.arm[side]["elbow_flexion"]
+            q = float(s.q[i])
+            t[i] = min(max(q - lag, 0.0), top)
+            kp[i] = self.support_moment_nm * math.sin(min(max(q, 0.0), 0.5 * math.pi)) / lag
 
     def _protect_head(self, s, t: np.ndarray) -> None:
         """While falling, from the fall direction: chin tucked falling backward, head lifted falling forward,
@@ -424,13 +488,19 @@ class Fall3D(Controller):
                 t[:] = self.q_settle_prone
             else:
                 t[:] = self.q_settle
+        elif self.phase == "roll":
+            t[:] = self.q_roll
         else:
             t[:] = self._posture()
-            self._reach(s, t, p.elbow_brace_deg if self.phase == "brace" else p.elbow_impact_deg)
+            self._reach(s, t, p.elbow_brace_deg)
+            if self.phase == "impact":
+                self._yield_elbows(s, t)
         self._protect_head(s, t)
         np.clip(t, self.lo, self.hi, out=t)
         key = self.phase
         if key == "brace" and math.cos(self.direction) < p.back_cos:
             key = "back-brace"
         kp, kv = self.gains[key]
+        if key == "impact":
+            kp = self.kp_impact
         return Command("pd", t, kp, kv)
