@@ -23,6 +23,7 @@ import numpy as np
 
 from stuntman.scenarios.falls import (FORWARD_SIDEWAYS_MAX_DEG, REPORT_DIRECTIONS_DEG, _passive, falls,
                                       impact_measures)
+from stuntman.sim.loads import G, TOLERANCES
 
 
 def _row(deg: int, seed: int, mode: str) -> dict:
@@ -44,6 +45,8 @@ def _row(deg: int, seed: int, mode: str) -> dict:
             "head_unresolved": loads["head_contacts_unresolved"],
             "trunk_bw": max(loads["contact_peak_bw"]["torso"], loads["contact_peak_bw"]["pelvis"]),
             "hands_bw": max(loads["contact_peak_bw"]["hand_l"], loads["contact_peak_bw"]["hand_r"]),
+            "wrist_kn": max(loads["contact_peak_bw"]["hand_l"], loads["contact_peak_bw"]["hand_r"])
+            * r.world.characters[0].info.mass_kg * G / 1000.0,
             "exceedances": sorted({e["load"] for e in loads["exceedances"]})}
 
 
@@ -80,6 +83,10 @@ def main(argv=()) -> None:
               f"forward and sideways falls; {head}; head contacts not resolved at the physics rate: "
               f"{sum(r['head_unresolved'] for r in rs)}; mean peak trunk contact "
               f"{np.mean([r['trunk_bw'] for r in rs]):.1f} BW, hands {np.mean([r['hands_bw'] for r in rs]):.1f} BW")
+        wrist = TOLERANCES["wrist_force"].limit / 1000.0
+        print(f"{'':8}  peak hand (wrist) force {np.mean([r['wrist_kn'] for r in rs]):.2f} kN mean, "
+              f"{max(r['wrist_kn'] for r in rs):.2f} kN max (tolerance {wrist:g} kN): above it in "
+              f"{sum(r['wrist_kn'] > wrist for r in rs)}/{len(rs)} runs")
     fall_ok = [r["fall_success"] for r in rows if r["mode"] == "fall"]
     print(f"fall reached its post-condition in {100 * sum(fall_ok) / max(1, len(fall_ok)):.0f} % of runs")
     print(f"({len(rows)} runs in {time.perf_counter() - t0:.0f} s)")

@@ -56,7 +56,7 @@ class Fall3DParams(Params):
     back_reach_ahead_deg: float = 35.0  # backward: the arms reach down and back behind the hips
     reach_spread_deg: float = 15.0  # forward falls: each arm points this far out to its own side (hands apart)
     far_arm_forward_frac: float = 0.8  # sideways falls: the arm away from the fall reaches forward across by this share
-    elbow_brace_deg: float = 65.0  # elbows bent while reaching: a bent arm yields at touch-down, a straight one is a strut
+    elbow_brace_deg: float = 65.0  # elbows bent while reaching: a bent arm folds as it lands, a straight one is a strut
     elbow_impact_deg: float = 110.0  # the most the elbows yield to after touch-down (eccentric extensors)
     # yielding arms (impact): each arm holds a share of the body weight, the elbow extensors giving way under
     # more; the elbow's target lags the measured angle by elbow_yield_lag_deg and its stiffness is set so that
@@ -246,16 +246,27 @@ class Fall3D(Controller):
         the character sits back (hips and knees flex, lowering the pelvis), curls the trunk and tucks the
         chin. The arms are placed in closed loop: each tick the shoulder angles that point each arm
         ``reach_ahead_deg`` from straight down toward the fall direction (in the world frame) are solved
-        from the torso's orientation, so the hands meet the ground whatever the trunk's tilt; elbows
-        slightly bent, forearms pronated, wrists extended; the arm away from a sideways fall reaches
-        forward across. The head is protected in closed loop: while falling, chin tucked (neck flexion)
-        in proportion to the backward component of the fall, lifted for the forward one, bent away from a
-        sideways fall; on the ground, from the trunk's orientation (tucked face up, lifted face down, bent
-        toward the upper side). Falling backward the legs give way softly (``back_brace_gains``).
-        FSM: ``brace`` -> (hands, arms, legs or, falling backward, the pelvis touch)
-        ``impact``: compliant arms that yield to absorb the shock -> (torso on the ground, lying, or a
-        safeguard time) ``settle``: soft servos toward a lying pose until at rest (face down the arms slide
-        out so the chest comes down, ``settle_prone_deg``; still sitting up, it lies back, ``recline_deg``).
+        from the torso's orientation, so the hands meet the ground whatever the trunk's tilt; forearms
+        pronated, wrists extended; the arm away from a sideways fall reaches forward across. The arms land
+        bent and compliant (``elbow_brace_deg``, soft arm rows of ``brace_gains``): a bent arm folds at
+        touch-down, the forearm meeting the ground just after the palm, instead of a straight arm acting as a
+        strut (peak hand force 3.2-4.2 kN with straight arms; a distal radius breaks at 2-4 kN). After
+        touch-down the elbows yield eccentrically under load: each elbow's servo gives an extension torque
+        equal to the moment of ``arm_support_bw`` of the body weight at the hand (body weight and forearm
+        length from the character's body), up to ``elbow_impact_deg``. The head is protected in closed
+        loop: while falling, chin tucked (neck flexion) in proportion to the backward component of the fall,
+        lifted for the forward one, bent away from a sideways fall; on the ground, from the trunk's
+        orientation (tucked face up, lifted face down, bent toward the upper side). Falling backward
+        (cos(direction) < ``back_cos``) the legs give way softly (``back_brace_gains``): the body sits down,
+        the buttocks land first, then it rolls back on a rounded back (``roll_deg``: trunk curled, hips and
+        knees flexed, chin tucked, arms out to the sides and back so the forearms slap the floor beside the
+        trunk) instead of the trunk slamming flat and the head striking the floor after the trunk's rebound.
+        FSM: ``brace`` -> (hands, arms, legs or, falling backward, the pelvis touch) ``impact``: compliant
+        arms that yield to absorb the shock -> (torso on the ground, lying, or a safeguard time)
+        ``settle``: soft servos toward a lying pose until at rest (face down the arms slide out so the chest
+        comes down, ``settle_prone_deg``; still sitting up, it lies back, ``recline_deg``). Backward:
+        ``brace`` or ``impact`` -> (trunk or pelvis on the ground) ``roll`` -> (lying with the trunk past
+        ``roll_lying_tilt_deg``, or ``roll_safeguard_s``) ``settle``.
 
     Pre-conditions
         ``C_b``: balance is lost in the sense of balance's failure test (paper 6.1.2): the capture point is
@@ -282,10 +293,12 @@ class Fall3D(Controller):
         (mirrored for the right), ``back_brace_deg``,
         ``settle_deg``, ``settle_prone_deg``, ``recline_deg``; head ``neck_*_deg``, ``head_*_deg``; arm
         reach ``reach_ahead_deg``, ``back_reach_ahead_deg``, ``reach_spread_deg``, ``far_arm_forward_frac``,
-        ``elbow_*_deg``, ``pronation_deg``, ``wrist_extension_deg``; gain tables
-        ``brace_gains`` / ``back_brace_gains`` / ``impact_gains`` / ``settle_gains``; safeguards
-        ``brace_safeguard_s``, ``impact_safeguard_s``. ``evaluate fall`` starts standing, tipped
-        ``fall_nominal_tip_deg`` forward (variants ``back``, ``left``, ``right``).
+        ``elbow_*_deg``, ``pronation_deg``, ``wrist_extension_deg``; yielding arms ``arm_support_bw``,
+        ``elbow_yield_lag_deg``; backward roll ``roll_deg``, ``roll_gains``, ``roll_lying_tilt_deg``,
+        ``roll_safeguard_s``; gain tables ``brace_gains`` / ``back_brace_gains`` / ``impact_gains`` (its
+        elbows from the yield law) / ``settle_gains``; safeguards ``brace_safeguard_s``, ``impact_safeguard_s``.
+        ``evaluate fall`` starts standing, tipped ``fall_nominal_tip_deg`` forward (variants ``back``,
+        ``left``, ``right``).
 
     Source
         Paper section 6.1.2 (falling; Fig. 6, falls in different directions) and Fig. 3 (balance -> fall
