@@ -112,6 +112,8 @@ class Fall3DParams(Params):
                                         GainRow("neck_flexion", 4.0, 0.15), GainRow("neck_lateral", 4.0, 0.15),
                                         GainRow("head_flexion", 4.0, 0.15))
     # falling backward the legs give way softly (a controlled sit), instead of folding under the body
+    # (legs at 2.0/0.15 brake the descent: the buttocks land at 14-16 BW instead of about 20, but the get-up
+    # after the fall then looped in 2 of 15 runs (fig1 at 700 N, fig1-repush) that succeed at 1.0)
     back_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
                                              GainRow("shoulder_abduction", 1.0, 0.10),
                                              GainRow("elbow_flexion", 0.5, 0.06), GainRow("wrist_flexion", 0.5, 0.05),
