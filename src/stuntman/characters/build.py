@@ -387,16 +387,8 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
                     objtype=mujoco.mjtObj.mjOBJ_BODY, objname="pelvis")
     spec.add_sensor(name="com_vel", type=mujoco.mjtSensor.mjSENS_SUBTREELINVEL,
                     objtype=mujoco.mjtObj.mjOBJ_BODY, objname="pelvis")
-    # for the loads audit (sim.loads), evaluated by MuJoCo every step and read once per 10 ms; sensors act on
-    # nothing: joint-stop forces per hinge, and the net contact force on each body (any contact it has)
-    for jname in hinges:
-        spec.add_sensor(name=f"limit_{jname}", type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
-                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=jname)
-    contact_force_netforce = [1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), 3, 1]  # data, reduce, num
-    for b in spec.bodies:
-        if b.name != "world":
-            spec.add_sensor(name=f"contact_{b.name}", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                            objtype=mujoco.mjtObj.mjOBJ_BODY, objname=b.name, intprm=contact_force_netforce)
+    # (the loads audit, sim.loads, reads contact and joint-stop forces from MuJoCo's constraint data once per
+    # 10 ms: sensors for them would be evaluated at every physics step)
 
     standing_pelvis = ankle_h + (L("shank") + L("thigh")) * np.cos(np.deg2rad(2.5))
     info = CharacterInfo(

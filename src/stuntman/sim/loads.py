@@ -4,10 +4,12 @@
 and samples, for every character:
 
 * **contact force by body part** (N, reported in body weights): the net force of every contact the body
-  has (a ``contact`` sensor per body, ``reduce="netforce"``, that the character builder adds), averaged
+  has (the linear part of ``cfrc_ext`` from ``mj_rnePostConstraint``, less ``xfrc_applied``: what MuJoCo's
+  ``contact`` sensor with ``reduce="netforce"`` reads, to the last bit in the scenarios compared), averaged
   over 10 ms;
-* **joint-stop torques** per hinge: the force of the joint-limit constraints (``jointlimitfrc`` sensors
-  the character builder adds), against the joint's strength in the direction the stop pushes;
+* **joint-stop torques** per hinge: the force of the joint-limit constraints (``efc_force`` of the limit
+  rows, as the ``jointlimitfrc`` sensor reads it), against the joint's strength in the direction the stop
+  pushes;
 * **joint speed, torque and power** per hinge (actuator torque, plus the torque-velocity damping where
   ``control.actuation`` applies it), at the 100 Hz samples, against strength, ``w_max`` and peak power;
 * **neck loads**: the stop moments of ``neck_flexion`` and ``head_flexion`` in flexion and extension, and
@@ -18,8 +20,9 @@ and samples, for every character:
   gravity), its peak in g, HIC(15 ms) and the head's speed just before the contact.
 
 Cost. Most chunks (``RECORD_DT_S``, 5 physics steps) are stepped in one ``mj_step`` call and sampled once
-at their end (one gather of the sensors MuJoCo evaluates every step + a few array operations: the
-instantaneous force there stands for the 10 ms average, which it equals for quasi-static loads). A chunk is stepped one physics step at a time
+at their end (one ``mj_rnePostConstraint`` + a few array operations; no model sensors, which MuJoCo would
+evaluate at every step: the instantaneous force there stands for the 10 ms average, which it equals for
+quasi-static loads). A chunk is stepped one physics step at a time
 and sampled after every step (true 10 ms moving averages, head accelerations at the physics rate) only
 when an impact is under way or about to start: some body part takes more than ``REFINE_FORCE_BW`` body
 weights and its load changed by more than ``REFINE_CHANGE_BW`` since the last sample, or some collision geom moves towards the floor (or a static prop's top)
@@ -119,19 +122,15 @@ class Loads:
         self.n_avg = max(1, int(round(AVERAGE_WINDOW_S / self.dt)))
         self.chunk_dt = steps_per_chunk * self.dt
         self.chars: list[_Char] = []
-        bodies, hinge_jnts, lim_adr, con_adr, b0, h0 = [], [], [], [], 0, 0
-        sensor = lambda name: int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, name)])  # noqa: E731
+        bodies, hinge_jnts, b0, h0 = [], [], 0, 0
         for ch in world.characters:
             nb, nh = len(ch.body_ids), ch.nu
             self.chars.append(_Char(m, ch, slice(b0, b0 + nb), slice(h0, h0 + nh)))
             bodies.extend(int(b) for b in ch.body_ids)
             hinge_jnts.extend(int(m.dof_jntid[a]) for a in ch.hinge_dadr)
-            lim_adr.extend(sensor(f"{ch.prefix}limit_{h}") for h in ch.info.hinges)
-            for b in ch.body_names:
-                a = sensor(f"{ch.prefix}contact_{b}")
-                con_adr.extend((a, a + 1, a + 2))
             b0, h0 = b0 + nb, h0 + nh
         nb_all = len(bodies)
+        nh_all = self.nh = len(hinge_jnts)
         w = np.concatenate([np.full(c.body_cols.stop - c.body_cols.start, c.weight_n) for c in self.chars])
         self.weight = w
         self.refine_f = REFINE_FORCE_BW * w  # force thresholds per body (N)
@@ -140,11 +139,21 @@ class Loads:
         self.hinge_qadr = m.jnt_qposadr[self.hinge_jnts]
         self.hinge_dadr = m.jnt_dofadr[self.hinge_jnts]
         self.hinge_mid = m.jnt_range[self.hinge_jnts].mean(axis=1)
-        # one gather per sample: the joint-stop sensors, then the contact sensors (3 per body)
-        self.sidx = np.array(lim_adr + con_adr, dtype=np.intp)
-        self.nh = len(lim_adr)
+        # contact forces: the linear part of cfrc_ext (contacts plus xfrc_applied, once mj_rnePostConstraint
+        # has run) less xfrc_applied, for the characters' bodies; one ufunc when they are one block of ids
+        self.body_ids = np.array(bodies, dtype=np.intp)
+        lo = bodies[0]
+        self._block = bodies == list(range(lo, lo + nb_all))
+        if self._block:
+            self._cfrc_lin, self._xfrc_lin = d.cfrc_ext[lo:lo + nb_all, 3:], d.xfrc_applied[lo:lo + nb_all, :3]
+        else:
+            self._cfrc_lin, self._xfrc_lin = d.cfrc_ext[:, 3:], d.xfrc_applied[:, :3]
+        # joint stops: the limit rows of the constraints (efc rows ne + nf .. ne + nf + nl); the column of each
+        # joint id (nh_all: a limited joint that is not a character's hinge, dropped)
+        self._jcol = np.full(m.njnt, nh_all, dtype=np.intp)
+        self._jcol[self.hinge_jnts] = np.arange(nh_all)
+        self._tendon_limits = bool(m.ntendon and np.any(m.tendon_limited))  # limit rows then not all joints
         self.act_ids = np.concatenate([np.asarray(ch.actuator_ids, dtype=np.intp) for ch in world.characters])
-        self.act_all = bool(np.array_equal(self.act_ids, np.arange(m.nu)))
         self.head_ids = np.array([c.head_body for c in self.chars], dtype=np.intp)
         self.head_cols = np.array([c.head_col for c in self.chars], dtype=np.intp)
         # collision geoms of every character (one block of geom ids), for the impact look-ahead
@@ -157,22 +166,22 @@ class Loads:
         self._boxes = self._static_tops(m, d, own)
         # views into MjData's fixed buffers, made once (each attribute access would make a new array)
         self._gz = d.geom_xpos[self.gslice, 2]
-        self._qpos, self._qvel, self._sdata, self._afrc = d.qpos, d.qvel, d.sensordata, d.actuator_force
+        self._qpos, self._qvel, self._afrc = d.qpos, d.qvel, d.actuator_force
         self._z_prev = self._gz.copy()
         self._approach = np.zeros_like(self._z_prev)
+        self._approach_thr = REFINE_APPROACH_MPS * self.chunk_dt
         self._v = np.zeros(6)
         self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
         self._cfrc_int_head = [d.cfrc_int[c.head_body, 3:] for c in self.chars]  # views
         self._xmat_head = [d.xmat[c.head_body] for c in self.chars]
         # series, one row per chunk (the plot, the peaks and their times)
         n = n_chunks + 1
-        nh_all = len(hinge_jnts)
         self.t = np.zeros(n)
         self.f2 = np.zeros((n, nb_all))  # squared contact force (N^2): 10 ms average where refined
-        self.sens = np.zeros((n, len(self.sidx)))  # the gathered sensors (stops: max of the chunk where refined)
-        self.stop = self.sens[:, :self.nh]  # N m, |force| of the joint-limit constraint
-        self._tmp = np.zeros(len(self.sidx))
-        self.q = np.zeros((n, nh_all))  # rad (which stop: the side of the mid-range)
+        self.force = np.zeros((n, nb_all, 3))  # net contact force per body (N, world), at the chunk's last step
+        self._stop_all = np.zeros((n, nh_all + 1))  # + the column of dropped rows
+        self.stop = self._stop_all[:, :nh_all]  # N m, force of the joint-limit constraint (max of the chunk where refined)
+        self.q = np.zeros((n, nh_all))  # rad, where a stop acts (which stop: the side of the mid-range)
         self.speed = np.zeros((n, nh_all))  # rad/s
         self.act_torque = np.zeros((n, nh_all))  # N m, the actuators' (the muscles')
         self.neck_axial = np.zeros((n, len(self.chars)))  # N, > 0 compression (refined chunks: largest |.|)
@@ -182,10 +191,16 @@ class Loads:
         self._ring_k = 0
         self._ring_n = 0
         self._refine = False
-        self._f_prev = np.zeros(nb_all)
-        self._f_prev_zero = True
-        self._absbuf = np.zeros((nb_all, 3))
-        self._tmp_q = np.zeros(nh_all)
+        # the last sample's force magnitudes, kept lazily: None (zero: no component above the prefilter),
+        # the row of a plain sample (its magnitudes are formed only when a body's force is large), or an array
+        self._prev: int | np.ndarray | None = None
+        self._sq = np.zeros((nb_all, 3))
+        self._n2 = np.zeros(nb_all)
+        self._ones3 = np.ones(3)
+        # squared thresholds, a hair low: the cheap test on squares never misses what the exact one flags
+        self._refine_f2 = (self.refine_f * (1.0 - 1e-9)) ** 2
+        self._ftmp = np.zeros((nb_all, 3))  # the refined steps' samples
+        self._stop_tmp = np.zeros(nh_all + 1)
         self.refined_steps = 0
         self.triggers = {"force": 0, "approach": 0, "head": 0}  # chunks refined by each rule
         self.mj_step_s = 0.0  # wall time inside mj_step
@@ -227,30 +242,51 @@ class Loads:
         mujoco.mj_objectVelocity(self.m, self.d, mujoco.mjtObj.mjOBJ_BODY, c.head_body, self._v, 0)
         return self._v[3:].copy()
 
-    def _gather(self, row: np.ndarray, q: np.ndarray) -> np.ndarray:
-        """The sensors of the last step into ``row`` (stops, then contact forces, 3 per body) and the hinge
-        angles into ``q``; returns the contact part of ``row`` as (bodies, 3)."""
-        self._sdata.take(self.sidx, out=row)
-        self._qpos.take(self.hinge_qadr, out=q)
-        return row[self.nh:].reshape(-1, 3)
+    def _forces(self, out: np.ndarray) -> None:
+        """The net contact force on every character body in the last step, (bodies, 3) N in the world frame,
+        with the sign of MuJoCo's net-force contact sensor (the force the body exerts). Needs
+        ``mj_rnePostConstraint`` after the step (cfrc_ext: the contacts' forces plus xfrc_applied)."""
+        if self._block:
+            np.subtract(self._xfrc_lin, self._cfrc_lin, out=out)
+        else:
+            np.subtract(self._xfrc_lin[self.body_ids], self._cfrc_lin[self.body_ids], out=out)
+
+    def _stops(self, row: np.ndarray) -> int:
+        """The joint-limit constraint forces of the last step (N m, >= 0) into ``row`` (a column per hinge,
+        then one for other limits; columns of hinges at no stop are left as they are); returns the number
+        of limit constraints."""
+        d = self.d
+        nl = d.nl
+        if nl:
+            a = d.ne + d.nf
+            ids, f = d.efc_id[a:a + nl], d.efc_force[a:a + nl]
+            if self._tendon_limits:  # tendon limits share the block: keep the joints' rows
+                joint = d.efc_type[a:a + nl] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT
+                ids, f = ids[joint], f[joint]
+            row[self._jcol.take(ids)] = f
+        return nl
 
     def _head_touches(self, F3: np.ndarray, c: _Char) -> bool:
-        f = F3[c.head_col]
-        return bool(f[0] != 0.0 or f[1] != 0.0 or f[2] != 0.0)
+        x, y, z = F3[c.head_col].tolist()
+        return x != 0.0 or y != 0.0 or z != 0.0
 
     def _step_sample(self) -> None:
         """After one physics step in a refined chunk: 10 ms moving average, stops, neck, head impacts."""
         m, d = self.m, self.d
-        mujoco.mj_rnePostConstraint(m, d)  # cfrc_int: the neck's axial force
+        mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext: the contact forces; cfrc_int: the neck's axial force
         slot = self._ring[self._ring_k]
-        F3 = self._gather(self._tmp, self._tmp_q)
+        F3 = self._ftmp
+        self._forces(F3)
         np.einsum("ij,ij->i", F3, F3, out=slot)
         np.sqrt(slot, out=slot)
         self._ring_k = (self._ring_k + 1) % self.n_avg
         self._ring_n += 1
         np.maximum(self._chunk_avg, self._ring.mean(axis=0) if self._ring_n >= self.n_avg else slot,
                    out=self._chunk_avg)
-        np.maximum(self._chunk_stop, self._tmp[:self.nh], out=self._chunk_stop)
+        st = self._stop_tmp
+        if self._stops(st):
+            np.maximum(self._chunk_stop, st[:self.nh], out=self._chunk_stop)
+            st[:] = 0.0
         t = float(d.time) - self.dt  # the state the sample belongs to (before the step's integration)
         for k, c in enumerate(self.chars):
             hf, hx = self._cfrc_int_head[k], self._xmat_head[k]
@@ -290,7 +326,12 @@ class Loads:
     def step(self, n: int) -> None:
         """Advance ``n`` physics steps (one chunk) and sample the loads."""
         m, d = self.m, self.d
-        i = self.i = min(self.i + 1, len(self.t) - 1)
+        i = self.i + 1
+        if i == len(self.t):  # more chunks than planned: the last row is sampled again
+            i -= 1
+            self._stop_all[i] = 0.0
+            self._prev = self._magnitudes(self._prev)
+        self.i = i
         if self._refine:
             self._chunk_avg = np.zeros(self.f2.shape[1])
             self._chunk_stop = np.zeros(self.nh)
@@ -304,30 +345,35 @@ class Loads:
             self.refined[i] = True
             np.multiply(self._chunk_avg, self._chunk_avg, out=self.f2[i])
             f_now = self._ring[(self._ring_k - 1) % self.n_avg]
-            row = self.sens[i]
-            row[:] = self._tmp
-            row[:self.nh] = self._chunk_stop  # the largest stop forces of the chunk's steps
-            self.q[i] = self._tmp_q
+            self.force[i] = self._ftmp  # the last step's (the plot and the peaks use the 10 ms averages)
+            self.stop[i] = self._chunk_stop  # the largest stop forces of the chunk's steps
+            self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")
             self.neck_axial[i] = self._chunk_axial
             F3 = None
+            touch = None
         else:
             t0 = time.perf_counter()
             mujoco.mj_step(m, d, n)
             self.mj_step_s += time.perf_counter() - t0
-            F3 = self._gather(self.sens[i], self.q[i])  # (the neck's axial force: refined chunks only)
+            mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext (the neck's axial force: refined chunks only)
+            F3 = self.force[i]
+            self._forces(F3)
+            if self._stops(self._stop_all[i]):
+                self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
             f_now = None
             self._ring_n = 0
+            touch = [self._head_touches(F3, c) for c in self.chars]
             for k, c in enumerate(self.chars):
                 if self._open[k] is not None:
                     self._close(k)
-                touch = self._head_touches(F3, c)
-                if touch and not self._touch_prev[k] and self._head_speed(c) > HEAD_MOVING_MPS:
+                if touch[k] and not self._touch_prev[k] and self._head_speed(c) > HEAD_MOVING_MPS:
                     self.unresolved[c.name] += 1
-                self._touch_prev[k] = touch
+                self._touch_prev[k] = touch[k]
         self.t[i] = float(d.time) - self.dt
-        self._qvel.take(self.hinge_dadr, out=self.speed[i])
-        self._afrc.take(self.act_ids, out=self.act_torque[i])
-        self._refine = self._look_ahead(F3, f_now)
+        # (``mode="clip"``: the indices are valid, and the default mode copies through a temporary buffer)
+        self._qvel.take(self.hinge_dadr, out=self.speed[i], mode="clip")
+        self._afrc.take(self.act_ids, out=self.act_torque[i], mode="clip")
+        self._refine = self._look_ahead(F3, f_now, touch)
         if self._refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
             self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
 
@@ -335,38 +381,58 @@ class Loads:
         v = self._head_velocity(c)
         return math.sqrt(float(v @ v))
 
-    def _look_ahead(self, F3: np.ndarray | None, f_now: np.ndarray | None) -> bool:
+    def _magnitudes(self, prev: int | np.ndarray | None) -> np.ndarray:
+        """The force magnitudes of a previous sample (see ``_prev``): zero where no force component of a
+        plain sample exceeded the smallest threshold / sqrt(3)."""
+        if prev is None:
+            return np.zeros(len(self.weight))
+        if isinstance(prev, np.ndarray):
+            return prev
+        F3 = self.force[prev]
+        if np.abs(F3).max() > self._component_thr:
+            return np.sqrt(np.einsum("ij,ij->i", F3, F3))
+        return np.zeros(len(self.weight))
+
+    def _force_rule(self, f_now: np.ndarray) -> bool:
+        """Some body part takes more than REFINE_FORCE_BW and its load changed by more than REFINE_CHANGE_BW
+        since the last sample."""
+        big = f_now > self.refine_f
+        if not big.any():
+            return False
+        f_prev = self._magnitudes(self._prev)
+        return bool(np.any(big & (np.abs(f_now - f_prev) > REFINE_CHANGE_BW * self.weight)))
+
+    def _look_ahead(self, F3: np.ndarray | None, f_now: np.ndarray | None, touch: list[bool] | None) -> bool:
         """Whether the next chunk must be stepped at the physics rate (an impact under way or coming).
-        ``F3``: this sample's contact forces (bodies, 3), or ``f_now``: their magnitudes."""
-        refine = False
-        if f_now is None:  # cheap first: no component above the smallest threshold / sqrt(3), no big force
-            np.abs(F3, out=self._absbuf)
-            if self._absbuf.max() > self._component_thr:
+        ``F3``: this sample's contact forces (bodies, 3) and ``touch`` whether each head touches, or
+        ``f_now``: the force magnitudes."""
+        if F3 is not None:  # a plain sample: is some body's force above its threshold? (squares, cheap)
+            np.multiply(F3, F3, out=self._sq)
+            np.dot(self._sq, self._ones3, out=self._n2)
+            np.subtract(self._n2, self._refine_f2, out=self._n2)
+            refine = False
+            if self._n2.item(self._n2.argmax()) > 0.0:  # yes, possibly: the exact test
                 f_now = np.sqrt(np.einsum("ij,ij->i", F3, F3))
-        if f_now is not None:
-            big = f_now > self.refine_f
-            if big.any():
-                refine = bool(np.any(big & (np.abs(f_now - self._f_prev) > REFINE_CHANGE_BW * self.weight)))
-            self._f_prev[:] = f_now
-            self._f_prev_zero = False
-        elif not self._f_prev_zero:
-            self._f_prev[:] = 0.0
-            self._f_prev_zero = True
+                refine = self._force_rule(f_now)
+            self._prev = self.i  # this row's magnitudes, formed if the next sample needs them
+        else:
+            refine = self._force_rule(f_now)
+            self._prev = f_now.copy()
         if refine:
             self.triggers["force"] += 1
-        z = self._gz
-        np.subtract(self._z_prev, z, out=self._approach)
-        self._z_prev[:] = z
-        if not refine and self._approach.max() > REFINE_APPROACH_MPS * self.chunk_dt:
-            fast = self._approach > REFINE_APPROACH_MPS * self.chunk_dt
+        z, ap = self._gz, self._approach
+        np.subtract(self._z_prev, z, out=ap)
+        np.copyto(self._z_prev, z)
+        if not refine and ap.item(ap.argmax()) > self._approach_thr:
+            fast = self._approach > self._approach_thr
             speed = self._approach / self.chunk_dt
             low = z - self.rbound - self._surface_below(self.d.geom_xpos[self.gslice, :2])
             refine = bool(np.any(fast & (low < speed * REFINE_HORIZON_S + REFINE_MARGIN_M)))
             self.triggers["approach"] += refine
         if not refine:
-            for c in self.chars:
-                touch = self._head_touches(F3, c) if F3 is not None else f_now[c.head_col] > 0.0
-                if touch and self._head_speed(c) > HEAD_MOVING_MPS:
+            for k, c in enumerate(self.chars):
+                t = touch[k] if touch is not None else f_now[c.head_col] > 0.0
+                if t and self._head_speed(c) > HEAD_MOVING_MPS:
                     refine = True
                     self.triggers["head"] += 1
                     break
@@ -381,11 +447,11 @@ class Loads:
     def _derived(self, n: int):
         """Contact forces (N), signed stop torques (N m, what the stop applies: negative at the upper end)
         and neck axial forces (N, > 0 compression) of the first n samples."""
-        C = np.nan_to_num(self.sens[:n, self.nh:]).reshape(n, -1, 3)
+        C = np.nan_to_num(self.force[:n])
         F = np.sqrt(np.einsum("tbj,tbj->tb", C, C))  # the 100 Hz samples ...
         ref = self.refined[:n]
         F[ref] = np.sqrt(np.nan_to_num(self.f2[:n][ref]))  # ... and the 10 ms averages where refined
-        S = np.where(self.q[:n] > self.hinge_mid, -1.0, 1.0) * np.nan_to_num(self.stop[:n])
+        S = np.where(self.q[:n] > self.hinge_mid, -1.0, 1.0) * np.nan_to_num(self.stop[:n])  # (q: where a stop acts)
         A = np.nan_to_num(self.neck_axial[:n])
         return F, S, A
 
