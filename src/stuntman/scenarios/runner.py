@@ -313,6 +313,8 @@ class Session:
         self.stepper = Stepper(world, self.perturb, self.audit, self.banks, self.chunks_per_tick, self.steps_per_chunk,
                                loads=self.loads)
         self._active: list[int] = []  # the active controller's pool index per character, this tick
+        self._active_key: list[tuple] = [(None, None, -1)] * len(world.characters)  # (controller, its name, index)
+        self._views = (d.qpos, d.qvel, d.subtree_com)  # MjData views for the samples, made once
         self.status, self.reason = "ok", ""
         self.wall = 0.0
         self._tick = 0
@@ -352,9 +354,8 @@ class Session:
             self._qi += 1
         ss = self.sensors.update()
         self.stepper.act([sup.tick for sup in self.sups], ss)  # perturbations at t, then each supervisor's command
-        self._active = active = [self.index[ch.name][sup.active.name.split("/")[0]]
-                                 for ch, sup in zip(world.characters, self.sups)]
-        _record(self.traj, t, d, world, ss, active)
+        self._active = active = self._active_indices()
+        _record(self.traj, t, self._views, world, ss, active)
         if self._tick == self.n_ticks:
             self.done = True
             self.wall += time.perf_counter() - w0
@@ -369,8 +370,19 @@ class Session:
 
     def _record_between(self) -> None:
         """A trajectory sample between the tick's physics chunks (COMs from MuJoCo)."""
-        d = self.d
-        _record(self.traj, float(d.time), d, self.world, None, self._active)
+        _record(self.traj, float(self.d.time), self._views, self.world, None, self._active)
+
+    def _active_indices(self) -> list[int]:
+        """The active controller's pool index per character (looked up again only when it changed)."""
+        out = []
+        for k, (ch, sup) in enumerate(zip(self.world.characters, self.sups)):
+            a = sup.active
+            name = a.name
+            key = self._active_key[k]
+            if key[0] is not a or key[1] is not name:
+                self._active_key[k] = key = (a, name, self.index[ch.name][name.split("/")[0]])
+            out.append(key[2])
+        return out
 
     def interrupt(self, signum: int) -> None:
         """Stop at the end of the current tick with ``status: "interrupted"`` (a signal handler's action)."""
@@ -455,14 +467,16 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
     return result
 
 
-def _record(traj: Trajectory, t: float, d, world: World, ss, active: list[int]) -> None:
-    """Append one trajectory sample (COMs from the sensors on control ticks, from MuJoCo in between)."""
-    i = traj.append(t, d.qpos, d.qvel)
+def _record(traj: Trajectory, t: float, views: tuple, world: World, ss, active: list[int]) -> None:
+    """Append one trajectory sample (COMs from the sensors on control ticks, from MuJoCo in between);
+    ``views``: MjData's (qpos, qvel, subtree_com)."""
+    qpos, qvel, subtree_com = views
+    i = traj.append(t, qpos, qvel)
     if i < 0:
         return
     for j, ch in enumerate(world.characters):
         traj.active[ch.name][i] = active[j]
-        traj.com[ch.name][i] = ss[j].com if ss is not None else d.subtree_com[ch.root_body]
+        traj.com[ch.name][i] = ss[j].com if ss is not None else subtree_com[ch.root_body]
 
 
 def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, sensors: SensorSuite, log, t: float,

@@ -81,6 +81,7 @@ class Audit:
         self.unstable = False
         self.unstable_reason = ""
         self._qvel = d.qvel  # live views, read after every chunk by diverged()
+        self._qpos, self._xfrc, self._qfrc, self._afrc = d.qpos, d.xfrc_applied, d.qfrc_applied, d.actuator_force
         self._wnum = d.warning.number
         self._w_zero = bytes(self._wnum.nbytes)
         self._qvel_bound2 = MAX_QVEL * MAX_QVEL
@@ -103,22 +104,22 @@ class Audit:
 
     def before_step(self, expected_xfrc: np.ndarray) -> None:
         """Check that nothing wrote the state or applied an undeclared force since the last step."""
-        d = self.d
-        if d.qpos.tobytes() != self._q_bytes or d.qvel.tobytes() != self._v_bytes:
+        # (the live views made once: each MjData attribute access makes a new array)
+        if self._qpos.tobytes() != self._q_bytes or self._qvel.tobytes() != self._v_bytes:
             self.state_writes += 1
         # byte comparisons first (a C memcmp each): equal bytes mean equal arrays, so only a difference
         # (or a -0.0) goes on to the exact test
-        if (d.xfrc_applied.tobytes() != expected_xfrc.tobytes() or d.qfrc_applied.tobytes() != self._qfrc_zero) and (
-                not np.array_equal(d.xfrc_applied, expected_xfrc) or d.qfrc_applied.any()):
-            ext = max(float(np.abs(d.xfrc_applied - expected_xfrc).max()), float(np.abs(d.qfrc_applied).max()))
+        xfrc, qfrc = self._xfrc, self._qfrc
+        if (xfrc.tobytes() != expected_xfrc.tobytes() or qfrc.tobytes() != self._qfrc_zero) and (
+                not np.array_equal(xfrc, expected_xfrc) or qfrc.any()):
+            ext = max(float(np.abs(xfrc - expected_xfrc).max()), float(np.abs(qfrc).max()))
             self.max_external = max(self.max_external, ext)
 
     def after_step(self) -> bool:
         """Record the post-step state; return False if the simulation went unstable."""
-        d = self.d
-        self._q_bytes = d.qpos.tobytes()
-        self._v_bytes = d.qvel.tobytes()
-        f = d.actuator_force
+        self._q_bytes = self._qpos.tobytes()
+        self._v_bytes = self._qvel.tobytes()
+        f = self._afrc
         np.maximum(self._f_max, f, out=self._f_max)
         np.minimum(self._f_min, f, out=self._f_min)
         # MuJoCo checks qpos/qvel/qacc for NaN, Inf and huge values on every step and counts warnings
