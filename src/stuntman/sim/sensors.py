@@ -59,6 +59,12 @@ FOOT_CONTACT_TOLERANCE_M = 0.003
 LOOSE_OBJECT = -2  # owner code of geoms on free props (balls): they strike, they do not support
 
 
+def _mean(x: np.ndarray) -> float:
+    """``float(np.mean(x))`` of a 1-D float array, bit for bit (the same pairwise sum, then one division),
+    without ``np.mean``'s Python-level dispatch (a few microseconds per call)."""
+    return float(np.add.reduce(x) / len(x))
+
+
 def _readonly(a: np.ndarray) -> np.ndarray:
     v = a.view()
     v.flags.writeable = False
@@ -201,7 +207,7 @@ class Sensors:
     def at_rest(self) -> bool:
         if self._at_rest is None:
             self._at_rest = (self.com_speed < AT_REST_COM_SPEED
-                             and float(np.mean(np.abs(self.qd))) < AT_REST_JOINT_SPEED)
+                             and _mean(np.abs(self.qd)) < AT_REST_JOINT_SPEED)
         return self._at_rest
 
     @property
@@ -253,7 +259,7 @@ class Sensors:
         v = self._posture_cache.get(key)
         if v is None:
             idx = self.joint_indices(joints)
-            v = self._posture_cache[key] = float(np.mean(np.abs(self.q[idx] - self.pose(pose)[idx])))
+            v = self._posture_cache[key] = _mean(np.abs(self.q[idx] - self.pose(pose)[idx]))
         return v
 
     def as_dict(self) -> dict:
