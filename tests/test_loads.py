@@ -69,3 +69,52 @@ def test_run_record_has_loads_plot_and_series(tmp_path):
     loads = r.summary["characters"]["c0"]["audit"]["loads"]
     assert set(loads["joints"]) == set(r.world.characters[0].info.hinges)
     assert all(set(v) >= {"peak_speed_rad_s", "peak_torque_nm", "peak_power_w"} for v in loads["joints"].values())
+
+
+def test_sampled_loads_equal_the_contact_and_joint_limit_sensor_definitions():
+    """The audit reads its loads from MuJoCo's constraint data, not from model sensors: at every plain
+    10 ms sample of a pushed fall the force on each body equals what a net-force contact sensor reads
+    (every contact of the body, ``mj_contactForce`` rotated to the world, sign flipped where the body is
+    the contact's second), pushes (xfrc_applied) excluded, and each stop equals the force of its joint's
+    limit row (what a jointlimitfrc sensor reads)."""
+    import mujoco
+
+    from stuntman.scenarios.runner import Session
+
+    s = Session("fig1", seed=0, write=False, duration=2.6)
+    L, m, d = s.loads, s.m, s.d
+    bodies = [int(b) for b in L.body_ids]
+    col = {b: k for k, b in enumerate(bodies)}
+    step, checked, f6 = L.step, [0, 0, 0.0], np.zeros(6)
+
+    def checking_step(n):
+        step(n)
+        i = L.i
+        if L.refined[i]:
+            return
+        ref = np.zeros((len(bodies), 3))
+        for j in range(d.ncon):
+            g1, g2 = d.contact.geom[j]
+            mujoco.mj_contactForce(m, d, j, f6)
+            fw = d.contact.frame[j].reshape(3, 3).T @ f6[:3]
+            b1, b2 = int(m.geom_bodyid[g1]), int(m.geom_bodyid[g2])
+            if b1 in col:
+                ref[col[b1]] += fw
+            if b2 in col:
+                ref[col[b2]] -= fw
+        np.testing.assert_allclose(L.force[i], ref, rtol=1e-9, atol=1e-6)
+        stops = np.zeros(L.nh)
+        for k, jnt in enumerate(L.hinge_jnts):
+            rows = [r for r in range(d.nefc) if d.efc_type[r] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT
+                    and d.efc_id[r] == jnt]
+            stops[k] = d.efc_force[rows[0]] if rows else 0.0
+        np.testing.assert_array_equal(L.stop[i], stops)
+        checked[0] += 1
+        checked[1] += int(np.any(stops > 0.0))
+        checked[2] = max(checked[2], float(np.abs(d.xfrc_applied).max()))
+
+    L.step = checking_step
+    while s.tick():
+        pass
+    assert checked[0] > 100 and checked[1] > 0  # samples with joint stops acting were among them
+    assert checked[2] > 0.0  # and samples during the push
