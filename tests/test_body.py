@@ -69,10 +69,10 @@ def test_friction_scenario_parameter_and_summary():
     import stuntman
 
     r = stuntman.run("stand-3d", duration=0.1, write=False, params={"friction": "0.7"})
-    assert r.summary["floor"] == {"friction": 0.7, "contact": "stiff"}
+    assert r.summary["floor"] == {"friction": 0.7, "contact": "damped"}
     assert r.world.model.geom_friction[0, 0] == 0.7
-    r = stuntman.run("stand-3d", duration=0.1, write=False)
-    assert r.summary["floor"] == {"friction": 1.0, "contact": "stiff"}
+    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"floor_contact": "stiff"})
+    assert r.summary["floor"] == {"friction": 1.0, "contact": "stiff"}  # the opt-out
 
 
 # --- body parameters -------------------------------------------------------------------------------

@@ -1,5 +1,6 @@
 """Torque-velocity limits (characters.torque_velocity, applied by control.actuation): a saturated joint
-driven fast delivers T0 (1 - w / w_max), the unsaturated servo loop is unchanged, and it is off by default."""
+driven fast delivers T0 (1 - w / w_max), the unsaturated servo loop is unchanged, and it is on by default
+(``torque_velocity=0`` opts out)."""
 
 from __future__ import annotations
 
@@ -78,16 +79,16 @@ def test_unsaturated_servo_loop_is_unchanged():
     np.testing.assert_allclose(out[0], out[1], atol=1e-6)
 
 
-def test_off_by_default_and_switchable_by_scenario_parameter():
+def test_on_by_default_and_switchable_off_by_scenario_parameter():
     import stuntman
 
     w = World([CharacterConfig("skeleton3d")])
-    assert not w.characters[0].info.tv_damping.any()
-    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"torque_velocity": "1"})
-    info = r.world.characters[0].info
+    info = w.characters[0].info
     assert info.tv_damping.all()
-    m = r.world.model
-    dofs = r.world.characters[0].hinge_dadr
-    np.testing.assert_allclose(m.dof_damping[dofs], 0.5 + info.tv_damping)
+    np.testing.assert_allclose(w.model.dof_damping[w.characters[0].hinge_dadr], 0.5 + info.tv_damping)
+    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"torque_velocity": "0"})
+    info = r.world.characters[0].info
+    assert not info.tv_damping.any()
+    np.testing.assert_allclose(r.world.model.dof_damping[r.world.characters[0].hinge_dadr], 0.5)
     with pytest.raises(ValueError, match="valid"):
         stuntman.run("stand-3d", duration=0.1, write=False, params={"torque_velocity": "maybe"})

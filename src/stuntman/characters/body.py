@@ -98,4 +98,5 @@ def body_summary(info) -> dict:
     return {"height_m": info.height_m, "mass_kg": info.mass_kg, "sex": info.sex,
             "bmi": round(bmi(info.height_m, info.mass_kg), 2),
             "strength_scale": round(size_scale(info.height_m, info.mass_kg), 4),
-            "sex_strength_factor": {k: round(v, 3) for k, v in SEX_STRENGTH_FACTOR[info.sex].items()}}
+            "sex_strength_factor": {k: round(v, 3) for k, v in SEX_STRENGTH_FACTOR[info.sex].items()},
+            "torque_velocity": bool(info.tv_damping is not None and info.tv_damping.any())}

@@ -172,13 +172,13 @@ def _geom(body, name: str, gtype, size, pos=(0, 0, 0), fromto=None, bits=BIT_TRU
 
 def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
                     mass_kg: float = anth.REFERENCE_MASS_KG, sex: str = "male",
-                    torque_velocity: bool = False) -> tuple[mujoco.MjSpec, CharacterInfo]:
+                    torque_velocity: bool = True) -> tuple[mujoco.MjSpec, CharacterInfo]:
     """Build one character as a standalone spec whose root body is ``pelvis`` at the world origin.
 
     The returned spec has actuators (position servos with torque limits) and named keyframes per pose.
     Segments come from de Leva's table for ``sex``; torque limits and default servo gains follow the
     strength scaling law of ``characters.body``. ``torque_velocity`` adds the torque-velocity limit of
-    ``characters.torque_velocity`` (a joint damping T0 / w_max per hinge; off by default). Attach it to a world with ``stuntman.sim.world``.
+    ``characters.torque_velocity`` (a joint damping T0 / w_max per hinge; on by default, False opts out). Attach it to a world with ``stuntman.sim.world``.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown character {kind!r}; valid: {', '.join(KINDS)}")

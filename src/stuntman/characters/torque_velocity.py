@@ -10,6 +10,17 @@ lengthening (eccentric) speeds the same damping adds: T0 + c |w|, above the isom
 (not capped: above about |w| = 0.4 w_max it exceeds the 1.1-1.4 T0 eccentric plateau that torque-
 generator fits report).
 
+How fair the line is, against the same table's curve parameters (its columns "tvAtHalfMaxConcentricVelocity"
+and "tvAtMaxEccentricVelocity"): at w = w_max / 2 the cited curves give 0.11-0.41 T0 (hip 0.16 / 0.25,
+knee 0.12 / 0.20, ankle 0.41 / 0.11, shoulder 0.21-0.29, elbow 0.19, wrist 0.12-0.25, lumbar 0.15), the
+line 0.50 T0; so the line is generous at mid speeds (a Hill hyperbola through those points peaks at about
+0.1 T0 w_max of power, the line at 0.25 T0 w_max, the ``power_limit_w`` the loads audit reports) and exact
+at rest and at w_max. Eccentric: the cited curves level off at 1.10-1.39 T0; the line reaches that at
+0.1-0.4 w_max and keeps rising. A damping cannot bend (the curvature needs a speed-dependent force clamp that
+MuJoCo's affine actuators do not have), so the line is kept as a first, honest bound: no joint exceeds
+T0 when shortening or the line's power, and the audit's ``joints`` table shows each joint's peak speed,
+torque and power against ``w_max``, strength and ``power_limit_w``.
+
 w_max per joint (rad/s), both directions averaged: the "maximum angular velocity" column of the
 whole-body torque-generator data set of an elite gymnast ("GymnastWholeBody") in the muscle addon of RBDL
 (M. Millard, ``Millard2016TorqueMuscle``; the torque-generator model of M. Millard, A. L. Emonds,

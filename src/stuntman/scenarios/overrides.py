@@ -1,5 +1,6 @@
 """Body and floor overrides that every scenario takes: ``height``, ``mass``, ``sex``, ``friction``, and the
-opt-in ``torque_velocity`` (0/1: characters.torque_velocity) and ``floor_contact`` (sim.world.FLOOR_CONTACTS).
+``torque_velocity`` (1/0, default 1: characters.torque_velocity) and ``floor_contact`` (sim.world.FLOOR_CONTACTS, default
+damped; ``torque_velocity=0`` and ``floor_contact=stiff`` opt out).
 
 They are scenario parameters like any other (``stuntman run fig1 --param friction=0.8`` is the same as
 ``--friction 0.8``), but they are not the scenario factory's own: ``split`` takes them out of a parameter

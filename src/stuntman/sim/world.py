@@ -27,15 +27,19 @@ FLOOR_PRIORITY = 1
 FRICTION_RANGE = (0.1, 2.0)  # accepted floor friction coefficients (ice-like to rubber on concrete)
 FLOOR_PROPS = ("stairs",)  # props whose surfaces are floor (take the floor friction); chair and ball keep 1.0
 # Floor contact parameters, by name (solref, solimp): every contact with the floor or the stairs uses the
-# floor's (priority). "stiff" is the default, the body geoms' own (characters.build.CONTACT_SOLREF/SOLIMP).
-# "damped" (opt-in, scenario parameter floor_contact=damped): a 12 ms time constant and a 5 mm impedance
-# ramp from 0.90 to 0.95. Measured in walk-3d seed 0 (benchmarks/foot_contacts.py, every physics step):
-# "stiff" 269 losses of all foot contact during the walk (2-16 ms each), deepest foot penetration 7.0 mm
-# walking, 0.12 mm standing; "damped" 25 losses, 10.3 mm walking, 0.56 mm standing.
+# floor's (priority). "damped" is the default (DEFAULT_FLOOR_CONTACT): a 12 ms time constant and a 5 mm
+# impedance ramp from 0.90 to 0.95. "stiff" (the opt-out, scenario parameter floor_contact=stiff) is the body
+# geoms' own (characters.build.CONTACT_SOLREF/SOLIMP), the default before issue 13. These two rows and the
+# body geoms' CONTACT_SOLREF/SOLIMP are all the contact parameters there are. Measured in walk-3d seed 0
+# with the torque-velocity limits on (benchmarks/foot_contacts.py, every physics step, 21.4 s of walking):
+# "damped" 5 losses of all foot contact (2-12 ms each), deepest foot penetration 9.4 mm walking, 0.56 mm in
+# quiet standing; "stiff" 31 losses (2-6 ms), 5.3 mm walking, 0.12 mm standing. (Without the limits:
+# "stiff" 269 losses, "damped" 25.)
 FLOOR_CONTACTS = {
     "stiff": (CONTACT_SOLREF, CONTACT_SOLIMP),
     "damped": ((0.012, 1.0), (0.9, 0.95, 0.005, 0.5, 2.0)),
 }
+DEFAULT_FLOOR_CONTACT = "damped"
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")
 INITIAL_FOOT_PENETRATION_M = 0.0005
@@ -54,7 +58,7 @@ class CharacterConfig:
     height_m: float = 1.74
     mass_kg: float = 73.0
     sex: str = "male"  # de Leva's segment table and the strength factor (characters.body)
-    torque_velocity: bool = False  # torque-velocity limits (characters.torque_velocity); off by default
+    torque_velocity: bool = True  # torque-velocity limits (characters.torque_velocity); False opts out
     x: float = 0.0
     y: float = 0.0
     yaw_deg: float = 0.0
@@ -140,7 +144,7 @@ def check_floor_contact(name: str) -> str:
     return name
 
 
-def _floor_surface(g, friction: float, contact: str = "stiff") -> None:
+def _floor_surface(g, friction: float, contact: str = DEFAULT_FLOOR_CONTACT) -> None:
     """Make ``g`` a floor surface: its friction and contact parameters win every contact."""
     g.friction = [friction, 0.005, 0.0001]
     g.priority = FLOOR_PRIORITY
@@ -149,7 +153,7 @@ def _floor_surface(g, friction: float, contact: str = "stiff") -> None:
 
 
 def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction: float = GROUND_FRICTION,
-              floor_contact: str = "stiff") -> None:
+              floor_contact: str = DEFAULT_FLOOR_CONTACT) -> None:
     yaw = math.radians(prop.yaw_deg)
     quat = [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)]
     wb = spec.worldbody
@@ -189,7 +193,7 @@ def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction:
 
 def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] = (),
                      floor_friction: float = GROUND_FRICTION,
-                     floor_contact: str = "stiff") -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
+                     floor_contact: str = DEFAULT_FLOOR_CONTACT) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
     """Assemble floor, light, props and characters into one spec. ``floor_friction`` is the sliding
     friction of every contact with the floor and the stairs, ``floor_contact`` names their contact
     parameters in ``FLOOR_CONTACTS`` (see ``FLOOR_PRIORITY``)."""
@@ -238,7 +242,7 @@ class World:
     """Compiled model + data + per-character index maps."""
 
     def __init__(self, characters: list[CharacterConfig], props: list[PropConfig] = (),
-                 floor_friction: float = GROUND_FRICTION, floor_contact: str = "stiff"):
+                 floor_friction: float = GROUND_FRICTION, floor_contact: str = DEFAULT_FLOOR_CONTACT):
         self.character_configs = list(characters)
         self.prop_configs = list(props)
         self.floor_friction = check_friction(floor_friction)
