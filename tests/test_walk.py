@@ -107,7 +107,7 @@ def test_walk_stop_chains_into_step_to_stand_and_balance():
     assert r.summary["characters"]["c0"]["audit"]["clean"]
 
 
-@pytest.mark.parametrize("push", ["300 forward 0.2", "1000 back 0.2"])
+@pytest.mark.parametrize("push", ["600 forward 0.2", "1000 back 0.2"])  # the gait re-tuned for issue 13 survives 300 N
 def test_hard_push_mid_gait_is_reported_as_failure(push):
     r = stuntman.run(_scenario(["1.0 walk", f"6.0 push {push}"], 9.0), seed=0, write=False)
     fail = [e for e in r.events if e["event"] == "failure" and e["controller"] == "walk"]
