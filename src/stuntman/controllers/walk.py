@@ -59,7 +59,10 @@ Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, b
     1.20 m/s (1.18-1.22), steps 0.48 m every 0.40 s, 36-39 steps before the stop; all ten stop and
     chain walk -> step-to-stand -> balance. ``evaluate`` (20 trials, small perturbations): 20/20.
     Survives 0.2 s pelvis pushes mid-gait of about 100 N forward (4 of 5 seeds) and 400 N back (2 of
-    5); 150 N forward or more is reported as a failure.
+    5); 150 N forward or more is reported as a failure. (Those numbers are the dataclass defaults' without
+    the torque-velocity limits; under them the defaults fell in 5 of 6 evaluate trials, and the params file
+    ``walk-2d.json`` (tuning spec ``walk-2d-gait``, issue 13) walks 10/10, survives 300 N forward at 6 s in
+    seed 0 and falls under 450 N.)
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
