@@ -69,9 +69,13 @@ def test_friction_scenario_parameter_and_summary():
     import stuntman
 
     r = stuntman.run("stand-3d", duration=0.1, write=False, params={"friction": "0.7"})
-    assert r.summary["floor"] == {"friction": 0.7, "contact": "damped"}
+    assert r.summary["floor"] == {"friction": 0.7, "contact": "stiff"}  # the skeleton's default floor
     assert r.world.model.geom_friction[0, 0] == 0.7
-    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"floor_contact": "stiff"})
+    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"floor_contact": "damped"})
+    assert r.summary["floor"] == {"friction": 1.0, "contact": "damped"}  # opt-in
+    r = stuntman.run("stand-2d", duration=0.1, write=False)
+    assert r.summary["floor"] == {"friction": 1.0, "contact": "damped"}  # the terminator's default
+    r = stuntman.run("stand-2d", duration=0.1, write=False, params={"floor_contact": "stiff"})
     assert r.summary["floor"] == {"friction": 1.0, "contact": "stiff"}  # the opt-out
 
 

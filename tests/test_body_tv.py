@@ -79,16 +79,21 @@ def test_unsaturated_servo_loop_is_unchanged():
     np.testing.assert_allclose(out[0], out[1], atol=1e-6)
 
 
-def test_on_by_default_and_switchable_off_by_scenario_parameter():
+def test_default_per_kind_and_switchable_by_scenario_parameter():
+    """On by default for the terminator, opt-in for the skeleton (characters.torque_velocity.DEFAULT_BY_KIND);
+    the scenario parameter switches either way."""
     import stuntman
 
-    w = World([CharacterConfig("skeleton3d")])
+    w = World([CharacterConfig("terminator2d")])
     info = w.characters[0].info
     assert info.tv_damping.all()
     np.testing.assert_allclose(w.model.dof_damping[w.characters[0].hinge_dadr], 0.5 + info.tv_damping)
-    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"torque_velocity": "0"})
+    assert not World([CharacterConfig("skeleton3d")]).characters[0].info.tv_damping.any()
+    r = stuntman.run("stand-2d", duration=0.1, write=False, params={"torque_velocity": "0"})
     info = r.world.characters[0].info
     assert not info.tv_damping.any()
     np.testing.assert_allclose(r.world.model.dof_damping[r.world.characters[0].hinge_dadr], 0.5)
+    r = stuntman.run("stand-3d", duration=0.1, write=False, params={"torque_velocity": "1"})
+    assert r.world.characters[0].info.tv_damping.all() and r.summary["characters"]
     with pytest.raises(ValueError, match="valid"):
         stuntman.run("stand-3d", duration=0.1, write=False, params={"torque_velocity": "maybe"})

@@ -172,13 +172,14 @@ def _geom(body, name: str, gtype, size, pos=(0, 0, 0), fromto=None, bits=BIT_TRU
 
 def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
                     mass_kg: float = anth.REFERENCE_MASS_KG, sex: str = "male",
-                    torque_velocity: bool = True) -> tuple[mujoco.MjSpec, CharacterInfo]:
+                    torque_velocity: bool | None = None) -> tuple[mujoco.MjSpec, CharacterInfo]:
     """Build one character as a standalone spec whose root body is ``pelvis`` at the world origin.
 
     The returned spec has actuators (position servos with torque limits) and named keyframes per pose.
     Segments come from de Leva's table for ``sex``; torque limits and default servo gains follow the
     strength scaling law of ``characters.body``. ``torque_velocity`` adds the torque-velocity limit of
-    ``characters.torque_velocity`` (a joint damping T0 / w_max per hinge; on by default, False opts out). Attach it to a world with ``stuntman.sim.world``.
+    ``characters.torque_velocity`` (a joint damping T0 / w_max per hinge; None: the kind's default,
+    ``characters.torque_velocity.DEFAULT_BY_KIND``: on for the terminator, opt-in for the skeleton). Attach it to a world with ``stuntman.sim.world``.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown character {kind!r}; valid: {', '.join(KINDS)}")
@@ -370,6 +371,8 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
     t_lo = list(np.array(t_lo, float) * strength)
     t_hi = list(np.array(t_hi, float) * strength)
     w_max = np.array([tv.w_max(j) for j in hinges])
+    if torque_velocity is None:
+        torque_velocity = tv.default_for(kind)
     tv_c = np.maximum(t_lo, t_hi) / w_max if torque_velocity else np.zeros(len(hinges))
     if torque_velocity:
         for jname, c in zip(hinges, tv_c):

@@ -67,3 +67,15 @@ def w_max(hinge: str) -> float:
     """w_max (rad/s) of a hinge (sided names ``..._l`` / ``..._r`` take their base row)."""
     base = hinge[:-2] if hinge[-2:] in ("_l", "_r") else hinge
     return W_MAX_RAD_S[base][0]
+
+
+# On by default, per character kind. The terminator's controllers are re-tuned under the limits and the damped
+# floor (every 2D scenario keeps its outcomes: terminator 10/10 seeds 0-9); the skeleton's prone-to-standing,
+# supine-to-standing and kip are not yet (with both on: fig1 1/10, supine-rise 2/10, kip 0/3), so for the
+# skeleton they stay opt-in (scenario parameters torque_velocity=1, floor_contact=damped) until they are.
+DEFAULT_BY_KIND = {"terminator2d": True, "skeleton3d": False}
+
+
+def default_for(kind: str) -> bool:
+    """Whether a character of ``kind`` gets the torque-velocity limits when nothing says otherwise."""
+    return DEFAULT_BY_KIND.get(kind, False)

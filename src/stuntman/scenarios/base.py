@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from stuntman.sim.world import DEFAULT_FLOOR_CONTACT, CharacterConfig, PropConfig
+from stuntman.sim.world import CharacterConfig, PropConfig
 
 
 @dataclasses.dataclass
@@ -29,4 +29,4 @@ class Scenario:
     fallback: str = "default"
     expected_sequence: dict[str, list[str]] = dataclasses.field(default_factory=dict)  # documentation/tests
     floor_friction: float = 1.0  # sliding friction of every floor (and stairs) contact; see sim.world
-    floor_contact: str = DEFAULT_FLOOR_CONTACT  # contact parameters of the floor (and stairs): sim.world.FLOOR_CONTACTS
+    floor_contact: str | None = None  # floor (and stairs) contact, sim.world.FLOOR_CONTACTS; None: sim.world.default_floor_contact

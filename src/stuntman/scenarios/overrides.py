@@ -1,6 +1,6 @@
 """Body and floor overrides that every scenario takes: ``height``, ``mass``, ``sex``, ``friction``, and the
-``torque_velocity`` (1/0, default 1: characters.torque_velocity) and ``floor_contact`` (sim.world.FLOOR_CONTACTS, default
-damped; ``torque_velocity=0`` and ``floor_contact=stiff`` opt out).
+``torque_velocity`` (1/0; characters.torque_velocity: default on for the terminator, off for the skeleton) and
+``floor_contact`` (sim.world.FLOOR_CONTACTS; default damped for the terminator's worlds, stiff otherwise).
 
 They are scenario parameters like any other (``stuntman run fig1 --param friction=0.8`` is the same as
 ``--friction 0.8``), but they are not the scenario factory's own: ``split`` takes them out of a parameter

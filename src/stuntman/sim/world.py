@@ -16,6 +16,7 @@ import numpy as np
 
 from stuntman.characters import CharacterInfo, build_character
 from stuntman.characters.build import BIT_WORLD, COLLIDES_WITH, CONTACT_SOLIMP, CONTACT_SOLREF
+from stuntman.characters import torque_velocity as tv_mod
 from stuntman.sim.constants import TIMESTEP_S
 
 GROUND_FRICTION = 1.0  # default sliding friction coefficient of the floor (and the stairs)
@@ -27,9 +28,10 @@ FLOOR_PRIORITY = 1
 FRICTION_RANGE = (0.1, 2.0)  # accepted floor friction coefficients (ice-like to rubber on concrete)
 FLOOR_PROPS = ("stairs",)  # props whose surfaces are floor (take the floor friction); chair and ball keep 1.0
 # Floor contact parameters, by name (solref, solimp): every contact with the floor or the stairs uses the
-# floor's (priority). "damped" is the default (DEFAULT_FLOOR_CONTACT): a 12 ms time constant and a 5 mm
-# impedance ramp from 0.90 to 0.95. "stiff" (the opt-out, scenario parameter floor_contact=stiff) is the body
-# geoms' own (characters.build.CONTACT_SOLREF/SOLIMP), the default before issue 13. These two rows and the
+# floor's (priority). "damped" (DEFAULT_FLOOR_CONTACT): a 12 ms time constant and a 5 mm impedance ramp from
+# 0.90 to 0.95; the default of worlds whose characters all default to the torque-velocity limits (the
+# terminator; default_floor_contact). "stiff" is the body geoms' own (characters.build.CONTACT_SOLREF/SOLIMP),
+# the default before issue 13 and still the skeleton's (scenario parameter floor_contact=NAME chooses). These two rows and the
 # body geoms' CONTACT_SOLREF/SOLIMP are all the contact parameters there are. Measured in walk-3d seed 0
 # with the torque-velocity limits on (benchmarks/foot_contacts.py, every physics step, 21.4 s of walking):
 # "damped" 5 losses of all foot contact (2-12 ms each), deepest foot penetration 9.4 mm walking, 0.56 mm in
@@ -40,6 +42,7 @@ FLOOR_CONTACTS = {
     "damped": ((0.012, 1.0), (0.9, 0.95, 0.005, 0.5, 2.0)),
 }
 DEFAULT_FLOOR_CONTACT = "damped"
+DEFAULT_TORQUE_VELOCITY = tv_mod.DEFAULT_BY_KIND  # per character kind; see characters.torque_velocity
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")
 INITIAL_FOOT_PENETRATION_M = 0.0005
@@ -58,7 +61,7 @@ class CharacterConfig:
     height_m: float = 1.74
     mass_kg: float = 73.0
     sex: str = "male"  # de Leva's segment table and the strength factor (characters.body)
-    torque_velocity: bool = True  # torque-velocity limits (characters.torque_velocity); False opts out
+    torque_velocity: bool | None = None  # torque-velocity limits (characters.torque_velocity); None: the kind's default (DEFAULT_TORQUE_VELOCITY)
     x: float = 0.0
     y: float = 0.0
     yaw_deg: float = 0.0
@@ -144,6 +147,18 @@ def check_floor_contact(name: str) -> str:
     return name
 
 
+def torque_velocity_of(c: "CharacterConfig") -> bool:
+    """Whether ``c`` gets the torque-velocity limits: its own setting, else its kind's default."""
+    return tv_mod.default_for(c.kind) if c.torque_velocity is None else bool(c.torque_velocity)
+
+
+def default_floor_contact(characters) -> str:
+    """The floor contact a world gets when none is named: "damped" when every character defaults to the
+    torque-velocity limits (the terminator), else "stiff" (the skeleton's controllers are tuned on it)."""
+    kinds = [c.kind for c in characters]
+    return DEFAULT_FLOOR_CONTACT if kinds and all(tv_mod.default_for(k) for k in kinds) else "stiff"
+
+
 def _floor_surface(g, friction: float, contact: str = DEFAULT_FLOOR_CONTACT) -> None:
     """Make ``g`` a floor surface: its friction and contact parameters win every contact."""
     g.friction = [friction, 0.005, 0.0001]
@@ -193,11 +208,12 @@ def _add_prop(spec: mujoco.MjSpec, prop: PropConfig, index: int, floor_friction:
 
 def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] = (),
                      floor_friction: float = GROUND_FRICTION,
-                     floor_contact: str = DEFAULT_FLOOR_CONTACT) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
+                     floor_contact: str | None = None) -> tuple[mujoco.MjSpec, list[CharacterInfo]]:
     """Assemble floor, light, props and characters into one spec. ``floor_friction`` is the sliding
     friction of every contact with the floor and the stairs, ``floor_contact`` names their contact
     parameters in ``FLOOR_CONTACTS`` (see ``FLOOR_PRIORITY``)."""
     floor_friction = check_friction(floor_friction)
+    floor_contact = default_floor_contact(characters) if floor_contact is None else floor_contact
     check_floor_contact(floor_contact)
     names = [c.name for c in characters]
     if len(set(names)) != len(names):
@@ -231,7 +247,7 @@ def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] 
         _add_prop(spec, p, i, floor_friction, floor_contact)
     infos = []
     for c in characters:
-        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex, c.torque_velocity)
+        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex, torque_velocity_of(c))
         frame = wb.add_frame(pos=[0, 0, 0])
         frame.attach_body(cspec.body("pelvis"), f"{c.name}/", "")
         infos.append(info)
@@ -242,11 +258,12 @@ class World:
     """Compiled model + data + per-character index maps."""
 
     def __init__(self, characters: list[CharacterConfig], props: list[PropConfig] = (),
-                 floor_friction: float = GROUND_FRICTION, floor_contact: str = DEFAULT_FLOOR_CONTACT):
+                 floor_friction: float = GROUND_FRICTION, floor_contact: str | None = None):
         self.character_configs = list(characters)
         self.prop_configs = list(props)
         self.floor_friction = check_friction(floor_friction)
-        self.floor_contact = check_floor_contact(floor_contact)
+        self.floor_contact = check_floor_contact(
+            default_floor_contact(characters) if floor_contact is None else floor_contact)
         self.spec, infos = build_world_spec(self.character_configs, self.prop_configs, self.floor_friction,
                                             self.floor_contact)
         self.model = self.spec.compile()
