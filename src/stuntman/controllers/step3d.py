@@ -74,13 +74,20 @@ import math
 import numpy as np
 
 from stuntman.characters import anthropometry as anth
+from stuntman.characters.joints import HINGES
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers import balance as B
 from stuntman.sim.constants import GRAVITY
-from stuntman.sim.geometry import signed_distance
+from stuntman.sim.geometry import convex_hull, signed_distance
+
+STAND_DORSIFLEXION_DEG = 5.0  # the stand pose's ankle dorsiflexion (deg)
+# the largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range (weight-bearing,
+# characters/joints.py) minus the stand pose's
+MAX_LEAN_DEG = next(h.range_deg[1] for h in HINGES if h.name == "ankle_dorsiflexion") - STAND_DORSIFLEXION_DEG
+
 
 @dataclasses.dataclass(frozen=True)
 class ProtectiveStepParams(Params):
@@ -97,10 +104,10 @@ class ProtectiveStepParams(Params):
                                             GainRow("knee_flexion", 6.0, 0.2))
 
     # --- poses (degrees) --------------------------------------------------------------------------------
-    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
+    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": STAND_DORSIFLEXION_DEG, "knee_flexion": 5.0, "hip_flexion": 0.0,
                                       "shoulder_abduction": 11.0, "elbow_flexion": 12.0})
     nominal_lean_deg: float = 12.0  # lean start: the whole body leans forward this much over flat feet
-    max_lean_deg: float = 15.0  # the ankle's dorsiflexion range (20 deg) minus the stand pose's 5 deg
+    max_lean_deg: float = MAX_LEAN_DEG  # the ankle's dorsiflexion range minus the stand pose's 5 deg
     nominal_start_velocity_m_s: tuple[float, float] = (-0.25, 0.0)  # nominal start: moving backward (heading frame)
 
     # --- foot placement -----------------------------------------------------------------------------------
@@ -134,9 +141,26 @@ class ProtectiveStepParams(Params):
     cop_lat_kv_s: float = 0.35
     cop_lat_max_m: float = 0.015  # lateral COP within this of the ankle (the contact spheres sit at 0.028 m)
 
+    # --- more than one step ----------------------------------------------------------------------------
+    max_steps: int = 4  # touch-downs at most in one activation (the first step and up to three more)
+    restep_margin_m: float = 0.085  # after touch-down, a further step when the capture point lies this far
+    # outside the two-foot support (m)
+    restep_delay_s: float = 0.1  # ... and the new foot has carried weight this long (s)
+    foot_half_width_m: float = 0.04  # half the sole's width, for the two-foot support of that test (m)
+    restep_min_speed_m_s: float = 0.15  # ... and the COM moves at least this fast (a trailing heel that lifts in
+    # a long stance shrinks the support polygon, but a body at rest over it needs no step) (m/s)
+    cross_fwd_m: float = 0.24  # a crossover step (the swing foot to the far side of the stance foot) lands at
+    # least this far ahead of (or behind) the stance ankle, clear of the stance foot (m)
+    max_cross_m: float = 0.12  # and at most this far across the stance ankle (m); taken only when the
+    cross_beyond_m: float = 0.07  # capture point lies this far beyond the stance ankle, on its far side (m)
+
     # --- conditions ---------------------------------------------------------------------------------------
     lookahead_s: float = 0.1  # predicted capture point: the supervisor's poll interval (s)
     lifted_tol_m: float = 0.05  # pre: a foot lifted less than this counts as down (m)
+    tipping_free_foot: bool = True  # taken over on a slow topple over one foot's edge (capture point still
+    # inside), the first step is the lifted foot's (else: the leg on the side to which the capture point lies)
+    tip_lift_m: float = 0.015  # pre: tipping over a foot's edge: one ankle this much above the other (m) ...
+    tip_tilt_deg: float = 6.0  # ... with the trunk tilted more than this (deg)
     reach_m: float = 0.6  # pre: the capture point at most this far beyond the support (m)
     pre_tilt_deg: float = 30.0
     fail_tilt_deg: float = 40.0
@@ -194,8 +218,25 @@ def _predicted_capture_margin(s, lookahead_s: float) -> float:
     return signed_distance(s.support, (cx, cy)) if s.support else -math.inf
 
 
-def _needs_step(s, lookahead_s: float) -> bool:
-    return min(s.capture_margin, _predicted_capture_margin(s, lookahead_s)) < 0.0
+def _tipping(s, tip_lift_m: float, tip_tilt_deg: float) -> bool:
+    """The body rolls sideways over one foot's edge: the trunk rolled more than ``tip_tilt_deg`` toward one
+    side (heading frame) and the other foot's ankle more than ``tip_lift_m`` above this one's (the COM can
+    stay inside the support while this happens, so the capture point alone misses it; a foot rocking on heel
+    or toe in a long stance is not this)."""
+    up = s.trunk_up
+    c, sn = math.cos(s.heading), math.sin(s.heading)
+    roll = math.atan2(-sn * float(up[0]) + c * float(up[1]), float(up[2]))  # + rolled toward the left
+    if abs(roll) < math.radians(tip_tilt_deg):
+        return False
+    dz = float(s.ankle_pos["r"][2]) - float(s.ankle_pos["l"][2])  # + the right foot higher
+    return dz > tip_lift_m if roll > 0 else -dz > tip_lift_m
+
+
+def _needs_step(s, p: "ProtectiveStepParams") -> bool:
+    """The capture point is outside the support now or within ``lookahead_s``, or the COM is, or the body is
+    tipping over one foot's edge (a step with the lifted foot widens the support again)."""
+    return (min(s.capture_margin, _predicted_capture_margin(s, p.lookahead_s), s.support_margin) < 0.0
+            or _tipping(s, p.tip_lift_m, p.tip_tilt_deg))
 
 
 class _Legs3D:
@@ -296,16 +337,28 @@ def _feet_down_or_just_lifted(s, lifted_tol_m: float) -> bool:
     return float(s.ankle_pos[up][2]) - float(s.info.foot_sole_z) < lifted_tol_m
 
 
+def _needs_step_condition(p: ProtectiveStepParams) -> Condition:
+    return Condition(f"capture_point_leaving_support(now or within {p.lookahead_s:g}s;or com_outside;"
+                     f"or tipping(ankle>{p.tip_lift_m:g}m,roll>{p.tip_tilt_deg:g}deg))", "C_b",
+                     lambda s, g: _needs_step(s, p))
+
+
 def pre_condition(p: ProtectiveStepParams) -> Condition:
     """The pre-condition of ``protective-step`` for params ``p`` (its post-condition is balance's pre; an
     instance builds its performance test)."""
     feet_down_or_just_lifted = Condition(f"both_feet_down(or_one_lifted<{p.lifted_tol_m:g}m)", "C_e",
                                          lambda s, g: _feet_down_or_just_lifted(s, p.lifted_tol_m))
-    needs_step = Condition(f"capture_point_leaving_support(now or within {p.lookahead_s:g}s)", "C_b",
-                           lambda s, g: _needs_step(s, p.lookahead_s))
+    needs_step = _needs_step_condition(p)
     within_reach = C.capture_point_in_support(-p.reach_m)
     return (needs_step & within_reach & C.trunk_tilt_below(p.pre_tilt_deg) & feet_down_or_just_lifted
             & C.only_feet_touch())
+
+
+def post_condition(p: ProtectiveStepParams) -> Condition:
+    """Balance's pre-conditions, and no step needed any more (this controller's ``C_b`` false: else a
+    balance taking over fails at once on its capture-point test, and this step, ended, cannot be chosen
+    again until its pre-conditions lapse)."""
+    return B.Balance.pre & ~_needs_step_condition(p)
 
 
 class ProtectiveStep(Controller):
@@ -323,7 +376,7 @@ class ProtectiveStep(Controller):
 
     params_cls = ProtectiveStepParams
     pre = pre_condition(ProtectiveStepParams())  # the defaults'; an instance rebuilds it from its own params
-    post = B.Balance.pre
+    post = post_condition(ProtectiveStepParams())
 
     @classmethod
     def nominal_start(cls, kind: str) -> StartSpec:
@@ -351,7 +404,7 @@ class ProtectiveStep(Controller):
         super().__init__(info, params)
         p = self.params
         if p != ProtectiveStepParams():  # the class level already holds the defaults'
-            self.adopt_conditions(ProtectiveStep, (pre_condition(p), ProtectiveStep.post, ProtectiveStep.perf))
+            self.adopt_conditions(ProtectiveStep, (pre_condition(p), post_condition(p), ProtectiveStep.perf))
         self.legs = _Legs3D(info, p.reach_frac)
         self.kp, self.kv = gain_vectors(info, p.gains)
         self.q_stand = info.pose_vector(p.stand_deg)
@@ -373,14 +426,16 @@ class ProtectiveStep(Controller):
         self.balance = B.Balance(info)  # the catch runs balance's own law over the new support
         self.phase = "swing"
         self.landed = False
+        self.steps = 0
         self.swing, self.stance = "l", "r"
         pelvis_up = Condition(f"pelvis>{p.fail_pelvis_frac:g}*standing", "R(q)",
                               lambda s, g: s.pelvis_height > p.fail_pelvis_frac * info.standing_pelvis_height_m)
         self.perf = (C.only_feet_touch() & C.trunk_tilt_below(p.fail_tilt_deg) & pelvis_up
                      & Condition(f"capture_point_within_reach(margin>-{p.fail_reach_m:g}m;foot_down)", "C_b",
                                  lambda s, g: not s.support or s.capture_margin > -p.fail_reach_m)
-                     & Condition(f"after_touchdown:capture_point_in_support(margin>-{p.capture_tolerance_m:g}m)",
-                                 "C_b", lambda s, g: not (self.landed and s.feet_on_ground)
+                     & Condition(f"after_last_touchdown:capture_point_in_support(margin>-{p.capture_tolerance_m:g}m)",
+                                 "C_b", lambda s, g: not (self.landed and s.feet_on_ground
+                                                          and self.steps >= p.max_steps)
                                  or s.capture_margin > -p.capture_tolerance_m))
 
     # --- heading frame ----------------------------------------------------------------------------------
@@ -395,17 +450,64 @@ class ProtectiveStep(Controller):
         return c * x - sn * y, sn * x + c * y
 
     def on_activate(self, s) -> None:
-        cx, cy = _capture_point(s)
-        am = s.ankle_mid
-        _, uy = self._to_h(s, cx - float(am[0]), cy - float(am[1]))
-        self.swing = "l" if uy >= 0 else "r"  # the leg on the side to which the capture point lies
-        self.stance = "r" if self.swing == "l" else "l"
+        p = self.params
+        if p.tipping_free_foot and s.capture_margin >= 0.0 and _tipping(s, p.tip_lift_m, p.tip_tilt_deg):
+            # a slow topple over one foot's edge (the capture point still inside): the lifted foot is free
+            dz = float(s.ankle_pos["l"][2]) - float(s.ankle_pos["r"][2])
+            swing = "l" if dz > 0 else "r"
+        else:
+            cx, cy = _capture_point(s)
+            am = s.ankle_mid
+            _, uy = self._to_h(s, cx - float(am[0]), cy - float(am[1]))
+            swing = "l" if uy >= 0 else "r"  # the leg on the side to which the capture point lies
+        self.steps = 0
+        self.landed = False
+        self.hip_z0 = float(s.root_pos[2])
+        self._begin_swing(s, swing)
+
+    def _footprint_hull(self, s) -> list:
+        """The support the two feet give when both are flat on the floor where they stood at the last
+        touch-down (their sole rectangles, heading-aligned): a foot rocking on its edge for a moment does not
+        shrink it."""
+        L = self.legs
+        hw = self.params.foot_half_width_m
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        pts = []
+        for k in "lr":
+            ax, ay = float(self.foot_at_touchdown[k][0]), float(self.foot_at_touchdown[k][1])
+            for fx in (L.heel, L.toe):
+                for fy in (-hw, hw):
+                    pts.append((ax + c * fx - sn * fy, ay + sn * fx + c * fy))
+        return convex_hull(pts)
+
+    def _begin_swing(self, s, swing: str) -> None:
+        self.swing = swing
+        self.stance = "r" if swing == "l" else "l"
         self.phase = "swing"
         self.t_phase = s.t
         self.lifted = False
-        self.landed = False
-        self.start = np.array(s.ankle_pos[self.swing], float)
-        self.hip_z0 = float(s.root_pos[2])
+        self.start = np.array(s.ankle_pos[swing], float)
+
+    def _further_step_leg(self, s) -> str | None:
+        """After a touch-down: the leg for a further step, or None. A further step is taken when the capture
+        point (``lookahead_s`` ahead) lies more than ``restep_margin_m`` outside the support of both soles where
+        they stand (``_footprint_hull``), the COM moves at ``restep_min_speed_m_s`` or more, the last foot has carried weight
+        ``restep_delay_s`` and fewer than ``max_steps`` were taken; the stepping leg is the one farther from
+        the capture point (the nearer one carries the body toward it)."""
+        p = self.params
+        if self.steps >= p.max_steps or s.t - self.t_phase < p.restep_delay_s:
+            return None
+        if s.com_speed < p.restep_min_speed_m_s or not (s.foot_contact["l"] or s.foot_contact["r"]):
+            return None
+        w = _omega(s)
+        cx, cy = _capture_point(s)
+        cx += p.lookahead_s * (float(s.com_vel[0]) + float(s.com_acc[0]) / w)
+        cy += p.lookahead_s * (float(s.com_vel[1]) + float(s.com_acc[1]) / w)
+        if signed_distance(self._footprint_hull(s), (cx, cy)) > -p.restep_margin_m:
+            return None
+        cx, cy = _capture_point(s)
+        d = {k: math.hypot(cx - float(s.ankle_pos[k][0]), cy - float(s.ankle_pos[k][1])) for k in "lr"}
+        return "l" if d["l"] > d["r"] else "r"
 
     def explain_post(self, s) -> str:
         return "touched down and balanced over the new support; " + super().explain_post(s)
@@ -421,10 +523,16 @@ class ProtectiveStep(Controller):
         sg = 1.0 if self.swing == "l" else -1.0
         dx = p.step_gain_m_per_m * rx + p.step_beyond_m * (1.0 if rx >= 0 else -1.0)
         dy = p.step_gain_m_per_m * ry
-        if abs(dx) < p.min_step_sagittal_m and abs(sg * dy) < 1.5 * self.width:
-            dx = p.min_step_sagittal_m * (1.0 if rx >= 0 else -1.0)
+        if sg * ry < -p.cross_beyond_m:
+            # the capture point lies beyond the stance foot, on its far side: a crossover step, in front of
+            # (or behind) the stance foot and clear of it
+            dy = sg * max(-p.max_cross_m, sg * dy)
+            dx = max(p.cross_fwd_m, abs(dx)) * (1.0 if rx >= -p.foot_centre_m else -1.0)
+        else:
+            if abs(dx) < p.min_step_sagittal_m and abs(sg * dy) < 1.5 * self.width:
+                dx = p.min_step_sagittal_m * (1.0 if rx >= 0 else -1.0)
+            dy = sg * max(self.width, min(p.max_step_side_m, sg * dy))
         dx = max(-p.max_step_back_m, min(p.max_step_fwd_m, dx))
-        dy = sg * max(self.width, min(p.max_step_side_m, sg * dy))
         wx, wy = self._from_h(s, dx, dy)
         return np.array([st[0] + wx, st[1] + wy, self.legs.ankle_h])
 
@@ -464,10 +572,32 @@ class ProtectiveStep(Controller):
         self.target[w[0]] = float(s.q[w[0]]) - gain * math.atan2(ux, uz)
         self.target[w[1]] = float(s.q[w[1]]) - gain * math.atan2(uy, uz)
 
+    def _catch(self, s) -> Command:
+        """Both feet placed: balance's law over the new support, except that a foot rocked off the floor is
+        pressed back down where it stood at touch-down (balance's stand servos would pull an unloaded foot of a
+        wide or long stance in toward the other)."""
+        cmd = self.balance.step(s)
+        fc = s.foot_contact
+        if fc["l"] == fc["r"]:
+            return cmd
+        side = "r" if fc["l"] else "l"
+        L = self.legs
+        R = L.pelvis_R(s)
+        a = self.foot_at_touchdown[side].copy()
+        a[2] = L.ankle_h - self.params.press_m
+        t = self.balance.target
+        L.set_leg(t, side, R, L.hip(np.asarray(s.root_pos, float), R, side), a, level=True)
+        np.clip(t, L.lo, L.hi, out=t)
+        return cmd
+
     # --- the FSM --------------------------------------------------------------------------------------------
     def step(self, s) -> Command:
         if self.phase == "catch":
-            return self.balance.step(s)
+            leg = self._further_step_leg(s)
+            if leg is None:
+                return self._catch(s)
+            self._begin_swing(s, leg)
+            self.hip_z0 = float(s.root_pos[2])
         p = self.params
         L = self.legs
         t = self.target
@@ -504,7 +634,9 @@ class ProtectiveStep(Controller):
         near = math.hypot(float(fa[0]) - goal[0], float(fa[1]) - goal[1]) < p.touchdown_near_m
         if self.lifted and s.foot_contact[sw] and (u >= 1.0 or (u >= p.touchdown_min_frac and near)):
             self.landed = True  # touch-down: balance's law over the two-foot support from now on
+            self.steps += 1
             self.phase, self.t_phase = "catch", s.t
             self.balance.on_activate(s)
-            return self.balance.step(s)
+            self.foot_at_touchdown = {k: np.array(s.ankle_pos[k], float) for k in "lr"}
+            return self._catch(s)
         return self._swing_cmd[sw]
