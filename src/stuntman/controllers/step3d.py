@@ -111,7 +111,8 @@ class ProtectiveStepParams(Params):
     nominal_start_velocity_m_s: tuple[float, float] = (-0.25, 0.0)  # nominal start: moving backward (heading frame)
 
     # --- foot placement -----------------------------------------------------------------------------------
-    step_gain_m_per_m: float = 1.65  # step (ankle to ankle) per m of capture point offset from the stance ankle
+    step_gain_m_per_m: float = 1.9  # step (ankle to ankle) per m of capture point offset from the stance ankle
+    # (1.65 from the search; 1.9 from the 8-direction push table, benchmarks/step3d_push8.py)
     step_beyond_m: float = 0.0294  # plus this, in the fall direction (m)
     foot_centre_m: float = 0.06  # the foot's centre of pressure at rest lies this far ahead of the ankle (m)
     max_step_fwd_m: float = 0.60  # ankle-to-ankle limits of the step in the heading frame (m)
@@ -155,7 +156,8 @@ class ProtectiveStepParams(Params):
     cross_beyond_m: float = 0.07  # capture point lies this far beyond the stance ankle, on its far side (m)
 
     # --- conditions ---------------------------------------------------------------------------------------
-    lookahead_s: float = 0.1  # predicted capture point: the supervisor's poll interval (s)
+    lookahead_s: float = 0.15  # predicted capture point: 1.5 x the supervisor's poll interval (0.1 s: the push
+    # table, benchmarks/step3d_push8.py, recovers more with the earlier take-over) (s)
     lifted_tol_m: float = 0.05  # pre: a foot lifted less than this counts as down (m)
     tipping_free_foot: bool = True  # taken over on a slow topple over one foot's edge (capture point still
     # inside), the first step is the lifted foot's (else: the leg on the side to which the capture point lies)
