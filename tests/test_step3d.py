@@ -40,6 +40,27 @@ def test_push_protective_step_then_back_to_balance(direction, magnitude):
         assert step["t"] > 1.0  # taken over after the push began, not before
 
 
+FULL_POOL = ["balance", "protective-step", "fall", "rollover", "prone-to-standing", "default"]
+
+
+@pytest.mark.parametrize("direction_deg,seeds", [(45, (1, 2)), (-45, (1, 2)), (90, (0, 1)), (-90, (0, 1))])
+def test_diagonal_and_sideways_150n_pushes_stay_on_feet(direction_deg, seeds):
+    """Issue 14: forward-diagonal 150 N pushes toppled the body (the topple over one foot's edge kept the
+    capture point inside the support until too late) and sideways 150 N pushes ended in ``fall`` (balance
+    failed on its COM test with no step eligible): the step now takes over on the topple, steps with the
+    lifted foot, and steps again while the capture point stays outside the two feet."""
+    for seed in seeds:
+        sc = Scenario(name="step3d-probe", description="3D protective step probe",
+                      characters=[CharacterConfig("skeleton3d", "c0")], duration_s=4.5,
+                      pools={"c0": FULL_POOL}, script=[f"1.0 push 150 {direction_deg} 0.2"])
+        r = stuntman.run(sc, seed=seed, write=False)
+        seq = r.sequence()
+        c0 = r.summary["characters"]["c0"]
+        assert "protective-step" in seq and "fall" not in seq and seq[-1] == "balance", (direction_deg, seed, seq)
+        assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+        assert c0["audit"]["clean"]
+
+
 def test_protective_step_reports_failure_beyond_one_step():
     r = _run(["1.0 push 450 forward 0.2"], seed=0, duration=3.5)
     fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "protective-step"]
