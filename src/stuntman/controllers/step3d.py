@@ -129,6 +129,8 @@ class ProtectiveStepParams(Params):
     touchdown_min_frac: float = 0.5  # contact counts as touch-down after this fraction of the path, with the foot
     touchdown_near_m: float = 0.15  # within this of its target (else at the end of the path; earlier: a scuff) (m)
     stance_drop_m: float = 0.00563  # the stance knee lowers the pelvis this much during the swing (m)
+    late_drop_speed_m_s: float = 0.3  # after the path, until touch-down, it lowers it further at this speed (m/s)
+    max_late_drop_m: float = 0.1  # by at most this much (m)
     reach_frac: float = 0.9995  # inverse kinematics asks for at most this fraction of the full leg length
     stance_abd_ff_frac: float = 0.655  # stance hip abduction feed-forward (fraction of body weight x hip half width)
     trunk_gain_rad_per_rad: float = 1.0  # waist target correction per rad of trunk tilt
@@ -622,7 +624,9 @@ class ProtectiveStep(Controller):
         knee_min = math.radians(p.swing_knee_deg) * math.sin(math.pi * u) if u < 1.0 else 0.0
         L.set_leg(t, sw, R, L.hip(root, R, sw), a, knee_min=knee_min, keep_height=u >= 0.5)
         # stance leg: level the pelvis (targets for an upright pelvis), lowered a little for reach
-        drop = p.stance_drop_m * u
+        # ... and further, at late_drop_speed_m_s, while the swing foot has not reached the floor after its path
+        # (a body rolled away from the swing side holds that hip too high for the leg to reach the floor)
+        drop = p.stance_drop_m * u + min(p.max_late_drop_m, p.late_drop_speed_m_s * max(0.0, el - p.swing_time_s))
         hip_st = np.array([root[0], root[1], min(float(root[2]), self.hip_z0 - drop)])
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
