@@ -303,7 +303,7 @@ def section_lean(body: dict, seeds: list[int]) -> list[Figure]:
         lo = 20.0 if direction == "forward" else 15.0
         note = "; ".join(f"{a}: {k}/{len(seeds)}" for a, k in res.items())
         if direction == "forward":
-            note += f"; > {S.MAX_LEAN_DEG:g} deg cannot be set up (ankle range)"
+            note += f"; > {S.max_lean_deg(S.ProtectiveStep.default_params()):g} deg cannot be set up (ankle range)"
         anchor = "32.5 young / 23.9 old" if direction == "forward" else "~ forward / 1.22"
         out.append(Figure("lean", f"largest {direction} lean recovered ({need}/{len(seeds)} seeds)", best, "deg",
                           anchor, SRC_LEAN, lo=lo, note=note))

@@ -83,12 +83,6 @@ from stuntman.controllers import balance as B
 from stuntman.sim.constants import GRAVITY
 from stuntman.sim.geometry import convex_hull, signed_distance
 
-STAND_DORSIFLEXION_DEG = 5.0  # the stand pose's ankle dorsiflexion (deg)
-# the largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range (weight-bearing,
-# characters/joints.py) minus the stand pose's
-MAX_LEAN_DEG = next(h.range_deg[1] for h in HINGES if h.name == "ankle_dorsiflexion") - STAND_DORSIFLEXION_DEG
-
-
 @dataclasses.dataclass(frozen=True)
 class ProtectiveStepParams(Params):
     """Tunables of ``protective-step`` (skeleton3d). Defaults: the values it was written and tested with (the
@@ -104,10 +98,9 @@ class ProtectiveStepParams(Params):
                                             GainRow("knee_flexion", 6.0, 0.2))
 
     # --- poses (degrees) --------------------------------------------------------------------------------
-    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": STAND_DORSIFLEXION_DEG, "knee_flexion": 5.0, "hip_flexion": 0.0,
+    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
                                       "shoulder_abduction": 11.0, "elbow_flexion": 12.0})
     nominal_lean_deg: float = 12.0  # lean start: the whole body leans forward this much over flat feet
-    max_lean_deg: float = MAX_LEAN_DEG  # the ankle's dorsiflexion range minus the stand pose's 5 deg
     nominal_start_velocity_m_s: tuple[float, float] = (-0.25, 0.0)  # nominal start: moving backward (heading frame)
 
     # --- foot placement -----------------------------------------------------------------------------------
@@ -178,11 +171,19 @@ def swing_gains(p: ProtectiveStepParams) -> tuple[GainRow, ...]:
     return p.gains + p.swing_leg_gains
 
 
+def max_lean_deg(p: ProtectiveStepParams) -> float:
+    """The largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range
+    (characters/joints.py) minus the stand pose's dorsiflexion (deg)."""
+    hi = next(h.range_deg[1] for h in HINGES if h.name == "ankle_dorsiflexion")
+    return float(hi) - float(p.stand_deg["ankle_dorsiflexion"])
+
+
 def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams) -> dict[str, float]:
     """The stand pose with the ankles dorsiflexed by ``lean_deg``: with ``pitch_deg=lean_deg`` and the
-    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg``)."""
-    if not 0.0 <= lean_deg <= p.max_lean_deg:
-        raise ValueError(f"lean {lean_deg} deg outside [0, {p.max_lean_deg}] (the ankle's range)")
+    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg(p)``)."""
+    top = max_lean_deg(p)
+    if not 0.0 <= lean_deg <= top:
+        raise ValueError(f"lean {lean_deg} deg outside [0, {top:g}] (the ankle's range)")
     out = dict(p.stand_deg)
     out["ankle_dorsiflexion"] = p.stand_deg["ankle_dorsiflexion"] + lean_deg
     return out
