@@ -1,53 +1,67 @@
-"""``protective-step`` [StandToStep, 3D]: one protective step toward the capture point, then balance.
+"""``protective-step`` [StandToStep, 3D]: protective steps toward the capture point, then balance.
 
 Description
     A push too large for the ankle strategy of ``balance`` sends the capture point (COM + velocity /
-    omega0) out of the support polygon. This controller takes one step so that the new, wider support
-    contains it, stops the body over that support with the ankles and hands it back to ``balance`` in
+    omega0) out of the support polygon. This controller takes a step so that the new, wider support
+    contains it (and further steps while it does not), stops the body over that support with the ankles and hands it back to ``balance`` in
     the step stance (balance's posture test checks only hip, knee and waist flexion, and it holds a
     staggered or wide stance). A closed-loop, state-triggered FSM in the heading frame (x forward, y
     left); time only shapes the swing path and bounds the whole (``time_budget_s``):
 
     SWING: the stepping leg is the one on the side to which the capture point lies (a sideways fall
     steps with the leg on that side; a forward or backward fall with the leg on the side it leans to,
-    the left one on a tie). Its ankle follows a lift-and-reach path to a
+    the left one on a tie), except on a slow topple over one foot's edge taken over while the capture
+    point is still inside (``tipping_free_foot``): then the lifted foot steps. Its ankle follows a
+    lift-and-reach path to a
     target re-planned every tick from the current capture point (``step_gain_m_per_m`` x its offset from the
     stance ankle plus ``step_beyond_m`` in the fall direction; at least ``min_step_sagittal_m`` along
-    the heading, at least the hip width sideways, clamped to ``max_step_*``), by an analytic leg
+    the heading, at least the hip width sideways, clamped to ``max_step_*``; where the capture point lies
+    more than ``cross_beyond_m`` beyond the stance ankle on its far side, a crossover step in front of or
+    behind the stance foot, ``cross_fwd_m`` clear of it and at most ``max_cross_m`` across), by an analytic leg
     inverse kinematics from the sensed pelvis pose; late in the swing an out-of-reach target is pulled
     in horizontally, so the foot still reaches the floor. The stance leg keeps the pelvis level (its
     targets are the inverse kinematics for an upright pelvis, plus a hip-abductor feed-forward against
-    the pelvis drop; a stance foot already tipped off the floor is pressed back onto it, sole level),
+    the pelvis drop; a stance foot already tipped off the floor is pressed back onto it, sole level; the
+    stance knee lowers the pelvis by ``stance_drop_m`` over the path and, while the swing foot has not
+    reached the floor after it, further at ``late_drop_speed_m_s``, up to ``max_late_drop_m``),
     the waist keeps the trunk vertical, and the stance ankle puts the centre of
     pressure (COP) under the COM with feedback, clamped ``swing_cop_margin_m`` inside the foot (no
     push-off). Touch-down is the swing foot's ground contact after lift-off, once the foot is within
     ``touchdown_near_m`` of its target past ``touchdown_min_frac`` of the path (an earlier contact is a
     scuff and the swing goes on).
     CATCH: both feet down: the ``balance`` law itself (stiff ``stand`` servos, COP control of the
-    centre of mass over the new support polygon with both ankles, lateral hip strategy) until
-    ``balance``'s pre-conditions hold.
+    centre of mass over the new support polygon with both ankles, lateral hip strategy), except that a
+    foot rocked off the floor is pressed back down where it stood at touch-down, until the
+    post-condition holds. FURTHER STEP: from the catch, when the capture point (``lookahead_s`` ahead)
+    lies more than ``restep_margin_m`` outside the support the two soles give where they landed, the COM
+    moves faster than ``restep_min_speed_m_s`` and the last foot has carried weight ``restep_delay_s``,
+    the foot farther from the capture point swings again (up to ``max_steps`` touch-downs).
 
 Pre-conditions
-    ``C_b``: the capture point is outside the support polygon, or will be within ``lookahead_s`` (the
-    supervisor's poll interval) at its current rate com_vel + com_acc / omega0, but less than
-    ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
+    ``C_b``: the capture point is outside the support polygon, or will be within ``lookahead_s``
+    (1.5 x the supervisor's poll interval) at its current rate com_vel + com_acc / omega0, or the COM is
+    outside it, or the body topples sideways over one foot's edge (trunk rolled more than
+    ``tip_tilt_deg`` toward one side, the other ankle ``tip_lift_m`` higher: the COM and capture point
+    can stay inside while this happens); and the capture point is less than ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
     the ground, or one on it and the other less than ``lifted_tol_m`` above its standing height (a
     sideways push tips the body onto one foot's outer edge, and balance fails on its COM test, before
     the next poll), nothing else touching. (Weight 16, one above balance: the supervisor polls a
     holding balance every 0.1 s and the step must take over before balance declares failure.)
 
 Post-conditions
-    Exactly ``balance``'s pre-conditions (Appendix A): |COM acc| < 0.1 m/s^2, |COM vel| < 0.3 m/s, COM
+    ``balance``'s pre-conditions (Appendix A): |COM acc| < 0.1 m/s^2, |COM vel| < 0.3 m/s, COM
     inside the support polygon, mean |q - q_stand| of hips, knees and waist flexion < 0.1 rad, trunk
-    within 20 deg of vertical, both feet on the ground and nothing else touching. ``balance`` then takes
-    over (this controller is a transition, ``sustaining = False``).
+    within 20 deg of vertical, both feet on the ground and nothing else touching; and this controller's
+    ``C_b`` false (no step needed: else a balance taking over fails at once and this step, ended, is not
+    eligible again until its pre-conditions lapse). ``balance`` then takes over (this controller is a
+    transition, ``sustaining = False``).
 
 Expected performance (failure test)
     Fails if anything but the feet touches the ground, the trunk tilts beyond ``fail_tilt_deg``, the
     pelvis drops below ``fail_pelvis_frac`` of its standing height, while a foot is down the capture
-    point runs more than ``fail_reach_m`` beyond the support (no step reaches it), after touch-down the
-    capture point leaves the two-foot support by more than ``capture_tolerance_m`` (one step was not
-    enough), or ``time_budget_s`` passes.
+    point runs more than ``fail_reach_m`` beyond the support (no step reaches it), after the last allowed
+    touch-down (``max_steps``) the capture point leaves the two-foot support by more than
+    ``capture_tolerance_m`` (the steps were not enough), or ``time_budget_s`` passes.
 
 Parameters
     ``ProtectiveStepParams``: foot placement ``step_gain_m_per_m``, ``step_beyond_m``, ``min_step_sagittal_m``,
@@ -55,7 +69,11 @@ Parameters
     ``max_step_back_m``, ``max_step_side_m``; swing ``swing_time_s``, ``lift_m``,
     ``swing_knee_deg``, ``press_m``, ``lower_speed_m_s``, ``touchdown_*``, ``stance_drop_m``, ``lifted_tol_m``,
     ``stance_abd_ff_frac``; stance ankle ``cop_kx_m_per_m``, ``cop_kv_s``, ``cop_lat_*``, ``swing_cop_margin_m``;
-    gain tables ``gains`` and ``swing_gains(params)`` (the swinging leg only). The swing and placement values
+    further steps ``max_steps``, ``restep_*``, ``foot_half_width_m``; crossover ``cross_*``, ``max_cross_m``;
+    take-over on a topple ``tip_lift_m``, ``tip_tilt_deg``, ``tipping_free_foot``;
+    gain tables ``gains`` and ``swing_gains(params)`` (the swinging leg only). ``step_gain_m_per_m`` and
+    ``lookahead_s`` were then set by hand from the 8-direction push table (``benchmarks/step3d_push8.py``);
+    ``benchmarks/step3d_push_search.py`` runs a CMA-ES search over that table. The other swing and placement values
     were found by random search (then ``benchmarks/step3d_search.py``: 120 candidates scored by the chain
     balance -> protective-step -> balance over 7 pushes x 2 seeds; now the tuning specs ``protective-step``
     and ``protective-step-lean`` of ``stuntman tune``).
