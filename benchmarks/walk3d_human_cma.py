@@ -6,16 +6,25 @@ Why a script beside ``stuntman tune``: the tuning objective scores labelled epis
 speed, drift); the human figures (cadence, step width, double support, trunk pitch, foot force) are
 measured from a run's record (contact sensors, replayed kinematics: ``stuntman.sim.motion_metrics``), which
 only ``stuntman.run`` produces. This script runs a short walk-3d (``walk`` at 1 s, ``stop`` at
-``STOP_T_S``, standing to ``END_S``) with the torque-velocity limits and the damped floor on, measures
+``STOP_T_S``, standing to ``END_S``) with the torque-velocity limits and the damped floor on and off, measures
 the steady gait with ``motion_quality.walk_figures`` and minimises
 
-    f = 30 * (not balance -> walk -> balance)  - (fraction of the walk window walked, failures only)
-        + sum_k w_k * hinge_k(figure_k)        (each hinge: distance outside the issue's target band / scale)
+    f = mean over EPISODES of: 30 * (not balance -> walk -> balance) - (fraction of the walk window walked,
+        failures only) + sum_k w_k * hinge_k(figure_k)   (each hinge: distance outside the target band / scale)
 
-over the fields in ``FIELDS`` (bounds as the walk-3d-gait spec where they overlap). It writes the best
+(each candidate's episodes: ``EPISODES``) over the fields in ``FIELDS`` (bounds as the walk-3d-gait spec where they overlap). It writes the best
 candidate's params (the fields that differ from the file it started from) and its figures as JSON to
 ``--out`` (never over an existing file); the controller's params file is written from it by hand with
 this command line as its provenance.
+
+What it found (2026-12-21, default body, 5-18 generations of 8, on the shared 2-core machine): the walk-3d
+gait sits in a narrow basin. Scored on one seed with the flags on, the best candidates trade speed for
+an upright trunk (cadence 2.40, trunk 8 deg, 0.62 m/s, width 0.19 m) and then fall in the longer
+walk-3d or with the flags off; scored on two episodes (flags on and off, the full 20 s walk) no candidate
+in 5 generations beat the start (almost every sample fell in one of the two). A narrower step (swing
+thigh coronal theta_0 -0.04 rad: width 0.15 m, double support 14.5 %) holds on seeds 0 and 1 with the
+flags on but falls within 10 steps with them off. A toe-off target offset on the stance ankle in
+STRIKE did not move the sensed ankle (the loaded ankle does not track its target), so it was dropped.
 """
 
 from __future__ import annotations
@@ -31,8 +40,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-STOP_T_S = 12.0
-END_S = 18.0
+STOP_T_S = 20.0  # as walk-3d: a gait must last the whole walk and stop
+END_S = 26.0
+# each candidate runs these (seed, scenario overrides) and scores their mean: the flags on (the coming
+# default) and off (the gait must still walk without them)
+EPISODES = ((0, {"torque_velocity": 1, "floor_contact": "damped"}), (1, {}))
 FAIL_PENALTY = 30.0  # above any walking candidate's hinge sum: a gait that stops into balance comes first
 FLAGS = {"torque_velocity": 1, "floor_contact": "damped"}
 FIELDS = {  # path: (lo, hi)
@@ -42,7 +54,7 @@ FIELDS = {  # path: (lo, hi)
     "walk_gait.lift_knee_deg": (20.0, 90.0), "walk_gait.stance_knee_deg": (0.0, 25.0),
     "walk_gait.stance_ankle_deg": (-10.0, 15.0), "walk_gait.lean_deg": (-5.0, 20.0),
     "walk_gait.t_lift_s": (0.15, 0.5), "t_step_min_s": (0.15, 0.5), "brake_lean_deg": (-5.0, 20.0),
-    "walk_gait.push_deg": (0.0, 20.0), "torso_kp_nm_per_rad": (400.0, 2000.0), "torso_kv_nm_s_per_rad": (40.0, 200.0),
+    "torso_kp_nm_per_rad": (400.0, 2000.0), "torso_kv_nm_s_per_rad": (40.0, 200.0),
 }
 # (figure, lo, hi, scale, weight): the issue's targets at the normal command
 TERMS = (("speed", 1.2, 1.4, 0.2, 1.0), ("cadence_steps_s", 1.7, 2.1, 0.3, 1.0),
@@ -60,7 +72,7 @@ def _scenario():
                     pools={"c0": ["balance", "walk", "default"]}, script=["1.0 walk", f"{STOP_T_S} stop"])
 
 
-def evaluate(values: dict, seed: int = 0) -> tuple[float, dict]:
+def evaluate(values: dict, seed: int = 0, flags: dict | None = None) -> tuple[float, dict]:
     import motion_quality as M
     import stuntman
     from stuntman.control.params import load_default
@@ -77,7 +89,7 @@ def evaluate(values: dict, seed: int = 0) -> tuple[float, dict]:
 
     W.Walk3D.__init__ = init
     try:
-        r = stuntman.run(_scenario(), seed=seed, write=False, params=dict(FLAGS))
+        r = stuntman.run(_scenario(), seed=seed, write=False, params=dict(FLAGS if flags is None else flags))
     finally:
         W.Walk3D.__init__ = orig
     ok = r.sequence() == ["balance", "walk", "balance"]
@@ -102,8 +114,8 @@ def evaluate(values: dict, seed: int = 0) -> tuple[float, dict]:
 def _task(args):
     x, seed = args
     vals = {k: lo + float(np.clip(xi, 0, 1)) * (hi - lo) for (k, (lo, hi)), xi in zip(FIELDS.items(), x)}
-    s, figs = evaluate(vals, seed)
-    return s, figs, vals
+    res = [evaluate(vals, sd, fl) for sd, fl in EPISODES]
+    return float(np.mean([r[0] for r in res])), [r[1] for r in res], vals
 
 
 def write_params(result: Path, path: Path) -> int:
@@ -124,9 +136,9 @@ def write_params(result: Path, path: Path) -> int:
                           "terms (figure, lo, hi, scale, weight)": res["objective"]["terms"],
                           "measured by": "benchmarks/motion_quality.walk_figures (steady gait, 2 s after walk)"},
             "distribution": {"scenario": f"walk-3d shortened (walk 1 s, stop {res['objective']['stop_t_s']} s, "
-                                         f"end {END_S} s)", "overrides": res["objective"]["flags"],
+                                         f"end {END_S} s)", "episodes (seed, overrides)": res["objective"].get("episodes", [[0, res["objective"]["flags"]]]),
                              "body": "default (1.74 m, 73 kg, male)"},
-            "seeds": {"cma": res["seed"], "run": [0]},
+            "seeds": {"cma": res["seed"], "run": [e[0] for e in res["objective"].get("episodes", [[0]])]},
             "budget": {"generations": res["generations"], "popsize": res["popsize"]},
             "score": {"f": res["score"], "figures": res["figures"]},
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
@@ -182,7 +194,7 @@ def main(argv=None) -> int:
             print(f"gen {g} best {gb[0]:.3f} overall {best[0]:.3f} ({time.time() - t0:.0f} s) {gb[1]}", flush=True)
     a.out.write_text(json.dumps({"command": " ".join(["python", "benchmarks/walk3d_human_cma.py", *sys.argv[1:]]),
                                  "score": best[0], "figures": best[1], "params": best[2],
-                                 "objective": {"terms": TERMS, "flags": FLAGS, "stop_t_s": STOP_T_S},
+                                 "objective": {"terms": TERMS, "flags": FLAGS, "episodes": EPISODES, "stop_t_s": STOP_T_S},
                                  "generations": a.generations, "popsize": a.popsize, "seed": a.seed}, indent=1))
     print(f"wrote {a.out}")
     return 0

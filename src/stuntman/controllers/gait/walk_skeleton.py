@@ -83,7 +83,6 @@ class Gait(G.GaitKeyframes):
 
     lateral: tuple[float, float, float]  # swing-thigh coronal theta_0 (rad, outward), c_d, c_v
     t_lift_s: float  # LIFT duration
-    push_deg: float = 0.0  # toe-off: the stance ankle plantarflexes by this much more in STRIKE (late stance)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,7 +167,7 @@ def brake_gait(p: Walk3DParams) -> Gait:
     return dataclasses.replace(g, lift=(p.brake_lift_th0_rad, 0.0, g.lift[2]),
                                strike=(g.strike[0] + p.brake_strike_th0_extra_rad, p.brake_strike_cd_rad_per_m,
                                        p.brake_strike_cv_rad_s_per_m), lean_deg=p.brake_lean_deg,
-                               stance_ankle_deg=p.brake_stance_ankle_deg, push_deg=0.0)
+                               stance_ankle_deg=p.brake_stance_ankle_deg)
 
 
 def blend_gait(a: Gait, b: Gait, u: float) -> Gait:
@@ -333,7 +332,7 @@ class Walk3D(G._GaitController):
         tgt[self.i_inv[sw]] = q[ia_b] + sgn[sw] * r_pelvis
         # --- stance leg ---
         tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
-        tgt[self.i_ankle[st]] = math.radians(g.stance_ankle_deg - (0.0 if lift else g.push_deg))
+        tgt[self.i_ankle[st]] = math.radians(g.stance_ankle_deg)
         tgt[self.i_inv[st]] = 0.0
         # virtual trunk torques through the stance hip: pitch, roll and heading
         lean = math.radians(g.lean_deg)
