@@ -25,6 +25,13 @@ in 5 generations beat the start (almost every sample fell in one of the two). A 
 thigh coronal theta_0 -0.04 rad: width 0.15 m, double support 14.5 %) holds on seeds 0 and 1 with the
 flags on but falls within 10 steps with them off. A toe-off target offset on the stance ankle in
 STRIKE did not move the sensed ankle (the loaded ankle does not track its target), so it was dropped.
+By hand (walk-3d, flags on, seeds 0 and 1 alike): lean_deg 6, brake_lean_deg 8, strike theta_0 -0.2 rad,
+torso_kp/kv 1500/150 and lateral theta_0 -0.04 rad walk and stop into balance with the trunk at 7.8 deg
+and steps 0.14 m wide, but slower (0.67 m/s), quicker (2.93 steps/s), with 9.4 % double support and
+2.97 BW; without the torque-velocity limits (either floor) the same gait falls within 10 steps, so it
+is not the default. Cadence (the steps stay 0.25-0.35 m at 2.4-2.9 steps/s) did not move toward
+1.7-2.1 steps/s in any gait that held: the pose-control state machine strikes as soon as the swing
+foot touches (about 0.1 s after LIFT), and a longer LIFT falls.
 """
 
 from __future__ import annotations
