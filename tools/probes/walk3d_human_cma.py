@@ -1,6 +1,6 @@
 """CMA-ES of walk's 3D gait (skeleton3d) toward the human figures of issue 15 item 2, scored by motion_quality.
 
-    python benchmarks/walk3d_human_cma.py --generations 12 --popsize 8 --workers 2 --out /tmp/walk3d-human.json
+    python tools/probes/walk3d_human_cma.py --generations 12 --popsize 8 --workers 2 --out /tmp/walk3d-human.json
 
 Why a script beside ``stuntman tune``: the tuning objective scores labelled episodes (success, time,
 speed, drift); the human figures (cadence, step width, double support, trunk pitch, foot force) are
@@ -199,7 +199,7 @@ def main(argv=None) -> int:
             if gb[0] < best[0]:
                 best = gb
             print(f"gen {g} best {gb[0]:.3f} overall {best[0]:.3f} ({time.time() - t0:.0f} s) {gb[1]}", flush=True)
-    a.out.write_text(json.dumps({"command": " ".join(["python", "benchmarks/walk3d_human_cma.py", *sys.argv[1:]]),
+    a.out.write_text(json.dumps({"command": " ".join(["python", "tools/probes/walk3d_human_cma.py", *sys.argv[1:]]),
                                  "score": best[0], "figures": best[1], "params": best[2],
                                  "objective": {"terms": TERMS, "flags": FLAGS, "episodes": EPISODES, "stop_t_s": STOP_T_S},
                                  "generations": a.generations, "popsize": a.popsize, "seed": a.seed}, indent=1))
