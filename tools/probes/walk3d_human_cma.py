@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))  # motion_quality
 
 STOP_T_S = 20.0  # as walk-3d: a gait must last the whole walk and stop
 END_S = 26.0
