@@ -207,3 +207,29 @@ def test_params_reach_conditions_and_control():
     # a hands phase allowed only 0.1 s cannot put both hands down: its safeguard fails the episode
     ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), params={"pts_hands_max_s": 0.1})
     assert ep.pre_held and ep.label < 0 and "phase_within_safeguard" in ep.reason, ep.reason
+
+
+def _info(**body):
+    return World([CharacterConfig(KIND, "c0", **body)]).characters[0].info
+
+
+def test_prone_to_standing_lengths_are_in_leg_lengths():
+    # issue 14: the get-up's lengths (gates such as the tuck's pelvis height, margins, the hop's leg reach)
+    # are in units of the body's leg length, its per-length gains in the inverse; the reference body keeps them
+    from stuntman.controllers import registry as creg
+
+    p = ProneToStandingParams()
+    ref, small, tall = _info(), _info(height_m=1.55, mass_kg=44.4, sex="female"), _info(height_m=1.95, mass_kg=114.0)
+    assert p.for_body(ref) == p
+    for info in (small, tall):
+        q = creg.make("prone-to-standing", info).params
+        k = info.standing_pelvis_height_m / ref.standing_pelvis_height_m
+        assert abs(k - 1.0) > 0.05
+        for name in ("squat_tuck_pelvis_m", "pts_push_pelvis_m", "hop_leg_z_m", "stance_max_m"):
+            assert getattr(q, name) / info.standing_pelvis_height_m == pytest.approx(
+                getattr(p, name) / ref.standing_pelvis_height_m, rel=2e-3), name
+        assert q.pts_hip_kx_rad_per_m == pytest.approx(p.pts_hip_kx_rad_per_m / k, rel=2e-3)
+        assert q.pts_cop_kx_m_per_m == p.pts_cop_kx_m_per_m  # m per m: no length
+        assert q.squat_back_speed_m_s == p.squat_back_speed_m_s  # speeds, per-speed gains and angles unchanged
+        assert q.squat_elbow_kv_rad_s_per_m == p.squat_elbow_kv_rad_s_per_m
+        assert q.squat_tuck_deg == p.squat_tuck_deg

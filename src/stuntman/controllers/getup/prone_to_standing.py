@@ -99,8 +99,11 @@ class ProneToStandingParams(Params):
     medium_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12),)  # retreat
     pts_move_rate_rad_s: float = 2.5  # keyframe phases: the targets move toward the keyframe at most this fast
     pts_hands_max_s: float = 1.5  # safeguards (s)
-    pts_hands_tol_rad: float = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of hands
+    pts_hands_tol_rad: float = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of hands ...
+    pts_hands_still_rad_s: float = 0.3  # ... or, once the targets have reached hands, the arms have stopped (mean |qd|
+    # below this): a weaker arm (a female body's) comes to rest short of the keyframe, the hands on the floor
     pts_push_max_s: float = 3.0
+    pts_push_legs_first_s: float = 0.0  # push: the arms hold the hands keyframe this long while the legs fold under
     pts_push_pelvis_m: float = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this
     pts_ref_ahead_m: float = 0.05  # COM reference ahead of the ankles during the crouch, rise and settle (m)
     pts_cop_kx_m_per_m: float = 1.5  # COP law of the rise (as balance): m/m and s
@@ -201,6 +204,30 @@ class ProneToStandingParams(Params):
     hop_gains: tuple[GainRow, ...] = (  # push, flight, landing
         GainRow("*", 4.0, 0.15), GainRow("hip_abduction", 6.0, 0.5), GainRow("hip_flexion", 6.0, 0.2),
         GainRow("knee_flexion", 6.0, 0.2))
+    # Lengths above are for a body whose standing pelvis (hip-centre) height is reference_leg_m (the default
+    # 1.74 m male); for_body() scales every length (fields ending _m) by the body's leg length over this and
+    # every per-length gain (_per_m, not per m/s) by its inverse, so the laws are in leg lengths (speeds and
+    # angles are not scaled; torques already scale with the body: gains per N m of strength, COP x weight).
+    reference_leg_m: float = 0.923
+
+    def for_body(self, info) -> "ProneToStandingParams":
+        """These params for the body of ``info``: lengths in units of its leg length (see reference_leg_m;
+        the ratio is rounded to 0.1 %, so the reference body gets these params unchanged)."""
+        k = round(float(info.standing_pelvis_height_m) / self.reference_leg_m, 3)
+        if k == 1.0:
+            return self
+        ch = {}
+        for f in dataclasses.fields(self):
+            n, v = f.name, getattr(self, f.name)
+            if n == "reference_leg_m" or not isinstance(v, float):
+                continue
+            if n.endswith("_m_per_m") or n.endswith("_s_per_m"):  # m per m: no length; per m/s: speeds are not scaled
+                continue
+            if n.endswith("_per_m"):
+                ch[n] = v / k
+            elif n.endswith("_m"):
+                ch[n] = v * k
+        return self.replace(**ch)
 
 
 SQUAT_PHASES = ("tuck", "back", "crouch", "rise", "settle", "narrow")
@@ -357,6 +384,7 @@ class ProneToStanding(KeyframeFSM):
 
     def __init__(self, info, params=None):
         super().__init__(info, params)
+        self.params = self.params.for_body(info)  # lengths in the body's leg lengths
         prm = self.params  # (``self.p`` is the blend progress)
         if prm != ProneToStandingParams():  # the class-level conditions are those of the defaults
             self.adopt_conditions(ProneToStanding, prone_to_standing_conditions(prm))
@@ -391,6 +419,8 @@ class ProneToStanding(KeyframeFSM):
         self.i_arm = np.array([ix[f"{j}_{x}"] for j in ("shoulder_flexion", "shoulder_abduction", "elbow_flexion")
                                for x in "lr"])
         self.i_elbow = [ix["elbow_flexion_l"], ix["elbow_flexion_r"]]
+        self.i_arm_all = np.array([i for i, n in enumerate(info.hinges) if n.split("_")[0] in ("shoulder", "elbow", "wrist")])
+        self.q_legs_first = np.zeros(info.nu)
         self.i_shoulder = [ix["shoulder_flexion_l"], ix["shoulder_flexion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
         self.cop_lo = info.foot_heel_x + prm.pts_cop_margin_m
@@ -706,12 +736,18 @@ class ProneToStanding(KeyframeFSM):
             return self._toward(self.q_push)
         if self.phase == "hands":
             err = float(np.mean(np.abs(s.q[self.i_arm] - self.q_hands[self.i_arm])))
-            if s.hand_contact["l"] and s.hand_contact["r"] and err < prm.pts_hands_tol_rad:
+            arrived = float(np.max(np.abs(self.cur[self.i_arm] - self.q_hands[self.i_arm]))) < 1e-6
+            still = arrived and float(np.mean(np.abs(s.qd[self.i_arm]))) < prm.pts_hands_still_rad_s
+            if s.hand_contact["l"] and s.hand_contact["r"] and (err < prm.pts_hands_tol_rad or still):
                 self._go("push", s)
             else:
                 return self._toward(self.q_hands)
         if self.phase == "push":
             if not _all_fours(s, prm):
+                if self.phase_time(s) < prm.pts_push_legs_first_s:  # legs fold under first, the arms wait
+                    self.q_legs_first[:] = self.q_push
+                    self.q_legs_first[self.i_arm_all] = self.q_hands[self.i_arm_all]
+                    return self._toward(self.q_legs_first)
                 return self._toward(self.q_push)
             self._start_route(s)
             if self.phase == "hold":
