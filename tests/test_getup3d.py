@@ -134,7 +134,7 @@ def test_prone_to_standing_hands_over_to_balance_which_holds():
 
 def test_prone_to_standing_reports_failure_when_pushed_during_the_hop():
     # a 250 N push to the left for 0.3 s while it dips for the hop (the stance narrowing): failure, no success
-    r = stuntman.run(_lying(90.0, ["14.6 push 250 left 0.3"], duration=17.0, pool=["prone-to-standing", "default"]),
+    r = stuntman.run(_lying(90.0, ["14.7 push 250 left 0.3"], duration=17.0, pool=["prone-to-standing", "default"]),
                      seed=0, write=False)
     kinds = [(e["event"], e["controller"]) for e in r.events]
     assert ("failure", "prone-to-standing") in kinds, kinds

@@ -104,7 +104,9 @@ class ProneToStandingParams(Params):
     # below this): a weaker arm (a female body's) comes to rest short of the keyframe, the hands on the floor
     pts_push_max_s: float = 3.0
     pts_push_legs_first_s: float = 0.0  # push: the arms hold the hands keyframe this long while the legs fold under
-    pts_push_pelvis_m: float = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this
+    pts_push_pelvis_m: float = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this ...
+    pts_all_fours_hold_s: float = 0.05  # ... for this long (s; contacts flicker as the legs fold under: a one-tick
+    # all-fours with one knee and one foot down started the tuck lopsided on smaller bodies)
     pts_ref_ahead_m: float = 0.05  # COM reference ahead of the ankles during the crouch, rise and settle (m)
     pts_cop_kx_m_per_m: float = 1.5  # COP law of the rise (as balance): m/m and s
     pts_cop_kv_s: float = 0.35
@@ -125,7 +127,10 @@ class ProneToStandingParams(Params):
         "shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0, "hip_flexion": 110.0,
         "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0, "waist_flexion": 60.0, "hip_abduction": 10.0})
     squat_move_rate_rad_s: float = 1.5  # tuck: targets move toward the keyframe at most this fast
-    squat_tuck_pelvis_m: float = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this
+    squat_tuck_pelvis_m: float = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this ...
+    squat_tuck_pelvis_low_m: float = 0.60  # ... or above this once it has stopped rising (|COM vz| below
+    squat_tuck_still_m_s: float = 0.02  # squat_tuck_still_m_s) after squat_tuck_peak_s in the tuck: a body whose
+    squat_tuck_peak_s: float = 2.0  # pelvis peaks just short of the gate with the same joint angles goes on
     # ... and not before this: the fold of the waist must be complete. In nominal runs the state tests hold
     # from about 1.3 s, so this minimum times the transition; starting "back" earlier (tried: waist angle and
     # waist-rate triggers) lets the head hit the floor when the hands unload.
@@ -305,9 +310,10 @@ class ProneToStanding(KeyframeFSM):
     Description
         A state-triggered FSM (Fig. 1 frames 5-9) along a squat route. "hands": the hands go to the floor beside
         the chest; once both touch, "push": the arms straighten while hips and knees fold under the body. Once
-        hands and knees/toes carry the body (on all fours), "tuck": knees out, hips and knees folded, toes
+        hands and knees/toes carry the body (on all fours for ``pts_all_fours_hold_s``), "tuck": knees out, hips and knees folded, toes
         tucked, arms straight ahead (``squat_tuck_deg``) until the body rests on hands and feet with the knees
-        off the floor and the pelvis above ``squat_tuck_pelvis_m``, after at least ``squat_tuck_min_s`` (in
+        off the floor and the pelvis above ``squat_tuck_pelvis_m`` (or above ``squat_tuck_pelvis_low_m`` once it
+        has stopped rising, after ``squat_tuck_peak_s``), after at least ``squat_tuck_min_s`` (in
         nominal runs this minimum, not the state, times the transition). "back": the hips move back over the
         feet toward ``squat_back_deg`` while the elbows (then the shoulders, once the elbows are straight) servo
         the COM's backward speed, which is brought to zero as the COM reaches ``squat_margin_m`` inside the
@@ -436,6 +442,7 @@ class ProneToStanding(KeyframeFSM):
         self.route_failure = ""  # which test of the squat route failed (kept for traces)
         self.n_out = 0  # ticks in a row with the COM outside the contacts' hull
         self.n_capture_out = 0  # on the feet: ticks in a row with the capture point outside the feet
+        self.n_fours = 0  # push: ticks in a row on all fours
         self.fwd0 = None  # forward direction frozen when the body is on all fours
         # In the hands/push phases a failed test ends the controller at once; on the squat route (body up
         # off the floor) it first lowers itself toward prone lying (medium gains) and reports failure once
@@ -493,6 +500,7 @@ class ProneToStanding(KeyframeFSM):
         self.route_failure = ""
         self.n_out = 0
         self.n_capture_out = 0
+        self.n_fours = 0
         self.fwd0 = None
         self.cur[:] = s.q
         if _all_fours(s, self.params):  # already on all fours: skip the push
@@ -743,7 +751,8 @@ class ProneToStanding(KeyframeFSM):
             else:
                 return self._toward(self.q_hands)
         if self.phase == "push":
-            if not _all_fours(s, prm):
+            self.n_fours = self.n_fours + 1 if _all_fours(s, prm) else 0  # contacts flicker: on all fours a while
+            if self.n_fours * CONTROL_DT_S < prm.pts_all_fours_hold_s:
                 if self.phase_time(s) < prm.pts_push_legs_first_s:  # legs fold under first, the arms wait
                     self.q_legs_first[:] = self.q_push
                     self.q_legs_first[self.i_arm_all] = self.q_hands[self.i_arm_all]
@@ -755,8 +764,10 @@ class ProneToStanding(KeyframeFSM):
         if self.phase == "tuck":
             on_hands_and_feet = (s.feet_on_ground and (s.hand_contact["l"] or s.hand_contact["r"])
                                  and not any_body_touches(s, ("shank_l", "shank_r")))
-            if (on_hands_and_feet and s.pelvis_height > prm.squat_tuck_pelvis_m
-                    and self.phase_time(s) > prm.squat_tuck_min_s):
+            high = (s.pelvis_height > prm.squat_tuck_pelvis_m
+                    or (s.pelvis_height > prm.squat_tuck_pelvis_low_m and self.phase_time(s) > prm.squat_tuck_peak_s
+                        and abs(float(s.com_vel[2])) < prm.squat_tuck_still_m_s))  # risen as far as this body goes
+            if on_hands_and_feet and high and self.phase_time(s) > prm.squat_tuck_min_s:
                 self._go("back", s)
                 self.q_from[:] = self.cur
                 self.p = 0.0
