@@ -76,8 +76,9 @@ def test_prone_to_all_fours_nominal_start(seed):
 
 
 def test_prone_to_all_fours_reports_failure_when_pushed_hard():
-    # a 300 N sideways push while the arms lift the chest knocks it off its route: a safeguard fails
-    r = stuntman.run(_lying(90.0, ["1.0 push 300 left 0.4"], duration=6.0, pool=["prone-to-all-fours", "default"]),
+    # a 300 N sideways push while the arms lift the chest (after the legs have folded under) knocks it off its
+    # route: a safeguard fails
+    r = stuntman.run(_lying(90.0, ["2.0 push 300 left 0.4"], duration=6.0, pool=["prone-to-all-fours", "default"]),
                      seed=0, write=False)
     kinds = [(e["event"], e["controller"]) for e in r.events]
     assert ("failure", "prone-to-all-fours") in kinds, kinds
@@ -233,3 +234,16 @@ def test_prone_to_standing_lengths_are_in_leg_lengths():
         assert q.squat_back_speed_m_s == p.squat_back_speed_m_s  # speeds, per-speed gains and angles unchanged
         assert q.squat_elbow_kv_rad_s_per_m == p.squat_elbow_kv_rad_s_per_m
         assert q.squat_tuck_deg == p.squat_tuck_deg
+
+
+def test_prone_to_all_fours_on_a_small_female_body():
+    # issue 14: a 1.60 m / 55 kg female body (upper-body strength about 0.6 of a male's of the same size) gets up
+    # onto all fours with prone-to-all-fours' params file (legs fold under before the arms push); with the
+    # class defaults (arms and legs together) its arms stall the push on its safeguard
+    body = {"height_m": 1.6, "mass_kg": 55.0, "sex": "female"}
+    ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), body=body)
+    assert ep.pre_held
+    assert ep.label == 1, ep.reason
+    assert ep.audit_clean
+    ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), body=body, params=ProneToStandingParams())
+    assert ep.label < 0 and "phase_within_safeguard" in ep.reason, ep.reason

@@ -290,6 +290,16 @@ def narrow_stance(p: ProneToStandingParams) -> Condition:
     return Condition(f"ankle_distance<{p.stance_max_m:g}m", "R(q)", lambda s, g: _ankle_distance(s) < p.stance_max_m)
 
 
+CONDITION_FIELDS = ("straight_shoulder_abd_min_deg", "pre_com_speed_max_m_s", "ready_com_acc_max_m_s2",
+                    "ready_com_speed_max_m_s", "posture_joints", "ready_posture_tol_rad", "ready_tilt_max_deg",
+                    "handover_margin_m", "handover_com_speed_m_s", "handover_posture_rad", "stance_max_m",
+                    "pts_push_pelvis_m", "all_fours_com_speed_m_s")  # the fields the (pre, post) conditions read
+
+
+def _condition_fields(p: ProneToStandingParams) -> tuple:
+    return tuple(getattr(p, n) for n in CONDITION_FIELDS)
+
+
 def prone_to_standing_conditions(p: ProneToStandingParams) -> tuple[Condition, Condition]:
     """(pre, post) of ``prone-to-standing`` for params ``p`` (its perf is built per instance: it reads the phase)."""
     not_on_arms = Condition("not_lying_on_arms", "R(q)", lambda s, g: _not_on_arms(s, p))
@@ -392,7 +402,7 @@ class ProneToStanding(KeyframeFSM):
         super().__init__(info, params)
         self.params = self.params.for_body(info)  # lengths in the body's leg lengths
         prm = self.params  # (``self.p`` is the blend progress)
-        if prm != ProneToStandingParams():  # the class-level conditions are those of the defaults
+        if _condition_fields(prm) != _condition_fields(ProneToStandingParams()):  # else the class's (the defaults')
             self.adopt_conditions(ProneToStanding, prone_to_standing_conditions(prm))
             self.adopt_conditions(ProneToAllFours, prone_to_all_fours_conditions(prm))
         self.balance_ready = balance_ready(prm)  # "narrow" starts once these hold (all of post but the stance)
