@@ -12,23 +12,23 @@ import pytest
 from stuntman.control.params import (PARAMS_DIR, PROVENANCE_KEYS, FrozenMap, Params, ParamsError, params_name,
                                      read_params_file, write_params_file)
 from stuntman.controllers import registry as creg
-from stuntman.controllers.balance import Balance, BalanceParams
-from stuntman.controllers.chair import Chair2DParams
-from stuntman.controllers.chair3d import Chair3DParams
-from stuntman.controllers.default import DefaultParams
-from stuntman.controllers.fall3d import Fall3DParams
-from stuntman.controllers.falling import DiveParams, FallParams
+from stuntman.controllers.chair.planar import Chair2DParams
+from stuntman.controllers.chair.skeleton import Chair3DParams
+from stuntman.controllers.falling.fall_skeleton import Fall3DParams
+from stuntman.controllers.falling.planar import DiveParams, FallParams
+from stuntman.controllers.gait.walk_planar import WalkParams
+from stuntman.controllers.gait.walk_skeleton import Walk3DParams
+from stuntman.controllers.getup.kneel_from_back import KneelFromBackParams
+from stuntman.controllers.getup.kneeling import KneelParams, KneelToStandParams
 from stuntman.controllers.getup.prone_to_standing import ProneToStandingParams
 from stuntman.controllers.getup.rollover import RolloverParams
-from stuntman.controllers.kneel_supine import KneelFromBackParams
-from stuntman.controllers.kip3d import KipParams
-from stuntman.controllers.kneeling import KneelParams, KneelToStandParams
-from stuntman.controllers.step3d import ProtectiveStepParams
-from stuntman.controllers.stepping import StepToStand, SteppingParams
-from stuntman.controllers.stunts3d import PlungeAndRollParams
-from stuntman.controllers.tackle3d import TackleParams
-from stuntman.controllers.walk import WalkParams
-from stuntman.controllers.walk3d import Walk3DParams
+from stuntman.controllers.standing.balance import Balance, BalanceParams
+from stuntman.controllers.standing.default import DefaultParams
+from stuntman.controllers.stepping.planar import StepToStand, SteppingParams
+from stuntman.controllers.stepping.protective_step import ProtectiveStepParams
+from stuntman.controllers.stunts.kip import KipParams
+from stuntman.controllers.stunts.plunge_and_roll import PlungeAndRollParams
+from stuntman.controllers.stunts.tackle import TackleParams
 from stuntman.sim.world import CharacterConfig, World
 
 
@@ -183,9 +183,9 @@ def test_no_controller_module_keeps_tunables_as_globals():
     import stuntman.controllers as pkg
 
     allowed = {"CONTROL_DT_S"}  # imported from sim.constants where used; never a tunable
-    modules = [importlib.import_module(f"{pkg.__name__}.{m.name}") for m in pkgutil.iter_modules(pkg.__path__)
-               if m.name != "registry"]
-    assert len(modules) >= 20
+    modules = [importlib.import_module(m.name) for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + ".")
+               if not m.name.endswith(".registry")]
+    assert len(modules) >= 30  # the family packages and every module in them
     for mod in modules:
         tree = ast.parse(inspect.getsource(mod))
         for node in tree.body:
@@ -194,7 +194,8 @@ def test_no_controller_module_keeps_tunables_as_globals():
                 numbers = [c for c in ast.walk(node) if isinstance(c, ast.Constant)
                            and isinstance(c.value, (int, float)) and not isinstance(c.value, bool) and c.value != 0]
                 if isinstance(t, ast.Name) and numbers:  # a module-level name holding numbers: a tunable
-                    assert t.id in allowed, f"{mod.__name__}.{t.id} is a module-level tunable"
+                    # a file-format version number (learned/policy_file.py) is not a tunable
+                    assert t.id in allowed or t.id.endswith("_VERSION"), f"{mod.__name__}.{t.id} is a module-level tunable"
 
 
 def test_params_base_is_what_converted_classes_use():
