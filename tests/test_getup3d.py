@@ -76,8 +76,9 @@ def test_prone_to_all_fours_nominal_start(seed):
 
 
 def test_prone_to_all_fours_reports_failure_when_pushed_hard():
-    # a 300 N sideways push while the arms lift the chest knocks it off its route: a safeguard fails
-    r = stuntman.run(_lying(90.0, ["1.0 push 300 left 0.4"], duration=6.0, pool=["prone-to-all-fours", "default"]),
+    # a 300 N sideways push while the arms lift the chest (after the legs have folded under) knocks it off its
+    # route: a safeguard fails
+    r = stuntman.run(_lying(90.0, ["2.0 push 300 left 0.4"], duration=6.0, pool=["prone-to-all-fours", "default"]),
                      seed=0, write=False)
     kinds = [(e["event"], e["controller"]) for e in r.events]
     assert ("failure", "prone-to-all-fours") in kinds, kinds
@@ -134,7 +135,7 @@ def test_prone_to_standing_hands_over_to_balance_which_holds():
 
 def test_prone_to_standing_reports_failure_when_pushed_during_the_hop():
     # a 250 N push to the left for 0.3 s while it dips for the hop (the stance narrowing): failure, no success
-    r = stuntman.run(_lying(90.0, ["14.6 push 250 left 0.3"], duration=17.0, pool=["prone-to-standing", "default"]),
+    r = stuntman.run(_lying(90.0, ["14.7 push 250 left 0.3"], duration=17.0, pool=["prone-to-standing", "default"]),
                      seed=0, write=False)
     kinds = [(e["event"], e["controller"]) for e in r.events]
     assert ("failure", "prone-to-standing") in kinds, kinds
@@ -207,3 +208,42 @@ def test_params_reach_conditions_and_control():
     # a hands phase allowed only 0.1 s cannot put both hands down: its safeguard fails the episode
     ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), params={"pts_hands_max_s": 0.1})
     assert ep.pre_held and ep.label < 0 and "phase_within_safeguard" in ep.reason, ep.reason
+
+
+def _info(**body):
+    return World([CharacterConfig(KIND, "c0", **body)]).characters[0].info
+
+
+def test_prone_to_standing_lengths_are_in_leg_lengths():
+    # issue 14: the get-up's lengths (gates such as the tuck's pelvis height, margins, the hop's leg reach)
+    # are in units of the body's leg length, its per-length gains in the inverse; the reference body keeps them
+    from stuntman.controllers import registry as creg
+
+    p = ProneToStandingParams()
+    ref, small, tall = _info(), _info(height_m=1.55, mass_kg=44.4, sex="female"), _info(height_m=1.95, mass_kg=114.0)
+    assert p.for_body(ref) == p
+    for info in (small, tall):
+        q = creg.make("prone-to-standing", info).params
+        k = info.standing_pelvis_height_m / ref.standing_pelvis_height_m
+        assert abs(k - 1.0) > 0.05
+        for name in ("squat_tuck_pelvis_m", "pts_push_pelvis_m", "hop_leg_z_m", "stance_max_m"):
+            assert getattr(q, name) / info.standing_pelvis_height_m == pytest.approx(
+                getattr(p, name) / ref.standing_pelvis_height_m, rel=2e-3), name
+        assert q.pts_hip_kx_rad_per_m == pytest.approx(p.pts_hip_kx_rad_per_m / k, rel=2e-3)
+        assert q.pts_cop_kx_m_per_m == p.pts_cop_kx_m_per_m  # m per m: no length
+        assert q.squat_back_speed_m_s == p.squat_back_speed_m_s  # speeds, per-speed gains and angles unchanged
+        assert q.squat_elbow_kv_rad_s_per_m == p.squat_elbow_kv_rad_s_per_m
+        assert q.squat_tuck_deg == p.squat_tuck_deg
+
+
+def test_prone_to_all_fours_on_a_small_female_body():
+    # issue 14: a 1.60 m / 55 kg female body (upper-body strength about 0.6 of a male's of the same size) gets up
+    # onto all fours with prone-to-all-fours' params file (legs fold under before the arms push); with the
+    # class defaults (arms and legs together) its arms stall the push on its safeguard
+    body = {"height_m": 1.6, "mass_kg": 55.0, "sex": "female"}
+    ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), body=body)
+    assert ep.pre_held
+    assert ep.label == 1, ep.reason
+    assert ep.audit_clean
+    ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), body=body, params=ProneToStandingParams())
+    assert ep.label < 0 and "phase_within_safeguard" in ep.reason, ep.reason

@@ -99,9 +99,14 @@ class ProneToStandingParams(Params):
     medium_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12),)  # retreat
     pts_move_rate_rad_s: float = 2.5  # keyframe phases: the targets move toward the keyframe at most this fast
     pts_hands_max_s: float = 1.5  # safeguards (s)
-    pts_hands_tol_rad: float = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of hands
+    pts_hands_tol_rad: float = 0.25  # hands -> push: both hands touch and the arms are within this (mean) of hands ...
+    pts_hands_still_rad_s: float = 0.3  # ... or, once the targets have reached hands, the arms have stopped (mean |qd|
+    # below this): a weaker arm (a female body's) comes to rest short of the keyframe, the hands on the floor
     pts_push_max_s: float = 3.0
-    pts_push_pelvis_m: float = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this
+    pts_push_legs_first_s: float = 0.0  # push: the arms hold the hands keyframe this long while the legs fold under
+    pts_push_pelvis_m: float = 0.38  # push -> tuck: hands and knees (or feet) carry the body, pelvis above this ...
+    pts_all_fours_hold_s: float = 0.05  # ... for this long (s; contacts flicker as the legs fold under: a one-tick
+    # all-fours with one knee and one foot down started the tuck lopsided on smaller bodies)
     pts_ref_ahead_m: float = 0.05  # COM reference ahead of the ankles during the crouch, rise and settle (m)
     pts_cop_kx_m_per_m: float = 1.5  # COP law of the rise (as balance): m/m and s
     pts_cop_kv_s: float = 0.35
@@ -122,7 +127,10 @@ class ProneToStandingParams(Params):
         "shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0, "hip_flexion": 110.0,
         "knee_flexion": 30.0, "ankle_dorsiflexion": 0.0, "waist_flexion": 60.0, "hip_abduction": 10.0})
     squat_move_rate_rad_s: float = 1.5  # tuck: targets move toward the keyframe at most this fast
-    squat_tuck_pelvis_m: float = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this
+    squat_tuck_pelvis_m: float = 0.65  # tuck -> back: on hands and feet (knees off), pelvis above this ...
+    squat_tuck_pelvis_low_m: float = 0.60  # ... or above this once it has stopped rising (|COM vz| below
+    squat_tuck_still_m_s: float = 0.02  # squat_tuck_still_m_s) after squat_tuck_peak_s in the tuck: a body whose
+    squat_tuck_peak_s: float = 2.0  # pelvis peaks just short of the gate with the same joint angles goes on
     # ... and not before this: the fold of the waist must be complete. In nominal runs the state tests hold
     # from about 1.3 s, so this minimum times the transition; starting "back" earlier (tried: waist angle and
     # waist-rate triggers) lets the head hit the floor when the hands unload.
@@ -201,6 +209,30 @@ class ProneToStandingParams(Params):
     hop_gains: tuple[GainRow, ...] = (  # push, flight, landing
         GainRow("*", 4.0, 0.15), GainRow("hip_abduction", 6.0, 0.5), GainRow("hip_flexion", 6.0, 0.2),
         GainRow("knee_flexion", 6.0, 0.2))
+    # Lengths above are for a body whose standing pelvis (hip-centre) height is reference_leg_m (the default
+    # 1.74 m male); for_body() scales every length (fields ending _m) by the body's leg length over this and
+    # every per-length gain (_per_m, not per m/s) by its inverse, so the laws are in leg lengths (speeds and
+    # angles are not scaled; torques already scale with the body: gains per N m of strength, COP x weight).
+    reference_leg_m: float = 0.923
+
+    def for_body(self, info) -> "ProneToStandingParams":
+        """These params for the body of ``info``: lengths in units of its leg length (see reference_leg_m;
+        the ratio is rounded to 0.1 %, so the reference body gets these params unchanged)."""
+        k = round(float(info.standing_pelvis_height_m) / self.reference_leg_m, 3)
+        if k == 1.0:
+            return self
+        ch = {}
+        for f in dataclasses.fields(self):
+            n, v = f.name, getattr(self, f.name)
+            if n == "reference_leg_m" or not isinstance(v, float):
+                continue
+            if n.endswith("_m_per_m") or n.endswith("_s_per_m"):  # m per m: no length; per m/s: speeds are not scaled
+                continue
+            if n.endswith("_per_m"):
+                ch[n] = v / k
+            elif n.endswith("_m"):
+                ch[n] = v * k
+        return self.replace(**ch)
 
 
 SQUAT_PHASES = ("tuck", "back", "crouch", "rise", "settle", "narrow")
@@ -258,6 +290,16 @@ def narrow_stance(p: ProneToStandingParams) -> Condition:
     return Condition(f"ankle_distance<{p.stance_max_m:g}m", "R(q)", lambda s, g: _ankle_distance(s) < p.stance_max_m)
 
 
+CONDITION_FIELDS = ("straight_shoulder_abd_min_deg", "pre_com_speed_max_m_s", "ready_com_acc_max_m_s2",
+                    "ready_com_speed_max_m_s", "posture_joints", "ready_posture_tol_rad", "ready_tilt_max_deg",
+                    "handover_margin_m", "handover_com_speed_m_s", "handover_posture_rad", "stance_max_m",
+                    "pts_push_pelvis_m", "all_fours_com_speed_m_s")  # the fields the (pre, post) conditions read
+
+
+def _condition_fields(p: ProneToStandingParams) -> tuple:
+    return tuple(getattr(p, n) for n in CONDITION_FIELDS)
+
+
 def prone_to_standing_conditions(p: ProneToStandingParams) -> tuple[Condition, Condition]:
     """(pre, post) of ``prone-to-standing`` for params ``p`` (its perf is built per instance: it reads the phase)."""
     not_on_arms = Condition("not_lying_on_arms", "R(q)", lambda s, g: _not_on_arms(s, p))
@@ -278,9 +320,10 @@ class ProneToStanding(KeyframeFSM):
     Description
         A state-triggered FSM (Fig. 1 frames 5-9) along a squat route. "hands": the hands go to the floor beside
         the chest; once both touch, "push": the arms straighten while hips and knees fold under the body. Once
-        hands and knees/toes carry the body (on all fours), "tuck": knees out, hips and knees folded, toes
+        hands and knees/toes carry the body (on all fours for ``pts_all_fours_hold_s``), "tuck": knees out, hips and knees folded, toes
         tucked, arms straight ahead (``squat_tuck_deg``) until the body rests on hands and feet with the knees
-        off the floor and the pelvis above ``squat_tuck_pelvis_m``, after at least ``squat_tuck_min_s`` (in
+        off the floor and the pelvis above ``squat_tuck_pelvis_m`` (or above ``squat_tuck_pelvis_low_m`` once it
+        has stopped rising, after ``squat_tuck_peak_s``), after at least ``squat_tuck_min_s`` (in
         nominal runs this minimum, not the state, times the transition). "back": the hips move back over the
         feet toward ``squat_back_deg`` while the elbows (then the shoulders, once the elbows are straight) servo
         the COM's backward speed, which is brought to zero as the COM reaches ``squat_margin_m`` inside the
@@ -357,8 +400,9 @@ class ProneToStanding(KeyframeFSM):
 
     def __init__(self, info, params=None):
         super().__init__(info, params)
+        self.params = self.params.for_body(info)  # lengths in the body's leg lengths
         prm = self.params  # (``self.p`` is the blend progress)
-        if prm != ProneToStandingParams():  # the class-level conditions are those of the defaults
+        if _condition_fields(prm) != _condition_fields(ProneToStandingParams()):  # else the class's (the defaults')
             self.adopt_conditions(ProneToStanding, prone_to_standing_conditions(prm))
             self.adopt_conditions(ProneToAllFours, prone_to_all_fours_conditions(prm))
         self.balance_ready = balance_ready(prm)  # "narrow" starts once these hold (all of post but the stance)
@@ -391,6 +435,8 @@ class ProneToStanding(KeyframeFSM):
         self.i_arm = np.array([ix[f"{j}_{x}"] for j in ("shoulder_flexion", "shoulder_abduction", "elbow_flexion")
                                for x in "lr"])
         self.i_elbow = [ix["elbow_flexion_l"], ix["elbow_flexion_r"]]
+        self.i_arm_all = np.array([i for i, n in enumerate(info.hinges) if n.split("_")[0] in ("shoulder", "elbow", "wrist")])
+        self.q_legs_first = np.zeros(info.nu)
         self.i_shoulder = [ix["shoulder_flexion_l"], ix["shoulder_flexion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
         self.cop_lo = info.foot_heel_x + prm.pts_cop_margin_m
@@ -406,6 +452,7 @@ class ProneToStanding(KeyframeFSM):
         self.route_failure = ""  # which test of the squat route failed (kept for traces)
         self.n_out = 0  # ticks in a row with the COM outside the contacts' hull
         self.n_capture_out = 0  # on the feet: ticks in a row with the capture point outside the feet
+        self.n_fours = 0  # push: ticks in a row on all fours
         self.fwd0 = None  # forward direction frozen when the body is on all fours
         # In the hands/push phases a failed test ends the controller at once; on the squat route (body up
         # off the floor) it first lowers itself toward prone lying (medium gains) and reports failure once
@@ -463,6 +510,7 @@ class ProneToStanding(KeyframeFSM):
         self.route_failure = ""
         self.n_out = 0
         self.n_capture_out = 0
+        self.n_fours = 0
         self.fwd0 = None
         self.cur[:] = s.q
         if _all_fours(s, self.params):  # already on all fours: skip the push
@@ -706,12 +754,19 @@ class ProneToStanding(KeyframeFSM):
             return self._toward(self.q_push)
         if self.phase == "hands":
             err = float(np.mean(np.abs(s.q[self.i_arm] - self.q_hands[self.i_arm])))
-            if s.hand_contact["l"] and s.hand_contact["r"] and err < prm.pts_hands_tol_rad:
+            arrived = float(np.max(np.abs(self.cur[self.i_arm] - self.q_hands[self.i_arm]))) < 1e-6
+            still = arrived and float(np.mean(np.abs(s.qd[self.i_arm]))) < prm.pts_hands_still_rad_s
+            if s.hand_contact["l"] and s.hand_contact["r"] and (err < prm.pts_hands_tol_rad or still):
                 self._go("push", s)
             else:
                 return self._toward(self.q_hands)
         if self.phase == "push":
-            if not _all_fours(s, prm):
+            self.n_fours = self.n_fours + 1 if _all_fours(s, prm) else 0  # contacts flicker: on all fours a while
+            if self.n_fours * CONTROL_DT_S < prm.pts_all_fours_hold_s:
+                if self.phase_time(s) < prm.pts_push_legs_first_s:  # legs fold under first, the arms wait
+                    self.q_legs_first[:] = self.q_push
+                    self.q_legs_first[self.i_arm_all] = self.q_hands[self.i_arm_all]
+                    return self._toward(self.q_legs_first)
                 return self._toward(self.q_push)
             self._start_route(s)
             if self.phase == "hold":
@@ -719,8 +774,10 @@ class ProneToStanding(KeyframeFSM):
         if self.phase == "tuck":
             on_hands_and_feet = (s.feet_on_ground and (s.hand_contact["l"] or s.hand_contact["r"])
                                  and not any_body_touches(s, ("shank_l", "shank_r")))
-            if (on_hands_and_feet and s.pelvis_height > prm.squat_tuck_pelvis_m
-                    and self.phase_time(s) > prm.squat_tuck_min_s):
+            high = (s.pelvis_height > prm.squat_tuck_pelvis_m
+                    or (s.pelvis_height > prm.squat_tuck_pelvis_low_m and self.phase_time(s) > prm.squat_tuck_peak_s
+                        and abs(float(s.com_vel[2])) < prm.squat_tuck_still_m_s))  # risen as far as this body goes
+            if on_hands_and_feet and high and self.phase_time(s) > prm.squat_tuck_min_s:
                 self._go("back", s)
                 self.q_from[:] = self.cur
                 self.p = 0.0
