@@ -479,3 +479,157 @@ def test_every_event_has_the_documented_keys(rig):
         assert e["character"] == "c0"
         assert isinstance(e["t"], float) and isinstance(e["reason"], str) and e["reason"]
         assert e["scores"] is None or isinstance(e["scores"], dict)
+
+
+# --- the memory of failed attempts, gave-up, space to get up (issue 14 item 4) ----------------------------
+def _drive(rig, sup, t0: float, t1: float, ready: str = "ready"):
+    """Tick every POLL_INTERVAL_S from t0 to t1; while the fallback is active, ``ready`` (the toys'
+    pre-condition) lapses on every other tick, as a real get-up's does while the body settles after a
+    failed try, so a failed controller becomes eligible again (rule 3)."""
+    n = int(round((t1 - t0) / POLL_INTERVAL_S))
+    for i in range(n + 1):
+        if sup.active is not None and sup.active is sup.fallback:
+            rig.flags[ready] = (i % 2 == 0)
+        else:
+            rig.flags[ready] = True
+        sup.tick(rig.sense(t0 + i * POLL_INTERVAL_S))
+
+
+def test_routes_that_always_fail_are_switched_then_the_supervisor_gives_up(rig):
+    from stuntman.control.attempts import FAILS_PER_STATE
+
+    ready = rig.switch("ready")
+    never_ok = rig.switch("never_ok", False)
+    a = rig.toy("a", 15, pre=ready, perf=never_ok)  # the preferred route: fails at once, every time
+    b = rig.toy("b", 12, pre=ready, perf=never_ok)  # another route whose pre-conditions hold
+    fb = rig.toy("fb", 1, pre=Always())
+    sup = _sup(rig, [a, b, fb], "fb")
+    _drive(rig, sup, 0.0, 30.0)
+    seq = [c for e, c in rig.kinds() if e == "activate"]
+    # each route twice (a failed route is excluded until its pre-conditions lapse, so they alternate), then
+    # both are blocked from this state and nothing but the fallback runs for the remaining ~25 s
+    assert sorted(c for c in seq if c != "fb") == ["a"] * FAILS_PER_STATE + ["b"] * FAILS_PER_STATE, seq
+    assert seq[-1] == "fb"
+    assert a.activations == b.activations == FAILS_PER_STATE <= 3
+    gave = [e for e in rig.events if e["event"] == "gave-up"]
+    assert len(gave) == 1 and set(gave[0]["blocked"]) == {"a", "b"}
+    assert gave[0]["t"] > max(e["t"] for e in rig.events if e["event"] == "failure")
+    assert sup.active is fb and sup.gave_up is not None and sup.gave_up["t"] == gave[0]["t"]
+    assert "no untried route remains" in sup.gave_up["reason"]
+    # the decision log says why: the state each activation started from, and what was blocked
+    acts = [e for e in rig.events if e["event"] == "activate"]
+    assert all(e["state"] == {"orientation": "upright", "height": "high", "com_over_feet": True} for e in acts)
+    assert "similar states" in gave[0]["blocked"]["a"] and "similar states" in gave[0]["blocked"]["b"]
+    assert [x.outcome for x in sup.memory.attempts if x.controller != "fb"] == ["failure"] * 4
+
+
+def test_a_held_state_starts_a_new_episode(rig):
+    ready = rig.switch("ready")
+    a_ok = rig.switch("a_ok", False)
+    a = rig.toy("a", 15, pre=ready, perf=a_ok)
+    hold = rig.switch("hold", False)
+    bal = rig.toy("bal", 20, pre=hold, post=Always())  # sustaining: reaching its post-condition = held
+    fb = rig.toy("fb", 1, pre=Always())
+    sup = _sup(rig, [a, bal, fb], "fb")
+    _drive(rig, sup, 0.0, 5.0)
+    assert a.activations == 2 and sup.memory.blocked("a", sup.memory.attempts[0].state) is not None
+    rig.flags["hold"] = True  # something else holds the character (balance again): the memory is cleared
+    sup.tick(rig.sense(5.2))
+    sup.tick(rig.sense(5.4))
+    assert sup.active is bal and sup.memory.empty
+
+
+def test_memory_bounds_the_failures_of_one_controller_per_episode():
+    from stuntman.control.attempts import FAILS_PER_EPISODE, AttemptMemory
+
+    m = AttemptMemory()
+    sigs = [("prone", "low", False), ("side", "low", False), ("supine", "low", False), ("prone", "mid", False)]
+    for sig in sigs[:FAILS_PER_EPISODE]:
+        assert m.blocked("x", sig) is None
+        m.end(m.start("x", 0.0, sig), "failure", 1.0)
+    assert "since the last held state" in m.blocked("x", sigs[-1])  # a new state does not reopen it
+    assert m.blocked("y", sigs[-1]) is None
+    m.reset()
+    assert m.empty and m.blocked("x", sigs[0]) is None and len(m.attempts) == FAILS_PER_EPISODE
+
+
+class _TwoSkeletons:
+    """Two standing skeletons ``gap_x_m`` apart along x (pelvis to pelvis), with their sensors."""
+
+    def __init__(self, gap_x_m: float):
+        self.world = World([CharacterConfig("skeleton3d", "me"), CharacterConfig("skeleton3d", "other", x=gap_x_m)])
+        self.world.reset()
+        self.suite = SensorSuite(self.world)
+
+    def sense(self, t: float):
+        self.world.data.time = t
+        mujoco.mj_forward(self.world.model, self.world.data)
+        return self.suite.update()
+
+
+@pytest.mark.parametrize("gap_x_m, in_the_way", [(0.25, True), (3.0, False)])
+def test_space_clear_sees_another_character_in_the_way(gap_x_m, in_the_way):
+    from stuntman.control.conditions import space_clear
+
+    w = _TwoSkeletons(gap_x_m)
+    me, other = w.sense(0.0)
+    assert [o.character.name for o in me.others_in_the_way(0.3)] == (["other"] if in_the_way else [])
+    assert space_clear(0.3).holds(me) is (not in_the_way)
+    assert [o.character.name for o in other.others_in_the_way(0.3)] == (["me"] if in_the_way else [])
+
+
+def test_one_character_alone_always_has_space(rig):
+    from stuntman.control.conditions import space_clear
+
+    assert rig.sense(0.0).others == () and space_clear(10.0).holds(rig.sense(0.0))
+
+
+def test_a_get_up_waits_for_space_and_starts_when_it_clears():
+    w = _TwoSkeletons(0.25)
+    info = w.world.characters[0].info
+    # the other body is marked as moving (its sensed rest is what the deadlock rule reads), so the wait
+    # stays a wait however long it lasts
+    getup = type("Toy_getup", (Toy,), {"name": "getup", "weight": 12, "pre": Always(), "post": NEVER,
+                                       "perf": Always(), "space_clearance_m": 0.3})(info)
+    fb = type("Toy_fb", (Toy,), {"name": "fb", "weight": 1, "pre": Always(), "post": NEVER,
+                                 "perf": Always()})(info)
+    events = []
+    sup = Supervisor("me", [getup, fb], fallback="fb", sink=events.append)
+    me, other = w.sense(0.0)
+    other._at_rest = False  # the other is moving this tick
+    sup.tick(me)
+    assert sup.active is fb and [e["event"] for e in events] == ["wait", "activate"]
+    assert "waiting for space: other within 0.3 m" in events[0]["reason"]
+    assert events[1]["scores"]["getup"] == 0 and "getup" in events[1]["blocked"]
+    # still in the way: keeps waiting (one wait event, no activation) while the other moves
+    for k in range(1, 20):
+        me, other = w.sense(k * POLL_INTERVAL_S)
+        other._at_rest = False
+        sup.tick(me)
+    assert sup.active is fb and getup.activations == 0 and [e["event"] for e in events].count("wait") == 1
+    # the way clears (the other is moved 3 m away): the route starts
+    w.world.data.qpos[w.world.characters[1].root_qslice.start] += 3.0
+    me, other = w.sense(2.0)
+    sup.tick(me)
+    assert sup.active is getup and events[-1]["event"] == "activate"
+
+
+def test_a_wait_nothing_can_end_is_released_after_space_wait():
+    from stuntman.control.supervisor import SPACE_WAIT_S
+
+    w = _TwoSkeletons(0.25)
+    info = w.world.characters[0].info
+    getup = type("Toy_getup", (Toy,), {"name": "getup", "weight": 12, "pre": Always(), "post": NEVER,
+                                       "perf": Always(), "space_clearance_m": 0.3})(info)
+    fb = type("Toy_fb", (Toy,), {"name": "fb", "weight": 1, "pre": Always(), "post": NEVER,
+                                 "perf": Always()})(info)
+    events = []
+    sup = Supervisor("me", [getup, fb], fallback="fb", sink=events.append)
+    t = 0.0
+    while sup.active is not getup and t < 2 * SPACE_WAIT_S:
+        me, _ = w.sense(t)  # both bodies are at rest (nothing moves in this world)
+        sup.tick(me)
+        t += POLL_INTERVAL_S
+    released = [e for e in events if e["event"] == "wait" and "attempting anyway" in e["reason"]]
+    assert sup.active is getup and len(released) == 1
+    assert SPACE_WAIT_S - 1e-6 <= released[0]["t"] <= SPACE_WAIT_S + 2 * POLL_INTERVAL_S

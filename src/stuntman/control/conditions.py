@@ -204,3 +204,12 @@ def at_rest() -> Condition:
 
 def commanded(name: str) -> Condition:
     return Condition(f"command=={name}", "R(q_t)", lambda s, g: g is not None and g.command == name)
+
+
+def space_clear(clearance_m: float) -> Condition:
+    """No other character in the way (``Sensors.others_in_the_way``): none touches this one and no body
+    of another comes within ``clearance_m`` of one of its bodies (centres of mass). A get-up route's
+    space to rise; the supervisor checks it for every controller with ``space_clearance_m`` (see
+    ``control.supervisor``), and any controller may also put it in its own pre-conditions."""
+    return Condition(f"space_clear(no other character within {clearance_m:g}m)", "C_e",
+                     lambda s, g: not s.others_in_the_way(clearance_m))

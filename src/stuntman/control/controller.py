@@ -129,6 +129,9 @@ class Controller(abc.ABC):
     # True: on success it keeps control, holding its post-condition (balance, sit, default). False: a
     # transition controller that hands over on success (fall, step-to-stand, rise, get-ups).
     sustaining: ClassVar[bool] = True
+    # a get-up route: the supervisor does not start it while another character is within this (m) of the
+    # body or touching it; it waits and starts it once the way is clear (control.supervisor). None: no need
+    space_clearance_m: ClassVar[float | None] = None
     # perturbation bounds for pre-condition sampling: large enough that both outcomes occur
     # tunables as data (stuntman.control.params): the params dataclass, and the stem of its params file
     # (default: ``name``); a controller with ``params_cls`` reads ``self.params.<field>``

@@ -37,12 +37,16 @@ from __future__ import annotations
 
 from typing import Callable
 
+from stuntman.control.attempts import AttemptMemory, signature_dict, state_signature
+from stuntman.control.conditions import space_clear
 from stuntman.control.controller import Command, Controller, Goal
 
 COMMAND_BOOST = 20
 ARBITRATIONS = ("score", "success")
 POLL_INTERVAL_S = 0.1
 SCORE_SAMPLE_S = 0.1  # every controller's score is sampled this often for the record (score plots)
+GIVE_UP_REST_S = 2.0  # gave-up: at rest this long under the fallback, nothing eligible, a route blocked by memory
+SPACE_WAIT_S = 5.0  # a wait for space ends once this body and every body in its way have been at rest this long
 
 EventSink = Callable[[dict], None]
 
@@ -126,6 +130,17 @@ class Supervisor:
         self.score_times: list[float] = []
         self.score_history: list[list[int]] = []  # rows in pool order, sampled every SCORE_SAMPLE_S
         self._next_sample = 0.0
+        self.memory = AttemptMemory()  # activations, their start states and outcomes (rule 6)
+        self._attempt = None  # the active controller's Attempt
+        # rule 7: the space condition of every get-up route (controllers with ``space_clearance_m``)
+        self._space = {c.name: space_clear(c.space_clearance_m) for c in pool
+                       if getattr(c, "space_clearance_m", None) is not None}
+        self._waiting: set[str] = set()  # routes now waiting for space (a "wait" event was logged)
+        self._deadlock_since: float | None = None  # since when a waiting body and what is in its way are at rest
+        self._released: set[str] = set()  # routes released from a wait nothing can end (logged once)
+        self.gave_up: dict | None = None  # rule 8: the last gave-up of the run (summary.json ``gave_up``)
+        self._gave_up_episode = False  # gave-up was logged in this episode
+        self._still_since: float | None = None  # since when the fallback holds a body at rest with nothing eligible
 
     # --- commands ---------------------------------------------------------------------------------
     @property
@@ -173,11 +188,19 @@ class Supervisor:
                         "success_probabilities": {k: None if p is None else round(float(p), 4)
                                                   for k, p in probs.items()}}
 
-    def _activate(self, c: Controller, s, scores: dict[str, int], reason: str, **ranking) -> None:
+    def _activate(self, c: Controller, s, scores: dict[str, int], reason: str, blocked: dict | None = None,
+                  **ranking) -> None:
         self.active = c
         self.active_since = s.t
         self.succeeded = False
         self.sequence.append(c.name)
+        sig = state_signature(s)
+        self._attempt = self.memory.start(c.name, s.t, sig)
+        self._still_since = self._deadlock_since = None
+        self._released.clear()
+        if self.gave_up is not None and self._gave_up_episode and c is not self.fallback \
+                and "resumed_t" not in self.gave_up:
+            self.gave_up["resumed_t"] = round(s.t, 4)
         # every controller's named pre-conditions at this decision, so `stuntman explain` can say why
         conditions = {x.name: x.explain_pre(s, self.goal) for x in self.pool}
         extra = {}
@@ -187,11 +210,16 @@ class Supervisor:
         if learned:  # the SVM refined the analytic answer at this decision (paper 6.3)
             extra["learned_disagreements"] = learned
         extra.update(ranking)
+        extra["state"] = signature_dict(sig)
+        if blocked:
+            extra["blocked"] = blocked
         self._emit(s.t, "activate", c.name, reason, scores, conditions=conditions, **extra)
         c.goal = self.goal  # the command (and its arguments, e.g. "walk 20") the controller was chosen for
         c.on_activate(s)  # after the event: composites log their first child after themselves
 
     def _deactivate(self, s) -> None:
+        self.memory.end(self._attempt, "ended", s.t)  # no-op if a success or failure already closed it
+        self._attempt = None
         if self.active is not None:
             self.active.on_deactivate(s)
             if self.goal.command == self.active.name:
@@ -200,10 +228,88 @@ class Supervisor:
 
     def _arbitrate(self, s, reason: str, exclude: set[str] = frozenset(), boost: str | None = None) -> None:
         scores = score_pool(self.pool, s, self.goal, exclude, boost)
+        blocked = self._filter(s, scores)
         winner, ranking = self._pick(s, scores)
         if winner is None:
             winner, reason = self.fallback, reason + "; no controller scored above 0: fallback"
-        self._activate(winner, s, scores, reason, **ranking)
+        self._activate(winner, s, scores, reason, blocked, **ranking)
+
+    # --- eligibility: the memory of failed attempts and the space to get up (rules 6-8) ----------------
+    def _filter(self, s, scores: dict[str, int]) -> dict[str, str]:
+        """Set to 0 the scores of controllers that are not eligible now although their pre-conditions hold:
+        blocked by the memory of failed attempts (rule 6) or waiting for space (rule 7). Returns
+        {name: why}. Logs ``wait`` when a route starts waiting for space."""
+        blocked: dict[str, str] = {}
+        if self.memory.empty and not self._space:
+            return blocked
+        sig = None
+        for c in self.pool:
+            name = c.name
+            if scores[name] <= 0 or c is self.fallback:
+                continue
+            if not self.memory.empty:
+                if sig is None:
+                    sig = state_signature(s)
+                why = self.memory.blocked(name, sig)
+                if why is not None:
+                    scores[name], blocked[name] = 0, why
+                    continue
+            cond = self._space.get(name)
+            if cond is not None and s.others:
+                others = s.others_in_the_way(c.space_clearance_m)
+                if others and not self._deadlocked(s, others):
+                    scores[name] = 0
+                    who = ", ".join(o.character.name for o in others)
+                    blocked[name] = f"waiting for space: {who} within {c.space_clearance_m:g} m"
+                    if name not in self._waiting:
+                        self._waiting.add(name)
+                        self._emit(s.t, "wait", name, blocked[name] + f" ({cond.label} fails)")
+                    continue
+                if not others:
+                    self._deadlock_since = None
+                    self._released.clear()
+                elif name not in self._released:  # a wait nothing can end: the route's own movement is the way out
+                    self._released.add(name)
+                    self._emit(s.t, "wait", name, f"the way stays blocked by {', '.join(o.character.name for o in others)}"
+                               f" and nothing has moved for {SPACE_WAIT_S:g} s: attempting anyway")
+            self._waiting.discard(name)
+        return blocked
+
+    def _deadlocked(self, s, others: list) -> bool:
+        """Whether this body and every body in its way have been at rest for ``SPACE_WAIT_S`` (rule 7)."""
+        if not (s.at_rest and all(o.at_rest for o in others)):
+            self._deadlock_since = None
+            return False
+        if self._deadlock_since is None:
+            self._deadlock_since = s.t
+        return s.t - self._deadlock_since >= SPACE_WAIT_S - 1e-9
+
+    def _check_gave_up(self, s) -> None:
+        """Rule 8: under the fallback with nothing eligible, log ``gave-up`` once per episode when the body
+        has been at rest ``GIVE_UP_REST_S`` and some controller is blocked by the memory of its failures
+        from this state (a route that was tried and failed; the others do not apply here)."""
+        if self._gave_up_episode or self.memory.empty:
+            return
+        sig = state_signature(s)
+        why = {c.name: w for c in self.pool if c is not self.fallback
+               and (w := self.memory.blocked(c.name, sig)) is not None}
+        if not why or not s.at_rest:
+            self._still_since = None
+            return
+        if self._still_since is None:
+            self._still_since = s.t
+        if s.t - self._still_since < GIVE_UP_REST_S - 1e-9:
+            return
+        reason = "no untried route remains: " + "; ".join(f"{k} {v}" for k, v in why.items())
+        self._gave_up_episode = True
+        self.gave_up = {"t": round(s.t, 4), "reason": reason, "blocked": why, "state": signature_dict(sig),
+                        "controller": self.fallback.name}
+        self._emit(s.t, "gave-up", self.fallback.name, reason, blocked=why, state=self.gave_up["state"])
+
+    def _new_episode(self) -> None:
+        """A sustaining controller other than the fallback holds its post-condition: forget the failures."""
+        self.memory.reset()
+        self._gave_up_episode = False
 
     def tick(self, s) -> Command:
         t = s.t
@@ -219,12 +325,16 @@ class Supervisor:
         a.pre_tick(s, t - self.active_since)
         if not a.expected_performance(s, t - self.active_since):
             self._emit(t, "failure", a.name, a.why_failed(s, t - self.active_since))
+            self.memory.end(self._attempt, "failure", t)
             self._deactivate(s)
             self._ended.add(a.name)
             self._arbitrate(s, f"after failure of {a.name}", exclude=set(self._ended))
         elif not self.succeeded and a.postconditions(s):
             self.succeeded = True
             self._emit(t, "success", a.name, a.explain_post(s))
+            self.memory.end(self._attempt, "success", t)
+            if a.sustaining and a is not self.fallback:
+                self._new_episode()
             if a.sustaining:
                 self._poll(s, f"after success of {a.name}")
             else:  # a transition controller is done: hand over, as if it were not in the pool
@@ -250,7 +360,10 @@ class Supervisor:
         # pre-conditions have lapsed (checked every tick, see tick()): no flapping with the fallback
         for name in self._ended:
             scores[name] = 0
+        blocked = self._filter(s, scores)
         winner, ranking = self._pick(s, scores)
+        if holder is self.fallback and (winner is None or winner is holder):
+            self._check_gave_up(s)
         if winner is None or winner is holder:
             return
         # The holder is running and has not failed, so it counts with its full weight even if its
@@ -258,7 +371,7 @@ class Supervisor:
         if scores[winner.name] <= max(scores[holder.name], holder.weight):
             return
         self._deactivate(s)
-        self._activate(winner, s, scores, reason, **ranking)
+        self._activate(winner, s, scores, reason, blocked, **ranking)
 
     def _handle_command(self, s, goal: Goal) -> None:
         name = goal.command

@@ -45,6 +45,9 @@ from stuntman.sim.geometry import convex_hull, signed_distance
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
 CHARACTERS = ("skeleton3d",)
+# the get-ups are not started while another character touches the body or has a body centre of mass this
+# close to one of its own (control.supervisor, rule 7: they wait for space)
+GETUP_CLEARANCE_M = 0.3
 
 
 @dataclasses.dataclass(frozen=True)
@@ -429,6 +432,7 @@ class Rollover(_KeyframeFSM):
     __doc__ = __doc__
     name = "rollover"
     weight = 12
+    space_clearance_m = GETUP_CLEARANCE_M
     time_budget_s = 8.0
     eval_horizon_s = 8.0
 
@@ -672,6 +676,7 @@ class ProneToStanding(_KeyframeFSM):
     __doc__ = __doc__
     name = "prone-to-standing"
     weight = 12
+    space_clearance_m = GETUP_CLEARANCE_M  # (prone-to-all-fours inherits it)
     stop_on_all_fours = False  # prone-to-all-fours: hold the push keyframe there
     retreat_on_failure = True  # a failed squat route lowers the body back to prone before reporting failure
     time_budget_s = 20.0
@@ -1174,6 +1179,7 @@ class SupineToStanding(CompositeController):
     name = "supine-to-standing"
     characters = CHARACTERS
     sustaining = False
+    space_clearance_m = GETUP_CLEARANCE_M
     time_budget_s = math.inf  # the children's budgets and safeguards bound it
     eval_horizon_s = Rollover.eval_horizon_s + ProneToStanding.eval_horizon_s
 

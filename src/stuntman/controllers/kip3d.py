@@ -275,6 +275,7 @@ class Kip(Controller):
     characters = CHARACTERS
     weight = 12
     sustaining = False
+    space_clearance_m = 0.3  # a get-up: waits for space (control.supervisor, rule 7)
     time_budget_s = 12.0
     eval_horizon_s = 12.0
 

@@ -407,6 +407,7 @@ class Session:
         for ch, sup, s in zip(world.characters, sups, ss):
             summary["characters"][ch.name] = {
                 "kind": ch.info.kind, "body": body_summary(ch.info), "sequence": sup.sequence, "final": s.as_dict(),
+                "gave_up": sup.gave_up,  # None, or when and why the supervisor gave up (control.supervisor, rule 8)
                 "audit": {**rep, "peak_torque_ratio": rep["peak_torque_ratio"][ch.name],
                           "max_total_perturbation_force_n": rep["max_total_perturbation_force_n"][ch.name],
                           "loads": loads[ch.name]},

@@ -119,6 +119,8 @@ class Sensors:
         self.root_pitch = 0.0
         self.root_pitch_rate = 0.0
         self.airborne_time = 0.0
+        self.others: tuple = ()  # the other characters' Sensors (set once by the suite)
+        self._suite = None  # the SensorSuite that fills these (for the on-demand queries)
         self._air_t = 0.0
         self._prev_vel = (0.0, 0.0, 0.0)
         self._acc = (0.0, 0.0, 0.0)  # com_acc as Python floats (the filter's state)
@@ -229,6 +231,35 @@ class Sensors:
         return (self._non_foot_contact
                 and self.pelvis_height < LYING_PELVIS_FRAC * self.info.standing_pelvis_height_m)
 
+    def others_in_the_way(self, clearance_m: float) -> list["Sensors"]:
+        """The sensors of the other characters in this one's way: touching it (a contact between their geoms) or
+        with a body's centre of mass within ``clearance_m`` of one of this character's body centres of
+        mass. Computed on demand from the current MjData (no per-tick cost); ``[]`` without others."""
+        if not self.others:
+            return []
+        suite = self._suite
+        d = suite.world.data
+        me = suite.sensors.index(self)
+        touching = set()
+        if d.ncon:
+            own = suite.geom_owner[d.contact.geom[:d.ncon]]
+            for o0, o1 in own.tolist():
+                if o0 == me and o1 >= 0 and o1 != me:
+                    touching.add(o1)
+                elif o1 == me and o0 >= 0 and o0 != me:
+                    touching.add(o0)
+        mine = d.xipos[self.character.body_ids]
+        out = []
+        for o in self.others:
+            oi = suite.sensors.index(o)
+            if oi not in touching:
+                theirs = d.xipos[o.character.body_ids]
+                gap = np.sqrt(((mine[:, None, :] - theirs[None, :, :]) ** 2).sum(axis=2)).min()
+                if gap >= clearance_m:
+                    continue
+            out.append(o)
+        return out
+
     def pose(self, name: str) -> np.ndarray:
         v = self._pose_cache.get(name)
         if v is None:
@@ -315,6 +346,8 @@ class SensorSuite:
             props.append(PropInfo(p.kind, p.x, p.y, p.yaw_deg, seat_h, front))
         for s in self.sensors:
             s.props = tuple(props)
+            s.others = tuple(o for o in self.sensors if o is not s)
+            s._suite = self
         # geom -> (owner character index or -1, body index within the character)
         self.geom_owner = np.full(m.ngeom, -1, dtype=np.int64)
         self.geom_body = np.full(m.ngeom, -1, dtype=np.int64)
