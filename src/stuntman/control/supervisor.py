@@ -24,6 +24,41 @@ Ties are broken by pool order (first wins), so runs are deterministic. If nothin
 ``fallback`` controller takes over. Every decision is logged with the time, all scores, the winner and
 the reason.
 
+Eligibility (issue 14, "get-ups that never loop"). The integer-score rule stays the paper's; rules 6 and
+7 only remove controllers from it (their score is set to 0 for this decision, and the ``activate`` event
+lists them under ``blocked`` with the reason). They apply whenever the pool is scored (rules 2-5), not to
+a user command (rule 1), and never to the fallback.
+
+6. Memory of attempts (``control.attempts``). Every activation is recorded with the *state signature* it
+   started from (orientation: upright, supine, prone, side or inverted; pelvis height band: low, mid or
+   high; COM over the feet or not; also logged as ``state`` in the ``activate`` event) and its outcome
+   (success, failure, or ended when preempted or handed over). A controller that failed
+   ``FAILS_PER_STATE`` (2) times from states with the same signature is not chosen again from such a
+   state, and one that failed ``FAILS_PER_EPISODE`` (3) times is not chosen again at all, until the
+   episode ends: a sustaining controller other than the fallback reaches its post-condition (the character
+   is held again: balance, sit). So a route that cannot work from where its failure leaves the body gives
+   way to another route whose pre-conditions hold (prone-to-standing that fails twice from prone lying:
+   rollover, supine-to-standing or kip once the body lies otherwise), and no controller fails more than
+   3 times in one fall.
+7. Space to get up. A controller with ``space_clearance_m`` (the 3D get-ups: rollover, prone-to-standing,
+   prone-to-all-fours, supine-to-standing, kip) is not started while another character is in its way
+   (``conditions.space_clear``: touching it, or with a body's centre of mass within that distance of one
+   of its own). It waits: a ``wait`` event when the wait starts, and it is chosen once the way is clear.
+   A wait that nothing can end (this body and every body in its way have been at rest ``SPACE_WAIT_S``,
+   5 s: nobody is going to move) is ended: the route is attempted (a second ``wait`` event says so), its
+   own movement being the only thing left that can change the situation, and its outcome goes into the
+   memory of rule 6 like any other.
+8. Gave-up. While the fallback holds, nothing is eligible and some controller is blocked by rule 6 from
+   the current state (a route that was tried from here and failed), once the body has been at rest
+   ``GIVE_UP_REST_S`` (2 s) the supervisor logs ``gave-up`` (event: the reason, ``blocked``, ``state``)
+   once per episode and keeps the fallback: the character stays down instead of retrying forever. The last
+   gave-up of the run is ``Supervisor.gave_up`` (``summary.json``: ``characters.<name>.gave_up``, null if
+   none; ``resumed_t`` is added if a route is chosen afterwards because the state changed). A pool with
+   no get-up route at all (``falls``, ``stand-2d``) never gives up: it was never trying to rise.
+
+Runs in which no controller fails twice within one episode and no get-up waits for space make the same
+decisions with or without rules 6-8.
+
 Arbitration by predicted success (``arbitration="success"``; the default ``"score"`` is the paper's): where
 several controllers that serve the same goal (``serves``: a controller's goal, by default its own name; a
 learned policy serves the goal of its hand-written counterpart) score above 0 and the integer rule picks

@@ -29,6 +29,8 @@ Values (world frame, SI units):
     head_height, pelvis_height (m); ankle_mid: midpoint of the two ankle joints
     posture_deviation(pose, joints)  mean |q - q_pose| over the named joints (rad), cached per tick
     props                  the scene's props (``PropInfo``: kind, position, chair seat height and front edge)
+    others                 the other characters' ``Sensors``; ``others_in_the_way(clearance_m)`` (on demand)
+                           those touching this one or with a body COM within ``clearance_m`` of one of its own
 """
 
 from __future__ import annotations
