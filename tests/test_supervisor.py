@@ -518,7 +518,8 @@ def test_routes_that_always_fail_are_switched_then_the_supervisor_gives_up(rig):
     assert "no untried route remains" in sup.gave_up["reason"]
     # the decision log says why: the state each activation started from, and what was blocked
     acts = [e for e in rig.events if e["event"] == "activate"]
-    assert all(e["state"] == {"orientation": "upright", "height": "high", "com_over_feet": True} for e in acts)
+    assert all(e["state"] == {"orientation": "upright", "height": "high", "com_over_feet": True, "crowded": False}
+               for e in acts)
     assert "similar states" in gave[0]["blocked"]["a"] and "similar states" in gave[0]["blocked"]["b"]
     assert [x.outcome for x in sup.memory.attempts if x.controller != "fb"] == ["failure"] * 4
 
@@ -543,7 +544,8 @@ def test_memory_bounds_the_failures_of_one_controller_per_episode():
     from stuntman.control.attempts import FAILS_PER_EPISODE, AttemptMemory
 
     m = AttemptMemory()
-    sigs = [("prone", "low", False), ("side", "low", False), ("supine", "low", False), ("prone", "mid", False)]
+    sigs = [("prone", "low", False, False), ("side", "low", False, False), ("supine", "low", False, False),
+            ("prone", "low", False, True)]
     for sig in sigs[:FAILS_PER_EPISODE]:
         assert m.blocked("x", sig) is None
         m.end(m.start("x", 0.0, sig), "failure", 1.0)
@@ -576,6 +578,11 @@ def test_space_clear_sees_another_character_in_the_way(gap_x_m, in_the_way):
     assert [o.character.name for o in me.others_in_the_way(0.3)] == (["other"] if in_the_way else [])
     assert space_clear(0.3).holds(me) is (not in_the_way)
     assert [o.character.name for o in other.others_in_the_way(0.3)] == (["me"] if in_the_way else [])
+    # the memory's state signature tells a crowded state from a free one (a route that failed against
+    # another body may be tried again once it has room)
+    from stuntman.control.attempts import state_signature
+
+    assert state_signature(me)[3] is in_the_way
 
 
 def test_one_character_alone_always_has_space(rig):

@@ -7,8 +7,10 @@ that cannot work from that state loops. The supervisor keeps one ``AttemptMemory
 * every activation is recorded with its *state signature* (``state_signature``): a small, coarse
   description of where the body was when the controller took over: its orientation (``Sensors.orientation``:
   upright, supine, prone, side, inverted), the pelvis height band (``low``: below the lying fraction of the
-  standing pelvis height, ``high``: above the standing fraction, else ``mid``) and whether the centre of
-  mass is over the foot support. Two states with the same signature are "similar";
+  standing pelvis height, ``high``: above the standing fraction, else ``mid``), whether the centre of
+  mass is over the foot support, and whether another character is in the way (``Sensors.others_in_the_way``
+  within ``CROWDED_CLEARANCE_M``: a route that failed against another body may still work once it has
+  room). Two states with the same signature are "similar";
 * its outcome (``success``, ``failure``, or ``ended`` when it was preempted or handed over before either)
   is added when it ends;
 * ``blocked(name, signature)`` says why a controller is not to be chosen now: it failed
@@ -33,19 +35,23 @@ from stuntman.sim.sensors import LYING_PELVIS_FRAC, STANDING_PELVIS_FRAC
 FAILS_PER_STATE = 2  # failures from similar states after which a controller is not chosen from such a state
 FAILS_PER_EPISODE = 3  # failures from any state after which it is not chosen again in this episode
 
-Signature = tuple[str, str, bool]
+CROWDED_CLEARANCE_M = 0.3  # another character this close (or touching) makes the state "crowded"
+
+Signature = tuple[str, str, bool, bool]
 
 
 def state_signature(s) -> Signature:
-    """(orientation, pelvis height band, COM over the foot support) of the sensed state ``s``."""
+    """(orientation, pelvis height band, COM over the foot support, another character in the way) of the
+    sensed state ``s``."""
     frac = s.pelvis_height / s.info.standing_pelvis_height_m
     band = "low" if frac < LYING_PELVIS_FRAC else "high" if frac > STANDING_PELVIS_FRAC else "mid"
-    return (s.orientation, band, bool(s.com_in_support))
+    crowded = bool(s.others) and bool(s.others_in_the_way(CROWDED_CLEARANCE_M))
+    return (s.orientation, band, bool(s.com_in_support), crowded)
 
 
 def signature_dict(sig: Signature) -> dict:
     """The signature as the decision log writes it."""
-    return {"orientation": sig[0], "height": sig[1], "com_over_feet": sig[2]}
+    return {"orientation": sig[0], "height": sig[1], "com_over_feet": sig[2], "crowded": sig[3]}
 
 
 @dataclasses.dataclass
@@ -105,7 +111,8 @@ class AttemptMemory:
             return f"failed {n} times since the last held state (limit {self.fails_per_episode})"
         k = self._by_state[(controller, sig)]
         if k >= self.fails_per_state:
-            return f"failed {k} times from similar states ({', '.join(map(str, sig))})"
+            return (f"failed {k} times from similar states "
+                    f"({', '.join(f'{key}={v}' for key, v in signature_dict(sig).items())})")
         return None
 
     def reset(self) -> None:

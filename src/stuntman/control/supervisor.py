@@ -31,7 +31,8 @@ a user command (rule 1), and never to the fallback.
 
 6. Memory of attempts (``control.attempts``). Every activation is recorded with the *state signature* it
    started from (orientation: upright, supine, prone, side or inverted; pelvis height band: low, mid or
-   high; COM over the feet or not; also logged as ``state`` in the ``activate`` event) and its outcome
+   high; COM over the feet or not; another character in the way or not: ``crowded``; also logged as
+   ``state`` in the ``activate`` event) and its outcome
    (success, failure, or ended when preempted or handed over). A controller that failed
    ``FAILS_PER_STATE`` (2) times from states with the same signature is not chosen again from such a
    state, and one that failed ``FAILS_PER_EPISODE`` (3) times is not chosen again at all, until the
@@ -45,7 +46,7 @@ a user command (rule 1), and never to the fallback.
    (``conditions.space_clear``: touching it, or with a body's centre of mass within that distance of one
    of its own). It waits: a ``wait`` event when the wait starts, and it is chosen once the way is clear.
    A wait that nothing can end (this body and every body in its way have been at rest ``SPACE_WAIT_S``,
-   5 s: nobody is going to move) is ended: the route is attempted (a second ``wait`` event says so), its
+   3 s: nobody is going to move) is ended: the route is attempted (a second ``wait`` event says so), its
    own movement being the only thing left that can change the situation, and its outcome goes into the
    memory of rule 6 like any other.
 8. Gave-up. While the fallback holds, nothing is eligible and some controller is blocked by rule 6 from
@@ -81,7 +82,7 @@ ARBITRATIONS = ("score", "success")
 POLL_INTERVAL_S = 0.1
 SCORE_SAMPLE_S = 0.1  # every controller's score is sampled this often for the record (score plots)
 GIVE_UP_REST_S = 2.0  # gave-up: at rest this long under the fallback, nothing eligible, a route blocked by memory
-SPACE_WAIT_S = 5.0  # a wait for space ends once this body and every body in its way have been at rest this long
+SPACE_WAIT_S = 3.0  # a wait for space ends once this body and every body in its way have been at rest this long
 
 EventSink = Callable[[dict], None]
 
