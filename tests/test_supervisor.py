@@ -540,19 +540,23 @@ def test_a_held_state_starts_a_new_episode(rig):
     assert sup.active is bal and sup.memory.empty
 
 
-def test_memory_bounds_the_failures_of_one_controller_per_episode():
-    from stuntman.control.attempts import FAILS_PER_EPISODE, AttemptMemory
+@pytest.mark.parametrize("outcome", ["failure", "success"])
+def test_memory_bounds_the_activations_of_one_controller_per_episode(outcome):
+    from stuntman.control.attempts import ACTIVATIONS_PER_EPISODE, AttemptMemory
 
     m = AttemptMemory()
     sigs = [("prone", "low", False, False), ("side", "low", False, False), ("supine", "low", False, False),
             ("prone", "low", False, True)]
-    for sig in sigs[:FAILS_PER_EPISODE]:
+    for sig in sigs[:ACTIVATIONS_PER_EPISODE]:
         assert m.blocked("x", sig) is None
-        m.end(m.start("x", 0.0, sig), "failure", 1.0)
+        m.end(m.start("x", 0.0, sig), outcome, 1.0)
     assert "since the last held state" in m.blocked("x", sigs[-1])  # a new state does not reopen it
     assert m.blocked("y", sigs[-1]) is None
+    for _ in range(5):  # the fallback's activations are not counted
+        m.start("fb", 0.0, sigs[0], counted=False)
+    assert m.blocked("fb", sigs[0]) is None
     m.reset()
-    assert m.empty and m.blocked("x", sigs[0]) is None and len(m.attempts) == FAILS_PER_EPISODE
+    assert m.empty and m.blocked("x", sigs[0]) is None and len(m.attempts) == ACTIVATIONS_PER_EPISODE + 5
 
 
 class _TwoSkeletons:

@@ -14,15 +14,17 @@ that cannot work from that state loops. The supervisor keeps one ``AttemptMemory
 * its outcome (``success``, ``failure``, or ``ended`` when it was preempted or handed over before either)
   is added when it ends;
 * ``blocked(name, signature)`` says why a controller is not to be chosen now: it failed
-  ``FAILS_PER_STATE`` times from states with this signature, or ``FAILS_PER_EPISODE`` times from any state,
-  since the last ``reset``;
+  ``FAILS_PER_STATE`` times from states with this signature, or it was activated ``ACTIVATIONS_PER_EPISODE``
+  times (whatever their outcomes: a rollover that succeeds into a prone-to-standing that fails is no
+  progress either), since the last ``reset``;
 * ``reset`` starts a new episode (the supervisor calls it when a sustaining controller other than the
   fallback reaches its post-condition: the character is back in a held state such as balance, so the
   next fall starts with a clean memory). The attempt list itself is kept for the record.
 
 The signature is deliberately coarse: a finer one (joint angles, exact positions) would rarely repeat, and
 a route that failed twice from prone lying would be retried from "another" prone lying forever.
-``FAILS_PER_EPISODE`` bounds that case too: no controller fails more than that often in one episode.
+``ACTIVATIONS_PER_EPISODE`` bounds that case too: no controller is activated more than that often in one
+episode (the supervisor never applies it to its fallback).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from collections import Counter
 from stuntman.sim.sensors import LYING_PELVIS_FRAC, STANDING_PELVIS_FRAC
 
 FAILS_PER_STATE = 2  # failures from similar states after which a controller is not chosen from such a state
-FAILS_PER_EPISODE = 3  # failures from any state after which it is not chosen again in this episode
+ACTIVATIONS_PER_EPISODE = 3  # activations after which it is not chosen again in this episode (issue 14's check)
 
 CROWDED_CLEARANCE_M = 0.3  # another character this close (or touching) makes the state "crowded"
 
@@ -72,21 +74,30 @@ class Attempt:
 class AttemptMemory:
     """Activations, outcomes and the failure counts of the current episode (see the module docstring)."""
 
-    def __init__(self, fails_per_state: int = FAILS_PER_STATE, fails_per_episode: int = FAILS_PER_EPISODE):
+    def __init__(self, fails_per_state: int = FAILS_PER_STATE,
+                 activations_per_episode: int = ACTIVATIONS_PER_EPISODE):
         self.fails_per_state = fails_per_state
-        self.fails_per_episode = fails_per_episode
+        self.activations_per_episode = activations_per_episode
         self.attempts: list[Attempt] = []
         self._by_state: Counter = Counter()  # (controller, signature) -> failures this episode
         self._by_controller: Counter = Counter()  # controller -> failures this episode
+        self._starts: Counter = Counter()  # controller -> activations this episode
+        self._capped = False  # some controller reached activations_per_episode this episode
 
     @property
     def empty(self) -> bool:
-        """No failure this episode: nothing can be blocked (the supervisor's fast path)."""
-        return not self._by_controller
+        """Nothing can be blocked this episode (the supervisor's fast path): no failure, and no controller
+        activated up to the limit."""
+        return not self._by_controller and not self._capped
 
-    def start(self, controller: str, t: float, sig: Signature) -> Attempt:
+    def start(self, controller: str, t: float, sig: Signature, counted: bool = True) -> Attempt:
+        """Record an activation (``counted=False``: the fallback's, which no limit applies to)."""
         a = Attempt(controller, t, sig)
         self.attempts.append(a)
+        if counted:
+            self._starts[controller] += 1
+            if self._starts[controller] >= self.activations_per_episode:
+                self._capped = True
         return a
 
     def end(self, attempt: Attempt | None, outcome: str, t: float) -> None:
@@ -104,11 +115,11 @@ class AttemptMemory:
 
     def blocked(self, controller: str, sig: Signature) -> str | None:
         """Why ``controller`` is not to be chosen from a state with signature ``sig`` (None: it may be)."""
-        n = self._by_controller[controller]
-        if n == 0:
+        n = self._starts[controller]
+        if n >= self.activations_per_episode:
+            return f"activated {n} times since the last held state (limit {self.activations_per_episode})"
+        if self._by_controller[controller] == 0:
             return None
-        if n >= self.fails_per_episode:
-            return f"failed {n} times since the last held state (limit {self.fails_per_episode})"
         k = self._by_state[(controller, sig)]
         if k >= self.fails_per_state:
             return (f"failed {k} times from similar states "
@@ -119,3 +130,5 @@ class AttemptMemory:
         """A new episode: forget the failure counts (the attempt list stays)."""
         self._by_state.clear()
         self._by_controller.clear()
+        self._starts.clear()
+        self._capped = False

@@ -35,12 +35,12 @@ a user command (rule 1), and never to the fallback.
    ``state`` in the ``activate`` event) and its outcome
    (success, failure, or ended when preempted or handed over). A controller that failed
    ``FAILS_PER_STATE`` (2) times from states with the same signature is not chosen again from such a
-   state, and one that failed ``FAILS_PER_EPISODE`` (3) times is not chosen again at all, until the
-   episode ends: a sustaining controller other than the fallback reaches its post-condition (the character
+   state, and one activated ``ACTIVATIONS_PER_EPISODE`` (3) times, whatever the outcomes, is not chosen
+   again at all, until the episode ends: a sustaining controller other than the fallback reaches its post-condition (the character
    is held again: balance, sit). So a route that cannot work from where its failure leaves the body gives
    way to another route whose pre-conditions hold (prone-to-standing that fails twice from prone lying:
-   rollover, supine-to-standing or kip once the body lies otherwise), and no controller fails more than
-   3 times in one fall.
+   rollover, supine-to-standing or kip once the body lies otherwise), and no controller is activated more
+   than 3 times in one fall (the check of issue 14).
 7. Space to get up. A controller with ``space_clearance_m`` (the 3D get-ups: rollover, prone-to-standing,
    prone-to-all-fours, supine-to-standing, kip) is not started while another character is in its way
    (``conditions.space_clear``: touching it, or with a body's centre of mass within that distance of one
@@ -231,7 +231,7 @@ class Supervisor:
         self.succeeded = False
         self.sequence.append(c.name)
         sig = state_signature(s)
-        self._attempt = self.memory.start(c.name, s.t, sig)
+        self._attempt = self.memory.start(c.name, s.t, sig, counted=c is not self.fallback)
         self._still_since = self._deadlock_since = None
         self._released.clear()
         if self.gave_up is not None and self._gave_up_episode and c is not self.fallback \
