@@ -3,12 +3,15 @@
 Files in the run directory:
 
 ``events.jsonl``      one JSON object per line, written (and flushed) as it happens: ``t``, ``character``,
-                      ``event`` (activate, success, failure, command, push, preempt), ``controller``,
-                      ``scores`` (every controller's score at that decision, or null) and ``reason``.
+                      ``event`` (activate, success, failure, command, push, preempt, wait, gave-up),
+                      ``controller``, ``scores`` (every controller's score at that decision, or null) and
+                      ``reason``; ``activate`` also has ``state`` and, where the supervisor's memory or a
+                      wait for space removed a controller, ``blocked`` (``control.supervisor``, rules 6-8).
 ``summary.json``      ``scenario``, ``seed``, ``sim_time``, ``wall_time``, ``steps``, ``status`` (``ok``,
                       ``unstable``, ``interrupted``; ``running`` while the run goes), and per character its
                       ``sequence`` (controllers in activation order), ``final`` sensor values (``standing``,
-                      ``head_height``, ...) and ``audit``; plus ``speed`` figures.
+                      ``head_height``, ...), ``gave_up`` (null, or when and why the supervisor gave up)
+                      and ``audit``; plus ``speed`` figures.
 ``trajectory.npz``    ``time`` (N,), ``qpos`` (N, nq), ``qvel`` (N, nv) at 100 Hz, and per character
                       ``active_<name>`` (index into ``controllers_<name>``), ``com_<name>`` (N, 3), and every
                       controller's score sampled at 10 Hz: ``score_time_<name>`` (K,), ``scores_<name>``
