@@ -27,8 +27,8 @@ def test_tackle_two_supervisors_and_the_target_gets_up():
     assert t[0] == "balance" and t[1] in ("default", "protective-step", "fall"), t  # knocked off balance
     # The tackler lies against the target (touching it): the get-ups wait for space (supervisor rule 7),
     # and, since the tackler does not move, are tried anyway after the wait; no route loops (rule 6).
-    # Measured over seeds 0-4: back in balance in 3 (seeds 1-3); seed 0 is still trying at the end, seed 4
-    # gives up. This test runs seed 1.
+    # Measured over seeds 0-4: back in balance in 3 (seeds 1-3); seeds 0 and 4 give up (seed 0 resumes a
+    # rollover once it has rolled onto its side and is still down at the end). This test runs seed 1.
     waits = [e for e in r.events if e.get("character") == "target" and e["event"] == "wait"]
     assert waits and "tackler" in waits[0]["reason"]
     assert max(t.count(c) for c in set(t) - {"default", "balance"}) <= 3, t

@@ -17,6 +17,11 @@ Measured (seeds 0-9): the tackle strikes (tackle's success: struck, down, at res
 comes 0.15-0.3 s after the tackle began, at the end of the lunge step in 8 seeds and early in the drive in 2;
 the target's balance fails 0.1-0.3 s after the command. Placing the target further (2.45 m / 2.6 m) gives
 10/10 / 9/10 strikes but only 7/10 get-ups each; commanding earlier (3.3 s / 3.2 s at 2.3 m) 9/10 / 8/10 strikes.
+
+Since the supervisor's space rule (issue 14; ``control.supervisor`` rules 6-8) the target's get-ups wait while
+the tackler lies against it (touching it), are tried anyway once neither body has moved for 3 s, and no
+controller is activated more than 3 times in the fall. Seeds 0-4: back in balance 3/5 (38.8-46.3 s), seeds 0
+and 4 end in a logged ``gave-up``; before the rule 5/5 (28.2-42.0 s), ``prone-to-standing`` up to 3 times.
 """
 
 from __future__ import annotations
