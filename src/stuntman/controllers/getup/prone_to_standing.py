@@ -381,6 +381,7 @@ class ProneToStanding(KeyframeFSM):
 
     __doc__ = __doc__
     name = "prone-to-standing"
+    space_clearance_m = 0.3  # a get-up: waits for space (control.supervisor, rule 7); prone-to-all-fours inherits it
     weight = 12
     stop_on_all_fours = False  # prone-to-all-fours: hold the push keyframe there
     retreat_on_failure = True  # a failed squat route lowers the body back to prone before reporting failure

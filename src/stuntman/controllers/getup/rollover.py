@@ -195,6 +195,7 @@ class Rollover(KeyframeFSM):
 
     __doc__ = __doc__
     name = "rollover"
+    space_clearance_m = 0.3  # a get-up: not started while another body is this close (control.supervisor, rule 7)
     weight = 12
     time_budget_s = 8.0
     eval_horizon_s = 8.0

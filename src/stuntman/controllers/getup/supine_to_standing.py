@@ -42,6 +42,7 @@ class SupineToStanding(CompositeController):
     """
 
     name = "supine-to-standing"
+    space_clearance_m = 0.3  # a get-up: not started while another body is this close (control.supervisor, rule 7)
     characters = CHARACTERS
     sustaining = False
     time_budget_s = math.inf  # the children's budgets and safeguards bound it
