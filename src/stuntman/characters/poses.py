@@ -21,3 +21,22 @@ POSES_DEG: dict[str, dict[str, float]] = {
     # Lying straight (used for initial states on the ground).
     "straight": {},
 }
+STAND_DEG = POSES_DEG["stand"]  # the quiet stance, for params defaults that start from it (copy it: FrozenMap)
+
+# Unsided joints that are odd under the left <-> right mirror (a turn or side bend to the left mirrors to
+# one to the right); every other unsided joint is even, and sided joints swap sides with their value.
+MIRROR_NEGATE = ("waist_rotation", "waist_lateral", "neck_rotation", "neck_lateral")
+
+
+def mirror(pose_deg) -> dict[str, float]:
+    """The left-right mirror image of a pose ({joint: deg}): ``*_l`` and ``*_r`` entries swap, the trunk's
+    and neck's rotations and side bends (``MIRROR_NEGATE``) change sign, the rest is kept."""
+    out = {}
+    for k, v in pose_deg.items():
+        if k.endswith("_l"):
+            out[k[:-2] + "_r"] = v
+        elif k.endswith("_r"):
+            out[k[:-2] + "_l"] = v
+        else:
+            out[k] = -v if k in MIRROR_NEGATE else v
+    return out

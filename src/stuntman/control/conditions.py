@@ -202,5 +202,22 @@ def at_rest() -> Condition:
     return Condition("at_rest", "R(q)", lambda s, g: s.at_rest)
 
 
+def standing() -> Condition:
+    """``Sensors.standing``: both feet down, COM over the support, trunk upright, pelvis near its standing
+    height, COM slow, nothing but the feet touching."""
+    return Condition("standing", "C_b", lambda s, g: s.standing)
+
+
+LYING_ORIENTATIONS = ("supine", "prone", "side")
+
+
+def lying(orientation: str) -> Condition:
+    """``Sensors.lying`` with the trunk ``orientation`` ("supine", "prone" or "side"; label
+    ``<orientation>_lying``)."""
+    if orientation not in LYING_ORIENTATIONS:
+        raise ValueError(f"unknown lying orientation {orientation!r}; valid: {', '.join(LYING_ORIENTATIONS)}")
+    return Condition(f"{orientation}_lying", "C_e", lambda s, g: s.orientation == orientation and s.lying)
+
+
 def commanded(name: str) -> Condition:
     return Condition(f"command=={name}", "R(q_t)", lambda s, g: g is not None and g.command == name)

@@ -14,7 +14,10 @@ Values (world frame, SI units):
     com_speed, com_acc_norm  |com_vel| and |com_acc| (in the plane for the planar character)
     com_in_support         whether the COM's vertical projection is inside the support
     support_margin         signed distance (m) of that projection to the support boundary (+ inside)
-    capture_margin         the same for the instantaneous capture point com + com_vel / omega0
+    omega0                 the inverted pendulum's natural frequency sqrt(g / com_z) (1/s; com_z at least
+                           CAPTURE_MIN_COM_HEIGHT_M)
+    capture_point          (x, y) of the instantaneous capture point com + com_vel / omega0 (m)
+    capture_margin         the same signed distance for the capture point
     body_contact           (nbody,) bool: the body touches the ground, a static prop or another character
     object_contact         names of the bodies touching a loose object (a thrown ball) this tick
     foot_contact           {"l": bool, "r": bool}
@@ -56,6 +59,7 @@ AT_REST_JOINT_SPEED = 0.3  # rad/s, mean |qd|
 # contacts) counts toward the support polygon, so the polygon does not flicker when a heel or toe rises
 # by a fraction of a millimetre. It only widens the polygon of a foot that is already in contact.
 FOOT_CONTACT_TOLERANCE_M = 0.003
+CAPTURE_MIN_COM_HEIGHT_M = 0.05  # omega0 uses the COM height, at least this (a body on the floor)
 LOOSE_OBJECT = -2  # owner code of geoms on free props (balls): they strike, they do not support
 
 
@@ -95,6 +99,8 @@ class Sensors:
         self._edges = None  # hull_edges(support), shared by the two margins
         self._support_margin = None
         self._capture_margin = None
+        self._omega0 = None
+        self._capture_point = None
         self._at_rest = None
         self._cx = self._cy = self._cz = self._vx = self._vy = 0.0  # com, com_vel as Python floats
         self._body_contact = np.zeros(len(ch.body_ids), dtype=bool)
@@ -164,10 +170,29 @@ class Sensors:
         return self.support_margin > 0.0
 
     @property
+    def omega0(self) -> float:
+        """sqrt(g / z) of the linear inverted pendulum (1/s), z the COM height (at least
+        ``CAPTURE_MIN_COM_HEIGHT_M``); computed on first use in a tick."""
+        w = self._omega0
+        if w is None:
+            w = self._omega0 = math.sqrt(GRAVITY / max(self._cz, CAPTURE_MIN_COM_HEIGHT_M))
+        return w
+
+    @property
+    def capture_point(self) -> tuple[float, float]:
+        """(x, y) of the instantaneous capture point, com + com_vel / omega0 (m, world frame): where the COM
+        of a linear inverted pendulum would come to rest over a point foot. Computed once per tick."""
+        cp = self._capture_point
+        if cp is None:
+            w = self.omega0
+            cp = self._capture_point = (self._cx + self._vx / w, self._cy + self._vy / w)
+        return cp
+
+    @property
     def capture_margin(self) -> float:
         if self._capture_margin is None:
-            omega = math.sqrt(GRAVITY / max(self._cz, 0.05))
-            self._capture_margin = self._margin(self._cx + self._vx / omega, self._cy + self._vy / omega)
+            cx, cy = self.capture_point
+            self._capture_margin = self._margin(cx, cy)
         return self._capture_margin
 
     @property
@@ -525,5 +550,5 @@ class SensorSuite:
             s.object_contact = tuple(ch.body_names[b] for b in st) if st else ()
             s._foot_pts = pts
             s._support = s._edges = None  # support geometry is derived lazily, at most once per tick
-            s._support_margin = s._capture_margin = s._at_rest = None
+            s._support_margin = s._capture_margin = s._at_rest = s._omega0 = s._capture_point = None
         return self.sensors
