@@ -42,6 +42,7 @@ import math
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, gain_vectors, torque_target
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import Params
 from stuntman.sim.constants import GRAVITY
 
@@ -130,9 +131,8 @@ class Balance(Controller):
         t = self.target
         t[:] = self.q_stand
         # desired COP (ahead of the ankles), clamped inside the feet
-        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * vx
-        cop = max(self.cop_lo, min(self.cop_hi, cop))
-        tau_dorsi = -0.5 * self.weight_n * cop  # per ankle: a COP ahead of the ankle needs plantarflexion
+        cop = clamp(cop_offset_m(dx, vx, p.cop_kx_m_per_m, p.cop_kv_s, p.ref_ahead_m), self.cop_lo, self.cop_hi)
+        tau_dorsi = cop_ankle_torque_nm(cop, self.weight_n)  # per ankle: a COP ahead needs plantarflexion
         lo, hi = self.lo, self.hi
         for i in self.i_ankle:
             t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], tau_dorsi, self.kp[i], self.kv[i])))
@@ -143,8 +143,8 @@ class Balance(Controller):
             for sign, i in ((1.0, self.i_abd[0]), (-1.0, self.i_abd[1])):
                 t[i] = min(hi[i], max(lo[i], t[i] + sign * w))
             # ... and the inversion joints place the lateral COP under each foot, clamped inside it
-            cop_y = dy + p.lateral_cop_ky_m_per_m * dy + p.lateral_cop_kv_s * vy
-            cop_y = max(-self.cop_y_max, min(self.cop_y_max, cop_y))
+            cop_y = clamp(cop_offset_m(dy, vy, p.lateral_cop_ky_m_per_m, p.lateral_cop_kv_s),
+                          -self.cop_y_max, self.cop_y_max)
             tau = 0.5 * self.weight_n * cop_y
             for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):
                 t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], sign * tau, self.kp[i], self.kv[i])))
