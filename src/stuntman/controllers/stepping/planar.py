@@ -101,6 +101,7 @@ from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.standing import balance as B
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
@@ -335,8 +336,7 @@ def _soles(s) -> tuple[float, float]:
 def _capture_in_feet(s) -> float:
     """Signed distance (m, + inside) of the capture point to ``_soles``."""
     lo, hi = _soles(s)
-    omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-    cp = float(s.com[0]) + float(s.com_vel[0]) / omega
+    cp = s.capture_point[0]
     return min(cp - lo, hi - cp)
 
 
@@ -349,7 +349,7 @@ def _com_in_feet(s) -> float:
 # --- named conditions -----------------------------------------------------------------------------------
 one_foot_down = Condition("a_foot_on_ground", "C_e", lambda s, g: s.foot_contact["l"] or s.foot_contact["r"])
 capture_outside = Condition("capture_point_outside_support", "C_b", lambda s, g: s.capture_margin < 0.0)
-standing = Condition("standing", "C_b", lambda s, g: s.standing)
+standing = C.standing()
 
 
 def family_conditions(p: SteppingParams) -> SimpleNamespace:
@@ -405,8 +405,7 @@ class _StepEngine:
         return rate
 
     def capture_x(self, s) -> float:
-        omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-        return float(s.com[0]) + float(s.com_vel[0]) / omega
+        return s.capture_point[0]
 
     def step(self, s) -> Command:
         p = self.p
@@ -477,9 +476,9 @@ class _StepEngine:
         p = self.p
         L = self.legs
         dx = float(s.com[0]) - ankle_x
-        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * float(s.com_vel[0])
-        cop = max(L.heel + p.cop_margin_m, min(L.toe - p.cop_margin_m, cop))
-        tau = -share * self.weight_n * cop
+        cop = clamp(cop_offset_m(dx, float(s.com_vel[0]), p.cop_kx_m_per_m, p.cop_kv_s, p.ref_ahead_m),
+                    L.heel + p.cop_margin_m, L.toe - p.cop_margin_m)
+        tau = cop_ankle_torque_nm(cop, self.weight_n, share)
         i = L.ankle[side]
         L.clamp(self.target, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
@@ -718,8 +717,7 @@ class StepToStand(Controller):
         xl, xr = float(s.ankle_pos["l"][0]), float(s.ankle_pos["r"][0])
         front, rear = ("l", "r") if xl >= xr else ("r", "l")
         x_f, x_r = max(xl, xr), min(xl, xr)
-        omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-        cp = float(s.com[0]) + float(s.com_vel[0]) / omega
+        cp = s.capture_point[0]
         # the stance foot: the front one unless the COM (and its capture point) stay near the rear foot
         L = self.legs
         # the stance foot: the rear one when the capture point is (nearly) over its sole already, else
@@ -745,9 +743,9 @@ class StepToStand(Controller):
         p = self.params
         L = self.legs
         dx = float(s.com[0]) - ankle_x
-        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * float(s.com_vel[0])
-        cop = max(L.heel + p.cop_margin_m, min(L.toe - p.cop_margin_m, cop))
-        tau = -share * self.weight_n * cop
+        cop = clamp(cop_offset_m(dx, float(s.com_vel[0]), p.cop_kx_m_per_m, p.cop_kv_s, p.ref_ahead_m),
+                    L.heel + p.cop_margin_m, L.toe - p.cop_margin_m)
+        tau = cop_ankle_torque_nm(cop, self.weight_n, share)
         i = L.ankle[side]
         L.clamp(self.target, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
@@ -767,8 +765,7 @@ class StepToStand(Controller):
         x_st, x_sw = self.foot_x[st], self.foot_x[sw]
         el = s.t - self.t_phase
         com = float(s.com[0])
-        omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-        cp = com + float(s.com_vel[0]) / omega
+        cp = s.capture_point[0]
         dt = CONTROL_DT_S
         if self.phase == "shift":
             # hip (and so the COM) over the stance foot, both feet down; the other foot rolls onto its

@@ -73,10 +73,12 @@ import math
 
 import numpy as np
 
+from stuntman.characters.poses import STAND_DEG
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.kinematics import Legs3D, rz
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.standing import balance as B
 from stuntman.sim.constants import GRAVITY
@@ -97,8 +99,7 @@ class ProtectiveStepParams(Params):
                                             GainRow("knee_flexion", 6.0, 0.2))
 
     # --- poses (degrees) --------------------------------------------------------------------------------
-    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
-                                      "shoulder_abduction": 11.0, "elbow_flexion": 12.0})
+    stand_deg: FrozenMap = FrozenMap(STAND_DEG)  # characters.poses "stand"
     nominal_lean_deg: float = 12.0  # lean start: the whole body leans forward this much over flat feet
     max_lean_deg: float = 15.0  # the ankle's dorsiflexion range (20 deg) minus the stand pose's 5 deg
     nominal_start_velocity_m_s: tuple[float, float] = (-0.25, 0.0)  # nominal start: moving backward (heading frame)
@@ -160,20 +161,11 @@ def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams) -> dict[str, float]:
     return out
 
 
-def _omega(s) -> float:
-    return math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-
-
-def _capture_point(s) -> tuple[float, float]:
-    w = _omega(s)
-    return float(s.com[0]) + float(s.com_vel[0]) / w, float(s.com[1]) + float(s.com_vel[1]) / w
-
-
 def _predicted_capture_margin(s, lookahead_s: float) -> float:
     """Signed distance to the support of the capture point ``lookahead_s`` ahead (rate com_vel + com_acc /
     omega0)."""
-    w = _omega(s)
-    cx, cy = _capture_point(s)
+    w = s.omega0
+    cx, cy = s.capture_point
     cx += lookahead_s * (float(s.com_vel[0]) + float(s.com_acc[0]) / w)
     cy += lookahead_s * (float(s.com_vel[1]) + float(s.com_acc[1]) / w)
     return signed_distance(s.support, (cx, cy)) if s.support else -math.inf
@@ -294,7 +286,7 @@ class ProtectiveStep(Controller):
         return c * x - sn * y, sn * x + c * y
 
     def on_activate(self, s) -> None:
-        cx, cy = _capture_point(s)
+        cx, cy = s.capture_point
         am = s.ankle_mid
         _, uy = self._to_h(s, cx - float(am[0]), cy - float(am[1]))
         self.swing = "l" if uy >= 0 else "r"  # the leg on the side to which the capture point lies
@@ -314,7 +306,7 @@ class ProtectiveStep(Controller):
         """World ankle target of the swing foot from the current capture point."""
         p = self.params
         st = np.array(s.ankle_pos[self.stance], float)
-        cx, cy = _capture_point(s)
+        cx, cy = s.capture_point
         rx, ry = self._to_h(s, cx - st[0], cy - st[1])
         rx -= p.foot_centre_m
         sg = 1.0 if self.swing == "l" else -1.0
@@ -335,14 +327,13 @@ class ProtectiveStep(Controller):
         a = s.ankle_pos[side]
         dx, dy = self._to_h(s, float(s.com[0]) - float(a[0]), float(s.com[1]) - float(a[1]))
         vx, vy = self._to_h(s, float(s.com_vel[0]), float(s.com_vel[1]))
-        cop = dx + p.cop_kx_m_per_m * (dx - p.ref_ahead_m) + p.cop_kv_s * vx
-        cop = max(L.heel + p.swing_cop_margin_m, min(L.toe - p.swing_cop_margin_m, cop))
+        cop = clamp(cop_offset_m(dx, vx, p.cop_kx_m_per_m, p.cop_kv_s, p.ref_ahead_m),
+                    L.heel + p.swing_cop_margin_m, L.toe - p.swing_cop_margin_m)
         t = self.target
         j = L.j[side]
         i = j["ankle_dorsiflexion"]
-        t[i] = torque_target(s.q[i], s.qd[i], -self.weight_n * cop, self.kp[i], self.kv[i])
-        cy = dy + p.cop_lat_ky_m_per_m * dy + p.cop_lat_kv_s * vy
-        cy = max(-p.cop_lat_max_m, min(p.cop_lat_max_m, cy))
+        t[i] = torque_target(s.q[i], s.qd[i], cop_ankle_torque_nm(cop, self.weight_n, 1.0), self.kp[i], self.kv[i])
+        cy = clamp(cop_offset_m(dy, vy, p.cop_lat_ky_m_per_m, p.cop_lat_kv_s), -p.cop_lat_max_m, p.cop_lat_max_m)
         i = j["ankle_inversion"]
         tau = self.weight_n * cy * (1.0 if side == "l" else -1.0)
         t[i] = torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])
