@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from stuntman.characters.poses import mirror
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
 from stuntman.control.params import FrozenMap, Params
@@ -191,21 +192,6 @@ def conditions(p: Fall3DParams) -> tuple[Condition, Condition, Condition]:
     return pre, post, perf
 
 
-def _mirror(deg) -> dict[str, float]:
-    """Left-right mirror of a posture: lateral and rotation joints change sign, sided entries swap."""
-    out = {}
-    for k, v in deg.items():
-        if k.endswith("_l"):
-            out[k[:-2] + "_r"] = v
-        elif k.endswith("_r"):
-            out[k[:-2] + "_l"] = v
-        elif k.split("_")[-1] in ("lateral", "rotation"):
-            out[k] = -v
-        else:
-            out[k] = v
-    return out
-
-
 class Fall3D(Controller):
     """``fall`` (skeleton3d): a protective fall in any direction that takes the impact on the hands.
 
@@ -302,7 +288,7 @@ class Fall3D(Controller):
         self.q_fwd = info.pose_vector(p.fwd_brace_deg)
         self.q_back = info.pose_vector(p.back_brace_deg)
         self.q_side = {1.0: info.pose_vector(p.side_left_brace_deg),
-                       -1.0: info.pose_vector(_mirror(p.side_left_brace_deg))}
+                       -1.0: info.pose_vector(mirror(p.side_left_brace_deg))}
         self.q_settle = info.pose_vector(p.settle_deg)
         self.q_recline = info.pose_vector(p.recline_deg)
         self.q_settle_prone = info.pose_vector(p.settle_prone_deg)

@@ -20,6 +20,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
+from stuntman.control.laws import cop_offset_m
 from stuntman.control.params import FrozenMap, Params
 from stuntman.sim.constants import GRAVITY
 
@@ -347,7 +348,7 @@ def _trunk_pitch(s) -> float:
     return math.atan2(float(up[0]), float(up[2]))
 
 
-standing = Condition("standing", "C_b", lambda s, g: s.standing)
+standing = C.standing()
 
 
 def dive_perf(p: DiveParams) -> Condition:
@@ -453,8 +454,7 @@ class Dive(_Phased):
             elif dt > p.crouch_safeguard_s:
                 self._enter(s, "lean", "safeguard")
         elif self.phase == "lean":
-            omega = math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-            capture_x = float(s.com[0]) + float(s.com_vel[0]) / omega - float(s.ankle_mid[0])
+            capture_x = s.capture_point[0] - float(s.ankle_mid[0])
             if s.feet_on_ground and capture_x > self.info.foot_toe_x + p.lean_capture_m and s.com_vel[0] > 0:
                 self._enter(s, "launch", "capture point past the toes")
             elif dt > p.lean_safeguard_s:
@@ -487,8 +487,8 @@ class Dive(_Phased):
         p = self.params
         if cop is None:
             dx = float(s.com[0]) - float(s.ankle_mid[0])
-            cop = (dx + p.balance_cop_kx_m_per_m * (dx - p.balance_ref_ahead_m)
-                   + p.balance_cop_kv_s * float(s.com_vel[0]))
+            cop = cop_offset_m(dx, float(s.com_vel[0]), p.balance_cop_kx_m_per_m, p.balance_cop_kv_s,
+                               p.balance_ref_ahead_m)
         cop = min(self.info.foot_toe_x - p.lean_cop_heel_m, max(self.info.foot_heel_x + p.lean_cop_heel_m, cop))
         tau = -0.5 * self.info.mass_kg * GRAVITY * cop  # per ankle; a COP ahead of the ankle needs plantarflexion
         kp, kv = self._gains(rows)
