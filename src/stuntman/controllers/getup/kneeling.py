@@ -29,6 +29,7 @@ from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.kinematics import Planar2D
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.getup.common import body_touches
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
@@ -668,9 +669,10 @@ class KneelToStandLunge(Controller):
         i = self._j("ankle_dorsiflexion", K2S_FRONT)
         ax = float(s.ankle_pos[K2S_FRONT][0])
         dx = float(s.com[0]) - ax
-        cop = dx + p.front_cop_kx_m_per_m * (dx - p.front_ref_ahead_m) + p.front_cop_kv_s * float(s.com_vel[0])
-        cop = max(self.info.foot_heel_x + p.cop_margin_m, min(self.info.foot_toe_x - p.cop_margin_m, cop))
-        tau = -self.weight_n * cop
+        cop = clamp(cop_offset_m(dx, float(s.com_vel[0]), p.front_cop_kx_m_per_m, p.front_cop_kv_s,
+                                 p.front_ref_ahead_m),
+                    self.info.foot_heel_x + p.cop_margin_m, self.info.foot_toe_x - p.cop_margin_m)
+        tau = cop_ankle_torque_nm(cop, self.weight_n, 1.0)
         self._set(T, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
     def _move_pt(self, goal, speed) -> float:

@@ -35,10 +35,12 @@ import math
 
 import numpy as np
 
+from stuntman.characters.poses import STAND_DEG
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.kinematics import Legs3D, rz
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.getup.common import (PRONE, KeyframeFSM, any_body_touches, body_touches, deg_vec,
                                                two_stage_path)
@@ -93,8 +95,7 @@ class ProneToStandingParams(Params):
         "shoulder_flexion": 81.5, "shoulder_abduction": 7.6, "elbow_flexion": 3.9, "wrist_flexion": -50.3,
         "hip_flexion": 125.0, "knee_flexion": 100.1, "ankle_dorsiflexion": 20.0, "waist_flexion": -29.0,
         "neck_flexion": -19.6})
-    pts_stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
-                                          "shoulder_abduction": 11.0, "elbow_flexion": 12.0})  # = characters.poses "stand"
+    pts_stand_deg: FrozenMap = FrozenMap(STAND_DEG)  # = characters.poses "stand"
     pts_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
     medium_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12),)  # retreat
     pts_move_rate_rad_s: float = 2.5  # keyframe phases: the targets move toward the keyframe at most this fast
@@ -507,8 +508,9 @@ class ProneToStanding(KeyframeFSM):
         prm = self.params
         dx, vx = self._com_fwd(s)
         err = dx - prm.pts_ref_ahead_m
-        cop = max(self.cop_lo, min(self.cop_hi - toe_margin, dx + prm.pts_cop_kx_m_per_m * err + prm.pts_cop_kv_s * vx))
-        tau = -0.5 * self.weight_n * cop
+        cop = clamp(cop_offset_m(dx, vx, prm.pts_cop_kx_m_per_m, prm.pts_cop_kv_s, prm.pts_ref_ahead_m),
+                    self.cop_lo, self.cop_hi - toe_margin)
+        tau = cop_ankle_torque_nm(cop, self.weight_n)
         for x in "lr":
             i = self.idx[f"ankle_dorsiflexion_{x}"]
             t[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])))
@@ -609,7 +611,8 @@ class ProneToStanding(KeyframeFSM):
         c, sn = math.cos(s.heading), math.sin(s.heading)
         dx = c * (float(s.com[0]) - origin[0]) + sn * (float(s.com[1]) - origin[1])
         vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
-        cop = max(self.cop_lo, min(self.cop_hi, dx + prm.pts_cop_kx_m_per_m * (dx - prm.pts_ref_ahead_m) + prm.pts_cop_kv_s * vx))
+        cop = clamp(cop_offset_m(dx, vx, prm.pts_cop_kx_m_per_m, prm.pts_cop_kv_s, prm.pts_ref_ahead_m),
+                    self.cop_lo, self.cop_hi)
         w = self.weight_n / len(sides)
         for x in sides:
             i = self.idx[f"ankle_dorsiflexion_{x}"]

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from stuntman.characters.poses import mirror
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, Goal, StartSpec, gain_vectors
@@ -102,22 +103,6 @@ def supine_config(kind: str, name: str = "c0", pose_deg=None):
 
     pose = _ROLL.supine_lying_deg if pose_deg is None else pose_deg
     return CharacterConfig(kind=kind, name=name, pose=dict(pose), placement="ground", pitch_deg=-90.0)
-
-
-MIRROR_NEGATE = ("waist_rotation", "waist_lateral", "neck_rotation", "neck_lateral")  # odd under left <-> right
-
-
-def _mirror(pose) -> dict:
-    """The left-right mirror image of a pose (swap _l and _r; negate the trunk's rotations and side bends)."""
-    out = {}
-    for k, v in pose.items():
-        if k.endswith("_l"):
-            out[k[:-2] + "_r"] = v
-        elif k.endswith("_r"):
-            out[k[:-2] + "_l"] = v
-        else:
-            out[k] = -v if k in MIRROR_NEGATE else v
-    return out
 
 
 def _straight(s, p: RolloverParams) -> bool:
@@ -218,7 +203,7 @@ class Rollover(KeyframeFSM):
                                 if (k in self.idx or k + "_l" in self.idx)])
         self.q_prep = deg_vec(info, p.roll_prep_deg)
         self.q_over_l = deg_vec(info, p.roll_over_deg)  # rolling with the left side down ...
-        self.q_over_r = deg_vec(info, _mirror(p.roll_over_deg))  # ... and its mirror image (right side down)
+        self.q_over_r = deg_vec(info, mirror(p.roll_over_deg))  # ... and its mirror image (right side down)
         self.q_over = self.q_over_l
         self.q_land = deg_vec(info, p.roll_land_deg)
         self.q_reset = deg_vec(info, p.supine_lying_deg)
