@@ -14,7 +14,6 @@ through the small hook methods of ``_ChairBase``.
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Callable, NamedTuple
 
 import numpy as np
@@ -22,6 +21,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import Params
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
@@ -97,12 +97,6 @@ def pelvis_above_seat_test(s, p: ChairParams) -> bool:
     ch = chair_prop(s)
     floor = ch.seat_height_m if ch is not None else 0.0
     return s.pelvis_height > floor - p.fail_pelvis_below_seat_m
-
-
-def omega(s) -> float:
-    """The inverted pendulum's natural frequency sqrt(g / COM height) (1/s); the COM height floored at
-    0.05 m (a guard against division by zero, not a tunable)."""
-    return math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
 
 
 def mean_joint_speed(s) -> float:
@@ -233,9 +227,8 @@ class _ChairBase(Controller):
         """Ankle servo targets that realise a COP driving the COM toward ``ref`` (m ahead of the ankles)."""
         d, vd = self._com_sagittal(s)
         p = self.params
-        cop = d + p.cop_kx_m_per_m * (d - ref) + p.cop_kv_s * vd
-        cop = max(self.cop_lo, min(self.cop_hi, cop))
-        tau = -0.5 * self.weight_n * cop
+        cop = clamp(cop_offset_m(d, vd, p.cop_kx_m_per_m, p.cop_kv_s, ref), self.cop_lo, self.cop_hi)
+        tau = cop_ankle_torque_nm(cop, self.weight_n)
         kp, kv = self.stiff
         for i in self.i_ankle:
             self.target[i] = self._clip(i, torque_target(s.q[i], s.qd[i], tau, kp[i], kv[i]))

@@ -128,7 +128,7 @@ def _bad_contact(s) -> bool:
 
 
 def _capture_x(s) -> float:
-    return float(s.com[0]) + float(s.com_vel[0]) / K.omega(s)
+    return s.capture_point[0]
 
 
 def _not_falling_forward(s, p: Chair2DParams) -> bool:
