@@ -74,7 +74,7 @@ from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
 from stuntman.controllers.gait import common as G
-from stuntman.controllers.gait.common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
+from stuntman.controllers.gait.common import LEFT, OTHER, RIGHT, leg_lengths
 
 @dataclasses.dataclass(frozen=True)
 class Gait(G.GaitKeyframes):
@@ -165,12 +165,8 @@ def ankle_x(s) -> dict[str, float]:
     return out
 
 
-def _omega(s) -> float:
-    return math.sqrt(GRAVITY / max(float(s.com[2]), 0.05))
-
-
 def _capture_x(s) -> float:
-    return float(s.com[0]) + float(s.com_vel[0]) / _omega(s)
+    return s.capture_point[0]
 
 
 def _feet_apart(s) -> float:
@@ -178,7 +174,7 @@ def _feet_apart(s) -> float:
     return abs(a[LEFT] - a[RIGHT])
 
 
-STANDING = C.Condition("standing", "C_b", lambda s, g: s.standing)
+STANDING = C.standing()
 
 
 def conditions(p: WalkParams) -> tuple[C.Condition, C.Condition, C.Condition]:

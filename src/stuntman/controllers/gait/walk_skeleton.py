@@ -72,7 +72,7 @@ from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
 from stuntman.controllers.gait import common as G
-from stuntman.controllers.gait.common import GRAVITY, LEFT, OTHER, RIGHT, leg_lengths
+from stuntman.controllers.gait.common import LEFT, OTHER, RIGHT, leg_lengths
 from stuntman.controllers.standing import balance as B
 
 @dataclasses.dataclass(frozen=True)
@@ -193,7 +193,7 @@ def trunk_angles(s) -> tuple[float, float]:
     return math.atan2(ux, uz), math.atan2(-uy, uz)
 
 
-STANDING = C.Condition("standing", "C_b", lambda s, g: s.standing)
+STANDING = C.standing()
 
 
 def conditions(p: Walk3DParams) -> tuple[C.Condition, C.Condition, C.Condition]:
@@ -361,7 +361,7 @@ class Walk3D(G._GaitController):
         ax_st, ay_st = _heading_frame(s, s.ankle_pos[st])
         cx, _ = _heading_frame(s, s.com)
         vx, _ = _heading_frame(s, s.com_vel)
-        lead = p.close_capture_gain_frac * (cx + vx / math.sqrt(GRAVITY / max(float(s.com[2]), 0.05)) - ax_st)
+        lead = p.close_capture_gain_frac * (cx + vx / s.omega0 - ax_st)
         x_goal = ax_st + max(0.0, min(p.close_max_ahead_m, lead - p.close_capture_offset_m))
         y_goal = ay_st + sgn[sw] * p.close_width_m
         u = t - self.t_phase
