@@ -183,8 +183,9 @@ def test_no_controller_module_keeps_tunables_as_globals():
     import stuntman.controllers as pkg
 
     allowed = {"CONTROL_DT_S"}  # imported from sim.constants where used; never a tunable
-    modules = [importlib.import_module(f"{pkg.__name__}.{m.name}") for m in pkgutil.iter_modules(pkg.__path__)
-               if m.name != "registry"]
+    modules = [importlib.import_module(m.name) for m in pkgutil.walk_packages(pkg.__path__, prefix=f"{pkg.__name__}.")
+               if not m.name.endswith(".registry")  # every family folder's modules, recursively, but
+               and m.name != f"{pkg.__name__}.learned.policy_file"]  # the policy-file format (its versions)
     assert len(modules) >= 20
     for mod in modules:
         tree = ast.parse(inspect.getsource(mod))
