@@ -10,7 +10,7 @@ import pytest
 from stuntman.characters import poses
 from stuntman.control import conditions as C
 from stuntman.control.laws import ankle_cop_torque, clamp, cop_ankle_torque_nm, cop_offset_m
-from stuntman.control.phases import PhaseClock
+from stuntman.control.phases import PhaseMachine
 from stuntman.sim.constants import GRAVITY
 from stuntman.sim.sensors import CAPTURE_MIN_COM_HEIGHT_M, SensorSuite
 from stuntman.sim.world import CharacterConfig, World
@@ -86,11 +86,23 @@ def test_standing_and_lying_conditions():
         C.lying("upside-down")
 
 
-def test_phase_clock_times_phases_and_their_safeguards():
-    c = PhaseClock("hands", 1.0, limits_s={"hands": 2.0})
-    assert c.elapsed(2.5) == 1.5 and not c.overran(2.9) and c.overran(3.1)
-    c.go("push", 3.0)
-    assert c.phase == "push" and c.elapsed(4.0) == 1.0 and c.limit() == math.inf and not c.overran(1e9)
+def test_phase_machine_times_phases_and_their_safeguards():
+    class FSM(PhaseMachine):
+        phase_limits_s = {"hands": 2.0}
+
+    class S:
+        t = 1.0
+
+    m, s = FSM(), S()
+    m._go("hands", s)
+    s.t = 2.5
+    assert m.phase == "hands" and m.phase_time(s) == 1.5 and not m.phase_overran(s)
+    s.t = 3.1
+    assert m.phase_overran(s)
+    m._go("push", s)
+    s.t = 1e9
+    assert m.phase == "push" and m.phase_limit() == math.inf and not m.phase_overran(s)
+    assert FSM().phase is None  # each instance starts without a phase
 
 
 def test_mirror_is_an_involution_and_swaps_sides():

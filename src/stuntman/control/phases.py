@@ -1,14 +1,17 @@
 """Phase bookkeeping for the controllers' finite state machines.
 
 A state-triggered state machine (the paper's controllers: each phase ends on a *sensed* event, elapsed time
-is only a safeguard) needs the same three things in every controller: the current phase, when it began,
-and per-phase time safeguards. ``PhaseClock`` holds them; the exits themselves stay in the controller (they
-are its skill), written as ``if <sensed condition>: clock.go("next", s.t)``.
+is only a safeguard) needs the same things in every controller: the current phase, when it began, the time
+spent in it and per-phase time safeguards. ``PhaseMachine`` is a mixin that holds them as plain attributes
+(read directly in ``step``: no per-tick indirection); the exits themselves stay in the controller (they are
+its skill), written as ``if <sensed condition>: self._go("next", s)``.
 
-    clock = PhaseClock("hands", limits_s={"hands": 2.0, "push": 3.0})
-    clock.reset("hands", s.t)                       # on_activate
-    if clock.overran(s.t): return failure           # the safeguard of the current phase
-    if both_hands_down(s): clock.go("push", s.t)    # a state-triggered exit
+    class Kneel(PhaseMachine, Controller):
+        phase_limits_s = {"hands": 2.0, "push": 3.0}
+        def on_activate(self, s): self._go("hands", s)
+        def step(self, s):
+            if self.phase_overran(s): ...                  # the safeguard of the current phase
+            if both_hands_down(s): self._go("push", s)     # a state-triggered exit
 """
 
 from __future__ import annotations
@@ -17,32 +20,26 @@ import math
 from collections.abc import Mapping
 
 
-class PhaseClock:
-    """The current ``phase``, the time ``t_start`` (s) it began, and ``limits_s`` ({phase: the longest it
-    may last, s}; a phase not listed has no limit)."""
+class PhaseMachine:
+    """Mixin: ``phase`` (the current phase, None before the first), ``t_phase`` (s, when it began),
+    ``phase_limits_s`` ({phase: the longest it may last, s}; a phase not listed has no limit)."""
 
-    __slots__ = ("phase", "t_start", "limits_s")
+    phase: str | None = None
+    t_phase: float | None = 0.0
+    phase_limits_s: Mapping[str, float] = {}
 
-    def __init__(self, phase: str | None = None, t_s: float = 0.0, limits_s: Mapping[str, float] | None = None):
-        self.phase = phase
-        self.t_start = t_s
-        self.limits_s = dict(limits_s or {})
+    def _go(self, phase: str, s) -> None:
+        """Enter ``phase`` now (``s.t``; re-entering the current phase restarts its time)."""
+        self.phase, self.t_phase = phase, s.t
 
-    def go(self, phase: str, t_s: float) -> None:
-        """Enter ``phase`` at time ``t_s`` (re-entering the current phase restarts its clock)."""
-        self.phase = phase
-        self.t_start = t_s
+    def phase_time(self, s) -> float:
+        """Seconds spent in the current phase at ``s.t``."""
+        return s.t - self.t_phase
 
-    reset = go  # (the name an on_activate reads better with)
-
-    def elapsed(self, t_s: float) -> float:
-        """Seconds spent in the current phase at time ``t_s``."""
-        return t_s - self.t_start
-
-    def limit(self, phase: str | None = None) -> float:
+    def phase_limit(self, phase: str | None = None) -> float:
         """The safeguard (s) of ``phase`` (default: the current one); ``inf`` where none is set."""
-        return self.limits_s.get(self.phase if phase is None else phase, math.inf)
+        return self.phase_limits_s.get(self.phase if phase is None else phase, math.inf)
 
-    def overran(self, t_s: float) -> bool:
+    def phase_overran(self, s) -> bool:
         """The current phase has lasted longer than its safeguard."""
-        return self.elapsed(t_s) > self.limit()
+        return self.phase_time(s) > self.phase_limit()
