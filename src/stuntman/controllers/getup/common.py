@@ -13,7 +13,7 @@ import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Controller
-from stuntman.control.phases import PhaseClock
+from stuntman.control.phases import PhaseMachine
 
 CHARACTERS = ("skeleton3d",)
 
@@ -47,10 +47,10 @@ def deg_vec(info, pose) -> np.ndarray:
 SUPINE, SIDE, PRONE = C.lying("supine"), C.lying("side"), C.lying("prone")
 
 
-class KeyframeFSM(Controller):
-    """Shared machinery of the keyframe get-ups: phase bookkeeping in a ``control.phases.PhaseClock``
-    (``clock``; ``phase`` and ``t_phase`` read and set its phase and start time, ``_go`` enters a phase,
-    ``phase_time`` is the time in it) and the hinge index (``idx``, ``_j``); a subclass implements ``step``."""
+class KeyframeFSM(PhaseMachine, Controller):
+    """Shared machinery of the keyframe get-ups: phase bookkeeping (``control.phases.PhaseMachine``:
+    ``phase``, ``t_phase``, ``_go``, ``phase_time``) and the hinge index (``idx``, ``_j``); a subclass
+    implements ``step``."""
 
     characters = CHARACTERS
     sustaining = False
@@ -59,29 +59,8 @@ class KeyframeFSM(Controller):
         super().__init__(info, params)
         self.idx = {n: i for i, n in enumerate(info.hinges)}
         self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
-        self.clock = PhaseClock()
-
-    @property
-    def phase(self) -> str | None:
-        return self.clock.phase
-
-    @phase.setter
-    def phase(self, value: str | None) -> None:
-        self.clock.phase = value
-
-    @property
-    def t_phase(self) -> float:
-        return self.clock.t_start
-
-    @t_phase.setter
-    def t_phase(self, value: float) -> None:
-        self.clock.t_start = value
-
-    def _go(self, phase: str, s) -> None:
-        self.clock.go(phase, s.t)
-
-    def phase_time(self, s) -> float:
-        return self.clock.elapsed(s.t)
+        self.phase = None
+        self.t_phase = 0.0
 
     def _j(self, name: str) -> int:
         return self.idx[name]

@@ -31,6 +31,7 @@ from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.kinematics import Planar2D
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.getup.common import body_touches
 from stuntman.controllers.getup.kneeling import Kneel, nothing_in_the_way
 from stuntman.sim.constants import CONTROL_DT_S
@@ -110,7 +111,7 @@ def conditions(p: KneelFromBackParams) -> tuple[C.Condition, C.Condition]:
     return pre, perf_controlled
 
 
-class KneelFromBack(Controller):
+class KneelFromBack(PhaseMachine, Controller):
     """``kneel-from-back`` [LyingOnBackToKneel]: from lying on the back at rest to kneeling, by a backward roll.
 
     Description
@@ -257,10 +258,6 @@ class KneelFromBack(Controller):
             self.rot -= (p - self.prev_pitch + math.pi) % (2 * math.pi) - math.pi
         self.prev_pitch = p
         self.rot_peak = max(self.rot_peak, self.rot)
-
-    def _go(self, phase: str, s) -> None:
-        self.phase = phase
-        self.t_phase = s.t
 
     def _start_rise(self, s) -> None:
         """Hands the settled prone body to the internal ``kneel``, from its start (hands phase)."""

@@ -31,6 +31,7 @@ from stuntman.control.controller import Command, Controller, GainRow, Goal, Star
 from stuntman.control.kinematics import Planar2D
 from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.getup.common import body_touches
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 from stuntman.sim.perturb import PerturbationBounds
@@ -187,7 +188,7 @@ def kneel_conditions(p: KneelParams) -> tuple[C.Condition, C.Condition, C.Condit
     return pre, post, perf_kneeling, perf_controlled
 
 
-class Kneel(Controller):
+class Kneel(PhaseMachine, Controller):
     """``kneel`` [LyingOnBellyToKneel]: from lying prone at rest to kneeling (from supine: ``kneel-from-back``).
 
     Description
@@ -301,10 +302,6 @@ class Kneel(Controller):
             return f"time budget {self.time_budget_s:g}s exceeded before kneeling"
         failed = self.perf.failed(s, None)
         return "expected performance failed: " + (", ".join(failed) if failed else "unspecified")
-
-    def _go(self, phase: str, s) -> None:
-        self.phase = phase
-        self.t_phase = s.t
 
     def _arms(self, s, P, target, fx, fz) -> None:
         for i, tau in self.kin.arm_torques(s, fx, fz):
@@ -494,7 +491,7 @@ def lunge_conditions(p: KneelToStandParams) -> tuple[C.Condition, C.Condition, C
     return pre, step_stance(p), perf
 
 
-class KneelToStandLunge(Controller):
+class KneelToStandLunge(PhaseMachine, Controller):
     """``kneel-to-stand-lunge``: from kneeling upright to a step stance by a dynamic lunge (the first child of the composite ``kneel-to-stand``).
 
     Description
@@ -610,10 +607,6 @@ class KneelToStandLunge(Controller):
         self.rear_knee_x = self.kin.points(s)[f"knee_{K2S_REAR}"][0]
         self.rear_knee_q = float(s.q[self._j("knee_flexion", K2S_REAR)])
         self.com_ref_behind = self.rear_knee_x - float(s.com[0])
-
-    def _go(self, phase: str, s) -> None:
-        self.phase = phase
-        self.t_phase = s.t
 
     def _stance_time(self, s) -> float:
         """How long (s) the step stance has held without a break, up to this tick."""
