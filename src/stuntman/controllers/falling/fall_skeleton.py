@@ -23,6 +23,7 @@ from stuntman.characters.poses import mirror
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 
 # --- body groups (skeleton3d body names) ----------------------------------------------------------------
 HAND_BODIES = ("hand_l", "hand_r")
@@ -192,7 +193,7 @@ def conditions(p: Fall3DParams) -> tuple[Condition, Condition, Condition]:
     return pre, post, perf
 
 
-class Fall3D(Controller):
+class Fall3D(PhaseMachine, Controller):
     """``fall`` (skeleton3d): a protective fall in any direction that takes the impact on the hands.
 
     Description
@@ -308,7 +309,7 @@ class Fall3D(Controller):
 
     # --- FSM ----------------------------------------------------------------------------------------------
     def _enter(self, s, phase: str, why: str) -> None:
-        self.phase, self.t_phase = phase, s.t
+        self._go(phase, s)
         self.history.append((round(s.t, 3), phase, why))  # for inspection; the event log has fixed kinds
 
     def on_activate(self, s) -> None:

@@ -22,6 +22,7 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.laws import cop_offset_m
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.sim.constants import GRAVITY
 
 # --- shared sensing (body groups, not tunables) -----------------------------------------------------------
@@ -152,7 +153,7 @@ no_head_first_impact = Condition("no_head_first_impact", "C_e", lambda s, g: not
 not_inverted = Condition("not_inverted", "R(q)", lambda s, g: s.orientation != "inverted")
 
 
-class _Phased(Controller):
+class _Phased(PhaseMachine, Controller):
     """Helper (abstract, so the registry skips it): PD targets and gains from per-phase tables."""
 
     characters = ("terminator2d",)
@@ -183,7 +184,7 @@ class _Phased(Controller):
         return v
 
     def _enter(self, s, phase: str, why: str) -> None:
-        self.phase, self.t_phase = phase, s.t
+        self._go(phase, s)
         self.history.append((round(s.t, 3), phase, why))  # kept for inspection; the event log has fixed kinds
 
     def _cmd(self, target: np.ndarray, rows) -> Command:
