@@ -28,10 +28,13 @@ import math
 
 import numpy as np
 
+from stuntman.characters.poses import STAND_DEG
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.getup.common import two_stage_path
 from stuntman.controllers.getup.rollover import supine_config
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
@@ -79,8 +82,7 @@ class KipParams(Params):
     rise_mid_deg: FrozenMap = FrozenMap({
         "hip_flexion": 80.0, "knee_flexion": 50.0, "ankle_dorsiflexion": 10.0, "waist_flexion": 30.0,
         "shoulder_flexion": 60.0, "shoulder_abduction": 10.0, "elbow_flexion": 10.0})
-    stand_deg: FrozenMap = FrozenMap({"ankle_dorsiflexion": 5.0, "knee_flexion": 5.0, "hip_flexion": 0.0,
-                                      "shoulder_abduction": 11.0, "elbow_flexion": 12.0})  # = characters.poses "stand"
+    stand_deg: FrozenMap = FrozenMap(STAND_DEG)  # = characters.poses "stand"
     # --- gains ---
     stiff_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
     kick_gains: tuple[GainRow, ...] = (GainRow("*", 6.0, 0.15),)  # stiffer: the kick saturates the strength limits at once
@@ -184,8 +186,8 @@ def _body(s, name: str) -> bool:
     return bool(s.body_contact[s.character.body_index[name]])
 
 
-SUPINE = Condition("supine_lying", "C_e", lambda s, g: s.orientation == "supine" and s.lying)
-STANDING = Condition("standing", "C_b", lambda s, g: s.standing)
+SUPINE = C.lying("supine")
+STANDING = C.standing()
 
 
 def conditions(p: KipParams) -> tuple[Condition, Condition]:
@@ -202,7 +204,7 @@ def conditions(p: KipParams) -> tuple[Condition, Condition]:
 
 
 
-class Kip(Controller):
+class Kip(PhaseMachine, Controller):
     """``kip``: the kip-up, from lying on the back to standing (paper 6.2.1, Fig. 9).
 
     Description
@@ -370,9 +372,6 @@ class Kip(Controller):
         return self.landed and any(_body(s, b) for b in DOWN_BODIES)
 
     # --- bookkeeping -----------------------------------------------------------------------------------
-    def _go(self, phase: str, s) -> None:
-        self.phase, self.t_phase = phase, s.t
-
     def on_activate(self, s) -> None:
         u = s.trunk_up
         fx, fy = -float(u[0]), -float(u[1])  # from the head toward the feet: the direction it will face
@@ -396,8 +395,8 @@ class Kip(Controller):
         prm = self.params
         dx, vx = self._com_fwd(s)
         err = dx - prm.ref_ahead_m
-        cop = max(self.cop_lo, min(self.cop_hi, dx + prm.cop_kx_m_per_m * err + prm.cop_kv_s * vx))
-        tau = -0.5 * self.weight_n * cop
+        cop = clamp(cop_offset_m(dx, vx, prm.cop_kx_m_per_m, prm.cop_kv_s, prm.ref_ahead_m), self.cop_lo, self.cop_hi)
+        tau = cop_ankle_torque_nm(cop, self.weight_n)
         for x in "lr":
             i = self.idx[f"ankle_dorsiflexion_{x}"]
             t[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i])))

@@ -20,6 +20,7 @@ from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.sim.constants import CONTROL_DT_S
 
 CHARACTERS = ("skeleton3d",)
@@ -108,7 +109,7 @@ def pre_condition(p: PlungeAndRollParams) -> Condition:
             & C.commanded("plunge-and-roll"))
 
 
-class PlungeAndRoll(Controller):
+class PlungeAndRoll(PhaseMachine, Controller):
     """``plunge-and-roll``: a lunge forward and upward at a given takeoff angle, a landing on the hands and a
     front roll (paper 6.2.2, Fig. 10).
 
@@ -209,9 +210,6 @@ class PlungeAndRoll(Controller):
         self.post = rolled & on_back & travelled & C.com_speed_below(p.rest_com_speed_m_s)
 
     # --- bookkeeping -------------------------------------------------------------------------------------
-    def _go(self, phase: str, s) -> None:
-        self.phase, self.t_phase = phase, s.t
-
     def _stalled(self, s) -> bool:
         p = self.params
         limit = {"crouch": p.crouch_max_s, "lean": p.lean_max_s, "push": p.push_max_s, "flight": p.flight_max_s,
