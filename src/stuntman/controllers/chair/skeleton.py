@@ -33,6 +33,7 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.control.laws import clamp, cop_offset_m
 from stuntman.control.params import FrozenMap
 from stuntman.controllers.chair import common as K
 from stuntman.sim.constants import CONTROL_DT_S
@@ -184,7 +185,7 @@ def _bad_contact(s, p: Chair3DParams) -> bool:
 def _capture_d(s) -> float:
     """Forward position of the capture point relative to the ankle midpoint (m)."""
     d, _, vd, _ = _com_rel(s)
-    return d + vd / K.omega(s)
+    return d + vd / s.omega0
 
 
 def _not_falling_forward(s, p: Chair3DParams) -> bool:
@@ -208,7 +209,7 @@ def _not_falling_sideways(s, p: Chair3DParams) -> bool:
     if not K.feet_carry(s):
         return True
     _, l, _, vl = _com_rel(s)
-    return abs(l + vl / K.omega(s)) < 0.5 * _stance_width(s) + p.foot_half_width_m + p.capture_tolerance_m
+    return abs(l + vl / s.omega0) < 0.5 * _stance_width(s) + p.foot_half_width_m + p.capture_tolerance_m
 
 
 def _stance_width(s) -> float:
@@ -232,7 +233,7 @@ def _capture_margin_feet(s) -> float:
     if not s.feet_on_ground:
         return -math.inf
     d, l, vd, vl = _com_rel(s)
-    omega = K.omega(s)
+    omega = s.omega0
     d, l = d + vd / omega, l + vl / omega
     return min(d - s.info.foot_heel_x, s.info.foot_toe_x - d, 0.5 * _stance_width(s) - abs(l))
 
@@ -348,8 +349,8 @@ class _Chair3DController(K._ChairBase):
                 min(p.max_hip_offset_rad, p.lateral_ky_rad_per_m * l + p.lateral_kv_rad_s_per_m * vl))
         for sign, i in ((1.0, self.i_abd[0]), (-1.0, self.i_abd[1])):
             self.target[i] = self._clip(i, self.target[i] + sign * w)
-        cop_y = l + p.lateral_cop_ky_m_per_m * l + p.lateral_cop_kv_s * vl
-        cop_y = max(-p.lateral_cop_max_m, min(p.lateral_cop_max_m, cop_y))
+        cop_y = clamp(cop_offset_m(l, vl, p.lateral_cop_ky_m_per_m, p.lateral_cop_kv_s),
+                      -p.lateral_cop_max_m, p.lateral_cop_max_m)
         tau = 0.5 * self.weight_n * cop_y
         kp, kv = self.stiff
         for sign, i in ((1.0, self.i_inv[0]), (-1.0, self.i_inv[1])):
@@ -409,7 +410,7 @@ class Sit3D(_Chair3DController, K._SitBase):
         """As in 2D, and only while the sideways capture point is near the feet's middle."""
         d, l, _, vl = _com_rel(s)
         p = self.params
-        steady = abs(l + vl / K.omega(s)) < p.sit_lateral_gate_m  # sideways capture point near the middle
+        steady = abs(l + vl / s.omega0) < p.sit_lateral_gate_m  # sideways capture point near the middle
         return d - ref > -p.sit_gate_m and steady  # ahead of the reference is fine: lowering moves it back
 
 
