@@ -18,6 +18,7 @@ import numpy as np
 
 from stuntman.characters import anthropometry as anth
 from stuntman.control.controller import Command, Controller, Goal, StartSpec, gain_vectors, torque_target
+from stuntman.control.laws import clamp, cop_ankle_torque_nm
 from stuntman.control.params import Params
 from stuntman.sim.constants import GRAVITY
 
@@ -168,7 +169,7 @@ class _GaitController(Controller):
         launch_cop_m = self.params.launch_cop_m
         for side in (LEFT, RIGHT):
             ja = self.i_ankle[side]
-            tau = -0.5 * self.weight_n * max(self.cop_lo, min(self.cop_hi, launch_cop_m))
+            tau = cop_ankle_torque_nm(clamp(launch_cop_m, self.cop_lo, self.cop_hi), self.weight_n)
             self.target[ja] = torque_target(s.q[ja], s.qd[ja], tau, kp[ja], kv[ja])
 
     def _launch_finish(self, s, v: float, ahead: float, kp, kv) -> Command:
