@@ -103,6 +103,7 @@ from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, StartSpec, gain_vectors, torque_target
 from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.standing import balance as B
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 
@@ -605,7 +606,7 @@ class _VoluntaryStep(Controller):
                 L = eng.legs
                 # centre of pressure at the heels (to fall forward) or the toes (to fall back)
                 cop = (L.heel + p.cop_margin_m) if self.direction > 0 else (L.toe - p.cop_margin_m)
-                tau = -0.5 * eng.weight_n * cop
+                tau = cop_ankle_torque_nm(cop, eng.weight_n)
                 for k in "lr":
                     i = L.ankle[k]
                     L.clamp(t, i, float(s.q[i]) + (tau + eng.kv[i] * float(s.qd[i])) / eng.kp[i])
@@ -627,7 +628,7 @@ class StepBack(_VoluntaryStep):
     pre, post, perf = voluntary_conditions("step-back", SteppingParams())
 
 
-class StepToStand(Controller):
+class StepToStand(PhaseMachine, Controller):
     __doc__ = __doc__
     name = "step-to-stand"
     weight = 11  # below balance (15), which takes over at success
@@ -726,8 +727,7 @@ class StepToStand(Controller):
         rear_gap = max(0.0, rear_lo - cp, cp - rear_hi)
         self.stance = rear if rear_gap < p.s2s_rear_prefer_m else front
         self.swing = "r" if self.stance == "l" else "l"
-        self.phase = "shift"
-        self.t_phase = s.t
+        self._go("shift", s)
         self.hip_cmd = float(s.root_pos[0])
         self.z_cmd = float(s.root_pos[2])
         self.z_top = self.z_cmd  # the hip does not rise during the shift
@@ -822,7 +822,7 @@ class StepToStand(Controller):
             L.clamp(t, L.knee[sw], knee)
             lo, hi = x_st + L.heel + p.shift_in_foot_m, x_st + L.toe - p.shift_in_foot_m
             if (lo < com < hi and lo < cp < hi) or el > p.shift_max_s:
-                self.phase, self.t_phase = "swing", s.t
+                self._go("swing", s)
                 a = s.ankle_pos[sw]
                 self.start = (float(a[0]), float(a[2]))
                 el = 0.0
@@ -850,7 +850,7 @@ class StepToStand(Controller):
             L.clamp(t, L.knee[st], self.knee_hold if self.knee_hold is not None else t[L.knee[st]])
             self._ankle_cop(s, st, x_st, 1.0)
             if self.lifted and s.foot_contact[sw] and u > 0.5:
-                self.phase, self.t_phase = "settle", s.t
+                self._go("settle", s)
                 self.settle_from = t.copy()
                 el = 0.0
         if self.phase == "settle":

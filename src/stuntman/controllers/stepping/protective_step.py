@@ -80,6 +80,7 @@ from stuntman.control.controller import Command, Controller, GainRow, StartSpec,
 from stuntman.control.kinematics import Legs3D, rz
 from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.standing import balance as B
 from stuntman.sim.constants import GRAVITY
 from stuntman.sim.geometry import signed_distance
@@ -199,7 +200,7 @@ def pre_condition(p: ProtectiveStepParams) -> Condition:
             & C.only_feet_touch())
 
 
-class ProtectiveStep(Controller):
+class ProtectiveStep(PhaseMachine, Controller):
     __doc__ = __doc__
     name = "protective-step"
     # one above balance (15): the supervisor polls a holding balance every 0.1 s, and the step must take
@@ -291,8 +292,7 @@ class ProtectiveStep(Controller):
         _, uy = self._to_h(s, cx - float(am[0]), cy - float(am[1]))
         self.swing = "l" if uy >= 0 else "r"  # the leg on the side to which the capture point lies
         self.stance = "r" if self.swing == "l" else "l"
-        self.phase = "swing"
-        self.t_phase = s.t
+        self._go("swing", s)
         self.lifted = False
         self.landed = False
         self.start = np.array(s.ankle_pos[self.swing], float)
@@ -394,7 +394,7 @@ class ProtectiveStep(Controller):
         near = math.hypot(float(fa[0]) - goal[0], float(fa[1]) - goal[1]) < p.touchdown_near_m
         if self.lifted and s.foot_contact[sw] and (u >= 1.0 or (u >= p.touchdown_min_frac and near)):
             self.landed = True  # touch-down: balance's law over the two-foot support from now on
-            self.phase, self.t_phase = "catch", s.t
+            self._go("catch", s)
             self.balance.on_activate(s)
             return self.balance.step(s)
         return self._swing_cmd[sw]
