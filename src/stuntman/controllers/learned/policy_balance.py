@@ -49,7 +49,7 @@ from stuntman.control.controller import Command, Controller, StartSpec
 from stuntman.control.params import Params
 from stuntman.sim.features import observation
 
-POLICY_DIR = Path(__file__).resolve().parents[2] / "data" / "policies"  # stuntman/data/policies
+POLICY_DIR = Path(__file__).resolve().parent.parent.parent / "data" / "policies"  # stuntman/data/policies
 
 
 @dataclasses.dataclass(frozen=True)
