@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from stuntman.control.conditions import Condition
+from stuntman.control import conditions as C
 from stuntman.control.controller import Controller
+from stuntman.control.phases import PhaseMachine
 
 CHARACTERS = ("skeleton3d",)
 
@@ -43,14 +44,13 @@ def deg_vec(info, pose) -> np.ndarray:
     return info.pose_vector(dict(pose))
 
 
-SUPINE = Condition("supine_lying", "C_e", lambda s, g: s.orientation == "supine" and s.lying)
-SIDE = Condition("side_lying", "C_e", lambda s, g: s.orientation == "side" and s.lying)
-PRONE = Condition("prone_lying", "C_e", lambda s, g: s.orientation == "prone" and s.lying)
+SUPINE, SIDE, PRONE = C.lying("supine"), C.lying("side"), C.lying("prone")
 
 
-class KeyframeFSM(Controller):
-    """Shared machinery of the keyframe get-ups: phase bookkeeping (``phase``, ``t_phase``, ``_go``,
-    ``phase_time``) and the hinge index (``idx``, ``_j``); a subclass implements ``step``."""
+class KeyframeFSM(PhaseMachine, Controller):
+    """Shared machinery of the keyframe get-ups: phase bookkeeping (``control.phases.PhaseMachine``:
+    ``phase``, ``t_phase``, ``_go``, ``phase_time``) and the hinge index (``idx``, ``_j``); a subclass
+    implements ``step``."""
 
     characters = CHARACTERS
     sustaining = False
@@ -61,13 +61,6 @@ class KeyframeFSM(Controller):
         self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
         self.phase = None
         self.t_phase = 0.0
-
-    def _go(self, phase: str, s) -> None:
-        self.phase = phase
-        self.t_phase = s.t
-
-    def phase_time(self, s) -> float:
-        return s.t - self.t_phase
 
     def _j(self, name: str) -> int:
         return self.idx[name]

@@ -29,7 +29,9 @@ from stuntman.control import conditions as C
 from stuntman.control.composite import CompositeController
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.kinematics import Planar2D
+from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
+from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.getup.common import body_touches
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 from stuntman.sim.perturb import PerturbationBounds
@@ -186,7 +188,7 @@ def kneel_conditions(p: KneelParams) -> tuple[C.Condition, C.Condition, C.Condit
     return pre, post, perf_kneeling, perf_controlled
 
 
-class Kneel(Controller):
+class Kneel(PhaseMachine, Controller):
     """``kneel`` [LyingOnBellyToKneel]: from lying prone at rest to kneeling (from supine: ``kneel-from-back``).
 
     Description
@@ -300,10 +302,6 @@ class Kneel(Controller):
             return f"time budget {self.time_budget_s:g}s exceeded before kneeling"
         failed = self.perf.failed(s, None)
         return "expected performance failed: " + (", ".join(failed) if failed else "unspecified")
-
-    def _go(self, phase: str, s) -> None:
-        self.phase = phase
-        self.t_phase = s.t
 
     def _arms(self, s, P, target, fx, fz) -> None:
         for i, tau in self.kin.arm_torques(s, fx, fz):
@@ -493,7 +491,7 @@ def lunge_conditions(p: KneelToStandParams) -> tuple[C.Condition, C.Condition, C
     return pre, step_stance(p), perf
 
 
-class KneelToStandLunge(Controller):
+class KneelToStandLunge(PhaseMachine, Controller):
     """``kneel-to-stand-lunge``: from kneeling upright to a step stance by a dynamic lunge (the first child of the composite ``kneel-to-stand``).
 
     Description
@@ -610,10 +608,6 @@ class KneelToStandLunge(Controller):
         self.rear_knee_q = float(s.q[self._j("knee_flexion", K2S_REAR)])
         self.com_ref_behind = self.rear_knee_x - float(s.com[0])
 
-    def _go(self, phase: str, s) -> None:
-        self.phase = phase
-        self.t_phase = s.t
-
     def _stance_time(self, s) -> float:
         """How long (s) the step stance has held without a break, up to this tick."""
         if s.t != self.stance_t:
@@ -668,9 +662,10 @@ class KneelToStandLunge(Controller):
         i = self._j("ankle_dorsiflexion", K2S_FRONT)
         ax = float(s.ankle_pos[K2S_FRONT][0])
         dx = float(s.com[0]) - ax
-        cop = dx + p.front_cop_kx_m_per_m * (dx - p.front_ref_ahead_m) + p.front_cop_kv_s * float(s.com_vel[0])
-        cop = max(self.info.foot_heel_x + p.cop_margin_m, min(self.info.foot_toe_x - p.cop_margin_m, cop))
-        tau = -self.weight_n * cop
+        cop = clamp(cop_offset_m(dx, float(s.com_vel[0]), p.front_cop_kx_m_per_m, p.front_cop_kv_s,
+                                 p.front_ref_ahead_m),
+                    self.info.foot_heel_x + p.cop_margin_m, self.info.foot_toe_x - p.cop_margin_m)
+        tau = cop_ankle_torque_nm(cop, self.weight_n, 1.0)
         self._set(T, i, torque_target(s.q[i], s.qd[i], tau, self.kp[i], self.kv[i]))
 
     def _move_pt(self, goal, speed) -> float:
