@@ -119,7 +119,7 @@ class Sensors:
         self._non_foot_contact = False
         self.object_contact: tuple[str, ...] = ()
         self.hand_contact = {"l": False, "r": False}
-        self._touches: list = []  # this tick's (body index, foot side, point, geom, frame) of each contact
+        self._touches: list = []  # this tick's (body index, foot side, point, geom, contact index) of each contact
         self._contact_points: dict | None = {}
         self.ankle_pos = {"l": [0.0, 0.0, 0.0], "r": [0.0, 0.0, 0.0]}
         self.root_pitch = 0.0
@@ -395,7 +395,8 @@ class SensorSuite:
         if d.ncon:
             contact = d.contact
             owner, body, side = self._owner, self._body, self._side
-            for (g0, g1), p, fr in zip(contact.geom.tolist(), contact.pos.tolist(), contact.frame.tolist()):
+            pos = None  # the contact points as lists, converted once a contact involves a character
+            for j, (g0, g1) in enumerate(contact.geom.tolist()):
                 o0, o1 = owner[g0], owner[g1]
                 if o0 == o1:
                     continue  # world-world, or a character's self-contact
@@ -405,12 +406,15 @@ class SensorSuite:
                     if o1 >= 0:
                         struck[o1].add(body[g1])
                     continue
+                if pos is None:
+                    pos = contact.pos.tolist()
+                p = pos[j]
                 if o0 >= 0:
-                    touches[o0].append((body[g0], side[g0], p, g0, fr))
+                    touches[o0].append((body[g0], side[g0], p, g0, j))
                     if hand_side[g0] >= 0:
                         hands[o0][hand_side[g0]] = True
                 if o1 >= 0:
-                    touches[o1].append((body[g1], side[g1], p, g1, fr))
+                    touches[o1].append((body[g1], side[g1], p, g1, j))
                     if hand_side[g1] >= 0:
                         hands[o1][hand_side[g1]] = True
         # every character's values, one gather per source array (``mode="clip"``: the indices are valid,
@@ -427,6 +431,7 @@ class SensorSuite:
         if len(self._pitch_q):
             pitch_q, pitch_v = self._qpos.take(self._pitch_q).tolist(), self._qvel.take(self._pitch_v).tolist()
         ip = 0  # index into the planar characters' root pitch values
+        frame = None  # d.contact.frame, read only for the contacts that give a foot's plane
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
             s.t = t
             s._posture_cache.clear()
@@ -489,14 +494,17 @@ class SensorSuite:
             touching = set()
             non_foot = False
             mine = touches[ci]
-            for b, side_, p, g, fr in mine:
+            for b, side_, p, g, j in mine:
                 bodies.append(b)
                 if side_ < 0:
                     non_foot = True
                 else:
                     pts.append((p[0], p[1]))
                     touching.add(g)
-                    if side_ not in planes:
+                    if side_ not in planes:  # the contact normal: the first row of the contact's frame
+                        if frame is None:
+                            frame = d.contact.frame
+                        fr = frame[j].tolist()
                         n = fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]]
                         planes[side_] = (p, n)
                     if side_ == 0:
