@@ -194,11 +194,12 @@ class Loads:
         # the last sample's force magnitudes, kept lazily: None (zero: no component above the prefilter),
         # the row of a plain sample (its magnitudes are formed only when a body's force is large), or an array
         self._prev: int | np.ndarray | None = None
-        self._sq = np.zeros((nb_all, 3))
         self._n2 = np.zeros(nb_all)
-        self._ones3 = np.ones(3)
         # squared thresholds, a hair low: the cheap test on squares never misses what the exact one flags
         self._refine_f2 = (self.refine_f * (1.0 - 1e-9)) ** 2
+        # one character (or all of one weight): one threshold, compared with the largest square directly
+        f2 = self._refine_f2
+        self._refine_f2_one = float(f2[0]) if bool(np.all(f2 == f2[0])) else None
         self._ftmp = np.zeros((nb_all, 3))  # the refined steps' samples
         self._stop_tmp = np.zeros(nh_all + 1)
         self.refined_steps = 0
@@ -407,11 +408,13 @@ class Loads:
         ``F3``: this sample's contact forces (bodies, 3) and ``touch`` whether each head touches, or
         ``f_now``: the force magnitudes."""
         if F3 is not None:  # a plain sample: is some body's force above its threshold? (squares, cheap)
-            np.multiply(F3, F3, out=self._sq)
-            np.dot(self._sq, self._ones3, out=self._n2)
-            np.subtract(self._n2, self._refine_f2, out=self._n2)
+            n2 = self._n2
+            np.vecdot(F3, F3, out=n2)  # squared magnitudes (only a filter: the exact test decides)
+            one = self._refine_f2_one
+            if one is None:
+                np.subtract(n2, self._refine_f2, out=n2)
             refine = False
-            if self._n2.item(self._n2.argmax()) > 0.0:  # yes, possibly: the exact test
+            if n2.item(n2.argmax()) > (0.0 if one is None else one):  # yes, possibly: the exact test
                 f_now = np.sqrt(np.einsum("ij,ij->i", F3, F3))
                 refine = self._force_rule(f_now)
             self._prev = self.i  # this row's magnitudes, formed if the next sample needs them
