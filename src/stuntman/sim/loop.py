@@ -30,11 +30,11 @@ from stuntman.sim.constants import PHYSICS_STEPS_PER_TICK
 class Stepper:
     """Advances one world tick by tick. ``banks``: one ``ActuatorBank`` per character that is driven, in
     the order of the command sources given to ``act``; ``chunks_per_tick`` x ``steps_per_chunk`` physics
-    steps make one tick. ``step_time`` accumulates the wall time spent inside ``mj_step`` (s); with ``loads``
-    (the loads audit of a scenario) the physics is stepped by ``loads.step``, which measures its own
-    ``mj_step_s``."""
+    steps make one tick. ``step_time`` is the wall time spent inside ``mj_step`` so far (s); with ``loads``
+    (the loads audit of a scenario) the physics is stepped by ``loads.step``, which measures it
+    (``loads.mj_step_s``: timed once, not again around the call)."""
 
-    __slots__ = ("m", "d", "perturb", "audit", "banks", "chunks_per_tick", "steps_per_chunk", "step_time", "loads")
+    __slots__ = ("m", "d", "perturb", "audit", "banks", "chunks_per_tick", "steps_per_chunk", "_step_time", "loads")
 
     def __init__(self, world, perturb, audit, banks: Sequence, chunks_per_tick: int = 1,
                  steps_per_chunk: int = PHYSICS_STEPS_PER_TICK, loads=None):
@@ -43,7 +43,12 @@ class Stepper:
         self.perturb, self.audit = perturb, audit
         self.banks = list(banks)
         self.chunks_per_tick, self.steps_per_chunk = int(chunks_per_tick), int(steps_per_chunk)
-        self.step_time = 0.0
+        self._step_time = 0.0  # without loads
+
+    @property
+    def step_time(self) -> float:
+        """Wall time spent inside ``mj_step`` so far (s)."""
+        return self.loads.mj_step_s if self.loads is not None else self._step_time
 
     def act(self, sources: Sequence[Callable], sensors: Sequence) -> None:
         """Apply the declared perturbations active now, then ``bank.apply(source(s))`` for each character
@@ -62,12 +67,12 @@ class Stepper:
         clock = time.perf_counter
         physics = self.loads.step if self.loads is not None else None
         for k in range(self.chunks_per_tick):
-            t0 = clock()
             if physics is None:
+                t0 = clock()
                 mujoco.mj_step(m, d, n)
+                self._step_time += clock() - t0
             else:
-                physics(n)  # mj_step(m, d, n), or n single steps while a load is being refined
-            self.step_time += clock() - t0
+                physics(n)  # mj_step(m, d, n), or n single steps while a load is being refined (timed there)
             if audit.diverged():
                 break
             if k < last and between is not None:
