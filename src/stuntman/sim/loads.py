@@ -282,8 +282,9 @@ class Loads:
         np.sqrt(slot, out=slot)
         self._ring_k = (self._ring_k + 1) % self.n_avg
         self._ring_n += 1
-        np.maximum(self._chunk_avg, self._ring.mean(axis=0) if self._ring_n >= self.n_avg else slot,
-                   out=self._chunk_avg)
+        # the 10 ms mean once the ring is full (add.reduce / n: np.mean's value, without its Python dispatch)
+        avg = np.add.reduce(self._ring, axis=0) / self.n_avg if self._ring_n >= self.n_avg else slot
+        np.maximum(self._chunk_avg, avg, out=self._chunk_avg)
         st = self._stop_tmp
         if self._stops(st):
             np.maximum(self._chunk_stop, st[:self.nh], out=self._chunk_stop)
@@ -363,13 +364,17 @@ class Loads:
                 self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
             f_now = None
             self._ring_n = 0
-            touch = [self._head_touches(F3, c) for c in self.chars]
+            touch = []
+            opened, before = self._open, self._touch_prev
             for k, c in enumerate(self.chars):
-                if self._open[k] is not None:
+                x, y, z = F3[c.head_col].tolist()  # as _head_touches, inline (every chunk)
+                tk = x != 0.0 or y != 0.0 or z != 0.0
+                touch.append(tk)
+                if opened[k] is not None:
                     self._close(k)
-                if touch[k] and not self._touch_prev[k] and self._head_speed(c) > HEAD_MOVING_MPS:
+                if tk and not before[k] and self._head_speed(c) > HEAD_MOVING_MPS:
                     self.unresolved[c.name] += 1
-                self._touch_prev[k] = touch[k]
+                before[k] = tk
         self.t[i] = float(d.time) - self.dt
         # (``mode="clip"``: the indices are valid, and the default mode copies through a temporary buffer)
         self._qvel.take(self.hinge_dadr, out=self.speed[i], mode="clip")
