@@ -105,6 +105,10 @@ class DiveParams(Params):
     land_safeguard_s: float = 0.8
     reach_ahead_deg: float = 25.0  # in flight the arms point this far ahead of straight down (world frame)
     reach_max_deg: float = 170.0
+    # flight -> brace (before touch-down, state-triggered from the sensed vertical COM speed): once the COM
+    # sinks faster than this the elbows pre-flex (dive_brace_deg) on soft servos (dive_brace_gains), so
+    # the arms meet the floor bent and yielding instead of as a straight column along the impact force
+    brace_sink_speed_m_s: float = 1.0
     landed_max_sink_speed_m_s: float = 0.3  # the COM no longer drops faster than this: the impact has been absorbed
     # of the standing pelvis height: the body is down, not still on its knees or feet
     landed_max_pelvis_frac: float = 0.5
@@ -122,15 +126,20 @@ class DiveParams(Params):
     dive_flight_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
                                             "shoulder_flexion": 110.0, "elbow_flexion": 15.0, "hip_flexion": 0.0,
                                             "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
+    dive_brace_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
+                                           "shoulder_flexion": 110.0, "elbow_flexion": 60.0, "hip_flexion": 25.0,
+                                           "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
     dive_land_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
-                                          "shoulder_flexion": 110.0, "elbow_flexion": 90.0, "hip_flexion": 0.0,
-                                          "knee_flexion": 15.0, "ankle_dorsiflexion": -30.0})
+                                          "shoulder_flexion": 110.0, "elbow_flexion": 30.0, "hip_flexion": 0.0,
+                                          "knee_flexion": 15.0, "ankle_dorsiflexion": -30.0})  # elbows resist (extend)
     dive_settle_deg: FrozenMap = FallParams.fwd_settle_deg  # fall's forward settle pose
 
     dive_crouch_gains: tuple[GainRow, ...] = (GainRow("*", 1.5, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
     dive_lean_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
     dive_launch_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.12), GainRow("shoulder_flexion", 2.0, 0.12))
     dive_flight_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 3.0, 0.12))
+    dive_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
+                                             GainRow("elbow_flexion", 0.4, 0.10))
     dive_land_gains: tuple[GainRow, ...] = FallParams.impact_gains  # fall's impact gains
     dive_settle_gains: tuple[GainRow, ...] = FallParams.settle_gains  # fall's settle gains
 
@@ -467,7 +476,9 @@ class Dive(_Phased):
                 self._enter(s, "flight", "legs extended, trunk leans forward")
             elif dt > p.launch_safeguard_s:
                 self._enter(s, "flight", "safeguard")
-        if self.phase == "flight":
+        if self.phase == "flight" and float(s.com_vel[2]) < -p.brace_sink_speed_m_s:
+            self._enter(s, "brace", "sinking toward the ground")
+        if self.phase in ("flight", "brace"):
             if _touching(s, ARM_BODIES):
                 self.hands_first = not _touching(s, TRUNK_BODIES + HEAD_BODIES)
                 self._enter(s, "land", "hands on the ground")
@@ -476,7 +487,8 @@ class Dive(_Phased):
             elif s.t - self.t_phase > p.flight_safeguard_s:
                 self._enter(s, "settle", "safeguard")
         if self.phase == "land":
-            if _touching(s, ("torso",)) or s.lying:
+            # not ``s.lying``: a body that low and that flat is still on its arms until the trunk lands
+            if _touching(s, TRUNK_BODIES):
                 self._enter(s, "settle", "trunk on the ground")
             elif s.t - self.t_phase > p.land_safeguard_s:
                 self._enter(s, "settle", "safeguard")
@@ -512,11 +524,14 @@ class Dive(_Phased):
             return self._cmd(t, prm.dive_lean_gains)
         if p == "launch":
             return self._cmd(self._pose(prm.dive_launch_deg), prm.dive_launch_gains)
-        if p in ("flight", "land"):
+        if p in ("flight", "brace", "land"):
+            pose, rows = {"flight": (prm.dive_flight_deg, prm.dive_flight_gains),
+                          "brace": (prm.dive_brace_deg, prm.dive_brace_gains),
+                          "land": (prm.dive_land_deg, prm.dive_land_gains)}[p]
             t = self._target
-            t[:] = self._pose(prm.dive_flight_deg if p == "flight" else prm.dive_land_deg)
+            t[:] = self._pose(pose)
             reach = min(math.radians(prm.reach_max_deg), _trunk_pitch(s) + math.radians(prm.reach_ahead_deg))
             for i in self.i_shoulder:
                 t[i] = reach
-            return self._cmd(t, prm.dive_flight_gains if p == "flight" else prm.dive_land_gains)
+            return self._cmd(t, rows)
         return self._cmd(self._pose(prm.dive_settle_deg), prm.dive_settle_gains)
