@@ -127,7 +127,7 @@ class DiveParams(Params):
                                             "shoulder_flexion": 110.0, "elbow_flexion": 15.0, "hip_flexion": 0.0,
                                             "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
     dive_brace_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
-                                           "shoulder_flexion": 110.0, "elbow_flexion": 60.0, "hip_flexion": 25.0,
+                                           "shoulder_flexion": 110.0, "elbow_flexion": 75.0, "hip_flexion": 25.0,
                                            "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
     dive_land_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
                                           "shoulder_flexion": 110.0, "elbow_flexion": 30.0, "hip_flexion": 0.0,
