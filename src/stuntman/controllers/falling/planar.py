@@ -375,8 +375,11 @@ class Dive(_Phased):
         bent ``crouch_knee_deg``) ``launch`` (hips, knees and ankles extend hard, arms swing forward and up,
         head up) -> (both feet off the ground, or the trunk leans ``launch_tilt_deg`` forward) ``flight``:
         the arms track the ground, pointing ``reach_ahead_deg`` ahead of straight down whatever the trunk's
-        pitch, elbows slightly bent, body straight -> (hands or forearms touch) ``land``: compliant arms
-        yield and lower the chest -> (trunk on the ground) ``settle``: soft servos toward a prone lying pose
+        pitch, elbows slightly bent, body straight -> (the COM sinks faster than ``brace_sink_speed_m_s``)
+        ``brace``: before touch-down the elbows pre-flex on soft servos and the hips flex a little, so the
+        arms meet the floor bent and yielding rather than as a straight column along the impact force ->
+        (hands or forearms touch) ``land``: the elbows yield eccentrically (servoing toward extension) and
+        lower the chest -> (trunk or pelvis on the ground) ``settle``: soft servos toward a prone lying pose
         until at rest. Each phase has a safeguard time.
 
     Pre-conditions
@@ -399,7 +402,7 @@ class Dive(_Phased):
 
     Parameters
         ``DiveParams``: keyframes ``dive_*_deg``, gain tables ``dive_*_gains``, phase triggers ``crouch_knee_deg``,
-        ``launch_tilt_deg``, ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test
+        ``launch_tilt_deg``, ``brace_sink_speed_m_s``, ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test
         ``landed_max_sink_speed_m_s``, ``landed_max_pelvis_frac``.
 
     Source
@@ -525,9 +528,12 @@ class Dive(_Phased):
         if p == "launch":
             return self._cmd(self._pose(prm.dive_launch_deg), prm.dive_launch_gains)
         if p in ("flight", "brace", "land"):
-            pose, rows = {"flight": (prm.dive_flight_deg, prm.dive_flight_gains),
-                          "brace": (prm.dive_brace_deg, prm.dive_brace_gains),
-                          "land": (prm.dive_land_deg, prm.dive_land_gains)}[p]
+            if p == "flight":
+                pose, rows = prm.dive_flight_deg, prm.dive_flight_gains
+            elif p == "brace":
+                pose, rows = prm.dive_brace_deg, prm.dive_brace_gains
+            else:
+                pose, rows = prm.dive_land_deg, prm.dive_land_gains
             t = self._target
             t[:] = self._pose(pose)
             reach = min(math.radians(prm.reach_max_deg), _trunk_pitch(s) + math.radians(prm.reach_ahead_deg))
