@@ -107,6 +107,10 @@ class DiveParams(Params):
     land_safeguard_s: float = 0.8
     reach_ahead_deg: float = 25.0  # in flight the arms point this far ahead of straight down (world frame)
     reach_max_deg: float = 170.0
+    # flight -> brace (before touch-down, state-triggered from the sensed vertical COM speed): once the COM
+    # sinks faster than this the elbows pre-flex (dive_brace_deg) on soft servos (dive_brace_gains), so
+    # the arms meet the floor bent and yielding instead of as a straight column along the impact force
+    brace_sink_speed_m_s: float = 1.0
     landed_max_sink_speed_m_s: float = 0.3  # the COM no longer drops faster than this: the impact has been absorbed
     # of the standing pelvis height: the body is down, not still on its knees or feet
     landed_max_pelvis_frac: float = 0.5
@@ -124,15 +128,20 @@ class DiveParams(Params):
     dive_flight_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
                                             "shoulder_flexion": 110.0, "elbow_flexion": 15.0, "hip_flexion": 0.0,
                                             "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
+    dive_brace_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
+                                           "shoulder_flexion": 110.0, "elbow_flexion": 75.0, "hip_flexion": 25.0,
+                                           "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
     dive_land_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
-                                          "shoulder_flexion": 110.0, "elbow_flexion": 90.0, "hip_flexion": 0.0,
-                                          "knee_flexion": 15.0, "ankle_dorsiflexion": -30.0})
+                                          "shoulder_flexion": 110.0, "elbow_flexion": 30.0, "hip_flexion": 0.0,
+                                          "knee_flexion": 15.0, "ankle_dorsiflexion": -30.0})  # elbows resist (extend)
     dive_settle_deg: FrozenMap = FallParams.fwd_settle_deg  # fall's forward settle pose
 
     dive_crouch_gains: tuple[GainRow, ...] = (GainRow("*", 1.5, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
     dive_lean_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
     dive_launch_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.12), GainRow("shoulder_flexion", 2.0, 0.12))
     dive_flight_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 3.0, 0.12))
+    dive_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
+                                             GainRow("elbow_flexion", 0.4, 0.10))
     dive_land_gains: tuple[GainRow, ...] = FallParams.impact_gains  # fall's impact gains
     dive_settle_gains: tuple[GainRow, ...] = FallParams.settle_gains  # fall's settle gains
 
@@ -368,8 +377,11 @@ class Dive(_Phased):
         bent ``crouch_knee_deg``) ``launch`` (hips, knees and ankles extend hard, arms swing forward and up,
         head up) -> (both feet off the ground, or the trunk leans ``launch_tilt_deg`` forward) ``flight``:
         the arms track the ground, pointing ``reach_ahead_deg`` ahead of straight down whatever the trunk's
-        pitch, elbows slightly bent, body straight -> (hands or forearms touch) ``land``: compliant arms
-        yield and lower the chest -> (trunk on the ground) ``settle``: soft servos toward a prone lying pose
+        pitch, elbows slightly bent, body straight -> (the COM sinks faster than ``brace_sink_speed_m_s``)
+        ``brace``: before touch-down the elbows pre-flex on soft servos and the hips flex a little, so the
+        arms meet the floor bent and yielding rather than as a straight column along the impact force ->
+        (hands or forearms touch) ``land``: the elbows yield eccentrically (servoing toward extension) and
+        lower the chest -> (trunk or pelvis on the ground) ``settle``: soft servos toward a prone lying pose
         until at rest. Each phase has a safeguard time.
 
     Pre-conditions
@@ -392,7 +404,7 @@ class Dive(_Phased):
 
     Parameters
         ``DiveParams``: keyframes ``dive_*_deg``, gain tables ``dive_*_gains``, phase triggers ``crouch_knee_deg``,
-        ``launch_tilt_deg``, ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test
+        ``launch_tilt_deg``, ``brace_sink_speed_m_s``, ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test
         ``landed_max_sink_speed_m_s``, ``landed_max_pelvis_frac``.
 
     Source
@@ -468,7 +480,9 @@ class Dive(_Phased):
                 self._enter(s, "flight", "legs extended, trunk leans forward")
             elif dt > p.launch_safeguard_s:
                 self._enter(s, "flight", "safeguard")
-        if self.phase == "flight":
+        if self.phase == "flight" and float(s.com_vel[2]) < -p.brace_sink_speed_m_s:
+            self._enter(s, "brace", "sinking toward the ground")
+        if self.phase in ("flight", "brace"):
             if _touching(s, ARM_BODIES):
                 self.hands_first = not _touching(s, TRUNK_BODIES + HEAD_BODIES)
                 self._enter(s, "land", "hands on the ground")
@@ -477,7 +491,8 @@ class Dive(_Phased):
             elif s.t - self.t_phase > p.flight_safeguard_s:
                 self._enter(s, "settle", "safeguard")
         if self.phase == "land":
-            if _touching(s, ("torso",)) or s.lying:
+            # not ``s.lying``: a body that low and that flat is still on its arms until the trunk lands
+            if _touching(s, TRUNK_BODIES):
                 self._enter(s, "settle", "trunk on the ground")
             elif s.t - self.t_phase > p.land_safeguard_s:
                 self._enter(s, "settle", "safeguard")
@@ -513,11 +528,17 @@ class Dive(_Phased):
             return self._cmd(t, prm.dive_lean_gains)
         if p == "launch":
             return self._cmd(self._pose(prm.dive_launch_deg), prm.dive_launch_gains)
-        if p in ("flight", "land"):
+        if p in ("flight", "brace", "land"):
+            if p == "flight":
+                pose, rows = prm.dive_flight_deg, prm.dive_flight_gains
+            elif p == "brace":
+                pose, rows = prm.dive_brace_deg, prm.dive_brace_gains
+            else:
+                pose, rows = prm.dive_land_deg, prm.dive_land_gains
             t = self._target
-            t[:] = self._pose(prm.dive_flight_deg if p == "flight" else prm.dive_land_deg)
+            t[:] = self._pose(pose)
             reach = min(math.radians(prm.reach_max_deg), _trunk_pitch(s) + math.radians(prm.reach_ahead_deg))
             for i in self.i_shoulder:
                 t[i] = reach
-            return self._cmd(t, prm.dive_flight_gains if p == "flight" else prm.dive_land_gains)
+            return self._cmd(t, rows)
         return self._cmd(self._pose(prm.dive_settle_deg), prm.dive_settle_gains)
