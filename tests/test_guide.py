@@ -61,6 +61,10 @@ def test_every_command_line_in_the_guide_runs_as_written(tmp_path):
                     ignore=shutil.ignore_patterns("*.egg-info", "__pycache__", "build"))
     env = dict(os.environ, PATH=f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}", MUJOCO_GL="egl",
                STUNTMAN_HOME=str(tmp_path / "home"))
+    # the copy, not the repository's example, must be the plugin the commands import (a PYTHONPATH entry
+    # naming the real example would shadow it and the guide's tune step would write into the repository)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
+                                        if p and Path(p).resolve() != EXAMPLE.resolve())
     was_installed = _installed()
     real_params = EXAMPLE / "stuntman_crouch" / "params" / "crouch.json"
     had_params = real_params.exists()
