@@ -19,19 +19,15 @@ def test_supine_rise_ends_balanced():
 
 def test_tackle_two_supervisors_and_the_target_gets_up():
     sc = sr.get("tackle")
-    r = stuntman.run(sc, seed=3, write=False)
+    r = stuntman.run(sc, seed=1, write=False)
     ch = r.summary["characters"]
     assert set(ch) == {"tackler", "target"}
     assert ch["tackler"]["sequence"] == ["balance", "walk", "tackle", "default"]  # tackles from the walk
     t = ch["target"]["sequence"]
     assert t[0] == "balance" and t[1] in ("default", "protective-step", "fall"), t  # knocked off balance
-    # The tackler lies against the target (touching it): the get-ups wait for space (supervisor rule 7),
-    # and, since the tackler does not move, are tried anyway after the wait; no route loops (rule 6).
-    # Measured over seeds 0-4 (main after the merges of 2026-12-21): back in balance in seeds 2 and 3 (only
-    # seed 3 waits for space first), seed 1 standing up in prone-to-standing when the scenario ends, seeds 0
-    # and 4 give up (32.7-33.0 s). This test runs seed 3.
-    waits = [e for e in r.events if e.get("character") == "target" and e["event"] == "wait"]
-    assert waits and "tackler" in waits[0]["reason"]
+    # The tackler lies against the target; the get-ups do not wait for space by default (their
+    # space_clearance_m is None: with 0.3 m the target stood again in 3/5 seeds instead of 5/5) and no route
+    # loops (the attempt memory, supervisor rule 6).
     assert max(t.count(c) for c in set(t) - {"default", "balance"}) <= 3, t
     assert t[-2:] == ["prone-to-standing", "balance"], t  # ... and back up
     assert ch["target"]["final"]["standing"]
