@@ -130,7 +130,9 @@ class Controller(abc.ABC):
     # transition controller that hands over on success (fall, step-to-stand, rise, get-ups).
     sustaining: ClassVar[bool] = True
     # a get-up route: the supervisor does not start it while another character is within this (m) of the
-    # body or touching it; it waits and starts it once the way is clear (control.supervisor). None: no need
+    # body or touching it; it waits and starts it once the way is clear (control.supervisor). None: no need.
+    # The built-in get-ups leave it None: with 0.3 m the tackle target stood again in 3 of seeds 0-4 instead
+    # of 4 (the tackler lies against it and never moves; no route yet crawls or rolls away from another body)
     space_clearance_m: ClassVar[float | None] = None
     # perturbation bounds for pre-condition sampling: large enough that both outcomes occur
     # tunables as data (stuntman.control.params): the params dataclass, and the stem of its params file

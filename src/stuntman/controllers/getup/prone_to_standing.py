@@ -382,10 +382,6 @@ class ProneToStanding(KeyframeFSM):
 
     __doc__ = __doc__
     name = "prone-to-standing"
-    # None: the supervisor's wait for space (rule 7, control.supervisor) is not used by default. With 0.3 m the
-    # tackle target stood again in 3/5 seeds (0-4) instead of 5/5: the tackler lies against it and never moves,
-    # and no route yet crawls or rolls away from another body. A scenario or subclass may set a clearance.
-    space_clearance_m = None
     weight = 12
     stop_on_all_fours = False  # prone-to-all-fours: hold the push keyframe there
     retreat_on_failure = True  # a failed squat route lowers the body back to prone before reporting failure

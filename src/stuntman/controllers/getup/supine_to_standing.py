@@ -42,10 +42,6 @@ class SupineToStanding(CompositeController):
     """
 
     name = "supine-to-standing"
-    # None: the supervisor's wait for space (rule 7, control.supervisor) is not used by default. With 0.3 m the
-    # tackle target stood again in 3/5 seeds (0-4) instead of 5/5: the tackler lies against it and never moves,
-    # and no route yet crawls or rolls away from another body. A scenario or subclass may set a clearance.
-    space_clearance_m = None
     characters = CHARACTERS
     sustaining = False
     time_budget_s = math.inf  # the children's budgets and safeguards bound it
