@@ -115,17 +115,18 @@ def test_every_command_line_in_the_guide_runs_as_written(tmp_path):
     assert (tmp_path / "home" / "bundles" / "crouch").is_dir()  # imported into the bundle store
 
 
-def test_the_plugin_controller_takes_its_params_and_keeps_its_params_file_beside_its_module():
-    if not _installed():
-        pytest.skip("the example plugin is not installed (pip install -e examples/stuntman-crouch)")
+def test_the_plugin_controller_takes_its_params_and_keeps_its_params_file_beside_its_module(monkeypatch):
+    # imported from the example folder itself (installed or not: the guide test uninstalls what it installed)
+    monkeypatch.syspath_prepend(str(EXAMPLE))
     from stuntman.control.params import PARAMS_DIR, ParamsError, params_path
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
     from stuntman.tuning import load_spec
 
-    cls = creg.get_class("crouch", "skeleton3d")
-    assert cls.params_cls.__name__ == "CrouchParams" and cls.params_cls().crouch_tol_rad == 0.15
     import stuntman_crouch
+    from stuntman_crouch.crouch import Crouch as cls
+
+    assert cls.params_cls.__name__ == "CrouchParams" and cls.params_cls().crouch_tol_rad == 0.15
 
     assert params_path(cls) == Path(stuntman_crouch.__file__).resolve().parent / "params" / "crouch.json"
     assert params_path(creg.get_class("balance", "skeleton3d")).parent == PARAMS_DIR  # stuntman's own: unchanged
