@@ -3,6 +3,7 @@ its step-2 code block is the example plugin's controller (the code ``stuntman ev
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import re
@@ -121,7 +122,6 @@ def test_the_plugin_controller_takes_its_params_and_keeps_its_params_file_beside
     from stuntman.control.params import PARAMS_DIR, ParamsError, params_path
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
-    from stuntman.tuning import load_spec
 
     import stuntman_crouch
     from stuntman_crouch.crouch import Crouch as cls
@@ -136,5 +136,9 @@ def test_the_plugin_controller_takes_its_params_and_keeps_its_params_file_beside
     loose = cls(info, params={"crouch_tol_rad": 0.3, "lowering_s": 2.0})
     assert "posture(crouch)<0.3rad" in str(loose.post) and "posture(crouch)<0.15rad" in str(cls.post)
     assert loose.params.lowering_s == 2.0 and cls(info).params == cls.default_params()
-    spec = load_spec(EXAMPLE / "stuntman_crouch" / "specs" / "crouch-3d.json")  # the spec the plugin ships
-    assert spec.controller == "crouch" and spec.vary is not None and {f.path for f in spec.fields} >= {"lowering_s"}
+    # the spec the plugin ships names real fields of its params (load_spec, which also needs the plugin
+    # registered, runs in the guide test above through `stuntman tune`)
+    spec = json.loads((EXAMPLE / "stuntman_crouch" / "specs" / "crouch-3d.json").read_text())
+    fields = {f.name for f in dataclasses.fields(cls.params_cls)}
+    assert spec["controller"] == cls.name and "lowering_s" in spec["fields"] and set(spec["fields"]) <= fields
+    assert "vary" in spec["distribution"]
