@@ -42,7 +42,6 @@ FLOOR_CONTACTS = {
     "damped": ((0.012, 1.0), (0.9, 0.95, 0.005, 0.5, 2.0)),
 }
 DEFAULT_FLOOR_CONTACT = "damped"
-DEFAULT_TORQUE_VELOCITY = tv_mod.DEFAULT_BY_KIND  # per character kind; see characters.torque_velocity
 GROUND_HALF_SIZE_M = 50.0
 PROPS = ("chair", "stairs", "ball")
 INITIAL_FOOT_PENETRATION_M = 0.0005
