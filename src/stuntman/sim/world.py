@@ -60,7 +60,8 @@ class CharacterConfig:
     height_m: float = 1.74
     mass_kg: float = 73.0
     sex: str = "male"  # de Leva's segment table and the strength factor (characters.body)
-    torque_velocity: bool | None = None  # torque-velocity limits (characters.torque_velocity); None: the kind's default (characters.torque_velocity.DEFAULT_BY_KIND)
+    # torque-velocity limits (characters.torque_velocity); None: the kind's default (its DEFAULT_BY_KIND)
+    torque_velocity: bool | None = None
     x: float = 0.0
     y: float = 0.0
     yaw_deg: float = 0.0
