@@ -20,6 +20,7 @@ from stuntman.controllers.stunts.kip import Kip, KipParams
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.kip import kip
+from stuntman.sim.loads import TOLERANCES
 from stuntman.sim.sensors import SensorSuite
 from stuntman.sim.world import CharacterConfig, World
 
@@ -100,14 +101,21 @@ def test_kip_reports_failure_when_pushed_during_the_kick():
 
 
 def test_kip_scenario_sequence():
-    """Seed 0 (measured: 10 of seeds 0-9 end standing in balance): default -> kip -> balance, standing at the end."""
+    """Seed 0 (measured: 10 of seeds 0-9 end standing in balance): default -> kip -> balance, standing at the end;
+    and the neck is not loaded past its tolerance: the roll back stops on the shoulders with the chin tucked by the
+    neck's own servos (measured 211-296 N m at the neck-flexion stop over seeds 0-9, seed 0 218; before the
+    params file 707-860, seed 0 715)."""
     r = stuntman.run(kip(), seed=0, write=False)
     seq = r.sequence()
     assert seq == ["default", "kip", "balance"], seq
     kinds = [(e["event"], e["controller"]) for e in r.events]
     assert ("success", "kip") in kinds and ("failure", "kip") not in kinds, kinds
-    assert r.summary["characters"]["c0"]["audit"]["clean"]
-    assert r.summary["characters"]["c0"]["final"]["standing"]
+    ch = r.summary["characters"]["c0"]
+    assert ch["audit"]["clean"]
+    assert ch["final"]["standing"]
+    loads = ch["audit"]["loads"]
+    assert loads["joint_stop_peak_nm"]["neck_flexion"] <= TOLERANCES["neck_flexion_moment"].limit, loads["joint_stop_peak_nm"]
+    assert not [e for e in loads["exceedances"] if e["load"].startswith("neck")], loads["exceedances"]
 
 
 GUARD_SEEDS = (5, 9)  # kip scenario seeds that sat back onto the seat in the crouch before the crouch guard

@@ -245,7 +245,21 @@ class Kip(PhaseMachine, Controller):
         before the feet (a knee landing), or when a phase outlasts its safeguard (``*_max_s``); and when
         ``time_budget_s`` passes.
 
-    Measured
+    Measured (with ``controllers/params/kip.json``: the roll back, the neck and head servos and the kick tuned
+    against the loads audit by ``benchmarks/kip_loads_cma.py``; its provenance says how)
+        ``kip`` scenario seeds 0-9 (``benchmarks/kip_loads_cma.py report``): 10/10 end in ``balance``; the body kicks
+        at a shallower roll back (pitch about -38 deg instead of -51 to -56) with the chin tucked by the neck's own
+        servos (``prep_deg`` neck_flexion 42 deg, short of the 45 deg stop), so the shoulders rather than the back
+        of the head take the rock: neck-flexion stop moment 211-296 N m (tolerance 310; before 707-860), head
+        contact 3.1-5.9 BW (before 5.3-7.1), torso 10.7-30.8 BW (before 33.3-55.2: the chest landing on the thighs
+        in the touchdown's fold), hands 3.7-4.3 BW (before 4.5-5.9; wrist force still over its 2 kN tolerance,
+        2.6-3.1 kN). ``stuntman evaluate kip --character skeleton3d --trials 20``: 18/20 (before 15/20). With the
+        human limits (scenario parameters ``torque_velocity=1 floor_contact=damped``): 0/10, as before: the kick
+        saturates the joints' torque-velocity lines (waist 850 W, hips 569 W, shoulders 440 W, knees 1.1 kW), the
+        pelvis rises to about 0.8 m instead of 0.92-1.05 and the body touches down with its pitch near 0 deg
+        instead of about 90, COM about 0.3 m behind the feet, and sits back (or lands on the head).
+
+    Measured before the params file (the dataclass defaults)
         ``stuntman evaluate kip --character skeleton3d --trials 20`` (pelvis push U[0, 40] N for 0.3 s, PD
         target offsets U[-0.03, 0.03] rad): 15/20 (75 %); ``--trials 40 --seed 1``: 33/40 (82 %); ``--seed 2``:
         30/40 (75 %) (before the crouch guard: 14/20, 32/40, 28/40). The ``kip`` scenario (``default`` holding
