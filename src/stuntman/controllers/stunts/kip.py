@@ -248,9 +248,10 @@ class Kip(PhaseMachine, Controller):
     Measured (with ``controllers/params/kip.json``: the roll back, the neck and head servos and the kick tuned
     against the loads audit by ``benchmarks/kip_loads_cma.py``; its provenance says how)
         ``kip`` scenario seeds 0-9 (``benchmarks/kip_loads_cma.py report``): 10/10 end in ``balance``; the body kicks
-        at a shallower roll back (pitch about -38 deg instead of -51 to -56) with the chin tucked by the neck's own
-        servos (``prep_deg`` neck_flexion 42 deg, short of the 45 deg stop), so the shoulders rather than the back
-        of the head take the rock: neck-flexion stop moment 211-296 N m (tolerance 310; before 707-860), head
+        earlier in the roll back (deepest pitch about -38 deg instead of -51 to -56) with the chin tucked by the
+        neck's own servos (``prep_deg`` neck_flexion 42 deg, short of the 45 deg stop) and the arms pressing less far
+        back, so the back of the head carries less of the rock (it still touches, and the neck still reaches its
+        stop during the kick): neck-flexion stop moment 211-296 N m (tolerance 310; before 707-860), head
         contact 3.1-5.9 BW (before 5.3-7.1), torso 10.7-30.8 BW (before 33.3-55.2: the chest landing on the thighs
         in the touchdown's fold), hands 3.7-4.3 BW (before 4.5-5.9; wrist force still over its 2 kN tolerance,
         2.6-3.1 kN). ``stuntman evaluate kip --character skeleton3d --trials 20``: 18/20 (before 15/20). With the
