@@ -28,6 +28,7 @@ KIND = "skeleton3d"
 NOMINAL_SEEDS = (0, 1, 2, 3)
 MIN_CLEAN_LANDINGS = 3  # of 4 (measured 4/4 with the committed tables)
 FLIGHT_PELVIS_M = 0.8  # the pelvis rises at least this high after the kick (measured ~1.0 m)
+PELVIS_MAX_BW = 4.0  # kip scenario seed 0: the pelvis's peak contact load (measured 2.3 BW; 5.8 with stiff "ready")
 MIN_STANDING = 3  # of NOMINAL_SEEDS stand up (balance's pre-conditions and Sensors.standing); measured 4/4
 
 
@@ -102,9 +103,10 @@ def test_kip_reports_failure_when_pushed_during_the_kick():
 
 def test_kip_scenario_sequence():
     """Seed 0 (measured: 10 of seeds 0-9 end standing in balance): default -> kip -> balance, standing at the end;
-    and the neck is not loaded past its tolerance: the roll back stops on the shoulders with the chin tucked by the
-    neck's own servos (measured 211-296 N m at the neck-flexion stop over seeds 0-9, seed 0 218; before the
-    params file 707-860, seed 0 715)."""
+    and the loads of the roll back: the neck within its tolerance (the kick starts earlier in the roll back, the
+    chin tucked by the neck's own servos; measured 217-239 N m at the neck-flexion stop over seeds 0-9, seed 0
+    218; before the params file 707-860, seed 0 715) and the pelvis not slammed into the floor by "ready"
+    (soft ``ready_gains``; seed 0 2.3 BW, before 5.8)."""
     r = stuntman.run(kip(), seed=0, write=False)
     seq = r.sequence()
     assert seq == ["default", "kip", "balance"], seq
@@ -116,6 +118,7 @@ def test_kip_scenario_sequence():
     loads = ch["audit"]["loads"]
     assert loads["joint_stop_peak_nm"]["neck_flexion"] <= TOLERANCES["neck_flexion_moment"].limit, loads["joint_stop_peak_nm"]
     assert not [e for e in loads["exceedances"] if e["load"].startswith("neck")], loads["exceedances"]
+    assert loads["contact_peak_bw"]["pelvis"] < PELVIS_MAX_BW, loads["contact_peak_bw"]
 
 
 GUARD_SEEDS = (5, 9)  # kip scenario seeds that sat back onto the seat in the crouch before the crouch guard

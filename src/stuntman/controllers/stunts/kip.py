@@ -85,6 +85,8 @@ class KipParams(Params):
     stand_deg: FrozenMap = FrozenMap(STAND_DEG)  # = characters.poses "stand"
     # --- gains ---
     stiff_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
+    # "ready" (straightening into lying_deg from whatever default relaxed into): its servo gains
+    ready_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
     kick_gains: tuple[GainRow, ...] = (GainRow("*", 6.0, 0.15),)  # stiffer: the kick saturates the strength limits at once
     land_kp_per_nm: float = 5.806  # land and squat gains (per N m of strength): the knees absorb the landing
     land_kv_per_nm: float = 0.249
@@ -247,18 +249,23 @@ class Kip(PhaseMachine, Controller):
 
     Measured (with ``controllers/params/kip.json``: the roll back, the neck and head servos and the kick tuned
     against the loads audit by ``benchmarks/kip_loads_cma.py``; its provenance says how)
-        ``kip`` scenario seeds 0-9 (``benchmarks/kip_loads_cma.py report``): 10/10 end in ``balance``; the body kicks
-        earlier in the roll back (deepest pitch about -38 deg instead of -51 to -56) with the chin tucked by the
-        neck's own servos (``prep_deg`` neck_flexion 42 deg, short of the 45 deg stop) and the arms pressing less far
-        back, so the back of the head carries less of the rock (it still touches, and the neck still reaches its
-        stop during the kick): neck-flexion stop moment 211-296 N m (tolerance 310; before 707-860), head
-        contact 3.1-5.9 BW (before 5.3-7.1), torso 10.7-30.8 BW (before 33.3-55.2: the chest landing on the thighs
-        in the touchdown's fold), hands 3.7-4.3 BW (before 4.5-5.9; wrist force still over its 2 kN tolerance,
-        2.6-3.1 kN). ``stuntman evaluate kip --character skeleton3d --trials 20``: 18/20 (before 15/20). With the
-        human limits (scenario parameters ``torque_velocity=1 floor_contact=damped``): 0/10, as before: the kick
-        saturates the joints' torque-velocity lines (waist 850 W, hips 569 W, shoulders 440 W, knees 1.1 kW), the
-        pelvis rises to about 0.8 m instead of 0.92-1.05 and the body touches down with its pitch near 0 deg
-        instead of about 90, COM about 0.3 m behind the feet, and sits back (or lands on the head).
+        ``kip`` scenario seeds 0-9 (``benchmarks/kip_loads_cma.py report``): 10/10 end in ``balance``; "ready"
+        straightens on soft servos (``ready_gains``), so the pelvis no longer slams into the floor (2.2-2.3 BW,
+        before 5.4-5.8); the body kicks earlier in the roll back (deepest pitch about -39 deg instead of -51 to
+        -56) with the chin tucked by the neck's own servos (``prep_deg`` neck_flexion 42 deg, short of the 45 deg
+        stop) and the arms pressing less far back, so the back of the head carries less of the rock (it still
+        touches, and the neck still reaches its stop during the kick): neck-flexion stop moment 217-239 N m
+        (tolerance 310; before 707-860), head contact 3.1-3.6 BW (before 5.3-7.1), torso 11.7-29.0 BW (before
+        33.3-55.2: the chest landing on the thighs in the touchdown's fold), hands 4.1-4.3 BW (before 4.5-5.9;
+        the wrist force is still over its 2 kN tolerance, 2.9-3.1 kN, and seed 9 lands at 10 BW per foot).
+        ``stuntman evaluate kip --character skeleton3d --trials 20``: 18/20 (before 15/20). With the human limits
+        (scenario parameters ``torque_velocity=1 floor_contact=damped``): 0/10, as before: the kick saturates the
+        joints' torque-velocity lines (waist 850 W, hips 569 W, shoulders 440 W, knees 1.1 kW), the pelvis rises
+        to about 0.7-0.8 m instead of 0.92 and the body touches down with its pitch near 0 deg instead of about
+        90, the COM about 0.3 m behind the feet, and falls back (onto the head: head-flexion extension stop
+        250-270 N m against a 135 N m tolerance). Freeing any one joint group of its limit (shoulders, waist,
+        hips, knees, or the rest) does not bring the flight back; the damped floor alone costs one of four
+        landings (seed 1 of 0-3).
 
     Measured before the params file (the dataclass defaults)
         ``stuntman evaluate kip --character skeleton3d --trials 20`` (pelvis push U[0, 40] N for 0.3 s, PD
@@ -314,6 +321,7 @@ class Kip(PhaseMachine, Controller):
         self.idx = {n: i for i, n in enumerate(info.hinges)}
         self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
         self.kp, self.kv = gain_vectors(info, prm.stiff_gains)
+        self.kp_r, self.kv_r = gain_vectors(info, prm.ready_gains)
         self.kp_k, self.kv_k = gain_vectors(info, prm.kick_gains)
         self.kp_l, self.kv_l = gain_vectors(info, (GainRow("*", prm.land_kp_per_nm, prm.land_kv_per_nm),))
         pv = lambda d: info.pose_vector(dict(d))  # noqa: E731
@@ -464,7 +472,7 @@ class Kip(PhaseMachine, Controller):
                 self._go("prep", s)
                 self.cur[:] = s.q
             else:
-                return Command("pd", self.q_lying, self.kp, self.kv)
+                return Command("pd", self.q_lying, self.kp_r, self.kv_r)
         if self.phase == "prep":
             hip = math.degrees(float(np.mean(s.q[self.i_hip])))
             self.min_phi = min(self.min_phi, self.phi_deg(s))
