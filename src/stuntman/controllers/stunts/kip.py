@@ -248,8 +248,8 @@ class Kip(PhaseMachine, Controller):
         ``time_budget_s`` passes.
 
     Measured (with ``controllers/params/kip.json``: the roll back, the neck and head servos and the kick tuned
-    against the loads audit by ``benchmarks/kip_loads_cma.py``; its provenance says how)
-        ``kip`` scenario seeds 0-9 (``benchmarks/kip_loads_cma.py report``): 10/10 end in ``balance``; "ready"
+    against the loads audit by ``tools/probes/kip_loads_cma.py``; its provenance says how)
+        ``kip`` scenario seeds 0-9 (``tools/probes/kip_loads_cma.py report``): 10/10 end in ``balance``; "ready"
         straightens on soft servos (``ready_gains``), so the pelvis no longer slams into the floor (2.2-2.3 BW,
         before 5.4-5.8); the body kicks earlier in the roll back (deepest pitch about -39 deg instead of -51 to
         -56) with the chin tucked by the neck's own servos (``prep_deg`` neck_flexion 42 deg, short of the 45 deg

@@ -16,8 +16,8 @@ over 150 N m, the head's contact load over 4 BW and the torso's over 15 BW. Cand
 scenario's controllers through ``stuntman.control.params.load_default`` (patched here: a benchmark, the
 scenario runner has no controller-params argument).
 
-    .venv/bin/python benchmarks/kip_loads_cma.py report 0 1 2 3 4 5 6 7 8 9
-    .venv/bin/python benchmarks/kip_loads_cma.py search OUT.json --generations 25 --sigma 0.08 --seed 3
+    .venv/bin/python tools/probes/kip_loads_cma.py report 0 1 2 3 4 5 6 7 8 9
+    .venv/bin/python tools/probes/kip_loads_cma.py search OUT.json --generations 25 --sigma 0.08 --seed 3
 """
 
 from __future__ import annotations
@@ -165,9 +165,9 @@ def search(out: str, generations: int, popsize: int, sigma: float, seed: int) ->
     except (OSError, subprocess.CalledProcessError):
         commit = "unknown"
     prov = {
-        "command": "python benchmarks/kip_loads_cma.py search " + " ".join(sys.argv[2:]),
+        "command": "python tools/probes/kip_loads_cma.py search " + " ".join(sys.argv[2:]),
         "git_commit": commit,
-        "objective": {"maximise": "sum over EPISODES of weight * score (benchmarks/kip_loads_cma.py: 10 for "
+        "objective": {"maximise": "sum over EPISODES of weight * score (tools/probes/kip_loads_cma.py: 10 for "
                                   "standing in balance, shaped terms otherwise, minus load penalties)",
                       "penalties_from": {"neck_flexion_stop_nm": NECK_PENALTY_FROM_NM,
                                          "head_flexion_stop_nm": HEAD_STOP_PENALTY_FROM_NM,
