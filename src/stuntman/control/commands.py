@@ -11,6 +11,11 @@ Limits (checked when a command is parsed, before anything is simulated or writte
 most ``MAX_COMMANDS`` commands and a script file is at most ``MAX_SCRIPT_BYTES`` bytes. The arguments of
 ``push`` and ``throw`` are checked against ``sim.perturb``'s limits by the runner (they depend on the
 character and the scene).
+
+Gait verbs (``GAIT_VERBS``, taken by the 3D ``walk`` while it is active): ``turn HEADING_DEG`` (walk toward
+that world heading, degrees in [-``MAX_TURN_HEADING_DEG``, ``MAX_TURN_HEADING_DEG``], 0 the +x axis the
+characters start facing, + to the left) and ``speed NAME`` (one of ``SPEED_NAMES``). Their arguments do not
+depend on the scene, so ``parse`` checks them.
 """
 
 from __future__ import annotations
@@ -24,6 +29,9 @@ MAX_COMMAND_TIME_S = 86400.0  # = scenarios.runner.MAX_DURATION_S: no command ca
 MAX_COMMANDS = 100_000  # per run (script + --command + file); a 6 h run with a push every 5 s has 4,320
 MAX_LINE_CHARS = 1000
 MAX_SCRIPT_BYTES = 16 * 2**20
+GAIT_VERBS = ("turn", "speed")
+MAX_TURN_HEADING_DEG = 180.0
+SPEED_NAMES = ("slow", "normal", "fast")
 
 
 class CommandError(ValueError):
@@ -74,7 +82,48 @@ def parse(line: str, source: str = "") -> TimedCommand:
         raise CommandError(f"malformed command {line.strip()!r}{where}: no verb; {fmt}")
     if character is not None and not character:
         raise CommandError(f"malformed command {line.strip()!r}{where}: empty character name before ':'; {fmt}")
-    return TimedCommand(t, rest[0].lower(), tuple(rest[1:]), character, source)
+    verb, args = rest[0].lower(), tuple(rest[1:])
+    if verb in GAIT_VERBS:
+        try:
+            check_gait_args(verb, args)
+        except CommandError as e:
+            raise CommandError(f"malformed command {line.strip()!r}{where}: {e}") from None
+    return TimedCommand(t, verb, args, character, source)
+
+
+def turn_heading_deg(args: tuple[str, ...]) -> float:
+    """The heading (degrees) of ``turn HEADING_DEG``; CommandError (one line, naming the range) otherwise."""
+    lim = MAX_TURN_HEADING_DEG
+    usage = (f"'turn' takes one heading in degrees from {-lim:g} to {lim:g} (0: the initial facing, + left), "
+             "e.g. 'turn 90'")
+    if len(args) != 1:
+        raise CommandError(f"{usage}; got {len(args)} arguments")
+    try:
+        h = float(args[0])
+    except ValueError:
+        raise CommandError(f"{usage}; {args[0]!r} is not a number") from None
+    if not math.isfinite(h) or abs(h) > lim:
+        raise CommandError(f"{usage}; {args[0]!r} is out of range")
+    return h
+
+
+def speed_name(args: tuple[str, ...]) -> str:
+    """The speed name of ``speed NAME`` (lower case); CommandError (one line, naming the choices) otherwise."""
+    usage = f"'speed' takes one of: {', '.join(SPEED_NAMES)}, e.g. 'speed fast'"
+    if len(args) != 1:
+        raise CommandError(f"{usage}; got {len(args)} arguments")
+    name = args[0].lower()
+    if name not in SPEED_NAMES:
+        raise CommandError(f"{usage}; got {args[0]!r}")
+    return name
+
+
+def check_gait_args(verb: str, args: tuple[str, ...]) -> None:
+    """CommandError (one line) unless ``args`` are valid for the gait verb ``verb`` (``GAIT_VERBS``)."""
+    if verb == "turn":
+        turn_heading_deg(args)
+    elif verb == "speed":
+        speed_name(args)
 
 
 def parse_script(text: str, source: str = "<script>") -> list[TimedCommand]:

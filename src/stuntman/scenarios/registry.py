@@ -32,7 +32,7 @@ from stuntman.scenarios.stand import stand_2d, stand_3d
 from stuntman.scenarios.stunts import stairs_dive
 from stuntman.scenarios.tackle import tackle
 from stuntman.scenarios.terminator import terminator, terminator_ball
-from stuntman.scenarios.walk3d import walk_3d
+from stuntman.scenarios.walk3d import walk_3d, walk_turn
 from stuntman.sim.perturb import DIRECTIONS_DEG, MAX_PUSH_FORCE_N
 
 ENTRY_POINT_GROUP = "stuntman.scenarios"
@@ -43,7 +43,7 @@ _BUILTIN: dict[str, Factory] = {
     "stand-2d": stand_2d, "stand-3d": stand_3d, "crowd": crowd,
     "terminator": terminator, "terminator-ball": terminator_ball, "falls": falls,
     "fig1": fig1, "fig1-repush": fig1_repush, "chair": chair, "stairs-dive": stairs_dive,
-    "walk-3d": walk_3d, "supine-rise": supine_rise,
+    "walk-3d": walk_3d, "walk-turn": walk_turn, "supine-rise": supine_rise,
     "tackle": tackle, "kip": kip, "play-2d": play_2d, "play-3d": play_3d,
 }
 

@@ -1,9 +1,18 @@
-"""``walk-3d``: the 3D skeleton stands, walks forward on command and stops on command.
+"""``walk-3d``: the 3D skeleton stands, walks forward on command and stops on command; ``walk-turn``: the
+same walk turns on command.
 
-Sequence: ``balance`` holds the stance; at 1 s the command ``walk`` hands control to the SIMBICON-style
+``walk-3d``: ``balance`` holds the stance; at 1 s the command ``walk`` hands control to the SIMBICON-style
 ``walk`` (skeleton3d), which launches from standing and walks forward on flat ground; at about 20 s the
 command ``stop`` makes it brake, close its feet side by side and settle the COM over them, and on
 reaching ``balance``'s pre-conditions it hands back to ``balance``, which holds the stance to the end.
+
+``walk-turn``: as ``walk-3d``, with ``turn 90`` (face the world +y axis, a left turn) at ``TURN_LEFT_T_S``
+and ``turn 0`` (back to the +x axis) at ``TURN_BACK_T_S`` while walking (the walk turns at most
+``Walk3DParams.turn_max_per_step_deg`` a step), then ``stop``. Its post-condition (checked by the tests and
+``benchmarks/walk_turn.py``, not by the runner): balance -> walk -> balance, standing at the end, the
+heading within ``HEADING_TOL_DEG`` of each command before the next one, and the final standing heading
+within ``FINAL_HEADING_TOL_DEG`` of the last (the stop's closing step twists the feet on the ground by
+about 10 deg, as in ``walk-3d``).
 """
 
 from __future__ import annotations
@@ -14,6 +23,11 @@ from stuntman.sim.world import CharacterConfig
 WALK_T_S = 1.0  # command "walk" (s)
 STOP_T_S = 20.0  # command "stop" (s)
 SETTLE_S = 7.0  # after the stop: braking steps, the closing step (~3 s) and ~3 s of standing (s)
+TURN_LEFT_T_S = 4.0  # walk-turn: command "turn 90" (s)
+TURN_BACK_T_S = 11.0  # command "turn 0" (s): the 90 deg turn takes about 9 steps (3.3 s)
+TURN_STOP_T_S = 18.0  # command "stop" (s)
+HEADING_TOL_DEG = 10.0  # walk-turn: |heading - command| while walking, at the next command
+FINAL_HEADING_TOL_DEG = 15.0  # and standing at the end
 
 
 def walk_3d() -> Scenario:
@@ -24,5 +38,17 @@ def walk_3d() -> Scenario:
         duration_s=STOP_T_S + SETTLE_S,
         pools={"c0": ["balance", "walk", "default"]},
         script=[f"{WALK_T_S} walk", f"{STOP_T_S} stop"],
+        expected_sequence={"c0": ["balance", "walk", "balance"]},
+    )
+
+
+def walk_turn() -> Scenario:
+    return Scenario(
+        name="walk-turn",
+        description="skeleton3d walks, turns left to 90 deg and back to 0 deg on command, and stops standing",
+        characters=[CharacterConfig(kind="skeleton3d", name="c0")],
+        duration_s=TURN_STOP_T_S + SETTLE_S,
+        pools={"c0": ["balance", "walk", "default"]},
+        script=[f"{WALK_T_S} walk", f"{TURN_LEFT_T_S} turn 90", f"{TURN_BACK_T_S} turn 0", f"{TURN_STOP_T_S} stop"],
         expected_sequence={"c0": ["balance", "walk", "balance"]},
     )

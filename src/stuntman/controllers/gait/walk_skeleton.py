@@ -27,6 +27,20 @@ Description
     integer argument (``Goal("walk", ("20",))``, as ``nominal_start`` uses) means "walk that many steps,
     then stop"; steps are counted from sensed swing-foot strikes.
 
+    ``turn HEADING_DEG`` (``accepts``; world heading, 0 = +x, + left, -180..180): the heading the stance
+    hip's heading PD holds (``heading0``, the heading at activation, until then) steps toward the command
+    by at most ``turn_max_per_step_deg`` at each strike, so the pelvis, and with it the heading frame in
+    which the swing foot is placed, turns step by step (a closed loop on the sensed heading; ``turn_*``).
+    The swing hip rotation may lead the turn (``turn_swing_rot_frac``; 0 by default: a stiff lead made
+    the stance foot spin on the ground and the walk fall), and in CLOSE the closing foot turns toward the
+    command through a torque-limited hip rotation PD (``turn_close_rot_frac``).
+
+    ``speed NAME`` (``accepts``; ``slow``, ``normal``, ``fast``: ``speed_targets_m_s``): a speed trim
+    (m/s, starting at target - ``speed_nominal_m_s``) integrates the error of each step's mean COM speed
+    and sets the cruising gait: ``walk_gait`` with the trunk lean and the STRIKE theta_0 shifted
+    (``speed_*``; braking blends from the trimmed gait). Without ``turn`` or ``speed`` the gait is
+    exactly the tuned one.
+
 Pre-conditions
     ``R(q_t)``: the user commanded ``walk``. ``C_b``/``C_e``/``R(q)``: balanced standing
     (``Sensors.standing``: both feet down, COM over the support, trunk < 20 deg, pelvis > 85 % of its
@@ -47,8 +61,8 @@ Parameters
     gait (``Gait`` tables: keyframes and the feedback gains of each state; braking blends from one to the
     other over ``brake_ramp_steps`` steps), ``swing_max_rad`` and ``lateral_*_rad`` (swing thigh clamps),
     ``gains_base`` and the ``swing_*`` / ``stance_*`` gain pairs (per N m of strength), ``torso_*`` /
-    ``roll_*`` / ``yaw_*`` (virtual trunk and heading PD), ``launch_*``, ``stop_*``, ``close_*``, ``t_*``; all
-    named there with units. The gait and the stop were found by CMA-ES (now the tuning specs
+    ``roll_*`` / ``yaw_*`` (virtual trunk and heading PD), ``launch_*``, ``stop_*``, ``close_*``, ``t_*``,
+    ``turn_*`` and ``speed_*``; all named there with units. The gait and the stop were found by CMA-ES (now the tuning specs
     ``walk-3d-gait`` and ``walk-3d-stop``).
 
 Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``20.0 stop``)
@@ -58,6 +72,10 @@ Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``
     push U[0, 40] N for 0.3 s, target offsets U[-0.03, 0.03] rad): 19/20 (48/50 with seed 1). 0.2 s
     pelvis pushes mid-gait (3 seeds each): 100 N forward 3/3, 200 N back 3/3, 150 N left 3/3,
     50 N right 2/3, 150 N right 0/3 (a push to the right while on the left stance is the weak case).
+    ``walk-turn`` (``turn 90`` at 4 s, ``turn 0`` at 11 s, ``stop`` at 18 s; ``benchmarks/walk_turn.py``):
+    see docs/results.md. ``speed``: slow reaches 0.80 m/s; normal and fast saturate at the trim's upper
+    clamp, about 1.1 m/s (a larger lean or other single-term changes of the tuned gait fall): 1.3 and
+    1.8 m/s need gaits tuned for them.
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
@@ -69,6 +87,7 @@ import dataclasses
 import math
 
 from stuntman.control import conditions as C
+from stuntman.control.commands import speed_name, turn_heading_deg
 from stuntman.control.controller import Command, GainRow, torque_target
 from stuntman.control.params import FrozenMap
 from stuntman.controllers.gait import common as G
@@ -159,6 +178,23 @@ class Walk3DParams(G.GaitParams):
     fail_tilt_deg: float = 35.0
     fail_pelvis_frac: float = 0.70
     hip_half_width_m: float = 0.0905  # lateral distance of each hip joint from the pelvis centre (m)
+    # --- turning ("turn HEADING_DEG": walk toward that world heading; without it the heading is held) ---
+    turn_max_per_step_deg: float = 10.0  # the heading reference moves toward the command at most this far a step
+    turn_swing_rot_frac: float = 0.0  # swing hip rotation: this fraction of the heading error still to turn ...
+    turn_swing_rot_max_deg: float = 25.0  # ... at most this (the foot lands turned toward the new heading)
+    turn_swing_rot_kp_nm_per_rad: float = 60.0  # that soft swing hip rotation PD (N m / rad, N m s / rad) ...
+    turn_swing_rot_kv_nm_s_per_rad: float = 4.0
+    turn_swing_rot_max_nm: float = 15.0  # ... and its torque limit (its reaction reaches the stance foot)
+    turn_close_rot_frac: float = 0.5  # CLOSE: the closing foot turned this fraction of the heading error
+    # --- speed ("speed NAME": walk at a target speed; without it the gait is walk_gait as tuned) ---
+    speed_targets_m_s: FrozenMap = FrozenMap({"slow": 0.8, "normal": 1.3, "fast": 1.8})  # COM speed per name
+    speed_nominal_m_s: float = 1.05  # walk_gait's own steady speed (walk-3d, seeds 0-9): the trim starts at
+    # target - this
+    speed_lean_deg_per_m_s: float = 6.0  # per m/s of speed trim: the trunk leans further forward ...
+    speed_strike_th0_rad_per_m_s: float = 0.15  # ... and the STRIKE swing thigh aims less far ahead
+    speed_ki_per_step: float = 0.3  # each step the trim moves by this times the last step's speed error
+    speed_trim_min_m_s: float = -0.6  # the trim's clamp (m/s)
+    speed_trim_max_m_s: float = 0.2
 
 
 def brake_gait(p: Walk3DParams) -> Gait:
@@ -212,7 +248,7 @@ class Walk3D(G._GaitController):
     builtin = True
     weight = 12
     characters = ("skeleton3d",)
-    accepts = ("stop",)
+    accepts = ("stop", "turn", "speed")
     sustaining = False  # a transition: on success it hands over to balance, whose pre it meets
     eval_horizon_s = 30.0
     eval_steps = 20  # steps the evaluation goal asks for
@@ -255,11 +291,32 @@ class Walk3D(G._GaitController):
         self.gait = self.walk_gait
         self._prev = None
         self.heading0 = 0.0
+        self.heading_ref = 0.0  # the heading the stance hip holds (rad); heading0 until a turn command
+        self.heading_cmd: float | None = None  # the commanded heading (rad), None: hold heading0
         self.strike_v: list[float] = []
+        self.cruise_gait = self.walk_gait  # walk_gait, or its speed-trimmed version after a speed command
+        self.speed_target: float | None = None  # m/s; None: no speed command
+        self.speed_trim = 0.0  # m/s
+        self._strike_com = None  # (t, x, y) of the COM at the last strike
 
     def on_activate(self, s) -> None:
         super().on_activate(s)
-        self.heading0 = s.heading
+        self.heading0 = self.heading_ref = s.heading
+
+    def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:
+        """``stop`` (see ``_GaitController``); ``turn HEADING_DEG``: walk toward that world heading;
+        ``speed NAME``: walk at ``speed_targets_m_s[NAME]`` (the arguments were checked when the command was
+        parsed, ``control.commands``)."""
+        if word == "turn":
+            self.heading_cmd = math.radians(turn_heading_deg(args))
+            return
+        if word == "speed":
+            p = self.params
+            self.speed_target = p.speed_targets_m_s[speed_name(args)]
+            self.speed_trim = self._clamp_trim(self.speed_target - p.speed_nominal_m_s)
+            self._set_cruise_gait()
+            return
+        super().on_command(word, args)
 
     # --- control ------------------------------------------------------------------------------------
     def _rates(self, s, pitch, roll):
@@ -326,7 +383,15 @@ class Walk3D(G._GaitController):
         tgt[ih] = th_sag + p_pelvis
         tgt[ia_b] = th_out - sgn[sw] * r_pelvis
         tgt[ik] = knee
-        tgt[self.i_rot[sw]] = 0.0
+        if self.heading_cmd is None:
+            tgt[self.i_rot[sw]] = 0.0
+        elif self.phase == "close":  # the closing foot turned toward the command, softly
+            err = p.turn_close_rot_frac * math.remainder(self.heading_cmd - s.heading, 2 * math.pi)
+            self._soft_swing_rotation(s, sw, err, kp, kv)
+        else:  # the swing foot turned toward the next step's heading reference (hip rotation + is inward)
+            lim = math.radians(p.turn_swing_rot_max_deg)
+            err = p.turn_swing_rot_frac * math.remainder(self._next_heading_ref() - s.heading, 2 * math.pi)
+            tgt[self.i_rot[sw]] = -sgn[sw] * max(-lim, min(lim, err))
         # swing foot level: sagittal from the leg's pitch chain, coronal from the hip's outward angle
         self._level_swing_foot(q, sw, p_pelvis, p.lift_swing_ankle_deg if lift else p.strike_swing_ankle_deg)
         tgt[self.i_inv[sw]] = q[ia_b] + sgn[sw] * r_pelvis
@@ -338,7 +403,7 @@ class Walk3D(G._GaitController):
         lean = math.radians(g.lean_deg)
         tau_pitch = p.torso_kp_nm_per_rad * (lean - pitch) - p.torso_kv_nm_s_per_rad * pitch_rate
         tau_roll = p.roll_kp_nm_per_rad * (0.0 - roll) - p.roll_kv_nm_s_per_rad * roll_rate
-        dyaw = math.remainder(self.heading0 - s.heading, 2 * math.pi)
+        dyaw = math.remainder(self.heading_ref - s.heading, 2 * math.pi)
         tau_yaw = p.yaw_kp_nm_per_rad * dyaw - p.yaw_kv_nm_s_per_rad * yaw_rate
         tau_sw = {}
         for name, i in (("flex", ih), ("abd", ia_b), ("rot", self.i_rot[sw])):
@@ -351,6 +416,49 @@ class Walk3D(G._GaitController):
         tgt[js] = torque_target(q[js], qd[js], sgn[st] * tau_yaw + tau_sw["rot"], kp[js], kv[js])
         self._swing_arms(q, p_pelvis, p.arm_swing_rad_per_rad)  # arms swing opposite to the legs
         return self._clipped(kp, kv)
+
+    def _soft_swing_rotation(self, s, sw: str, yaw_rad: float, kp, kv) -> None:
+        """Swing hip rotation toward a foot yaw of ``yaw_rad`` from the pelvis heading (+ left; clamped to
+        ``turn_swing_rot_max_deg``) by a soft PD whose torque is at most ``turn_swing_rot_max_nm``: its
+        reaction passes through the stance hip to the stance foot, which must not spin on the ground."""
+        p = self.params
+        lim = math.radians(p.turn_swing_rot_max_deg)
+        j = self.i_rot[sw]
+        want = -self.SGN[sw] * max(-lim, min(lim, yaw_rad))  # hip rotation + is inward on both sides
+        tau = p.turn_swing_rot_kp_nm_per_rad * (want - s.q[j]) - p.turn_swing_rot_kv_nm_s_per_rad * s.qd[j]
+        tau = max(-p.turn_swing_rot_max_nm, min(p.turn_swing_rot_max_nm, tau))
+        self.target[j] = torque_target(s.q[j], s.qd[j], tau, kp[j], kv[j])
+
+    def _clamp_trim(self, u: float) -> float:
+        p = self.params
+        return max(p.speed_trim_min_m_s, min(p.speed_trim_max_m_s, u))
+
+    def _set_cruise_gait(self) -> None:
+        """``cruise_gait``: ``walk_gait`` with the speed trim (lean and STRIKE theta_0); the walking gait
+        unless braking."""
+        p, g, u = self.params, self.walk_gait, self.speed_trim
+        self.cruise_gait = dataclasses.replace(
+            g, lean_deg=g.lean_deg + p.speed_lean_deg_per_m_s * u,
+            strike=(g.strike[0] - p.speed_strike_th0_rad_per_m_s * u, g.strike[1], g.strike[2]))
+        if not self.stop_requested:
+            self.gait = self.cruise_gait
+
+    def _speed_step(self, s) -> None:
+        """At a strike after a speed command: the trim integrates the error of the last step's mean COM
+        speed (horizontal, world frame)."""
+        c = (s.t, float(s.com[0]), float(s.com[1]))
+        last, self._strike_com = self._strike_com, c
+        if self.speed_target is None or last is None or self.stop_requested or c[0] <= last[0]:
+            return
+        v = math.hypot(c[1] - last[1], c[2] - last[2]) / (c[0] - last[0])
+        self.speed_trim = self._clamp_trim(self.speed_trim + self.params.speed_ki_per_step * (self.speed_target - v))
+        self._set_cruise_gait()
+
+    def _next_heading_ref(self) -> float:
+        """The heading reference of the next step: ``turn_max_per_step_deg`` at most closer to the command."""
+        lim = math.radians(self.params.turn_max_per_step_deg)
+        err = math.remainder(self.heading_cmd - self.heading_ref, 2 * math.pi)
+        return self.heading_ref + max(-lim, min(lim, err))
 
     def _close_angles(self, s, st, sw, t):
         """CLOSE step: swing thigh world angles that put the ankle beside the stance ankle."""
@@ -388,6 +496,9 @@ class Walk3D(G._GaitController):
             self.phase, self.t_phase = "settle", s.t
             return
         self._check_step_goal()
+        self._speed_step(s)
+        if self.heading_cmd is not None:  # the heading reference steps toward the command
+            self.heading_ref = self._next_heading_ref()
         self.stance = OTHER[self.stance]
         self.t_phase = self.t_step = s.t
         if self.stop_requested:
@@ -397,7 +508,7 @@ class Walk3D(G._GaitController):
                 self.phase = "close"
                 return
             self.braking_steps += 1
-            self.gait = blend_gait(self.walk_gait, self.brake_gait,
+            self.gait = blend_gait(self.cruise_gait, self.brake_gait,
                                    min(1.0, self.braking_steps / max(1, p.brake_ramp_steps)))
         self.phase = "lift"
 
