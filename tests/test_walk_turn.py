@@ -94,14 +94,14 @@ def test_turn_is_limited_per_step():
     """A 90 deg command is reached over several steps (turn_max_per_step_deg), not at once: two strikes
     after the command the walk has turned at most about two steps' worth, and it goes on turning."""
     sc = Scenario(name="probe-turn", description="probe", characters=[CharacterConfig("skeleton3d", "c0")],
-                  duration_s=6.0, pools={"c0": ["balance", "walk", "default"]}, script=["1.0 walk", "3.0 turn 90"])
+                  duration_s=7.0, pools={"c0": ["balance", "walk", "default"]}, script=["1.0 walk", "3.0 turn 90"])
     ses, rec = _drive(sc)
     walk = ses.sups[0].by_name["walk"]
     limit = walk.params.turn_max_per_step_deg
     t2 = [t for t in walk.strike_times if t > 3.1][1]  # the command acts at 3.0-3.1 s (seeded jitter)
     h2 = math.degrees(rec[np.searchsorted(rec[:, 0], t2), 1])
     assert h2 <= 2 * limit + 8.0, (h2, t2)
-    assert _mean_heading_deg(rec, 5.3, 6.0) > 50.0
+    assert _mean_heading_deg(rec, 6.3, 7.0) > 50.0
     assert ses.sups[0].active.name == "walk"
 
 

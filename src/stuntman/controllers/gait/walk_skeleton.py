@@ -72,10 +72,15 @@ Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``
     push U[0, 40] N for 0.3 s, target offsets U[-0.03, 0.03] rad): 19/20 (48/50 with seed 1). 0.2 s
     pelvis pushes mid-gait (3 seeds each): 100 N forward 3/3, 200 N back 3/3, 150 N left 3/3,
     50 N right 2/3, 150 N right 0/3 (a push to the right while on the left stance is the weak case).
-    ``walk-turn`` (``turn 90`` at 4 s, ``turn 0`` at 11 s, ``stop`` at 18 s; ``benchmarks/walk_turn.py``):
-    see docs/results.md. ``speed``: slow reaches 0.80 m/s; normal and fast saturate at the trim's upper
-    clamp, about 1.1 m/s (a larger lean or other single-term changes of the tuned gait fall): 1.3 and
-    1.8 m/s need gaits tuned for them.
+    ``walk-turn`` (``turn 90`` at 4 s, ``turn 0`` at 11 s, ``stop`` at 18 s; ``benchmarks/walk_turn.py``),
+    seeds 0-4: 5/5 balance -> walk -> balance, standing; heading within 1 deg of 90 and of 0 (mean over
+    the two steps before the next command); 90 deg turned in 4.0-4.1 s at 1.0 m/s; final standing
+    heading 7.8-12.2 deg off (the stop's closing step and settle twist the feet on the ground, as they
+    do in walk-3d, whose stop ends 12-26 deg off the walking heading). ``turn -90`` and ``turn 180``
+    (seeds 0-2) 3/3 each; at 10 deg a step ``turn -90`` fell on seed 0, at 15 deg 3 of 5 walk-turn
+    seeds fell. ``speed`` (seeds 0-4, speed over 7-14 s): slow 0.77-0.81 m/s (its stop 4/5); normal
+    and fast saturate at the trim's upper clamp, 1.05-1.11 m/s (a larger lean, or other single-term
+    changes of the tuned gait, fall): 1.3 and 1.8 m/s need gaits tuned for those speeds.
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
@@ -179,7 +184,7 @@ class Walk3DParams(G.GaitParams):
     fail_pelvis_frac: float = 0.70
     hip_half_width_m: float = 0.0905  # lateral distance of each hip joint from the pelvis centre (m)
     # --- turning ("turn HEADING_DEG": walk toward that world heading; without it the heading is held) ---
-    turn_max_per_step_deg: float = 10.0  # the heading reference moves toward the command at most this far a step
+    turn_max_per_step_deg: float = 7.0  # the heading reference moves toward the command at most this far a step
     turn_swing_rot_frac: float = 0.0  # swing hip rotation: this fraction of the heading error still to turn ...
     turn_swing_rot_max_deg: float = 25.0  # ... at most this (the foot lands turned toward the new heading)
     turn_swing_rot_kp_nm_per_rad: float = 60.0  # that soft swing hip rotation PD (N m / rad, N m s / rad) ...
