@@ -108,7 +108,8 @@ def main() -> None:
         print(f"walk-turn post-condition: {sum(x['ok'] for x in rows)}/{len(rows)}; mean |final error| "
               f"{np.mean([abs(x['err_final']) for x in rows]):.1f} deg")
     if a.speeds:
-        print(f"{'speed':>6} {'seed':>4} {'target':>6} {'v m/s':>6} {'steps/s':>7} {'step m':>6} {'stand':>5}  sequence")
+        print(f"{'speed':>6} {'seed':>4} {'target':>6} {'v m/s':>6} {'steps/s':>7} {'step m':>6} {'stand':>5}  "
+              "sequence")
         for name in a.speeds:
             for seed in a.seeds:
                 x = speed_row(name, seed)
