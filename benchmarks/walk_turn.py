@@ -5,10 +5,12 @@
 
 Per ``walk-turn`` seed: the controller sequence, standing at the end, the heading error (deg) at each
 command that follows a turn (the mean heading over the two steps before it: what the walk reached for
-the previous one), the final standing
-heading error, the mean COM speed while walking, and the time the 90 deg turn took (the heading within
-``HEADING_TOL_DEG`` of 90). Per ``--speeds`` name and seed: ``1.0 walk``, ``3.0 speed NAME``, ``14.0 stop``
-on flat ground; the mean COM speed over 7-14 s, cadence and step length, the sequence and standing.
+the previous one), the heading error at the hand-over to balance (walk's success) and at the end
+(standing; balance holds no heading, and a twisted stance can creep round on the soft contacts by a
+degree or two a second), the mean COM speed while walking, and the time the 90 deg turn took (the
+heading within ``HEADING_TOL_DEG`` of 90). Per ``--speeds`` name and seed: ``1.0 walk``,
+``3.0 speed NAME``, ``14.0 stop`` on flat ground; the mean COM speed over 7-14 s, cadence and step
+length, the sequence and standing.
 The post-condition of walk-turn (``scenarios.walk3d``) is printed as ok/FAIL per seed.
 """
 
@@ -56,6 +58,9 @@ def walk_turn_row(seed: int) -> dict:
     e_left = err_deg(heading_before(rec, W.TURN_BACK_T_S), 90.0)
     e_back = err_deg(heading_before(rec, W.TURN_STOP_T_S), 0.0)
     e_final = err_deg(math.degrees(rec[-1, 1]), 0.0)
+    handover = [e["t"] for e in r.events if e["event"] == "success" and e["controller"] == "walk"]
+    e_hand = (err_deg(math.degrees(rec[min(np.searchsorted(rec[:, 0], handover[0]), len(rec) - 1), 1]), 0.0)
+              if handover else float("nan"))
     m = (rec[:, 0] >= W.TURN_LEFT_T_S) & (rec[:, 0] < W.TURN_BACK_T_S)
     near = np.nonzero(np.abs(np.degrees(rec[m, 1]) - 90.0) < W.HEADING_TOL_DEG)[0]
     t_turn = rec[m][near[0], 0] - W.TURN_LEFT_T_S if len(near) else float("nan")
@@ -66,7 +71,7 @@ def walk_turn_row(seed: int) -> dict:
     ok = (seq == ["balance", "walk", "balance"] and final["standing"] and abs(e_left) <= W.HEADING_TOL_DEG
           and abs(e_back) <= W.HEADING_TOL_DEG and abs(e_final) <= W.FINAL_HEADING_TOL_DEG)
     return {"seed": seed, "sequence": seq, "standing": final["standing"], "err_90": e_left, "err_0": e_back,
-            "err_final": e_final, "speed": speed, "t_turn90": t_turn, "ok": ok}
+            "err_final": e_final, "err_handover": e_hand, "speed": speed, "t_turn90": t_turn, "ok": ok}
 
 
 def speed_row(name: str, seed: int) -> dict:
@@ -96,14 +101,14 @@ def main() -> None:
         print(f"walk-turn: turn 90 at {W.TURN_LEFT_T_S:g} s, turn 0 at {W.TURN_BACK_T_S:g} s, stop at "
               f"{W.TURN_STOP_T_S:g} s; heading errors in deg (walking: tol {W.HEADING_TOL_DEG:g}; final "
               f"standing: tol {W.FINAL_HEADING_TOL_DEG:g})")
-        print(f"{'seed':>4} {'sequence':<28} {'stand':>5} {'err@90':>7} {'err@0':>7} {'final':>7} "
+        print(f"{'seed':>4} {'sequence':<28} {'stand':>5} {'err@90':>7} {'err@0':>7} {'hand':>7} {'final':>7} "
               f"{'v m/s':>6} {'t90 s':>6}  post")
         rows = []
         for seed in a.seeds:
             x = walk_turn_row(seed)
             rows.append(x)
             print(f"{seed:>4} {' > '.join(x['sequence']):<28} {str(x['standing']):>5} {x['err_90']:7.1f} "
-                  f"{x['err_0']:7.1f} {x['err_final']:7.1f} {x['speed']:6.2f} {x['t_turn90']:6.2f}  "
+                  f"{x['err_0']:7.1f} {x['err_handover']:7.1f} {x['err_final']:7.1f} {x['speed']:6.2f} {x['t_turn90']:6.2f}  "
                   f"{'ok' if x['ok'] else 'FAIL'}", flush=True)
         print(f"walk-turn post-condition: {sum(x['ok'] for x in rows)}/{len(rows)}; mean |final error| "
               f"{np.mean([abs(x['err_final']) for x in rows]):.1f} deg")

@@ -74,9 +74,10 @@ Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``
     50 N right 2/3, 150 N right 0/3 (a push to the right while on the left stance is the weak case).
     ``walk-turn`` (``turn 90`` at 4 s, ``turn 0`` at 11 s, ``stop`` at 18 s; ``benchmarks/walk_turn.py``),
     seeds 0-4: 5/5 balance -> walk -> balance, standing; heading within 1 deg of 90 and of 0 (mean over
-    the two steps before the next command); 90 deg turned in 4.0-4.1 s at 1.0 m/s; final standing
-    heading 7.8-12.2 deg off (the stop's closing step and settle twist the feet on the ground, as they
-    do in walk-3d, whose stop ends 12-26 deg off the walking heading). ``turn -90`` and ``turn 180``
+    the two steps before the next command); 90 deg turned in 4.0-4.1 s at 1.0 m/s; the heading 5.0-7.5
+    deg off at the hand-over to balance (the stop's closing step and settle twist the feet on the
+    ground, as they do in walk-3d, whose stop ends 12-26 deg off the walking heading) and 7.8-12.2 deg
+    off at the end (balance, which holds no heading, lets a twisted stance creep round by 1-2 deg/s). ``turn -90`` and ``turn 180``
     (seeds 0-2) 3/3 each; at 10 deg a step ``turn -90`` fell on seed 0, at 15 deg 3 of 5 walk-turn
     seeds fell. ``speed`` (seeds 0-4, speed over 7-14 s): slow 0.77-0.81 m/s (its stop 4/5); normal
     and fast saturate at the trim's upper clamp, 1.05-1.11 m/s (a larger lean, or other single-term
