@@ -73,11 +73,14 @@ Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``
     pelvis pushes mid-gait (3 seeds each): 100 N forward 3/3, 200 N back 3/3, 150 N left 3/3,
     50 N right 2/3, 150 N right 0/3 (a push to the right while on the left stance is the weak case).
     ``walk-turn`` (``turn 90`` at 4 s, ``turn 0`` at 11 s, ``stop`` at 18 s; ``benchmarks/walk_turn.py``),
-    seeds 0-4: 5/5 balance -> walk -> balance, standing; heading within 1 deg of 90 and of 0 (mean over
-    the two steps before the next command); 90 deg turned in 4.0-4.1 s at 1.0 m/s; the heading 5.0-7.5
-    deg off at the hand-over to balance (the stop's closing step and settle twist the feet on the
-    ground, as they do in walk-3d, whose stop ends 12-26 deg off the walking heading) and 7.8-12.2 deg
-    off at the end (balance, which holds no heading, lets a twisted stance creep round by 1-2 deg/s). ``turn -90`` and ``turn 180``
+    seeds 0-9: 8/10 balance -> walk -> balance, standing (seeds 8 and 9 fall in SETTLE after the stop:
+    a foot lifts and the two-foot balance law loses the COM); the heading within 1.4 deg of 90 and of
+    0 (mean over the two steps before the next command) on all ten; 90 deg turned in 4.0-4.1 s at
+    1.0 m/s; on the eight, the heading 5.0-9.1 deg off at the hand-over to balance (the stop's closing step and settle twist the feet on the
+    ground, as they do in walk-3d, whose stop ends 12-26 deg off the walking heading) and 7.8-13.4 deg
+    off at the end (balance, which holds no heading, lets a twisted stance creep round by 1-2 deg/s).
+    With the closing foot's hip rotation stiff at 0 (``turn_close_rot_frac`` 0) 9/10 stand, 9.8-19.7
+    deg off at the end. ``turn -90`` and ``turn 180``
     (seeds 0-2) 3/3 each; at 10 deg a step ``turn -90`` fell on seed 0, at 15 deg 3 of 5 walk-turn
     seeds fell. ``speed`` (seeds 0-4, speed over 7-14 s): slow 0.77-0.81 m/s (its stop 4/5); normal
     and fast saturate at the trim's upper clamp, 1.05-1.11 m/s (a larger lean, or other single-term
@@ -192,6 +195,7 @@ class Walk3DParams(G.GaitParams):
     turn_swing_rot_kv_nm_s_per_rad: float = 4.0
     turn_swing_rot_max_nm: float = 15.0  # ... and its torque limit (its reaction reaches the stance foot)
     turn_close_rot_frac: float = 0.5  # CLOSE: the closing foot turned this fraction of the heading error
+    # (softly, by the PD above; 0: held stiffly at 0 as without a turn command)
     # --- speed ("speed NAME": walk at a target speed; without it the gait is walk_gait as tuned) ---
     speed_targets_m_s: FrozenMap = FrozenMap({"slow": 0.8, "normal": 1.3, "fast": 1.8})  # COM speed per name
     speed_nominal_m_s: float = 1.05  # walk_gait's own steady speed (walk-3d, seeds 0-9): the trim starts at
@@ -389,7 +393,7 @@ class Walk3D(G._GaitController):
         tgt[ih] = th_sag + p_pelvis
         tgt[ia_b] = th_out - sgn[sw] * r_pelvis
         tgt[ik] = knee
-        if self.heading_cmd is None:
+        if self.heading_cmd is None or (self.phase == "close" and p.turn_close_rot_frac == 0.0):
             tgt[self.i_rot[sw]] = 0.0
         elif self.phase == "close":  # the closing foot turned toward the command, softly
             err = p.turn_close_rot_frac * math.remainder(self.heading_cmd - s.heading, 2 * math.pi)
