@@ -8,12 +8,14 @@ import dataclasses
 import pytest
 
 import stuntman
+from stuntman.control.params import FrozenMap
 from stuntman.controllers.getup.rollover import Rollover
-from stuntman.controllers.getup.supine_to_standing import SupineToStandingParams, roll_params
+from stuntman.controllers.getup.supine_to_standing import SupineToStanding, SupineToStandingParams, roll_params
 
 LIMITS = {"torque_velocity": "1", "floor_contact": "damped"}  # the human limits and the damped floor
 UP_AT_S = 8.0  # supine-rise under LIMITS: the roll ends at ~3.0 s and the body is on hands and feet by ~7 s
 PELVIS_UP_M = 0.45  # on hands and feet the pelvis is ~0.58 m up; lying, ~0.12 m
+ROLL_S = 5.0  # the female body's reaching roll hands over at ~3.6 s under LIMITS
 
 
 def test_roll_params_change_only_the_landing():
@@ -22,6 +24,30 @@ def test_roll_params_change_only_the_landing():
     assert r.roll_land_deg == p.land_deg and r.straight_knee_max_deg == p.land_knee_max_deg
     same = {f.name for f in dataclasses.fields(own)} - {"roll_land_deg", "straight_knee_max_deg", "straight_hip_flex_deg"}
     assert all(getattr(r, n) == getattr(own, n) for n in same)
+
+
+def _female_roll(prm=None):
+    """supine-rise, 1.74 m female body, under LIMITS, cut at ROLL_S: the events (with ``prm``: those params)."""
+    from stuntman.controllers.getup import supine_to_standing as S
+
+    orig = S.resolve_params
+    if prm is not None:
+        S.resolve_params = lambda cls, given: prm if given is None else orig(cls, given)
+    try:
+        r = stuntman.run("supine-rise", seed=0, write=False, duration=ROLL_S, params={**LIMITS, "sex": "female"})
+    finally:
+        S.resolve_params = orig
+    return [(e["event"], e["controller"]) for e in r.events]
+
+
+def test_a_stalled_roll_reaches_further_and_turns_over():
+    # The female body's roll stalls on its back in rollover's "prep" pose (trunk_fwd z 0.74, then rolling
+    # back) and rollover fails on its safeguard; with the reach (the shipped params) it turns face down.
+    events = _female_roll()
+    assert ("success", "supine-to-standing/rollover") in events, events
+    assert not [e for e in events if e[0] == "failure"], events
+    plain = _female_roll(SupineToStanding.default_params().replace(prep_deg=FrozenMap({}), over_deg=FrozenMap({})))
+    assert ("failure", "supine-to-standing/rollover") in plain, plain
 
 
 @pytest.mark.parametrize("seed", [1, 2])
