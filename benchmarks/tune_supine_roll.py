@@ -39,7 +39,12 @@ EPISODES_ROLL = (({**LIMITS}, 0, ROLL_S), ({}, 1, ROLL_S), ({**LIMITS, "sex": "f
                  ({**LIMITS, **SMALL}, 3, ROLL_S), ({**LIMITS, **LARGE}, 4, ROLL_S), ({**LIMITS, "sex": "female"}, 5, ROLL_S))
 EPISODES_UP = (({**LIMITS}, 0, UP_S), ({}, 1, UP_S), ({}, 8, UP_S), ({}, 6, UP_S), ({**LIMITS}, 7, UP_S),
                ({**LIMITS, "sex": "female"}, 2, ROLL_S), ({**LIMITS, **SMALL}, 3, ROLL_S), ({**LIMITS, **LARGE}, 4, UP_S))
-EPISODES = {"roll": EPISODES_ROLL, "up": EPISODES_UP}
+# the bodies whose roll stalls (the reach's only users), with and without the limits. Tried from the shipped
+# reach (--start current --sigma-deg 8 --generations 8 --popsize 8): 1/6 -> 2/6, not adopted; without the
+# limits the female bodies' roll fails in its landing (lying on the forearm, rolling back), not in a stall.
+EPISODES_REACH = (({**LIMITS, "sex": "female"}, 2, ROLL_S), ({"sex": "female"}, 0, ROLL_S), ({"sex": "female"}, 1, ROLL_S),
+                  ({**LIMITS, **SMALL}, 1, ROLL_S), ({**SMALL}, 0, ROLL_S), ({**SMALL}, 2, ROLL_S))
+EPISODES = {"roll": EPISODES_ROLL, "up": EPISODES_UP, "reach": EPISODES_REACH}
 # (keyframe, joint, lo, hi) in degrees: the roll's reach across (the top leg and arm, the trunk's twist and bend)
 FIELDS = (("prep", "hip_flexion_r", 20, 120), ("prep", "hip_abduction_r", -25, 20), ("prep", "knee_flexion_r", 20, 130),
           ("prep", "hip_rotation_r", -30, 40), ("prep", "shoulder_flexion_r", 40, 170),
