@@ -10,7 +10,7 @@ reaches its squat route in 10 of 10, as from its own nominal start (what still f
 ``prone-to-standing``'s stance on the feet at ~16 s, as it does from its nominal start).
 
 A roll that stalls on the back reaches further (``_ReachingRoll``, the reach tuned by
-``benchmarks/tune_supine_roll.py``, params file ``supine-to-standing.json``): the 1.74 m female body's roll
+``tools/probes/tune_supine_roll.py``, params file ``supine-to-standing.json``): the 1.74 m female body's roll
 stalled in every seed tried (0-2, with and without the limits) and now turns face down (under the limits in
 3.5-3.8 s); the default male body never stalls, so its runs are those of ``rollover``'s own keyframes.
 
@@ -40,7 +40,7 @@ class SupineToStandingParams(Params):
     The roll's end, where ``prone-to-standing`` takes over: ``rollover``'s keyframes unchanged, its landing
     pose replaced by ``land_deg`` and its straightness test (``rollover``'s post-condition) widened to
     ``land_knee_max_deg`` / ``land_hip_flex_deg`` so that the bent legs count as lying extended. The reach
-    of a stalled roll: ``prep_deg``, ``over_deg`` (tuned: ``benchmarks/tune_supine_roll.py``) and its trigger
+    of a stalled roll: ``prep_deg``, ``over_deg`` (tuned: ``tools/probes/tune_supine_roll.py``) and its trigger
     ``reach_*``."""
 
     # Prone, hips 25 and knees 40 deg flexed, shoulders 14 deg abducted, elbows 24 deg: the posture

@@ -2,7 +2,7 @@
 entries that replace those of ``rollover``'s "prep" and "over" keyframes once the roll has stalled on the
 back), scored over bodies with and without the human torque-velocity limits and the damped floor.
 
-    python benchmarks/tune_supine_roll.py --generations 10 --popsize 10 --out /tmp/roll.json
+    python tools/probes/tune_supine_roll.py --generations 10 --popsize 10 --out /tmp/roll.json
 
 Why not ``stuntman tune``: its episodes start the controller alone with the kind's torque-velocity default
 (off for the skeleton) and score the whole composite over its 16 s horizon; this harness runs ``supine-rise``
@@ -138,7 +138,7 @@ def main(argv=None) -> int:
     from stuntman.control.params import write_params_file
 
     commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
-    prov = {"command": "python benchmarks/tune_supine_roll.py " + " ".join(argv if argv is not None else sys.argv[1:]),
+    prov = {"command": "python tools/probes/tune_supine_roll.py " + " ".join(argv if argv is not None else sys.argv[1:]),
             "git_commit": commit,
             "objective": {"minimise": f"-success_rate + {TIME_WEIGHT} * mean(roll hand-over time / {ROLL_S} s; "
                                       f"{ROLL_S} s for a failure)",
