@@ -45,6 +45,7 @@ import mujoco
 import numpy as np
 
 from stuntman.sim.constants import GRAVITY  # noqa: F401 (also imported from here)
+from stuntman.sim.databuf import DataView
 from stuntman.sim.geometry import convex_hull, hull_edges, interval_signed_distance, signed_distance
 from stuntman.sim.world import Character, World  # noqa: F401
 
@@ -358,11 +359,19 @@ class SensorSuite:
         m = world.model
         # gather buffers: the values every update copies from MjData, for all characters at once; each
         # character's private arrays are views of them (see _gather_indices)
+        # one gather buffer, filled by one ``take`` per update from a flat view of MjData (sim.databuf):
+        # [q | qd | com, com_vel (6 per character) | root, left foot, right foot positions (9) | torso
+        # xmat and the root's first two xmat entries (11) | head COM height (1) | planar root pitch, rate]
         nus = [ch.nu for ch in world.characters]
         offs = np.concatenate([[0], np.cumsum(nus)]).astype(int).tolist()
-        self._q_buf, self._qd_buf = np.zeros(offs[-1]), np.zeros(offs[-1])
-        self._sd_buf = np.zeros(6 * len(world.characters))  # com, com_vel per character
-        self._xpos_buf = np.zeros(9 * len(world.characters))  # root, left foot, right foot per character
+        nc, nq = len(world.characters), offs[-1]
+        n_planar = sum(1 for ch in world.characters if ch.info.planar)
+        self._sc0 = 2 * nq  # where the values read as Python floats start
+        self._gather = np.zeros(2 * nq + 27 * nc + 2 * n_planar)
+        self._q_buf, self._qd_buf = self._gather[:nq], self._gather[nq:2 * nq]
+        self._sd_buf = self._gather[self._sc0:self._sc0 + 6 * nc]  # com, com_vel per character
+        self._xpos_buf = self._gather[self._sc0 + 6 * nc:self._sc0 + 15 * nc]  # root, feet per character
+        self._scalars = self._gather[self._sc0:]
         self.sensors = [Sensors(world, ch, {"q": self._q_buf[offs[i]:offs[i + 1]],
                                             "qd": self._qd_buf[offs[i]:offs[i + 1]],
                                             "com": self._sd_buf[6 * i:6 * i + 3],
@@ -436,11 +445,20 @@ class SensorSuite:
         self._bind(world.data)
 
     def _bind(self, d) -> None:
-        """Keep views of the MjData arrays the update reads (their buffers live as long as ``d`` does)."""
+        """Keep views of the MjData arrays the update reads (their buffers live as long as ``d`` does) and
+        the positions of every gathered value in one flat view of them (the layout of ``_gather``)."""
         self._data = d
         self._qpos, self._qvel, self._sensordata = d.qpos, d.qvel, d.sensordata
         self._xpos, self._xmat = d.xpos.reshape(-1), d.xmat.reshape(-1)
         self._xipos, self._geom_xpos = d.xipos.reshape(-1), d.geom_xpos
+        view = DataView(d, ("qpos", "qvel", "sensordata", "xpos", "xmat", "xipos"))
+        self._flat = view.flat
+        self._gather_idx = np.array(
+            view.index("qpos", self._q_idx) + view.index("qvel", self._qd_idx) + view.index("sensordata", self._sd_idx)
+            + view.index("xpos", self._xpos_idx) + view.index("xmat", self._xmat_idx)
+            + view.index("xipos", self._xipos_idx) + view.index("qpos", self._pitch_q)
+            + view.index("qvel", self._pitch_v), dtype=np.intp)
+        assert len(self._gather_idx) == len(self._gather)
 
     def update(self) -> list[Sensors]:
         d = self.world.data
@@ -479,17 +497,13 @@ class SensorSuite:
                         hands[o1][hand_side[g1]] = True
         # every character's values, one gather per source array (``mode="clip"``: the indices are valid,
         # and the default mode would copy through a temporary buffer), then as Python floats
-        qpos, qvel = self._qpos, self._qvel
-        qpos.take(self._q_idx, out=self._q_buf, mode="clip")
-        qvel.take(self._qd_idx, out=self._qd_buf, mode="clip")
-        self._sensordata.take(self._sd_idx, out=self._sd_buf, mode="clip")
-        sd = self._sd_buf.tolist()
-        self._xpos.take(self._xpos_idx, out=self._xpos_buf, mode="clip")
-        xp = self._xpos_buf.tolist()
-        xm = self._xmat.take(self._xmat_idx).tolist()
-        head_z = self._xipos.take(self._xipos_idx).tolist()
-        if len(self._pitch_q):
-            pitch_q, pitch_v = self._qpos.take(self._pitch_q).tolist(), self._qvel.take(self._pitch_v).tolist()
+        self._flat.take(self._gather_idx, out=self._gather, mode="clip")
+        vals = self._scalars.tolist()
+        nc = len(self.sensors)
+        sd, xp, xm = vals[:6 * nc], vals[6 * nc:15 * nc], vals[15 * nc:26 * nc]
+        head_z = vals[26 * nc:27 * nc]
+        n_planar = (len(vals) - 27 * nc) // 2
+        pitch_q, pitch_v = vals[27 * nc:27 * nc + n_planar], vals[27 * nc + n_planar:]
         ip = 0  # index into the planar characters' root pitch values
         frame = None  # d.contact.frame, read only for the contacts that give a foot's plane
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
@@ -563,7 +577,7 @@ class SensorSuite:
                     touching.add(g)
                     if side_ not in planes:  # the contact normal: the first row of the contact's frame
                         if frame is None:
-                            frame = d.contact.frame
+                            frame = contact.frame  # (the contact list read once per update)
                         fr = frame[j].tolist()
                         n = fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]]
                         planes[side_] = (p, n)
