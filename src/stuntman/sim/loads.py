@@ -44,6 +44,7 @@ import mujoco
 import numpy as np
 
 from stuntman.sim.constants import GRAVITY
+from stuntman.sim.databuf import DataView
 
 G = GRAVITY  # m/s2 (sim.constants)
 REFINE_FORCE_BW = 1.0  # a body part above this load that changed by more than REFINE_CHANGE_BW since the
@@ -166,7 +167,7 @@ class Loads:
         self._boxes = self._static_tops(m, d, own)
         # views into MjData's fixed buffers, made once (each attribute access would make a new array)
         self._gz = d.geom_xpos[self.gslice, 2]
-        self._qpos, self._qvel, self._afrc = d.qpos, d.qvel, d.actuator_force
+        self._qpos = d.qpos
         self._z_prev = self._gz.copy()
         self._approach = np.zeros_like(self._z_prev)
         self._approach_thr = REFINE_APPROACH_MPS * self.chunk_dt
@@ -182,8 +183,15 @@ class Loads:
         self._stop_all = np.zeros((n, nh_all + 1))  # + the column of dropped rows
         self.stop = self._stop_all[:, :nh_all]  # N m, force of the joint-limit constraint (max of the chunk where refined)
         self.q = np.zeros((n, nh_all))  # rad, where a stop acts (which stop: the side of the mid-range)
-        self.speed = np.zeros((n, nh_all))  # rad/s
-        self.act_torque = np.zeros((n, nh_all))  # N m, the actuators' (the muscles')
+        # joint speeds and actuator torques side by side, gathered by one take per sample from a flat view of
+        # MjData's qvel and actuator_force (sim.databuf)
+        self._sa = np.zeros((n, 2 * nh_all))
+        self.speed = self._sa[:, :nh_all]  # rad/s
+        self.act_torque = self._sa[:, nh_all:]  # N m, the actuators' (the muscles')
+        view = DataView(d, ("qvel", "actuator_force"))
+        self._flat = view.flat
+        self._sa_idx = np.array(view.index("qvel", self.hinge_dadr) + view.index("actuator_force", self.act_ids),
+                                dtype=np.intp)
         self.neck_axial = np.zeros((n, len(self.chars)))  # N, > 0 compression (refined chunks: largest |.|)
         self.refined = np.zeros(n, bool)
         self.i = 0
@@ -200,6 +208,11 @@ class Loads:
         # one character (or all of one weight): one threshold, compared with the largest square directly
         f2 = self._refine_f2
         self._refine_f2_one = float(f2[0]) if bool(np.all(f2 == f2[0])) else None
+        # the first filter of a plain sample: the sum of the squares of every body's force components (one dot
+        # product) at most the smallest squared threshold, a further hair low (1e-12, far above the rounding of
+        # the sums), means no body's square exceeds its threshold: the test of squares is then skipped
+        self._total_f2_thr = float(f2.min()) * (1.0 - 1e-12)
+        self._force_flat = self.force.reshape(n, -1)  # a view: each sample's forces as one vector
         self._ftmp = np.zeros((nb_all, 3))  # the refined steps' samples
         self._stop_tmp = np.zeros(nh_all + 1)
         self.refined_steps = 0
@@ -359,8 +372,11 @@ class Loads:
             self.mj_step_s += time.perf_counter() - t0
             mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext (the neck's axial force: refined chunks only)
             F3 = self.force[i]
-            self._forces(F3)
-            if self._stops(self._stop_all[i]):
+            if self._block:  # _forces, inline (every chunk)
+                np.subtract(self._xfrc_lin, self._cfrc_lin, out=F3)
+            else:
+                self._forces(F3)
+            if d.nl and self._stops(self._stop_all[i]):
                 self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
             f_now = None
             self._ring_n = 0
@@ -376,9 +392,9 @@ class Loads:
                     self.unresolved[c.name] += 1
                 before[k] = tk
         self.t[i] = float(d.time) - self.dt
-        # (``mode="clip"``: the indices are valid, and the default mode copies through a temporary buffer)
-        self._qvel.take(self.hinge_dadr, out=self.speed[i], mode="clip")
-        self._afrc.take(self.act_ids, out=self.act_torque[i], mode="clip")
+        # speed and act_torque (``mode="clip"``: the indices are valid, and the default mode copies through a
+        # temporary buffer)
+        self._flat.take(self._sa_idx, out=self._sa[i], mode="clip")
         self._refine = self._look_ahead(F3, f_now, touch)
         if self._refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
             self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
@@ -413,15 +429,17 @@ class Loads:
         ``F3``: this sample's contact forces (bodies, 3) and ``touch`` whether each head touches, or
         ``f_now``: the force magnitudes."""
         if F3 is not None:  # a plain sample: is some body's force above its threshold? (squares, cheap)
-            n2 = self._n2
-            np.vecdot(F3, F3, out=n2)  # squared magnitudes (only a filter: the exact test decides)
-            one = self._refine_f2_one
-            if one is None:
-                np.subtract(n2, self._refine_f2, out=n2)
             refine = False
-            if n2.item(n2.argmax()) > (0.0 if one is None else one):  # yes, possibly: the exact test
-                f_now = np.sqrt(np.einsum("ij,ij->i", F3, F3))
-                refine = self._force_rule(f_now)
+            row = self._force_flat[self.i]  # F3 as one vector
+            if row.dot(row) > self._total_f2_thr:  # possibly (see _total_f2_thr): the squares per body
+                n2 = self._n2
+                np.vecdot(F3, F3, out=n2)  # squared magnitudes (only a filter: the exact test decides)
+                one = self._refine_f2_one
+                if one is None:
+                    np.subtract(n2, self._refine_f2, out=n2)
+                if n2.item(n2.argmax()) > (0.0 if one is None else one):  # yes, possibly: the exact test
+                    f_now = np.sqrt(np.einsum("ij,ij->i", F3, F3))
+                    refine = self._force_rule(f_now)
             self._prev = self.i  # this row's magnitudes, formed if the next sample needs them
         else:
             refine = self._force_rule(f_now)
@@ -430,7 +448,7 @@ class Loads:
             self.triggers["force"] += 1
         z, ap = self._gz, self._approach
         np.subtract(self._z_prev, z, out=ap)
-        np.copyto(self._z_prev, z)
+        self._z_prev[:] = z  # (np.copyto's Python-level dispatch costs more than the copy)
         if not refine and ap.item(ap.argmax()) > self._approach_thr:
             fast = self._approach > self._approach_thr
             speed = self._approach / self.chunk_dt
