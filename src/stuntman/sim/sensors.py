@@ -128,7 +128,8 @@ class Sensors:
         self._non_foot_contact = False
         self.object_contact: tuple[str, ...] = ()
         self.hand_contact = {"l": False, "r": False}
-        self._touches: list = []  # this tick's (body index, foot side, point, geom, contact index) of each contact
+        self._touch_bj: list = []  # this tick's (body index, contact index) of each contact, in contact order
+        self._touch_pos: list | None = None  # this tick's contact points (d.contact.pos as lists)
         self._contact_points: dict | None = {}
         self.ankle_pos = {"l": [0.0, 0.0, 0.0], "r": [0.0, 0.0, 0.0]}
         self.root_pitch = 0.0
@@ -248,8 +249,9 @@ class Sensors:
         if cps is None:
             cps = self._contact_points = {}
             names = self.character.body_names
-            for b, _, p, _, _ in self._touches:
-                cps.setdefault(names[b], []).append(p)
+            pos = self._touch_pos
+            for b, j in self._touch_bj:
+                cps.setdefault(names[b], []).append(pos[j])
         return cps
 
     @property
@@ -442,6 +444,9 @@ class SensorSuite:
         self._qd_idx = np.concatenate([ch.hinge_dadr for ch in world.characters]).astype(np.int64)
         self._xmat_idx, self._xipos_idx = np.array(xmat_idx), np.array(xipos_idx)
         self._pitch_q, self._pitch_v = np.array(pitch_q, dtype=np.int64), np.array(pitch_v, dtype=np.int64)
+        self._pairs_key: bytes | None = None  # the contacts' geom pairs _classes was derived from
+        self._classes: list[tuple] = []
+        self._any_touch = False
         self._bind(world.data)
 
     def _bind(self, d) -> None:
@@ -460,42 +465,76 @@ class SensorSuite:
             + view.index("qvel", self._pitch_v), dtype=np.intp)
         assert len(self._gather_idx) == len(self._gather)
 
+    def _classify(self, pairs: list) -> list[tuple]:
+        """Per character, what the geom pairs of this step's contacts (``contact.geom`` as lists) say, in
+        contact order: (bodies touching, [(body, contact index)], the contact indices of its foot contacts,
+        {foot side: the index of that foot's first contact}, the foot geoms touching, left foot down, right
+        foot down, a body other than the feet touching, [left hand, right hand] touching, the names of the
+        bodies a loose object touches). Contacts of a character with itself, and of the world with itself,
+        are not its contacts; a loose object (a thrown ball) strikes, it does not support. A function of
+        the pairs only: ``update`` reuses it while they stay the same. Sets ``_any_touch``."""
+        n = len(self.sensors)
+        bodies: list[list] = [[] for _ in range(n)]
+        touch_bj: list[list] = [[] for _ in range(n)]
+        foot_j: list[list] = [[] for _ in range(n)]
+        planes_j: list[dict] = [{} for _ in range(n)]
+        touching: list[set] = [set() for _ in range(n)]
+        flags = [[False, False, False] for _ in range(n)]  # left, right, non-foot
+        hands = [[False, False] for _ in range(n)]
+        struck: list[set] = [set() for _ in range(n)]
+        owner, body, side, hand_side = self._owner, self._body, self._side, self._hand_side
+        any_touch = False
+        for j, (g0, g1) in enumerate(pairs):
+            o0, o1 = owner[g0], owner[g1]
+            if o0 == o1:
+                continue  # world-world, or a character's self-contact
+            if o0 == LOOSE_OBJECT or o1 == LOOSE_OBJECT:  # struck by / holding a loose object
+                if o0 >= 0:
+                    struck[o0].add(body[g0])
+                if o1 >= 0:
+                    struck[o1].add(body[g1])
+                continue
+            any_touch = True
+            for o, g in ((o0, g0), (o1, g1)):
+                if o < 0:
+                    continue
+                b, sd = body[g], side[g]
+                bodies[o].append(b)
+                touch_bj[o].append((b, j))
+                if sd < 0:
+                    flags[o][2] = True
+                else:
+                    foot_j[o].append(j)
+                    touching[o].add(g)
+                    if sd not in planes_j[o]:
+                        planes_j[o][sd] = j
+                    flags[o][sd] = True
+                if hand_side[g] >= 0:
+                    hands[o][hand_side[g]] = True
+        self._any_touch = any_touch
+        names = [ch.body_names for ch in self.world.characters]
+        return [(bodies[o], touch_bj[o], foot_j[o], planes_j[o], touching[o], flags[o][0], flags[o][1], flags[o][2],
+                 hands[o], tuple(names[o][b] for b in struck[o]) if struck[o] else ()) for o in range(n)]
+
     def update(self) -> list[Sensors]:
         d = self.world.data
         if d is not self._data:
             self._bind(d)
         t = float(d.time)
-        # one pass over the contacts for all characters: (body index, foot side, point, geom, normal)
-        touches: list[list] = [[] for _ in self.sensors]
-        struck: list[set] = [set() for _ in self.sensors]
-        hands = [[False, False] for _ in self.sensors]
-        hand_side = self._hand_side
+        # the contacts: what their geom pairs say is derived once while the pairs stay the same (_classify);
+        # the points and normals are read every update
         if d.ncon:
             contact = d.contact
-            owner, body, side = self._owner, self._body, self._side
-            pos = None  # the contact points as lists, converted once a contact involves a character
-            for j, (g0, g1) in enumerate(contact.geom.tolist()):
-                o0, o1 = owner[g0], owner[g1]
-                if o0 == o1:
-                    continue  # world-world, or a character's self-contact
-                if o0 == LOOSE_OBJECT or o1 == LOOSE_OBJECT:  # struck by / holding a loose object
-                    if o0 >= 0:
-                        struck[o0].add(body[g0])
-                    if o1 >= 0:
-                        struck[o1].add(body[g1])
-                    continue
-                if pos is None:
-                    pos = contact.pos.tolist()
-                p = pos[j]
-                if o0 >= 0:
-                    touches[o0].append((body[g0], side[g0], p, g0, j))
-                    if hand_side[g0] >= 0:
-                        hands[o0][hand_side[g0]] = True
-                if o1 >= 0:
-                    touches[o1].append((body[g1], side[g1], p, g1, j))
-                    if hand_side[g1] >= 0:
-                        hands[o1][hand_side[g1]] = True
-        # every character's values, one gather per source array (``mode="clip"``: the indices are valid,
+            geom = contact.geom
+            key = geom.tobytes()
+        else:
+            contact, key = None, b""
+        if key != self._pairs_key:
+            self._classes = self._classify(geom.tolist() if key else [])
+            self._pairs_key = key
+        classes = self._classes
+        pos = contact.pos.tolist() if self._any_touch else None
+        # every character's values, one gather from the flat view of MjData (``mode="clip"``: the indices are valid,
         # and the default mode would copy through a temporary buffer), then as Python floats
         self._flat.take(self._gather_idx, out=self._gather, mode="clip")
         vals = self._scalars.tolist()
@@ -561,30 +600,18 @@ class SensorSuite:
                 s.root_pitch_rate = pitch_v[ip]
                 ip += 1
             # contacts between this character and anything else (world, props, other characters)
-            bodies = []
+            bodies, touch_bj, foot_j, planes_j, touching, left, right, non_foot, hands, obj = classes[ci]
             pts: list = []
-            left = right = False
+            for j in foot_j:
+                p = pos[j]
+                pts.append((p[0], p[1]))
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
-            touching = set()
-            non_foot = False
-            mine = touches[ci]
-            for b, side_, p, g, j in mine:
-                bodies.append(b)
-                if side_ < 0:
-                    non_foot = True
-                else:
-                    pts.append((p[0], p[1]))
-                    touching.add(g)
-                    if side_ not in planes:  # the contact normal: the first row of the contact's frame
-                        if frame is None:
-                            frame = contact.frame  # (the contact list read once per update)
-                        fr = frame[j].tolist()
-                        n = fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]]
-                        planes[side_] = (p, n)
-                    if side_ == 0:
-                        left = True
-                    else:
-                        right = True
+            if planes_j:
+                if frame is None:
+                    frame = contact.frame  # (the contact list read once per update)
+                for side_, j in planes_j.items():  # the contact normal: the first row of the contact's frame
+                    fr = frame[j].tolist()
+                    planes[side_] = (pos[j], fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]])
             # a foot sphere within FOOT_CONTACT_TOLERANCE_M of the surface its foot stands on also counts
             if planes and len(touching) < self._n_foot_spheres[ci]:
                 gx = self._geom_xpos
@@ -596,7 +623,8 @@ class SensorSuite:
                         h = (c0 - p[0]) * n[0] + (c1 - p[1]) * n[1] + (c2 - p[2]) * n[2] - r
                         if h < FOOT_CONTACT_TOLERANCE_M:
                             pts.append((c0 - (h + r) * n[0], c1 - (h + r) * n[1]))
-            if bodies != s._contact_bodies:  # rewrite body_contact only when the touching bodies changed
+            if bodies is not s._contact_bodies and bodies != s._contact_bodies:  # rewrite body_contact only
+                # when the touching bodies changed
                 bc = s._body_contact
                 bc[s._contact_bodies] = False
                 bc[bodies] = True
@@ -606,11 +634,10 @@ class SensorSuite:
             # how long neither foot has touched (a hop or a rebound), from the same clock
             s.airborne_time = 0.0 if (left or right) else s.airborne_time + max(0.0, t - s._air_t)
             s._air_t = t
-            s._touches = mine
+            s._touch_bj, s._touch_pos = touch_bj, pos
             s._contact_points = None  # built from the touches on first use
-            s.hand_contact["l"], s.hand_contact["r"] = hands[ci][0], hands[ci][1]
-            st = struck[ci]
-            s.object_contact = tuple(ch.body_names[b] for b in st) if st else ()
+            s.hand_contact["l"], s.hand_contact["r"] = hands[0], hands[1]
+            s.object_contact = obj
             s._foot_pts = pts
             s._support = s._edges = None  # support geometry is derived lazily, at most once per tick
             s._support_margin = s._capture_margin = s._at_rest = s._omega0 = s._capture_point = None
