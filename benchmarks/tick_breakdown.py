@@ -6,8 +6,10 @@
     python benchmarks/tick_breakdown.py --json                # one JSON object per scenario (for A/B scripts)
 
 Each part of ``Session.tick`` (sensor update, supervisor tick, audit before/after the steps, trajectory
-recording, actuator writes), ``mujoco.mj_step`` and ``Session.tick`` itself are timed by wrapping them
-for the run; "rest of Session.tick" is the tick's time not spent in ``mj_step`` or a timed part. Prints
+recording, actuator writes), ``mujoco.mj_step``, ``Loads.step`` (the loads audit, which steps the physics:
+"loads audit" is its time less the ``mj_step`` inside it) and ``Session.tick`` itself are timed by
+wrapping them for the run; "rest of Session.tick" is the tick's time not spent in ``mj_step`` or a timed
+part. Prints
 the median over the repeats, in microseconds per control tick. The wrappers cost about 0.1-0.2 us per
 call with the wall clock (``time.perf_counter``) and about 0.5 us with ``--cpu`` (``time.process_time``,
 which does not count the time the process waits for a core), so the parts read slightly high; compare
@@ -30,16 +32,17 @@ import mujoco  # noqa: E402
 
 from stuntman.control import actuation, supervisor  # noqa: E402
 from stuntman.scenarios import runner  # noqa: E402
-from stuntman.sim import audit, sensors  # noqa: E402
+from stuntman.sim import audit, loads, sensors  # noqa: E402
 
 # (owner, attribute, label): the parts of the tick that are timed separately
 PARTS = ((sensors.SensorSuite, "update", "SensorSuite.update"),
          (supervisor.Supervisor, "tick", "Supervisor.tick"),
          (audit.Audit, "before_step", "Audit.before_step"),
          (audit.Audit, "after_step", "Audit.after_step"),
-         (runner, "_record", "runner._record"),
+         (runner.Session, "_record", "Session._record"),
          (actuation.ActuatorBank, "apply", "ActuatorBank.apply"))
-WHOLE = ((runner.Session, "tick", "Session.tick"), (mujoco, "mj_step", "mj_step"))
+WHOLE = ((runner.Session, "tick", "Session.tick"), (mujoco, "mj_step", "mj_step"),
+         (loads.Loads, "step", "Loads.step"))  # a scenario's physics: every mj_step is inside Loads.step
 
 
 @contextlib.contextmanager
@@ -69,8 +72,9 @@ def timed(acc: collections.Counter, targets, clock=time.perf_counter):
 def measure(name: str, duration_s: float, seed: int = 0, clock=time.perf_counter) -> dict[str, float]:
     """One run; microseconds per control tick of each part, of mj_step, of the tick and its overhead."""
     acc: collections.Counter = collections.Counter()
-    s = runner.Session(name, seed=seed, write=False, duration=duration_s)
     with timed(acc, WHOLE + PARTS, clock):
+        s = runner.Session(name, seed=seed, write=False, duration=duration_s)  # (it binds some methods once)
+        acc.clear()  # what setting it up took
         while s.tick():
             pass
     n = max(1, s._tick)
@@ -78,7 +82,8 @@ def measure(name: str, duration_s: float, seed: int = 0, clock=time.perf_counter
     out["mj_step"] = 1e6 * acc["mj_step"] / n
     out["tick"] = 1e6 * acc["Session.tick"] / n
     out["overhead"] = out["tick"] - out["mj_step"]
-    out["rest of Session.tick"] = out["overhead"] - sum(out[label] for _, _, label in PARTS)
+    out["loads audit"] = 1e6 * (acc["Loads.step"] - acc["mj_step"]) / n  # Loads.step less its mj_step calls
+    out["rest of Session.tick"] = out["overhead"] - out["loads audit"] - sum(out[label] for _, _, label in PARTS)
     out["tick / mj_step"] = acc["Session.tick"] / acc["mj_step"] if acc["mj_step"] > 0 else float("nan")
     return out
 
@@ -100,7 +105,8 @@ def main() -> None:
             continue
         print(f"{name}: median of {a.repeats} runs of {a.duration:g} s, us per control tick "
               f"({'process CPU' if a.cpu else 'wall'} clock)")
-        for k in ("mj_step", "tick", "overhead", *[label for _, _, label in PARTS], "rest of Session.tick"):
+        for k in ("mj_step", "tick", "overhead", "loads audit", *[label for _, _, label in PARTS],
+                  "rest of Session.tick"):
             print(f"   {k:<22} {med[k]:7.1f}")
         print(f"   {'tick / mj_step':<22} {med['tick / mj_step']:7.3f}   (with the timing wrappers)")
 

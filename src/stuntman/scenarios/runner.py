@@ -315,6 +315,10 @@ class Session:
         self._active: list[int] = []  # the active controller's pool index per character, this tick
         self._active_key: list[tuple] = [(None, None, -1)] * len(world.characters)  # (controller, its name, index)
         self._views = (d.qpos, d.qvel, d.subtree_com)  # MjData views for the samples, made once
+        # per character, the trajectory buffers a sample fills (they live as long as the Trajectory) and its root
+        self._record_cols = [(self.traj.active[ch.name], self.traj.com[ch.name], ch.root_body)
+                             for ch in world.characters]
+        self._sources = [sup.tick for sup in self.sups]  # the command source of each character
         self.status, self.reason = "ok", ""
         self.wall = 0.0
         self._tick = 0
@@ -353,9 +357,9 @@ class Session:
             _dispatch(queue[self._qi], world, self.sups, self.perturb, self.sensors, self.log, t, self.audit)
             self._qi += 1
         ss = self.sensors.update()
-        self.stepper.act([sup.tick for sup in self.sups], ss)  # perturbations at t, then each supervisor's command
+        self.stepper.act(self._sources, ss)  # perturbations at t, then each supervisor's command
         self._active = active = self._active_indices()
-        _record(self.traj, t, self._views, world, ss, active)
+        self._record(t, ss, active)
         if self._tick == self.n_ticks:
             self.done = True
             self.wall += time.perf_counter() - w0
@@ -368,9 +372,20 @@ class Session:
         self.wall += time.perf_counter() - w0
         return not self.done
 
+    def _record(self, t: float, ss, active: list[int]) -> None:
+        """Append one trajectory sample (COMs from the sensors ``ss`` on control ticks, from MuJoCo in between
+        when ``ss`` is None)."""
+        qpos, qvel, subtree_com = self._views
+        i = self.traj.append(t, qpos, qvel)
+        if i < 0:
+            return
+        for j, (act_col, com_rows, root) in enumerate(self._record_cols):
+            act_col[i] = active[j]
+            com_rows[i] = ss[j].com if ss is not None else subtree_com[root]
+
     def _record_between(self) -> None:
         """A trajectory sample between the tick's physics chunks (COMs from MuJoCo)."""
-        _record(self.traj, float(self.d.time), self._views, self.world, None, self._active)
+        self._record(float(self.d.time), None, self._active)
 
     def _active_indices(self) -> list[int]:
         """The active controller's pool index per character (looked up again only when it changed)."""
@@ -466,18 +481,6 @@ def run(scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return result
-
-
-def _record(traj: Trajectory, t: float, views: tuple, world: World, ss, active: list[int]) -> None:
-    """Append one trajectory sample (COMs from the sensors on control ticks, from MuJoCo in between);
-    ``views``: MjData's (qpos, qvel, subtree_com)."""
-    qpos, qvel, subtree_com = views
-    i = traj.append(t, qpos, qvel)
-    if i < 0:
-        return
-    for j, ch in enumerate(world.characters):
-        traj.active[ch.name][i] = active[j]
-        traj.com[ch.name][i] = ss[j].com if ss is not None else subtree_com[ch.root_body]
 
 
 def _dispatch(c: TimedCommand, world: World, sups, perturb: Perturbations, sensors: SensorSuite, log, t: float,

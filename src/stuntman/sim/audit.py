@@ -115,15 +115,16 @@ class Audit:
             ext = max(float(np.abs(xfrc - expected_xfrc).max()), float(np.abs(qfrc).max()))
             self.max_external = max(self.max_external, ext)
 
-    def after_step(self) -> bool:
-        """Record the post-step state; return False if the simulation went unstable."""
+    def after_step(self, warnings_checked: bool = False) -> bool:
+        """Record the post-step state; return False if the simulation went unstable. ``warnings_checked``:
+        ``diverged()`` has just been called on this very state (it checks the same warning counters)."""
         self._q_bytes = self._qpos.tobytes()
         self._v_bytes = self._qvel.tobytes()
         f = self._afrc
         np.maximum(self._f_max, f, out=self._f_max)
         np.minimum(self._f_min, f, out=self._f_min)
         # MuJoCo checks qpos/qvel/qacc for NaN, Inf and huge values on every step and counts warnings
-        if self._wnum.tobytes() != self._w_zero:
+        if not warnings_checked and self._wnum.tobytes() != self._w_zero:
             self._check_warnings()
         return not self.unstable
 

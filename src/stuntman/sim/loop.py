@@ -61,23 +61,29 @@ class Stepper:
         """One control tick of physics under the audit; ``between()``, if given, is called after each chunk
         but the last (a scenario's trajectory samples). Stops early when the audit sees divergence after a
         chunk (before the engine integrates a state it cannot). False if the run went unstable."""
-        audit, m, d, n = self.audit, self.m, self.d, self.steps_per_chunk
+        audit, n = self.audit, self.steps_per_chunk
         audit.before_step(self.perturb.expected)
+        diverged = audit.diverged
         last = self.chunks_per_tick - 1
-        clock = time.perf_counter
-        physics = self.loads.step if self.loads is not None else None
-        for k in range(self.chunks_per_tick):
-            if physics is None:
+        if self.loads is not None:
+            physics = self.loads.step  # mj_step(m, d, n), or n single steps while a load is being refined (timed there)
+            for k in range(self.chunks_per_tick):
+                physics(n)
+                if diverged():
+                    break
+                if k < last and between is not None:
+                    between()
+        else:
+            m, d, clock = self.m, self.d, time.perf_counter
+            for k in range(self.chunks_per_tick):
                 t0 = clock()
                 mujoco.mj_step(m, d, n)
                 self._step_time += clock() - t0
-            else:
-                physics(n)  # mj_step(m, d, n), or n single steps while a load is being refined (timed there)
-            if audit.diverged():
-                break
-            if k < last and between is not None:
-                between()
-        return audit.after_step()
+                if diverged():
+                    break
+                if k < last and between is not None:
+                    between()
+        return audit.after_step(warnings_checked=True)  # diverged() has checked the state the steps left
 
     def tick(self, sources: Sequence[Callable], sensors: Sequence) -> bool:
         """``act`` then ``advance``: one whole control tick with no samples between chunks."""

@@ -149,7 +149,8 @@ class Sensors:
         if self._support is None:
             pts = self._foot_pts
             if self.planar:
-                self._support = [(min(p[0] for p in pts), 0.0), (max(p[0] for p in pts), 0.0)] if pts else []
+                xs = [p[0] for p in pts]
+                self._support = [(min(xs), 0.0), (max(xs), 0.0)] if pts else []
             else:
                 self._support = convex_hull(pts) if pts else []
         return self._support
@@ -601,10 +602,7 @@ class SensorSuite:
                 ip += 1
             # contacts between this character and anything else (world, props, other characters)
             bodies, touch_bj, foot_j, planes_j, touching, left, right, non_foot, hands, obj = classes[ci]
-            pts: list = []
-            for j in foot_j:
-                p = pos[j]
-                pts.append((p[0], p[1]))
+            pts: list = [(pos[j][0], pos[j][1]) for j in foot_j]
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
             if planes_j:
                 if frame is None:
