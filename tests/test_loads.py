@@ -118,3 +118,57 @@ def test_sampled_loads_equal_the_contact_and_joint_limit_sensor_definitions():
         pass
     assert checked[0] > 100 and checked[1] > 0  # samples with joint stops acting were among them
     assert checked[2] > 0.0  # and samples during the push
+
+
+def test_loads_summary_equals_a_straightforward_computation():
+    """The loads summary of a pushed fall (plain and physics-rate chunks, joint stops, a push) equals the
+    summary computed the plain way from MuJoCo's arrays read after each chunk: joint speed and actuator
+    torque from ``qvel`` / ``actuator_force``, the net contact force of a plain sample from ``cfrc_ext`` and
+    ``xfrc_applied`` (the 10 ms averages of physics-rate chunks are taken from the audit), peaks of |speed|,
+    |torque| and power, and peak contact forces in body weights. A plain sample's look-ahead filter (the sum
+    of all squared forces below the smallest threshold) never skips a body above its threshold."""
+    from stuntman.scenarios.runner import Session
+
+    s = Session("fig1", seed=0, write=False, duration=2.6)
+    L, m, d = s.loads, s.m, s.d
+    bodies = np.asarray(L.body_ids)
+    dadr, acts = np.asarray(L.hinge_dadr), np.asarray(L.act_ids)
+    rows = {}
+    step = L.step
+
+    def recording_step(n):
+        step(n)
+        i = L.i
+        F = None
+        if not L.refined[i]:
+            F = d.xfrc_applied[bodies, :3] - d.cfrc_ext[bodies, 3:]
+            per_body = np.einsum("ij,ij->i", F, F)
+            if per_body.max() > float(L._refine_f2.min()):  # a body above a threshold: the filter passes it
+                assert float(F.ravel() @ F.ravel()) > L._total_f2_thr
+        rows[i] = (float(d.time) - L.dt, d.qvel[dadr].copy(), d.actuator_force[acts].copy(), F)
+
+    L.step = recording_step
+    while s.tick():
+        pass
+    rep = s.finish().summary["characters"]["c0"]["audit"]["loads"]
+    n = L.i + 1
+    assert sorted(rows) == list(range(1, n)) and L.refined[1:n].any() and not L.refined[1:n].all()
+    W = np.zeros((n, L.nh))
+    A = np.zeros((n, L.nh))
+    F = np.zeros((n, len(bodies)))
+    for i, (t, w, a, f) in rows.items():
+        assert L.t[i] == t
+        W[i], A[i] = w, a
+        F[i] = np.sqrt(L.f2[i]) if f is None else np.sqrt(np.einsum("ij,ij->i", f, f))
+        if f is not None:
+            np.testing.assert_array_equal(L.force[i], f)
+    c = L.chars[0]
+    T = A - W * c.tv_damping
+    for j, h in enumerate(c.hinges):
+        got = rep["joints"][h]
+        assert got["peak_speed_rad_s"] == round(float(np.abs(W[:, j]).max()), 2)
+        assert got["peak_torque_nm"] == round(float(np.abs(T[:, j]).max()), 1)
+        assert got["peak_power_w"] == round(float(max(0.0, (T[:, j] * W[:, j]).max())), 1)
+    for j, b in enumerate(c.body_names):
+        assert rep["contact_peak_bw"][b] == round(float(F[:, j].max()) / c.weight_n, 3)
+    assert max(rep["contact_peak_bw"].values()) > 1.0  # the fall loaded some body part

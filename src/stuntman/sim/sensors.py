@@ -106,6 +106,11 @@ class Sensors:
         self._foot_pts: list[tuple[float, float]] = []
         self._support = None
         self._edges = None  # hull_edges(support), shared by the two margins
+        # the last convex hull computed, its foot points and its edge table (None until computed): reused
+        # while the foot points stay exactly the same (feet planted; about a third of the ticks of stand-3d)
+        self._hull: list = []
+        self._hull_pts: list | None = None
+        self._hull_edges = None
         self._support_margin = None
         self._capture_margin = None
         self._omega0 = None
@@ -151,8 +156,13 @@ class Sensors:
             if self.planar:
                 xs = [p[0] for p in pts]
                 self._support = [(min(xs), 0.0), (max(xs), 0.0)] if pts else []
+            elif pts == self._hull_pts and all(x and y for x, y in pts):
+                # the very points of the last hull (equal and none zero: equal non-zero floats have the same
+                # bits, where 0.0 == -0.0 do not): the same hull, and the same edge table
+                self._support, self._edges = self._hull, self._hull_edges
             else:
-                self._support = convex_hull(pts) if pts else []
+                self._support = self._hull = convex_hull(pts) if pts else []
+                self._hull_pts, self._hull_edges = pts, None
         return self._support
 
     @property
@@ -170,6 +180,8 @@ class Sensors:
             return signed_distance(sup, (x, y))
         if self._edges is None:
             self._edges = hull_edges(sup)
+            if sup is self._hull:
+                self._hull_edges = self._edges
         return signed_distance(sup, (x, y), self._edges)
 
     @property
