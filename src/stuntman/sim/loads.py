@@ -364,39 +364,53 @@ class Loads:
             self.stop[i] = self._chunk_stop  # the largest stop forces of the chunk's steps
             self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")
             self.neck_axial[i] = self._chunk_axial
-            F3 = None
-            touch = None
+            self.t[i] = float(d.time) - self.dt
+            self._flat.take(self._sa_idx, out=self._sa[i], mode="clip")  # speed and act_torque
+            refine = self._force_rule(f_now)
+            self._prev = f_now.copy()
+            self._refine = self._look_ahead(refine, [f_now[c.head_col] > 0.0 for c in self.chars])
+            return  # (refined[i]: the head velocities are current)
+        t0 = time.perf_counter()
+        mujoco.mj_step(m, d, n)
+        self.mj_step_s += time.perf_counter() - t0
+        mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext (the neck's axial force: refined chunks only)
+        F3 = self.force[i]
+        if self._block:  # _forces, inline (every chunk)
+            np.subtract(self._xfrc_lin, self._cfrc_lin, out=F3)
         else:
-            t0 = time.perf_counter()
-            mujoco.mj_step(m, d, n)
-            self.mj_step_s += time.perf_counter() - t0
-            mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext (the neck's axial force: refined chunks only)
-            F3 = self.force[i]
-            if self._block:  # _forces, inline (every chunk)
-                np.subtract(self._xfrc_lin, self._cfrc_lin, out=F3)
-            else:
-                self._forces(F3)
-            if d.nl and self._stops(self._stop_all[i]):
-                self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
-            f_now = None
-            self._ring_n = 0
-            touch = []
-            opened, before = self._open, self._touch_prev
-            for k, c in enumerate(self.chars):
-                x, y, z = F3[c.head_col].tolist()  # as _head_touches, inline (every chunk)
-                tk = x != 0.0 or y != 0.0 or z != 0.0
-                touch.append(tk)
-                if opened[k] is not None:
-                    self._close(k)
-                if tk and not before[k] and self._head_speed(c) > HEAD_MOVING_MPS:
-                    self.unresolved[c.name] += 1
-                before[k] = tk
+            self._forces(F3)
+        if d.nl and self._stops(self._stop_all[i]):
+            self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
+        self._ring_n = 0
+        touch = []
+        opened, before = self._open, self._touch_prev
+        for k, c in enumerate(self.chars):
+            x, y, z = F3[c.head_col].tolist()  # as _head_touches, inline (every chunk)
+            tk = x != 0.0 or y != 0.0 or z != 0.0
+            touch.append(tk)
+            if opened[k] is not None:
+                self._close(k)
+            if tk and not before[k] and self._head_speed(c) > HEAD_MOVING_MPS:
+                self.unresolved[c.name] += 1
+            before[k] = tk
         self.t[i] = float(d.time) - self.dt
         # speed and act_torque (``mode="clip"``: the indices are valid, and the default mode copies through a
         # temporary buffer)
         self._flat.take(self._sa_idx, out=self._sa[i], mode="clip")
-        self._refine = self._look_ahead(F3, f_now, touch)
-        if self._refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
+        # the force rule of a plain sample: is some body's force above its threshold? (squares, cheap)
+        refine = False
+        row = self._force_flat[i]  # F3 as one vector
+        if row.dot(row) > self._total_f2_thr:  # possibly (see _total_f2_thr): the squares per body
+            n2 = self._n2
+            np.vecdot(F3, F3, out=n2)  # squared magnitudes (only a filter: the exact test decides)
+            one = self._refine_f2_one
+            if one is None:
+                np.subtract(n2, self._refine_f2, out=n2)
+            if n2.item(n2.argmax()) > (0.0 if one is None else one):  # yes, possibly: the exact test
+                refine = self._force_rule(np.sqrt(np.einsum("ij,ij->i", F3, F3)))
+        self._prev = i  # this row's magnitudes, formed if the next sample needs them
+        refine = self._refine = self._look_ahead(refine, touch)
+        if refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
             self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
 
     def _head_speed(self, c: _Char) -> float:
@@ -424,26 +438,10 @@ class Loads:
         f_prev = self._magnitudes(self._prev)
         return bool(np.any(big & (np.abs(f_now - f_prev) > REFINE_CHANGE_BW * self.weight)))
 
-    def _look_ahead(self, F3: np.ndarray | None, f_now: np.ndarray | None, touch: list[bool] | None) -> bool:
-        """Whether the next chunk must be stepped at the physics rate (an impact under way or coming).
-        ``F3``: this sample's contact forces (bodies, 3) and ``touch`` whether each head touches, or
-        ``f_now``: the force magnitudes."""
-        if F3 is not None:  # a plain sample: is some body's force above its threshold? (squares, cheap)
-            refine = False
-            row = self._force_flat[self.i]  # F3 as one vector
-            if row.dot(row) > self._total_f2_thr:  # possibly (see _total_f2_thr): the squares per body
-                n2 = self._n2
-                np.vecdot(F3, F3, out=n2)  # squared magnitudes (only a filter: the exact test decides)
-                one = self._refine_f2_one
-                if one is None:
-                    np.subtract(n2, self._refine_f2, out=n2)
-                if n2.item(n2.argmax()) > (0.0 if one is None else one):  # yes, possibly: the exact test
-                    f_now = np.sqrt(np.einsum("ij,ij->i", F3, F3))
-                    refine = self._force_rule(f_now)
-            self._prev = self.i  # this row's magnitudes, formed if the next sample needs them
-        else:
-            refine = self._force_rule(f_now)
-            self._prev = f_now.copy()
+    def _look_ahead(self, refine: bool, touch: list) -> bool:
+        """Whether the next chunk must be stepped at the physics rate (an impact under way or coming):
+        ``refine``, the force rule's answer for this sample (counted here), or the approach rule, or a head
+        that touches (``touch[k]`` for each character) and moves."""
         if refine:
             self.triggers["force"] += 1
         z, ap = self._gz, self._approach
@@ -455,10 +453,9 @@ class Loads:
             low = z - self.rbound - self._surface_below(self.d.geom_xpos[self.gslice, :2])
             refine = bool(np.any(fast & (low < speed * REFINE_HORIZON_S + REFINE_MARGIN_M)))
             self.triggers["approach"] += refine
-        if not refine:
+        if not refine and True in touch:
             for k, c in enumerate(self.chars):
-                t = touch[k] if touch is not None else f_now[c.head_col] > 0.0
-                if t and self._head_speed(c) > HEAD_MOVING_MPS:
+                if touch[k] and self._head_speed(c) > HEAD_MOVING_MPS:
                     refine = True
                     self.triggers["head"] += 1
                     break
