@@ -80,6 +80,9 @@ class _Compound(Condition):
             flat.extend(p.parts if isinstance(p, type(self)) else [p])
         self.parts = tuple(flat)
         self.kind, self.name = self.kind_name, f" {self.symbol} ".join(p.label for p in self.parts)
+        # what ``holds`` calls for each part: a leaf's predicate itself where its class keeps
+        # Condition.holds (``bool(fn(s, goal))``: the same truth value, one Python call less per leaf)
+        self._tests = tuple(p.fn if type(p).holds is Condition.holds else p.holds for p in self.parts)
 
     @property
     def label(self) -> str:
@@ -101,8 +104,8 @@ class All(_Compound):
     symbol, kind_name = "&", "all"
 
     def holds(self, s, goal=None) -> bool:
-        for p in self.parts:  # a plain loop: about half the cost of all(<generator>) at this size
-            if not p.holds(s, goal):
+        for test in self._tests:  # a plain loop: about half the cost of all(<generator>) at this size
+            if not test(s, goal):
                 return False
         return True
 
@@ -116,8 +119,8 @@ class Any_(_Compound):
     symbol, kind_name = "|", "any"
 
     def holds(self, s, goal=None) -> bool:
-        for p in self.parts:
-            if p.holds(s, goal):
+        for test in self._tests:
+            if test(s, goal):
                 return True
         return False
 
