@@ -353,3 +353,26 @@ def test_sensor_arrays_are_read_only():
     for name in ("q", "qd", "com", "com_vel", "com_acc"):
         with pytest.raises(ValueError):
             getattr(s, name)[0] = 1.0
+
+
+def test_flat_data_view_reads_the_live_mjdata_arrays_and_cannot_write():
+    """sim.databuf.DataView: one read-only float64 view over several MjData arrays; its positions give the
+    arrays' current values after a step (a view, not a copy), and it keeps the MjData alive."""
+    import gc
+
+    from stuntman.sim.databuf import DataView
+
+    w = World([CharacterConfig("skeleton3d", "c0")])
+    w.reset(np.random.default_rng(0))
+    d = w.data
+    view = DataView(d, ("qpos", "qvel", "xpos", "actuator_force"))
+    idx = view.index("qvel", range(d.qvel.size)) + view.index("xpos", range(d.xpos.size))
+    flat = view.flat
+    mujoco.mj_step(w.model, d, 3)
+    np.testing.assert_array_equal(flat[idx], np.concatenate([d.qvel, d.xpos.ravel()]))
+    with pytest.raises(ValueError):
+        flat[0] = 1.0
+    q = d.qpos.copy()
+    del view, d, w
+    gc.collect()
+    np.testing.assert_array_equal(flat[:len(q)], q)  # the buffer is still there

@@ -4,7 +4,7 @@ instead of one call per array (each numpy call costs about as much as copying a 
 
 MuJoCo allocates these arrays once, in the fixed buffer of ``mjData`` (``mj_makeData``; not the arena,
 whose contents, such as ``contact`` and ``efc_*``, move every step), so a view made once stays valid as
-long as the ``MjData`` lives: ``DataView`` keeps a reference to it. The view is read-only: nothing here
+long as the ``MjData`` lives: the view keeps a reference to it. The view is read-only: nothing here
 writes the state.
 """
 
@@ -33,6 +33,7 @@ class DataView:
         if any((p - lo) % 8 for p, _ in spans.values()):
             raise ValueError("MjData arrays are not 8-byte aligned relative to each other")
         raw = (ctypes.c_double * ((hi - lo) // 8)).from_address(lo)
+        raw.data = data  # the view's base holds the MjData (and so its buffer) alive
         flat = np.frombuffer(raw, dtype=np.float64)
         flat.flags.writeable = False
         self.flat = flat

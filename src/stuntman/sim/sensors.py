@@ -372,9 +372,9 @@ class SensorSuite:
     def __init__(self, world: World):
         self.world = world
         m = world.model
-        # gather buffers: the values every update copies from MjData, for all characters at once; each
-        # character's private arrays are views of them (see _gather_indices)
-        # one gather buffer, filled by one ``take`` per update from a flat view of MjData (sim.databuf):
+        # the gather buffer: the values every update copies from MjData, for all characters at once (each
+        # character's private arrays are views of it), filled by one ``take`` from a flat view of MjData
+        # (sim.databuf; the positions: _bind):
         # [q | qd | com, com_vel (6 per character) | root, left foot, right foot positions (9) | torso
         # xmat and the root's first two xmat entries (11) | head COM height (1) | planar root pitch, rate]
         nus = [ch.nu for ch in world.characters]
