@@ -563,7 +563,8 @@ class SensorSuite:
             s._posture_cache.clear()
             cx, cy, cz, vx, vy, vz = sd[6 * ci:6 * ci + 6]
             s._cx, s._cy, s._cz, s._vx, s._vy = cx, cy, cz, vx, vy
-            s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if s.planar else vy * vy))
+            planar = s.planar
+            s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if planar else vy * vy))
             a = s._com_acc
             if not s._has_prev or t < s._prev_t:  # first update (or time went back): no acceleration yet
                 a[:] = 0.0
@@ -584,16 +585,16 @@ class SensorSuite:
                 s._prev_vel = (vx, vy, vz)
                 s._prev_t = t
             ax_, ay_, az_ = s._acc
-            s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if s.planar else ay_ * ay_))
+            s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if planar else ay_ * ay_))
             k = 9 * ci
             al, ar = xp[k + 3:k + 6], xp[k + 6:k + 9]
             k = 11 * ci
             R = s._trunk_R = xm[k:k + 9]  # row-major 3x3
             up_z, fwd_z = R[8], R[6]
-            s.trunk_tilt = math.acos(max(-1.0, min(1.0, up_z)))
-            if s.trunk_tilt < UPRIGHT_TILT_RAD:
+            s.trunk_tilt = tilt = math.acos(max(-1.0, min(1.0, up_z)))
+            if tilt < UPRIGHT_TILT_RAD:
                 s.orientation = "upright"
-            elif s.trunk_tilt > math.pi - UPRIGHT_TILT_RAD:
+            elif tilt > math.pi - UPRIGHT_TILT_RAD:
                 s.orientation = "inverted"
             elif fwd_z > LYING_FACE_COS:
                 s.orientation = "supine"
@@ -601,14 +602,14 @@ class SensorSuite:
                 s.orientation = "prone"
             else:
                 s.orientation = "side"
-            if not s.planar:
+            if not planar:
                 s.heading = math.atan2(xm[k + 10], xm[k + 9])
             s.head_height = head_z[ci]
             s.pelvis_height = xp[9 * ci + 2]
             s.ankle_pos = {"l": al, "r": ar}
             am = s._ankle_mid
             am[0], am[1], am[2] = 0.5 * (al[0] + ar[0]), 0.5 * (al[1] + ar[1]), 0.5 * (al[2] + ar[2])
-            if s.planar:
+            if planar:
                 s.root_pitch = math.remainder(pitch_q[ip], 2.0 * math.pi)
                 s.root_pitch_rate = pitch_v[ip]
                 ip += 1
