@@ -45,6 +45,7 @@ import mujoco
 import numpy as np
 
 from stuntman.sim.constants import GRAVITY  # noqa: F401 (also imported from here)
+from stuntman.sim.databuf import DataView
 from stuntman.sim.geometry import convex_hull, hull_edges, interval_signed_distance, signed_distance
 from stuntman.sim.world import Character, World  # noqa: F401
 
@@ -105,6 +106,11 @@ class Sensors:
         self._foot_pts: list[tuple[float, float]] = []
         self._support = None
         self._edges = None  # hull_edges(support), shared by the two margins
+        # the last convex hull computed, its foot points and its edge table (None until computed): reused
+        # while the foot points stay exactly the same (feet planted; about a third of the ticks of stand-3d)
+        self._hull: list = []
+        self._hull_pts: list | None = None
+        self._hull_edges = None
         self._support_margin = None
         self._capture_margin = None
         self._omega0 = None
@@ -127,7 +133,8 @@ class Sensors:
         self._non_foot_contact = False
         self.object_contact: tuple[str, ...] = ()
         self.hand_contact = {"l": False, "r": False}
-        self._touches: list = []  # this tick's (body index, foot side, point, geom, contact index) of each contact
+        self._touch_bj: list = []  # this tick's (body index, contact index) of each contact, in contact order
+        self._touch_pos: list | None = None  # this tick's contact points (d.contact.pos as lists)
         self._contact_points: dict | None = {}
         self.ankle_pos = {"l": [0.0, 0.0, 0.0], "r": [0.0, 0.0, 0.0]}
         self.root_pitch = 0.0
@@ -147,9 +154,15 @@ class Sensors:
         if self._support is None:
             pts = self._foot_pts
             if self.planar:
-                self._support = [(min(p[0] for p in pts), 0.0), (max(p[0] for p in pts), 0.0)] if pts else []
+                xs = [p[0] for p in pts]
+                self._support = [(min(xs), 0.0), (max(xs), 0.0)] if pts else []
+            elif pts == self._hull_pts and all(x and y for x, y in pts):
+                # the very points of the last hull (equal and none zero: equal non-zero floats have the same
+                # bits, where 0.0 == -0.0 do not): the same hull, and the same edge table
+                self._support, self._edges = self._hull, self._hull_edges
             else:
-                self._support = convex_hull(pts) if pts else []
+                self._support = self._hull = convex_hull(pts) if pts else []
+                self._hull_pts, self._hull_edges = pts, None
         return self._support
 
     @property
@@ -167,6 +180,8 @@ class Sensors:
             return signed_distance(sup, (x, y))
         if self._edges is None:
             self._edges = hull_edges(sup)
+            if sup is self._hull:
+                self._hull_edges = self._edges
         return signed_distance(sup, (x, y), self._edges)
 
     @property
@@ -247,8 +262,9 @@ class Sensors:
         if cps is None:
             cps = self._contact_points = {}
             names = self.character.body_names
-            for b, _, p, _, _ in self._touches:
-                cps.setdefault(names[b], []).append(p)
+            pos = self._touch_pos
+            for b, j in self._touch_bj:
+                cps.setdefault(names[b], []).append(pos[j])
         return cps
 
     @property
@@ -356,13 +372,21 @@ class SensorSuite:
     def __init__(self, world: World):
         self.world = world
         m = world.model
-        # gather buffers: the values every update copies from MjData, for all characters at once; each
-        # character's private arrays are views of them (see _gather_indices)
+        # the gather buffer: the values every update copies from MjData, for all characters at once (each
+        # character's private arrays are views of it), filled by one ``take`` from a flat view of MjData
+        # (sim.databuf; the positions: _bind):
+        # [q | qd | com, com_vel (6 per character) | root, left foot, right foot positions (9) | torso
+        # xmat and the root's first two xmat entries (11) | head COM height (1) | planar root pitch, rate]
         nus = [ch.nu for ch in world.characters]
         offs = np.concatenate([[0], np.cumsum(nus)]).astype(int).tolist()
-        self._q_buf, self._qd_buf = np.zeros(offs[-1]), np.zeros(offs[-1])
-        self._sd_buf = np.zeros(6 * len(world.characters))  # com, com_vel per character
-        self._xpos_buf = np.zeros(9 * len(world.characters))  # root, left foot, right foot per character
+        nc, nq = len(world.characters), offs[-1]
+        n_planar = sum(1 for ch in world.characters if ch.info.planar)
+        self._sc0 = 2 * nq  # where the values read as Python floats start
+        self._gather = np.zeros(2 * nq + 27 * nc + 2 * n_planar)
+        self._q_buf, self._qd_buf = self._gather[:nq], self._gather[nq:2 * nq]
+        self._sd_buf = self._gather[self._sc0:self._sc0 + 6 * nc]  # com, com_vel per character
+        self._xpos_buf = self._gather[self._sc0 + 6 * nc:self._sc0 + 15 * nc]  # root, feet per character
+        self._scalars = self._gather[self._sc0:]
         self.sensors = [Sensors(world, ch, {"q": self._q_buf[offs[i]:offs[i + 1]],
                                             "qd": self._qd_buf[offs[i]:offs[i + 1]],
                                             "com": self._sd_buf[6 * i:6 * i + 3],
@@ -433,63 +457,105 @@ class SensorSuite:
         self._qd_idx = np.concatenate([ch.hinge_dadr for ch in world.characters]).astype(np.int64)
         self._xmat_idx, self._xipos_idx = np.array(xmat_idx), np.array(xipos_idx)
         self._pitch_q, self._pitch_v = np.array(pitch_q, dtype=np.int64), np.array(pitch_v, dtype=np.int64)
+        self._pairs_key: bytes | None = None  # the contacts' geom pairs _classes was derived from
+        self._classes: list[tuple] = []
+        self._any_touch = False
         self._bind(world.data)
 
     def _bind(self, d) -> None:
-        """Keep views of the MjData arrays the update reads (their buffers live as long as ``d`` does)."""
+        """Keep views of the MjData arrays the update reads (their buffers live as long as ``d`` does) and
+        the positions of every gathered value in one flat view of them (the layout of ``_gather``)."""
         self._data = d
         self._qpos, self._qvel, self._sensordata = d.qpos, d.qvel, d.sensordata
         self._xpos, self._xmat = d.xpos.reshape(-1), d.xmat.reshape(-1)
         self._xipos, self._geom_xpos = d.xipos.reshape(-1), d.geom_xpos
+        view = DataView(d, ("qpos", "qvel", "sensordata", "xpos", "xmat", "xipos"))
+        self._flat = view.flat
+        self._gather_idx = np.array(
+            view.index("qpos", self._q_idx) + view.index("qvel", self._qd_idx) + view.index("sensordata", self._sd_idx)
+            + view.index("xpos", self._xpos_idx) + view.index("xmat", self._xmat_idx)
+            + view.index("xipos", self._xipos_idx) + view.index("qpos", self._pitch_q)
+            + view.index("qvel", self._pitch_v), dtype=np.intp)
+        assert len(self._gather_idx) == len(self._gather)
+
+    def _classify(self, pairs: list) -> list[tuple]:
+        """Per character, what the geom pairs of this step's contacts (``contact.geom`` as lists) say, in
+        contact order: (bodies touching, [(body, contact index)], the contact indices of its foot contacts,
+        {foot side: the index of that foot's first contact}, the foot geoms touching, left foot down, right
+        foot down, a body other than the feet touching, [left hand, right hand] touching, the names of the
+        bodies a loose object touches). Contacts of a character with itself, and of the world with itself,
+        are not its contacts; a loose object (a thrown ball) strikes, it does not support. A function of
+        the pairs only: ``update`` reuses it while they stay the same. Sets ``_any_touch``."""
+        n = len(self.sensors)
+        bodies: list[list] = [[] for _ in range(n)]
+        touch_bj: list[list] = [[] for _ in range(n)]
+        foot_j: list[list] = [[] for _ in range(n)]
+        planes_j: list[dict] = [{} for _ in range(n)]
+        touching: list[set] = [set() for _ in range(n)]
+        flags = [[False, False, False] for _ in range(n)]  # left, right, non-foot
+        hands = [[False, False] for _ in range(n)]
+        struck: list[set] = [set() for _ in range(n)]
+        owner, body, side, hand_side = self._owner, self._body, self._side, self._hand_side
+        any_touch = False
+        for j, (g0, g1) in enumerate(pairs):
+            o0, o1 = owner[g0], owner[g1]
+            if o0 == o1:
+                continue  # world-world, or a character's self-contact
+            if o0 == LOOSE_OBJECT or o1 == LOOSE_OBJECT:  # struck by / holding a loose object
+                if o0 >= 0:
+                    struck[o0].add(body[g0])
+                if o1 >= 0:
+                    struck[o1].add(body[g1])
+                continue
+            any_touch = True
+            for o, g in ((o0, g0), (o1, g1)):
+                if o < 0:
+                    continue
+                b, sd = body[g], side[g]
+                bodies[o].append(b)
+                touch_bj[o].append((b, j))
+                if sd < 0:
+                    flags[o][2] = True
+                else:
+                    foot_j[o].append(j)
+                    touching[o].add(g)
+                    if sd not in planes_j[o]:
+                        planes_j[o][sd] = j
+                    flags[o][sd] = True
+                if hand_side[g] >= 0:
+                    hands[o][hand_side[g]] = True
+        self._any_touch = any_touch
+        names = [ch.body_names for ch in self.world.characters]
+        return [(bodies[o], touch_bj[o], foot_j[o], planes_j[o], touching[o], flags[o][0], flags[o][1], flags[o][2],
+                 hands[o], tuple(names[o][b] for b in struck[o]) if struck[o] else ()) for o in range(n)]
 
     def update(self) -> list[Sensors]:
         d = self.world.data
         if d is not self._data:
             self._bind(d)
         t = float(d.time)
-        # one pass over the contacts for all characters: (body index, foot side, point, geom, normal)
-        touches: list[list] = [[] for _ in self.sensors]
-        struck: list[set] = [set() for _ in self.sensors]
-        hands = [[False, False] for _ in self.sensors]
-        hand_side = self._hand_side
+        # the contacts: what their geom pairs say is derived once while the pairs stay the same (_classify);
+        # the points and normals are read every update
         if d.ncon:
             contact = d.contact
-            owner, body, side = self._owner, self._body, self._side
-            pos = None  # the contact points as lists, converted once a contact involves a character
-            for j, (g0, g1) in enumerate(contact.geom.tolist()):
-                o0, o1 = owner[g0], owner[g1]
-                if o0 == o1:
-                    continue  # world-world, or a character's self-contact
-                if o0 == LOOSE_OBJECT or o1 == LOOSE_OBJECT:  # struck by / holding a loose object
-                    if o0 >= 0:
-                        struck[o0].add(body[g0])
-                    if o1 >= 0:
-                        struck[o1].add(body[g1])
-                    continue
-                if pos is None:
-                    pos = contact.pos.tolist()
-                p = pos[j]
-                if o0 >= 0:
-                    touches[o0].append((body[g0], side[g0], p, g0, j))
-                    if hand_side[g0] >= 0:
-                        hands[o0][hand_side[g0]] = True
-                if o1 >= 0:
-                    touches[o1].append((body[g1], side[g1], p, g1, j))
-                    if hand_side[g1] >= 0:
-                        hands[o1][hand_side[g1]] = True
-        # every character's values, one gather per source array (``mode="clip"``: the indices are valid,
+            geom = contact.geom
+            key = geom.tobytes()
+        else:
+            contact, key = None, b""
+        if key != self._pairs_key:
+            self._classes = self._classify(geom.tolist() if key else [])
+            self._pairs_key = key
+        classes = self._classes
+        pos = contact.pos.tolist() if self._any_touch else None
+        # every character's values, one gather from the flat view of MjData (``mode="clip"``: the indices are valid,
         # and the default mode would copy through a temporary buffer), then as Python floats
-        qpos, qvel = self._qpos, self._qvel
-        qpos.take(self._q_idx, out=self._q_buf, mode="clip")
-        qvel.take(self._qd_idx, out=self._qd_buf, mode="clip")
-        self._sensordata.take(self._sd_idx, out=self._sd_buf, mode="clip")
-        sd = self._sd_buf.tolist()
-        self._xpos.take(self._xpos_idx, out=self._xpos_buf, mode="clip")
-        xp = self._xpos_buf.tolist()
-        xm = self._xmat.take(self._xmat_idx).tolist()
-        head_z = self._xipos.take(self._xipos_idx).tolist()
-        if len(self._pitch_q):
-            pitch_q, pitch_v = self._qpos.take(self._pitch_q).tolist(), self._qvel.take(self._pitch_v).tolist()
+        self._flat.take(self._gather_idx, out=self._gather, mode="clip")
+        vals = self._scalars.tolist()
+        nc = len(self.sensors)
+        sd, xp, xm = vals[:6 * nc], vals[6 * nc:15 * nc], vals[15 * nc:26 * nc]
+        head_z = vals[26 * nc:27 * nc]
+        n_planar = (len(vals) - 27 * nc) // 2
+        pitch_q, pitch_v = vals[27 * nc:27 * nc + n_planar], vals[27 * nc + n_planar:]
         ip = 0  # index into the planar characters' root pitch values
         frame = None  # d.contact.frame, read only for the contacts that give a foot's plane
         for ci, (ch, s) in enumerate(zip(self.world.characters, self.sensors)):
@@ -497,7 +563,8 @@ class SensorSuite:
             s._posture_cache.clear()
             cx, cy, cz, vx, vy, vz = sd[6 * ci:6 * ci + 6]
             s._cx, s._cy, s._cz, s._vx, s._vy = cx, cy, cz, vx, vy
-            s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if s.planar else vy * vy))
+            planar = s.planar
+            s.com_speed = math.sqrt(vx * vx + vz * vz + (0.0 if planar else vy * vy))
             a = s._com_acc
             if not s._has_prev or t < s._prev_t:  # first update (or time went back): no acceleration yet
                 a[:] = 0.0
@@ -518,16 +585,16 @@ class SensorSuite:
                 s._prev_vel = (vx, vy, vz)
                 s._prev_t = t
             ax_, ay_, az_ = s._acc
-            s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if s.planar else ay_ * ay_))
+            s.com_acc_norm = math.sqrt(ax_ * ax_ + az_ * az_ + (0.0 if planar else ay_ * ay_))
             k = 9 * ci
             al, ar = xp[k + 3:k + 6], xp[k + 6:k + 9]
             k = 11 * ci
             R = s._trunk_R = xm[k:k + 9]  # row-major 3x3
             up_z, fwd_z = R[8], R[6]
-            s.trunk_tilt = math.acos(max(-1.0, min(1.0, up_z)))
-            if s.trunk_tilt < UPRIGHT_TILT_RAD:
+            s.trunk_tilt = tilt = math.acos(max(-1.0, min(1.0, up_z)))
+            if tilt < UPRIGHT_TILT_RAD:
                 s.orientation = "upright"
-            elif s.trunk_tilt > math.pi - UPRIGHT_TILT_RAD:
+            elif tilt > math.pi - UPRIGHT_TILT_RAD:
                 s.orientation = "inverted"
             elif fwd_z > LYING_FACE_COS:
                 s.orientation = "supine"
@@ -535,42 +602,27 @@ class SensorSuite:
                 s.orientation = "prone"
             else:
                 s.orientation = "side"
-            if not s.planar:
+            if not planar:
                 s.heading = math.atan2(xm[k + 10], xm[k + 9])
             s.head_height = head_z[ci]
             s.pelvis_height = xp[9 * ci + 2]
             s.ankle_pos = {"l": al, "r": ar}
             am = s._ankle_mid
             am[0], am[1], am[2] = 0.5 * (al[0] + ar[0]), 0.5 * (al[1] + ar[1]), 0.5 * (al[2] + ar[2])
-            if s.planar:
+            if planar:
                 s.root_pitch = math.remainder(pitch_q[ip], 2.0 * math.pi)
                 s.root_pitch_rate = pitch_v[ip]
                 ip += 1
             # contacts between this character and anything else (world, props, other characters)
-            bodies = []
-            pts: list = []
-            left = right = False
+            bodies, touch_bj, foot_j, planes_j, touching, left, right, non_foot, hands, obj = classes[ci]
+            pts: list = [(pos[j][0], pos[j][1]) for j in foot_j]
             planes = {}  # foot side -> (point, upward normal) of one of its contacts
-            touching = set()
-            non_foot = False
-            mine = touches[ci]
-            for b, side_, p, g, j in mine:
-                bodies.append(b)
-                if side_ < 0:
-                    non_foot = True
-                else:
-                    pts.append((p[0], p[1]))
-                    touching.add(g)
-                    if side_ not in planes:  # the contact normal: the first row of the contact's frame
-                        if frame is None:
-                            frame = d.contact.frame
-                        fr = frame[j].tolist()
-                        n = fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]]
-                        planes[side_] = (p, n)
-                    if side_ == 0:
-                        left = True
-                    else:
-                        right = True
+            if planes_j:
+                if frame is None:
+                    frame = contact.frame  # (the contact list read once per update)
+                for side_, j in planes_j.items():  # the contact normal: the first row of the contact's frame
+                    fr = frame[j].tolist()
+                    planes[side_] = (pos[j], fr[:3] if fr[2] >= 0 else [-fr[0], -fr[1], -fr[2]])
             # a foot sphere within FOOT_CONTACT_TOLERANCE_M of the surface its foot stands on also counts
             if planes and len(touching) < self._n_foot_spheres[ci]:
                 gx = self._geom_xpos
@@ -582,7 +634,8 @@ class SensorSuite:
                         h = (c0 - p[0]) * n[0] + (c1 - p[1]) * n[1] + (c2 - p[2]) * n[2] - r
                         if h < FOOT_CONTACT_TOLERANCE_M:
                             pts.append((c0 - (h + r) * n[0], c1 - (h + r) * n[1]))
-            if bodies != s._contact_bodies:  # rewrite body_contact only when the touching bodies changed
+            if bodies is not s._contact_bodies and bodies != s._contact_bodies:  # rewrite body_contact only
+                # when the touching bodies changed
                 bc = s._body_contact
                 bc[s._contact_bodies] = False
                 bc[bodies] = True
@@ -592,11 +645,10 @@ class SensorSuite:
             # how long neither foot has touched (a hop or a rebound), from the same clock
             s.airborne_time = 0.0 if (left or right) else s.airborne_time + max(0.0, t - s._air_t)
             s._air_t = t
-            s._touches = mine
+            s._touch_bj, s._touch_pos = touch_bj, pos
             s._contact_points = None  # built from the touches on first use
-            s.hand_contact["l"], s.hand_contact["r"] = hands[ci][0], hands[ci][1]
-            st = struck[ci]
-            s.object_contact = tuple(ch.body_names[b] for b in st) if st else ()
+            s.hand_contact["l"], s.hand_contact["r"] = hands[0], hands[1]
+            s.object_contact = obj
             s._foot_pts = pts
             s._support = s._edges = None  # support geometry is derived lazily, at most once per tick
             s._support_margin = s._capture_margin = s._at_rest = s._omega0 = s._capture_point = None
