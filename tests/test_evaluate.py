@@ -45,3 +45,21 @@ def test_features_ignore_horizontal_position_and_heading(kind):
     moved, _ = _features_at(kind, x=3.0, y=-2.0 if kind == "skeleton3d" else 0.0,
                             yaw=70.0 if kind == "skeleton3d" else 0.0)
     assert np.allclose(f0, moved, atol=1e-6)
+
+
+def test_episodes_run_under_the_human_limits_asked_for():
+    """``torque_velocity``/``floor_contact`` reach the world an episode runs in (every character), and None
+    keeps each kind's default (on and damped for the terminator, off and stiff for the skeleton)."""
+    from stuntman.learn.episode import PerturbedStart
+
+    def start(kind, **kw):
+        return PerturbedStart("balance", kind, np.random.default_rng(0), PerturbationBounds(0.0, 0.02, 0.0), **kw)
+
+    for kind, default_on, default_floor in (("skeleton3d", False, "stiff"), ("terminator2d", True, "damped")):
+        st = start(kind)
+        assert bool(np.any(st.ch.info.tv_damping > 0)) is default_on and st.world.floor_contact == default_floor
+        st = start(kind, torque_velocity=not default_on, floor_contact="stiff" if default_on else "damped")
+        assert bool(np.any(st.ch.info.tv_damping > 0)) is (not default_on)
+        assert st.world.floor_contact == ("stiff" if default_on else "damped")
+    with pytest.raises(ValueError, match="valid: "):
+        start("terminator2d", floor_contact="bouncy")

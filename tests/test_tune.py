@@ -87,6 +87,7 @@ def test_tune_end_to_end_killed_and_resumed_equals_uninterrupted(tmp_path):
     (["balance", "--spec", "balance-2d", "--mass", "200"], "valid: BMI 17-32"),
     (["balance", "--spec", "balance-2d", "--friction", "9"], "valid range"),
     (["balance", "--spec", "balance-2d", "--sex", "robot"], "valid: male, female"),
+    (["balance", "--spec", "balance-2d", "--floor-contact", "bouncy"], "valid: "),
 ])
 def test_tune_bad_input_is_one_line_exit_2(args, needle):
     from typer.testing import CliRunner
@@ -303,3 +304,29 @@ def test_a_varied_search_stopped_after_a_generation_resumes_to_the_same_result(t
     rest = tune(spec, out=out, checkpoint=ckpt, resume=True, workers=1)
     assert rest.params == whole.params and rest.best.f == whole.best.f
     assert rest.bodies == {k: v for k, v in whole.bodies.items() if k[0] == 1}  # only generation 2 re-ran
+
+
+def test_a_spec_runs_its_episodes_under_the_limits_it_names():
+    """``distribution.limits`` (and ``with_limits``, the CLI's --torque-velocity/--floor-contact) reach every
+    episode's world, are validated, go into the spec's dict (the provenance) and the reproducing command."""
+    from stuntman.tuning import spec as spec_mod
+    from stuntman.tuning.search import command_line
+
+    d = load_spec("balance-2d").to_dict()
+    assert "limits" not in d["distribution"]  # a spec without limits reads (and checkpoints) as before
+    d["distribution"]["limits"] = {"torque_velocity": False, "floor_contact": "stiff"}
+    s = spec_mod.from_dict(d)
+    assert s.limit_kwargs() == {"torque_velocity": False, "floor_contact": "stiff"}
+    assert s.to_dict()["distribution"]["limits"] == d["distribution"]["limits"]
+    assert "--no-torque-velocity --floor-contact stiff" in command_line(s, "balance-2d", None, 1)
+    assert s.with_limits(torque_velocity=True).limit_kwargs() == {"torque_velocity": True, "floor_contact": "stiff"}
+    for bad, needle in (({"floor_contact": "bouncy"}, "valid: "), ({"torque_velocity": 1}, "true or false"),
+                        ({"gravity": 0}, "valid: torque_velocity, floor_contact")):
+        d["distribution"]["limits"] = bad
+        with pytest.raises(SpecError, match=needle):
+            spec_mod.from_dict(d)
+    from stuntman.learn.episode import PerturbedStart
+    import numpy as np
+
+    st = PerturbedStart("balance", "terminator2d", np.random.default_rng(0), s.perturbation_bounds(), **s.limit_kwargs())
+    assert st.world.floor_contact == "stiff" and not np.any(st.ch.info.tv_damping > 0)

@@ -1,5 +1,6 @@
 """The body and floor options every simulating command shares: ``--height``, ``--mass``, ``--sex`` (and
-``--friction`` where a floor is simulated).
+``--friction`` where a floor is simulated), and the human limits ``--torque-velocity/--no-torque-velocity``
+and ``--floor-contact`` where episodes are run (``limits``; scenarios take them as ``--param``).
 
 Use in a typer command::
 
@@ -21,7 +22,7 @@ import typer
 
 from stuntman.characters import anthropometry as anth
 from stuntman.characters import body as body_mod
-from stuntman.sim.world import FRICTION_RANGE, check_friction
+from stuntman.sim.world import FLOOR_CONTACTS, FRICTION_RANGE, check_floor_contact, check_friction
 
 _H = body_mod.HEIGHT_RANGE_M
 _B = body_mod.BMI_RANGE
@@ -31,6 +32,11 @@ HEIGHT = typer.Option(None, "--height", help=f"Body height (m), {_H[0]:.2f}-{_H[
 MASS = typer.Option(None, "--mass", help=f"Body mass (kg), BMI {_B[0]:g}-{_B[1]:g} at the height; default "
                     f"{anth.REFERENCE_MASS_KG:g}.")
 SEX = typer.Option(None, "--sex", help=f"Segment table and strength: {', '.join(anth.SEXES)} (default male).")
+TORQUE_VELOCITY = typer.Option(None, "--torque-velocity/--no-torque-velocity",
+                               help="Human torque-velocity limits on every character (default: each kind's: on "
+                                    "for the terminator, off for the skeleton).")
+FLOOR_CONTACT = typer.Option(None, "--floor-contact", help=f"Floor contact: {', '.join(FLOOR_CONTACTS)} (default: "
+                             "damped for the terminator's worlds, stiff otherwise).")
 FRICTION = typer.Option(None, "--friction", help=f"Floor friction coefficient, {FRICTION_RANGE[0]:g}-"
                         f"{FRICTION_RANGE[1]:g} (default 1.0).")
 
@@ -50,6 +56,17 @@ def overrides(height: Optional[float] = None, mass: Optional[float] = None, sex:
         out["sex"] = sex
     if friction is not None:
         out["friction"] = check_friction(friction)
+    return out
+
+
+def limits(torque_velocity: Optional[bool] = None, floor_contact: Optional[str] = None) -> dict:
+    """The human limits as ``learn.episode`` keywords (only the given ones); ``ValueError`` (naming the valid
+    floor contacts) for an unknown floor contact."""
+    out: dict = {}
+    if torque_velocity is not None:
+        out["torque_velocity"] = bool(torque_velocity)
+    if floor_contact is not None:
+        out["floor_contact"] = check_floor_contact(floor_contact)
     return out
 
 

@@ -24,6 +24,8 @@ def register(app: typer.Typer) -> None:
         height: Optional[float] = body_options.HEIGHT,
         mass: Optional[float] = body_options.MASS,
         sex: Optional[str] = body_options.SEX,
+        torque_velocity: Optional[bool] = body_options.TORQUE_VELOCITY,
+        floor_contact: Optional[str] = body_options.FLOOR_CONTACT,
         vary: bool = vary_options.VARY,
         height_range: Optional[str] = vary_options.HEIGHT_RANGE,
         bmi_range: Optional[str] = vary_options.BMI_RANGE,
@@ -53,6 +55,7 @@ def register(app: typer.Typer) -> None:
         bounds = PerturbationBounds(force_max, duration, offset_max)
         try:
             body = body_options.character_kwargs(height, mass, sex)
+            lim = body_options.limits(torque_velocity, floor_contact)
             dist = vary_options.distribution(vary, height_range, bmi_range, friction_range, sexes, vary_spec)
         except ValueError as e:
             _fail(str(e))
@@ -62,6 +65,8 @@ def register(app: typer.Typer) -> None:
                    f"PD target offsets U[-{offset_max:g}, {offset_max:g}] rad; {trials} trials, seed {seed}")
         if dist is not None:
             typer.echo(f"bodies and floors drawn per trial: {dist.describe()}")
+        if lim:
+            typer.echo("limits: " + ", ".join(f"{k}={v}" for k, v in lim.items()))
         typer.echo(f"{'controller':<16} {'character':<13} {'success':>8} {'rate':>6}  main failure")
         for n in names:
             for kind in ([character] if character else [k for k in KINDS if k in supported[n]]):
@@ -69,7 +74,7 @@ def register(app: typer.Typer) -> None:
                     if controller == "all":
                         continue
                     _fail(f"controller {n!r} does not support {kind!r}; it supports: {', '.join(supported[n])}")
-                episodes = run_eval(n, kind, trials, seed, bounds, body=body or None, vary=dist)
+                episodes = run_eval(n, kind, trials, seed, bounds, body=body or None, vary=dist, **lim)
                 r = summarize(episodes)
                 main = next(iter(r["failures"].items()), None)
                 why = f"{main[1]}x {main[0]}" if main else "-"

@@ -37,6 +37,8 @@ def tune_cmd(
     mass: Optional[float] = body_options.MASS,
     sex: Optional[str] = body_options.SEX,
     friction: Optional[float] = body_options.FRICTION,
+    torque_velocity: Optional[bool] = body_options.TORQUE_VELOCITY,
+    floor_contact: Optional[str] = body_options.FLOOR_CONTACT,
     vary: Optional[bool] = VARY,
     height_range: Optional[str] = vary_options.HEIGHT_RANGE,
     bmi_range: Optional[str] = vary_options.BMI_RANGE,
@@ -45,7 +47,8 @@ def tune_cmd(
     vary_spec: Optional[Path] = vary_options.VARY_SPEC,
 ) -> None:
     """Tune a controller's params by CMA-ES over its tuning spec's distribution of perturbed starts (and of
-    bodies and floors: the spec's ``body``/``vary``, or --height/--mass/--sex/--friction, --vary)."""
+    bodies and floors: the spec's ``body``/``vary``, or --height/--mass/--sex/--friction, --vary; the human
+    limits: the spec's ``limits``, or --torque-velocity/--no-torque-velocity, --floor-contact)."""
     from stuntman.controllers import registry as creg
     from stuntman.tuning import SpecError, load_spec, spec_names, specs_for, tune
 
@@ -66,6 +69,7 @@ def tune_cmd(
                              seed=seed)
         s = _body_and_floor(s, height, mass, sex, friction, vary,
                             (height_range, bmi_range, friction_range, sexes, vary_spec))
+        s = s.with_limits(**body_options.limits(torque_velocity, floor_contact))
     except (SpecError, ValueError) as e:
         _fail(str(e))
         return

@@ -91,15 +91,19 @@ class PerturbedStart:
 
     def __init__(self, controller: str, kind: str, rng: np.random.Generator, bounds: PerturbationBounds,
                  variant: str | None = None, params=None, body: dict | None = None,
-                 floor_friction: float | None = None):
+                 floor_friction: float | None = None, torque_velocity: bool | None = None,
+                 floor_contact: str | None = None):
         self.controller, self.kind = controller, kind
         self.params = params  # the controller's params (None: its params file or defaults)
         self.cls = cls = creg.get_class(controller, kind)
         self.spec = spec = start_spec(cls, kind, variant)
         cfg = dataclasses.replace(spec.character, name="c0", **(body or {}))  # body: CharacterConfig keywords
         others = [dataclasses.replace(o, name=f"other{i}") for i, o in enumerate(spec.others)]
+        if torque_velocity is not None:  # the human limits (None: each kind's default), for every character
+            cfg = dataclasses.replace(cfg, torque_velocity=bool(torque_velocity))
+            others = [dataclasses.replace(o, torque_velocity=bool(torque_velocity)) for o in others]
         friction = GROUND_FRICTION if floor_friction is None else floor_friction
-        self.world = world = World([cfg] + others, spec.props, friction)
+        self.world = world = World([cfg] + others, spec.props, friction, floor_contact)
         world.reset(rng)
         self.m, self.d = world.model, world.data
         self.ch = ch = world.characters[0]
@@ -188,16 +192,21 @@ def run_until_labelled(ctrl: Controller, s, tick, update, horizon: float, on_tic
 
 def run_episode(controller: str, kind: str, rng: np.random.Generator,
                 bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
-                params=None, body: dict | None = None, floor_friction: float | None = None) -> Episode:
+                params=None, body: dict | None = None, floor_friction: float | None = None,
+                torque_velocity: bool | None = None, floor_contact: str | None = None) -> Episode:
     """One episode; ``params`` (a params dataclass or mapping) for the controller under test, if given;
-    ``body`` (CharacterConfig keywords) and ``floor_friction`` for the evaluated character and the floor."""
+    ``body`` (CharacterConfig keywords) and ``floor_friction`` for the evaluated character and the floor;
+    ``torque_velocity`` and ``floor_contact`` the human limits (``characters.torque_velocity``,
+    ``sim.world.FLOOR_CONTACTS``; None: the kinds' defaults)."""
     return PerturbedStart(controller, kind, rng, bounds, variant, params=params, body=body,
-                          floor_friction=floor_friction).finish()
+                          floor_friction=floor_friction, torque_velocity=torque_velocity,
+                          floor_contact=floor_contact).finish()
 
 
 def run_stream_episode(controller: str, kind: str, ss: np.random.SeedSequence,
                        bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
-                       body: dict | None = None, vary=None) -> Episode:
+                       body: dict | None = None, vary=None, torque_velocity: bool | None = None,
+                       floor_contact: str | None = None) -> Episode:
     """The episode of seed sequence ``ss``. With ``vary`` (a ``learn.variation.BodyFloorDistribution``)
     the evaluated character's body and the floor friction are drawn from ``ss``'s body stream
     (``variation.body_stream``) and replace ``body``; the perturbation draws are the same either way."""
@@ -205,17 +214,21 @@ def run_stream_episode(controller: str, kind: str, ss: np.random.SeedSequence,
     if vary is not None:
         bf = vary.sample_for(ss)
         body, friction = bf.character_kwargs(), bf.friction
-    return run_episode(controller, kind, np.random.default_rng(ss), bounds, variant, body=body, floor_friction=friction)
+    return run_episode(controller, kind, np.random.default_rng(ss), bounds, variant, body=body, floor_friction=friction,
+                       torque_velocity=torque_velocity, floor_contact=floor_contact)
 
 
 def evaluate(controller: str, kind: str, trials: int = 20, seed: int = 0,
              bounds: PerturbationBounds = PerturbationBounds(), variant: str | None = None,
-             body: dict | None = None, vary=None) -> list[Episode]:
+             body: dict | None = None, vary=None, torque_velocity: bool | None = None,
+             floor_contact: str | None = None) -> list[Episode]:
     """``trials`` independent episodes; trial i uses ``SeedSequence(seed).spawn`` stream i. ``body``:
     ``CharacterConfig`` keywords (``height_m``, ``mass_kg``, ``sex``) for the evaluated character;
-    ``vary``: a body-and-floor distribution drawn from per trial instead (see ``run_stream_episode``)."""
+    ``vary``: a body-and-floor distribution drawn from per trial instead (see ``run_stream_episode``);
+    ``torque_velocity``, ``floor_contact``: the human limits (see ``run_episode``)."""
     streams = np.random.SeedSequence(seed).spawn(trials)
-    return [run_stream_episode(controller, kind, ss, bounds, variant, body, vary) for ss in streams]
+    return [run_stream_episode(controller, kind, ss, bounds, variant, body, vary, torque_velocity, floor_contact)
+            for ss in streams]
 
 
 def summarize(episodes: list[Episode]) -> dict:

@@ -86,16 +86,17 @@ class TuneResult:
 
 
 def _episode_task(controller: str, kind: str, params: Params, rng_key: tuple[int, int, int], bounds,
-                  variant: str | None, body: dict | None = None, friction: float | None = None
-                  ) -> tuple[int, float, float, str, tuple[float, float], BodyFloor]:
+                  variant: str | None, body: dict | None = None, friction: float | None = None,
+                  limits: dict | None = None) -> tuple[int, float, float, str, tuple[float, float], BodyFloor]:
     """One episode of ``controller`` with ``params`` on ``body`` (``CharacterConfig`` keywords) and a floor
-    of ``friction`` (None: the defaults); runs in a worker: (label, duration_s, horizon_s, reason, travel_m,
+    of ``friction`` (None: the defaults), under ``limits`` (``run_episode``'s ``torque_velocity`` and
+    ``floor_contact``; None: the kinds' defaults); runs in a worker: (label, duration_s, horizon_s, reason, travel_m,
     the body and floor the episode reports)."""
     from stuntman.controllers import registry as creg
     from stuntman.learn.episode import run_episode
 
     e = run_episode(controller, kind, np.random.default_rng(list(rng_key)), bounds, variant, params=params,
-                    body=body, floor_friction=friction)
+                    body=body, floor_friction=friction, **(limits or {}))
     horizon = creg.get_class(controller, kind).eval_horizon_s
     return (e.label, e.t_end - e.t_handover, horizon, e.reason, e.travel_m,
             BodyFloor(e.height_m, e.mass_kg, e.sex, e.friction))
@@ -212,6 +213,11 @@ def command_line(spec: TuningSpec, spec_ref: str, out: Path | None, workers: int
     for k, opt in (("height_m", "--height"), ("mass_kg", "--mass"), ("sex", "--sex"), ("friction", "--friction")):
         if k in b:
             parts += [opt, str(b[k])]
+    lim = dict(spec.limits)
+    if "torque_velocity" in lim:
+        parts.append("--torque-velocity" if lim["torque_velocity"] else "--no-torque-velocity")
+    if "floor_contact" in lim:
+        parts += ["--floor-contact", lim["floor_contact"]]
     if spec.vary is not None:
         v = spec.vary
         parts += ["--vary", "--height-range", f"{v.height_range_m[0]!r}-{v.height_range_m[1]!r}",
@@ -272,7 +278,7 @@ def tune(spec: TuningSpec, out: str | Path | None = None, checkpoint: str | Path
             cands = [candidate_params(spec, base, xi) for xi in X]
             bodies = [spec.episode_body(g, i) for i in range(spec.episodes)]  # common to the generation
             tasks = [(spec.controller, spec.character, p, (spec.seed, g, i), bounds, spec.episode_variant(i),
-                      *bodies[i]) for p in cands for i in range(spec.episodes)]
+                      *bodies[i], spec.limit_kwargs()) for p in cands for i in range(spec.episodes)]
             res = runner.map(tasks)
             gen = []
             for k, xi in enumerate(X):

@@ -32,6 +32,10 @@ height 1.55-1.95 m, BMI 18.5-30, both sexes, friction 0.6-1.2). Episode i of gen
 the perturbation draws are the same as without ``vary``, and the bodies depend only on the seed. A spec
 gives ``body`` or ``vary``, not both; ``stuntman tune``'s ``--height``/``--mass``/``--sex``/``--friction``
 and ``--vary``/``--no-vary`` with the range options override them (``TuningSpec.with_body``, ``with_vary``).
+``limits`` (optional, with either): ``torque_velocity`` (true/false) and ``floor_contact`` (``sim.world.FLOOR_CONTACTS``)
+for every episode, the human limits of the body issue (missing: each character kind's default, on for the
+terminator, off for the skeleton); ``stuntman tune --torque-velocity/--no-torque-velocity --floor-contact NAME``
+override them (``TuningSpec.with_limits``).
 ``objective``: see ``stuntman.tuning.search`` (success rate plus ``time_weight``
 times the mean time to the label; for locomotion also ``speed_weight`` times the mean |forward COM speed -
 ``speed_target_m_s``| and ``drift_weight`` times the mean |sideways COM displacement| (m), both measured
@@ -55,13 +59,14 @@ from stuntman.characters import anthropometry as anth
 from stuntman.characters import body as body_mod
 from stuntman.control.params import FrozenMap, Params
 from stuntman.learn.variation import BodyFloorDistribution
-from stuntman.sim.world import check_friction
+from stuntman.sim.world import check_floor_contact, check_friction
 
 SPECS_DIR = Path(__file__).resolve().parent / "specs"
 SPEC_KEYS = ("name", "controller", "character", "description", "fields", "sigma0", "distribution", "objective",
              "budget", "seed")
-DIST_KEYS = ("episodes", "variant", "bounds", "body", "vary")
+DIST_KEYS = ("episodes", "variant", "bounds", "body", "vary", "limits")
 BODY_KEYS = ("height_m", "mass_kg", "sex", "friction")  # a fixed body and floor (defaults: the default body)
+LIMIT_KEYS = ("torque_velocity", "floor_contact")  # the human limits (defaults: each character kind's)
 OBJECTIVE_KEYS = ("time_weight", "speed_target_m_s", "speed_weight", "drift_weight")
 _LOCOMOTION_DEFAULTS = {"speed_target_m_s": 0.0, "speed_weight": 0.0, "drift_weight": 0.0}
 BUDGET_KEYS = ("generations", "popsize")
@@ -103,6 +108,7 @@ class TuningSpec:
     bounds: tuple[tuple[str, float], ...] = ()  # PerturbationBounds overrides
     body: tuple[tuple[str, Any], ...] = ()  # BODY_KEYS: a fixed body and floor
     vary: BodyFloorDistribution | None = None  # or: a body and floor drawn per episode
+    limits: tuple[tuple[str, Any], ...] = ()  # LIMIT_KEYS: torque-velocity limits and floor contact, every episode
     time_weight: float = 0.05
     speed_target_m_s: float = 0.0  # locomotion terms (search._score); weights 0: off
     speed_weight: float = 0.0
@@ -136,6 +142,19 @@ class TuningSpec:
         return validate(dataclasses.replace(self, body=_body_items({**dict(self.body), **kw}, "body")),
                         f"spec {self.name}")
 
+    def limit_kwargs(self) -> dict:
+        """``learn.episode.run_episode`` keywords of the spec's limits (``torque_velocity``, ``floor_contact``;
+        missing ones: each character kind's default)."""
+        return dict(self.limits)
+
+    def with_limits(self, torque_velocity: bool | None = None, floor_contact: str | None = None) -> "TuningSpec":
+        """The spec with the given limits replaced (the others kept), validated."""
+        kw = {k: v for k, v in (("torque_velocity", torque_velocity), ("floor_contact", floor_contact)) if v is not None}
+        if not kw:
+            return self
+        return validate(dataclasses.replace(self, limits=_limit_items({**dict(self.limits), **kw}, "limits")),
+                        f"spec {self.name}")
+
     def with_vary(self, vary: "BodyFloorDistribution | Mapping | bool | None") -> "TuningSpec":
         """The spec drawing its bodies and floors from ``vary`` (a distribution, its dict form, or True for
         the defaults), its fixed body dropped; ``None``/False: one fixed body again (``body``)."""
@@ -157,7 +176,8 @@ class TuningSpec:
                 "distribution": {"episodes": self.episodes,
                                  "variant": list(self.variant) if isinstance(self.variant, tuple) else self.variant,
                                  "bounds": dataclasses.asdict(self.perturbation_bounds()), "body": dict(self.body),
-                                 **({"vary": self.vary.as_dict()} if self.vary is not None else {})},
+                                 **({"vary": self.vary.as_dict()} if self.vary is not None else {}),
+                                 **({"limits": dict(self.limits)} if self.limits else {})},
                 "objective": self.objective(),
                 "budget": {"generations": self.generations, "popsize": self.popsize},
                 "seed": self.seed}
@@ -196,6 +216,24 @@ def _body_items(body: Mapping, where: str) -> tuple[tuple[str, Any], ...]:
             else:
                 v = float(v)
             out.append((k, v))
+    return tuple(out)
+
+
+def _limit_items(limits: Mapping, where: str) -> tuple[tuple[str, Any], ...]:
+    limits = _keys(limits, LIMIT_KEYS, where)
+    out = []
+    if "torque_velocity" in limits:
+        v = limits["torque_velocity"]
+        if not isinstance(v, bool):
+            raise SpecError(f"{where}.torque_velocity: expected true or false, got {v!r}")
+        out.append(("torque_velocity", v))
+    if "floor_contact" in limits:
+        v = limits["floor_contact"]
+        try:
+            check_floor_contact(v if isinstance(v, str) else repr(v))
+        except ValueError as e:
+            raise SpecError(f"{where}.floor_contact: {e}") from None
+        out.append(("floor_contact", v))
     return tuple(out)
 
 
@@ -238,7 +276,8 @@ def from_dict(d: Mapping, where: str = "spec") -> TuningSpec:
         sigma0=float(d.get("sigma0", 0.25)), episodes=int(dist.get("episodes", 8)), variant=variant,
         bounds=tuple((k, float(v)) for k, v in (dist.get("bounds") or {}).items()),
         body=_body_items(body, f"{where}.distribution.body"),
-        vary=_vary(dist.get("vary"), f"{where}.distribution.vary"), time_weight=float(obj.get("time_weight", 0.05)),
+        vary=_vary(dist.get("vary"), f"{where}.distribution.vary"),
+        limits=_limit_items(dist.get("limits", {}) or {}, f"{where}.distribution.limits"), time_weight=float(obj.get("time_weight", 0.05)),
         **{k: float(obj.get(k, v)) for k, v in _LOCOMOTION_DEFAULTS.items()},
         generations=int(bud.get("generations", 10)), popsize=int(bud.get("popsize", 8)),
         seed=int(d.get("seed", 1)), description=d.get("description", ""))
