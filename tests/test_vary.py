@@ -203,3 +203,20 @@ def test_learn_sample_vary_draws_bodies_into_the_features(tmp_path):
     with pytest.raises(DatasetError, match="vary"):  # same directory, another distribution: refused
         sample("balance", "terminator2d", 3, tmp_path / "ds", seed=2, workers=1, chunk=3,
                vary=var.BodyFloorDistribution())
+
+
+def test_learn_sample_under_other_limits_records_them_and_refuses_a_mixed_resume(tmp_path):
+    """``limits`` reach the sampled episodes (the labels can differ from the kind's defaults), go into the
+    manifest, and a dataset made under other limits is not resumed into."""
+    from stuntman.learn.sampling import DatasetError, load, sample
+
+    sample("balance", "terminator2d", 2, tmp_path / "ds", seed=1, workers=1, chunk=2,
+           limits={"torque_velocity": False, "floor_contact": "stiff"})
+    ds = load(tmp_path / "ds")
+    assert ds.manifest["limits"] == {"torque_velocity": False, "floor_contact": "stiff"}
+    sample("balance", "terminator2d", 2, tmp_path / "plain", seed=1, workers=1, chunk=2)
+    plain = load(tmp_path / "plain")
+    assert "limits" not in plain.manifest  # the kind's defaults: the manifest as before
+    assert not np.allclose(ds.X, plain.X)  # the same draws on another floor and actuation: other states
+    with pytest.raises(DatasetError, match="limits"):
+        sample("balance", "terminator2d", 2, tmp_path / "ds", seed=1, workers=1, chunk=2)

@@ -31,6 +31,8 @@ def sample_cmd(
     height: Optional[float] = body_options.HEIGHT,
     mass: Optional[float] = body_options.MASS,
     sex: Optional[str] = body_options.SEX,
+    torque_velocity: Optional[bool] = body_options.TORQUE_VELOCITY,
+    floor_contact: Optional[str] = body_options.FLOOR_CONTACT,
     vary: bool = vary_options.VARY,
     height_range: Optional[str] = vary_options.HEIGHT_RANGE,
     bmi_range: Optional[str] = vary_options.BMI_RANGE,
@@ -49,11 +51,12 @@ def sample_cmd(
                                     offset_max if offset_max is not None else b.target_offset_rad)
     try:
         body = body_options.character_kwargs(height, mass, sex) or None
+        lim = body_options.limits(torque_velocity, floor_contact) or None
         dist = vary_options.distribution(vary, height_range, bmi_range, friction_range, sexes, vary_spec)
         if dist is not None:
             typer.echo(f"bodies and floors drawn per episode: {dist.describe()}")
         r = sample(controller, character, n, out, seed=seed, bounds=bounds, workers=workers, chunk=chunk, ray=ray,
-                   progress=True, variant=variant, body=body, vary=dist)
+                   progress=True, variant=variant, body=body, vary=dist, limits=lim)
     except (DatasetError, KeyError, ValueError) as e:
         _fail(e.args[0] if e.args else str(e))
         return

@@ -71,7 +71,7 @@ def _versions() -> dict:
             "scikit-learn": sklearn.__version__, "python": platform.python_version()}
 
 
-def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None, vary=None) -> dict:
+def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None, vary=None, limits=None) -> dict:
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
 
@@ -80,11 +80,11 @@ def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None,
     return {"format": "stuntman-dataset/1", "controller": controller, "controller_class": cls.__qualname__,
             "character": kind, "start_variant": variant, "feature_spec": FEATURE_SPEC_VERSION, "feature_names": feature_names(info),
             "n": n, "seed": seed, "chunk_size": chunk, "bounds": dataclasses.asdict(bounds),
-            "body": body or None, "vary": vary, "versions": _versions()}
+            "body": body or None, "vary": vary, **({"limits": limits} if limits else {}), "versions": _versions()}
 
 
 _IDENTITY = ("format", "controller", "character", "start_variant", "feature_spec", "n", "seed", "chunk_size",
-             "bounds", "body", "vary")
+             "bounds", "body", "vary", "limits")
 
 
 def _chunk_path(out: Path, k: int) -> Path:
@@ -92,10 +92,12 @@ def _chunk_path(out: Path, k: int) -> Path:
 
 
 def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int, bounds: dict,
-              variant: str | None = None, body: dict | None = None, vary: dict | None = None) -> dict:
+              variant: str | None = None, body: dict | None = None, vary: dict | None = None,
+              limits: dict | None = None) -> dict:
     """Episodes of chunk k (a pure function of its arguments; runs in a worker). ``body``:
     ``CharacterConfig`` keywords of the sampled character (default body if None); ``vary``: a
-    ``BodyFloorDistribution.as_dict()`` to draw each episode's body and floor from instead."""
+    ``BodyFloorDistribution.as_dict()`` to draw each episode's body and floor from instead; ``limits``:
+    ``learn.episode`` keywords of the human limits (``torque_velocity``, ``floor_contact``; None: the kind's)."""
     from stuntman.learn.variation import BodyFloorDistribution
 
     streams = np.random.SeedSequence(seed).spawn(n)
@@ -103,7 +105,7 @@ def run_chunk(controller: str, kind: str, seed: int, n: int, k: int, chunk: int,
     dist = BodyFloorDistribution.from_dict(vary) if vary is not None else None
     rows = []
     for i in range(k * chunk, min(n, (k + 1) * chunk)):
-        e = run_stream_episode(controller, kind, streams[i], b, variant, body, dist)
+        e = run_stream_episode(controller, kind, streams[i], b, variant, body, dist, **(limits or {}))
         rows.append((i, e))
     return {
         "index": np.array([i for i, _ in rows], dtype=np.int64),
@@ -226,9 +228,10 @@ class SampleReport:
 def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
            bounds: PerturbationBounds | None = None, workers: int | None = None, chunk: int = DEFAULT_CHUNK,
            ray: str | None = None, progress: bool = False, variant: str | None = None,
-           body: dict | None = None, vary=None) -> SampleReport:
+           body: dict | None = None, vary=None, limits: dict | None = None) -> SampleReport:
     """Make (or complete) a dataset of ``n`` labelled episodes in ``out``; ``vary``: a
-    ``BodyFloorDistribution`` to draw each episode's body and floor from (not with ``body``)."""
+    ``BodyFloorDistribution`` to draw each episode's body and floor from (not with ``body``); ``limits``: the
+    human limits every episode runs under (``learn.episode`` keywords; recorded in the manifest)."""
     from stuntman.controllers import registry as creg
 
     try:
@@ -249,7 +252,8 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise DatasetError(f"cannot create the dataset directory {out}: {e.strerror or e}") from None
-    man = _manifest(controller, kind, n, seed, bounds, chunk, variant, body, vary)
+    limits = dict(limits) if limits else None
+    man = _manifest(controller, kind, n, seed, bounds, chunk, variant, body, vary, limits)
     mpath = out / "dataset.json"
     n_chunks = (n + chunk - 1) // chunk
     if mpath.exists():
@@ -280,15 +284,15 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     t0 = time.perf_counter()
     bar = _progress(progress, made)
     if ray is not None:
-        _run_ray(ray, out, todo, args, chunk, cb, variant, bar, man, body, vary)
+        _run_ray(ray, out, todo, args, chunk, cb, variant, bar, man, body, vary, limits)
     elif workers == 1 or len(todo) <= 1:
         for k in todo:
-            res = run_chunk(*args, k, chunk, cb, variant, body, vary)
+            res = run_chunk(*args, k, chunk, cb, variant, body, vary, limits)
             _save_chunk(out, k, res, man)
             _advance(bar, len(res["y"]))
     else:
         with cf.ProcessPoolExecutor(max_workers=workers, initializer=_watch_parent, initargs=(os.getpid(),)) as pool:
-            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant, body, vary): k for k in todo}
+            futs = {pool.submit(run_chunk, *args, k, chunk, cb, variant, body, vary, limits): k for k in todo}
             for f in cf.as_completed(futs):
                 res = f.result()
                 _save_chunk(out, futs[f], res, man)
@@ -299,14 +303,14 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
 
 
 def _run_ray(address: str, out: Path, todo: list[int], args: tuple, chunk: int, bounds: dict, variant, bar,
-             man: dict, body=None, vary=None) -> None:
+             man: dict, body=None, vary=None, limits=None) -> None:
     try:
         import ray
     except ImportError:
         raise DatasetError("--ray needs the 'ray' package (pip install 'ray[default]')") from None
     ray.init(address=None if address == "local" else address, ignore_reinit_error=True, log_to_driver=False)
     remote = ray.remote(run_chunk)
-    refs = {remote.remote(*args, k, chunk, bounds, variant, body, vary): k for k in todo}
+    refs = {remote.remote(*args, k, chunk, bounds, variant, body, vary, limits): k for k in todo}
     pending = list(refs)
     while pending:
         done, pending = ray.wait(pending, num_returns=1)
