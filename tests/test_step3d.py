@@ -62,7 +62,9 @@ def test_diagonal_and_sideways_150n_pushes_stay_on_feet(direction_deg, seeds):
 
 
 def test_protective_step_reports_failure_beyond_one_step():
-    r = _run(["1.0 push 450 forward 0.2"], seed=0, duration=3.5)
+    # 650 N: since the faster swing of the shipped params (issue 15) the body stays on its feet 2.5 s after a
+    # 450 N push (the former value here); 650 N is still beyond the steps
+    r = _run(["1.0 push 650 forward 0.2"], seed=0, duration=3.5)
     fails = [e for e in r.events if e["event"] == "failure" and e["controller"] == "protective-step"]
     assert fails, r.events
     assert "expected performance failed" in fails[0]["reason"]
@@ -76,6 +78,27 @@ def test_nominal_start_just_pushed_back_recovers():
     from stuntman.learn.episode import evaluate, summarize
     r = summarize(evaluate("protective-step", "skeleton3d", trials=4, seed=0))
     assert r["rate"] >= 0.75 and r["audit_clean"], r
+
+
+LEAN_POOL = ["balance", "protective-step", "fall", "default"]
+
+
+@pytest.mark.parametrize("pitch_deg,roll_deg,seed", [(-10.0, 0.0, 0), (-10.0, 0.0, 3), (0.0, 4.0, 0), (0.0, 4.0, 2)])
+def test_backward_and_sideways_lean_and_release_step_then_stand(pitch_deg, roll_deg, seed):
+    """Issue 15 item 4 (partial): released from a whole-body lean over flat feet (the setup of
+    benchmarks/motion_quality.py's lean section), 10 deg backward or 4 deg to the right, the body steps and
+    stands again in balance (with the shipped params, tuning spec protective-step-lean3; these four fell with
+    the former defaults)."""
+    cfg = CharacterConfig("skeleton3d", "c0", pitch_deg=pitch_deg, roll_deg=roll_deg)
+    sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
+                  pools={"c0": LEAN_POOL}, script=[])
+    r = stuntman.run(sc, seed=seed, write=False)
+    seq = r.sequence()
+    assert seq[0] == "protective-step" and seq[-1] == "balance" and "fall" not in seq, seq
+    assert ("success", "protective-step") in {(e["event"], e["controller"]) for e in r.events}
+    c0 = r.summary["characters"]["c0"]
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]
 
 
 @pytest.mark.xfail(reason="known gap: from the lean-and-release start (12 deg, held 0.3 s) the COM is "

@@ -56,6 +56,11 @@ HINGES: tuple[Hinge, ...] = tuple(Hinge(*row) for row in (
     ("hip_abduction",      "thigh",     (1, 0, 0),   (-25, 45),   (120, 130),  True,  False, 0.05),
     ("hip_rotation",       "thigh",     (0, 0, -1),  (-60, 40),   (60, 60),    True,  False, 0.05),
     ("knee_flexion",       "shank",     (0, 1, 0),   (0, 140),    (250, 130),  True,  True,  0.05),
+    # ankle dorsiflexion: 20 deg is the non-weight-bearing (goniometer) value; weight-bearing lunge values are
+    # larger (Rabin et al. 2015, J Athl Train 50(1):30-35; Bennell et al. 1998, Aust J Physiother 44:175-180),
+    # but with 35 deg here fig1 (seeds 0-9) and supine-rise (seeds 0-4) never stood again (walk-3d 3/3; with
+    # 20 both stand, seeds 0-1 re-run): the get-ups lean on the stop. Kept at 20 (issue 15 item 4; a forward
+    # lean can be set up to 15 deg).
     ("ankle_dorsiflexion", "foot",      (0, -1, 0),  (-45, 20),   (150, 50),   True,  True,  0.05),
     ("ankle_inversion",    "foot",      (-1, 0, 0),  (-20, 35),   (40, 40),    True,  False, 0.03),
 ))

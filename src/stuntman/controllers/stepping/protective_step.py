@@ -76,7 +76,11 @@ Parameters
     ``benchmarks/step3d_push_search.py`` runs a CMA-ES search over that table. The other swing and placement values
     were found by random search (then ``benchmarks/step3d_search.py``: 120 candidates scored by the chain
     balance -> protective-step -> balance over 7 pushes x 2 seeds; now the tuning specs ``protective-step``
-    and ``protective-step-lean`` of ``stuntman tune``).
+    and ``protective-step-lean`` of ``stuntman tune``). The shipped values (``controllers/params/
+    protective-step.json``) are part of a ``stuntman tune`` result over the spec ``protective-step-lean3``
+    (the lean-and-release starts ``lean``, ``lean-back``, ``lean-side`` and the just-pushed nominal start):
+    its placement and stance fields and its faster swing; the file's provenance says which and what they
+    measured (largest lean recovered in 5 of 6 seeds: forward 7 -> 8 deg, backward 6 -> 12, sideways 2 -> 3).
 
 Source
     Paper section 6.1 ("shifting its weight, taking a step"), Table 1 (StandToStep), section 6.3 and
@@ -121,6 +125,8 @@ class ProtectiveStepParams(Params):
     # --- poses (degrees) --------------------------------------------------------------------------------
     stand_deg: FrozenMap = FrozenMap(STAND_DEG)  # characters.poses "stand"
     nominal_lean_deg: float = 12.0  # lean start: the whole body leans forward this much over flat feet
+    nominal_lean_back_deg: float = 10.0  # start "lean-back": leaning backward this much over flat feet
+    nominal_lean_side_deg: float = 6.0  # start "lean-side": leaning to the right this much over flat feet
     nominal_start_velocity_m_s: tuple[float, float] = (-0.25, 0.0)  # nominal start: moving backward (heading frame)
 
     # --- foot placement -----------------------------------------------------------------------------------
@@ -313,7 +319,14 @@ class ProtectiveStep(PhaseMachine, Controller):
 
     @classmethod
     def start_variants(cls, kind: str) -> dict:
-        return {"lean": cls.lean_start(kind)}
+        """``lean`` (forward, ``lean_start``), ``lean-back`` and ``lean-side``: the lean-and-release starts of
+        benchmarks/motion_quality.py's lean section (the stand pose, the whole body tilted about the ankles by
+        ``nominal_lean_back_deg`` backward or ``nominal_lean_side_deg`` to the right over levelled soles)."""
+        from stuntman.sim.world import CharacterConfig
+        p = cls.default_params()
+        return {"lean": cls.lean_start(kind),
+                "lean-back": StartSpec(CharacterConfig(kind=kind, name="c0", pitch_deg=-p.nominal_lean_back_deg)),
+                "lean-side": StartSpec(CharacterConfig(kind=kind, name="c0", roll_deg=p.nominal_lean_side_deg))}
 
     def __init__(self, info, params=None):
         super().__init__(info, params)
