@@ -247,3 +247,14 @@ def test_prone_to_all_fours_on_a_small_female_body():
     assert ep.audit_clean
     ep = run_episode("prone-to-all-fours", KIND, np.random.default_rng(0), body=body, params=ProneToStandingParams())
     assert ep.label < 0 and "phase_within_safeguard" in ep.reason, ep.reason
+
+
+@pytest.mark.xfail(reason="known gap (issue 15 item 1 / issue 13 item 3): under the human torque-velocity limits "
+                          "the squat route's tuck collapses (pelvis or torso on the floor) and, where the rise is "
+                          "reached, the narrowing hop cannot push off fast enough and falls (0/4 nominal starts on "
+                          "the stiff floor; the damped floor alone: 4/4); the route needs a stance that does not "
+                          "need the hop", strict=True)
+def test_prone_to_standing_under_torque_velocity_limits():
+    ep = run_episode("prone-to-standing", KIND, np.random.default_rng(0), body={"torque_velocity": True})
+    assert ep.pre_held
+    assert ep.label == 1, ep.reason

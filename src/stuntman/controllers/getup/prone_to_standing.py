@@ -80,7 +80,20 @@ class ProneToStandingParams(Params):
     hips 0.18 m apart), so any weight shift toward one foot needs the pelvis lower; carrying the COM over one
     foot needs ~0.2 m lower, a single-leg squat that the ankle's 20 deg dorsiflexion range does not allow
     (measured: the shifts tried fell backward with the ankles on their limit, or slid the unloaded foot
-    outward). A hop only needs a 3.5 cm dip."""
+    outward). A hop only needs a 3.5 cm dip.
+
+    Known limits (probes from the nominal start, 2026-12-21; ``tests/test_getup3d.py`` keeps a strict xfail):
+    under the human torque-velocity limits (``CharacterConfig.torque_velocity``) the route fails: on the stiff
+    floor the tuck collapses (4/4 starts), on the damped floor (which alone leaves it at 4/4) the hop's dip
+    splays the A-frame (0.87 -> 0.94 m) and the push leaves one foot first (1/8 stood); a larger dip and push
+    (``hop_dip_m`` 0.06, ``hop_push_m`` 0.15) give a 0.1 s flight that lands only 0.45-0.57 m apart, and the
+    second hop falls. Where the stance comes from: the tuck's knees-out fold leaves ~0.4 m, "back" ~0.6 m
+    (needed: with the feet held narrower by internal hip rotation the COM cannot get over them and the body
+    sits back), and the rise adds the rest: with the thighs abducted and the hips flexed, straightening the
+    knees sweeps the planted feet outward (0.6 -> 0.87 m). ``squat_up_deg`` hip rotation -45 deg (internal)
+    holds the rise at ~0.55-0.6 m, but the hop as tuned then falls in its dip; and with both feet loaded no
+    hip-rotation servo narrows the stance (friction holds the feet), so a narrow finish needs a step or a
+    crouch that starts narrow."""
 
     # Lying face down, extended: arms along the trunk, feet pointed (instep down). The nominal start and the
     # pose a failed route retreats toward.
