@@ -258,3 +258,42 @@ def test_prone_to_standing_under_torque_velocity_limits():
     ep = run_episode("prone-to-standing", KIND, np.random.default_rng(0), body={"torque_velocity": True})
     assert ep.pre_held
     assert ep.label == 1, ep.reason
+
+
+def test_prone_to_standing_step_narrowing_keeps_a_foot_down(monkeypatch):
+    # issue 15 item 1 (experimental narrow_mode="step"): under the torque-velocity limits on the damped floor, from
+    # this start, the stance is narrowed by a step: from wider than stance_max_m to a human stance with one foot
+    # on the floor at every tick of the narrowing (the hop leaves both); then balance's post-conditions hold.
+    # (From other starts it still falls after the landing: see ProneToStandingParams' "step" status.)
+    import functools
+
+    from stuntman.learn import episode
+
+    monkeypatch.setattr(episode, "World", functools.partial(World, floor_contact="damped"))
+    prm = ProneToStandingParams().replace(narrow_mode="step")
+    rng = np.random.default_rng(np.random.SeedSequence(1).spawn(4)[2])
+    ps = episode.PerturbedStart("prone-to-standing", KIND, rng, episode.PerturbationBounds(), params=prm,
+                                body={"torque_velocity": True})
+    seen = {"w0": None, "airborne_ticks": 0, "swung": False}
+
+    def on_tick(ctrl, s):
+        if ctrl.phase == "narrow":
+            if seen["w0"] is None:
+                a, b = s.ankle_pos["l"], s.ankle_pos["r"]
+                seen["w0"] = float(np.hypot(a[0] - b[0], a[1] - b[1]))
+            seen["swung"] |= ctrl.nphase == "swing"
+            seen["airborne_ticks"] += not (s.foot_contact["l"] or s.foot_contact["r"])
+
+    ep = ps.finish(on_tick)
+    assert ep.label == 1, ep.reason
+    assert ep.audit_clean
+    assert seen["swung"] and seen["w0"] > STANCE_MAX_M
+    assert seen["airborne_ticks"] == 0
+    end = ps.suite.sensors[0]
+    a, b = end.ankle_pos["l"], end.ankle_pos["r"]
+    assert HUMAN_STANCE_M[0] < float(np.hypot(a[0] - b[0], a[1] - b[1])) < HUMAN_STANCE_M[1]
+
+
+def test_prone_to_standing_narrow_mode_is_checked():
+    with pytest.raises(ValueError, match="narrow_mode 'jump': valid: hop, step"):
+        ProneToStandingParams(narrow_mode="jump")

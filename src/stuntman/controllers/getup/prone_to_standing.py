@@ -39,13 +39,16 @@ from stuntman.characters.poses import STAND_DEG
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow, Goal, StartSpec, gain_vectors, torque_target
-from stuntman.control.kinematics import Legs3D, rz
+from stuntman.control.kinematics import Legs3D, rx, rz
 from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
 from stuntman.control.params import FrozenMap, Params
 from stuntman.controllers.getup.common import (PRONE, KeyframeFSM, any_body_touches, body_touches, deg_vec,
                                                two_stage_path)
 from stuntman.sim.constants import CONTROL_DT_S, GRAVITY
 from stuntman.sim.geometry import convex_hull, signed_distance
+
+
+NARROW_MODES = ("hop", "step")  # ProneToStandingParams.narrow_mode
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,18 +85,32 @@ class ProneToStandingParams(Params):
     (measured: the shifts tried fell backward with the ankles on their limit, or slid the unloaded foot
     outward). A hop only needs a 3.5 cm dip.
 
-    Known limits (probes from the nominal start, 2026-12-21; ``tests/test_getup3d.py`` keeps a strict xfail):
-    under the human torque-velocity limits (``CharacterConfig.torque_velocity``) the route fails: on the stiff
-    floor the tuck collapses (4/4 starts), on the damped floor (which alone leaves it at 4/4) the hop's dip
-    splays the A-frame (0.87 -> 0.94 m) and the push leaves one foot first (1/8 stood); a larger dip and push
-    (``hop_dip_m`` 0.06, ``hop_push_m`` 0.15) give a 0.1 s flight that lands only 0.45-0.57 m apart, and the
-    second hop falls. Where the stance comes from: the tuck's knees-out fold leaves ~0.4 m, "back" ~0.6 m
-    (needed: with the feet held narrower by internal hip rotation the COM cannot get over them and the body
-    sits back), and the rise adds the rest: with the thighs abducted and the hips flexed, straightening the
-    knees sweeps the planted feet outward (0.6 -> 0.87 m). ``squat_up_deg`` hip rotation -45 deg (internal)
-    holds the rise at ~0.55-0.6 m, but the hop as tuned then falls in its dip; and with both feet loaded no
-    hip-rotation servo narrows the stance (friction holds the feet), so a narrow finish needs a step or a
-    crouch that starts narrow."""
+    Known limits (probes from the nominal start with the paper's perturbations, 2026-12-21): under the human
+    torque-velocity limits (``CharacterConfig.torque_velocity``) the hop fails: on the stiff floor the tuck
+    collapses (4/4 starts), on the damped floor (which alone leaves the route at 4/4) the hop's dip splays the
+    A-frame (0.87 -> 0.94 m) and the push leaves one foot first (0/10; ``tests/test_getup3d.py`` keeps a strict
+    xfail); a larger dip and push (``hop_dip_m`` 0.06, ``hop_push_m`` 0.15) give a 0.1 s flight that lands
+    0.45-0.57 m apart, and the second hop falls. Where the stance comes from: the tuck's knees-out fold leaves
+    ~0.4 m, "back" ~0.6 m (needed: with the feet held narrower by internal hip rotation the COM cannot get over
+    them and the body sits back), and the rise adds the rest: with the thighs abducted and the hips flexed,
+    straightening the knees sweeps the planted feet outward (0.6 -> 0.87 m); internal hip rotation in the rise's
+    middle keyframe (``step_rise_up_deg``) holds it at ~0.45-0.6 m. With both feet loaded no hip-rotation servo
+    narrows the stance (friction holds the feet).
+
+    ``narrow_mode="step"`` (experimental, not the default): the rise with ``step_rise_up_deg``, then one foot
+    steps in ("shift" -> "swing" -> "place" -> "center", see ``_narrow_step``): a dynamic weight shift (the
+    pelvis frame of the legs' inverse kinematics rolls, swing side down, and the swing foot lifts once the
+    lateral capture point nears the stance ankle), the swing foot travels ``step_width_m`` beside the stance
+    foot, then "center" as after the hop. No flight; activation to balance's success ~14.2 s (the hop: ~16 s).
+    Measured: under the limits on the damped floor 12/20 nominal starts stand (hop 0/10 of the same kind);
+    without the limits 0/6 (the feet land ~0.2 m apart, then the COM drifts out over a foot in "center"), so
+    the hop stays the default. Its fields come from a scratch CMA-ES (17 fields, 8 candidates a generation, 6
+    nominal starts, 4 of them under the limits; the best, 2/6, after 2 generations; scored by success, else the
+    narrowing phase reached) and two hand-set changes on top (the roll held through the swing; "center" with
+    gains 1.0/1.0, from 2/10 to 7/10 under the limits). In ``fig1`` under the limits (damped floor, seeds 0-9)
+    it stands in 1/10 (the hop 0/10): there the first attempt fails in the tuck, because in the push the elbows
+    never straighten (still 115-145 deg when the legs have folded under; gating the tuck on straight elbows only
+    turns it into a push timeout), and after the retreat ``rollover`` loops from side lying."""
 
     # Lying face down, extended: arms along the trunk, feet pointed (instep down). The nominal start and the
     # pose a failed route retreats toward.
@@ -204,6 +221,47 @@ class ProneToStandingParams(Params):
     narrow_center_m: float = 0.02  # center -> settle: the COM within this of the ankles' midpoint (lateral, m) ...
     narrow_center_speed_m_s: float = 0.1  # ... and slower than this (m/s)
     hop_center_min_s: float = 0.3  # ... at least this long after landing
+    # "step" narrowing (experimental; how it was tuned and what it reaches: "Known limits" above)
+    narrow_mode: str = "hop"  # NARROW_MODES: "hop", the two-footed hop; "step", one foot steps in (no flight)
+    step_rise_up_deg: FrozenMap = FrozenMap({  # "step": the rise's middle keyframe takes these over squat_up_deg:
+        "hip_rotation": -38.69, "knee_flexion": 65.48, "hip_abduction": -4.249})  # internal rotation holds the stance
+    # (knees out, straightening the knees sweeps the planted feet apart: 0.6 -> 0.87 m; with this ~0.5-0.6 m)
+    step_shift_rate_m_s: float = 0.3224  # shift: the pelvis reference moves at most this fast toward the stance side
+    step_capture_in_m: float = 0.09727  # ... and the swing foot lifts once the lateral capture point (COM + v / omega0)
+    # is within this of the stance ankle (a dynamic weight shift: a static one at a 0.55 m stance needs the stance
+    # knee bent ~45 deg, which the 20 deg ankle range cannot hold, or a pelvis roll beyond the hips' range)
+    step_com_in_m: float = 0.02738  # the COM target: this far inside the stance ankle (toward the other foot) ...
+    step_shift_tol_m: float = 0.02  # ... (or lift once the COM is within this of it ...
+    step_shift_speed_m_s: float = 0.08  # ... and slower than this, or once the swing foot has come off)
+    step_roll_max_deg: float = 14.373  # shift: the legs' pelvis frame rolls (swing side down) at most this far ...
+    step_drop_max_m: float = 0.02704  # ... and the pelvis reference comes down at most this far, so that the swing leg
+    # keeps its foot as long as it can
+    step_hold_roll: bool = True  # single support keeps the shift's roll until the swing foot is down
+    step_trunk_counter_roll: float = 1.0  # waist_lateral = -this x the roll (the trunk stays upright)
+    step_fwd_gain_per_s: float = 2.0812  # the pelvis reference also moves fore-aft (COM ahead of pts_ref_ahead_m over
+    step_fwd_kv: float = 0.5  # the ankles -> back), at this gain (1/s) less this x the COM's speed (m/s per m/s),
+    step_fwd_rate_m_s: float = 0.2  # at most this fast (m/s)
+    step_shift_gain_per_s: float = 2.3527  # lateral: pelvis reference speed per m of COM error (1/s) ...
+    step_shift_kv_m_s_per_m_s: float = 0.8416  # ... less this per m/s of lateral COM velocity
+    step_center_gain_per_s: float = 1.0  # "center" after the step: as narrow_shift_gain_per_s ... (hand-set:
+    step_center_kv_m_s_per_m_s: float = 1.0  # the step's own gains overshot the COM to the other foot: 2/10 -> 7/10)
+    step_lift_m: float = 0.03396  # "swing": the swing ankle rises this far above its planted height ...
+    step_swing_speed_m_s: float = 0.7039  # ... moving to its goal (narrow_step_m beside the stance foot) this fast
+    step_width_m: float = 0.1784  # the goal: this far beside the stance ankle (heading-frame lateral, m)
+    step_down_speed_m_s: float = 0.25  # "place": ... and then comes down at this speed (m/s) until it touches
+    step_knee_min_deg: float = 5.0  # the swing knee stays at least this bent
+    step_swing_max_s: float = 0.8  # from lift-off until the swing foot is down the capture-point test is suspended
+    # for at most this long (the COM still travels toward the stance foot; the swing foot lands beside it)
+    step_lateral_cop_ky_m_per_m: float = 0.4732  # single support: the stance ankle's lateral COP law (as balance's)
+    step_lateral_cop_kv_s: float = 0.4079
+    step_lateral_cop_max_m: float = 0.04
+    # the stance knee bends where the pelvis comes down and the ankle sits on its 20 deg dorsiflexion stop, so
+    # the hips go back: the trunk leans forward while the COM is behind pts_ref_ahead_m (both hips flex by this
+    # per m of error and per m/s, clamped to [0, step_waist_max_deg]; the waist by step_waist_share of it)
+    step_waist_kx_rad_per_m: float = 9.2413
+    step_waist_kv_rad_s_per_m: float = 1.0
+    step_waist_max_deg: float = 50.0
+    step_waist_share: float = 0.5
     hop_dip_m: float = 0.035  # dip: the pelvis reference comes down this far (m) ...
     hop_dip_tol_m: float = 0.01  # ... push once the pelvis is within this of it ...
     hop_center_m: float = 0.03  # ... the COM within this of the feet's midpoint (lateral, m) ...
@@ -228,6 +286,10 @@ class ProneToStandingParams(Params):
     # every per-length gain (_per_m, not per m/s) by its inverse, so the laws are in leg lengths (speeds and
     # angles are not scaled; torques already scale with the body: gains per N m of strength, COP x weight).
     reference_leg_m: float = 0.923
+
+    def __post_init__(self):
+        if self.narrow_mode not in NARROW_MODES:
+            raise ValueError(f"narrow_mode {self.narrow_mode!r}: valid: {', '.join(NARROW_MODES)}")
 
     def for_body(self, info) -> "ProneToStandingParams":
         """These params for the body of ``info``: lengths in units of its leg length (see reference_leg_m;
@@ -353,7 +415,8 @@ class ProneToStanding(KeyframeFSM):
         "push" once down, centred and still -- legs extend, ankles plantarflex; "flight" once neither foot
         touches -- the feet go ``narrow_step_m`` apart under the predicted COM, soles level; "land";
         "center" once both feet touch -- the pelvis reference rises and centres the COM over the new
-        support; see ``ProneToStandingParams`` for why a hop and not a step). Then "settle" again,
+        support; see ``ProneToStandingParams`` for why a hop and not a step; with ``narrow_mode="step"``,
+        experimental, one foot steps in instead: "shift" -> "swing" -> "place" -> "center"). Then "settle" again,
         so the hand-over is bumpless, until ``balance``'s pre-conditions hold, the body has settled and the
         stance is narrow (then the supervisor hands over to ``balance``).
 
@@ -430,7 +493,10 @@ class ProneToStanding(KeyframeFSM):
         self.q_push = deg_vec(info, prm.pts_push_deg)
         self.q_tuck = deg_vec(info, prm.squat_tuck_deg)
         self.q_back = deg_vec(info, prm.squat_back_deg)
-        self.q_up = deg_vec(info, prm.squat_up_deg)
+        up = dict(prm.squat_up_deg)
+        if prm.narrow_mode == "step":
+            up.update(prm.step_rise_up_deg)
+        self.q_up = deg_vec(info, up)
         self.q_stand = deg_vec(info, prm.pts_stand_deg)
         from stuntman.controllers.standing.balance import Balance
 
@@ -452,6 +518,16 @@ class ProneToStanding(KeyframeFSM):
         self.i_arm_all = np.array([i for i, n in enumerate(info.hinges) if n.split("_")[0] in ("shoulder", "elbow", "wrist")])
         self.q_legs_first = np.zeros(info.nu)
         self.i_shoulder = [ix["shoulder_flexion_l"], ix["shoulder_flexion_r"]]
+        self.i_waist = ix["waist_flexion"]
+        self.omega0 = math.sqrt(GRAVITY / info.standing_pelvis_height_m)  # the pendulum's natural frequency (1/s)
+        self.i_waist_lat = ix["waist_lateral"]
+        self.step_roll = 0.0  # step narrowing: the pelvis roll of the legs' inverse kinematics (rad, >= 0)
+        self.step_err = 0.0  # ... the COM's lateral distance to its target (m)
+        self.stance_side, self.swing_side = "l", "r"  # ... which foot stands, which steps
+        self.step_goal = np.zeros(3)  # ... where the swing ankle goes (world)
+        self.swing_pos = np.zeros(3)  # ... the swing ankle's target now (world)
+        self.shift_target = np.zeros(2)  # ... the COM's target over the stance foot (world xy)
+        self.waist_lean = 0.0  # step narrowing: the waist flexion target (rad)
         self.weight_n = info.mass_kg * GRAVITY
         self.cop_lo = info.foot_heel_x + prm.pts_cop_margin_m
         self.cop_hi = info.foot_toe_x - prm.pts_cop_margin_m
@@ -618,15 +694,31 @@ class ProneToStanding(KeyframeFSM):
         prm = self.params
         self._go("narrow", s)
         self.narrowed += 1
-        self.nphase = "dip"
+        self.nphase = "dip" if prm.narrow_mode == "hop" else "shift"
         self.t_sub = s.t
         self.p_ref[:] = s.root_pos
         self.z_stand = float(s.root_pos[2])
-        self.z_top = self.z_stand - prm.hop_dip_m  # the dip: the pelvis reference comes down to here
+        self.z_top = self.z_stand - (prm.hop_dip_m if prm.narrow_mode == "hop" else 0.0)  # the hop's dip
         # the planted feet: where the inverse kinematics keeps them (flat on the floor; a foot that tips
         # must not drag the targets with it)
         self.planted = {x: np.array([s.ankle_pos[x][0], s.ankle_pos[x][1], self.legs.ankle_h]) for x in "lr"}
         self.q_n0 = np.array(s.q, float)  # the targets blend in from the posture at the start
+        if prm.narrow_mode == "step":  # the foot nearer the COM (laterally) stands; the other steps in
+            dl = self._lateral(s, float(s.com[0]) - self.planted["l"][0], float(s.com[1]) - self.planted["l"][1])
+            dr = self._lateral(s, float(s.com[0]) - self.planted["r"][0], float(s.com[1]) - self.planted["r"][1])
+            self.stance_side = "l" if abs(dl) < abs(dr) else "r"
+            sw = "r" if self.stance_side == "l" else "l"
+            self.swing_side = sw
+            a = self.planted[self.stance_side]
+            sg = -1.0 if sw == "r" else 1.0  # the swing foot lies to this lateral side of the stance foot
+            c, sn = math.cos(s.heading), math.sin(s.heading)
+            fwd_off = c * (self.planted[sw][0] - a[0]) + sn * (self.planted[sw][1] - a[1])  # keep its stagger, halved
+            self.step_goal = np.array([a[0] - sn * sg * prm.step_width_m + c * 0.5 * fwd_off,
+                                       a[1] + c * sg * prm.step_width_m + sn * 0.5 * fwd_off, self.legs.ankle_h])
+            self.swing_pos = self.planted[sw].copy()
+            self.step_roll = 0.0
+            # the COM target over the stance foot, step_com_in_m toward the swing side
+            self.shift_target = np.array([a[0] - sn * sg * prm.step_com_in_m, a[1] + c * sg * prm.step_com_in_m])
 
     def _lateral(self, s, x: float, y: float) -> float:
         """Lateral (heading-frame y) component of the world vector (x, y)."""
@@ -653,7 +745,11 @@ class ProneToStanding(KeyframeFSM):
         prm = self.params
         e = self._lateral(s, target_xy[0] - float(s.com[0]), target_xy[1] - float(s.com[1]))
         v = self._lateral(s, float(s.com_vel[0]), float(s.com_vel[1]))
-        rate = max(-prm.narrow_shift_rate_m_s, min(prm.narrow_shift_rate_m_s, prm.narrow_shift_gain_per_s * e - prm.narrow_shift_kv_m_s_per_m_s * v))
+        if prm.narrow_mode == "step":  # ("center" after the step)
+            k, kv = prm.step_center_gain_per_s, prm.step_center_kv_m_s_per_m_s
+        else:
+            k, kv = prm.narrow_shift_gain_per_s, prm.narrow_shift_kv_m_s_per_m_s
+        rate = max(-prm.narrow_shift_rate_m_s, min(prm.narrow_shift_rate_m_s, k * e - kv * v))
         p = self.p_ref.copy()
         p[0] += -math.sin(s.heading) * rate * CONTROL_DT_S
         p[1] += math.cos(s.heading) * rate * CONTROL_DT_S
@@ -691,6 +787,8 @@ class ProneToStanding(KeyframeFSM):
         c, sn = math.cos(s.heading), math.sin(s.heading)
         el = s.t - self.t_sub
         mid = 0.5 * (self.planted["l"] + self.planted["r"])
+        if self.nphase in ("shift", "swing", "place"):
+            return self._narrow_step(s, t)
         if self.nphase == "dip":  # knees bend, COM centred between the feet, still
             e = self._servo_pelvis(s, mid, ("l", "r"))
             if (self.p_ref[2] <= self.z_top + 1e-6 and float(s.root_pos[2]) < self.z_top + prm.hop_dip_tol_m
@@ -741,6 +839,145 @@ class ProneToStanding(KeyframeFSM):
         self._sagittal_ankles(s, t, ("l", "r"), mid)
         return self._narrow_cmd(s, t)
 
+    def _step_pelvis(self, s, roll_for_swing: bool, origin_stance: bool) -> np.ndarray:
+        """Moves the pelvis reference laterally (COM toward ``shift_target``, as ``_servo_pelvis``, at the
+        height ``z_top``) and returns the pelvis orientation for the legs: the heading, rolled so that the swing
+        side's hip comes down until the swing leg reaches its planted foot (``roll_for_swing``; a weight shift in
+        a wide stance tilts the pelvis instead of bending the stance knee), at most ``step_roll_max_deg``; the
+        pelvis reference comes down only where the stance leg could not reach its foot."""
+        prm = self.params
+        L = self.legs
+        st, sw = self.stance_side, self.swing_side
+        e = self._lateral(s, self.shift_target[0] - float(s.com[0]), self.shift_target[1] - float(s.com[1]))
+        v = self._lateral(s, float(s.com_vel[0]), float(s.com_vel[1]))
+        vm = prm.step_shift_rate_m_s if roll_for_swing else 0.0  # single support: the pelvis holds laterally
+        rate = max(-vm, min(vm, prm.step_shift_gain_per_s * e - prm.step_shift_kv_m_s_per_m_s * v))
+        self.step_err = e
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        a = self.planted[st] if origin_stance else 0.5 * (self.planted[st] + self.planted[sw])
+        dx = c * (float(s.com[0]) - a[0]) + sn * (float(s.com[1]) - a[1])  # sagittal: the COM ahead of the ankle(s)
+        vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
+        vf = prm.step_fwd_rate_m_s
+        fwd = max(-vf, min(vf, prm.step_fwd_gain_per_s * (prm.pts_ref_ahead_m - dx) - prm.step_fwd_kv * vx))
+        self.p_ref[0] += (-sn * rate + c * fwd) * CONTROL_DT_S
+        self.p_ref[1] += (c * rate + sn * fwd) * CONTROL_DT_S
+        lmax = prm.narrow_reach_frac * (L.lt + L.ls)
+        sg = 1.0 if sw == "l" else -1.0  # rx(a) with a > 0 lifts the left hip
+        Rh = rz(s.heading)
+
+        def reach(side, R):
+            return float(np.linalg.norm(self.planted[side] - L.hip(self.p_ref, R, side)))
+
+        phi = self.step_roll if prm.step_hold_roll else 0.0  # single support: the roll held (levelling it about
+        # the stance hip would carry the COM outward) or levelled
+        if roll_for_swing:
+            lo, hi = 0.0, math.radians(prm.step_roll_max_deg)
+            if reach(sw, Rh @ rx(-sg * hi)) <= lmax:
+                for _ in range(12):  # bisection: the least roll at which the swing leg reaches
+                    mid = 0.5 * (lo + hi)
+                    if reach(sw, Rh @ rx(-sg * mid)) <= lmax:
+                        hi = mid
+                    else:
+                        lo = mid
+            phi = hi
+        step = prm.narrow_z_rate_m_s * CONTROL_DT_S
+        self.step_roll += max(-step * 4.0, min(step * 4.0, phi - self.step_roll))  # (rad; rate-limited)
+        R = Rh @ rx(-sg * self.step_roll)
+        h = L.hip(self.p_ref, R, st)
+        a = self.planted[st]
+        r2 = (a[0] - h[0]) ** 2 + (a[1] - h[1]) ** 2
+        zg = min(self.z_top, float(a[2]) + math.sqrt(max(0.0, lmax * lmax - r2)) - (float(h[2]) - float(self.p_ref[2])))
+        if roll_for_swing:  # the pelvis comes down (at most step_drop_max_m) where the rolled swing leg cannot reach
+            hw, aw = L.hip(self.p_ref, R, sw), self.planted[sw]
+            r2w = (aw[0] - hw[0]) ** 2 + (aw[1] - hw[1]) ** 2
+            zw = float(aw[2]) + math.sqrt(max(0.0, lmax * lmax - r2w)) - (float(hw[2]) - float(self.p_ref[2]))
+            zg = min(zg, max(self.z_stand - prm.step_drop_max_m, zw))
+            self.p_ref[2] += max(-step, min(step, zg - self.p_ref[2]))
+        return R
+
+    def _narrow_step(self, s, t):
+        """One tick of the stepping narrowing: "shift" (the pelvis reference carries the COM over the stance
+        foot, the pelvis rolling down on the swing side so that the swing leg keeps its foot) -> "swing" once
+        there and still, or once the swing foot has come off (the swing ankle rises by ``step_lift_m`` and
+        travels to ``narrow_step_m`` beside the stance foot; the pelvis rolls level again) -> "place" (it comes
+        down) -> "center" once it touches (as after the hop)."""
+        prm = self.params
+        L = self.legs
+        st, sw = self.stance_side, self.swing_side
+        el = s.t - self.t_sub
+        if self.nphase == "shift":
+            R = self._step_pelvis(s, True, False)
+            e = self.step_err
+            a = self.planted[st]
+            d = abs(self._lateral(s, float(s.com[0]) - a[0], float(s.com[1]) - a[1]))  # COM to the stance ankle
+            v = self._lateral(s, float(s.com_vel[0]), float(s.com_vel[1])) * (1.0 if sw == "r" else -1.0)  # toward it
+            xi = d - max(0.0, v) / self.omega0  # lateral capture point's distance from the stance ankle
+            there = ((abs(e) < prm.step_shift_tol_m and s.com_speed < prm.step_shift_speed_m_s)
+                     or xi < prm.step_capture_in_m)
+            if el > prm.narrow_blend_s and (there or not s.foot_contact[sw]):  # (or the swing foot has come off)
+                self.nphase, self.t_sub = "swing", s.t
+                self.t_takeoff = s.t
+            for x in (st, sw):
+                L.set_leg(t, x, R, L.hip(self.p_ref, R, x), self.planted[x])
+            mid = 0.5 * (self.planted[st] + self.planted[sw])
+            self._sagittal_ankles(s, t, (st, sw), mid)
+            self._step_waist(s, t, mid)
+            t[self.i_waist_lat] = -prm.step_trunk_counter_roll * (1.0 if sw == "l" else -1.0) * self.step_roll
+            return self._narrow_cmd(s, t)
+        R = self._step_pelvis(s, False, True)  # single support: keep the COM over the stance foot, level the pelvis
+        step = CONTROL_DT_S
+        g = self.step_goal
+        if self.nphase == "swing":
+            up = self.planted[sw][2] + prm.step_lift_m
+            self.swing_pos[2] = min(up, self.swing_pos[2] + prm.step_swing_speed_m_s * step)
+            if self.swing_pos[2] >= up - 1e-6:  # up: travel toward the goal
+                d = g[:2] - self.swing_pos[:2]
+                n = float(np.hypot(d[0], d[1]))
+                v = prm.step_swing_speed_m_s * step
+                self.swing_pos[:2] = g[:2] if n <= v else self.swing_pos[:2] + d * (v / n)
+                if n <= v:
+                    self.nphase, self.t_sub = "place", s.t
+        elif self.nphase == "place":
+            self.swing_pos[2] = max(g[2] - 0.02, self.swing_pos[2] - prm.step_down_speed_m_s * step)
+            if s.foot_contact[sw] and el > 0.05:
+                self.nphase, self.t_sub = "center", s.t
+                self.planted = {x: np.array([s.ankle_pos[x][0], s.ankle_pos[x][1], L.ankle_h]) for x in "lr"}
+                self.p_ref[:] = s.root_pos
+                self.z_top = self.info.standing_pelvis_height_m - prm.narrow_drop_m
+        L.set_leg(t, st, R, L.hip(self.p_ref, R, st), self.planted[st])
+        L.set_leg(t, sw, R, L.hip(self.p_ref, R, sw), self.swing_pos, knee_min=math.radians(prm.step_knee_min_deg))
+        self._sagittal_ankles(s, t, (st,), self.planted[st])
+        self._lateral_ankle(s, t, st, self.shift_target)
+        self._step_waist(s, t, self.planted[st], (st,))
+        t[self.i_waist_lat] = -prm.step_trunk_counter_roll * (1.0 if sw == "l" else -1.0) * self.step_roll
+        return self._narrow_cmd(s, t)
+
+    def _lateral_ankle(self, s, t, side: str, target_xy, share: float = 1.0) -> None:
+        """The inversion of ``side`` places the lateral COP (as ``balance``'s law, about ``target_xy``, clamped to
+        ``step_lateral_cop_max_m``), carrying ``share`` of the body weight."""
+        prm = self.params
+        dy = self._lateral(s, float(s.com[0]) - target_xy[0], float(s.com[1]) - target_xy[1])
+        vy = self._lateral(s, float(s.com_vel[0]), float(s.com_vel[1]))
+        m = prm.step_lateral_cop_max_m
+        cop_y = clamp(cop_offset_m(dy, vy, prm.step_lateral_cop_ky_m_per_m, prm.step_lateral_cop_kv_s), -m, m)
+        i = self.idx[f"ankle_inversion_{side}"]
+        sign = 1.0 if side == "l" else -1.0
+        t[i] = min(self.hi[i], max(self.lo[i], torque_target(s.q[i], s.qd[i], sign * share * self.weight_n * cop_y,
+                                                             self.kp_n[i], self.kv_n[i])))
+
+    def _step_waist(self, s, t, origin, sides=("l", "r")) -> None:
+        """Trunk lean while the COM is behind ``origin`` + ``pts_ref_ahead_m``: both hip flexion targets grow
+        (the feet planted, the pelvis and trunk pitch forward) and the waist flexes by ``step_waist_share``."""
+        prm = self.params
+        c, sn = math.cos(s.heading), math.sin(s.heading)
+        dx = c * (float(s.com[0]) - origin[0]) + sn * (float(s.com[1]) - origin[1])
+        vx = c * float(s.com_vel[0]) + sn * float(s.com_vel[1])
+        w = prm.step_waist_kx_rad_per_m * (prm.pts_ref_ahead_m - dx) - prm.step_waist_kv_rad_s_per_m * vx
+        self.waist_lean = max(0.0, min(math.radians(prm.step_waist_max_deg), w))
+        for x in sides:
+            t[self.idx[f"hip_flexion_{x}"]] += self.waist_lean
+        t[self.i_waist] = prm.step_waist_share * self.waist_lean
+
     def _narrow_cmd(self, s, t) -> Command:
         prm = self.params
         b = min(1.0, (s.t - self.t_phase) / prm.narrow_blend_s)  # blend in from the posture at the start
@@ -752,8 +989,10 @@ class ProneToStanding(KeyframeFSM):
     def step(self, s) -> Command:
         prm = self.params
         t = self.target
-        flying = (self.phase == "narrow" and self.nphase in ("flight", "land")
-                  and s.t - self.t_takeoff < prm.hop_flight_max_s)  # a hop: no (or one-foot) support for a moment
+        flying = (self.phase == "narrow" and ((self.nphase in ("flight", "land")
+                                               and s.t - self.t_takeoff < prm.hop_flight_max_s)  # a hop: no support
+                                              or (self.nphase in ("swing", "place")
+                                                  and s.t - self.t_takeoff < prm.step_swing_max_s)))  # a step
         out = self.phase in ON_FEET_PHASES and s.capture_margin < -prm.squat_capture_tolerance_m and not flying
         self.n_capture_out = self.n_capture_out + 1 if out else 0
         if self.phase in SQUAT_PHASES and self.phase not in ON_FEET_PHASES and self.retreat_on_failure:
