@@ -101,16 +101,18 @@ class ProneToStandingParams(Params):
     steps in ("shift" -> "swing" -> "place" -> "center", see ``_narrow_step``): a dynamic weight shift (the
     pelvis frame of the legs' inverse kinematics rolls, swing side down, and the swing foot lifts once the
     lateral capture point nears the stance ankle), the swing foot travels ``step_width_m`` beside the stance
-    foot, then "center" as after the hop. No flight; activation to balance's success ~14.2 s (the hop: ~16 s).
-    Measured: under the limits on the damped floor 12/20 nominal starts stand (hop 0/10 of the same kind);
-    without the limits 0/6 (the feet land ~0.2 m apart, then the COM drifts out over a foot in "center"), so
-    the hop stays the default. Its fields come from a scratch CMA-ES (17 fields, 8 candidates a generation, 6
-    nominal starts, 4 of them under the limits; the best, 2/6, after 2 generations; scored by success, else the
-    narrowing phase reached) and two hand-set changes on top (the roll held through the swing; "center" with
-    gains 1.0/1.0, from 2/10 to 7/10 under the limits). In ``fig1`` under the limits (damped floor, seeds 0-9)
-    it stands in 1/10 (the hop 0/10): there the first attempt fails in the tuck, because in the push the elbows
-    never straighten (still 115-145 deg when the legs have folded under; gating the tuck on straight elbows only
-    turns it into a push timeout), and after the retreat ``rollover`` loops from side lying."""
+    foot, then "center" as after the hop. No flight; activation to balance's success ~14-17 s (the hop:
+    ~16 s). Its fields come from a scratch CMA-ES (17 fields, 8 candidates a generation, 6 nominal starts, 4 of
+    them under the limits; the best, 2/6, after 2 generations; scored by success, else the narrowing phase
+    reached) and three hand-set changes on top (the roll held through the swing; "center" with gains 1.0/1.0;
+    ``step_width_m`` 0.28 instead of 0.178). Measured from nominal starts: under the limits on the damped
+    floor 11/12 stand (the hop: 0/10 of the same kind), without the limits 9/11 (the two failures in the rise
+    with ``step_rise_up_deg``). In ``fig1``: without the limits 8/10 (the hop: 10/10, so the hop stays the
+    default); under the limits (damped floor, seeds 0-9) 0/10 (the hop 0/10): there the first attempt fails in
+    the tuck, because in the push the elbows never straighten (still 115-145 deg when the legs have folded
+    under; gating the tuck on straight elbows only turns it into a push timeout) and, after the retreat,
+    ``rollover`` loops from side lying; with ``prone-to-all-fours``' push (its params file: legs fold under
+    first, ``pts_push_legs_first_s`` 0.487) the tuck holds and the rise or the step fails instead (1/10)."""
 
     # Lying face down, extended: arms along the trunk, feet pointed (instep down). The nominal start and the
     # pose a failed route retreats toward.
@@ -246,8 +248,9 @@ class ProneToStandingParams(Params):
     step_center_gain_per_s: float = 1.0  # "center" after the step: as narrow_shift_gain_per_s ... (hand-set:
     step_center_kv_m_s_per_m_s: float = 1.0  # the step's own gains overshot the COM to the other foot: 2/10 -> 7/10)
     step_lift_m: float = 0.03396  # "swing": the swing ankle rises this far above its planted height ...
-    step_swing_speed_m_s: float = 0.7039  # ... moving to its goal (narrow_step_m beside the stance foot) this fast
-    step_width_m: float = 0.1784  # the goal: this far beside the stance ankle (heading-frame lateral, m)
+    step_swing_speed_m_s: float = 0.7039  # ... moving to its goal (step_width_m beside the stance foot) this fast
+    step_width_m: float = 0.28  # the goal: this far beside the stance ankle (heading-frame lateral, m; hand-set
+    # from the CMA-ES's 0.178: landing that narrow, the COM drifted out over a foot in "center" without the limits)
     step_down_speed_m_s: float = 0.25  # "place": ... and then comes down at this speed (m/s) until it touches
     step_knee_min_deg: float = 5.0  # the swing knee stays at least this bent
     step_swing_max_s: float = 0.8  # from lift-off until the swing foot is down the capture-point test is suspended
@@ -899,7 +902,7 @@ class ProneToStanding(KeyframeFSM):
         """One tick of the stepping narrowing: "shift" (the pelvis reference carries the COM over the stance
         foot, the pelvis rolling down on the swing side so that the swing leg keeps its foot) -> "swing" once
         there and still, or once the swing foot has come off (the swing ankle rises by ``step_lift_m`` and
-        travels to ``narrow_step_m`` beside the stance foot; the pelvis rolls level again) -> "place" (it comes
+        travels to ``step_width_m`` beside the stance foot; the roll is held, ``step_hold_roll``) -> "place" (it comes
         down) -> "center" once it touches (as after the hop)."""
         prm = self.params
         L = self.legs
