@@ -260,20 +260,17 @@ def test_prone_to_standing_under_torque_velocity_limits():
     assert ep.label == 1, ep.reason
 
 
-def test_prone_to_standing_step_narrowing_keeps_a_foot_down(monkeypatch):
+def test_prone_to_standing_step_narrowing_keeps_a_foot_down():
     # issue 15 item 1 (experimental narrow_mode="step"): under the torque-velocity limits on the damped floor, from
     # this start, the stance is narrowed by a step: from wider than stance_max_m to a human stance with one foot
     # on the floor at every tick of the narrowing (the hop leaves both); then balance's post-conditions hold.
     # (From other starts it still falls after the landing: see ProneToStandingParams' "step" status.)
-    import functools
-
     from stuntman.learn import episode
 
-    monkeypatch.setattr(episode, "World", functools.partial(World, floor_contact="damped"))
     prm = ProneToStandingParams().replace(narrow_mode="step")
     rng = np.random.default_rng(np.random.SeedSequence(1).spawn(4)[2])
     ps = episode.PerturbedStart("prone-to-standing", KIND, rng, episode.PerturbationBounds(), params=prm,
-                                body={"torque_velocity": True})
+                                torque_velocity=True, floor_contact="damped")
     seen = {"w0": None, "airborne_ticks": 0, "swung": False}
 
     def on_tick(ctrl, s):
