@@ -1,6 +1,7 @@
 """Push table of the standing 3D skeleton in 8 directions (issue 14's measurement).
 
     .venv/bin/python benchmarks/step3d_push8.py [--mags 150 200 250] [--seeds 0 1 2] [--workers 2]
+        [--height 1.55 --mass 44.4 --sex male]   # the issue's extremes: 1.55 m / BMI 18.5, 1.95 m / 114.1 kg (BMI 30)
 
 Standing ``skeleton3d`` with the pool balance, protective-step, fall, rollover, prone-to-standing, default;
 a 0.2 s pelvis push at t = 1 s in each of 8 directions (0 forward, 90 left, 180 back, -90 right and the
@@ -27,9 +28,9 @@ def push_job(job) -> dict:
     from stuntman.scenarios.base import Scenario
     from stuntman.sim.world import CharacterConfig
 
-    d, mag, seed, horizon_s = job
+    d, mag, seed, horizon_s, body = job
     sc = Scenario(name="ps-push8", description="8-direction push table",
-                  characters=[CharacterConfig("skeleton3d", "c0")], duration_s=horizon_s,
+                  characters=[CharacterConfig("skeleton3d", "c0", **body)], duration_s=horizon_s,
                   pools={"c0": POOL}, script=[f"1.0 push {mag} {d} 0.2"])
     r = stuntman.run(sc, seed=seed, write=False)
     seq = r.sequence()
@@ -49,8 +50,13 @@ def main() -> None:
     ap.add_argument("--horizon-s", type=float, default=4.5)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--verbose", action="store_true", help="print every run's controller sequence")
+    ap.add_argument("--height", type=float, help="body height (m); default the default body's")
+    ap.add_argument("--mass", type=float, help="body mass (kg)")
+    ap.add_argument("--sex", choices=("male", "female"))
     a = ap.parse_args()
-    jobs = [(d, m, sd, a.horizon_s) for m in a.mags for d in a.dirs for sd in a.seeds]
+    body = {k: v for k, v in (("height_m", a.height), ("mass_kg", a.mass), ("sex", a.sex)) if v is not None}
+    print(json.dumps({"body": body or "default"}))
+    jobs = [(d, m, sd, a.horizon_s, body) for m in a.mags for d in a.dirs for sd in a.seeds]
     with ProcessPoolExecutor(a.workers) as ex:
         res = list(ex.map(push_job, jobs))
     if a.verbose:
