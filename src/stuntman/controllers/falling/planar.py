@@ -147,7 +147,12 @@ class DiveParams(Params):
     dive_land_gains: tuple[GainRow, ...] = (GainRow("*", 1.0, 0.10), GainRow("shoulder_flexion", 1.17, 0.10),
                                             GainRow("elbow_flexion", 0.22, 0.137), GainRow("neck_flexion", 4.0, 0.15),
                                             GainRow("head_flexion", 4.0, 0.15))
-    dive_settle_gains: tuple[GainRow, ...] = FallParams.settle_gains  # fall's settle gains
+    # settle: a little stiffer than fall's settle gains (0.5), so a body that landed propped on its forearms
+    # and knees lowers its chest while still moving and ``default`` relaxes it before ``kneel`` takes over
+    # (at 0.5 the chest touched only once at rest in 1 of 10 dive -> kneel chains, and kneel followed the
+    # dive directly)
+    dive_settle_gains: tuple[GainRow, ...] = (GainRow("*", 0.65, 0.10), GainRow("neck_flexion", 2.0, 0.12),
+                                              GainRow("head_flexion", 2.0, 0.12))
 
 
 def _touching(s, bodies: tuple[str, ...]) -> bool:
