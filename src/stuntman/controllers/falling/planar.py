@@ -105,12 +105,12 @@ class DiveParams(Params):
     launch_safeguard_s: float = 0.5
     flight_safeguard_s: float = 1.2
     land_safeguard_s: float = 0.8
-    reach_ahead_deg: float = 6.83  # in flight the arms point this far ahead of straight down (world frame)
+    reach_ahead_deg: float = 25.0  # in flight the arms point this far ahead of straight down (world frame)
     reach_max_deg: float = 170.0
     # flight -> brace (before touch-down, state-triggered from the sensed vertical COM speed): once the COM
     # sinks faster than this the elbows pre-flex (dive_brace_deg) on soft servos (dive_brace_gains), so
     # the arms meet the floor bent and yielding instead of as a straight column along the impact force
-    brace_sink_speed_m_s: float = 0.908
+    brace_sink_speed_m_s: float = 1.0
     landed_max_sink_speed_m_s: float = 0.3  # the COM no longer drops faster than this: the impact has been absorbed
     # of the standing pelvis height: the body is down, not still on its knees or feet
     landed_max_pelvis_frac: float = 0.5
@@ -129,28 +129,26 @@ class DiveParams(Params):
                                             "shoulder_flexion": 110.0, "elbow_flexion": 15.0, "hip_flexion": 0.0,
                                             "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
     dive_brace_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
-                                           "shoulder_flexion": 110.0, "elbow_flexion": 79.1, "hip_flexion": 33.8,
+                                           "shoulder_flexion": 110.0, "elbow_flexion": 75.0, "hip_flexion": 25.0,
                                            "knee_flexion": 10.0, "ankle_dorsiflexion": -30.0})
     dive_land_deg: FrozenMap = FrozenMap({"waist_flexion": 0.0, "neck_flexion": -35.0, "head_flexion": -15.0,
-                                          "shoulder_flexion": 110.0, "elbow_flexion": 9.9, "hip_flexion": 0.0,
+                                          "shoulder_flexion": 110.0, "elbow_flexion": 30.0, "hip_flexion": 0.0,
                                           "knee_flexion": 15.0, "ankle_dorsiflexion": -30.0})  # elbows resist (extend)
     dive_settle_deg: FrozenMap = FallParams.fwd_settle_deg  # fall's forward settle pose
 
     dive_crouch_gains: tuple[GainRow, ...] = (GainRow("*", 1.5, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
     dive_lean_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.15), GainRow("ankle_dorsiflexion", 2.0, 0.10))
-    dive_launch_gains: tuple[GainRow, ...] = (GainRow("*", 1.53, 0.12), GainRow("shoulder_flexion", 2.0, 0.12))
+    dive_launch_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.12), GainRow("shoulder_flexion", 2.0, 0.12))
     dive_flight_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 3.0, 0.12))
-    dive_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 0.953, 0.10),
-                                             GainRow("elbow_flexion", 0.79, 0.119))
-    # land: soft elbows (kp 0.22 / strength, well damped) servoing toward extension, so they yield under the
-    # load instead of standing as a column; the shoulders resist a little more than fall's impact gains
-    dive_land_gains: tuple[GainRow, ...] = (GainRow("*", 1.0, 0.10), GainRow("shoulder_flexion", 1.17, 0.10),
-                                            GainRow("elbow_flexion", 0.22, 0.137), GainRow("neck_flexion", 4.0, 0.15),
-                                            GainRow("head_flexion", 4.0, 0.15))
+    dive_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
+                                             GainRow("elbow_flexion", 0.4, 0.10))
+    dive_land_gains: tuple[GainRow, ...] = FallParams.impact_gains  # fall's impact gains
+    # the tuned landing (soft, well-damped land elbows yielding toward extension; brace, reach and launch
+    # values) is in params/dive.json with its provenance
     # settle: a little stiffer than fall's settle gains (0.5), so a body that landed propped on its forearms
     # and knees lowers its chest while still moving and ``default`` relaxes it before ``kneel`` takes over
     # (at 0.5 the chest touched only once at rest in 1 of 10 dive -> kneel chains, and kneel followed the
-    # dive directly)
+    # dive directly; set by hand together with the tuned landing of params/dive.json)
     dive_settle_gains: tuple[GainRow, ...] = (GainRow("*", 0.65, 0.10), GainRow("neck_flexion", 2.0, 0.12),
                                               GainRow("head_flexion", 2.0, 0.12))
 
