@@ -150,6 +150,10 @@ class Fall3DParams(Params):
     # settle servos release the curl while the body still rolled back)
     roll_safeguard_s: float = 1.2  # s in the roll at the latest
 
+    # impact -> settle, held on the limbs (lying without the trunk touching), only once the COM sinks slower
+    # than this: the yielding arms keep absorbing the impact (ending it at the first touch of the hand with
+    # the pelvis already low, as "lying" then reads true, let the settle servos drop the body on the forearm)
+    impact_end_sink_speed_m_s: float = 0.3
     impact_safeguard_s: float = 0.8  # s after the first protective contact the settle phase starts at the latest
     brace_safeguard_s: float = 1.5  # s without any contact: settle anyway
 
@@ -251,7 +255,8 @@ class Fall3D(PhaseMachine, Controller):
         knees flexed, chin tucked, arms out to the sides and back so the forearms slap the floor beside the
         trunk) instead of the trunk slamming flat and the head striking the floor after the trunk's rebound.
         FSM: ``brace`` -> (hands, arms, legs or, falling backward, the pelvis touch) ``impact``: compliant
-        arms that yield to absorb the shock -> (torso on the ground, lying, or a safeguard time)
+        arms that yield to absorb the shock -> (torso on the ground, lying on the limbs with the COM sinking
+        slower than ``impact_end_sink_speed_m_s``, or a safeguard time)
         ``settle``: soft servos toward a lying pose until at rest (face down the arms slide out so the chest
         comes down, ``settle_prone_deg``; still sitting up, it lies back, ``recline_deg``). Backward:
         ``brace`` or ``impact`` -> (trunk or pelvis on the ground) ``roll`` -> (lying with the trunk past
@@ -285,7 +290,8 @@ class Fall3D(PhaseMachine, Controller):
         ``elbow_*_deg``, ``pronation_deg``, ``wrist_extension_deg``; yielding arms ``arm_support_bw``,
         ``elbow_yield_lag_deg``; backward roll ``roll_deg``, ``roll_gains``, ``roll_lying_tilt_deg``,
         ``roll_safeguard_s``; gain tables ``brace_gains`` / ``back_brace_gains`` / ``impact_gains`` (its
-        elbows from the yield law) / ``settle_gains``; safeguards ``brace_safeguard_s``, ``impact_safeguard_s``.
+        elbows from the yield law) / ``settle_gains``; safeguards ``brace_safeguard_s``, ``impact_safeguard_s``;
+        impact's end ``impact_end_sink_speed_m_s``.
         ``evaluate fall`` starts standing, tipped ``fall_nominal_tip_deg`` forward (variants ``back``,
         ``left``, ``right``).
 
@@ -386,8 +392,10 @@ class Fall3D(PhaseMachine, Controller):
         if self.phase == "impact":
             if rolling and _touching(s, TRUNK_BODIES) and not s.lying:
                 self._enter(s, "roll", "buttocks on the ground")
-            elif _touching(s, TRUNK_BODIES) or s.lying:
+            elif _touching(s, TRUNK_BODIES):
                 self._enter(s, "settle", "trunk on the ground")
+            elif s.lying and float(s.com_vel[2]) > -p.impact_end_sink_speed_m_s:
+                self._enter(s, "settle", "down on the limbs, the sink absorbed")
             elif s.t - self.t_phase > p.impact_safeguard_s:
                 self._enter(s, "settle", "safeguard after impact")
         if self.phase == "roll":
