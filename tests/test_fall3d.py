@@ -155,14 +155,15 @@ def test_hard_backward_push_rolls_back_without_a_head_first_impact():
     assert ("success", "fall") in _events(r)
 
 
-@pytest.mark.parametrize("direction, trunk_max_bw, forearm_max_bw", [("left", 11.0, 10.5), ("45", 9.5, 12.0)])
-def test_sideways_and_diagonal_falls_squat_and_keep_yielding_lower_trunk_and_forearm_loads(direction, trunk_max_bw,
-                                                                                         forearm_max_bw):
-    """Falling sideways the knees flex deeply (params file fall-3d.json) so the hip drops from lower down, and
-    the impact phase (yielding elbows) lasts until the sink is absorbed rather than ending when the body first
-    reads "lying" on a hand: the pelvis/torso peak (10 ms average, body weights) falls from 15 (left) and 13
-    (45 deg) to about 9 and 7.5, the forearm's from 12.4 and 12.8 to about 9.4 and 11.3, with the hands below
-    the wrist tolerance and the head never touching. Still far above a human hip's tolerance."""
+@pytest.mark.parametrize("direction, trunk_max_bw, forearm_max_bw",
+                         [("left", 11.0, 10.5), ("45", 9.5, 12.0), ("back", 13.5, 5.0)])
+def test_squatting_falls_lower_the_trunk_and_forearm_loads(direction, trunk_max_bw, forearm_max_bw):
+    """Falling sideways the knees flex deeply and falling back the body squats deeper and reaches further back
+    with the hands (params file fall-3d.json), and the impact phase (yielding elbows) lasts until the sink is
+    absorbed rather than ending when the body first reads "lying" on a hand: the pelvis/torso peak (10 ms
+    average, body weights) falls from 15 (left), 13 (45 deg) and 17.8 (back) to about 10, 7.5 and 12, the
+    forearm's from 12.4 and 12.8 to about 9.9 and 11.3, with the hands below the wrist tolerance and the head
+    never touching. Still far above a human hip's tolerance."""
     from stuntman.sim.loads import TOLERANCES
 
     r = _run(direction)
