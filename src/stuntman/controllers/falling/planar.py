@@ -410,9 +410,10 @@ class Dive(_Phased):
         turns upside down, or after ``time_budget_s``.
 
     Parameters
-        ``DiveParams``: keyframes ``dive_*_deg``, gain tables ``dive_*_gains``, phase triggers ``crouch_knee_deg``,
-        ``launch_tilt_deg``, ``brace_sink_speed_m_s``, ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test
-        ``landed_max_sink_speed_m_s``, ``landed_max_pelvis_frac``.
+        ``DiveParams`` (params file ``dive.json``: the tuned landing): keyframes ``dive_*_deg``, gain tables
+        ``dive_*_gains``, phase triggers ``crouch_knee_deg``, ``launch_tilt_deg``, ``brace_sink_speed_m_s``,
+        ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test ``landed_max_sink_speed_m_s``,
+        ``landed_max_pelvis_frac``.
 
     Source
         Paper section 6.3 (dive; Fig. 10) and Fig. 4 / section 7 (balance -> dive -> default -> kneel).
