@@ -143,7 +143,14 @@ class DiveParams(Params):
     dive_brace_gains: tuple[GainRow, ...] = (GainRow("*", 2.0, 0.12), GainRow("shoulder_flexion", 1.0, 0.10),
                                              GainRow("elbow_flexion", 0.4, 0.10))
     dive_land_gains: tuple[GainRow, ...] = FallParams.impact_gains  # fall's impact gains
-    dive_settle_gains: tuple[GainRow, ...] = FallParams.settle_gains  # fall's settle gains
+    # the tuned landing (soft, well-damped land elbows yielding toward extension; brace, reach and launch
+    # values) is in params/dive.json with its provenance
+    # settle: a little stiffer than fall's settle gains (0.5), so a body that landed propped on its forearms
+    # and knees lowers its chest while still moving and ``default`` relaxes it before ``kneel`` takes over
+    # (at 0.5 the chest touched only once at rest in 1 of 10 dive -> kneel chains, and kneel followed the
+    # dive directly; set by hand together with the tuned landing of params/dive.json)
+    dive_settle_gains: tuple[GainRow, ...] = (GainRow("*", 0.65, 0.10), GainRow("neck_flexion", 2.0, 0.12),
+                                              GainRow("head_flexion", 2.0, 0.12))
 
 
 def _touching(s, bodies: tuple[str, ...]) -> bool:
@@ -403,9 +410,10 @@ class Dive(_Phased):
         turns upside down, or after ``time_budget_s``.
 
     Parameters
-        ``DiveParams``: keyframes ``dive_*_deg``, gain tables ``dive_*_gains``, phase triggers ``crouch_knee_deg``,
-        ``launch_tilt_deg``, ``brace_sink_speed_m_s``, ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test
-        ``landed_max_sink_speed_m_s``, ``landed_max_pelvis_frac``.
+        ``DiveParams`` (params file ``dive.json``: the tuned landing): keyframes ``dive_*_deg``, gain tables
+        ``dive_*_gains``, phase triggers ``crouch_knee_deg``, ``launch_tilt_deg``, ``brace_sink_speed_m_s``,
+        ``reach_ahead_deg``, the ``*_safeguard_s`` times; landing test ``landed_max_sink_speed_m_s``,
+        ``landed_max_pelvis_frac``.
 
     Source
         Paper section 6.3 (dive; Fig. 10) and Fig. 4 / section 7 (balance -> dive -> default -> kneel).
