@@ -131,3 +131,47 @@ def test_refused_when_not_standing():
     cmd = [e for e in r.events if e["event"] == "command" and e["controller"] == "walk"]
     assert any(e["reason"].startswith("refused") and "standing" in e["reason"] for e in cmd), cmd
     assert "walk" not in r.sequence()
+
+
+# --- a human gait (issue 15): measured from the record (foot forces of the loads audit, replayed poses) ---
+def _gait(r, t_from: float, t_to: float) -> dict:
+    """Speed (COM travel), cadence, double support and mean trunk pitch between two times."""
+    from stuntman.sim.motion_metrics import CONTACT_ON_BW, gait_figures, pitch_deg, replay_bodies
+
+    t = r.trajectory["time"]
+    ch = r.world.characters[0]
+    names = list(ch.body_names)
+    F = r.loads[f"force_bw_{ch.name}"]
+    w = (t >= t_from) & (t <= t_to)
+    com = r.trajectory[f"com_{ch.name}"][w]
+    gf = gait_figures(t[w], F[w, names.index("foot_l")] > CONTACT_ON_BW, F[w, names.index("foot_r")] > CONTACT_ON_BW)
+    up = replay_bodies(r.world.model, r.trajectory["qpos"], [f"{ch.name}/torso"])[f"{ch.name}/torso"]["z"][w]
+    return {"speed": float((com[-1, 0] - com[0, 0]) / (t[w][-1] - t[w][0])), **gf,
+            "pitch_deg": float(np.mean(pitch_deg(up, np.array([1.0, 0.0, 0.0]))))}
+
+
+def test_gait_has_double_support_an_upright_trunk_and_a_human_cadence():
+    # steady walking (after the start-up): both feet carry load after every strike (the TRANSFER phase),
+    # the trunk stays near vertical and the steps come at a human rate (the old gait: 10 % double support,
+    # 17 deg forward, 2.7 steps/s)
+    r = stuntman.run(_scenario(["1.0 walk"], 10.0), seed=0, write=False)
+    assert r.sequence() == ["balance", "walk"], r.events
+    g = _gait(r, 3.0, 10.0)
+    assert g["double_support"] >= 0.12, g
+    assert abs(g["pitch_deg"]) <= 6.0, g
+    assert 1.6 <= g["cadence_steps_s"] <= 2.3, g
+
+
+def test_speed_commands_order_the_walking_speed():
+    # "walk slow" / "walk fast" (goal arguments) and "speed NAME" while walking set the commanded speed;
+    # the regulator brings the COM speed toward it
+    speeds = {}
+    for name in ("slow", "fast"):
+        r = stuntman.run(_scenario([f"1.0 walk {name}"], 11.0), seed=0, write=False)
+        assert r.sequence() == ["balance", "walk"], r.events
+        speeds[name] = _gait(r, 5.0, 11.0)["speed"]
+    r = stuntman.run(_scenario(["1.0 walk slow", "5.0 speed fast"], 11.0), seed=0, write=False)
+    assert any(e["event"] == "command" and "passed to the active controller" in e["reason"] for e in r.events)
+    switched = _gait(r, 8.0, 11.0)["speed"]
+    assert speeds["fast"] - speeds["slow"] >= 0.4, speeds
+    assert switched - speeds["slow"] >= 0.3, (switched, speeds)

@@ -19,6 +19,28 @@ Description
     legs. From standing, a LAUNCH state lets the body tip forward over the feet (COP at the heels) until
     the COM moves fast enough, then the right leg takes the first step.
 
+    Human-gait pieces (issue 15; each off at its field's neutral value, on in the params file):
+    * TRANSFER, a real double-support phase after each strike (``transfer_*``): the landed leg leads and
+      takes the weight on a yielding knee (``lead_knee_gain_scale``), holding the trunk through its hip;
+      the trailing ankle pushes off (COP toward its toes, on its lever-rule share of the weight) and its
+      knee bends. It ends by weight transfer (state-triggered): once the COM is ``transfer_load_frac`` of
+      the way from the rear ankle to the leading one (by the lever rule, the leading foot then carries that
+      fraction of the weight), after at least ``transfer_min_s``; ``transfer_max_s`` is the safeguard.
+      Only then does the trailing leg lift.
+    * Step timing from the leg's pendulum time T_p = sqrt(leg length / g): the swing thigh's target moves
+      from its lift-off angle to the feedback law along a smoothstep over ``swing_ramp_pendulum`` T_p, and
+      LIFT may last ``lift_time_pendulum`` T_p, so a longer leg swings more slowly.
+    * Soft landing: STRIKE's stance ankle raises the heel (``strike_pushoff_cop_frac``) before the swing
+      foot lands; near the floor the swing thigh stops retracting (``land_height_m``, ``land_speed_m_s``).
+    * ``scale_to_body``: the trunk PD gains scale as the body's m h (kv also by sqrt(h)), the swing law's
+      c_d as 1 / leg length and c_v as 1 / sqrt(leg length) (Hof 1996), so other bodies see the reference
+      body's dimensionless gait.
+
+    Speed commands: ``walk slow|normal|fast`` (also with a step count, ``walk 20 fast``) or ``speed NAME``
+    while walking set the commanded speed (``speeds_m_s``: 0.8, 1.3, 1.8 m/s). A step-to-step regulator
+    (``speed_*``) integrates each step's COM speed short of the command into a state u that leans the
+    trunk forward, pushes off harder and places the foot closer.
+
     ``stop`` (``accepts``): the following steps brake (the foot is placed further ahead, the trunk comes
     upright) until the COM is slower than ``stop_speed_m_s`` at a foot strike or ``stop_max_steps`` steps
     have been taken; then both feet stay on the ground (DOUBLE: stiff legs in the current configuration,
@@ -73,11 +95,14 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, GainRow, torque_target
+from stuntman.control.laws import cop_ankle_torque_nm
 from stuntman.control.params import FrozenMap
 from stuntman.controllers.gait import common as G
 from stuntman.controllers.gait.common import LEFT, OTHER, RIGHT, leg_lengths
+from stuntman.sim.constants import GRAVITY
 
 @dataclasses.dataclass(frozen=True)
 class Gait(G.GaitKeyframes):
@@ -130,6 +155,40 @@ class WalkParams(G.GaitParams):
     # --- state machine ---
     t_lift_min_s: float = 0.10  # LIFT lasts at least this long
     t_step_min_s: float = 0.20  # a swing-foot contact counts as a strike only after this long in the step
+    # --- step timing from the leg's pendulum time T_p = sqrt(leg length / g) (0 turns each one off) ---
+    swing_ramp_pendulum: float = 0.0  # the swing thigh's target moves from where it was at lift-off to the
+    # feedback law along a smoothstep over this many T_p (0: the target is the law at once)
+    lift_time_pendulum: float = 0.0  # LIFT lasts this many T_p (0: it ends when the swing ankle has passed)
+    # --- double support after each strike (TRANSFER; transfer_max_s 0: the legs swap at the strike) ---
+    transfer_max_s: float = 0.0  # safeguard duration
+    transfer_min_s: float = 0.03
+    transfer_load_frac: float = 0.7  # ends once the COM is this fraction of the way from the rear ankle to
+    # the front one (by the lever rule, the front foot then carries this fraction of the weight)
+    transfer_pushoff_cop_frac: float = 0.0  # trailing ankle: COP at this fraction of its toe distance, on its
+    # lever-rule share of the weight (push-off)
+    transfer_trail_knee_deg: float = 0.0  # trailing knee target (pre-swing flexion)
+    transfer_lead_knee_deg: float = 0.0  # leading knee target added to the stance knee keyframe (loading)
+    lead_knee_gain_scale: float = 1.0  # the leading knee's servo gains in TRANSFER, times its stance gains
+    land_height_m: float = 0.0  # STRIKE: while the swing ankle is less than this above the stance ankle and
+    # falls faster than land_speed_m_s, the swing thigh is not retracted further (its target is at least
+    # its angle now), so the foot meets the floor at about the body's own sink speed (0: off)
+    land_speed_m_s: float = 0.2
+    scale_to_body: bool = False  # the trunk PD gains go as the body's m h (kv also by sqrt(h)), the swing law's
+    # c_d as 1 / leg length and c_v as 1 / sqrt(leg length) (Hof 1996, as characters.body scales the servos);
+    # the reference body's factors are exactly 1
+    # --- speed commands ("walk [N] [slow|normal|fast]" or "speed NAME" while walking) ---
+    speeds_m_s: FrozenMap = FrozenMap({"slow": 0.8, "normal": 1.3, "fast": 1.8})  # the commanded COM speeds
+    speed_default: str = "normal"  # the speed a plain "walk" asks for
+    # A step-to-step speed regulator: at each strike its state u (m/s) moves by speed_gain times the last
+    # step's COM speed short of the command, clamped to +-speed_u_max_m_s; u leans the trunk forward, pushes
+    # off harder and places the swing foot closer (each gain per m/s of u; all 0: no regulation).
+    speed_gain: float = 0.0
+    speed_u_max_m_s: float = 0.6
+    speed_lean_deg_per_m_s: float = 0.0
+    speed_pushoff_per_m_s: float = 0.0  # added to the push-off COP fractions (clamped to [0, 1])
+    speed_theta_rad_per_m_s: float = 0.0  # taken from the swing thigh's targets
+    strike_pushoff_cop_frac: float = 0.0  # STRIKE: the stance ankle puts the COP at this fraction of its toe
+    # distance (heel rise before the swing foot lands; 0: the stance ankle keyframe servo)
     # --- stop ---
     stop_speed_m_s: float = 0.44  # a strike below this COM speed (after "stop") ends the walk in DOUBLE stance
     stop_max_steps: int = 4  # at most this many braking steps
@@ -204,9 +263,9 @@ class Walk(G._GaitController):
     builtin = True
     weight = 12
     characters = ("terminator2d",)
-    accepts = ("stop",)
+    accepts = ("stop", "speed")
     sustaining = False  # a transition: on success it hands over (to step-to-stand, whose pre it meets)
-    eval_horizon_s = 15.0
+    eval_horizon_s = 20.0
     eval_steps = 20  # steps the evaluation goal asks for
     params_cls = WalkParams
     params_name = "walk-2d"  # walk_skeleton.py's Walk3D is also "walk"
@@ -219,13 +278,31 @@ class Walk(G._GaitController):
         if p != WalkParams():  # the class-level conditions are those of the defaults
             self.adopt_conditions(Walk, conditions(p))
         self.i_waist = self.idx["waist_flexion"]
+        self.leg_m = leg_lengths(info)
+        leg_m = sum(self.leg_m)
+        if p.scale_to_body:
+            size = info.mass_kg * info.height_m / (anth.REFERENCE_MASS_KG * anth.REFERENCE_HEIGHT_M)
+            leg_ref_m = anth.SEGMENTS["thigh"].length_m + anth.SEGMENTS["shank"].length_m
+            self.torso_kp, self.torso_kv = p.torso_kp_nm_per_rad * size, p.torso_kv_nm_s_per_rad * size * info.time_scale
+            self.law_scale = (leg_ref_m / leg_m, math.sqrt(leg_ref_m / leg_m))  # (c_d, c_v) factors
+        else:
+            self.torso_kp, self.torso_kv = p.torso_kp_nm_per_rad, p.torso_kv_nm_s_per_rad
+            self.law_scale = (1.0, 1.0)
         self._build_stance_gains(info, p.gains_base)
+        self.gains_transfer = {}  # TRANSFER, by leading side: its knee's gains scaled (built once)
+        for lead, (kp, kv) in self.gains.items():
+            kp, kv = kp.copy(), kv.copy()
+            for a in (kp, kv):
+                a[self.i_knee[lead]] *= p.lead_knee_gain_scale
+                a.setflags(write=False)
+            self.gains_transfer[lead] = (kp, kv)
+        self.t_pendulum_s = math.sqrt(leg_m / GRAVITY)
         self._reset()
 
     def _stance_gain_rows(self, st: str, sw: str):
         """Stance hip = the trunk PD gains; swing leg and stance ankle per N m."""
         p = self.params
-        absolute = ((self.i_hip[st], (p.torso_kp_nm_per_rad, p.torso_kv_nm_s_per_rad)),)
+        absolute = ((self.i_hip[st], (self.torso_kp, self.torso_kv)),)
         per_nm = ((self.i_hip[sw], p.swing_hip_gains_per_nm), (self.i_knee[sw], p.swing_knee_gains_per_nm),
                   (self.i_ankle[sw], p.swing_ankle_gains_per_nm), (self.i_ankle[st], p.stance_ankle_gains_per_nm))
         return absolute, per_nm
@@ -237,6 +314,13 @@ class Walk(G._GaitController):
         self._prev_pitch = None
         self._prev_t = None
         self.double_target = None
+        self._ramp_t = None  # t_step of the step whose swing ramp starts at _ramp_theta (rad, world)
+        self._ramp_theta = 0.0
+        self.trail_theta = 0.0  # TRANSFER: the trailing thigh's world angle at the strike (held)
+        self.speed_cmd_m_s = self.params.speeds_m_s[self.params.speed_default]
+        self.speed_u_m_s = 0.0  # the speed regulator's state
+        self._strike_com = None  # (t, COM x) at the last strike
+        self.step_speeds: list[float] = []  # COM speed over each step (m/s), strike to strike
 
     # --- control ------------------------------------------------------------------------------------
     def step(self, s) -> Command:
@@ -258,13 +342,20 @@ class Walk(G._GaitController):
             return self._launch(s, ax, com_x, v, pitch, pitch_rate)
         if self.phase == "double":
             return self._double(s, ax, com_x, v, pitch, pitch_rate)
+        if self.phase == "transfer" and self._transfer_done(s, ax, com_x):
+            self._start_step(s)
+        if self.phase == "transfer":
+            return self._transfer(s, ax, pitch, pitch_rate)
 
         st, sw = self.stance, OTHER[self.stance]
         g = self.gait
         # --- transitions ---
         if self.phase == "lift":
-            passed = ax[sw] - ax[st] > g.lift_pass_m
-            if (t - self.t_phase >= p.t_lift_min_s and passed) or t - self.t_phase >= g.t_lift_max_s:
+            if p.lift_time_pendulum > 0:
+                done = t - self.t_phase >= p.lift_time_pendulum * self.t_pendulum_s
+            else:
+                done = t - self.t_phase >= p.t_lift_min_s and ax[sw] - ax[st] > g.lift_pass_m
+            if done or t - self.t_phase >= g.t_lift_max_s:
                 self.phase, self.t_phase = "strike", t
         elif self.phase == "strike":
             dt_step = t - self.t_step
@@ -272,15 +363,31 @@ class Walk(G._GaitController):
                 self._on_strike(s, ax, v)
                 if self.phase == "double":
                     return self._double(s, ax, com_x, v, pitch, pitch_rate)
+                if self.phase == "transfer":
+                    return self._transfer(s, ax, pitch, pitch_rate)
                 st, sw = self.stance, OTHER[self.stance]
                 g = self.gait
 
         # --- swing leg ---
         d = com_x - ax[st]
         th0, cd, cv = g.lift if self.phase == "lift" else g.strike
-        theta = max(-p.swing_max_rad, min(p.swing_max_rad, th0 + cd * d + cv * v))
+        theta = th0 + cd * self.law_scale[0] * d + cv * self.law_scale[1] * v
+        walking = self.gait is p.walk_gait  # braking steps after "stop" are not regulated
+        u = self.speed_u_m_s if walking else 0.0
+        theta -= p.speed_theta_rad_per_m_s * u
+        theta = max(-p.swing_max_rad, min(p.swing_max_rad, theta))
         p_pelvis = pitch - q[self.i_waist]
         ih, ik = self.i_hip[sw], self.i_knee[sw]
+        if p.swing_ramp_pendulum > 0:  # from the lift-off angle to the law along a smoothstep in time
+            if self._ramp_t != self.t_step:
+                self._ramp_t, self._ramp_theta = self.t_step, float(q[ih]) - p_pelvis
+            u = min(1.0, (t - self.t_step) / (p.swing_ramp_pendulum * self.t_pendulum_s))
+            theta = self._ramp_theta + (theta - self._ramp_theta) * u * u * (3.0 - 2.0 * u)
+        if p.land_height_m > 0 and self.phase == "strike":
+            a_sw = float(q[ih]) - p_pelvis
+            h, hd = self._swing_height(q, qd, sw, st, p_pelvis, pitch_rate - float(qd[self.i_waist]))
+            if h < p.land_height_m and hd < -p.land_speed_m_s:
+                theta = max(theta, a_sw)
         tgt[ih] = theta + p_pelvis
         lift = self.phase == "lift"
         tgt[ik] = math.radians(g.lift_knee_deg if lift else g.strike_knee_deg)
@@ -291,12 +398,16 @@ class Walk(G._GaitController):
         tgt[self.i_knee[st]] = math.radians(g.stance_knee_deg)
         ja = self.i_ankle[st]
         tgt[ja] = math.radians(g.stance_ankle_deg)
-        if not lift and g.pushoff_nm > 0:
+        if not lift and p.strike_pushoff_cop_frac > 0:  # heel rise: the COP moves toward the toes
+            frac = max(0.0, min(1.0, p.strike_pushoff_cop_frac + p.speed_pushoff_per_m_s * u))
+            tau = cop_ankle_torque_nm(frac * self.cop_hi, self.weight_n, 1.0)
+            tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
+        elif not lift and g.pushoff_nm > 0:
             tau = kp[ja] * (tgt[ja] - q[ja]) - kv[ja] * qd[ja] - g.pushoff_nm
             tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
         # trunk: stance hip torque = tau_torso - tau_swing
-        lean = math.radians(g.lean_deg)
-        tau_torso = p.torso_kp_nm_per_rad * (lean - pitch) - p.torso_kv_nm_s_per_rad * pitch_rate
+        lean = math.radians(g.lean_deg + p.speed_lean_deg_per_m_s * u)
+        tau_torso = self.torso_kp * (lean - pitch) - self.torso_kv * pitch_rate
         tau_sw = self._servo_torque(ih, q, qd, kp, kv)
         js = self.i_hip[st]
         tau_st = tau_torso - tau_sw
@@ -304,9 +415,40 @@ class Walk(G._GaitController):
         self._swing_arms(q, p_pelvis, p.arm_swing_rad_per_rad)  # arms swing opposite to the legs
         return self._clipped(kp, kv)
 
+    def on_activate(self, s) -> None:
+        """As ``_GaitController``; a speed name among the goal's arguments (``walk fast``, ``walk 20 slow``)
+        sets the commanded speed."""
+        super().on_activate(s)
+        g = self.goal
+        for a in (g.args if g is not None else ()):
+            if a.lower() in self.params.speeds_m_s:
+                self.speed_cmd_m_s = self.params.speeds_m_s[a.lower()]
+
+    def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:
+        """``stop``; ``speed NAME`` (a name of ``speeds_m_s``) changes the commanded speed; an unknown name
+        changes nothing (``control.commands`` checks the names where it knows the gait verbs)."""
+        if word == "speed":
+            if len(args) == 1 and args[0].lower() in self.params.speeds_m_s:
+                self.speed_cmd_m_s = self.params.speeds_m_s[args[0].lower()]
+            return
+        super().on_command(word, args)
+
+    def _regulate_speed(self, s) -> None:
+        """At a strike: the last step's COM speed against the command moves the swing targets' shift."""
+        p = self.params
+        cx = float(s.com[0])
+        if self._strike_com is not None and s.t > self._strike_com[0]:
+            v_step = (cx - self._strike_com[1]) / (s.t - self._strike_com[0])
+            self.step_speeds.append(v_step)
+            if p.speed_gain > 0:
+                u = self.speed_u_m_s + p.speed_gain * (self.speed_cmd_m_s - v_step)
+                self.speed_u_m_s = max(-p.speed_u_max_m_s, min(p.speed_u_max_m_s, u))
+        self._strike_com = (s.t, cx)
+
     def _on_strike(self, s, ax, v) -> None:
         self._count_strike(s, ax[OTHER[self.stance]])
         self._check_step_goal()
+        self._regulate_speed(s)
         p = self.params
         if self.stop_requested:
             if abs(v) < p.stop_speed_m_s or self.braking_steps >= p.stop_max_steps:
@@ -317,8 +459,77 @@ class Walk(G._GaitController):
                 return
             self.braking_steps += 1
             self.gait = p.brake_gait
+        if p.transfer_max_s > 0:  # double support: the landed foot leads, the other one pushes off
+            p_pelvis = trunk_pitch(s) - s.q[self.i_waist]
+            self.trail_theta = float(s.q[self.i_hip[self.stance]]) - p_pelvis
+            self.stance = OTHER[self.stance]
+            self.phase, self.t_phase = "transfer", s.t
+            return
         self.stance = OTHER[self.stance]
         self.phase, self.t_phase, self.t_step = "lift", s.t, s.t
+
+    def _start_step(self, s) -> None:
+        """TRANSFER is over: the trailing leg lifts (the leading one already stands)."""
+        self.phase, self.t_phase, self.t_step = "lift", s.t, s.t
+
+    def _lead_share(self, ax, com_x: float) -> float:
+        """The leading foot's lever-rule share of the weight (COM between the ankles: 0 at the rear, 1 at
+        the leading one)."""
+        lead, trail = ax[self.stance], ax[OTHER[self.stance]]
+        return max(0.0, min(1.0, (com_x - trail) / max(lead - trail, 1e-3)))
+
+    def _transfer_done(self, s, ax, com_x: float) -> bool:
+        """TRANSFER ends once the leading foot carries ``transfer_load_frac`` of the weight (lever rule)
+        after ``transfer_min_s``, or after ``transfer_max_s``."""
+        p = self.params
+        dt = s.t - self.t_phase
+        if dt >= p.transfer_max_s:
+            return True
+        return dt >= p.transfer_min_s and self._lead_share(ax, com_x) >= p.transfer_load_frac
+
+    def _transfer(self, s, ax, pitch: float, pitch_rate: float) -> Command:
+        """Double support: the leading leg takes the weight on a yielding knee (its stance keyframes plus
+        ``transfer_lead_knee_deg``, gains scaled by ``lead_knee_gain_scale``) and holds the trunk through its
+        hip; the trailing leg pushes off (COP toward its toes) and bends its knee, its thigh held at the
+        world angle it had at the strike."""
+        p, g = self.params, self.gait
+        q, qd, tgt = s.q, s.qd, self.target
+        ld, tr = self.stance, OTHER[self.stance]
+        kp, kv = self.gains_transfer[ld]
+        p_pelvis = pitch - q[self.i_waist]
+        tgt[self.i_knee[ld]] = math.radians(g.stance_knee_deg + p.transfer_lead_knee_deg)
+        tgt[self.i_ankle[ld]] = math.radians(g.stance_ankle_deg)
+        it = self.i_hip[tr]
+        tgt[it] = self.trail_theta + p_pelvis
+        tgt[self.i_knee[tr]] = math.radians(p.transfer_trail_knee_deg)
+        ja = self.i_ankle[tr]
+        share = 1.0 - self._lead_share(ax, float(s.com[0]))
+        u = self.speed_u_m_s if self.gait is p.walk_gait else 0.0
+        frac = max(0.0, min(1.0, p.transfer_pushoff_cop_frac + p.speed_pushoff_per_m_s * u))
+        tau = cop_ankle_torque_nm(frac * self.cop_hi, self.weight_n, share)
+        tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
+        lean = math.radians(g.lean_deg + p.speed_lean_deg_per_m_s * u)
+        tau_torso = self.torso_kp * (lean - pitch) - self.torso_kv * pitch_rate
+        tau_tr = self._servo_torque(it, q, qd, kp, kv)
+        jl = self.i_hip[ld]
+        tgt[jl] = torque_target(q[jl], qd[jl], tau_torso - tau_tr, kp[jl], kv[jl])
+        self._swing_arms(q, p_pelvis, p.arm_swing_rad_per_rad)
+        return self._clipped(kp, kv)
+
+    def _swing_height(self, q, qd, sw: str, st: str, p_pelvis: float, p_pelvis_rate: float) -> tuple[float, float]:
+        """Height of the swing ankle above the stance ankle (m) and its rate (m/s), from the legs' joint
+        angles and rates and the pelvis pitch (both hips at one point in the plane)."""
+        lt, ls = self.leg_m
+        z = {}
+        zd = {}
+        for side in (sw, st):
+            a = float(q[self.i_hip[side]]) - p_pelvis
+            ad = float(qd[self.i_hip[side]]) - p_pelvis_rate
+            sh = a - float(q[self.i_knee[side]])
+            shd = ad - float(qd[self.i_knee[side]])
+            z[side] = -(lt * math.cos(a) + ls * math.cos(sh))
+            zd[side] = lt * math.sin(a) * ad + ls * math.sin(sh) * shd
+        return z[sw] - z[st], zd[sw] - zd[st]
 
     def _sole_pitch(self, q, side: str, p_pelvis: float) -> float:
         """Pitch of a foot's sole from level (rad, + toes up), from the leg's joint angles."""
