@@ -59,7 +59,7 @@ def _t(r, event, controller):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_walks_at_least_0_8_mps_for_20_steps(seed):
-    r = stuntman.run(_scenario(["1.0 walk"], 14.0), seed=seed, write=False)
+    r = stuntman.run(_scenario(["1.0 walk"], 16.0), seed=seed, write=False)  # 22 steps at a human 1.7-2 steps/s
     c0 = r.summary["characters"]["c0"]
     assert r.sequence() == ["balance", "walk"], r.events
     assert not [e for e in r.events if e["event"] == "failure"]

@@ -166,6 +166,8 @@ class WalkParams(G.GaitParams):
     # the front one (by the lever rule, the front foot then carries this fraction of the weight)
     transfer_pushoff_cop_frac: float = 0.0  # trailing ankle: COP at this fraction of its toe distance, on its
     # lever-rule share of the weight (push-off)
+    transfer_pushoff_share_min: float = 0.0  # ... on at least this share of the weight (the torque that tips
+    # the unloading foot onto its toes: the push-off of a human's trailing leg)
     transfer_trail_knee_deg: float = 0.0  # trailing knee target (pre-swing flexion)
     transfer_lead_knee_deg: float = 0.0  # leading knee target added to the stance knee keyframe (loading)
     lead_knee_gain_scale: float = 1.0  # the leading knee's servo gains in TRANSFER, times its stance gains
@@ -187,6 +189,7 @@ class WalkParams(G.GaitParams):
     speed_lean_deg_per_m_s: float = 0.0
     speed_pushoff_per_m_s: float = 0.0  # added to the push-off COP fractions (clamped to [0, 1])
     speed_theta_rad_per_m_s: float = 0.0  # taken from the swing thigh's targets
+    speed_share_per_m_s: float = 0.0  # added to transfer_pushoff_share_min (clamped to [0, 1])
     strike_pushoff_cop_frac: float = 0.0  # STRIKE: the stance ankle puts the COP at this fraction of its toe
     # distance (heel rise before the swing foot lands; 0: the stance ankle keyframe servo)
     # --- stop ---
@@ -503,8 +506,9 @@ class Walk(G._GaitController):
         tgt[it] = self.trail_theta + p_pelvis
         tgt[self.i_knee[tr]] = math.radians(p.transfer_trail_knee_deg)
         ja = self.i_ankle[tr]
-        share = 1.0 - self._lead_share(ax, float(s.com[0]))
         u = self.speed_u_m_s if self.gait is p.walk_gait else 0.0
+        share_min = max(0.0, min(1.0, p.transfer_pushoff_share_min + p.speed_share_per_m_s * u))
+        share = max(share_min, 1.0 - self._lead_share(ax, float(s.com[0])))
         frac = max(0.0, min(1.0, p.transfer_pushoff_cop_frac + p.speed_pushoff_per_m_s * u))
         tau = cop_ankle_torque_nm(frac * self.cop_hi, self.weight_n, share)
         tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
