@@ -75,7 +75,9 @@ Parameters
     keyframes and the theta_0, c_d, c_v of each state), ``gains_base`` / ``swing_*_gains_per_nm`` /
     ``stance_ankle_gains_per_nm`` (servo gains per N m of strength), ``torso_*`` (trunk PD in the world
     frame), ``launch_*`` (``GaitParams``), ``stop_*``, ``double_*``, ``t_*`` (state time limits),
-    ``arm_swing_rad_per_rad``; all named there with units.
+    ``arm_swing_rad_per_rad``, ``transfer_*`` / ``lead_knee_gain_scale`` (double support),
+    ``swing_ramp_pendulum`` / ``lift_time_pendulum`` (timing), ``strike_pushoff_cop_frac`` / ``land_*``
+    (landing), ``scale_to_body``, ``speeds_m_s`` / ``speed_*`` (speed commands); all named there with units.
 
 Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, balance, default)
     1.20 m/s (1.18-1.22), steps 0.48 m every 0.40 s, 36-39 steps before the stop; all ten stop and
@@ -85,6 +87,21 @@ Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, b
     the torque-velocity limits; under them the defaults fell in 5 of 6 evaluate trials, and the params file
     ``walk-2d.json`` (tuning spec ``walk-2d-gait``, issue 13) walks 10/10, survives 300 N forward at 6 s in
     seed 0 and falls under 450 N.)
+
+    The human gait of issue 15 (params file ``walk-2d.json``: CMA-ES of ``tools/probes/walk2d_human_cma.py``
+    toward the issue's figures, then by hand; 2026-12-21, default body unless stated):
+    ``benchmarks/motion_quality.py --sections walk`` (the terminator's walk, from 2 s after it starts to
+    step-to-stand, braking steps included): 1.16 m/s, 1.86 steps/s, steps 0.366 x height (0.64 m), 19.9 %
+    double support, trunk 2.5 deg forward, peak foot force 2.55 BW mean over stances, 3.15 BW largest
+    (the gait before: 1.33 m/s, 2.72 steps/s, 0.284 x height, 10.4 %, 16.6 deg, 2.56 / 5.93 BW); the small
+    body (1.55 m, BMI 18.5, female): 1.10 m/s, 2.00 steps/s, 0.354, 18.2 %, 3.7 deg, 2.41 / 2.56 BW.
+    Steady walking (``1.0 walk NAME``, seed 0, 5-11 s): slow 0.92, normal 1.31, fast 1.37 m/s (the fast
+    command does not reach 1.8 m/s: the push-off and lean the regulator commands saturate). ``evaluate``:
+    20/20; ``evaluate --vary`` (bodies 1.55-1.95 m, BMI 18.5-30, both sexes, friction 0.6-1.2): 20/20
+    (8/20 before); ``terminator`` seeds 0-9: 10/10. Pushes at 6 s (0.2 s, seed 0): 100 N forward and
+    400 N back are absorbed, 200 N forward falls. The landing is still hard: the peak foot force is about
+    twice the human 1.1-1.3 BW: the leading foot meets the floor at about 0.7 m/s with the COM sinking at
+    0.45 m/s (seed 0, 6.3 s), and the COM's fall is reversed within about 30 ms of the strike.
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
