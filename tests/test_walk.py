@@ -190,3 +190,23 @@ def test_speed_commands_order_the_walking_speed():
     assert speeds["normal"] - speeds["slow"] >= 0.2, speeds
     assert 1.2 <= speeds["normal"] <= 1.45, speeds
     assert switched - speeds["slow"] >= 0.15, (switched, speeds)
+
+
+def test_trunk_gains_and_swing_law_scale_with_the_body():
+    # scale_to_body (Hof 1996): the trunk PD goes as m h (kv also by sqrt(h)), the swing law's c_d as
+    # 1 / leg length and c_v as 1 / sqrt(leg length); the reference body's factors are exactly 1
+    from stuntman.characters.build import build_character
+    from stuntman.controllers.gait.walk_planar import Walk, WalkParams
+
+    p = WalkParams(scale_to_body=True)
+    _, ref = build_character("terminator2d")
+    _, small = build_character("terminator2d", 1.55, 44.4, sex="female")
+    w_ref, w_small = Walk(ref, p), Walk(small, p)
+    assert (w_ref.torso_kp, w_ref.torso_kv) == (p.torso_kp_nm_per_rad, p.torso_kv_nm_s_per_rad)
+    assert w_ref.law_scale == (1.0, 1.0)
+    size = 44.4 * 1.55 / (73.0 * 1.74)
+    assert w_small.torso_kp == pytest.approx(p.torso_kp_nm_per_rad * size)
+    assert w_small.torso_kv == pytest.approx(p.torso_kv_nm_s_per_rad * size * small.time_scale)
+    assert w_small.law_scale[0] == pytest.approx(1.74 / 1.55, rel=1e-6)  # leg length goes as height
+    assert w_small.law_scale[1] == pytest.approx((1.74 / 1.55) ** 0.5, rel=1e-6)
+    assert w_small.t_pendulum_s < w_ref.t_pendulum_s  # a shorter leg swings faster

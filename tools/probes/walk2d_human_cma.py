@@ -17,7 +17,7 @@ walks and stops, on the small body of motion_quality (1.55 m, BMI 18.5, female),
         (each hinge: (distance outside the band / scale)^2, linear beyond 2 scales)
       + small body: 5 + 0.1 * (its score - 25) if it failed, else 0
 
-with the bands of ``BANDS`` (inside issue 15's targets). ``scale_to_body`` is on in every candidate. It
+with the bands of ``BANDS`` (inside issue 15's targets; the foot-force hinges times ``--force-weight``). ``scale_to_body`` is on in every candidate. It
 writes the best candidate ({field path: value}, the score and its figures) to ``--out`` (never over an
 existing file); the params file is written from it by hand with this command line as its provenance.
 """
@@ -36,7 +36,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-STOP_T_S, END_S = 9.0, 12.0
+STOP_T_S, END_S = 9.0, 14.0
 FIELDS = {  # field path: (lo, hi)
     "walk_gait.lift[0]": (0.1, 0.8), "walk_gait.lift[2]": (0.0, 0.6),
     "walk_gait.strike[0]": (-0.2, 0.5), "walk_gait.strike[1]": (0.0, 2.0), "walk_gait.strike[2]": (-0.3, 0.6),
@@ -109,19 +109,23 @@ def _hinge(v, lo, hi, sc) -> float:
     return q * q if q <= 2.0 else 4.0 + 2.0 * (q - 2.0)
 
 
-def score_body(f: dict) -> float:
+FORCE_FIGURES = ("step_peak_bw", "peak_foot_bw")
+
+
+def score_body(f: dict, force_weight: float = 1.0) -> float:
     if "speed" not in f:
         t_fail = f["failures"][0][0] if f["failures"] else 1.0
         return 60.0 - 10.0 * min(1.0, (t_fail - 1.0) / 6.0)
     s = 0.0
     if f["failures"] or "step-to-stand" not in f["sequence"]:
         s += 25.0 + 10.0 * max(0.0, 1.0 - (f["window"][1] - f["window"][0]) / 6.0)
-    return s + sum(w * _hinge(f.get(k), lo, hi, sc) for k, (lo, hi, sc, w) in BANDS.items())
+    return s + sum(w * (force_weight if k in FORCE_FIGURES else 1.0) * _hinge(f.get(k), lo, hi, sc)
+                   for k, (lo, hi, sc, w) in BANDS.items())
 
 
-def score(ovr: dict) -> tuple[float, dict, dict]:
+def score(ovr: dict, force_weight: float = 1.0) -> tuple[float, dict, dict]:
     f0 = figures(ovr, "default")
-    s0 = score_body(f0)
+    s0 = score_body(f0, force_weight)
     if s0 >= 25.0:
         return s0 + 30.0, f0, {}
     f1 = figures(ovr, "small")
@@ -149,6 +153,7 @@ def main(argv=None) -> int:
     ap.add_argument("--popsize", type=int, default=10)
     ap.add_argument("--sigma0", type=float, default=0.15)
     ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--force-weight", type=float, default=1.0, help="weight of the foot-force hinges (times BANDS')")
     ap.add_argument("--start", help="JSON with {'params': {field path: value}} to start from (else the params file)")
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
@@ -173,7 +178,7 @@ def main(argv=None) -> int:
         for xi in xs:
             ovr = {k: float(lo[i] + xi[i] * (hi[i] - lo[i])) for i, k in enumerate(FIELDS)}
             ovr["scale_to_body"] = True
-            s, f0, f1 = score(ovr)
+            s, f0, f1 = score(ovr, a.force_weight)
             fs.append(s)
             if best is None or s < best["score"]:
                 best = {"score": s, "generation": g, "params": ovr,
