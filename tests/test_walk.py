@@ -177,7 +177,7 @@ def test_gait_has_double_support_an_upright_trunk_and_a_human_cadence():
 def test_speed_commands_order_the_walking_speed():
     # "walk slow" / "walk fast" (goal arguments) and "speed NAME" while walking set the commanded speed;
     # the regulator brings the COM speed toward it
-    # (measured, seed 0: slow 1.00, normal 1.33, fast 1.38 m/s; the fast command does not reach 1.8 m/s)
+    # (measured, seed 0: slow 0.97, normal 1.23, fast 1.26 m/s; the fast command does not reach 1.8 m/s)
     speeds = {}
     for name in ("slow", "normal"):
         r = stuntman.run(_scenario([f"1.0 walk {name}"], 11.0), seed=0, write=False)

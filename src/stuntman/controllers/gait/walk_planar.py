@@ -88,20 +88,21 @@ Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, b
     ``walk-2d.json`` (tuning spec ``walk-2d-gait``, issue 13) walks 10/10, survives 300 N forward at 6 s in
     seed 0 and falls under 450 N.)
 
-    The human gait of issue 15 (params file ``walk-2d.json``: CMA-ES of ``tools/probes/walk2d_human_cma.py``
-    toward the issue's figures, then by hand; 2026-12-21, default body unless stated):
+    The human gait of issue 15 (params file ``walk-2d.json``: a chain of CMA-ES searches of
+    ``tools/probes/walk2d_human_cma.py`` toward the issue's figures, hand changes, and a last search with
+    the foot force weighted 3x; 2026-12-21, default body unless stated):
     ``benchmarks/motion_quality.py --sections walk`` (the terminator's walk, from 2 s after it starts to
-    step-to-stand, braking steps included): 1.16 m/s, 1.86 steps/s, steps 0.366 x height (0.64 m), 19.9 %
-    double support, trunk 2.5 deg forward, peak foot force 2.55 BW mean over stances, 3.15 BW largest
+    step-to-stand, braking steps included): 1.10 m/s, 1.81 steps/s, steps 0.363 x height (0.63 m), 16.9 %
+    double support, trunk 2.3 deg forward, peak foot force 2.09 BW mean over stances, 2.55 BW largest
     (the gait before: 1.33 m/s, 2.72 steps/s, 0.284 x height, 10.4 %, 16.6 deg, 2.56 / 5.93 BW); the small
-    body (1.55 m, BMI 18.5, female): 1.10 m/s, 2.00 steps/s, 0.354, 18.2 %, 3.7 deg, 2.41 / 2.56 BW.
-    Steady walking (``1.0 walk NAME``, seed 0, 5-11 s): slow 0.92, normal 1.31, fast 1.37 m/s (the fast
+    body (1.55 m, BMI 18.5, female): 1.02 m/s, 1.99 steps/s, 0.337, 16.9 %, 3.0 deg, 2.04 / 2.59 BW.
+    Steady walking (``1.0 walk NAME``, seed 0, 5-11 s): slow 0.97, normal 1.23, fast 1.26 m/s (the fast
     command does not reach 1.8 m/s: the push-off and lean the regulator commands saturate). ``evaluate``:
-    20/20; ``evaluate --vary`` (bodies 1.55-1.95 m, BMI 18.5-30, both sexes, friction 0.6-1.2): 20/20
-    (8/20 before); ``terminator`` seeds 0-9: 10/10. Pushes at 6 s (0.2 s, seed 0): 100 N forward and
-    400 N back are absorbed, 200 N forward falls. The landing is still hard: the peak foot force is about
-    twice the human 1.1-1.3 BW: the leading foot meets the floor at about 0.7 m/s with the COM sinking at
-    0.45 m/s (seed 0, 6.3 s), and the COM's fall is reversed within about 30 ms of the strike.
+    20/20; ``evaluate --vary`` (bodies 1.55-1.95 m, BMI 18.5-30, both sexes, friction 0.6-1.2): 19/20
+    (8/20 before); ``terminator`` seeds 0-9: 10/10. The landing is still hard: the peak foot force is
+    about twice the human 1.1-1.3 BW; in the gait before the last search the leading foot met the floor at
+    about 0.7 m/s with the COM sinking at 0.45 m/s, and the COM's fall was reversed within about 30 ms of
+    the strike.
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
