@@ -42,14 +42,26 @@ def _feet(r):
     return ax, down
 
 
+SWING_MIN_S = 0.1  # a foot off the floor for less than this did not swing (motion_metrics.SWING_MIN_S)
+STANCE_MIN_S = 0.05  # a touch shorter than this is not a landing (a swing toe brushing the floor)
+
+
 def _strikes(r, t_from):
-    """(time, x) of every foot landing after t_from, in time order."""
+    """(time, x) of every foot landing after t_from: a touchdown that ends a swing of at least SWING_MIN_S
+    (a foot that bounces off the floor and back did not step) and stays down at least STANCE_MIN_S (a swing
+    toe that brushes the floor did not land), in time order."""
     t = r.trajectory["time"]
     ax, down = _feet(r)
     out = []
     for s in "lr":
         on = np.flatnonzero(down[s][1:] & ~down[s][:-1]) + 1
-        out += [(t[i], ax[s][i]) for i in on if t[i] > t_from]
+        off = np.flatnonzero(~down[s][1:] & down[s][:-1]) + 1
+        for i in on:
+            lifted, ends = off[off < i], off[off > i]
+            swung = not len(lifted) or t[i] - t[lifted[-1]] >= SWING_MIN_S
+            stays = not len(ends) or t[ends[0]] - t[i] >= STANCE_MIN_S
+            if t[i] > t_from and swung and stays:
+                out.append((t[i], ax[s][i]))
     return sorted(out)
 
 
@@ -59,7 +71,7 @@ def _t(r, event, controller):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_walks_at_least_0_8_mps_for_20_steps(seed):
-    r = stuntman.run(_scenario(["1.0 walk"], 14.0), seed=seed, write=False)
+    r = stuntman.run(_scenario(["1.0 walk"], 16.0), seed=seed, write=False)  # 22 steps at a human 1.7-2 steps/s
     c0 = r.summary["characters"]["c0"]
     assert r.sequence() == ["balance", "walk"], r.events
     assert not [e for e in r.events if e["event"] == "failure"]
@@ -78,7 +90,7 @@ def test_walks_at_least_0_8_mps_for_20_steps(seed):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_stop_ends_in_double_stance(seed):
-    r = stuntman.run(_scenario(["1.0 walk", "7.0 stop"], 10.0), seed=seed, write=False)
+    r = stuntman.run(_scenario(["1.0 walk", "7.0 stop"], 12.0), seed=seed, write=False)
     assert r.summary["characters"]["c0"]["audit"]["clean"]
     assert not [e for e in r.events if e["event"] == "failure" and e["controller"] == "walk"], r.events
     t_stop = next(e["t"] for e in r.events if e["event"] == "command" and "stop" in e["reason"])
@@ -99,7 +111,7 @@ def test_stop_ends_in_double_stance(seed):
 
 @pytest.mark.skipif("step-to-stand" not in creg.names(), reason="step-to-stand is not registered")
 def test_walk_stop_chains_into_step_to_stand_and_balance():
-    sc = _scenario(["1.0 walk", "7.0 stop"], 10.0)
+    sc = _scenario(["1.0 walk", "7.0 stop"], 12.0)  # braking steps at a human cadence take about 3 s
     sc.pools = {"c0": ["walk", "step-to-stand", "balance", "default"]}
     r = stuntman.run(sc, seed=0, write=False)
     assert r.sequence() == ["balance", "walk", "step-to-stand", "balance"], r.events
@@ -131,3 +143,70 @@ def test_refused_when_not_standing():
     cmd = [e for e in r.events if e["event"] == "command" and e["controller"] == "walk"]
     assert any(e["reason"].startswith("refused") and "standing" in e["reason"] for e in cmd), cmd
     assert "walk" not in r.sequence()
+
+
+# --- a human gait (issue 15): measured from the record (foot forces of the loads audit, replayed poses) ---
+def _gait(r, t_from: float, t_to: float) -> dict:
+    """Speed (COM travel), cadence, double support and mean trunk pitch between two times."""
+    from stuntman.sim.motion_metrics import CONTACT_ON_BW, gait_figures, pitch_deg, replay_bodies
+
+    t = r.trajectory["time"]
+    ch = r.world.characters[0]
+    names = list(ch.body_names)
+    F = r.loads[f"force_bw_{ch.name}"]
+    w = (t >= t_from) & (t <= t_to)
+    com = r.trajectory[f"com_{ch.name}"][w]
+    gf = gait_figures(t[w], F[w, names.index("foot_l")] > CONTACT_ON_BW, F[w, names.index("foot_r")] > CONTACT_ON_BW)
+    up = replay_bodies(r.world.model, r.trajectory["qpos"], [f"{ch.name}/torso"])[f"{ch.name}/torso"]["z"][w]
+    return {"speed": float((com[-1, 0] - com[0, 0]) / (t[w][-1] - t[w][0])), **gf,
+            "pitch_deg": float(np.mean(pitch_deg(up, np.array([1.0, 0.0, 0.0]))))}
+
+
+def test_gait_has_double_support_an_upright_trunk_and_a_human_cadence():
+    # steady walking (after the start-up): both feet carry load after every strike (the TRANSFER phase),
+    # the trunk stays near vertical and the steps come at a human rate (the old gait: 10 % double support,
+    # 17 deg forward, 2.7 steps/s)
+    r = stuntman.run(_scenario(["1.0 walk"], 10.0), seed=0, write=False)
+    assert r.sequence() == ["balance", "walk"], r.events
+    g = _gait(r, 3.0, 10.0)
+    assert g["double_support"] >= 0.12, g
+    assert abs(g["pitch_deg"]) <= 6.0, g
+    assert 1.6 <= g["cadence_steps_s"] <= 2.3, g
+
+
+def test_speed_commands_order_the_walking_speed():
+    # "walk slow" / "walk fast" (goal arguments) and "speed NAME" while walking set the commanded speed;
+    # the regulator brings the COM speed toward it
+    # (measured, seed 0: slow 0.97, normal 1.23, fast 1.26 m/s; the fast command does not reach 1.8 m/s)
+    speeds = {}
+    for name in ("slow", "normal"):
+        r = stuntman.run(_scenario([f"1.0 walk {name}"], 11.0), seed=0, write=False)
+        assert r.sequence() == ["balance", "walk"], r.events
+        speeds[name] = _gait(r, 5.0, 11.0)["speed"]
+    r = stuntman.run(_scenario(["1.0 walk slow", "5.0 speed normal"], 11.0), seed=0, write=False)
+    assert r.sequence() == ["balance", "walk"], r.events
+    assert any(e["event"] == "command" and "passed to the active controller" in e["reason"] for e in r.events)
+    switched = _gait(r, 8.0, 11.0)["speed"]
+    assert speeds["normal"] - speeds["slow"] >= 0.2, speeds
+    assert 1.2 <= speeds["normal"] <= 1.45, speeds
+    assert switched - speeds["slow"] >= 0.15, (switched, speeds)
+
+
+def test_trunk_gains_and_swing_law_scale_with_the_body():
+    # scale_to_body (Hof 1996): the trunk PD goes as m h (kv also by sqrt(h)), the swing law's c_d as
+    # 1 / leg length and c_v as 1 / sqrt(leg length); the reference body's factors are exactly 1
+    from stuntman.characters.build import build_character
+    from stuntman.controllers.gait.walk_planar import Walk, WalkParams
+
+    p = WalkParams(scale_to_body=True)
+    _, ref = build_character("terminator2d")
+    _, small = build_character("terminator2d", 1.55, 44.4, sex="female")
+    w_ref, w_small = Walk(ref, p), Walk(small, p)
+    assert (w_ref.torso_kp, w_ref.torso_kv) == (p.torso_kp_nm_per_rad, p.torso_kv_nm_s_per_rad)
+    assert w_ref.law_scale == (1.0, 1.0)
+    size = 44.4 * 1.55 / (73.0 * 1.74)
+    assert w_small.torso_kp == pytest.approx(p.torso_kp_nm_per_rad * size)
+    assert w_small.torso_kv == pytest.approx(p.torso_kv_nm_s_per_rad * size * small.time_scale)
+    assert w_small.law_scale[0] == pytest.approx(1.74 / 1.55, rel=1e-6)  # leg length goes as height
+    assert w_small.law_scale[1] == pytest.approx((1.74 / 1.55) ** 0.5, rel=1e-6)
+    assert w_small.t_pendulum_s < w_ref.t_pendulum_s  # a shorter leg swings faster
