@@ -177,7 +177,8 @@ def test_gait_has_double_support_an_upright_trunk_and_a_human_cadence():
 def test_speed_commands_order_the_walking_speed():
     # "walk slow" / "walk fast" (goal arguments) and "speed NAME" while walking set the commanded speed;
     # the regulator brings the COM speed toward it
-    # (measured, seed 0: slow 0.97, normal 1.23, fast 1.26 m/s; the fast command does not reach 1.8 m/s)
+    # (measured, seed 0, COM 5-11 s: slow 0.99, normal 1.29, fast 1.29 m/s; the fast command does not reach
+    # 1.8 m/s)
     speeds = {}
     for name in ("slow", "normal"):
         r = stuntman.run(_scenario([f"1.0 walk {name}"], 11.0), seed=0, write=False)
@@ -210,3 +211,29 @@ def test_trunk_gains_and_swing_law_scale_with_the_body():
     assert w_small.law_scale[0] == pytest.approx(1.74 / 1.55, rel=1e-6)  # leg length goes as height
     assert w_small.law_scale[1] == pytest.approx((1.74 / 1.55) ** 0.5, rel=1e-6)
     assert w_small.t_pendulum_s < w_ref.t_pendulum_s  # a shorter leg swings faster
+
+
+def test_late_stance_foot_force_stays_below_1_9_bw():
+    # heel_rise_*: late in single support the stance ankle resists dorsiflexion past heel_rise_ankle_deg, so
+    # the shank no longer rolls freely onto the ankle's 20 deg joint stop, whose arrest was an impact under
+    # the whole body (seed 0, stances after 3 s, load after each stance's first 0.1 s: 1.76-2.45 BW, mean
+    # 2.03, before the heel rise; 1.40-1.78, mean 1.62, with it). The touchdown impact is not bounded here.
+    from stuntman.sim.motion_metrics import CONTACT_ON_BW, debounce
+
+    r = stuntman.run(_scenario(["1.0 walk"], 10.0), seed=0, write=False)
+    assert r.sequence() == ["balance", "walk"], r.events
+    ch = r.world.characters[0]
+    t = r.trajectory["time"]
+    names = list(ch.body_names)
+    F = r.loads[f"force_bw_{ch.name}"]
+    late = []
+    for s in "lr":
+        f = F[:, names.index(f"foot_{s}")]
+        on = debounce(t, f > CONTACT_ON_BW)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+        for a, b in zip(edges[::2], edges[1::2]):
+            if t[a] > 3.0 and b < len(t):
+                k = a + int(np.searchsorted(t[a:b], t[a] + 0.1))
+                late.append(float(f[k:b].max()))
+    assert len(late) >= 8, late
+    assert max(late) < 1.9, late

@@ -52,6 +52,8 @@ FIELDS = {  # field path: (lo, hi)
     "speed_gain": (0.0, 1.0), "speed_lean_deg_per_m_s": (0.0, 12.0), "speed_pushoff_per_m_s": (0.0, 1.0),
     "speed_theta_rad_per_m_s": (-0.3, 0.3),
     "swing_hip_gains_per_nm[0]": (0.6, 2.5), "swing_hip_gains_per_nm[1]": (0.03, 0.2),
+    "heel_rise_ankle_deg": (6.0, 19.0), "heel_rise_ramp_deg": (0.5, 12.0), "land_speed_m_s": (0.0, 0.6),
+    "speed_u_max_m_s": (0.2, 1.5),
 }
 # figure: (lo, hi, scale, weight)
 BANDS = {"speed": (1.22, 1.38, 0.15, 1.0), "cadence_steps_s": (1.75, 2.05, 0.25, 1.0),
@@ -133,6 +135,42 @@ def score(ovr: dict, force_weight: float = 1.0) -> tuple[float, dict, dict]:
     return s0 + (0.0 if s1 < 25.0 else 5.0 + 0.1 * (s1 - 25.0)), f0, f1
 
 
+SPEED_BANDS = {"slow": (0.7, 0.9), "normal": (1.2, 1.4), "fast": (1.7, 1.9)}  # m/s (issue 15: ~0.8/1.3/1.8)
+SPEED_WINDOW_S = (5.0, 11.0)
+
+
+def command_speeds(ovr: dict) -> dict:
+    """Steady COM speed (m/s, over SPEED_WINDOW_S) of ``1.0 walk NAME`` for each name of SPEED_BANDS (default
+    body, seed 0), the mean trunk pitch (deg) and the first failure (or None) of each."""
+    import stuntman
+    from stuntman.scenarios.base import Scenario
+    from stuntman.sim.world import CharacterConfig
+
+    _OVERRIDE.clear()
+    _OVERRIDE.update(ovr)
+    out = {}
+    for name in SPEED_BANDS:
+        sc = Scenario(name="walk-probe", description="walk probe", characters=[CharacterConfig("terminator2d", "c0")],
+                      duration_s=SPEED_WINDOW_S[1], pools={"c0": ["walk", "step-to-stand", "balance", "default"]},
+                      script=[f"1.0 walk {name}"])
+        r = stuntman.run(sc, seed=0, write=False)
+        t = r.trajectory["time"]
+        com = r.trajectory["com_c0"]
+        i0 = int(np.searchsorted(t, SPEED_WINDOW_S[0]))
+        fail = next(((e["t"], e["reason"]) for e in r.events if e["event"] == "failure"), None)
+        out[name] = {"speed": float((com[-1, 0] - com[i0, 0]) / (t[-1] - t[i0])), "failure": fail}
+    return out
+
+
+def score_speeds(ovr: dict) -> tuple[float, dict]:
+    """Hinge (scale 0.1 m/s) of each command's steady speed outside its SPEED_BANDS band; 25 per failure."""
+    f = command_speeds(ovr)
+    s = 0.0
+    for name, (lo, hi) in SPEED_BANDS.items():
+        s += 25.0 if f[name]["failure"] else _hinge(f[name]["speed"], lo, hi, 0.1)
+    return s, f
+
+
 def _brief(f: dict) -> str:
     if "speed" not in f:
         return f"no steady walk {f.get('failures', [])[:1]}"
@@ -155,6 +193,9 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--force-weight", type=float, default=1.0, help="weight of the foot-force hinges (times BANDS')")
     ap.add_argument("--start", help="JSON with {'params': {field path: value}} to start from (else the params file)")
+    ap.add_argument("--only", help="comma-separated field paths of FIELDS to search (the others stay at the start)")
+    ap.add_argument("--speed-commands", action="store_true",
+                    help="score the steady speeds of 'walk slow|normal|fast' against SPEED_BANDS instead")
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     out = Path(a.out)
@@ -166,9 +207,18 @@ def main(argv=None) -> int:
     if a.start:
         x.update({k: v for k, v in json.loads(Path(a.start).read_text())["params"].items() if k in FIELDS})
     _install_loader()
-    lo = np.array([FIELDS[k][0] for k in FIELDS])
-    hi = np.array([FIELDS[k][1] for k in FIELDS])
-    x0 = np.clip([(x[k] - FIELDS[k][0]) / (FIELDS[k][1] - FIELDS[k][0]) for k in FIELDS], 0.0, 1.0)
+    fields = dict(FIELDS)
+    if a.only:
+        keep = a.only.split(",")
+        bad = [k for k in keep if k not in FIELDS]
+        if bad:
+            print(f"error: unknown --only field(s) {', '.join(bad)}; choose from {', '.join(FIELDS)}", file=sys.stderr)
+            return 2
+        fields = {k: FIELDS[k] for k in keep}
+    fixed = {k: v for k, v in x.items() if k not in fields}
+    lo = np.array([fields[k][0] for k in fields])
+    hi = np.array([fields[k][1] for k in fields])
+    x0 = np.clip([(x[k] - fields[k][0]) / (fields[k][1] - fields[k][0]) for k in fields], 0.0, 1.0)
     es = cma.CMAEvolutionStrategy(list(x0), a.sigma0, {"bounds": [0, 1], "popsize": a.popsize, "seed": a.seed,
                                                        "verbose": -9})
     best = None
@@ -176,15 +226,21 @@ def main(argv=None) -> int:
         xs = es.ask()
         fs = []
         for xi in xs:
-            ovr = {k: float(lo[i] + xi[i] * (hi[i] - lo[i])) for i, k in enumerate(FIELDS)}
+            ovr = dict(fixed)
+            ovr.update({k: float(lo[i] + xi[i] * (hi[i] - lo[i])) for i, k in enumerate(fields)})
             ovr["scale_to_body"] = True
-            s, f0, f1 = score(ovr, a.force_weight)
+            if a.speed_commands:
+                s, f0 = score_speeds(ovr)
+                f1 = {}
+            else:
+                s, f0, f1 = score(ovr, a.force_weight)
             fs.append(s)
             if best is None or s < best["score"]:
                 best = {"score": s, "generation": g, "params": ovr,
                         "figures": {b: {k: v for k, v in f.items() if k not in ("window",)} for b, f in
                                     (("default", f0), ("small", f1))}}
-                print(f"gen {g}: best {s:.3f}\n  default: {_brief(f0)}\n  small: {_brief(f1) if f1 else '-'}", flush=True)
+                print(f"gen {g}: best {s:.3f}\n  default: {f0 if a.speed_commands else _brief(f0)}\n"
+                      f"  small: {_brief(f1) if f1 else '-'}", flush=True)
         es.tell(xs, fs)
         print(f"gen {g}: min {min(fs):.3f} median {np.median(fs):.3f} ({time.strftime('%H:%M:%S')})", flush=True)
     best["command"] = " ".join(["python tools/probes/walk2d_human_cma.py"] + (argv or sys.argv[1:]))

@@ -32,6 +32,10 @@ Description
       LIFT may last ``lift_time_pendulum`` T_p, so a longer leg swings more slowly.
     * Soft landing: STRIKE's stance ankle raises the heel (``strike_pushoff_cop_frac``) before the swing
       foot lands; near the floor the swing thigh stops retracting (``land_height_m``, ``land_speed_m_s``).
+    * Heel rise (``heel_rise_*``): in STRIKE, past ``heel_rise_ankle_deg`` of dorsiflexion the stance ankle
+      resists further dorsiflexion with a torque growing to the one that holds the COP at its toes under the
+      whole weight over ``heel_rise_ramp_deg``, so the heel rises before the shank reaches the ankle's 20 deg
+      joint stop (whose arrest is an impact under the whole body: a foot-force spike late in stance).
     * ``scale_to_body``: the trunk PD gains scale as the body's m h (kv also by sqrt(h)), the swing law's
       c_d as 1 / leg length and c_v as 1 / sqrt(leg length) (Hof 1996), so other bodies see the reference
       body's dimensionless gait.
@@ -77,7 +81,7 @@ Parameters
     frame), ``launch_*`` (``GaitParams``), ``stop_*``, ``double_*``, ``t_*`` (state time limits),
     ``arm_swing_rad_per_rad``, ``transfer_*`` / ``lead_knee_gain_scale`` (double support),
     ``swing_ramp_pendulum`` / ``lift_time_pendulum`` (timing), ``strike_pushoff_cop_frac`` / ``land_*``
-    (landing), ``scale_to_body``, ``speeds_m_s`` / ``speed_*`` (speed commands); all named there with units.
+    (landing), ``heel_rise_*``, ``scale_to_body``, ``speeds_m_s`` / ``speed_*`` (speed commands); all named there with units.
 
 Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, balance, default)
     1.20 m/s (1.18-1.22), steps 0.48 m every 0.40 s, 36-39 steps before the stop; all ten stop and
@@ -103,6 +107,15 @@ Measured (seeds 0-9 of ``1.0 walk`` / ``16.0 stop``, pool walk, step-to-stand, b
     about twice the human 1.1-1.3 BW; in the gait before the last search the leading foot met the floor at
     about 0.7 m/s with the COM sinking at 0.45 m/s, and the COM's fall was reversed within about 30 ms of
     the strike.
+
+    Heel rise (params file of 2026-12-21 20:05, a CMA-ES search of the landing and stance fields with the
+    heel-rise fields added): the stance ankle no longer rolls freely onto its joint stop, so the load late in
+    stance (after each stance's first 0.1 s, seed 0) is 1.40-1.78 BW, mean 1.62 (1.76-2.45, mean 2.03,
+    before); ``motion_quality --sections walk``: 1.04 m/s, 1.71 steps/s, steps 0.354 x height, 14.2 % double
+    support, trunk 1.8 deg, peak foot force 1.98 BW mean over stances, 2.35 BW largest. The touchdown
+    impact (1.9-2.3 BW within 10-20 ms of the strike) is what remains above 1.5 BW. Speed commands: slow
+    0.99, normal 1.29, fast 1.29 m/s (the fast command still saturates the regulator). ``evaluate``: 20/20;
+    ``--vary``: 20/20; ``terminator`` seeds 0-9: 10/10.
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
@@ -210,6 +223,10 @@ class WalkParams(G.GaitParams):
     speed_share_per_m_s: float = 0.0  # added to transfer_pushoff_share_min (clamped to [0, 1])
     strike_pushoff_cop_frac: float = 0.0  # STRIKE: the stance ankle puts the COP at this fraction of its toe
     # distance (heel rise before the swing foot lands; 0: the stance ankle keyframe servo)
+    heel_rise_ankle_deg: float = 12.0  # STRIKE: past this dorsiflexion the stance ankle resists further ...
+    heel_rise_ramp_deg: float = 0.0  # ... with the torque that puts the COP at its toes (full weight) reached
+    # this many degrees further, so the heel rises before the shank reaches its joint limit (whose stop is an
+    # impact under the whole body: a foot-force spike late in stance); 0: off
     # --- stop ---
     stop_speed_m_s: float = 0.44  # a strike below this COM speed (after "stop") ends the walk in DOUBLE stance
     stop_max_steps: int = 4  # at most this many braking steps
@@ -318,6 +335,8 @@ class Walk(G._GaitController):
                 a.setflags(write=False)
             self.gains_transfer[lead] = (kp, kv)
         self.t_pendulum_s = math.sqrt(leg_m / GRAVITY)
+        self.heel_rise_rad = math.radians(p.heel_rise_ankle_deg)
+        self.heel_rise_ramp_rad = math.radians(max(p.heel_rise_ramp_deg, 1e-6))
         self._reset()
 
     def _stance_gain_rows(self, st: str, sw: str):
@@ -402,8 +421,8 @@ class Walk(G._GaitController):
         if p.swing_ramp_pendulum > 0:  # from the lift-off angle to the law along a smoothstep in time
             if self._ramp_t != self.t_step:
                 self._ramp_t, self._ramp_theta = self.t_step, float(q[ih]) - p_pelvis
-            u = min(1.0, (t - self.t_step) / (p.swing_ramp_pendulum * self.t_pendulum_s))
-            theta = self._ramp_theta + (theta - self._ramp_theta) * u * u * (3.0 - 2.0 * u)
+            r = min(1.0, (t - self.t_step) / (p.swing_ramp_pendulum * self.t_pendulum_s))
+            theta = self._ramp_theta + (theta - self._ramp_theta) * r * r * (3.0 - 2.0 * r)
         if p.land_height_m > 0 and self.phase == "strike":
             a_sw = float(q[ih]) - p_pelvis
             h, hd = self._swing_height(q, qd, sw, st, p_pelvis, pitch_rate - float(qd[self.i_waist]))
@@ -426,6 +445,12 @@ class Walk(G._GaitController):
         elif not lift and g.pushoff_nm > 0:
             tau = kp[ja] * (tgt[ja] - q[ja]) - kv[ja] * qd[ja] - g.pushoff_nm
             tgt[ja] = torque_target(q[ja], qd[ja], tau, kp[ja], kv[ja])
+        if not lift and p.heel_rise_ramp_deg > 0 and q[ja] > self.heel_rise_rad:
+            tau_rise = (-self.weight_n * self.cop_hi * (q[ja] - self.heel_rise_rad) / self.heel_rise_ramp_rad
+                        - kv[ja] * qd[ja])
+            tau = kp[ja] * (tgt[ja] - q[ja]) - kv[ja] * qd[ja]
+            if tau_rise < tau:
+                tgt[ja] = torque_target(q[ja], qd[ja], tau_rise, kp[ja], kv[ja])
         # trunk: stance hip torque = tau_torso - tau_swing
         lean = math.radians(g.lean_deg + p.speed_lean_deg_per_m_s * u)
         tau_torso = self.torso_kp * (lean - pitch) - self.torso_kv * pitch_rate
