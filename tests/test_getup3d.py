@@ -177,6 +177,19 @@ def test_fig1_sequence_exact_and_ends_standing():
     assert HUMAN_STANCE_M[0] < _ankle_distance(r) < HUMAN_STANCE_M[1]
 
 
+def test_fig1_under_torque_velocity_limits_tuck_holds_and_stands():
+    # issue 13: under the human torque-velocity limits on the damped floor, rollover's straight-legged landing left
+    # prone-to-standing's tuck to collapse (0/5 seeds standing); landing with hips and knees a little bent
+    # (params/rollover.json) the first attempt reaches its rise, and seed 0 ends standing with the exact sequence
+    from stuntman.scenarios.fig1 import FIG1_SEQUENCE
+
+    r = stuntman.run("fig1", seed=0, write=False, params={"torque_velocity": "1", "floor_contact": "damped"})
+    c0 = r.summary["characters"]["c0"]
+    assert r.sequence() == FIG1_SEQUENCE, r.sequence()
+    assert c0["audit"]["clean"] and c0["final"]["standing"]
+    assert not [e for e in r.events if e["event"] == "failure" and "lowered_back_to_lying" in e["reason"]]
+
+
 def test_fig1_repush_recovers_and_ends_standing():
     # a second push while rising: prone-to-standing fails (no false success), fall takes over again and
     # the pool recovers (default -> rollover -> prone-to-standing) and balance ends it standing

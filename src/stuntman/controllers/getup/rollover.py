@@ -8,6 +8,13 @@ scenarios and of ``kip``.
 
 Status (``stuntman evaluate rollover --trials 20``, pushes U[0, 40] N): 20/20.
 
+Its params file (``params/rollover.json``) lands the roll with hips 25 and knees 40 deg flexed (the landing of
+``supine-to-standing``, the posture ``prone-to-standing`` starts well from) instead of the straight-legged
+default: from the straight legs, under the human torque-velocity limits on the damped floor, ``fig1``'s first
+``prone-to-standing`` attempt collapsed in the tuck (seeds 0-4: 0/5 standing); from the bent legs its squat
+route holds and the rise is reached (2/5 standing; the others fail in the narrowing hop, see
+``ProneToStandingParams``). Without the limits ``fig1`` and ``evaluate rollover`` are unchanged (5/5, 10/10).
+
 Sign conventions (``characters.joints``): positive = the named anatomical motion; ``waist_rotation`` > 0
 turns the chest to the left, ``hip_abduction`` < 0 adducts (crosses the leg over the other one).
 """
@@ -37,7 +44,8 @@ class RolloverParams(Params):
     it), right arm and right leg reach across the body, chest and head turn left; held until the trunk has
     turned ``roll_side_cos``. ``roll_over_deg``: the right leg and arm carry on over; held until the
     anterior axis points down (trunk_fwd z < ``roll_prone_cos``). ``roll_land_deg``: extend into prone
-    lying with medium then soft gains until at rest."""
+    lying with medium then soft gains until at rest (the params file bends hips and knees a little; the
+    post-condition's ``straight_knee_max_deg`` / ``straight_hip_flex_deg`` are widened to match)."""
 
     # Lying on the back at rest (the nominal start of rollover, as ``default`` leaves a supine body; the pose
     # rollover relaxes into before a second attempt). ``supine_config`` uses the defaults' value.
