@@ -112,7 +112,13 @@ class ProneToStandingParams(Params):
     the tuck, because in the push the elbows never straighten (still 115-145 deg when the legs have folded
     under; gating the tuck on straight elbows only turns it into a push timeout) and, after the retreat,
     ``rollover`` loops from side lying; with ``prone-to-all-fours``' push (its params file: legs fold under
-    first, ``pts_push_legs_first_s`` 0.487) the tuck holds and the rise or the step fails instead (1/10)."""
+    first, ``pts_push_legs_first_s`` 0.487) the tuck holds and the rise or the step fails instead (1/10).
+    Since ``rollover`` lands with hips and knees bent (``params/rollover.json``, 2026-12-21) the first attempt's
+    tuck holds in ``fig1`` under the limits as well (elbows still ~123 deg at push -> tuck, but no collapse):
+    seeds 0-9 4/10 standing with the hop; the other six rise, settle with the feet 0.84-0.95 m apart and fall
+    in the hop (its push at 0.91-0.95 m, after the dip has splayed the A-frame further); ``narrow_mode="step"``
+    there: 4/10 (and 6/10 without the limits); ``hop_dip_m`` 0.02 or ``hop_push_ankle_deg`` -25: 0/6 of the
+    failing seeds. What is left is the stance the tuck and rise leave, not the push."""
 
     # Lying face down, extended: arms along the trunk, feet pointed (instep down). The nominal start and the
     # pose a failed route retreats toward.
