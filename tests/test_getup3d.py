@@ -177,13 +177,16 @@ def test_fig1_sequence_exact_and_ends_standing():
     assert HUMAN_STANCE_M[0] < _ankle_distance(r) < HUMAN_STANCE_M[1]
 
 
-def test_fig1_under_torque_velocity_limits_tuck_holds_and_stands():
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fig1_under_torque_velocity_limits_tuck_holds_and_stands(seed):
     # issue 13: under the human torque-velocity limits on the damped floor, rollover's straight-legged landing left
-    # prone-to-standing's tuck to collapse (0/5 seeds standing); landing with hips and knees a little bent
-    # (params/rollover.json) the first attempt reaches its rise, and seed 0 ends standing with the exact sequence
+    # prone-to-standing's tuck to collapse (seeds 0-9: 0/10 standing); landing with hips and knees a little bent
+    # (params/rollover.json) the tuck holds (4/10, seed 0 among them); with the rise's middle keyframe rotating
+    # the hips inward (params/prone-to-standing.json) the stance stays narrow enough for the hop (10/10, seed 1
+    # fails without it): each ends standing with the exact sequence
     from stuntman.scenarios.fig1 import FIG1_SEQUENCE
 
-    r = stuntman.run("fig1", seed=0, write=False, params={"torque_velocity": "1", "floor_contact": "damped"})
+    r = stuntman.run("fig1", seed=seed, write=False, params={"torque_velocity": "1", "floor_contact": "damped"})
     c0 = r.summary["characters"]["c0"]
     assert r.sequence() == FIG1_SEQUENCE, r.sequence()
     assert c0["audit"]["clean"] and c0["final"]["standing"]
