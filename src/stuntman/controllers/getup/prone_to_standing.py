@@ -115,10 +115,13 @@ class ProneToStandingParams(Params):
     first, ``pts_push_legs_first_s`` 0.487) the tuck holds and the rise or the step fails instead (1/10).
     Since ``rollover`` lands with hips and knees bent (``params/rollover.json``, 2026-12-21) the first attempt's
     tuck holds in ``fig1`` under the limits as well (elbows still ~123 deg at push -> tuck, but no collapse):
-    seeds 0-9 4/10 standing with the hop; the other six rise, settle with the feet 0.84-0.95 m apart and fall
-    in the hop (its push at 0.91-0.95 m, after the dip has splayed the A-frame further); ``narrow_mode="step"``
-    there: 4/10 (and 6/10 without the limits); ``hop_dip_m`` 0.02 or ``hop_push_ankle_deg`` -25: 0/6 of the
-    failing seeds. What is left is the stance the tuck and rise leave, not the push."""
+    seeds 0-9 4/10 standing with the hop; the other six rose with the feet 0.84-0.95 m apart and fell in the hop
+    (``narrow_mode="step"`` there: 4/10, without the limits 6/10; ``hop_dip_m`` 0.02 or ``hop_push_ankle_deg``
+    -25: 0/6 of the failing seeds). The params file ``params/prone-to-standing.json`` rotates the hips inward in
+    the rise's middle keyframe (``squat_up_deg``: ``hip_rotation`` -25, ``knee_flexion`` 65.48, as
+    ``step_rise_up_deg`` does, less far): ``fig1`` under the limits (damped floor) 10/10, without 10/10;
+    ``evaluate prone-to-standing --trials 10`` 10/10, under the limits 5/10 (was 0/10; still the capture point
+    on the feet); ``supine-rise`` 10/10, under the limits 4/10 (was 2/10). The strict xfail (stiff floor) stands."""
 
     # Lying face down, extended: arms along the trunk, feet pointed (instep down). The nominal start and the
     # pose a failed route retreats toward.
@@ -456,7 +459,7 @@ class ProneToStanding(KeyframeFSM):
 
     Parameters
         ``ProneToStandingParams``: keyframes ``pts_hands_deg``, ``pts_push_deg``, ``squat_tuck_deg``, ``squat_back_deg`` (CMA-ES),
-        ``squat_up_deg``; speed servo ``squat_back_*``, ``squat_elbow_*``, ``squat_shoulder_*``; rise
+        ``squat_up_deg`` (its params file ``prone-to-standing.json``: hips rotated inward); speed servo ``squat_back_*``, ``squat_elbow_*``, ``squat_shoulder_*``; rise
         ``squat_rise_*``, ``squat_unfold_rate_per_s``, COP law ``pts_cop_*``, ``pts_ref_ahead_m``; settle law
         ``settle_with_balance_law``; hand-over ``handover_*``; thresholds and safeguards ``squat_*``;
         narrowing ``stance_max_m``, ``narrow_*``, ``hop_*`` (hand-tuned on ``benchmarks/getup3d_narrow_probe.py``).

@@ -12,8 +12,9 @@ Its params file (``params/rollover.json``) lands the roll with hips 25 and knees
 ``supine-to-standing``, the posture ``prone-to-standing`` starts well from) instead of the straight-legged
 default: from the straight legs, under the human torque-velocity limits on the damped floor, ``fig1``'s first
 ``prone-to-standing`` attempt collapsed in the tuck (seeds 0-4: 0/5 standing); from the bent legs its squat
-route holds and the rise is reached (2/5 standing; the others fail in the narrowing hop, see
-``ProneToStandingParams``). Without the limits ``fig1`` and ``evaluate rollover`` are unchanged (5/5, 10/10).
+route holds and the rise is reached (seeds 0-9: 0/10 -> 4/10 standing; with ``prone-to-standing``'s own
+params file, which keeps the rise's stance narrower, 10/10). Without the limits ``fig1`` (10/10) and
+``evaluate rollover`` (10/10) are unchanged; the get-up starts ~0.4 s later.
 
 Sign conventions (``characters.joints``): positive = the named anatomical motion; ``waist_rotation`` > 0
 turns the chest to the left, ``hip_abduction`` < 0 adducts (crosses the leg over the other one).
