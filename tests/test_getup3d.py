@@ -177,6 +177,22 @@ def test_fig1_sequence_exact_and_ends_standing():
     assert HUMAN_STANCE_M[0] < _ankle_distance(r) < HUMAN_STANCE_M[1]
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_fig1_under_torque_velocity_limits_tuck_holds_and_stands(seed):
+    # issue 13: under the human torque-velocity limits on the damped floor, rollover's straight-legged landing left
+    # prone-to-standing's tuck to collapse (seeds 0-9: 0/10 standing); landing with hips and knees a little bent
+    # (params/rollover.json) the tuck holds (4/10, seed 0 among them); with the rise's middle keyframe rotating
+    # the hips inward (params/prone-to-standing.json) the stance stays narrow enough for the hop (10/10, seed 1
+    # fails without it): each ends standing with the exact sequence
+    from stuntman.scenarios.fig1 import FIG1_SEQUENCE
+
+    r = stuntman.run("fig1", seed=seed, write=False, params={"torque_velocity": "1", "floor_contact": "damped"})
+    c0 = r.summary["characters"]["c0"]
+    assert r.sequence() == FIG1_SEQUENCE, r.sequence()
+    assert c0["audit"]["clean"] and c0["final"]["standing"]
+    assert not [e for e in r.events if e["event"] == "failure" and "lowered_back_to_lying" in e["reason"]]
+
+
 def test_fig1_repush_recovers_and_ends_standing():
     # a second push while rising: prone-to-standing fails (no false success), fall takes over again and
     # the pool recovers (default -> rollover -> prone-to-standing) and balance ends it standing
