@@ -70,9 +70,10 @@ def w_max(hinge: str) -> float:
 
 
 # On by default, per character kind. The terminator's controllers are re-tuned under the limits and the damped
-# floor (every 2D scenario keeps its outcomes: terminator 10/10 seeds 0-9); the skeleton's prone-to-standing,
-# supine-to-standing and kip are not yet (with both on: fig1 1/10, supine-rise 2/10, kip 0/3), so for the
-# skeleton they stay opt-in (scenario parameters torque_velocity=1, floor_contact=damped) until they are.
+# floor (every 2D scenario keeps its outcomes: terminator 10/10 seeds 0-9); the skeleton's are only partly (with
+# both on, seeds 0-9: fig1 10/10 since rollover's bent landing and the inward-turned rise, but supine-rise 4/10 and
+# kip 0/10), so for the skeleton they stay opt-in (scenario parameters torque_velocity=1, floor_contact=damped;
+# evaluate/tune/learn sample --torque-velocity --floor-contact damped) until supine-to-standing and kip hold too.
 DEFAULT_BY_KIND = {"terminator2d": True, "skeleton3d": False}
 
 

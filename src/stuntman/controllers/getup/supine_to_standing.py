@@ -3,7 +3,8 @@
 
 Its roll ends in the prone posture ``prone-to-standing`` starts well from (``SupineToStandingParams``): hips
 and knees a little bent, arms a little out, as a prone body lies once ``default`` has relaxed it.
-``rollover`` alone (``fig1``) ends with straight legs; from that end, under the human torque-velocity limits
+``rollover`` alone (``fig1``) ended with straight legs until its params file gave it the same bent landing
+(``params/rollover.json``); from the straight end, under the human torque-velocity limits
 with the damped floor (``supine-rise --param torque_velocity=1 --param floor_contact=damped``, seeds 0-9),
 ``prone-to-standing``'s tuck collapsed onto the torso at ~7 s in 5 of 10 seeds; from the bent-leg end it
 reaches its squat route in 10 of 10, as from its own nominal start (what still fails under the limits is
