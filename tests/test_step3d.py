@@ -109,3 +109,20 @@ def test_lean_and_release_recovers():
     from stuntman.learn.episode import run_episode
     e = run_episode("protective-step", "skeleton3d", np.random.default_rng(0), variant="lean")
     assert e.label == 1, e.reason
+
+
+@pytest.mark.parametrize("direction_deg", [90, -90])
+def test_small_body_sideways_200n_push_stays_on_feet(direction_deg):
+    """Issue 14, the push table on the small extreme body (1.55 m, 44.4 kg: a 200 N, 0.2 s push gives it
+    ~0.9 m/s): sideways 200 N pushes ended in ``fall`` in every seed, the swinging hip abduction lagging its
+    target by ~0.25 rad 0.1 s into the side step so the foot landed short. With the stiffer swing hip
+    abduction (``swing_leg_gains``) the side step lands and the body ends standing on its two feet."""
+    sc = Scenario(name="step3d-probe", description="3D protective step probe, small body",
+                  characters=[CharacterConfig("skeleton3d", "c0", height_m=1.55, mass_kg=44.4, sex="male")],
+                  duration_s=4.5, pools={"c0": FULL_POOL}, script=[f"1.0 push 200 {direction_deg} 0.2"])
+    r = stuntman.run(sc, seed=0, write=False)
+    seq = r.sequence()
+    c0 = r.summary["characters"]["c0"]
+    assert "protective-step" in seq and "fall" not in seq and seq[-1] == "balance", (direction_deg, seq)
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]

@@ -66,7 +66,8 @@ Expected performance (failure test)
 Parameters
     ``ProtectiveStepParams``: foot placement ``step_gain_m_per_m``, ``step_beyond_m``, ``min_step_sagittal_m``,
     ``max_step_fwd_m``,
-    ``max_step_back_m``, ``max_step_side_m``; swing ``swing_time_s``, ``lift_m``,
+    ``max_step_back_m``, ``max_step_side_m``; swing ``swing_time_s`` (the reference body's: another body's swing
+    lasts this x its pendulum time unit sqrt(l / g) over the reference's, ``characters.body.time_scale``), ``lift_m``,
     ``swing_knee_deg``, ``press_m``, ``lower_speed_m_s``, ``touchdown_*``, ``stance_drop_m``, ``lifted_tol_m``,
     ``stance_abd_ff_frac``; stance ankle ``cop_kx_m_per_m``, ``cop_kv_s``, ``cop_lat_*``, ``swing_cop_margin_m``;
     further steps ``max_steps``, ``restep_*``, ``foot_half_width_m``; crossover ``cross_*``, ``max_cross_m``;
@@ -119,6 +120,7 @@ class ProtectiveStepParams(Params):
                                   GainRow("ankle_inversion", 2.0, 0.10), GainRow("shoulder_flexion", 1.0, 0.08),
                                   GainRow("shoulder_abduction", 1.0, 0.08), GainRow("elbow_flexion", 1.0, 0.08))
     # the swinging leg's rows, appended to ``gains`` for its joints only (``swing_gains``)
+    # (the params file ships a stiffer hip_abduction row: see its provenance)
     swing_leg_gains: tuple[GainRow, ...] = (GainRow("hip_flexion", 6.0, 0.2), GainRow("hip_abduction", 6.0, 0.2),
                                             GainRow("knee_flexion", 6.0, 0.2))
 
@@ -140,7 +142,8 @@ class ProtectiveStepParams(Params):
     min_step_sagittal_m: float = 0.152  # a forward / back step moves the foot at least this far (m)
 
     # --- swing --------------------------------------------------------------------------------------------
-    swing_time_s: float = 0.203  # lift-off to target (s)
+    swing_time_s: float = 0.203  # lift-off to target (s), for the reference body: another body's swing takes
+    # this x its pendulum time unit sqrt(l / g) over the reference's (characters.body.time_scale)
     lift_m: float = 0.0518  # clearance at mid-swing (m)
     swing_knee_deg: float = 32.8  # at least this knee bend at mid-swing (deg)
     press_m: float = 0.0399  # after the path the ankle target sinks this far below the floor until contact (m)
@@ -334,6 +337,8 @@ class ProtectiveStep(PhaseMachine, Controller):
         if p != ProtectiveStepParams():  # the class level already holds the defaults'
             self.adopt_conditions(ProtectiveStep, (pre_condition(p), post_condition(p), ProtectiveStep.perf))
         self.legs = Legs3D(info, p.reach_frac)
+        ts = float(getattr(info, "time_scale", 1.0))  # the body's pendulum time unit over the reference's
+        self.swing_time_s = p.swing_time_s * ts
         self.kp, self.kv = gain_vectors(info, p.gains)
         self.q_stand = info.pose_vector(p.stand_deg)
         self.target = self.q_stand.copy()
@@ -535,20 +540,21 @@ class ProtectiveStep(PhaseMachine, Controller):
         sw, st = self.swing, self.stance
         if not s.foot_contact[sw]:
             self.lifted = True
-        u = min(1.0, el / p.swing_time_s)
+        T = self.swing_time_s
+        u = min(1.0, el / T)
         goal = self._step_target(s)
         blend = 0.5 - 0.5 * math.cos(math.pi * u)
         a = self.start + (goal - self.start) * blend
         if u < 1.0:
             a[2] = self.start[2] + (L.ankle_h - self.start[2]) * blend + p.lift_m * math.sin(math.pi * u)
         else:
-            a[2] = L.ankle_h - min(p.press_m, p.lower_speed_m_s * (el - p.swing_time_s))
+            a[2] = L.ankle_h - min(p.press_m, p.lower_speed_m_s * (el - T))
         knee_min = math.radians(p.swing_knee_deg) * math.sin(math.pi * u) if u < 1.0 else 0.0
         L.set_leg(t, sw, R, L.hip(root, R, sw), a, knee_min=knee_min, keep_height=u >= 0.5)
         # stance leg: level the pelvis (targets for an upright pelvis), lowered a little for reach
         # ... and further, at late_drop_speed_m_s, while the swing foot has not reached the floor after its path
         # (a body rolled away from the swing side holds that hip too high for the leg to reach the floor)
-        drop = p.stance_drop_m * u + min(p.max_late_drop_m, p.late_drop_speed_m_s * max(0.0, el - p.swing_time_s))
+        drop = p.stance_drop_m * u + min(p.max_late_drop_m, p.late_drop_speed_m_s * max(0.0, el - T))
         hip_st = np.array([root[0], root[1], min(float(root[2]), self.hip_z0 - drop)])
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
