@@ -126,3 +126,20 @@ def test_small_body_sideways_200n_push_stays_on_feet(direction_deg):
     assert "protective-step" in seq and "fall" not in seq and seq[-1] == "balance", (direction_deg, seq)
     assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
     assert c0["audit"]["clean"]
+
+
+@pytest.mark.parametrize("direction_deg", [45, -45])
+def test_large_body_diagonal_200n_push_stays_on_feet(direction_deg):
+    """Issue 14, the push table on the large extreme body (1.95 m, 114.1 kg): a 200 N diagonal-forward push
+    rolls its trunk ~7 deg over one foot's edge well after the push; with the topple test at 6 deg
+    (``tip_tilt_deg``) the step took over with the capture point inside, narrowed the stance and the body
+    walked backward into ``fall`` in every seed. At 7 deg balance holds it on its two feet."""
+    sc = Scenario(name="step3d-probe", description="3D protective step probe, large body",
+                  characters=[CharacterConfig("skeleton3d", "c0", height_m=1.95, mass_kg=114.1, sex="male")],
+                  duration_s=4.5, pools={"c0": FULL_POOL}, script=[f"1.0 push 200 {direction_deg} 0.2"])
+    r = stuntman.run(sc, seed=0, write=False)
+    seq = r.sequence()
+    c0 = r.summary["characters"]["c0"]
+    assert "fall" not in seq and seq[-1] == "balance", (direction_deg, seq)
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]
