@@ -9,8 +9,8 @@ the previous one), the heading error at the hand-over to balance (walk's success
 (standing; balance holds no heading, and a twisted stance can creep round on the soft contacts by a
 degree or two a second), the mean COM speed while walking, and the time the 90 deg turn took (the
 heading within ``HEADING_TOL_DEG`` of 90). Per ``--speeds`` name and seed: ``1.0 walk``,
-``3.0 speed NAME``, ``14.0 stop`` on flat ground; the mean COM speed over 7-14 s, cadence and step
-length, the sequence and standing.
+``3.0 speed NAME``, ``14.0 stop`` on flat ground; the mean COM speed over 7-14 s, cadence, step
+length and mean trunk pitch (deg, + forward), the sequence and standing.
 The post-condition of walk-turn (``scenarios.walk3d``) is printed as ok/FAIL per seed.
 """
 
@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from stuntman.controllers.gait.walk_skeleton import trunk_angles
 from stuntman.scenarios import walk3d as W
 from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.runner import Session
@@ -28,13 +29,13 @@ from stuntman.sim.world import CharacterConfig
 
 
 def _drive(sc: Scenario, seed: int):
-    """Run ``sc``; (session, walk controller, samples of (t, heading rad, com x, com y, active name))."""
+    """Run ``sc``; (session, walk controller, samples of (t, heading rad, com x, com y, trunk pitch rad))."""
     ses = Session(sc, seed, None, (), None, False, None, None)
     sup = ses.sups[0]
     rec = []
     while ses.tick():
         s = ses.sensors.sensors[0]
-        rec.append((s.t, s.heading, float(s.com[0]), float(s.com[1])))
+        rec.append((s.t, s.heading, float(s.com[0]), float(s.com[1]), trunk_angles(s)[0]))
     return ses, sup.by_name["walk"], np.array(rec)
 
 
@@ -87,7 +88,8 @@ def speed_row(name: str, seed: int) -> dict:
     st = st[(st > 7.0) & (st < 14.0)]
     cadence = (len(st) - 1) / (st[-1] - st[0]) if len(st) > 2 else float("nan")
     return {"name": name, "seed": seed, "target": walk.params.speed_targets_m_s[name], "speed": v,
-            "cadence": cadence, "step": v / cadence, "sequence": r.sequence(),
+            "cadence": cadence, "step": v / cadence, "pitch_deg": math.degrees(rec[i0:i1, 4].mean()),
+            "sequence": r.sequence(),
             "standing": r.summary["characters"]["c0"]["final"]["standing"]}
 
 
@@ -113,13 +115,14 @@ def main() -> None:
         print(f"walk-turn post-condition: {sum(x['ok'] for x in rows)}/{len(rows)}; mean |final error| "
               f"{np.mean([abs(x['err_final']) for x in rows]):.1f} deg")
     if a.speeds:
-        print(f"{'speed':>6} {'seed':>4} {'target':>6} {'v m/s':>6} {'steps/s':>7} {'step m':>6} {'stand':>5}  "
-              "sequence")
+        print(f"{'speed':>6} {'seed':>4} {'target':>6} {'v m/s':>6} {'steps/s':>7} {'step m':>6} {'trunk':>5} "
+              f"{'stand':>5}  sequence")
         for name in a.speeds:
             for seed in a.seeds:
                 x = speed_row(name, seed)
                 print(f"{name:>6} {seed:>4} {x['target']:6.2f} {x['speed']:6.2f} {x['cadence']:7.2f} "
-                      f"{x['step']:6.2f} {str(x['standing']):>5}  {' > '.join(x['sequence'])}", flush=True)
+                      f"{x['step']:6.2f} {x['pitch_deg']:5.1f} {str(x['standing']):>5}  {' > '.join(x['sequence'])}",
+                      flush=True)
 
 
 if __name__ == "__main__":

@@ -114,3 +114,24 @@ def test_speed_slow_slows_the_walk():
     i0, i1 = np.searchsorted(rec[:, 0], 6.0), len(rec) - 1
     v = math.hypot(rec[i1, 2] - rec[i0, 2], rec[i1, 3] - rec[i0, 3]) / (rec[i1, 0] - rec[i0, 0])
     assert 0.65 < v < 0.92, v  # the target is 0.8 m/s; without the command the walk cruises at ~1.05
+
+
+def test_speed_fast_walks_faster_than_the_tuned_gait_and_stops_standing():
+    """``speed fast``: the step schedule (params file walk-3d.json) takes the walk past walk_gait's own
+    ~1.05-1.1 m/s (the lean-and-placement trim alone saturated there) with steps longer than its 0.37 m,
+    and the walk still stops into balance, standing, with a clean audit."""
+    sc = Scenario(name="probe-speed", description="probe", characters=[CharacterConfig("skeleton3d", "c0")],
+                  duration_s=15.0, pools={"c0": ["balance", "walk", "default"]},
+                  script=["1.0 walk", "2.0 speed fast", "10.0 stop"])
+    ses, rec = _drive(sc)
+    walk = ses.sups[0].by_name["walk"]
+    r = ses.finish()
+    c0 = r.summary["characters"]["c0"]
+    assert r.sequence() == ["balance", "walk", "balance"], r.events
+    assert c0["audit"]["clean"] and c0["final"]["standing"]
+    i0, i1 = np.searchsorted(rec[:, 0], 6.0), np.searchsorted(rec[:, 0], 10.0) - 1
+    v = math.hypot(rec[i1, 2] - rec[i0, 2], rec[i1, 3] - rec[i0, 3]) / (rec[i1, 0] - rec[i0, 0])
+    st = np.array([t for t in walk.strike_times if 6.0 < t < 10.0])
+    step_m = v * (st[-1] - st[0]) / (len(st) - 1)
+    assert v > 1.15, v
+    assert step_m > 0.39, step_m

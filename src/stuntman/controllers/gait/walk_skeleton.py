@@ -200,11 +200,20 @@ class Walk3DParams(G.GaitParams):
     speed_targets_m_s: FrozenMap = FrozenMap({"slow": 0.8, "normal": 1.3, "fast": 1.8})  # COM speed per name
     speed_nominal_m_s: float = 1.05  # walk_gait's own steady speed (walk-3d, seeds 0-9): the trim starts at
     # target - this
-    speed_lean_deg_per_m_s: float = 6.0  # per m/s of speed trim: the trunk leans further forward ...
+    speed_lean_deg_per_m_s: float = 6.0  # per m/s of speed trim below 0: the trunk leans further forward ...
     speed_strike_th0_rad_per_m_s: float = 0.15  # ... and the STRIKE swing thigh aims less far ahead
+    # the step schedule of a trim above 0 (speeding up; per m/s of trim; the lift_* .. t_lift_* terms 0: off)
+    speed_up_lean_deg_per_m_s: float = 6.0  # trunk lean ...
+    speed_up_strike_th0_rad_per_m_s: float = 0.15  # ... and STRIKE swing thigh theta_0 (subtracted)
+    speed_lift_th0_rad_per_m_s: float = 0.0  # LIFT swing thigh theta_0: the thigh swings further forward
+    speed_strike_cd_per_m_s: float = 0.0  # STRIKE c_d scaled by (1 + this * trim): less placement feedback
+    speed_stance_ankle_deg_per_m_s: float = 0.0  # stance ankle target (- toe-down: push-off)
+    speed_lift_knee_deg_per_m_s: float = 0.0  # swing knee fold in LIFT (clearance of a longer swing)
+    speed_t_lift_s_per_m_s: float = 0.0  # LIFT duration (- shorter: cadence rises)
     speed_ki_per_step: float = 0.3  # each step the trim moves by this times the last step's speed error
     speed_trim_min_m_s: float = -0.6  # the trim's clamp (m/s)
     speed_trim_max_m_s: float = 0.2
+    speed_trim_step_max_m_s: float = 10.0  # the trim rises at most this far a step (the gait changes gradually)
 
 
 def brake_gait(p: Walk3DParams) -> Gait:
@@ -323,7 +332,7 @@ class Walk3D(G._GaitController):
         if word == "speed":
             p = self.params
             self.speed_target = p.speed_targets_m_s[speed_name(args)]
-            self.speed_trim = self._clamp_trim(self.speed_target - p.speed_nominal_m_s)
+            self.speed_trim = self._move_trim(self.speed_target - p.speed_nominal_m_s)
             self._set_cruise_gait()
             return
         super().on_command(word, args)
@@ -439,17 +448,31 @@ class Walk3D(G._GaitController):
         tau = max(-p.turn_swing_rot_max_nm, min(p.turn_swing_rot_max_nm, tau))
         self.target[j] = torque_target(s.q[j], s.qd[j], tau, kp[j], kv[j])
 
-    def _clamp_trim(self, u: float) -> float:
+    def _move_trim(self, u: float) -> float:
+        """The trim moved toward ``u`` (rising by at most ``speed_trim_step_max_m_s`` from its value now),
+        within its clamp."""
         p = self.params
-        return max(p.speed_trim_min_m_s, min(p.speed_trim_max_m_s, u))
+        d = min(p.speed_trim_step_max_m_s, u - self.speed_trim)
+        return max(p.speed_trim_min_m_s, min(p.speed_trim_max_m_s, self.speed_trim + d))
 
     def _set_cruise_gait(self) -> None:
-        """``cruise_gait``: ``walk_gait`` with the speed trim (lean and STRIKE theta_0); the walking gait
-        unless braking."""
+        """``cruise_gait``: ``walk_gait`` with the speed trim u (below 0: lean and STRIKE theta_0; above 0:
+        the step schedule, ``speed_up_*`` and the lift, c_d, stance ankle, knee and LIFT duration terms);
+        the walking gait unless braking."""
         p, g, u = self.params, self.walk_gait, self.speed_trim
-        self.cruise_gait = dataclasses.replace(
-            g, lean_deg=g.lean_deg + p.speed_lean_deg_per_m_s * u,
-            strike=(g.strike[0] - p.speed_strike_th0_rad_per_m_s * u, g.strike[1], g.strike[2]))
+        if u < 0.0:
+            self.cruise_gait = dataclasses.replace(
+                g, lean_deg=g.lean_deg + p.speed_lean_deg_per_m_s * u,
+                strike=(g.strike[0] - p.speed_strike_th0_rad_per_m_s * u, g.strike[1], g.strike[2]))
+        else:
+            self.cruise_gait = dataclasses.replace(
+                g, lean_deg=g.lean_deg + p.speed_up_lean_deg_per_m_s * u,
+                lift=(g.lift[0] + p.speed_lift_th0_rad_per_m_s * u, g.lift[1], g.lift[2]),
+                strike=(g.strike[0] - p.speed_up_strike_th0_rad_per_m_s * u,
+                        g.strike[1] * (1.0 + p.speed_strike_cd_per_m_s * u), g.strike[2]),
+                stance_ankle_deg=g.stance_ankle_deg + p.speed_stance_ankle_deg_per_m_s * u,
+                lift_knee_deg=g.lift_knee_deg + p.speed_lift_knee_deg_per_m_s * u,
+                t_lift_s=g.t_lift_s + p.speed_t_lift_s_per_m_s * u)
         if not self.stop_requested:
             self.gait = self.cruise_gait
 
@@ -461,7 +484,7 @@ class Walk3D(G._GaitController):
         if self.speed_target is None or last is None or self.stop_requested or c[0] <= last[0]:
             return
         v = math.hypot(c[1] - last[1], c[2] - last[2]) / (c[0] - last[0])
-        self.speed_trim = self._clamp_trim(self.speed_trim + self.params.speed_ki_per_step * (self.speed_target - v))
+        self.speed_trim = self._move_trim(self.speed_trim + self.params.speed_ki_per_step * (self.speed_target - v))
         self._set_cruise_gait()
 
     def _next_heading_ref(self) -> float:
