@@ -36,10 +36,14 @@ Description
     command through a torque-limited hip rotation PD (``turn_close_rot_frac``).
 
     ``speed NAME`` (``accepts``; ``slow``, ``normal``, ``fast``: ``speed_targets_m_s``): a speed trim
-    (m/s, starting at target - ``speed_nominal_m_s``) integrates the error of each step's mean COM speed
-    and sets the cruising gait: ``walk_gait`` with the trunk lean and the STRIKE theta_0 shifted
-    (``speed_*``; braking blends from the trimmed gait). Without ``turn`` or ``speed`` the gait is
-    exactly the tuned one.
+    (m/s, moving toward target - ``speed_nominal_m_s``) integrates the error of each step's mean COM speed
+    and sets the cruising gait (braking blends from it). A trim below 0 shifts ``walk_gait``'s trunk lean
+    and STRIKE theta_0; a trim above 0 (rising at most ``speed_trim_step_max_m_s`` a step: a sudden
+    change fell) sets a step schedule: the swing thigh aims less far forward in LIFT, the STRIKE placement
+    feedback c_d is weaker and the swing knee folds less, with a little more lean (``speed_up_*``,
+    ``speed_lift_*``, ``speed_strike_cd_*``, ``speed_stance_ankle_*``, ``speed_t_lift_*``; tuned in the
+    params file ``walk-3d.json``, which sets only ``speed_*`` fields). Without ``turn`` or ``speed`` the
+    gait is exactly the tuned one.
 
 Pre-conditions
     ``R(q_t)``: the user commanded ``walk``. ``C_b``/``C_e``/``R(q)``: balanced standing
@@ -82,9 +86,13 @@ Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``
     With the closing foot's hip rotation stiff at 0 (``turn_close_rot_frac`` 0) 9/10 stand, 9.8-19.7
     deg off at the end. ``turn -90`` and ``turn 180``
     (seeds 0-2) 3/3 each; at 10 deg a step ``turn -90`` fell on seed 0, at 15 deg 3 of 5 walk-turn
-    seeds fell. ``speed`` (seeds 0-4, speed over 7-14 s): slow 0.77-0.81 m/s (its stop 4/5); normal
-    and fast saturate at the trim's upper clamp, 1.05-1.11 m/s (a larger lean, or other single-term
-    changes of the tuned gait, fall): 1.3 and 1.8 m/s need gaits tuned for those speeds.
+    seeds fell. ``speed`` (``benchmarks/walk_turn.py --speeds``, seeds 0-4, speed over 7-14 s, all 15
+    runs stop into balance, standing): slow 0.79-0.81 m/s (2.78-2.86 steps/s, 0.28-0.29 m steps),
+    normal 1.22-1.27 and fast 1.23-1.27 m/s (2.94-3.00 steps/s, 0.41-0.43 m steps, mean trunk pitch
+    16.2-16.4 deg; walk-3d's gait: 1.05 m/s, 0.37 m); before the step schedule normal and fast stopped at
+    1.05-1.11 m/s. Normal and fast both end at the trim's clamp (0.99 m/s): every schedule tried with a
+    larger trim fell, so fast is no faster than normal; 1.3 and 1.8 m/s need a gait with longer swings
+    (the swing foot strikes on first contact, so cadence stays near 3 steps/s).
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
