@@ -36,10 +36,14 @@ Description
     command through a torque-limited hip rotation PD (``turn_close_rot_frac``).
 
     ``speed NAME`` (``accepts``; ``slow``, ``normal``, ``fast``: ``speed_targets_m_s``): a speed trim
-    (m/s, starting at target - ``speed_nominal_m_s``) integrates the error of each step's mean COM speed
-    and sets the cruising gait: ``walk_gait`` with the trunk lean and the STRIKE theta_0 shifted
-    (``speed_*``; braking blends from the trimmed gait). Without ``turn`` or ``speed`` the gait is
-    exactly the tuned one.
+    (m/s, moving toward target - ``speed_nominal_m_s``) integrates the error of each step's mean COM speed
+    and sets the cruising gait (braking blends from it). A trim below 0 shifts ``walk_gait``'s trunk lean
+    and STRIKE theta_0; a trim above 0 (rising at most ``speed_trim_step_max_m_s`` a step: a sudden
+    change fell) sets a step schedule: the swing thigh aims less far forward in LIFT, the STRIKE placement
+    feedback c_d is weaker and the swing knee folds less, with a little more lean (``speed_up_*``,
+    ``speed_lift_*``, ``speed_strike_cd_*``, ``speed_stance_ankle_*``, ``speed_t_lift_*``; tuned in the
+    params file ``walk-3d.json``, which sets only ``speed_*`` fields). Without ``turn`` or ``speed`` the
+    gait is exactly the tuned one.
 
 Pre-conditions
     ``R(q_t)``: the user commanded ``walk``. ``C_b``/``C_e``/``R(q)``: balanced standing
@@ -82,9 +86,13 @@ Measured (this machine; seeds 0-9 of the ``walk-3d`` scenario: ``1.0 walk`` / ``
     With the closing foot's hip rotation stiff at 0 (``turn_close_rot_frac`` 0) 9/10 stand, 9.8-19.7
     deg off at the end. ``turn -90`` and ``turn 180``
     (seeds 0-2) 3/3 each; at 10 deg a step ``turn -90`` fell on seed 0, at 15 deg 3 of 5 walk-turn
-    seeds fell. ``speed`` (seeds 0-4, speed over 7-14 s): slow 0.77-0.81 m/s (its stop 4/5); normal
-    and fast saturate at the trim's upper clamp, 1.05-1.11 m/s (a larger lean, or other single-term
-    changes of the tuned gait, fall): 1.3 and 1.8 m/s need gaits tuned for those speeds.
+    seeds fell. ``speed`` (``benchmarks/walk_turn.py --speeds``, seeds 0-4, speed over 7-14 s, all 15
+    runs stop into balance, standing): slow 0.79-0.81 m/s (2.78-2.86 steps/s, 0.28-0.29 m steps),
+    normal 1.22-1.27 and fast 1.23-1.27 m/s (2.94-3.00 steps/s, 0.41-0.43 m steps, mean trunk pitch
+    16.2-16.4 deg; walk-3d's gait: 1.05 m/s, 0.37 m); before the step schedule normal and fast stopped at
+    1.05-1.11 m/s. Normal and fast both end at the trim's clamp (0.99 m/s): every schedule tried with a
+    larger trim fell, so fast is no faster than normal; 1.3 and 1.8 m/s need a gait with longer swings
+    (the swing foot strikes on first contact, so cadence stays near 3 steps/s).
 
 Source
     Paper section 6.3 and Table 1 (Walk); the gait follows SIMBICON (Yin et al., SIGGRAPH 2007).
@@ -200,11 +208,20 @@ class Walk3DParams(G.GaitParams):
     speed_targets_m_s: FrozenMap = FrozenMap({"slow": 0.8, "normal": 1.3, "fast": 1.8})  # COM speed per name
     speed_nominal_m_s: float = 1.05  # walk_gait's own steady speed (walk-3d, seeds 0-9): the trim starts at
     # target - this
-    speed_lean_deg_per_m_s: float = 6.0  # per m/s of speed trim: the trunk leans further forward ...
+    speed_lean_deg_per_m_s: float = 6.0  # per m/s of speed trim below 0: the trunk leans further forward ...
     speed_strike_th0_rad_per_m_s: float = 0.15  # ... and the STRIKE swing thigh aims less far ahead
+    # the step schedule of a trim above 0 (speeding up; per m/s of trim; the lift_* .. t_lift_* terms 0: off)
+    speed_up_lean_deg_per_m_s: float = 6.0  # trunk lean ...
+    speed_up_strike_th0_rad_per_m_s: float = 0.15  # ... and STRIKE swing thigh theta_0 (subtracted)
+    speed_lift_th0_rad_per_m_s: float = 0.0  # LIFT swing thigh theta_0: the thigh swings further forward
+    speed_strike_cd_per_m_s: float = 0.0  # STRIKE c_d scaled by (1 + this * trim): less placement feedback
+    speed_stance_ankle_deg_per_m_s: float = 0.0  # stance ankle target (- toe-down: push-off)
+    speed_lift_knee_deg_per_m_s: float = 0.0  # swing knee fold in LIFT (clearance of a longer swing)
+    speed_t_lift_s_per_m_s: float = 0.0  # LIFT duration (- shorter: cadence rises)
     speed_ki_per_step: float = 0.3  # each step the trim moves by this times the last step's speed error
     speed_trim_min_m_s: float = -0.6  # the trim's clamp (m/s)
     speed_trim_max_m_s: float = 0.2
+    speed_trim_step_max_m_s: float = 10.0  # the trim rises at most this far a step (the gait changes gradually)
 
 
 def brake_gait(p: Walk3DParams) -> Gait:
@@ -323,7 +340,7 @@ class Walk3D(G._GaitController):
         if word == "speed":
             p = self.params
             self.speed_target = p.speed_targets_m_s[speed_name(args)]
-            self.speed_trim = self._clamp_trim(self.speed_target - p.speed_nominal_m_s)
+            self.speed_trim = self._move_trim(self.speed_target - p.speed_nominal_m_s)
             self._set_cruise_gait()
             return
         super().on_command(word, args)
@@ -439,17 +456,31 @@ class Walk3D(G._GaitController):
         tau = max(-p.turn_swing_rot_max_nm, min(p.turn_swing_rot_max_nm, tau))
         self.target[j] = torque_target(s.q[j], s.qd[j], tau, kp[j], kv[j])
 
-    def _clamp_trim(self, u: float) -> float:
+    def _move_trim(self, u: float) -> float:
+        """The trim moved toward ``u`` (rising by at most ``speed_trim_step_max_m_s`` from its value now),
+        within its clamp."""
         p = self.params
-        return max(p.speed_trim_min_m_s, min(p.speed_trim_max_m_s, u))
+        d = min(p.speed_trim_step_max_m_s, u - self.speed_trim)
+        return max(p.speed_trim_min_m_s, min(p.speed_trim_max_m_s, self.speed_trim + d))
 
     def _set_cruise_gait(self) -> None:
-        """``cruise_gait``: ``walk_gait`` with the speed trim (lean and STRIKE theta_0); the walking gait
-        unless braking."""
+        """``cruise_gait``: ``walk_gait`` with the speed trim u (below 0: lean and STRIKE theta_0; above 0:
+        the step schedule, ``speed_up_*`` and the lift, c_d, stance ankle, knee and LIFT duration terms);
+        the walking gait unless braking."""
         p, g, u = self.params, self.walk_gait, self.speed_trim
-        self.cruise_gait = dataclasses.replace(
-            g, lean_deg=g.lean_deg + p.speed_lean_deg_per_m_s * u,
-            strike=(g.strike[0] - p.speed_strike_th0_rad_per_m_s * u, g.strike[1], g.strike[2]))
+        if u < 0.0:
+            self.cruise_gait = dataclasses.replace(
+                g, lean_deg=g.lean_deg + p.speed_lean_deg_per_m_s * u,
+                strike=(g.strike[0] - p.speed_strike_th0_rad_per_m_s * u, g.strike[1], g.strike[2]))
+        else:
+            self.cruise_gait = dataclasses.replace(
+                g, lean_deg=g.lean_deg + p.speed_up_lean_deg_per_m_s * u,
+                lift=(g.lift[0] + p.speed_lift_th0_rad_per_m_s * u, g.lift[1], g.lift[2]),
+                strike=(g.strike[0] - p.speed_up_strike_th0_rad_per_m_s * u,
+                        g.strike[1] * (1.0 + p.speed_strike_cd_per_m_s * u), g.strike[2]),
+                stance_ankle_deg=g.stance_ankle_deg + p.speed_stance_ankle_deg_per_m_s * u,
+                lift_knee_deg=g.lift_knee_deg + p.speed_lift_knee_deg_per_m_s * u,
+                t_lift_s=g.t_lift_s + p.speed_t_lift_s_per_m_s * u)
         if not self.stop_requested:
             self.gait = self.cruise_gait
 
@@ -461,7 +492,7 @@ class Walk3D(G._GaitController):
         if self.speed_target is None or last is None or self.stop_requested or c[0] <= last[0]:
             return
         v = math.hypot(c[1] - last[1], c[2] - last[2]) / (c[0] - last[0])
-        self.speed_trim = self._clamp_trim(self.speed_trim + self.params.speed_ki_per_step * (self.speed_target - v))
+        self.speed_trim = self._move_trim(self.speed_trim + self.params.speed_ki_per_step * (self.speed_target - v))
         self._set_cruise_gait()
 
     def _next_heading_ref(self) -> float:
