@@ -111,18 +111,23 @@ def test_lean_and_release_recovers():
     assert e.label == 1, e.reason
 
 
+def _pushed_200n(height_m: float, mass_kg: float, direction_deg: float):
+    """A standing male skeleton of that body, the full pool, a 0.2 s 200 N push at 1 s; seed 0, 4.5 s: its
+    controller sequence and final summary."""
+    sc = Scenario(name="step3d-probe", description="3D protective step probe, one body",
+                  characters=[CharacterConfig("skeleton3d", "c0", height_m=height_m, mass_kg=mass_kg, sex="male")],
+                  duration_s=4.5, pools={"c0": FULL_POOL}, script=[f"1.0 push 200 {direction_deg} 0.2"])
+    r = stuntman.run(sc, seed=0, write=False)
+    return r.sequence(), r.summary["characters"]["c0"]
+
+
 @pytest.mark.parametrize("direction_deg", [90, -90])
 def test_small_body_sideways_200n_push_stays_on_feet(direction_deg):
     """Issue 14, the push table on the small extreme body (1.55 m, 44.4 kg: a 200 N, 0.2 s push gives it
     ~0.9 m/s): sideways 200 N pushes ended in ``fall`` in every seed, the swinging hip abduction lagging its
     target by ~0.25 rad 0.1 s into the side step so the foot landed short. With the stiffer swing hip
     abduction (``swing_leg_gains``) the side step lands and the body ends standing on its two feet."""
-    sc = Scenario(name="step3d-probe", description="3D protective step probe, small body",
-                  characters=[CharacterConfig("skeleton3d", "c0", height_m=1.55, mass_kg=44.4, sex="male")],
-                  duration_s=4.5, pools={"c0": FULL_POOL}, script=[f"1.0 push 200 {direction_deg} 0.2"])
-    r = stuntman.run(sc, seed=0, write=False)
-    seq = r.sequence()
-    c0 = r.summary["characters"]["c0"]
+    seq, c0 = _pushed_200n(1.55, 44.4, direction_deg)
     assert "protective-step" in seq and "fall" not in seq and seq[-1] == "balance", (direction_deg, seq)
     assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
     assert c0["audit"]["clean"]
@@ -134,12 +139,7 @@ def test_large_body_diagonal_200n_push_stays_on_feet(direction_deg):
     rolls its trunk ~7 deg over one foot's edge well after the push; with the topple test at 6 deg
     (``tip_tilt_deg``) the step took over with the capture point inside, narrowed the stance and the body
     walked backward into ``fall`` in every seed. At 7 deg balance holds it on its two feet."""
-    sc = Scenario(name="step3d-probe", description="3D protective step probe, large body",
-                  characters=[CharacterConfig("skeleton3d", "c0", height_m=1.95, mass_kg=114.1, sex="male")],
-                  duration_s=4.5, pools={"c0": FULL_POOL}, script=[f"1.0 push 200 {direction_deg} 0.2"])
-    r = stuntman.run(sc, seed=0, write=False)
-    seq = r.sequence()
-    c0 = r.summary["characters"]["c0"]
+    seq, c0 = _pushed_200n(1.95, 114.1, direction_deg)
     assert "fall" not in seq and seq[-1] == "balance", (direction_deg, seq)
     assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
     assert c0["audit"]["clean"]
