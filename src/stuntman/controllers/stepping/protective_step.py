@@ -74,7 +74,7 @@ Parameters
     take-over on a topple ``tip_lift_m``, ``tip_tilt_deg``, ``tipping_free_foot``;
     gain tables ``gains`` and ``swing_gains(params)`` (the swinging leg only). ``step_gain_m_per_m`` and
     ``lookahead_s`` were then set by hand from the 8-direction push table (``benchmarks/step3d_push8.py``);
-    ``benchmarks/step3d_push_search.py`` runs a CMA-ES search over that table. The other swing and placement values
+    ``tools/probes/step3d_push_search.py`` runs a CMA-ES search over that table. The other swing and placement values
     were found by random search (then ``benchmarks/step3d_search.py``: 120 candidates scored by the chain
     balance -> protective-step -> balance over 7 pushes x 2 seeds; now the tuning specs ``protective-step``
     and ``protective-step-lean`` of ``stuntman tune``). The shipped values (``controllers/params/
