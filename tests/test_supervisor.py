@@ -595,17 +595,24 @@ def test_one_character_alone_always_has_space(rig):
     assert rig.sense(0.0).others == () and space_clear(10.0).holds(rig.sense(0.0))
 
 
-def test_a_get_up_waits_for_space_and_starts_when_it_clears():
+def _space_rig():
+    """Two skeletons 0.25 m apart; the first one's supervisor with a get-up needing 0.3 m of space (score 12)
+    and a fallback: (world, supervisor, get-up, fallback, the event list)."""
     w = _TwoSkeletons(0.25)
     info = w.world.characters[0].info
-    # the other body is marked as moving (its sensed rest is what the deadlock rule reads), so the wait
-    # stays a wait however long it lasts
     getup = type("Toy_getup", (Toy,), {"name": "getup", "weight": 12, "pre": Always(), "post": NEVER,
                                        "perf": Always(), "space_clearance_m": 0.3})(info)
     fb = type("Toy_fb", (Toy,), {"name": "fb", "weight": 1, "pre": Always(), "post": NEVER,
                                  "perf": Always()})(info)
     events = []
     sup = Supervisor("me", [getup, fb], fallback="fb", sink=events.append)
+    return w, sup, getup, fb, events
+
+
+def test_a_get_up_waits_for_space_and_starts_when_it_clears():
+    w, sup, getup, fb, events = _space_rig()
+    # the other body is marked as moving (its sensed rest is what the deadlock rule reads), so the wait
+    # stays a wait however long it lasts
     me, other = w.sense(0.0)
     other._at_rest = False  # the other is moving this tick
     sup.tick(me)
@@ -628,14 +635,7 @@ def test_a_get_up_waits_for_space_and_starts_when_it_clears():
 def test_a_wait_nothing_can_end_is_released_after_space_wait():
     from stuntman.control.supervisor import SPACE_WAIT_S
 
-    w = _TwoSkeletons(0.25)
-    info = w.world.characters[0].info
-    getup = type("Toy_getup", (Toy,), {"name": "getup", "weight": 12, "pre": Always(), "post": NEVER,
-                                       "perf": Always(), "space_clearance_m": 0.3})(info)
-    fb = type("Toy_fb", (Toy,), {"name": "fb", "weight": 1, "pre": Always(), "post": NEVER,
-                                 "perf": Always()})(info)
-    events = []
-    sup = Supervisor("me", [getup, fb], fallback="fb", sink=events.append)
+    w, sup, getup, fb, events = _space_rig()
     t = 0.0
     while sup.active is not getup and t < 2 * SPACE_WAIT_S:
         me, _ = w.sense(t)  # both bodies are at rest (nothing moves in this world)
