@@ -201,3 +201,19 @@ def test_squatting_falls_lower_the_trunk_and_wrist_loads(direction, trunk_max_bw
     assert max(peak["pelvis"], peak["torso"]) < trunk_max_bw, peak
     assert _wrist_peak_bw(loads) < wrist_max_bw, peak
     assert peak["head"] == 0.0 and not loads["head_impacts"], peak
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_fig1_backward_fall_keeps_the_wrist_bodies_within_tolerance(seed):
+    """fig1's backward fall (450 N): the arms go out bent (``roll_deg`` elbows 54 deg, abducted 76 deg) and
+    land softly beside the trunk as the back rolls down, instead of slapping the floor. Before that tune the
+    forearms took 2.09 kN (seed 2) and 3.19 kN (seed 3, where ``fall`` also failed its own head-first
+    check); now 1.56-1.59 kN over seeds 0-19, under the 2 kN wrist tolerance (``sim.loads.WRIST_BODIES``)."""
+    from stuntman.sim.loads import TOLERANCES
+
+    r = stuntman.run("fig1", seed=seed, write=False, duration=3.6)
+    loads = r.summary["characters"]["c0"]["audit"]["loads"]
+    wrist_n = _wrist_peak_bw(loads) * loads["body_weight_n"]
+    assert wrist_n < TOLERANCES["wrist_force"].limit, loads["contact_peak_bw"]
+    assert ("success", "fall") in _events(r)
+    assert not [e for e in r.events if e["event"] == "failure" and e["controller"] == "fall"]
