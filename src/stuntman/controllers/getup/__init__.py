@@ -8,6 +8,7 @@ controller                character     file
 ``prone-to-standing``     skeleton3d    ``prone_to_standing.py``
 ``prone-to-all-fours``    skeleton3d    ``prone_to_standing.py``
 ``supine-to-standing``    skeleton3d    ``supine_to_standing.py``
+``kneel``                 skeleton3d    ``kneel_skeleton.py``
 ``kneel``                 terminator2d  ``kneeling.py``
 ``kneel-to-stand``        terminator2d  ``kneeling.py``
 ``kneel-to-stand-lunge``  terminator2d  ``kneeling.py``
@@ -15,5 +16,5 @@ controller                character     file
 ========================  ============  =========================
 
 ``common.py`` holds what the get-ups share (lying conditions, contact tests, the keyframe state-machine base
-class, the two-stage rise path); it defines no controller.
+class, the two-stage rise path, the support-hull margin of chosen contacts); it defines no controller.
 """

@@ -9,11 +9,14 @@ component) is +1 supine, 0 on a side and -1 prone (``Sensors.orientation``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from stuntman.control import conditions as C
 from stuntman.control.controller import Controller
 from stuntman.control.phases import PhaseMachine
+from stuntman.sim.geometry import convex_hull, signed_distance
 
 CHARACTERS = ("skeleton3d",)
 
@@ -37,6 +40,15 @@ def any_body_touches(s, names) -> bool:
     """One of the bodies ``names`` touches something."""
     bi = s.character.body_index
     return any(bool(s.body_contact[bi[n]]) for n in names)
+
+
+def contact_hull_margin(s, bodies, point) -> float:
+    """Signed distance (m, > 0 inside) of the horizontal ``point`` (x, y) to the convex hull of the points where
+    the bodies ``bodies`` touch something; ``-inf`` where none of them touches."""
+    cps = s.contact_points
+    pts = [(p[0], p[1]) for b in bodies for p in cps.get(b, ())]
+    hull = convex_hull(pts) if pts else []
+    return signed_distance(hull, (float(point[0]), float(point[1]))) if hull else -math.inf
 
 
 def deg_vec(info, pose) -> np.ndarray:
