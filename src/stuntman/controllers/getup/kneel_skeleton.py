@@ -24,8 +24,15 @@ thighs lean forward of the knees and the body tips onto them. The next stage of 
 half-kneel (one foot forward), is not built: the swing foot's toes stay 0.40-0.47 m below the hip whatever
 the swing thigh's angle (knee flexion limit 140 deg, plantarflexion -45 deg), and kneeling holds the hip at
 most ~0.44 m up, so the toes drag on the floor and, tried with a lateral weight shift over the stance knee
-(which works: the hips' servo below), the drag either launched the body off the stance knee (toes tucked:
-the stance knee lifts about its toes as the stance knee extends) or tipped it forward (feet pointed).
+(which works: a servo of both hips' abduction on the COM's lateral offset from the stance knee, ~1.4 s), the
+drag either launched the body off the stance knee (toes tucked: the stance knee lifts about its toes as the
+stance knee extends) or tipped it forward (feet pointed). Nor does a kneel rock back onto the feet: sitting
+back on the heels with the toes tucked (knees 140 deg) leaves the COM ~0.35 m ahead of the toes' contacts
+(the ankle's 20 deg dorsiflexion stop keeps the foot at a wide angle to the shin), so the body has to go
+forward onto the hands to lift the knees and ends in the same forearms-and-feet pike in which
+``prone-to-standing``'s tuck fails on the same bodies (tried: a rock through heels-sit to a crouch keyframe,
+female 1.65 m / 60 kg). So ``kneel`` is a terminal, held posture for now: no controller rises from it, and
+it is in no scenario pool (only ``play-3d``'s pool of every controller has it, below the other get-ups).
 """
 
 from __future__ import annotations
@@ -191,7 +198,7 @@ class Kneel3D(KeyframeFSM):
         if self.phase_overran(s):
             return f"{self.phase} outlasted {self.phase_limit():g}s"
         if any_body_touches(s, ("pelvis", "torso", "head", "thigh_l", "thigh_r")):
-            return "pelvis, torso, head or a thigh on the floor"
+            return f"{self.phase}: pelvis, torso, head or a thigh on the floor"
         prm = self.params
         if self.phase == "hold":
             if any_body_touches(s, NOT_ON) or s.trunk_tilt > math.radians(prm.hold_fail_tilt_deg):
@@ -261,3 +268,4 @@ class Kneel3D(KeyframeFSM):
             out = contact_hull_margin(s, KNEEL_SUPPORT, s.com) < -prm.hold_loss_m
             self.n_out = self.n_out + 1 if out else 0
         return Command("pd", self.cur, self.kp, self.kv)
+
