@@ -1,5 +1,5 @@
 """The 3D ``kneel`` from its nominal start (prone) on chosen bodies: its phase timeline, the time from activation
-to its post-condition (upright kneeling), and the state at each phase change (pelvis height, trunk tilt, the COM's
+to its post-condition (upright kneeling), whether the kneel is then held to the end of the run, and the state at each phase change (pelvis height, trunk tilt, the COM's
 margin inside the knees' and feet's support, the contacts).
 
     python tools/probes/kneel3d_probe.py                                   # female 1.65 m / 60 kg, seed 0
@@ -84,18 +84,19 @@ def main() -> int:
         for spec in a.body:
             sex, h, m = spec.split(":")
             bodies.append({"sex": sex, "height": h, "mass": m})
-    n_ok, times = 0, []
+    n_ok, n_held, times = 0, 0, []
     for body in bodies:
         for seed in a.seeds:
             res = run(body, seed, a.duration, a.quiet)
             n_ok += res["kneeling_s"] is not None
+            n_held += res["kneeling_s"] is not None and not res["failure"]
             if res["kneeling_s"] is not None:
                 times.append(res["kneeling_s"])
             desc = " ".join(f"{k}={v}" for k, v in body.items())
             print(f"{desc} seed {seed}: kneeling after {res['kneeling_s']} s {res['failure'][:90]}")
     n = len(bodies) * len(a.seeds)
     med = f", median {float(np.median(times)):.2f} s" if times else ""
-    print(f"kneeling: {n_ok}/{n}{med}")
+    print(f"kneeling: {n_ok}/{n}{med}; held to the end of the run ({a.duration:g} s): {n_held}/{n}")
     return 0
 
 
