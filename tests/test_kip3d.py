@@ -13,9 +13,11 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 import stuntman
 from stuntman.control.controller import Goal
+from stuntman.control.params import FrozenMap
 from stuntman.controllers.stunts.kip import Kip, KipParams
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.scenarios.base import Scenario
@@ -158,3 +160,86 @@ def test_crouch_guard_never_extends_the_trunk_with_the_com_behind():
     unguarded = Kip(world.characters[0].info, params=p.replace(guard_no_extend=False))
     unguarded.fwd = (1.0, 0.0)
     assert hip_target(far, unguarded) < ctrl.q_squat[i_hip]  # without the guard it would extend
+
+
+def _info(**body):
+    return World([CharacterConfig(KIND, "c0", **body)]).characters[0].info
+
+
+def test_kip_law_is_rescaled_to_the_body_and_is_the_tuned_law_on_the_reference_body():
+    """``body_law``: the dimensional numbers (``KIP_BODY_DIMS``) follow ``control.body_scale``; on the reference
+    body every factor is 1.0 and the params are the tuned ones, unchanged (the same object)."""
+    from stuntman.control import body_scale
+    from stuntman.controllers.stunts.kip import KIP_BODY_DIMS, body_law
+
+    p = Kip.default_params()
+    ref = _info()
+    assert body_law(p, ref) is p
+    assert Kip(ref).params == p
+    tall = _info(height_m=1.92, mass_kg=85.0)
+    f = body_scale.factors(tall)
+    q = Kip(tall).params
+    assert f["leg"] > 1.05
+    for name, dim in KIP_BODY_DIMS.items():
+        assert getattr(q, name) == pytest.approx(getattr(p, name) * f[dim]), name
+    assert q.flight_dx_ref_m == pytest.approx(p.flight_dx_ref_m * f["leg"])  # a length scales with the leg
+    assert q.prep_rate_rad_s < p.prep_rate_rad_s  # a longer pendulum rolls back more slowly
+    assert body_law(p.replace(scale_to_body=False), tall).prep_rate_rad_s == p.prep_rate_rad_s
+
+
+def test_kip_per_body_corrections_apply_per_unit_of_their_feature():
+    """``body_adjusted``: each correction map adds its deltas per unit of its feature (female 1; long leg
+    leg / leg_ref - 1; low friction ref - mu, applied at activation from the sensed floor); none on the
+    reference body on the reference floor."""
+    from stuntman.control import body_scale
+    from stuntman.controllers.stunts.kip import adjust_features, body_adjusted
+
+    p = KipParams().replace(female_adjust=FrozenMap({"tuck_phi_deg": 5.0, "kick_deg.hip_flexion": -4.0}),
+                            long_leg_adjust=FrozenMap({"tuck_phi_deg": 100.0}),
+                            low_friction_adjust=FrozenMap({"ref_ahead_m": 0.1}))
+    ref = _info()
+    assert adjust_features(p, ref, 1.0) == (0.0, 0.0, 0.0, 0.0)
+    assert body_adjusted(p, ref, 1.0) is p
+    fem = _info(sex="female")
+    q = body_adjusted(p, fem, 1.0)
+    assert q.tuck_phi_deg == pytest.approx(p.tuck_phi_deg + 5.0)
+    assert q.kick_deg["hip_flexion"] == pytest.approx(p.kick_deg["hip_flexion"] - 4.0)
+    assert q.kick_deg["knee_flexion"] == p.kick_deg["knee_flexion"]
+    tall = _info(height_m=1.92, mass_kg=85.0)
+    leg = body_scale.leg_length_m(tall) / body_scale.REFERENCE_LEG_M - 1.0
+    assert body_adjusted(p, tall, 1.0).tuck_phi_deg == pytest.approx(p.tuck_phi_deg + 100.0 * leg)
+    assert body_adjusted(p, ref, 0.7).ref_ahead_m == pytest.approx(p.ref_ahead_m + 0.1 * 0.3)
+    assert body_adjusted(p, ref, 1.2).ref_ahead_m == p.ref_ahead_m  # a grippier floor: no correction
+    with pytest.raises(ValueError):
+        body_adjusted(p.replace(female_adjust=FrozenMap({"long_leg_adjust": 1.0})), fem, 1.0)
+    # the floor's correction reaches the controller at activation, from the sensed friction
+    world = World([CharacterConfig(KIND, "c0")], floor_friction=0.7)
+    world.reset(np.random.default_rng(0))
+    s = SensorSuite(world).update()[0]
+    ctrl = Kip(world.characters[0].info, params=p.replace(scale_to_body=False))
+    assert ctrl.params.ref_ahead_m == p.ref_ahead_m
+    ctrl.on_activate(s)
+    assert ctrl.params.ref_ahead_m == pytest.approx(p.ref_ahead_m + 0.1 * 0.3)
+
+
+FEMALE_BODY = {"height_m": 1.74, "mass_kg": 66.0, "sex": "female"}
+MIN_FEMALE_STANDING = 2  # of NOMINAL_SEEDS (measured 3/4 with params/kip.json's female_adjust, 0/4 without)
+
+
+def test_kip_stands_on_a_female_body():
+    """The female strength table (``characters.body.SEX_STRENGTH_FACTOR``: 0.61-0.78 of the male's per unit of
+    size) leaves the kick short: without ``female_adjust`` every female body of ``evaluate kip --vary`` sat back
+    after the touchdown (0/28 at seed 0). With it (params/kip.json) the body stands, and a success is standing."""
+    stood = 0
+    for sd in NOMINAL_SEEDS:
+        ps = PerturbedStart("kip", KIND, np.random.default_rng(sd), PerturbationBounds(), body=FEMALE_BODY)
+        box = {}
+        ep = ps.finish(lambda c, s: box.setdefault("c", c))
+        assert ep.pre_held and ep.audit_clean
+        if ep.label > 0:
+            end = ps.suite.sensors[0]
+            assert end.standing and end.feet_on_ground and not end.non_foot_contact
+            assert box["c"].phase == "settle"
+            stood += 1
+    assert Kip.default_params().female_adjust, "the female correction is in params/kip.json"
+    assert stood >= MIN_FEMALE_STANDING, stood

@@ -29,11 +29,12 @@ import math
 import numpy as np
 
 from stuntman.characters.poses import STAND_DEG
+from stuntman.control import body_scale
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, Controller, GainRow, Goal, StartSpec, gain_vectors, torque_target
 from stuntman.control.laws import clamp, cop_ankle_torque_nm, cop_offset_m
-from stuntman.control.params import FrozenMap, Params
+from stuntman.control.params import FrozenMap, Params, get_path, set_path
 from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.getup.common import two_stage_path
 from stuntman.controllers.getup.rollover import supine_config
@@ -177,6 +178,65 @@ class KipParams(Params):
     # and the trunk within this of vertical
     on_feet_pelvis_min_m: float = 0.35
     on_feet_tilt_max_deg: float = 45.0
+    # --- body (``body_law``): the law's dimensional numbers (``KIP_BODY_DIMS``: flight and crouch distances,
+    # speeds, rates and the gains per m or per m/s) are the reference body's and are rescaled to the body
+    # (``control.body_scale``; every factor 1.0 on the reference body); the conditions are not
+    scale_to_body: bool = True
+    # per-body corrections (``body_adjusted``; applied before ``body_law``): each {field path: delta} map is added
+    # to the fields (paths as a tuning spec names them, ``kick_deg.hip_flexion``) per unit of its feature: a female
+    # body 1 (the weaker strength table of ``characters.body.SEX_STRENGTH_FACTOR``: the kick saturates every joint,
+    # so the flight is lower and rotates less); a leg longer than the reference's leg / leg_ref - 1, a shorter one
+    # 1 - leg / leg_ref; a floor of friction mu below ``adjust_friction_ref`` ref - mu. The conditions are not
+    # adjusted. Every feature is 0 on the reference body on a friction-1.0 floor: the tuned law, bit for bit
+    female_adjust: FrozenMap = FrozenMap({})
+    long_leg_adjust: FrozenMap = FrozenMap({})
+    short_leg_adjust: FrozenMap = FrozenMap({})
+    low_friction_adjust: FrozenMap = FrozenMap({})
+    adjust_friction_ref: float = 1.0
+
+
+# {field: dimension} of kip's law rescaled to the body (``control.body_scale.scaled``)
+KIP_BODY_DIMS = FrozenMap({
+    "prep_rate_rad_s": "rate", "land_hands_off_min_s": "time",
+    "flight_foot_k_rad_per_m": "per_length", "flight_dx_ref_m": "leg", "land_com_height_m": "leg",
+    "ref_ahead_m": "length", "cop_kv_s": "time", "cop_margin_m": "length",
+    "hip_kx_rad_per_m": "per_length", "hip_kv_rad_s_per_m": "per_speed",
+    "waist_kx_rad_per_m": "per_length", "waist_kv_rad_s_per_m": "per_speed",
+    "squat_still_speed_m_s": "speed", "trunk_kd_s": "time",
+    "rise_hip_kx_rad_per_m": "per_length", "rise_hip_kv_rad_s_per_m": "per_speed", "rise_rate_per_s": "rate",
+    "rise_behind_m": "length", "rise_back_speed_m_s": "speed", "guard_start_m": "length",
+    "guard_k_shoulder_rad_per_m": "per_length", "guard_waist_start_m": "length", "rise_start_behind_m": "length"})
+
+
+ADJUST_MAPS = ("female_adjust", "long_leg_adjust", "short_leg_adjust", "low_friction_adjust")
+
+
+def adjust_features(p: KipParams, info, friction: float) -> tuple[float, float, float, float]:
+    """(female, long leg, short leg, low friction) features of the body ``info`` on a floor of ``friction``."""
+    leg = body_scale.leg_length_m(info) / body_scale.REFERENCE_LEG_M
+    return (1.0 if info.sex == "female" else 0.0, max(0.0, leg - 1.0), max(0.0, 1.0 - leg),
+            max(0.0, p.adjust_friction_ref - friction))
+
+
+def body_adjusted(p: KipParams, info, friction: float) -> KipParams:
+    """``p`` with its per-body corrections (``ADJUST_MAPS``) added, each per unit of its feature
+    (``adjust_features``); ``p`` itself where every feature or every correction is 0."""
+    d: dict[str, float] = {}
+    for name, w in zip(ADJUST_MAPS, adjust_features(p, info, friction)):
+        for path, dv in getattr(p, name).items():
+            if path.split(".")[0] in ADJUST_MAPS:
+                raise ValueError(f"kip {name}: a correction cannot adjust {path!r}")
+            if w != 0.0 and dv != 0.0:
+                d[path] = d.get(path, 0.0) + w * dv
+    for path, dv in d.items():
+        p = set_path(p, path, get_path(p, path, where=f"kip corrections") + dv, where="kip corrections")
+    return p
+
+
+def body_law(p: KipParams, info) -> KipParams:
+    """``p`` with its dimensional numbers (``KIP_BODY_DIMS``) rescaled to the body ``info`` (``scale_to_body``;
+    ``p`` itself on the reference body, where every factor is 1.0)."""
+    return body_scale.scaled(p, info, KIP_BODY_DIMS) if p.scale_to_body else p
 
 
 DOWN_BODIES = ("pelvis", "torso", "head", "thigh_l", "thigh_r", "shank_l", "shank_r")  # after the landing
@@ -267,6 +327,19 @@ class Kip(PhaseMachine, Controller):
         hips, knees, or the rest) does not bring the flight back; the damped floor alone costs one of four
         landings (seed 1 of 0-3).
 
+    Measured on drawn bodies (issue 14; ``stuntman evaluate kip --vary --trials 40``, seed 0 / seed 1): before
+        7/40 / 13/40 (female 0/28 / 0/23: the female strength table, 0.61-0.78 of the male's per unit of size,
+        leaves the kick short -- the same bodies with the male strength stand in 5 of 13 -- so the flight rises
+        to ~0.78 m instead of ~0.93 and touches down with the body pitch ~50 deg and the COM ~0.23 m behind the
+        ankles, and the body sits back); after (the law rescaled to the body, ``body_law``, and ``female_adjust``
+        from ``tools/probes/kip_female_cma.py``, see params/kip.json): 22/40 / 24/40 (female 13/28 / 12/23, male
+        9/12 / 12/17). The female bodies now touch down with the COM ~0.08 m behind the ankles. What still
+        fails: the female crouch sits back in about half of the bodies (touchdown pitch ~50-60 deg); tall male
+        bodies (1.88-1.95 m) touch down rotated only ~60-70 deg and sit back; male bodies on floors of friction
+        below ~0.7 slip in the crouch. Per-body corrections for the leg length and the floor
+        (``long_leg_adjust``, ``low_friction_adjust``; a CMA-ES over them, ``tools/probes/kip_male_cma.py``, won
+        11/12 in training but 23/29 against 22/29 held out) are left empty. Default body: unchanged bit for bit.
+
     Measured before the params file (the dataclass defaults)
         ``stuntman evaluate kip --character skeleton3d --trials 20`` (pelvis push U[0, 40] N for 0.3 s, PD
         target offsets U[-0.03, 0.03] rad): 15/20 (75 %); ``--trials 40 --seed 1``: 33/40 (82 %); ``--seed 2``:
@@ -290,7 +363,8 @@ class Kip(PhaseMachine, Controller):
         ``land_phi_deg``; COP law ``cop_*``, ``ref_ahead_m``; crouch balance: hip strategy ``hip_*``, waist
         ``waist_kx_rad_per_m``, ``waist_kv_rad_s_per_m``, trunk feedback ``trunk_*``, ``squat_phi_ref_deg``; crouch guard ``guard_*``,
         ``rise_start_behind_m``; rise ``rise_*``;
-        safeguards ``*_max_s``.
+        safeguards ``*_max_s``; body: ``scale_to_body`` (``KIP_BODY_DIMS``), per-body corrections ``female_adjust``,
+        ``long_leg_adjust``, ``short_leg_adjust``, ``low_friction_adjust``, ``adjust_friction_ref``.
 
     Source
         Paper section 6.2.1 and Fig. 9.
@@ -315,29 +389,16 @@ class Kip(PhaseMachine, Controller):
         prm = self.params  # (``self.p`` is the rise's progress)
         if prm != KipParams():  # the class-level conditions are those of the defaults
             self.adopt_conditions(Kip, conditions(prm))
-        self.limits = {"ready": prm.ready_max_s, "prep": prm.prep_max_s, "kick": prm.kick_max_s,
-                       "land": prm.land_max_s, "squat": prm.squat_max_s, "rise": prm.rise_max_s,
-                       "settle": prm.settle_max_s}  # phase safeguards (s)
+        self._given = prm  # the params before the body's corrections (``on_activate`` adds the floor's)
+        self._use(body_law(body_adjusted(prm, info, prm.adjust_friction_ref), info))
         self.idx = {n: i for i, n in enumerate(info.hinges)}
         self.lo, self.hi = info.range_rad[:, 0], info.range_rad[:, 1]
-        self.kp, self.kv = gain_vectors(info, prm.stiff_gains)
-        self.kp_r, self.kv_r = gain_vectors(info, prm.ready_gains)
-        self.kp_k, self.kv_k = gain_vectors(info, prm.kick_gains)
-        self.kp_l, self.kv_l = gain_vectors(info, (GainRow("*", prm.land_kp_per_nm, prm.land_kv_per_nm),))
-        pv = lambda d: info.pose_vector(dict(d))  # noqa: E731
-        self.q_prep, self.q_kick, self.q_land = pv(prm.prep_deg), pv(prm.kick_deg), pv(prm.land_deg)
-        self.q_mid, self.q_stand = pv(prm.rise_mid_deg), pv(prm.stand_deg)
-        self.q_squat = pv(prm.squat_deg)
-        self.q_tuck = pv(prm.tuck_deg)
-        self.q_lying = pv(prm.lying_deg)
         self.tucked = False
         self.i_waist = self.idx["waist_flexion"]
         self.phi_prev = 0.0
         self.i_hip = [self.idx["hip_flexion_l"], self.idx["hip_flexion_r"]]
         self.i_sh = [self.idx["shoulder_flexion_l"], self.idx["shoulder_flexion_r"]]
         self.weight_n = info.mass_kg * GRAVITY
-        self.cop_lo = info.foot_heel_x + prm.cop_margin_m
-        self.cop_hi = info.foot_toe_x - prm.cop_margin_m
         self.target = np.zeros(info.nu)
         self.cur = np.zeros(info.nu)
         self.q_from = np.zeros(info.nu)
@@ -361,6 +422,27 @@ class Kip(PhaseMachine, Controller):
                      & Condition("not_back_down_lying", "C_e", lambda s, g: not self._back_down(s))
                      & Condition("no_hard_head_impact", "C_e", lambda s, g: not self._head_impact(s))
                      & Condition("not_down_after_landing", "C_e", lambda s, g: not self._sat_down(s)))
+
+    def _use(self, prm: KipParams) -> None:
+        """Run with ``prm`` (the law on this body; the conditions stay those of the given params): the phase
+        safeguards, servo gains, pose vectors and COP bounds that follow from it."""
+        info = self.info
+        self.params = prm
+        self.limits = {"ready": prm.ready_max_s, "prep": prm.prep_max_s, "kick": prm.kick_max_s,
+                       "land": prm.land_max_s, "squat": prm.squat_max_s, "rise": prm.rise_max_s,
+                       "settle": prm.settle_max_s}  # phase safeguards (s)
+        self.kp, self.kv = gain_vectors(info, prm.stiff_gains)
+        self.kp_r, self.kv_r = gain_vectors(info, prm.ready_gains)
+        self.kp_k, self.kv_k = gain_vectors(info, prm.kick_gains)
+        self.kp_l, self.kv_l = gain_vectors(info, (GainRow("*", prm.land_kp_per_nm, prm.land_kv_per_nm),))
+        pv = lambda d: info.pose_vector(dict(d))  # noqa: E731
+        self.q_prep, self.q_kick, self.q_land = pv(prm.prep_deg), pv(prm.kick_deg), pv(prm.land_deg)
+        self.q_mid, self.q_stand = pv(prm.rise_mid_deg), pv(prm.stand_deg)
+        self.q_squat = pv(prm.squat_deg)
+        self.q_tuck = pv(prm.tuck_deg)
+        self.q_lying = pv(prm.lying_deg)
+        self.cop_lo = info.foot_heel_x + prm.cop_margin_m
+        self.cop_hi = info.foot_toe_x - prm.cop_margin_m
 
     # --- sensing ------------------------------------------------------------------------------------------
     def phi_deg(self, s) -> float:
@@ -396,6 +478,8 @@ class Kip(PhaseMachine, Controller):
 
     # --- bookkeeping -----------------------------------------------------------------------------------
     def on_activate(self, s) -> None:
+        if self._given.low_friction_adjust and s.floor_friction < self._given.adjust_friction_ref:  # the floor's
+            self._use(body_law(body_adjusted(self._given, self.info, s.floor_friction), self.info))
         u = s.trunk_up
         fx, fy = -float(u[0]), -float(u[1])  # from the head toward the feet: the direction it will face
         n = math.hypot(fx, fy) or 1.0
