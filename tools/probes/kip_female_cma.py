@@ -38,9 +38,9 @@ TRAIN_SEED = 100
 DX_GOAL = -0.07
 
 
-def episodes(n: int):
+def episodes(n: int, train_seed: int = TRAIN_SEED):
     dist, out = BodyFloorDistribution(), []
-    for ss in np.random.SeedSequence(TRAIN_SEED).spawn(400):
+    for ss in np.random.SeedSequence(train_seed).spawn(400):
         bf = dist.sample_for(ss)
         if bf.sex == "female":
             out.append((ss, bf))
@@ -92,13 +92,16 @@ def main() -> None:
     ap.add_argument("--sigma", type=float, default=0.15)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", required=True)
+    ap.add_argument("--x0", default=None, help="start from the x of a file this script wrote")
+    ap.add_argument("--train-seed", type=int, default=TRAIN_SEED)
     a = ap.parse_args()
     base = Kip.default_params()
-    eps = episodes(a.episodes)
-    es = cma.CMAEvolutionStrategy(zero_x(), a.sigma, {"bounds": [0, 1], "popsize": a.popsize, "seed": a.seed,
+    eps = episodes(a.episodes, a.train_seed)
+    x0 = json.load(open(a.x0))["x"] if a.x0 else zero_x()
+    es = cma.CMAEvolutionStrategy(x0, a.sigma, {"bounds": [0, 1], "popsize": a.popsize, "seed": a.seed,
                                                        "verbose": -9})
-    f0, ok0, _ = run(base, eps)
-    best = (f0, ok0, zero_x(), 0)
+    f0, ok0, _ = run(base.replace(female_adjust=adjust(x0)), eps)
+    best = (f0, ok0, list(x0), -1)
     print(f"start {f0:.3f} {ok0}/{len(eps)}", flush=True)
     t0 = time.time()
     for g in range(a.generations):
@@ -114,7 +117,8 @@ def main() -> None:
               f"{time.time() - t0:.0f}s", flush=True)
         with open(a.out, "w") as fh:
             json.dump({"objective": best[0], "successes": best[1], "episodes": len(eps), "generation": best[3],
-                       "female_adjust": dict(adjust(best[2])), "x": best[2]}, fh, indent=1)
+                       "female_adjust": dict(adjust(best[2])), "x": best[2],
+                       "mean_female_adjust": dict(adjust(es.mean)), "mean_x": list(map(float, es.mean))}, fh, indent=1)
     f, ok, rows = run(base.replace(female_adjust=adjust(best[2])), eps)
     print("\n".join(rows))
 

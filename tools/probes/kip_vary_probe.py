@@ -20,7 +20,6 @@ def trial(ss, dist, params=None):
     st = PerturbedStart("kip", "skeleton3d", np.random.default_rng(ss), PerturbationBounds(), params=params,
                         body=bf.character_kwargs(), floor_friction=bf.friction)
     rec = {"phases": [], "kick_t": math.nan}
-    peak_wrist = [0.0]
 
     def on_tick(ctrl, s):
         if not rec["phases"] or rec["phases"][-1][0] != ctrl.phase:

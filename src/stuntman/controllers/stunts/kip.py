@@ -229,7 +229,7 @@ def body_adjusted(p: KipParams, info, friction: float) -> KipParams:
             if w != 0.0 and dv != 0.0:
                 d[path] = d.get(path, 0.0) + w * dv
     for path, dv in d.items():
-        p = set_path(p, path, get_path(p, path, where=f"kip corrections") + dv, where="kip corrections")
+        p = set_path(p, path, get_path(p, path, where="kip corrections") + dv, where="kip corrections")
     return p
 
 
