@@ -228,6 +228,32 @@ def test_parts_match_memory_and_both_readers(tmp_path):
         load_trajectory(tmp_path, 2.0, 1.0)
 
 
+def test_one_take_samples_equal_appended_ones(tmp_path):
+    """``Trajectory.sample`` (qpos, qvel and each character's COM in one take from a flat source, as a run
+    records) writes the same parts as ``append`` plus the COM rows, across part boundaries."""
+    names = {"c0": ["a", "b", "c"], "c1": ["d"]}
+    a = Trajectory(4, 3, ["c0", "c1"], names, parts_dir=tmp_path / "a", part_samples=7)
+    b = Trajectory(4, 3, ["c0", "c1"], names, parts_dir=tmp_path / "b", part_samples=7)
+    rng = np.random.default_rng(2)
+    idx = rng.permutation(40)[:4 + 3 + 6]  # where qpos | qvel | com c0 | com c1 lie in the flat source
+    for i in range(23):
+        flat = rng.normal(size=40)
+        q, v, c0, c1 = flat[idx[:4]], flat[idx[4:7]], flat[idx[7:10]], flat[idx[10:]]
+        row = a.append(i * 0.01, q, v)
+        a.com["c0"][row], a.com["c1"][row] = c0, c1
+        row_b = b.sample(i * 0.01, flat, idx)
+        assert row_b == row
+        for t in (a, b):
+            t.active["c0"][row], t.active["c1"][row] = i % 3, 0
+    a.save(tmp_path / "a.npz")
+    b.save(tmp_path / "b.npz")
+    za, zb = np.load(tmp_path / "a.npz"), np.load(tmp_path / "b.npz")
+    assert za.files == zb.files
+    for k in za.files:
+        assert za[k].dtype == zb[k].dtype and np.array_equal(za[k], zb[k]), k
+    assert zb["qvel"].shape == (23, 3) and zb["com_c1"].shape == (23, 3)
+
+
 def test_damaged_part_is_detected(tmp_path):
     t = Trajectory(2, 2, ["c0"], {"c0": ["a"]}, parts_dir=tmp_path / PARTS_DIR, part_samples=5)
     _synthetic(t, 12, ([], []))

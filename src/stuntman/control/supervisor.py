@@ -177,6 +177,9 @@ class Supervisor:
         self.gave_up: dict | None = None  # rule 8: the last gave-up of the run (summary.json ``gave_up``)
         self._gave_up_episode = False  # gave-up was logged in this episode
         self._still_since: float | None = None  # since when the fallback holds a body at rest with nothing eligible
+        # the last poll's scores (time, goal, holder, scores) before the poll's own changes, for the score sample
+        # of the same tick (_poll)
+        self._polled: tuple | None = None
 
     # --- commands ---------------------------------------------------------------------------------
     @property
@@ -382,7 +385,11 @@ class Supervisor:
             self._poll(s, f"poll while {a.name} {what}")
         if t >= self._next_sample:
             self._next_sample = t + SCORE_SAMPLE_S - 1e-9
-            scores = score_pool(self.pool, s, self.goal)
+            polled = self._polled
+            if polled is not None and polled[0] == t and polled[1] is self.goal and polled[2] is self.active:
+                scores = polled[3]  # this tick's poll scored the same pool, state and goal, and changed nothing
+            else:
+                scores = score_pool(self.pool, s, self.goal)
             self.score_times.append(t)
             self.score_history.append([scores[c.name] for c in self.pool])
         return self.active.step(s)
@@ -392,6 +399,11 @@ class Supervisor:
         self._next_poll = s.t + POLL_INTERVAL_S
         holder = self.active
         scores = score_pool(self.pool, s, self.goal)
+        # the score sample of this tick reuses these if the poll changes nothing; only where scoring has no side
+        # effects (no controller's ``preconditions`` replaced per instance, as a learned pre-condition is: it
+        # logs its disagreements)
+        if all("preconditions" not in vars(c) for c in self.pool):
+            self._polled = (s.t, self.goal, holder, dict(scores))
         # a controller that just ended (failed, or finished a transition) is eligible again only once its
         # pre-conditions have lapsed (checked every tick, see tick()): no flapping with the fallback
         for name in self._ended:

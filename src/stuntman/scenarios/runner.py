@@ -46,6 +46,7 @@ from stuntman.scenarios.base import Scenario
 from stuntman.scenarios.record_writer import write_record
 from stuntman.sim.audit import Audit
 from stuntman.sim.constants import CONTROL_DT_S, RECORD_DT_S
+from stuntman.sim.databuf import DataView
 from stuntman.outpaths import nearest_existing, pseudo_filesystem
 from stuntman.sim.loop import Stepper
 from stuntman.sim.perturb import (MAX_TOTAL_PUSH_FORCE_N, Perturbations, launch, peak_push_load, push_from_args,
@@ -247,7 +248,10 @@ class Session:
     def __init__(self, scenario: str | Scenario, seed: int = 0, out: str | Path | None = None,
                  commands: Iterable[str | TimedCommand] = (), duration: float | None = None, write: bool = True,
                  params: dict | None = None, learned: str | Path | None = None, pool: Iterable[str] = (),
-                 arbitration: str = "score"):
+                 arbitration: str = "score", clock=time.perf_counter):
+        """``clock``: the timer of the speed figures (the tick's wall time and the time inside ``mj_step``);
+        ``benchmarks/bench_stand.py --cpu`` passes the thread CPU clock, steadier on a shared machine."""
+        self._clock = clock
         if arbitration not in ARBITRATIONS:
             raise KeyError(f"unknown arbitration {arbitration!r}; valid: {', '.join(ARBITRATIONS)}")
         if arbitration == "success" and learned is None:
@@ -309,15 +313,21 @@ class Session:
                                               for ch, sup in zip(world.characters, self.sups)})
         self.sensors.update()
         self.audit = Audit(world)
-        self.loads = Loads(world, self.n_ticks * self.chunks_per_tick, self.steps_per_chunk)  # steps the physics
+        self.loads = Loads(world, self.n_ticks * self.chunks_per_tick, self.steps_per_chunk,  # steps the physics
+                           clock=clock)
         self.stepper = Stepper(world, self.perturb, self.audit, self.banks, self.chunks_per_tick, self.steps_per_chunk,
                                loads=self.loads)
         self._active: list[int] = []  # the active controller's pool index per character, this tick
         self._active_key: list[tuple] = [(None, None, -1)] * len(world.characters)  # (controller, its name, index)
-        self._views = (d.qpos, d.qvel, d.subtree_com)  # MjData views for the samples, made once
-        # per character, the trajectory buffers a sample fills (they live as long as the Trajectory) and its root
-        self._record_cols = [(self.traj.active[ch.name], self.traj.com[ch.name], ch.root_body)
-                             for ch in world.characters]
+        # a trajectory sample is one take from a flat view of MjData: qpos, qvel and each character's COM
+        # (subtree_com of its root: what its "com" sensor copies, so the same values the sensors read)
+        view = DataView(d, ("qpos", "qvel", "subtree_com"))
+        self._sample_flat = view.flat
+        self._sample_idx = np.array(
+            view.index("qpos", range(m.nq)) + view.index("qvel", range(m.nv))
+            + [j for ch in world.characters for j in view.index("subtree_com", range(3 * ch.root_body, 3 * ch.root_body + 3))],
+            dtype=np.intp)
+        self._act_cols = [self.traj.active[ch.name] for ch in world.characters]  # live as long as the Trajectory
         self._sources = [sup.tick for sup in self.sups]  # the command source of each character
         self.status, self.reason = "ok", ""
         self.wall = 0.0
@@ -349,7 +359,8 @@ class Session:
         """One control tick; False when the run is over (duration reached or unstable)."""
         if self.done:
             return False
-        w0 = time.perf_counter()
+        clock = self._clock
+        w0 = clock()
         d, world = self.d, self.world
         t = float(d.time)
         queue = self.queue
@@ -357,35 +368,30 @@ class Session:
             _dispatch(queue[self._qi], world, self.sups, self.perturb, self.sensors, self.log, t, self.audit)
             self._qi += 1
         ss = self.sensors.update()
-        self.stepper.act(self._sources, ss)  # perturbations at t, then each supervisor's command
+        self.stepper.act(self._sources, ss, t)  # perturbations at t, then each supervisor's command
         self._active = active = self._active_indices()
-        self._record(t, ss, active)
+        self._record(t, active)
         if self._tick == self.n_ticks:
             self.done = True
-            self.wall += time.perf_counter() - w0
+            self.wall += clock() - w0
             return False
         stable = self.stepper.advance(self._record_between)
         self._tick += 1
         if not stable:
             self.status, self.reason = "unstable", self.audit.unstable_reason
             self.done = True
-        self.wall += time.perf_counter() - w0
+        self.wall += clock() - w0
         return not self.done
 
-    def _record(self, t: float, ss, active: list[int]) -> None:
-        """Append one trajectory sample (COMs from the sensors ``ss`` on control ticks, from MuJoCo in between
-        when ``ss`` is None)."""
-        qpos, qvel, subtree_com = self._views
-        i = self.traj.append(t, qpos, qvel)
-        if i < 0:
-            return
-        for j, (act_col, com_rows, root) in enumerate(self._record_cols):
-            act_col[i] = active[j]
-            com_rows[i] = ss[j].com if ss is not None else subtree_com[root]
+    def _record(self, t: float, active: list[int]) -> None:
+        """Append one trajectory sample: qpos, qvel and the COMs in one take, then the active controllers."""
+        i = self.traj.sample(t, self._sample_flat, self._sample_idx)
+        for act_col, a in zip(self._act_cols, active):
+            act_col[i] = a
 
     def _record_between(self) -> None:
-        """A trajectory sample between the tick's physics chunks (COMs from MuJoCo)."""
-        self._record(float(self.d.time), None, self._active)
+        """A trajectory sample between the tick's physics chunks."""
+        self._record(self.loads.now, self._active)  # (d.time, as the loads audit read it after the chunk)
 
     def _active_indices(self) -> list[int]:
         """The active controller's pool index per character (looked up again only when it changed)."""

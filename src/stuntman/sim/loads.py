@@ -122,8 +122,9 @@ class _Char:
 class Loads:
     """Steps the physics for a run loop and audits the loads (see the module docstring)."""
 
-    def __init__(self, world, n_chunks: int, steps_per_chunk: int):
+    def __init__(self, world, n_chunks: int, steps_per_chunk: int, clock=time.perf_counter):
         m, d = world.model, world.data
+        self._clock = clock  # times mj_step (``mj_step_s``); a benchmark may pass a CPU clock
         self.m, self.d = m, d
         self.dt = float(m.opt.timestep)
         self.n_avg = max(1, int(round(AVERAGE_WINDOW_S / self.dt)))
@@ -224,10 +225,12 @@ class Loads:
         self.refined_steps = 0
         self.triggers = {"force": 0, "approach": 0, "head": 0}  # chunks refined by each rule
         self.mj_step_s = 0.0  # wall time inside mj_step
+        self.now = float(d.time)  # the simulation time after the last chunk (s)
         self._impacts: dict[str, list[dict]] = {c.name: [] for c in self.chars}
         self._open: list[dict | None] = [None] * len(self.chars)
         self.unresolved = {c.name: 0 for c in self.chars}
         self._touch_prev = [False] * len(self.chars)
+        self._single = self.chars[0] if len(self.chars) == 1 else None  # the plain sample's one-character path
 
     # --- static surfaces ---------------------------------------------------------------------------
     @staticmethod
@@ -357,10 +360,11 @@ class Loads:
             self._chunk_avg = np.zeros(self.f2.shape[1])
             self._chunk_stop = np.zeros(self.nh)
             self._chunk_axial = np.zeros(len(self.chars))
+            clock = self._clock
             for _ in range(n):
-                t0 = time.perf_counter()
+                t0 = clock()
                 mujoco.mj_step(m, d, 1)
-                self.mj_step_s += time.perf_counter() - t0
+                self.mj_step_s += clock() - t0
                 self._step_sample()
             self.refined_steps += n
             self.refined[i] = True
@@ -370,15 +374,17 @@ class Loads:
             self.stop[i] = self._chunk_stop  # the largest stop forces of the chunk's steps
             self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")
             self.neck_axial[i] = self._chunk_axial
-            self.t[i] = float(d.time) - self.dt
+            self.now = now = float(d.time)
+            self.t[i] = now - self.dt
             self._flat.take(self._sa_idx, out=self._sa[i], mode="clip")  # speed and act_torque
             refine = self._force_rule(f_now)
             self._prev = f_now.copy()
             self._refine = self._look_ahead(refine, [f_now[c.head_col] > 0.0 for c in self.chars])
             return  # (refined[i]: the head velocities are current)
-        t0 = time.perf_counter()
+        clock = self._clock
+        t0 = clock()
         mujoco.mj_step(m, d, n)
-        self.mj_step_s += time.perf_counter() - t0
+        self.mj_step_s += clock() - t0
         mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext (the neck's axial force: refined chunks only)
         F3 = self.force[i]
         if self._block:  # _forces, inline (every chunk)
@@ -388,18 +394,31 @@ class Loads:
         if d.nl and self._stops(self._stop_all[i]):
             self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
         self._ring_n = 0
-        touch = []
         opened, before = self._open, self._touch_prev
-        for k, c in enumerate(self.chars):
+        if self._single is not None:  # one character (most scenarios): no list of touches
+            c = self._single
             x, y, z = F3[c.head_col].tolist()  # as _head_touches, inline (every chunk)
             tk = x != 0.0 or y != 0.0 or z != 0.0
-            touch.append(tk)
-            if opened[k] is not None:
-                self._close(k)
-            if tk and not before[k] and self._head_speed(c) > HEAD_MOVING_MPS:
+            touch = (tk,)
+            if opened[0] is not None:
+                self._close(0)
+            if tk and not before[0] and self._head_speed(c) > HEAD_MOVING_MPS:
                 self.unresolved[c.name] += 1
-            before[k] = tk
-        self.t[i] = float(d.time) - self.dt
+            before[0] = tk
+        else:
+            touch = []
+            for k, c in enumerate(self.chars):
+                x, y, z = F3[c.head_col].tolist()
+                tk = x != 0.0 or y != 0.0 or z != 0.0
+                touch.append(tk)
+                if opened[k] is not None:
+                    self._close(k)
+                if tk and not before[k] and self._head_speed(c) > HEAD_MOVING_MPS:
+                    self.unresolved[c.name] += 1
+                before[k] = tk
+            tk = True in touch
+        self.now = now = float(d.time)  # (the run loop's sample between chunks reads it here)
+        self.t[i] = now - self.dt
         # speed and act_torque (``mode="clip"``: the indices are valid, and the default mode copies through a
         # temporary buffer)
         self._flat.take(self._sa_idx, out=self._sa[i], mode="clip")
@@ -415,7 +434,15 @@ class Loads:
             if n2.item(n2.argmax()) > (0.0 if one is None else one):  # yes, possibly: the exact test
                 refine = self._force_rule(np.sqrt(np.einsum("ij,ij->i", F3, F3)))
         self._prev = i  # this row's magnitudes, formed if the next sample needs them
-        refine = self._refine = self._look_ahead(refine, touch)
+        # _look_ahead, inline: the approach of the geoms since the last sample; the rules are consulted only
+        # when one of them can trip (the force rule did, a geom approaches fast, or a head touches)
+        z, ap = self._gz, self._approach
+        np.subtract(self._z_prev, z, out=ap)
+        self._z_prev[:] = z  # (np.copyto's Python-level dispatch costs more than the copy)
+        approaching = ap.item(ap.argmax()) > self._approach_thr
+        if refine or approaching or tk:
+            refine = self._decide(refine, approaching, touch)
+        self._refine = refine
         if refine and not self.refined[i]:  # velocities the next chunk's accelerations start from
             self._head_v_prev = [tuple(self._head_velocity(c)) for c in self.chars]
 
@@ -448,12 +475,19 @@ class Loads:
         """Whether the next chunk must be stepped at the physics rate (an impact under way or coming):
         ``refine``, the force rule's answer for this sample (counted here), or the approach rule, or a head
         that touches (``touch[k]`` for each character) and moves."""
-        if refine:
-            self.triggers["force"] += 1
         z, ap = self._gz, self._approach
         np.subtract(self._z_prev, z, out=ap)
         self._z_prev[:] = z  # (np.copyto's Python-level dispatch costs more than the copy)
-        if not refine and ap.item(ap.argmax()) > self._approach_thr:
+        return self._decide(refine, ap.item(ap.argmax()) > self._approach_thr, touch)
+
+    def _decide(self, refine: bool, approaching: bool, touch) -> bool:
+        """The look-ahead's rules, given the force rule's answer ``refine``, whether some geom approached
+        faster than REFINE_APPROACH_MPS since the last sample (``approaching``; ``_approach`` holds each
+        geom's approach) and the head touches; the rule that trips is counted in ``triggers``."""
+        if refine:
+            self.triggers["force"] += 1
+        z = self._gz
+        if not refine and approaching:
             fast = self._approach > self._approach_thr
             speed = self._approach / self.chunk_dt
             low = z - self.rbound - self._surface_below(self.d.geom_xpos[self.gslice, :2])

@@ -50,10 +50,11 @@ class Stepper:
         """Wall time spent inside ``mj_step`` so far (s)."""
         return self.loads.mj_step_s if self.loads is not None else self._step_time
 
-    def act(self, sources: Sequence[Callable], sensors: Sequence) -> None:
-        """Apply the declared perturbations active now, then ``bank.apply(source(s))`` for each character
-        (``sources[i]`` maps that character's sensors to a ``Command``)."""
-        self.perturb.apply(float(self.d.time))
+    def act(self, sources: Sequence[Callable], sensors: Sequence, t: float | None = None) -> None:
+        """Apply the declared perturbations active now (``t``: the simulation time, if the caller has it),
+        then ``bank.apply(source(s))`` for each character (``sources[i]`` maps that character's sensors to a
+        ``Command``)."""
+        self.perturb.apply(float(self.d.time) if t is None else t)
         for bank, source, s in zip(self.banks, sources, sensors):
             bank.apply(source(s))
 

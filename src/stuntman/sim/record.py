@@ -229,7 +229,9 @@ class Trajectory:
     record).
 
     ``append`` returns the buffer row of the new sample; the caller fills ``active[c][row]`` and
-    ``com[c][row]``. ``score_sources`` maps a character to the (times, rows) lists its supervisor appends
+    ``com[c][row]``. ``sample(t, flat, idx)`` does the same with one ``take``: ``flat[idx]`` must be the
+    sample's qpos, qvel and each character's COM in that order (``qpos``, ``qvel`` and ``com[c]`` are column
+    views of one row buffer, so a row is contiguous). ``score_sources`` maps a character to the (times, rows) lists its supervisor appends
     its 10 Hz scores to: at each flush the new rows are moved into the part and the lists are cut to
     their last row (which the live status display reads)."""
 
@@ -239,12 +241,14 @@ class Trajectory:
         p = part_samples
         self.nq, self.nv = nq, nv
         self.time = np.zeros(p)
-        self.qpos = np.zeros((p, nq))
-        self.qvel = np.zeros((p, nv))
+        # one row per sample: qpos | qvel | the COM of each character (``sample`` fills a row with one take)
+        self.rows = np.zeros((p, nq + nv + 3 * len(characters)))
+        self.qpos = self.rows[:, :nq]
+        self.qvel = self.rows[:, nq:nq + nv]
         self.characters = characters
         self.controller_names = controller_names
         self.active = {c: np.full(p, -1, dtype=np.int16) for c in characters}
-        self.com = {c: np.zeros((p, 3)) for c in characters}
+        self.com = {c: self.rows[:, nq + nv + 3 * k:nq + nv + 3 * k + 3] for k, c in enumerate(characters)}
         self.score_sources = score_sources or {}
         self._score_done = {c: 0 for c in characters}  # rows at the head of a source already taken
         self.part_samples = p
@@ -268,6 +272,19 @@ class Trajectory:
         self.time[i] = t
         self.qpos[i] = qpos
         self.qvel[i] = qvel
+        self.k = i + 1
+        self.n += 1
+        return i
+
+    def sample(self, t: float, flat: np.ndarray, idx: np.ndarray) -> int:
+        """Append a sample whose qpos, qvel and COMs are ``flat[idx]`` (one ``take`` into the row); returns
+        its buffer row (the caller fills ``active[c][row]``)."""
+        i = self.k
+        if i >= self.part_samples:
+            self.flush()
+            i = 0
+        self.time[i] = t
+        flat.take(idx, out=self.rows[i], mode="clip")  # (clip: the indices are valid; no temporary)
         self.k = i + 1
         self.n += 1
         return i
