@@ -199,6 +199,16 @@ class Loads:
         self._flat = view.flat
         self._sa_idx = np.array(view.index("qvel", self.hinge_dadr) + view.index("actuator_force", self.act_ids),
                                 dtype=np.intp)
+        # a plain sample's forces: the linear parts of xfrc_applied and cfrc_ext of the characters' bodies, gathered
+        # by one take into one contiguous buffer and subtracted as two flat halves (cheaper than the ufunc on
+        # the strided views; the same differences)
+        fview = DataView(d, ("xfrc_applied", "cfrc_ext"))
+        lin = [6 * b + k for b in bodies for k in range(3)]
+        self._fc_flat = fview.flat
+        self._fc_idx = np.array(fview.index("xfrc_applied", lin)
+                                + fview.index("cfrc_ext", [j + 3 for j in lin]), dtype=np.intp)
+        self._fc = np.zeros(6 * nb_all)
+        self._fc_x, self._fc_c = self._fc[:3 * nb_all], self._fc[3 * nb_all:]
         self.neck_axial = np.zeros((n, len(self.chars)))  # N, > 0 compression (refined chunks: largest |.|)
         self.refined = np.zeros(n, bool)
         self.i = 0
@@ -386,18 +396,18 @@ class Loads:
         mujoco.mj_step(m, d, n)
         self.mj_step_s += clock() - t0
         mujoco.mj_rnePostConstraint(m, d)  # cfrc_ext (the neck's axial force: refined chunks only)
-        F3 = self.force[i]
-        if self._block:  # _forces, inline (every chunk)
-            np.subtract(self._xfrc_lin, self._cfrc_lin, out=F3)
-        else:
-            self._forces(F3)
+        row = self._force_flat[i]  # this sample's forces (bodies, 3) as one vector
+        # as _forces: xfrc_applied less cfrc_ext, through the gather buffer (every chunk)
+        self._fc_flat.take(self._fc_idx, out=self._fc, mode="clip")
+        np.subtract(self._fc_x, self._fc_c, out=row)
         if d.nl and self._stops(self._stop_all[i]):
             self._qpos.take(self.hinge_qadr, out=self.q[i], mode="clip")  # the side of the stop
         self._ring_n = 0
         opened, before = self._open, self._touch_prev
         if self._single is not None:  # one character (most scenarios): no list of touches
             c = self._single
-            x, y, z = F3[c.head_col].tolist()  # as _head_touches, inline (every chunk)
+            h = 3 * c.head_col
+            x, y, z = row[h:h + 3].tolist()  # as _head_touches, inline (every chunk)
             tk = x != 0.0 or y != 0.0 or z != 0.0
             touch = (tk,)
             if opened[0] is not None:
@@ -408,7 +418,8 @@ class Loads:
         else:
             touch = []
             for k, c in enumerate(self.chars):
-                x, y, z = F3[c.head_col].tolist()
+                h = 3 * c.head_col
+                x, y, z = row[h:h + 3].tolist()
                 tk = x != 0.0 or y != 0.0 or z != 0.0
                 touch.append(tk)
                 if opened[k] is not None:
@@ -424,8 +435,8 @@ class Loads:
         self._flat.take(self._sa_idx, out=self._sa[i], mode="clip")
         # the force rule of a plain sample: is some body's force above its threshold? (squares, cheap)
         refine = False
-        row = self._force_flat[i]  # F3 as one vector
         if row.dot(row) > self._total_f2_thr:  # possibly (see _total_f2_thr): the squares per body
+            F3 = self.force[i]
             n2 = self._n2
             np.vecdot(F3, F3, out=n2)  # squared magnitudes (only a filter: the exact test decides)
             one = self._refine_f2_one
