@@ -145,3 +145,41 @@ def test_lean_forward_of_a_tall_body_goes_on_beyond_its_keyframe(further):
     ep = run_episode("lean-forward", "terminator2d", np.random.default_rng(0), PerturbationBounds(0.0, 0.3, 0.0),
                      params=p, body={"height_m": 1.92, "mass_kg": 80.0, "sex": "female"})
     assert (ep.label > 0) == further, ep.reason
+
+
+@pytest.mark.parametrize("pre_speed", [0.2, 0.1])
+def test_lean_forward_accepts_a_body_settling_back_into_the_seat(pre_speed):
+    """Issue 14: once sit's trunk is upright the unloaded feet lift and the body settles back into the seat
+    (COM up to about 0.1-0.16 m/s); on a 1.69 m man a lean-forward command arriving then was refused with the
+    old 0.1 m/s (the terminator scenario, drawn body of seed 2). Seated and settling, lean-forward's
+    pre-condition (lean_pre_com_speed_m_s 0.2) holds on every tick of the second after sit succeeded."""
+    import dataclasses
+
+    import numpy as np
+
+    from stuntman.control.controller import Goal
+    from stuntman.controllers import registry as creg
+    from stuntman.learn.episode import PerturbationBounds, PerturbedStart
+
+    st = PerturbedStart("sit", KIND, np.random.default_rng(0), PerturbationBounds(0.0, 0.3, 0.0),
+                        body={"height_m": 1.6872, "mass_kg": 57.788, "sex": "male"}, floor_friction=0.9968)
+    info = st.ch.info
+    sit = creg.make("sit", info)
+    lp = dataclasses.replace(creg.get_class("lean-forward", KIND).default_params(), lean_pre_com_speed_m_s=pre_speed)
+    lean = creg.make("lean-forward", info, params=lp)
+    goal = Goal("lean-forward")
+    s = st.s
+    sit.on_activate(s)
+    t_post, refused, vmax = None, 0, 0.0
+    while s.t < 6.0 and (t_post is None or s.t < t_post + 1.0):
+        sit.pre_tick(s, s.t)
+        if t_post is None and sit.postconditions(s):
+            t_post = s.t
+        if t_post is not None:
+            vmax = max(vmax, s.com_speed)
+            refused += lean.preconditions(s, goal) == 0
+        st._tick(sit)
+        s = st.suite.update()[0]
+    assert t_post is not None
+    assert vmax > 0.1  # the body does settle back faster than the old threshold
+    assert (refused == 0) == (pre_speed == 0.2), (refused, vmax)

@@ -92,6 +92,11 @@ class Chair2DParams(K.ChairParams):
     rise_gate_m: float = 0.02  # rising pauses unless the COM and capture point are this far inside the feet
     # --- condition thresholds (the shared ones: ChairParams) ---
     com_over_feet_margin_m: float = 0.01  # COM inside the foot interval by this (m)
+    # lean-forward starts from a seated body slower than this (m/s). Once sit's trunk comes upright the
+    # unloaded feet lift and the body settles back into the seat at up to about 0.16 m/s (the reference body
+    # too, about 3.6-4.0 s after sit began; a body short for the seat keeps sliding until about 4.6 s), which
+    # is harmless seated; with slow_com_speed_m_s (0.1) a command arriving then was refused and lost
+    lean_pre_com_speed_m_s: float = 0.2
 
 
 def rise_path(p: Chair2DParams) -> tuple:
@@ -170,7 +175,7 @@ def sit_conditions(p: Chair2DParams) -> tuple[Condition, Condition, Condition]:
 def lean_forward_conditions(p: Chair2DParams) -> tuple[Condition, Condition, Condition]:
     """(pre, post, perf) of ``lean-forward`` for params ``p``."""
     sh, k = _conditions(p)
-    pre = C.commanded("lean-forward") & k.seated & sh.slow
+    pre = C.commanded("lean-forward") & k.seated & C.com_speed_below(p.lean_pre_com_speed_m_s)
     post = k.seated & C.feet_on_ground() & _com_over_feet(p) & sh.slow
     perf = k.common_perf & k.on_chair & k.not_falling_forward
     return pre, post, perf
@@ -286,7 +291,8 @@ class LeanForward(_ChairController, K._LeanForwardBase):
         the lean (sustaining) until ``rise`` takes over.
 
     Pre-conditions
-        ``R(q_t)``: commanded ("lean-forward"). ``C_e``: seated. ``C_b``: |COM vel| < ``slow_com_speed_m_s``.
+        ``R(q_t)``: commanded ("lean-forward"). ``C_e``: seated. ``C_b``: |COM vel| < ``lean_pre_com_speed_m_s``
+        (0.2: a body still settling back into the seat after sit, harmless seated, is accepted).
 
     Post-conditions
         Seated, both feet on the ground, the COM's projection inside the feet's [heel, toe] interval by
