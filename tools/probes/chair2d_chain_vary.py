@@ -1,6 +1,12 @@
-"""The 2D chair chain (terminator scenario up to 10.9 s: balance > sit > lean-forward > rise > balance) over the 30 drawn
-bodies of ``scenario_outcomes.py --vary`` seeds 0-29 (issue 14 probe). usage: python tools/probes/chair2d_chain_vary.py
+"""The 2D chair chain over the 30 drawn bodies of ``scenario_outcomes.py --vary`` seeds 0-29 (issue 14 probe).
+
+usage: python tools/probes/chair2d_chain_vary.py   (from the repository root)
+Runs ``terminator`` up to 10.9 s on each seed's drawn body and floor and counts the seeds whose sequence is
+exactly balance > sit > lean-forward > rise > balance; prints the others with their bodies.
 """
+
+from __future__ import annotations
+
 import sys
 sys.path.insert(0, "benchmarks")
 from concurrent.futures import ProcessPoolExecutor
