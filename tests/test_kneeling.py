@@ -209,3 +209,38 @@ def test_kneel_to_stand_reports_failure_when_pushed_hard(push):
     assert ("success", "kneel-to-stand") not in kinds
     f = r.summary["characters"]["c0"]["final"]
     assert not f["standing"]
+
+
+@pytest.mark.parametrize("corrected", [True, False])
+def test_kneel_to_stand_lunge_on_a_female_body_uses_its_female_correction(corrected):
+    """Issue 14: the female segment table's shorter thigh puts her hips lower on the rear knee, so the folded
+    front leg's pointed foot catches the floor under the hips (as the man's does, further forward); with the
+    male law she then pitched forward over it (evaluate --vary: female 0/28). The searched ``female_adjust``
+    (lean back on the rear knee, a lower and slower drive) gets her to the held step stance."""
+    from stuntman.control.params import FrozenMap
+    from stuntman.controllers import registry as creg
+    from stuntman.learn.episode import PerturbationBounds
+
+    base = creg.get_class("kneel-to-stand-lunge", "terminator2d").default_params()
+    p = base if corrected else base.replace(female_adjust=FrozenMap({k: 0.0 for k in base.female_adjust}))
+    ep = run_episode("kneel-to-stand-lunge", "terminator2d", np.random.default_rng(0), PerturbationBounds(),
+                     params=p, body={"height_m": 1.74, "mass_kg": 68.0, "sex": "female"})
+    assert (ep.label > 0) == corrected, ep.reason
+    assert ep.audit_clean
+
+
+def test_kneel_to_stand_lunge_female_correction_leaves_the_male_law_alone():
+    """``lunge_body_adjusted``: the male body runs the law as tuned (bit-identical default-body runs); a
+    female body gets every correction added; a key that is not a number field is refused."""
+    from types import SimpleNamespace
+
+    from stuntman.control.params import FrozenMap
+    from stuntman.controllers.getup.kneeling import KneelToStandParams, lunge_body_adjusted
+
+    p = KneelToStandParams().replace(female_adjust=FrozenMap({"kneel_pitch_deg": -20.0, "press_m": 0.0}))
+    male, female = SimpleNamespace(sex="male"), SimpleNamespace(sex="female")  # only the sex is read
+    assert lunge_body_adjusted(p, male) is p
+    q = lunge_body_adjusted(p, female)
+    assert q.kneel_pitch_deg == pytest.approx(p.kneel_pitch_deg - 20.0) and q.press_m == p.press_m
+    with pytest.raises(ValueError, match="kneel_deg"):
+        lunge_body_adjusted(p.replace(female_adjust=FrozenMap({"kneel_deg": 1.0})), male)

@@ -483,6 +483,17 @@ class KneelToStandParams(Params):
     # the law's distances, speeds and rates (``LUNGE_BODY_DIMS``) are the reference body's and are rescaled
     # to the body's leg length and pendulum time (``control.body_scale``); the conditions are not rescaled
     scale_to_body: bool = True
+    # per-body correction (``lunge_body_adjusted``): {field: value added on a female body}, applied before the
+    # rescaling; the male body runs the law unchanged. The female segment table's thigh is 12 % shorter
+    # relative to the shank, so on the rear knee her hips sit about 5 cm lower and (with the 140 deg knee
+    # limit) the folded front leg's pointed foot catches the floor under them, where the man's catches about
+    # 4 cm further forward of his COM: he rises from a squat over it, she pitched forward over it with the male
+    # law (0/28 female in ``evaluate --vary``), which stature and leg-length rescaling cannot express. All zero
+    # here; the params file holds the searched values (spec ``kneel-to-stand-female``).
+    female_adjust: FrozenMap = FrozenMap({k: 0.0 for k in (
+        "kneel_pitch_deg", "com_behind_knee_m", "swing_thigh_deg", "foot_ahead_m", "plant_ahead_m", "press_m",
+        "settle_s", "lean_pitch_deg", "lean_hip_ahead_m", "hip_speed_m_s", "drive_com_behind_m", "drive_hip_ahead_m",
+        "drive_speed_m_s", "drive_hip_z_frac", "drive_pitch_rate_rad_s", "gather_pelvis_frac")})
 
 
 # {field: dimension} of the lunge's law rescaled to the body (``control.body_scale.scaled``)
@@ -496,6 +507,19 @@ LUNGE_BODY_DIMS = FrozenMap({
                            "drive_pitch_rate_rad_s")},
     **{f: "time" for f in ("fold_min_s", "settle_s")},
     "knee_kx_rad_per_m": "per_length", "knee_kv_rad_s_per_m": "per_speed"})
+
+
+def lunge_body_adjusted(p: KneelToStandParams, info) -> KneelToStandParams:
+    """``p`` with its ``female_adjust`` added to the named fields on a female body; ``p`` itself on a male
+    body or where every correction is 0. A key that is not a number field of ``p`` raises ``ValueError``."""
+    bad = sorted(k for k in p.female_adjust
+                 if not isinstance(getattr(p, k, None), (int, float)) or isinstance(getattr(p, k), bool))
+    if bad:
+        raise ValueError(f"female_adjust: {bad[0]!r} is not a number field of KneelToStandParams")
+    if info.sex != "female":
+        return p
+    d = {k: getattr(p, k) + v for k, v in p.female_adjust.items() if v != 0.0}
+    return p.replace(**d) if d else p
 
 
 def start_deg(p: KneelToStandParams) -> dict[str, float]:
@@ -581,7 +605,8 @@ class KneelToStandLunge(PhaseMachine, Controller):
     Parameters
         ``KneelToStandParams``: ``start_deg(params)`` (nominal kneel), the rest (shift, swing and plant targets and
         rates, lean,
-        drive goal and speeds, COP law, gather step), gains ``ankle_gains``.
+        drive goal and speeds, COP law, gather step), gains ``ankle_gains``; ``female_adjust`` (added on a female
+        body, ``lunge_body_adjusted``).
 
     Source
         Paper Table 1 (KneelToStand), section 6.1; the human half-kneel rise.
@@ -616,7 +641,8 @@ class KneelToStandLunge(PhaseMachine, Controller):
             pre, self.post_stance, perf = lunge_conditions(p)
             self.adopt_conditions(KneelToStandLunge, (pre, KneelToStandLunge.post, perf))
         # the law's numbers for this body (the reference body: p itself)
-        self.law = body_scale.scaled(p, info, LUNGE_BODY_DIMS) if p.scale_to_body else p
+        adj = lunge_body_adjusted(p, info)
+        self.law = body_scale.scaled(adj, info, LUNGE_BODY_DIMS) if p.scale_to_body else adj
         self.kin = Planar2D(info)
         self.kp, self.kv = gain_vectors(info, p.ankle_gains)
         self.q_base = info.pose_vector(dict(p.kneel_deg, **p.arms_back_deg))
