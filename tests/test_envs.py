@@ -68,3 +68,33 @@ def test_pushes_during_the_episode_are_declared():
         env.step(zero)
     assert env.pushes_made > 0, "the push process made no push"
     assert env.audit_report()["external_force_outside_perturbations"] == 0.0
+
+
+def test_vary_draws_a_body_and_floor_per_episode():
+    """``vary=True``: each reset draws a body and floor from evaluate --vary's distribution (reproducibly per
+    seed); the action servos and the observation units follow the drawn body; the audit stays clean."""
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    dist = BodyFloorDistribution()
+    env = gymnasium.make("stuntman/Balance2D-v0", vary=True).unwrapped
+    plain = gymnasium.make("stuntman/Balance2D-v0").unwrapped
+    drawn = []
+    for seed in range(6):
+        o, _ = env.reset(seed=seed)
+        info, mu = env.info, env._start.world.floor_friction
+        assert dist.height_range_m[0] <= info.height_m <= dist.height_range_m[1]
+        assert dist.friction_range[0] <= mu <= dist.friction_range[1]
+        assert env._act.q0 is not None and np.array_equal(env._act.q0, info.pose_vector("stand"))
+        assert o.shape == env.observation_space.shape
+        assert o[env.observation_names.index("floor_friction")] == np.float32(mu)
+        drawn.append((info.height_m, info.mass_kg, info.sex, mu))
+    assert len(set(drawn)) == len(drawn)  # a new body every episode
+    env.reset(seed=2)
+    assert (env.info.height_m, env.info.mass_kg, env.info.sex, env._start.world.floor_friction) == drawn[2]
+    for _ in range(20):
+        env.step(np.zeros(env.action_space.shape, np.float32))
+    assert env.audit_report()["clean"]
+    plain.reset(seed=0)
+    assert plain.info.height_m == 1.74 and plain._start.world.floor_friction != drawn[0][3]  # no vary: default body
+    with pytest.raises(ValueError, match="height range"):
+        gymnasium.make("stuntman/Balance2D-v0", vary={"height_range_m": [1.0, 1.2]})

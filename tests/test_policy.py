@@ -44,11 +44,21 @@ def test_policy_file_for_another_character_is_refused():
 
 def test_policy_file_with_another_observation_spec_is_refused(tmp_path):
     data = POLICY.read_bytes()
-    assert data.count(b"stuntman-features") == 1
+    assert data.count(b"stuntman-relative-features") == 1
     bad = tmp_path / "other-obs.onnx"
-    bad.write_bytes(data.replace(b"stuntman-features", b"stuntman-featurez"))  # same length: valid protobuf
-    with pytest.raises(PolicyFileError, match="observes 'stuntman-featurez'"):
+    bad.write_bytes(data.replace(b"stuntman-relative-features", b"stuntman-relative-featurez"))  # same length
+    with pytest.raises(PolicyFileError, match="observes 'stuntman-relative-featurez'"):
         load_policy(bad, _info("terminator2d"))
+    # a policy file of the earlier absolute-unit spec is refused with one line naming the expected version
+    new = b'"spec": "stuntman-relative-features", "version": 1,'
+    old = b'"spec": "stuntman-features",'
+    assert data.count(new) == 1
+    absolute = tmp_path / "absolute-units.onnx"
+    absolute.write_bytes(data.replace(new, old + b" " * (len(new) - len(old))))  # JSON whitespace: same length
+    with pytest.raises(PolicyFileError) as e:
+        load_policy(absolute, _info("terminator2d"))
+    msg = str(e.value)
+    assert "\n" not in msg and "'stuntman-features'" in msg and "stuntman-relative-features version 1" in msg
     junk = tmp_path / "junk.onnx"
     junk.write_bytes(b"not a model")
     with pytest.raises(PolicyFileError, match="not a readable ONNX model"):
@@ -60,12 +70,15 @@ def test_policy_file_with_another_observation_spec_is_refused(tmp_path):
 def test_metadata_records_specs_and_provenance():
     meta = read_metadata(POLICY)
     assert meta["character"] == "terminator2d" and meta["skill"] == "balance"
-    assert meta["observation"]["feature_spec"] == 1 and len(meta["observation"]["names"]) == 49
+    obs = meta["observation"]
+    assert obs["spec"] == "stuntman-relative-features" and obs["version"] == 1 and obs["feature_spec"] == 2
+    assert len(obs["names"]) == 49 + len(BODY_FLOOR_FEATURES) and "com_z/leg" in obs["names"]
     assert meta["action"]["spec"] == "pd-offset" and len(meta["action"]["joints"]) == 13
     prov = meta["provenance"]
-    for key in ("library", "algorithm", "steps", "seed", "wall_time_s", "machine"):
+    for key in ("library", "algorithm", "steps", "seed", "wall_time_s", "machine", "command", "commit", "bodies"):
         assert key in prov, key
-    assert prov["algorithm"] and prov["steps"] >= 0 and prov["library"].startswith("stable-baselines3")
+    assert prov["algorithm"] and prov["steps"] >= 0 and prov["library"].startswith(("stable-baselines3", "scikit-learn"))
+    assert prov["behaviour_cloning"]["steps"] > 0 and prov["bodies"].startswith("drawn per episode")
 
 
 def test_policy_commands_stay_inside_joint_ranges_and_go_through_pd():
@@ -85,7 +98,7 @@ def test_factory_makes_a_controller_class_from_a_file():
     assert cls.name == "my-balance-policy" and cls.characters == ("terminator2d",)
     assert cls.post is PolicyBalance.post and cls.default_pool is False
     ctrl = cls(_info("terminator2d"))
-    assert ctrl.provenance["library"].startswith("stable-baselines3")
+    assert ctrl.provenance["library"] == read_metadata(POLICY)["provenance"]["library"]
 
 
 def test_policy_is_evaluated_and_sampled_like_any_controller(tmp_path):
@@ -124,7 +137,7 @@ def test_bundle_round_trip_carries_the_policy_file(tmp_path):
     # a bundle whose policy member was swapped for one made for another observation spec (hash updated, so
     # only the policy check can catch it) is refused, and nothing is written
     bad = tmp_path / "bad.zip"
-    swapped = POLICY.read_bytes().replace(b"stuntman-features", b"stuntman-featurez")
+    swapped = POLICY.read_bytes().replace(b"stuntman-relative-features", b"stuntman-relative-featurez")
     import hashlib
 
     manifest["files"][POLICY_MEMBER] = hashlib.sha256(swapped).hexdigest()
@@ -135,3 +148,43 @@ def test_bundle_round_trip_carries_the_policy_file(tmp_path):
     with pytest.raises(BundleError, match="policy is refused"):
         import_bundle(bad, store=store)
     assert not store.exists() or not any(store.iterdir())
+
+
+def test_observation_is_body_relative():
+    """The same standing state on a short light and a tall heavy body gives nearly the same observation
+    (lengths per leg length), while the raw features differ by the bodies' size."""
+    from stuntman.controllers.learned.observation import RelativeObservation, observation_names
+    from stuntman.sim.features import feature_names, features
+    from stuntman.sim.sensors import SensorSuite
+
+    obs, raw = [], []
+    for body in ({"height_m": 1.55, "mass_kg": 18.5 * 1.55 ** 2, "sex": "male"},
+                 {"height_m": 1.95, "mass_kg": 30.0 * 1.95 ** 2, "sex": "male"}):  # one sex: same proportions
+        world = World([CharacterConfig("terminator2d", "c0", **body)])
+        world.reset(np.random.default_rng(0))
+        suite = SensorSuite(world)
+        suite.update()
+        s = suite.update()[0]
+        info = world.characters[0].info
+        assert observation_names(info) == RelativeObservation(info).names
+        obs.append(RelativeObservation(info)(s))
+        raw.append(features(s))
+    names = observation_names(_info("terminator2d"))
+    for n in ("com_z/leg", "pelvis_z/leg", "head_z/leg"):
+        i = names.index(n)
+        assert abs(obs[0][i] - obs[1][i]) < 0.04 * obs[1][i], (n, obs[0][i], obs[1][i])
+        j = feature_names(_info("terminator2d")).index(n.split("/")[0])
+        assert raw[1][j] > 1.15 * raw[0][j]  # absolute heights differ by the bodies' size
+
+
+@pytest.mark.parametrize("body", [{"height_m": 1.55, "mass_kg": 18.5 * 1.55 ** 2, "sex": "female"},
+                                  {"height_m": 1.95, "mass_kg": 30.0 * 1.95 ** 2, "sex": "male"}])
+def test_committed_policy_balances_the_extreme_bodies(body):
+    """Trained over drawn bodies: on both corners of the distribution it reaches balance's post-conditions
+    after the evaluation's perturbation wherever the hand-written ``balance`` does from the same draws (the
+    policy trained on the default body alone fell on most drawn bodies)."""
+    bounds = PerturbationBounds(force_max_n=40.0, duration_s=0.3, target_offset_rad=0.03)  # evaluate's defaults
+    labels = {c: [run_episode(c, "terminator2d", np.random.default_rng(k), bounds, body=body).label
+                  for k in range(4)] for c in ("policy-balance", "balance")}
+    assert labels["balance"].count(1) >= 2, labels
+    assert all(p == 1 for p, b in zip(labels["policy-balance"], labels["balance"]) if b == 1), labels

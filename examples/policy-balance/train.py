@@ -2,7 +2,9 @@
 
     OMP_NUM_THREADS=1 python examples/policy-balance/train.py --minutes 40 --out runs/policy-balance
 
-Two stages, both in ``stuntman/Balance2D-v0`` (its reset distribution and pushes):
+Two stages, both in ``stuntman/Balance2D-v0`` (its reset distribution and pushes; each episode's body and
+floor drawn from ``evaluate --vary``'s distribution unless ``--no-vary``; the teacher data come from
+``imitation.py``, shared with the torch-free ``clone.py``):
 
 1. Behaviour cloning (``--imitate-steps``, default 30000; 0 skips it): the hand-written ``balance``
    controller acts in the environment, its servo targets are recorded as actions of the environment's
@@ -24,6 +26,7 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -37,6 +40,9 @@ from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 from stable_baselines3.common.vec_env import VecNormalize  # noqa: E402
 
 import stuntman.envs  # noqa: E402,F401 - registers the environments
+from stuntman.learn.variation import BodyFloorDistribution  # noqa: E402
+from clone import _commit  # noqa: E402 - beside this script
+from imitation import imitation_data  # noqa: E402 - beside this script (torch-free, shared with clone.py)
 
 ENV_ID = "stuntman/Balance2D-v0"
 # PPO settings (stable-baselines3 defaults except where noted)
@@ -49,36 +55,6 @@ DAGGER_STEPS = 10_000  # ticks per round
 OBS_VAR_FLOOR = 1e-4  # added to the observation variance: near-constant features are not blown up
 BC_BATCH = 256
 BC_LR = 1e-3
-
-
-def imitation_data(steps: int, seed: int, student=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(observations, teacher actions, rewards, episode ends) of ``steps`` ticks in the environment; the
-    teacher is the hand-written ``balance`` (its servo targets expressed in the environment's action spec:
-    offsets / scale, clipped to [-1, 1]). ``student(obs) -> action``, if given, acts instead of the teacher
-    (DAgger: the teacher labels the states the student visits)."""
-    import gymnasium
-
-    from stuntman.controllers import registry as creg
-
-    env = gymnasium.make(ENV_ID).unwrapped
-    ctrl = creg.make("balance", env.info)
-    q0, scale = env._act.q0, env._act.scale
-    obs, acts, rews, ends = [], [], [], []
-    ep = 0
-    while len(obs) < steps:
-        o, _ = env.reset(seed=seed * 100_003 + ep)
-        ep += 1
-        ctrl.on_activate(env._start.s)
-        done = False
-        while not done and len(obs) < steps:
-            a = np.clip((ctrl.step(env._start.s).target - q0) / scale, -1.0, 1.0).astype(np.float32)
-            obs.append(o)
-            acts.append(a)
-            o, r, term, trunc, _ = env.step(a if student is None else student(o))
-            done = term or trunc
-            rews.append(r)
-            ends.append(done or len(obs) == steps)
-    return np.array(obs), np.array(acts), np.array(rews), np.array(ends)
 
 
 def student_of(model, venv):
@@ -162,12 +138,19 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("runs/policy-balance"))
     ap.add_argument("--checkpoint-min", type=float, default=5.0)
     ap.add_argument("--dagger-rounds", type=int, default=DAGGER_ROUNDS)
+    ap.add_argument("--dagger-steps", type=int, default=DAGGER_STEPS, help="labelled ticks per DAgger round")
+    ap.add_argument("--vary", action=argparse.BooleanOptionalAction, default=True,
+                    help="draw each episode's body and floor from evaluate --vary's distribution (default on)")
+    ap.add_argument("--ppo", action=argparse.BooleanOptionalAction, default=True,
+                    help="fine-tune the cloned policy with PPO for the rest of --minutes (--no-ppo: export "
+                         "the cloned policy)")
     ap.add_argument("--imitate-steps", type=int, default=30_000,
                     help="behaviour-cloning ticks of the hand-written balance before PPO (0: none)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     args.out.mkdir(parents=True, exist_ok=True)
-    venv = VecNormalize(make_vec_env(ENV_ID, n_envs=N_ENVS, seed=args.seed), norm_obs=True, norm_reward=True,
+    venv = VecNormalize(make_vec_env(ENV_ID, n_envs=N_ENVS, seed=args.seed, env_kwargs={"vary": args.vary}),
+                        norm_obs=True, norm_reward=True,
                         clip_obs=10.0, gamma=PPO_KWARGS["gamma"])
     model = PPO("MlpPolicy", venv, seed=args.seed, verbose=1, device="cpu", **PPO_KWARGS)
     t0 = time.time()
@@ -185,7 +168,11 @@ def main() -> None:
                 "steps": int(model.num_timesteps), "seed": args.seed, "wall_time_s": round(time.time() - t0, 1),
                 "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus, "
                            f"torch threads {torch.get_num_threads()}".strip(),
+                "command": " ".join(["python", "examples/policy-balance/train.py", *sys.argv[1:]]),
+                "commit": _commit(),
                 "env": ENV_ID, "n_envs": N_ENVS,
+                "bodies": ("drawn per episode: " + BodyFloorDistribution().describe()) if args.vary
+                else "default body and floor",
                 "hyperparameters": {k: v for k, v in PPO_KWARGS.items() if k != "policy_kwargs"}
                 | {"net_arch": PPO_KWARGS["policy_kwargs"]["net_arch"],
                    "log_std_init": PPO_KWARGS["policy_kwargs"]["log_std_init"]},
@@ -199,16 +186,16 @@ def main() -> None:
             d = np.load(cache)
             obs, acts, rews, ends = d["obs"], d["acts"], d["rews"], d["ends"]
         else:
-            obs, acts, rews, ends = imitation_data(args.imitate_steps, args.seed)
+            obs, acts, rews, ends = imitation_data(args.imitate_steps, args.seed, vary=args.vary)
             np.savez(cache, obs=obs, acts=acts, rews=rews, ends=ends)
         mse, vmse = clone(model, venv, obs, acts, rews, ends, args.seed)
         for k in range(args.dagger_rounds):  # DAgger: the teacher labels the states the student visits
-            more = imitation_data(DAGGER_STEPS, args.seed + 1 + k, student_of(model, venv))
+            more = imitation_data(args.dagger_steps, args.seed + 1 + k, student_of(model, venv), args.vary)
             obs, acts, rews, ends = (np.concatenate([a, b]) for a, b in zip((obs, acts, rews, ends), more))
             mse, vmse = clone(model, venv, obs, acts, rews, ends, args.seed + 1 + k, set_norm=False)
             print(f"DAgger round {k + 1}: {len(obs)} labelled ticks, actor MSE {mse:.5f}, {time.time() - t0:.0f} s")
         bc = {"steps": len(obs), "teacher": "balance", "iterations": BC_ITERATIONS, "actor_mse": round(mse, 5),
-              "dagger_rounds": args.dagger_rounds, "dagger_steps_per_round": DAGGER_STEPS,
+              "dagger_rounds": args.dagger_rounds, "dagger_steps_per_round": args.dagger_steps,
               "critic_mse": round(vmse, 5), "wall_time_s": round(time.time() - t0, 1)}
         print(f"behaviour cloning: {len(obs)} ticks of balance, actor MSE {mse:.4f}, critic MSE {vmse:.4f}, "
               f"{time.time() - t0:.0f} s")
@@ -216,10 +203,18 @@ def main() -> None:
         for f in ("ppo.zip", "vecnormalize.pkl", "training.json"):
             (args.out / f).replace(args.out / f"cloned-{f}")
 
-    model.learn(total_timesteps=args.steps, callback=WallClock(args.minutes - (time.time() - t0) / 60.0, args.checkpoint_min, save))
-    save()
     from export import export  # noqa: E402 - beside this script
 
+    if not args.ppo:
+        p = "cloned-" if args.imitate_steps > 0 else ""
+        if not p:
+            save()
+        path = export(args.out / f"{p}ppo.zip", args.out / f"{p}vecnormalize.pkl", args.out / "balance2d.onnx",
+                      json.loads((args.out / f"{p}training.json").read_text()))
+        print(f"cloned policy (no PPO) in {time.time() - t0:.0f} s; policy file {path}")
+        return
+    model.learn(total_timesteps=args.steps, callback=WallClock(args.minutes - (time.time() - t0) / 60.0, args.checkpoint_min, save))
+    save()
     path = export(args.out / "ppo.zip", args.out / "vecnormalize.pkl", args.out / "balance2d.onnx",
                   json.loads((args.out / "training.json").read_text()))
     print(f"trained {model.num_timesteps} steps in {time.time() - t0:.0f} s; policy file {path}")

@@ -15,8 +15,14 @@ Pushes during the episode
     ``PushProcess``: Poisson, ``rate_hz`` (default 0.25 Hz), U[0, 150] N, 0.2 s; all declared perturbations.
 
 Observation
-    The learned-feature vector (``stuntman.sim.features``, spec 1; 49 values for ``terminator2d``, 117 for
-    ``skeleton3d``), float32, unbounded.
+    The body-relative learned features (``stuntman.controllers.learned.observation``, spec
+    ``stuntman-relative-features`` version 1: ``stuntman.sim.features`` spec 2 in units of leg length and
+    pendulum frequency; 53 values for ``terminator2d``), float32, unbounded.
+
+Bodies and floors
+    ``vary`` (``gymnasium.make(id, vary=True)`` or a ``BodyFloorDistribution``): each episode's body and
+    floor friction drawn at reset from ``evaluate --vary``'s distribution (``SkillEnv``); default: the
+    default body and floor.
 
 Action
     ``Box(-1, 1, (nu,))``: PD target offsets of up to ``action_scale_rad`` = 0.5 rad around the ``stand``
@@ -65,8 +71,8 @@ class BalanceEnv(SkillEnv):
     __doc__ = __doc__
     reference = "balance"
 
-    def __init__(self, bounds=None, pushes: PushProcess | None = None, episode_s: float | None = None):
-        super().__init__(bounds, pushes if pushes is not None else DEFAULT_PUSHES, episode_s)
+    def __init__(self, bounds=None, pushes: PushProcess | None = None, episode_s: float | None = None, vary=None):
+        super().__init__(bounds, pushes if pushes is not None else DEFAULT_PUSHES, episode_s, vary)
 
     def _reward(self, s, action: np.ndarray) -> float:
         c, sn = math.cos(s.heading), math.sin(s.heading)

@@ -9,9 +9,15 @@ strength limits, ``mj_step``, the ``Audit``). The agent's action
 becomes a servo ``Command`` through ``PDOffsetAction`` (``stuntman.controllers.learned.policy_file``), so a learned policy
 acts through exactly the path a hand-written controller does. Nothing writes to the state after reset.
 
-Observations are the learned-feature vector (``stuntman.sim.features``, spec 1: joint angles and rates,
-COM and its velocity relative to the ankles in the heading frame, trunk axes, heights, support margin,
-contacts) as float32; its names are ``env.unwrapped.observation_names``.
+Observations are what a policy file observes (``stuntman.controllers.learned.observation``: the learned-feature
+vector of ``stuntman.sim.features`` - joint angles and rates, COM and its velocity relative to the ankles in
+the heading frame, trunk axes, heights, support margin, contacts, body and floor - in body-relative units)
+as float32; its names are ``env.unwrapped.observation_names``.
+
+Bodies and floors: ``vary`` (a ``learn.variation.BodyFloorDistribution``, its dict form, or True for the
+default distribution of ``evaluate --vary``) draws each episode's body and floor friction from the episode's
+generator at reset, before the perturbation draws; ``env.unwrapped.info`` is then the drawn body's. Without
+it every episode has the default body and floor.
 
 Subclasses name the skill (``reference``: the hand-written controller whose nominal start, post-conditions
 and failure test define the task) and implement ``_reward``, ``_fallen`` and ``_succeeded``.
@@ -26,10 +32,10 @@ import gymnasium as gym
 import numpy as np
 
 from stuntman.controllers import registry as creg
+from stuntman.controllers.learned.observation import RelativeObservation
 from stuntman.controllers.learned.policy_file import PDOffsetAction, action_spec
 from stuntman.learn.episode import PerturbationBounds, PerturbedStart
 from stuntman.sim.constants import CONTROL_DT_S
-from stuntman.sim.features import features, feature_names
 from stuntman.sim.perturb import Push
 
 PUSH_DURATION_S = 0.2  # pushes during an episode (the reset's push lasts bounds.duration_s)
@@ -45,6 +51,22 @@ class PushProcess:
     force_max_n: float = 150.0
     duration_s: float = PUSH_DURATION_S
     earliest_s: float = 0.5  # no push in the first this-many seconds after hand-over
+
+
+def _distribution(vary):
+    """``vary`` as a ``BodyFloorDistribution`` (None: no variation; True: the default distribution; a dict:
+    its ``as_dict`` form); ``ValueError`` with a one-line message on a bad one."""
+    if vary is None or vary is False:
+        return None
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    if vary is True:
+        return BodyFloorDistribution()
+    if isinstance(vary, dict):
+        return BodyFloorDistribution.from_dict(vary).validate()
+    if isinstance(vary, BodyFloorDistribution):
+        return vary.validate()
+    raise ValueError(f"vary must be a BodyFloorDistribution, its dict form, True or None, not {type(vary).__name__}")
 
 
 class _Cmd:
@@ -68,7 +90,7 @@ class SkillEnv(gym.Env):
     episode_s = 6.0
 
     def __init__(self, bounds: PerturbationBounds | None = None, pushes: PushProcess | None = None,
-                 episode_s: float | None = None):
+                 episode_s: float | None = None, vary=None):
         super().__init__()
         cls = creg.get_class(self.reference, self.kind)
         from stuntman.learn.sampling import DEFAULT_SAMPLING_BOUNDS
@@ -80,7 +102,9 @@ class SkillEnv(gym.Env):
         from stuntman.sim.world import CharacterConfig, World
 
         self.info = World([CharacterConfig(self.kind)]).characters[0].info
-        self.observation_names = feature_names(self.info)
+        self.vary = _distribution(vary)
+        self._observe = RelativeObservation(self.info)
+        self.observation_names = list(self._observe.names)  # the same for every body of the kind
         n = len(self.observation_names)
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(self.info.nu,), dtype=np.float32)
@@ -101,12 +125,21 @@ class SkillEnv(gym.Env):
 
     # --- Gymnasium API ----------------------------------------------------------------------------
     def _obs(self, s) -> np.ndarray:
-        return features(s).astype(np.float32)
+        return self._observe(s).astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         rng = self.np_random
-        st = self._start = PerturbedStart(self.reference, self.kind, rng, self.bounds, self.variant)
+        body = friction = None
+        if self.vary is not None:
+            bf = self.vary.sample(rng)
+            body, friction = bf.character_kwargs(), bf.friction
+        st = self._start = PerturbedStart(self.reference, self.kind, rng, self.bounds, self.variant, body=body,
+                                          floor_friction=friction)
+        if self.vary is not None:  # the drawn body's pose, ranges, gains and units
+            self.info = st.ch.info
+            self._act = PDOffsetAction(self.info, self.action_spec)
+            self._observe = RelativeObservation(self.info)
         self._ticks = 0
         self.pushes_made = 0  # pushes during this episode (after the reset's perturbation process)
         self._next_push = self._draw_push_time(st.s.t)

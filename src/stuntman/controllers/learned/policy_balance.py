@@ -2,8 +2,9 @@
 
 Description
     A ``PolicyController`` runs a policy file (``stuntman.controllers.learned.policy_file``: ONNX through onnxruntime, a
-    metadata block, no pickle and no code from the file). Each tick it computes the learned-feature vector
-    of the sensors (heading frame, ``stuntman.sim.features``), runs the network once, and turns its action
+    metadata block, no pickle and no code from the file). Each tick it computes the body-relative observation
+    of the sensors (``stuntman.controllers.learned.observation``: the learned features, heading frame, in units
+    of the body's leg length and pendulum frequency), runs the network once, and turns its action
     into a servo command (``PDOffsetAction``: PD target offsets around the ``stand`` pose with the gains of
     the hand-written controller for the same skill), which the actuators clamp to the strength table like
     every other command. A file made for another character, observation spec or skill is refused with a
@@ -17,8 +18,11 @@ Description
 
 ``policy-balance`` [terminator2d]
     Balance under pushes for the planar character, learned in ``stuntman/Balance2D-v0`` by imitation of
-    ``balance`` (behaviour cloning + DAgger) and then PPO (``examples/policy-balance/``); the committed file
-    is ``stuntman/data/policies/balance2d.onnx`` (its metadata records the training).
+    ``balance`` (behaviour cloning + DAgger; ``examples/policy-balance/``, where ``train.py`` can add PPO)
+    with every episode on a body and floor drawn from ``evaluate --vary``'s distribution, observing the
+    body-relative features; the committed file is ``stuntman/data/policies/balance2d.onnx`` (its metadata
+    records the training: command, commit, seed, data size). ``evaluate --vary --trials 40``: 40/40 at
+    seed 0, 39/40 at seed 1 (the policy trained on the default body alone in absolute units: 3/40, 6/40).
 
     Pre-conditions: ``C_e`` both feet on the ground and nothing else touching it; ``C_b`` COM projection
     inside the support polygon and |COM velocity| < ``pre_com_speed_max_m_s``; ``R(q)`` trunk within
@@ -47,7 +51,6 @@ import numpy as np
 from stuntman.control import conditions as C
 from stuntman.control.controller import Command, Controller, StartSpec
 from stuntman.control.params import Params
-from stuntman.sim.features import observation
 
 POLICY_DIR = Path(__file__).resolve().parent.parent.parent / "data" / "policies"  # stuntman/data/policies
 
@@ -121,7 +124,7 @@ class PolicyController(Controller):
         return dict(self.policy.meta["provenance"])
 
     def step(self, s) -> Command:
-        self._x[:] = observation(s, self.policy.feature_spec)
+        self._x[:] = self.policy.observe(s)
         return self.policy.action.command(self.policy.act(self._x))
 
 

@@ -7,9 +7,12 @@ and values; nothing in it is executed and nothing is unpickled):
 ``format``              ``stuntman-policy/1``
 ``character``           the character kind it drives (``terminator2d``, ``skeleton3d``)
 ``skill``               the goal it serves, as the name of the hand-written controller for it (``balance``)
-``observation``         JSON: ``{"spec": "stuntman-features", "feature_spec": 1, "names": [...]}`` - the
-                        learned-feature vector of ``stuntman.sim.features`` (heading frame), raw (any
-                        normalisation is inside the ONNX graph)
+``observation``         JSON: ``{"spec": "stuntman-relative-features", "version": 1, "feature_spec": 2,
+                        "names": [...]}`` - the learned-feature vector of ``stuntman.sim.features``
+                        (heading frame) in body-relative units (``stuntman.controllers.learned.observation``:
+                        lengths per leg length, rates and speeds per pendulum frequency and speed); any
+                        normalisation is inside the ONNX graph. Files of the earlier absolute-unit spec
+                        (``stuntman-features``) are refused with a message naming the expected version
 ``action``              JSON: ``{"spec": "pd-offset", "version": 1, "pose": "stand", "scale_rad": 0.5,
                         "gains": "balance", "joints": [...]}`` (see ``PDOffsetAction``)
 ``provenance``          JSON: library, algorithm, steps, seed, wall time, machine, versions, environment id
@@ -26,10 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from stuntman.control.controller import Command, gain_vectors
-from stuntman.sim.features import FEATURE_SPEC_VERSION, OBSERVATION_FEATURE_SPECS, feature_names, observation_names
+from stuntman.controllers.learned.observation import (OBSERVATION_SPEC, OBSERVATION_SPEC_VERSION, RelativeObservation,
+                                                      observation_names, observation_spec)
 
 FORMAT = "stuntman-policy/1"
-OBSERVATION_SPEC = "stuntman-features"
 ACTION_SPEC = "pd-offset"
 ACTION_SPEC_VERSION = 1
 INPUT_NAME = "obs"
@@ -49,10 +52,6 @@ def gain_table(name: str):
 
         return BalanceParams().gains  # the servo gains of balance's defaults
     raise PolicyFileError(f"unknown gain table {name!r}; valid: {', '.join(GAIN_TABLES)}")
-
-
-def observation_spec(info) -> dict:
-    return {"spec": OBSERVATION_SPEC, "feature_spec": FEATURE_SPEC_VERSION, "names": feature_names(info)}
 
 
 def action_spec(info, scale_rad: float, pose: str = "stand", gains: str = "balance") -> dict:
@@ -145,7 +144,7 @@ class Policy:
 
     def __init__(self, path: Path, session, meta: dict, info):
         self.path, self.session, self.meta = path, session, meta
-        self.feature_spec = int(meta["observation"]["feature_spec"])  # what ``learn.features.observation`` gives it
+        self.observe = RelativeObservation(info)  # sensors -> the observation this policy was trained on
         self.action = PDOffsetAction(info, meta["action"])
         self._x = np.zeros((1, len(meta["observation"]["names"])), dtype=np.float32)
         self._feed = {INPUT_NAME: self._x}
@@ -177,14 +176,17 @@ def _checked(sess, path: Path, info, skill: str | None) -> Policy:
     if skill is not None and meta.get("skill") != skill:
         raise PolicyFileError(f"{path.name} serves skill {meta.get('skill')!r}, not {skill!r}")
     obs = meta["observation"]
-    spec = obs.get("feature_spec")
-    if obs.get("spec") != OBSERVATION_SPEC or spec not in OBSERVATION_FEATURE_SPECS:
-        raise PolicyFileError(f"{path.name} observes {obs.get('spec')!r} spec {spec!r}; this stuntman provides "
-                              f"{OBSERVATION_SPEC} specs {', '.join(map(str, OBSERVATION_FEATURE_SPECS))}")
-    names = observation_names(info, spec)
+    if obs.get("spec") != OBSERVATION_SPEC or obs.get("version") != OBSERVATION_SPEC_VERSION:
+        seen = f"{obs.get('spec')!r}" + (f" version {obs['version']!r}" if "version" in obs else "")
+        raise PolicyFileError(f"{path.name} observes {seen} (feature spec {obs.get('feature_spec')!r}); "
+                              f"this stuntman's policies observe {OBSERVATION_SPEC} "
+                              f"version {OBSERVATION_SPEC_VERSION} (body-relative units): re-train and export it "
+                              f"(examples/policy-balance)")
+    names = observation_names(info)
     if obs.get("names") != names:
         raise PolicyFileError(f"{path.name} was trained on other features ({len(obs.get('names') or [])} names) "
-                              f"than this character has ({len(names)} in spec {spec})")
+                              f"than this character has ({len(names)} in {OBSERVATION_SPEC} version "
+                              f"{OBSERVATION_SPEC_VERSION})")
     ins, outs = sess.get_inputs(), sess.get_outputs()
     if [i.name for i in ins] != [INPUT_NAME] or [o.name for o in outs] != [OUTPUT_NAME]:
         raise PolicyFileError(f"{path.name} must have one input {INPUT_NAME!r} and one output {OUTPUT_NAME!r}; "
