@@ -7,5 +7,6 @@ controller          character     file
 ==================  ============  =====================
 
 ``policy_file.py`` is the policy-file format (ONNX with a metadata block, the observation and action specs);
-``stuntman.learn.policyfile`` re-exports it under its former name.
+``stuntman.learn.policyfile`` re-exports it under its former name. ``observation.py`` is the observation
+policies see (the learned features in body-relative units, spec ``stuntman-relative-features`` version 1).
 """
