@@ -11,7 +11,7 @@ mkdir -p "$OUT/models"
 if [ "${SKIP_TRAIN:-0}" != 1 ]; then
   if python -c "import stable_baselines3, torch" 2>/dev/null; then
     python examples/policy-balance/train.py --minutes "${MINUTES:-30}" --out "$OUT/train"
-  else  # no [rl] extra: the imitation stage alone (scikit-learn), which made the committed file
+  else  # no [rl] extra: the imitation stage alone (scikit-learn)
     python examples/policy-balance/clone.py --out "$OUT/train"
   fi
   echo "to put this policy in the pool in place of the committed one:"

@@ -18,11 +18,11 @@ Description
 
 ``policy-balance`` [terminator2d]
     Balance under pushes for the planar character, learned in ``stuntman/Balance2D-v0`` by imitation of
-    ``balance`` (behaviour cloning + DAgger; ``examples/policy-balance/``, where ``train.py`` can add PPO)
-    with every episode on a body and floor drawn from ``evaluate --vary``'s distribution, observing the
-    body-relative features; the committed file is ``stuntman/data/policies/balance2d.onnx`` (its metadata
-    records the training: command, commit, seed, data size). ``evaluate --vary --trials 40``: 40/40 at
-    seed 0, 39/40 at seed 1 (the policy trained on the default body alone in absolute units: 3/40, 6/40).
+    ``balance`` (behaviour cloning + DAgger) and then PPO (``examples/policy-balance/train.py``), every
+    episode on a body and floor drawn from ``evaluate --vary``'s distribution, observing the body-relative
+    features; the committed file is ``stuntman/data/policies/balance2d.onnx`` (its metadata records the
+    training: command, commit, seed, data size). ``evaluate --vary --trials 40``: 40/40 at seed 0, 39/40
+    at seed 1 (the policy trained on the default body alone in absolute units: 3/40, 6/40).
 
     Pre-conditions: ``C_e`` both feet on the ground and nothing else touching it; ``C_b`` COM projection
     inside the support polygon and |COM velocity| < ``pre_com_speed_max_m_s``; ``R(q)`` trunk within
