@@ -12,6 +12,8 @@ Params reach ``fall`` by patching ``stuntman.control.params.load_default`` (as t
 
     python tools/probes/fall3d_back_cma.py OUT.json --generations 12 --popsize 8 --seeds 0,1,2,3,4,5
     python tools/probes/fall3d_back_cma.py --score OUT.json --seeds 0,1,2,3,4,5,6,7,8,9   # score a result
+    python tools/probes/fall3d_back_cma.py OUT2.json --scenario fig1-repush --duration 20.5 --fields support \
+        --seeds 1,2,3,5,8,9 --generations 10 --popsize 8 --sigma 0.15     # the second stage (both falls)
 """
 
 from __future__ import annotations
@@ -43,6 +45,13 @@ FIELDS = (
     ("gains:roll_gains:shoulder_abduction:kp", 0.2, 1.5), ("gains:roll_gains:elbow_flexion:kp", 0.1, 1.0),
     ("gains:roll_gains:elbow_flexion:kv", 0.02, 0.12),
     ("back_elbow_brace_deg", 30.0, 100.0), ("back_arm_support_bw", 0.1, 1.2),
+)
+# --fields support: the arms of a backward fall up to the roll (the second stage, on fig1-repush, whose second
+# fall starts from the rising crouch: the hands take the load as the buttocks come down)
+SUPPORT_FIELDS = (
+    ("back_reach_ahead_deg", 20.0, 70.0), ("back_elbow_brace_deg", 30.0, 100.0), ("back_arm_support_bw", 0.1, 1.2),
+    ("back_elbow_yield_lag_deg", 5.0, 50.0), ("back_elbow_impact_deg", 80.0, 140.0),
+    ("back_wrist_extension_deg", -60.0, 0.0),
 )
 
 
@@ -78,13 +87,14 @@ def params_for(values: dict):
     return p
 
 
-def run_one(seed: int, duration: float) -> dict:
-    r = stuntman.run("fig1", seed=seed, write=False, duration=duration)
+def run_one(seed: int, duration: float, scenario: str = "fig1") -> dict:
+    r = stuntman.run(scenario, seed=seed, write=False, duration=duration)
     L = r.summary["characters"]["c0"]["audit"]["loads"]
     bw = L["contact_peak_bw"]
     w = L["body_weight_n"]
     ends = [e["t"] for e in r.events if e.get("controller") == "fall" and e["event"] in ("success", "failure")]
-    ok = any(e.get("controller") == "fall" and e["event"] == "success" for e in r.events)
+    falls = [e["event"] for e in r.events if e.get("controller") == "fall" and e["event"] in ("success", "failure")]
+    ok = bool(falls) and all(f == "success" for f in falls)
     t_end = ends[0] if ends else duration
     head_early = any(h["t"] <= t_end for h in L["head_impacts"])
     return {"seed": seed, "ok": ok, "wrist_kn": max(bw[b] for b in ARMS) * w / 1000.0,
@@ -97,9 +107,9 @@ def cost(rows) -> float:
     return float(np.mean(c)) + 5 * max(max(0.0, r["wrist_kn"] - WRIST_FREE_KN) for r in rows)
 
 
-def evaluate(values: dict, seeds, duration) -> tuple[float, list]:
+def evaluate(values: dict, seeds, duration, scenario="fig1") -> tuple[float, list]:
     _CURRENT["p"] = params_for(values)
-    rows = [run_one(s, duration) for s in seeds]
+    rows = [run_one(s, duration, scenario) for s in seeds]
     return cost(rows), rows
 
 
@@ -113,22 +123,25 @@ def main() -> int:
     ap.add_argument("--popsize", type=int, default=8)
     ap.add_argument("--sigma", type=float, default=0.2)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--scenario", default="fig1", help="fig1, or fig1-repush (two backward falls; --duration 20.5)")
+    ap.add_argument("--fields", choices=("roll", "support"), default="roll")
     a = ap.parse_args()
+    fields = FIELDS if a.fields == "roll" else SUPPORT_FIELDS
     seeds = [int(s) for s in a.seeds.split(",")]
     base = _load_default(fs.Fall3D)
     if a.score:
         vals = json.load(open(a.score))["best"]["values"] if a.score != "current" else {}
-        c, rows = evaluate(vals, seeds, a.duration)
+        c, rows = evaluate(vals, seeds, a.duration, a.scenario)
         for r in rows:
             print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in r.items()})
         print(f"cost {c:.3f}")
         return 0
-    lo = np.array([f[1] for f in FIELDS])
-    hi = np.array([f[2] for f in FIELDS])
-    x0 = np.clip((np.array([_get(base, f[0]) for f in FIELDS]) - lo) / (hi - lo), 0, 1)
+    lo = np.array([f[1] for f in fields])
+    hi = np.array([f[2] for f in fields])
+    x0 = np.clip((np.array([_get(base, f[0]) for f in fields]) - lo) / (hi - lo), 0, 1)
     es = cma.CMAEvolutionStrategy(x0, a.sigma, {"bounds": [0, 1], "popsize": a.popsize, "seed": a.seed,
                                                 "verbose": -9})
-    c0, rows0 = evaluate({}, seeds, a.duration)
+    c0, rows0 = evaluate({}, seeds, a.duration, a.scenario)
     best = {"cost": c0, "values": {}, "rows": rows0}
     print(f"start cost {c0:.3f}", flush=True)
     log = []
@@ -136,8 +149,8 @@ def main() -> int:
         xs = es.ask()
         cs = []
         for x in xs:
-            vals = {f[0]: float(lo[i] + x[i] * (hi[i] - lo[i])) for i, f in enumerate(FIELDS)}
-            c, rows = evaluate(vals, seeds, a.duration)
+            vals = {f[0]: float(lo[i] + x[i] * (hi[i] - lo[i])) for i, f in enumerate(fields)}
+            c, rows = evaluate(vals, seeds, a.duration, a.scenario)
             cs.append(c)
             log.append({"gen": g, "cost": c, "values": vals})
             if c < best["cost"]:
@@ -145,7 +158,7 @@ def main() -> int:
         es.tell(xs, cs)
         print(f"{time.strftime('%H:%M:%S')} gen {g}: min {min(cs):.3f} best {best['cost']:.3f}", flush=True)
         if a.out:
-            json.dump({"fields": FIELDS, "seeds": seeds, "best": best, "log": log, "start_cost": c0},
+            json.dump({"fields": fields, "scenario": a.scenario, "seeds": seeds, "best": best, "log": log, "start_cost": c0},
                       open(a.out, "w"), indent=1)
     print(json.dumps(best, indent=1))
     return 0
