@@ -188,3 +188,22 @@ def test_committed_policy_balances_the_extreme_bodies(body):
                   for k in range(4)] for c in ("policy-balance", "balance")}
     assert labels["balance"].count(1) >= 2, labels
     assert all(p == 1 for p, b in zip(labels["policy-balance"], labels["balance"]) if b == 1), labels
+
+
+def test_evaluate_refuses_an_unusable_policy_file_in_one_line(tmp_path, monkeypatch):
+    """A learned controller whose policy file is not a usable stuntman policy (here not ONNX at all; an
+    old absolute-unit file the same way): ``stuntman evaluate`` prints one ``error:`` line naming the file
+    and exits 2, no traceback."""
+    from typer.testing import CliRunner
+
+    from stuntman.cli import app
+    from stuntman.controllers.learned.policy_balance import PolicyBalance
+
+    bad = tmp_path / "balance2d.onnx"
+    bad.write_bytes(b"not an onnx model")
+    monkeypatch.setattr(PolicyBalance, "policy_file", str(bad))
+    r = CliRunner().invoke(app, ["evaluate", "policy-balance", "--trials", "1"])
+    assert r.exit_code == 2, r.output
+    err = [ln for ln in r.output.splitlines() if ln.startswith("error:")]
+    assert len(err) == 1 and "balance2d.onnx" in err[0], r.output
+    assert "Traceback" not in r.output

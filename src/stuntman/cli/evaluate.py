@@ -9,6 +9,7 @@ import typer
 
 from stuntman.cli import body_options, vary_options
 from stuntman.cli.common import fail as _fail
+from stuntman.controllers.learned.policy_file import PolicyFileError
 
 
 def register(app: typer.Typer) -> None:
@@ -74,7 +75,10 @@ def register(app: typer.Typer) -> None:
                     if controller == "all":
                         continue
                     _fail(f"controller {n!r} does not support {kind!r}; it supports: {', '.join(supported[n])}")
-                episodes = run_eval(n, kind, trials, seed, bounds, body=body or None, vary=dist, **lim)
+                try:
+                    episodes = run_eval(n, kind, trials, seed, bounds, body=body or None, vary=dist, **lim)
+                except PolicyFileError as e:  # a learned controller whose policy file cannot be used (one line)
+                    _fail(str(e))
                 r = summarize(episodes)
                 main = next(iter(r["failures"].items()), None)
                 why = f"{main[1]}x {main[0]}" if main else "-"
