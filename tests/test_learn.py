@@ -90,6 +90,21 @@ def test_other_arguments_in_the_same_directory_are_refused(tmp_path):
         sample(CTRL, KIND, 20, tmp_path / "d", seed=5, workers=1, chunk=20)
 
 
+def test_a_changed_controller_is_not_resumed_into_an_old_dataset(tmp_path, monkeypatch):
+    """The manifest records a digest of the controller's params (and a policy's file): resuming a dataset
+    after they changed would mix episodes of two controllers, so it is refused with one line."""
+    import stuntman.control.params as params_mod
+    from stuntman.controllers import registry as creg
+
+    sample(CTRL, KIND, 20, tmp_path / "d", seed=0, workers=1, chunk=20)
+    cls = creg.get_class(CTRL, KIND)
+    changed = params_mod.load_default(cls).replace(**{cls.params_cls.field_names()[0]: 0.123})
+    real = params_mod.load_default
+    monkeypatch.setattr(params_mod, "load_default", lambda c: changed if c is cls else real(c))
+    with pytest.raises(DatasetError, match="controller_digest"):
+        sample(CTRL, KIND, 20, tmp_path / "d", seed=0, workers=1, chunk=20)
+
+
 def _model(datasets, tmp_path):
     tr = load(datasets / "train")
     svm = train_svm(tr.X, tr.y, "linear", calibrate=False)

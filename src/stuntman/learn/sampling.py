@@ -71,6 +71,25 @@ def _versions() -> dict:
             "scikit-learn": sklearn.__version__, "python": platform.python_version()}
 
 
+def controller_digest(cls) -> str:
+    """SHA-256 of what the sampled controller's behaviour depends on besides its code: its params (the params
+    file's values or the defaults; ``control.params``) and, for a learned policy, the policy file's bytes. A
+    dataset made with other params or another policy is not resumed into (its episodes would mix two
+    controllers)."""
+    from stuntman.control.params import load_default
+
+    h = hashlib.sha256()
+    if getattr(cls, "params_cls", None) is not None:
+        h.update(load_default(cls).to_json().encode())
+    path = getattr(cls, "policy_path", None)
+    if callable(path) and getattr(cls, "policy_file", None):
+        try:
+            h.update(Path(path()).read_bytes())
+        except OSError:
+            h.update(b"missing policy file")
+    return h.hexdigest()
+
+
 def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None, vary=None, limits=None) -> dict:
     from stuntman.controllers import registry as creg
     from stuntman.sim.world import CharacterConfig, World
@@ -80,7 +99,8 @@ def _manifest(controller, kind, n, seed, bounds, chunk, variant=None, body=None,
     return {"format": "stuntman-dataset/1", "controller": controller, "controller_class": cls.__qualname__,
             "character": kind, "start_variant": variant, "feature_spec": FEATURE_SPEC_VERSION, "feature_names": feature_names(info),
             "n": n, "seed": seed, "chunk_size": chunk, "bounds": dataclasses.asdict(bounds),
-            "body": body or None, "vary": vary, **({"limits": limits} if limits else {}), "versions": _versions()}
+            "body": body or None, "vary": vary, **({"limits": limits} if limits else {}),
+            "controller_digest": controller_digest(cls), "versions": _versions()}
 
 
 _IDENTITY = ("format", "controller", "character", "start_variant", "feature_spec", "n", "seed", "chunk_size",
@@ -259,6 +279,8 @@ def sample(controller: str, kind: str, n: int, out: str | Path, seed: int = 0,
     if mpath.exists():
         old = _read_manifest(mpath)
         diff = [k for k in _IDENTITY if old.get(k) != man.get(k)]
+        if "controller_digest" in old and old["controller_digest"] != man["controller_digest"]:
+            diff.append("controller_digest: the controller's params or policy file changed")  # (older datasets lack it)
         if diff:
             raise DatasetError(f"{out} holds a dataset made with other arguments ({', '.join(diff)} differ); "
                                "use another directory or the same arguments to resume")
