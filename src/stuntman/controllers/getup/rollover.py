@@ -6,7 +6,11 @@ keyframe angles marked "(CMA-ES)" were found by the former ``benchmarks/optimise
 tuning spec ``rollover`` of ``stuntman tune``). Also ``supine_config``, the supine start of the get-up
 scenarios and of ``kip``.
 
-Status (``stuntman evaluate rollover --trials 20``, pushes U[0, 40] N): 20/20.
+Status (``stuntman evaluate rollover --trials 20``, pushes U[0, 40] N): 20/20. Over drawn bodies and floors
+(``--vary --trials 40``): seed 0 38/40, seed 1 39/40 (25/40 and 25/40 before the landing's "sweep" and the "free"
+fix; every failure was a female body: her shoulders, 0.61 as strong as a male's of her size, could not lever the
+chest up over the arm left overhead, or dragged it along the floor and twisted the trunk). Still failing: two
+light women on slippery floors whose left hip comes to rest adducted past ``straight_hip_abd_deg``.
 
 Its params file (``params/rollover.json``) lands the roll with hips 25 and knees 40 deg flexed (the landing of
 ``supine-to-standing``, the posture ``prone-to-standing`` starts well from) instead of the straight-legged
@@ -85,10 +89,21 @@ class RolloverParams(Params):
     roll_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)  # coil, prep, over, the start of land
     soft_gains: tuple[GainRow, ...] = (GainRow("*", 0.6, 0.06),)  # land (after roll_land_medium_s), reset
     roll_free_abd_deg: float = 70.0  # "free": an arm the body came to rest on (adducted under it) is drawn out sideways ...
-    roll_free_done_deg: float = 30.0  # ... until both shoulders are abducted this far, then "land" again
+    roll_free_done_deg: float = 30.0  # ... until each arm being drawn out is abducted this far, then "land" again
     roll_free_max_s: float = 2.0
     roll_free_gains: tuple[GainRow, ...] = (GainRow("*", 0.6, 0.06),)
     roll_free_flex_deg: float = 60.0  # shoulder flexion of the arm being drawn out
+    # "sweep": an arm left overhead after the landing (shoulder flexion above ``straight_shoulder_flex_deg``) that
+    # comes down less than ``roll_sweep_progress_deg`` in ``roll_sweep_stall_s`` (too weak to lever the chest up
+    # over it, the direct way down), or while the waist is twisted past ``straight_waist_rot_max_deg``, is swept
+    # along the floor instead: abducted to ``roll_sweep_abd_deg`` (out sideways, flexion held), then its flexion
+    # brought down there, then "land" again (gains ``roll_sweep_gains``)
+    roll_sweep_stall_s: float = 0.5
+    roll_sweep_progress_deg: float = 10.0
+    roll_sweep_abd_deg: float = 90.0
+    roll_sweep_out_tol_deg: float = 20.0  # out sideways: abduction within this of roll_sweep_abd_deg
+    roll_sweep_max_s: float = 3.0
+    roll_sweep_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
     # post-condition: prone, extended and fairly straight, at rest
     straight_hip_flex_deg: tuple[float, float] = (-20.0, 30.0)
     straight_knee_max_deg: float = 35.0
@@ -156,7 +171,12 @@ class Rollover(KeyframeFSM):
         and arm carry on over) until it faces down (z < ``roll_prone_cos``); then ``roll_land_deg``
         (extended prone, arms along the trunk) with medium, then soft gains until the body comes to rest.
         If it comes to rest lying on an arm (shoulder adducted under the trunk), "free" draws that arm
-        out sideways (``roll_free_*``, soft gains) and lands again.
+        out sideways (``roll_free_*``, soft gains) and lands again. An arm still above the post-condition's
+        shoulder flexion that stops coming down (less than ``roll_sweep_progress_deg`` in
+        ``roll_sweep_stall_s``), or while the waist is twisted past ``straight_waist_rot_max_deg`` (the arm
+        dragged along the floor turns the chest), is swept out sideways along the floor ("sweep": abducted to
+        ``roll_sweep_abd_deg``), brought down there ("sweep_down") and the body lands again. The reference
+        body's arm comes down the direct way, so its runs never enter these phases.
 
     Pre-conditions
         ``C_e``: lying supine or on a side (``orientation`` "supine" or "side" and ``lying``; from a side it
@@ -174,7 +194,7 @@ class Rollover(KeyframeFSM):
     Expected performance (failure test)
         Fails when the body gets up off the ground (pelvis above ``roll_fail_pelvis_m``: something pushed it), when a phase
         outlasts its safeguard (``roll_prep_max_s``, ``roll_over_max_s``: the roll stalled, e.g. pinned
-        by a push; ``roll_free_max_s``), or when it rolls back to supine after having reached its side on its
+        by a push; ``roll_free_max_s``, ``roll_sweep_max_s``), or when it rolls back to supine after having reached its side on its
         last attempt (``roll_attempts``: a roll that falls back relaxes until still, then starts again from the coil); and when
         ``time_budget_s`` passes.
 
@@ -217,8 +237,15 @@ class Rollover(KeyframeFSM):
         self.q_land = deg_vec(info, p.roll_land_deg)
         self.q_reset = deg_vec(info, p.supine_lying_deg)
         self.q_free = self.q_land.copy()
+        self.free_arms: list[str] = []
         self.kp_free, self.kv_free = gain_vectors(info, p.roll_free_gains)
         self.free_below = math.radians(p.straight_shoulder_abd_min_deg)
+        self.q_sweep = self.q_land.copy()
+        self.kp_sweep, self.kv_sweep = gain_vectors(info, p.roll_sweep_gains)
+        self.sweep_arms: list[str] = []
+        self.flex_above = math.radians(p.straight_shoulder_flex_deg[1])
+        self.arm_ref: dict[str, tuple[float, float]] = {}  # arm -> (shoulder flexion, time) of its last progress
+        self.twist_max = math.radians(p.straight_waist_rot_max_deg)
         self.max_reached_side = False
         self.attempts = 1
         rolled_back = Condition("not_rolled_back_to_supine", "C_e",
@@ -245,7 +272,25 @@ class Rollover(KeyframeFSM):
         p = self.params
         t = s.t - self.t_phase
         return ((self.phase == "prep" and t > p.roll_prep_max_s) or (self.phase == "over" and t > p.roll_over_max_s)
-                or (self.phase == "free" and t > p.roll_free_max_s) or (self.phase == "reset" and t > p.roll_reset_max_s))
+                or (self.phase == "free" and t > p.roll_free_max_s) or (self.phase == "reset" and t > p.roll_reset_max_s)
+                or (self.phase in ("sweep", "sweep_down") and t > p.roll_sweep_max_s))
+
+    def _stalled_arms(self, s) -> list[str]:
+        """The arms still above the post-condition's shoulder flexion that have come down less than
+        ``roll_sweep_progress_deg`` in the last ``roll_sweep_stall_s`` (progress is tracked per arm)."""
+        p = self.params
+        out = []
+        twisted = abs(float(s.q[self.idx["waist_rotation"]])) > self.twist_max
+        for x in "lr":
+            f = float(s.q[self.idx[f"shoulder_flexion_{x}"]])
+            ref = self.arm_ref.get(x)
+            if twisted and f > self.flex_above:
+                out.append(x)
+            elif ref is None or f < ref[0] - math.radians(p.roll_sweep_progress_deg) or ref[1] < self.t_phase:
+                self.arm_ref[x] = (f, s.t)
+            elif f > self.flex_above and s.t - ref[1] > p.roll_sweep_stall_s:
+                out.append(x)
+        return out
 
     def step(self, s) -> Command:
         p = self.params
@@ -279,12 +324,37 @@ class Rollover(KeyframeFSM):
             pinned = [x for x in "lr" if s.q[self.idx[f"shoulder_abduction_{x}"]] < self.free_below]
             if pinned:  # came to rest on an arm: draw it out sideways ("free"), then land again
                 self._go("free", s)
+                self.free_arms = pinned
                 self.q_free[:] = self.q_land
                 for x in pinned:
                     self.q_free[self.idx[f"shoulder_abduction_{x}"]] = math.radians(p.roll_free_abd_deg)
                     self.q_free[self.idx[f"shoulder_flexion_{x}"]] = math.radians(p.roll_free_flex_deg)
+        if self.phase == "land" and self.phase_time(s) > p.roll_land_medium_s:
+            stalled = self._stalled_arms(s)
+            if stalled:  # an arm stuck overhead: sweep it out sideways along the floor, then down
+                self._go("sweep", s)
+                self.sweep_arms = stalled
+                self.q_sweep[:] = self.q_land
+                for x in stalled:
+                    self.q_sweep[self.idx[f"shoulder_abduction_{x}"]] = math.radians(p.roll_sweep_abd_deg)
+                    self.q_sweep[self.idx[f"shoulder_flexion_{x}"]] = s.q[self.idx[f"shoulder_flexion_{x}"]]
+        if self.phase == "sweep":
+            out = math.radians(p.roll_sweep_abd_deg - p.roll_sweep_out_tol_deg)
+            if all(s.q[self.idx[f"shoulder_abduction_{x}"]] > out for x in self.sweep_arms):
+                self._go("sweep_down", s)
+                for x in self.sweep_arms:
+                    i = self.idx[f"shoulder_flexion_{x}"]
+                    self.q_sweep[i] = self.q_land[i]
+            else:
+                return Command("pd", self.q_sweep, self.kp_sweep, self.kv_sweep)
+        if self.phase == "sweep_down":
+            if all(s.q[self.idx[f"shoulder_flexion_{x}"]] < self.flex_above for x in self.sweep_arms):
+                self._go("land", s)
+            else:
+                return Command("pd", self.q_sweep, self.kp_sweep, self.kv_sweep)
         if self.phase == "free":
-            if all(s.q[self.idx[f"shoulder_abduction_{x}"]] > math.radians(p.roll_free_done_deg) for x in "lr"):
+            if all(s.q[self.idx[f"shoulder_abduction_{x}"]] > math.radians(p.roll_free_done_deg)
+                   for x in self.free_arms):
                 self._go("land", s)
             else:
                 return Command("pd", self.q_free, self.kp_free, self.kv_free)
