@@ -93,6 +93,22 @@ class Chair3DParams(K.ChairParams):
     sit_gate_m: float = 0.04  # lowering pauses while the COM is further than this behind its reference (m) ...
     sit_lateral_gate_m: float = 0.04  # ... or the sideways capture point further than this from the feet's middle
     rise_gate_m: float = 0.02  # rising pauses unless the COM and the capture point are this far inside the feet
+    # rise's lean on a seat that is high for the body (its feet hang a centimetre or two above the floor): once
+    # neither foot has touched the ground for rise_hang_s, the lean does not advance and the ankles point the
+    # feet further down (an integral at rise_reach_rate_deg_s, at most rise_reach_max_deg; it eases off at the
+    # same rate once both feet are down); a body whose feet rest on the floor is untouched
+    rise_hang_s: float = 0.1
+    rise_reach_rate_deg_s: float = 40.0
+    # rise's lean beyond its keyframe (progress above 1.0, up to lean_progress_max, while the COM is not yet over
+    # the feet: a tall body, whose feet stand further ahead of the seat): besides the extrapolated path these
+    # joints move on by this much per unit of progress (deg): the trunk bends further and the feet tuck back
+    rise_lean_beyond_deg: FrozenMap = FrozenMap({"waist_flexion": 40.0})
+    # rise's extension when a shank touches something (a short body, whose calves meet the seat's front edge as
+    # the knees straighten): the knee targets stay flexed by an integral at rise_clear_rate_deg_s (at most
+    # rise_clear_max_deg, inside balance's posture tolerance), which keeps the shanks forward, off the edge
+    rise_clear_rate_deg_s: float = 20.0
+    rise_clear_max_deg: float = 10.0
+    rise_reach_max_deg: float = 30.0
     # --- frontal plane (the sagittal ankle COP law and hip strategy: ChairParams) ---
     lateral_ky_rad_per_m: float = 3.0  # hip ab/adduction offset per m of lateral COM offset (rad/m), as in balance
     lateral_kv_rad_s_per_m: float = 0.8  # per m/s
@@ -465,13 +481,17 @@ class Rise3D(_Chair3DController, K._RiseBase):
         ``lean``: seated, the targets blend toward ``rise_lean_deg`` (hips and waist flex, arms forward,
         knees tucked so the feet come down flat under the knees) at ``rise_lean_rate_per_s``; the phase
         ends when both feet are on the ground and the COM's projection lies ``lean_done_margin_m`` inside
-        their support polygon (a sensed state; the lean blend only stops it at full lean as a limit).
+        their support polygon (a sensed state; the lean blend only stops it at full lean as a limit). A tall
+        body may lean on beyond the keyframe (``lean_progress_max``, the extra ``rise_lean_beyond_deg``); a
+        short body whose feet hang above the floor (neither foot touching for ``rise_hang_s``) does not lean
+        but points its feet down (``rise_reach_*``) until they touch.
         ``extend``: hips and knees extend through ``rise_mid_deg`` and ``rise_high_deg`` to ``stand``
         (``rise_rate_per_s`` per segment), progressing only while both feet are down and the COM and the
         capture point are ``rise_gate_m`` inside the feet; the ankles drive the COM toward each keyframe's
         reference over the feet, the hip strategy adds trunk lean when it falls behind, and the frontal-plane
-        strategy keeps the COM between the feet. Standing, the ankles balance it until ``balance``'s
-        pre-conditions hold; it then hands over (a transition controller).
+        strategy keeps the COM between the feet. While a shank touches something (a short body's calves at
+        the seat's front edge) the knees stay bent by up to ``rise_clear_max_deg``. Standing, the ankles
+        balance it until ``balance``'s pre-conditions hold; it then hands over (a transition controller).
 
     Pre-conditions
         ``C_e``: seated (pelvis or a thigh on the seat, hip joint over it). ``C_b``: |COM vel| <
@@ -495,6 +515,7 @@ class Rise3D(_Chair3DController, K._RiseBase):
     Parameters
         ``Chair3DParams`` (file ``rise-3d.json``): ``rise_lean_deg``, ``rise_path(p)`` (keyframes and COM
         references), ``rise_lean_rate_per_s``, ``rise_rate_per_s``, ``lean_done_margin_m``, ``rise_gate_m``,
+        ``lean_progress_max``, ``rise_lean_beyond_deg``, ``rise_hang_s``, ``rise_reach_*``, ``rise_clear_*``,
         ``stiff_gains``, ``cop_*``, ``trunk_*``, ``lateral_*``.
 
     Source
@@ -519,6 +540,12 @@ class Rise3D(_Chair3DController, K._RiseBase):
         self.phase, self.lam = "lean", 0.0
         self.q0 = self.q_stand.copy()
         self.start = (self.q_stand.copy(), p.stand_ref_ahead_m)
+        self.reach = 0.0  # the ankles' extra plantarflexion (rad) reaching the feet down to the floor
+        self.hang_s = 0.0  # how long (s) neither foot has touched the ground
+        self.clear = 0.0  # the knees' flexion (rad) keeping the shanks off the seat's edge
+        self.i_knee = [self.idx["knee_flexion_l"], self.idx["knee_flexion_r"]]
+        self.q_beyond = np.array([math.radians(p.rise_lean_beyond_deg.get(n, p.rise_lean_beyond_deg.get(
+            n.removesuffix("_l").removesuffix("_r"), 0.0))) for n in info.hinges])
 
     def _feet_ok(self, s) -> bool:
         """Extension may go on: the COM and the capture point are over the feet with a margin."""
@@ -530,6 +557,9 @@ class Rise3D(_Chair3DController, K._RiseBase):
     def on_activate(self, s) -> None:
         self.phase, self.lam = "lean", 0.0
         self.q0 = np.array(s.q)
+        self.reach = 0.0
+        self.hang_s = 0.0
+        self.clear = 0.0
 
     def step(self, s) -> Command:
         dt = CONTROL_DT_S
@@ -539,13 +569,33 @@ class Rise3D(_Chair3DController, K._RiseBase):
                 self.phase, self.lam = "extend", 0.0
                 self.start = (np.array(s.q), _com_rel(s)[0])
             else:
-                self.lam = min(1.0, self.lam + p.rise_lean_rate_per_s * dt)
+                reach_rate = math.radians(p.rise_reach_rate_deg_s) * dt
+                self.hang_s = 0.0 if (s.foot_contact["l"] or s.foot_contact["r"]) else self.hang_s + dt
+                if self.hang_s <= p.rise_hang_s:
+                    self.lam = min(p.lean_progress_max, self.lam + p.rise_lean_rate_per_s * dt)
+                    if s.feet_on_ground:  # both down: the reach eases off again
+                        self.reach = max(0.0, self.reach - reach_rate)
+                else:  # both feet hang: reach them down before leaning
+                    self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + reach_rate)
                 self._blend(self.q0, self.q_lean, self.lam)
+                if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
+                    self.target += (self.lam - 1.0) * self.q_beyond
+                    np.clip(self.target, self.lo, self.hi, out=self.target)
+                if self.reach > 0.0:
+                    for i in self.i_ankle:
+                        self.target[i] = self._clip(i, self.target[i] - self.reach)
                 return Command("pd", self.target, *self.stiff)
         n = len(self.path)
         if self._feet_ok(s):  # extend only while the COM is safely over the feet
             self.lam = min(float(n), self.lam + p.rise_rate_per_s * dt)
-        return self._follow_path(s)
+        cmd = self._follow_path(s)
+        bi, bc = s.character.body_index, s.body_contact
+        if bc[bi["shank_l"]] or bc[bi["shank_r"]]:  # a calf against the seat's edge: keep the knees bent
+            self.clear = min(math.radians(p.rise_clear_max_deg), self.clear + math.radians(p.rise_clear_rate_deg_s) * dt)
+        if self.clear > 0.0:
+            for i in self.i_knee:
+                self.target[i] = self._clip(i, self.target[i] + self.clear)
+        return cmd
 
 
 _CONDITIONS = {Sit3D: sit_conditions, LeanForward3D: lean_forward_conditions, Rise3D: rise_conditions}

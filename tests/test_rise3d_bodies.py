@@ -1,0 +1,60 @@
+"""3D ``rise`` on bodies the fixed 0.45 m chair does not fit (issue 14).
+
+Short bodies (about 1.6 m and below) sit with their feet hanging a centimetre or two above the floor: the lean
+used to tip them forward off the seat with nothing under them, and once the feet reach down, their calves meet
+the seat's front edge as the knees straighten (only the feet may touch at the end). Tall bodies' feet stand
+further ahead of the seat: the full lean left the COM short of the feet. Each episode is compared with the same
+one where the one mechanism is switched off through its params field.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from stuntman.learn.episode import PerturbationBounds, PerturbedStart
+
+KIND = "skeleton3d"
+SHORT = {"height_m": 1.57, "mass_kg": 60.0, "sex": "female"}
+TALL = {"height_m": 1.95, "mass_kg": 76.0, "sex": "female"}
+
+
+def _run(body, params=None, seed=0, friction=0.8):
+    st = PerturbedStart("rise", KIND, np.random.default_rng(seed), PerturbationBounds(), params=params, body=body,
+                        floor_friction=friction)
+    seen = {"reach": 0.0, "clear": 0.0, "lean": 0.0}
+
+    def on_tick(ctrl, s):
+        seen["reach"] = max(seen["reach"], ctrl.reach)
+        seen["clear"] = max(seen["clear"], ctrl.clear)
+        if ctrl.phase == "lean":
+            seen["lean"] = max(seen["lean"], ctrl.lam)
+
+    return st.finish(on_tick), seen
+
+
+def test_a_short_body_reaches_its_feet_down_and_rises_clear_of_the_seat_edge():
+    ep, seen = _run(SHORT)
+    assert ep.label > 0, ep.reason
+    assert ep.audit_clean
+    assert seen["reach"] > math.radians(5.0), seen  # the hanging feet were pointed down to the floor
+    assert seen["clear"] > 0.0, seen  # a calf met the seat's edge and the knees stayed bent
+
+
+def test_without_the_reach_the_short_body_topples_off_the_seat():
+    ep, _ = _run(SHORT, {"rise_reach_max_deg": 0.0})
+    assert ep.label < 0
+
+
+def test_without_the_clearance_the_short_body_ends_with_a_calf_on_the_seat():
+    ep, _ = _run(SHORT, {"rise_clear_max_deg": 0.0})
+    assert ep.label < 0
+
+
+def test_a_tall_body_leans_beyond_the_keyframe_until_over_its_feet():
+    ep, seen = _run(TALL)
+    assert ep.label > 0, ep.reason
+    assert seen["lean"] > 1.0, seen
+    ep_capped, _ = _run(TALL, {"lean_progress_max": 1.0})
+    assert ep_capped.label < 0
