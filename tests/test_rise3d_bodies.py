@@ -58,3 +58,21 @@ def test_a_tall_body_leans_beyond_the_keyframe_until_over_its_feet():
     assert seen["lean"] > 1.0, seen
     ep_capped, _ = _run(TALL, {"lean_progress_max": 1.0})
     assert ep_capped.label < 0
+
+
+def test_lean_forward_on_a_short_body_reaches_its_feet_down_before_leaning():
+    def run(params=None):
+        st = PerturbedStart("lean-forward", KIND, np.random.default_rng(0), PerturbationBounds(), params=params,
+                            body=SHORT, floor_friction=0.8)
+        reach = [0.0]
+
+        def on_tick(ctrl, s):
+            reach[0] = max(reach[0], ctrl.reach)
+
+        return st.finish(on_tick), reach[0]
+
+    ep, reach = run()
+    assert ep.label > 0, ep.reason
+    assert reach > math.radians(5.0)
+    ep_off, _ = run({"rise_reach_max_deg": 0.0})
+    assert ep_off.label < 0  # with nothing under the feet the lean tips the body off the seat

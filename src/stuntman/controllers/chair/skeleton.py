@@ -93,12 +93,13 @@ class Chair3DParams(K.ChairParams):
     sit_gate_m: float = 0.04  # lowering pauses while the COM is further than this behind its reference (m) ...
     sit_lateral_gate_m: float = 0.04  # ... or the sideways capture point further than this from the feet's middle
     rise_gate_m: float = 0.02  # rising pauses unless the COM and the capture point are this far inside the feet
-    # rise's lean on a seat that is high for the body (its feet hang a centimetre or two above the floor): once
-    # neither foot has touched the ground for rise_hang_s, the lean does not advance and the ankles point the
-    # feet further down (an integral at rise_reach_rate_deg_s, at most rise_reach_max_deg; it eases off at the
-    # same rate once both feet are down); a body whose feet rest on the floor is untouched
+    # the lean of rise and of lean-forward on a seat that is high for the body (its feet hang a centimetre or two
+    # above the floor): once neither foot has touched the ground for rise_hang_s, the lean does not advance and
+    # the ankles point the feet further down (an integral at rise_reach_rate_deg_s, at most rise_reach_max_deg;
+    # it eases off at the same rate once both feet are down); a body whose feet rest on the floor is untouched
     rise_hang_s: float = 0.1
     rise_reach_rate_deg_s: float = 40.0
+    rise_reach_max_deg: float = 30.0
     # rise's lean beyond its keyframe (progress above 1.0, up to lean_progress_max, while the COM is not yet over
     # the feet: a tall body, whose feet stand further ahead of the seat): besides the extrapolated path these
     # joints move on by this much per unit of progress (deg): the trunk bends further and the feet tuck back
@@ -108,7 +109,6 @@ class Chair3DParams(K.ChairParams):
     # rise_clear_max_deg, inside balance's posture tolerance), which keeps the shanks forward, off the edge
     rise_clear_rate_deg_s: float = 20.0
     rise_clear_max_deg: float = 10.0
-    rise_reach_max_deg: float = 30.0
     # --- frontal plane (the sagittal ankle COP law and hip strategy: ChairParams) ---
     lateral_ky_rad_per_m: float = 3.0  # hip ab/adduction offset per m of lateral COM offset (rad/m), as in balance
     lateral_kv_rad_s_per_m: float = 0.8  # per m/s
@@ -344,6 +344,27 @@ class _Chair3DController(K._ChairBase):
                 self.budget_lifted_by = lifted_by
         self.i_abd = [self.idx["hip_abduction_l"], self.idx["hip_abduction_r"]]
         self.i_inv = [self.idx["ankle_inversion_l"], self.idx["ankle_inversion_r"]]
+        self.reach = 0.0  # the ankles' extra plantarflexion (rad) reaching hanging feet down to the floor
+        self.hang_s = 0.0  # how long (s) neither foot has touched the ground
+
+    def _reach_update(self, s) -> bool:
+        """Update the feet's reach (``rise_hang_s``, ``rise_reach_*``); True while the lean may advance (a foot
+        touches, or has touched within ``rise_hang_s``)."""
+        p = self.params
+        rate = math.radians(p.rise_reach_rate_deg_s) * CONTROL_DT_S
+        self.hang_s = 0.0 if (s.foot_contact["l"] or s.foot_contact["r"]) else self.hang_s + CONTROL_DT_S
+        if self.hang_s <= p.rise_hang_s:
+            if s.feet_on_ground:  # both down: the reach eases off again
+                self.reach = max(0.0, self.reach - rate)
+            return True
+        self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + rate)  # both feet hang: reach down
+        return False
+
+    def _apply_reach(self) -> None:
+        """The reach on the ankle targets (plantarflexion)."""
+        if self.reach > 0.0:
+            for i in self.i_ankle:
+                self.target[i] = self._clip(i, self.target[i] - self.reach)
 
     def _com_sagittal(self, s) -> tuple[float, float]:
         d, _, vd, _ = _com_rel(s)
@@ -438,7 +459,9 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
         tucked so the feet come down under the knees). The progress is closed-loop on the COM's margin
         inside the feet's area (heels to toes, between the ankles): it advances while the margin is below
         ``lean_hold_margin_m``, stops there and backs off beyond ``lean_back_off_margin_m``, so it holds
-        the lean (sustaining) until ``rise`` takes over.
+        the lean (sustaining) until ``rise`` takes over. While both feet hang above the floor (a short body on
+        the seat: neither foot touching for ``rise_hang_s``) it does not lean on but points the feet down
+        (``rise_reach_*``, as ``rise``) until they touch.
 
     Pre-conditions
         ``R(q_t)``: commanded ("lean-forward"). ``C_e``: seated. ``C_b``: |COM vel| < ``slow_com_speed_m_s``.
@@ -455,7 +478,8 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
 
     Parameters
         ``Chair3DParams`` (file ``lean-forward-3d.json``): ``rise_lean_deg``, ``rise_lean_rate_per_s``,
-        ``lean_hold_margin_m``, ``lean_back_off_margin_m``, ``stiff_gains``.
+        ``lean_hold_margin_m``, ``lean_back_off_margin_m``, ``lean_progress_max``, ``rise_hang_s``,
+        ``rise_reach_*``, ``stiff_gains``.
 
     Source
         Paper section 6.3 (the 2D sequence's lean-forward).
@@ -472,6 +496,25 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
     @staticmethod
     def _lean_settings(p) -> tuple:
         return p.rise_lean_deg, p.rise_lean_rate_per_s, p.lean_hold_margin_m, p.lean_back_off_margin_m
+
+    def on_activate(self, s) -> None:
+        super().on_activate(s)
+        self.reach, self.hang_s = 0.0, 0.0
+
+    def step(self, s) -> Command:
+        """``_LeanForwardBase``'s lean, which does not advance while both feet hang (they reach down)."""
+        margin = self._feet_margin(s)
+        may_lean = self._reach_update(s)
+        if margin < self.hold_margin:
+            if may_lean:
+                self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * CONTROL_DT_S)
+        elif margin > self.back_off_margin:
+            self.lam = max(0.0, self.lam - self.lean_rate * CONTROL_DT_S)
+        self._blend(self.q0, self.q_lean, self.lam)
+        if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
+            np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
+        self._apply_reach()
+        return Command("pd", self.target, *self.stiff)
 
 
 class Rise3D(_Chair3DController, K._RiseBase):
@@ -540,8 +583,6 @@ class Rise3D(_Chair3DController, K._RiseBase):
         self.phase, self.lam = "lean", 0.0
         self.q0 = self.q_stand.copy()
         self.start = (self.q_stand.copy(), p.stand_ref_ahead_m)
-        self.reach = 0.0  # the ankles' extra plantarflexion (rad) reaching the feet down to the floor
-        self.hang_s = 0.0  # how long (s) neither foot has touched the ground
         self.clear = 0.0  # the knees' flexion (rad) keeping the shanks off the seat's edge
         self.i_knee = [self.idx["knee_flexion_l"], self.idx["knee_flexion_r"]]
         self.q_beyond = np.array([math.radians(p.rise_lean_beyond_deg.get(n, p.rise_lean_beyond_deg.get(
@@ -569,21 +610,13 @@ class Rise3D(_Chair3DController, K._RiseBase):
                 self.phase, self.lam = "extend", 0.0
                 self.start = (np.array(s.q), _com_rel(s)[0])
             else:
-                reach_rate = math.radians(p.rise_reach_rate_deg_s) * dt
-                self.hang_s = 0.0 if (s.foot_contact["l"] or s.foot_contact["r"]) else self.hang_s + dt
-                if self.hang_s <= p.rise_hang_s:
+                if self._reach_update(s):  # (both feet hanging: reach them down before leaning)
                     self.lam = min(p.lean_progress_max, self.lam + p.rise_lean_rate_per_s * dt)
-                    if s.feet_on_ground:  # both down: the reach eases off again
-                        self.reach = max(0.0, self.reach - reach_rate)
-                else:  # both feet hang: reach them down before leaning
-                    self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + reach_rate)
                 self._blend(self.q0, self.q_lean, self.lam)
                 if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
                     self.target += (self.lam - 1.0) * self.q_beyond
                     np.clip(self.target, self.lo, self.hi, out=self.target)
-                if self.reach > 0.0:
-                    for i in self.i_ankle:
-                        self.target[i] = self._clip(i, self.target[i] - self.reach)
+                self._apply_reach()
                 return Command("pd", self.target, *self.stiff)
         n = len(self.path)
         if self._feet_ok(s):  # extend only while the COM is safely over the feet
