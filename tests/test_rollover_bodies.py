@@ -1,4 +1,4 @@
-"""``rollover`` on drawn bodies (issue 14): the landing's ways out of a stuck arm.
+"""``rollover`` on drawn bodies (issue 14): the landing's ways out of a stuck arm or a leg left across.
 
 With the weaker shoulders of the female strength table (0.61 of a male's of the same size) the arm left overhead
 by the roll cannot lever the chest up over itself on the direct way down, or drags along the floor and twists the
@@ -55,3 +55,13 @@ def test_the_default_body_lands_without_sweeping():
         ep, phases = _run(np.random.default_rng(seed))
         assert ep.label > 0, (seed, ep.reason)
         assert "sweep" not in phases, (seed, phases)
+
+
+def test_a_leg_left_across_is_spread_and_the_roll_ends_straight():
+    # trial 15 of `evaluate rollover --vary --seed 1` (a 1.72 m, 66 kg woman on a 0.71 friction floor): she came to
+    # rest with her left hip adducted 16 deg (past the post-condition's -12) and stayed there
+    ss = np.random.SeedSequence(1).spawn(40)[15]
+    bf = BodyFloorDistribution().sample_for(ss)
+    ep, phases = _run(np.random.default_rng(ss), bf.character_kwargs(), bf.friction)
+    assert "spread" in phases, phases
+    assert ep.label > 0, (ep.reason, phases)

@@ -7,10 +7,10 @@ tuning spec ``rollover`` of ``stuntman tune``). Also ``supine_config``, the supi
 scenarios and of ``kip``.
 
 Status (``stuntman evaluate rollover --trials 20``, pushes U[0, 40] N): 20/20. Over drawn bodies and floors
-(``--vary --trials 40``): seed 0 38/40, seed 1 39/40 (25/40 and 25/40 before the landing's "sweep" and the "free"
-fix; every failure was a female body: her shoulders, 0.61 as strong as a male's of her size, could not lever the
-chest up over the arm left overhead, or dragged it along the floor and twisted the trunk). Still failing: two
-light women on slippery floors whose left hip comes to rest adducted past ``straight_hip_abd_deg``.
+(``--vary --trials 40``): seed 0 40/40, seed 1 40/40 (25/40 and 25/40 before the landing's "sweep", "spread" and
+the "free" fix; every failure was a female body: her shoulders, 0.61 as strong as a male's of her size, could not
+lever the chest up over the arm left overhead, or dragged it along the floor and twisted the trunk; or, on
+slippery floors, her left hip came to rest adducted past ``straight_hip_abd_deg``).
 
 Its params file (``params/rollover.json``) lands the roll with hips 25 and knees 40 deg flexed (the landing of
 ``supine-to-standing``, the posture ``prone-to-standing`` starts well from) instead of the straight-legged
@@ -104,6 +104,12 @@ class RolloverParams(Params):
     roll_sweep_out_tol_deg: float = 20.0  # out sideways: abduction within this of roll_sweep_abd_deg
     roll_sweep_max_s: float = 3.0
     roll_sweep_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
+    # "spread": at rest with a hip adducted past ``straight_hip_abd_deg`` (legs crossing), that leg is abducted to
+    # ``roll_spread_abd_deg`` (gains ``roll_sweep_gains``) until it is ``roll_spread_done_deg`` inside the limit, then
+    # "land" again
+    roll_spread_abd_deg: float = 10.0
+    roll_spread_done_deg: float = 4.0
+    roll_spread_max_s: float = 1.5
     # post-condition: prone, extended and fairly straight, at rest
     straight_hip_flex_deg: tuple[float, float] = (-20.0, 30.0)
     straight_knee_max_deg: float = 35.0
@@ -175,8 +181,10 @@ class Rollover(KeyframeFSM):
         shoulder flexion that stops coming down (less than ``roll_sweep_progress_deg`` in
         ``roll_sweep_stall_s``), or while the waist is twisted past ``straight_waist_rot_max_deg`` (the arm
         dragged along the floor turns the chest), is swept out sideways along the floor ("sweep": abducted to
-        ``roll_sweep_abd_deg``), brought down there ("sweep_down") and the body lands again. The reference
-        body's arm comes down the direct way, so its runs never enter these phases.
+        ``roll_sweep_abd_deg``), brought down there ("sweep_down") and the body lands again. At rest with a hip
+        adducted past ``straight_hip_abd_deg`` (a leg across), "spread" abducts that leg to
+        ``roll_spread_abd_deg`` and the body lands again. The reference body's arm comes down the direct way and
+        its legs rest apart, so its runs never enter these phases.
 
     Pre-conditions
         ``C_e``: lying supine or on a side (``orientation`` "supine" or "side" and ``lying``; from a side it
@@ -194,7 +202,7 @@ class Rollover(KeyframeFSM):
     Expected performance (failure test)
         Fails when the body gets up off the ground (pelvis above ``roll_fail_pelvis_m``: something pushed it), when a phase
         outlasts its safeguard (``roll_prep_max_s``, ``roll_over_max_s``: the roll stalled, e.g. pinned
-        by a push; ``roll_free_max_s``, ``roll_sweep_max_s``), or when it rolls back to supine after having reached its side on its
+        by a push; ``roll_free_max_s``, ``roll_sweep_max_s``, ``roll_spread_max_s``), or when it rolls back to supine after having reached its side on its
         last attempt (``roll_attempts``: a roll that falls back relaxes until still, then starts again from the coil); and when
         ``time_budget_s`` passes.
 
@@ -246,6 +254,9 @@ class Rollover(KeyframeFSM):
         self.flex_above = math.radians(p.straight_shoulder_flex_deg[1])
         self.arm_ref: dict[str, tuple[float, float]] = {}  # arm -> (shoulder flexion, time) of its last progress
         self.twist_max = math.radians(p.straight_waist_rot_max_deg)
+        self.q_spread = self.q_land.copy()
+        self.spread_legs: list[str] = []
+        self.adducted_below = math.radians(p.straight_hip_abd_deg[0])
         self.max_reached_side = False
         self.attempts = 1
         rolled_back = Condition("not_rolled_back_to_supine", "C_e",
@@ -273,7 +284,8 @@ class Rollover(KeyframeFSM):
         t = s.t - self.t_phase
         return ((self.phase == "prep" and t > p.roll_prep_max_s) or (self.phase == "over" and t > p.roll_over_max_s)
                 or (self.phase == "free" and t > p.roll_free_max_s) or (self.phase == "reset" and t > p.roll_reset_max_s)
-                or (self.phase in ("sweep", "sweep_down") and t > p.roll_sweep_max_s))
+                or (self.phase in ("sweep", "sweep_down") and t > p.roll_sweep_max_s)
+                or (self.phase == "spread" and t > p.roll_spread_max_s))
 
     def _stalled_arms(self, s) -> list[str]:
         """The arms still above the post-condition's shoulder flexion that have come down less than
@@ -329,6 +341,20 @@ class Rollover(KeyframeFSM):
                 for x in pinned:
                     self.q_free[self.idx[f"shoulder_abduction_{x}"]] = math.radians(p.roll_free_abd_deg)
                     self.q_free[self.idx[f"shoulder_flexion_{x}"]] = math.radians(p.roll_free_flex_deg)
+            else:
+                crossed = [x for x in "lr" if s.q[self.idx[f"hip_abduction_{x}"]] < self.adducted_below]
+                if crossed:  # came to rest with a leg across: spread it, then land again
+                    self._go("spread", s)
+                    self.spread_legs = crossed
+                    self.q_spread[:] = self.q_land
+                    for x in crossed:
+                        self.q_spread[self.idx[f"hip_abduction_{x}"]] = math.radians(p.roll_spread_abd_deg)
+        if self.phase == "spread":
+            done = self.adducted_below + math.radians(p.roll_spread_done_deg)
+            if all(s.q[self.idx[f"hip_abduction_{x}"]] > done for x in self.spread_legs):
+                self._go("land", s)
+            else:
+                return Command("pd", self.q_spread, self.kp_sweep, self.kv_sweep)
         if self.phase == "land" and self.phase_time(s) > p.roll_land_medium_s:
             stalled = self._stalled_arms(s)
             if stalled:  # an arm stuck overhead: sweep it out sideways along the floor, then down
