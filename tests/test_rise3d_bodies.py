@@ -76,3 +76,12 @@ def test_lean_forward_on_a_short_body_reaches_its_feet_down_before_leaning():
     assert reach > math.radians(5.0)
     ep_off, _ = run({"rise_reach_max_deg": 0.0})
     assert ep_off.label < 0  # with nothing under the feet the lean tips the body off the seat
+
+
+def test_lean_forward_on_a_tall_body_bends_the_trunk_on_beyond_the_keyframe():
+    def run(params=None):
+        return PerturbedStart("lean-forward", KIND, np.random.default_rng(0), PerturbationBounds(), params=params,
+                              body=TALL, floor_friction=0.8).finish()
+
+    assert run().label > 0
+    assert run({"lean_forward_beyond": False}).label < 0  # the extrapolated lean alone leaves the COM short
