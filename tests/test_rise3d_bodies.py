@@ -85,3 +85,15 @@ def test_lean_forward_on_a_tall_body_bends_the_trunk_on_beyond_the_keyframe():
 
     assert run().label > 0
     assert run({"lean_forward_beyond": False}).label < 0  # the extrapolated lean alone leaves the COM short
+
+
+def test_feet_that_reached_down_one_at_a_time_end_the_lean_once_the_com_is_over_them():
+    # trial 21 of `evaluate rise --vary --seed 1` (a 1.56 m, 60 kg woman): one foot touched, the lean went on
+    # waiting for the second until the COM was far ahead, and the rise fell forward over the toes
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    ss = np.random.SeedSequence(1).spawn(40)[21]
+    bf = BodyFloorDistribution().sample_for(ss)
+    ep = PerturbedStart("rise", KIND, np.random.default_rng(ss), PerturbationBounds(), body=bf.character_kwargs(),
+                        floor_friction=bf.friction).finish()
+    assert ep.label > 0, ep.reason

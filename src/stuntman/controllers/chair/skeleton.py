@@ -234,6 +234,12 @@ def _stance_width(s) -> float:
     return math.hypot(al[0] - ar[0], al[1] - ar[1])
 
 
+def _stance_margin(s) -> float:
+    """``_feet_margin`` from the ankle positions alone, whichever feet touch."""
+    d, l, _, _ = _com_rel(s)
+    return min(d - s.info.foot_heel_x, s.info.foot_toe_x - d, 0.5 * _stance_width(s) - abs(l))
+
+
 def _feet_margin(s) -> float:
     """Signed distance (m) of the COM's projection inside the feet's area: along the heading between the
     heels and the toes, sideways between the ankles (from the ankle positions and the foot geometry, so
@@ -542,7 +548,8 @@ class Rise3D(_Chair3DController, K._RiseBase):
         their support polygon (a sensed state; the lean blend only stops it at full lean as a limit). A tall
         body may lean on beyond the keyframe (``lean_progress_max``, the extra ``rise_lean_beyond_deg``); a
         short body whose feet hang above the floor (neither foot touching for ``rise_hang_s``) does not lean
-        but points its feet down (``rise_reach_*``) until they touch.
+        but points its feet down (``rise_reach_*``) until they touch; its lean also ends once one foot
+        touches with the COM over the stance (the extension waits for the other).
         ``extend``: hips and knees extend through ``rise_mid_deg`` and ``rise_high_deg`` to ``stand``
         (``rise_rate_per_s`` per segment), progressing only while both feet are down and the COM and the
         capture point are ``rise_gate_m`` inside the feet; the ankles drive the COM toward each keyframe's
@@ -620,7 +627,11 @@ class Rise3D(_Chair3DController, K._RiseBase):
         dt = CONTROL_DT_S
         p = self.params
         if self.phase == "lean":
-            if _feet_margin(s) > p.lean_done_margin_m:
+            # feet that had to reach down may touch one at a time: once one does and the COM is over the stance,
+            # the lean ends (the extension then waits for both feet)
+            reached_over = (self.reach > 0.0 and (s.foot_contact["l"] or s.foot_contact["r"])
+                            and _stance_margin(s) > p.lean_done_margin_m)
+            if reached_over or _feet_margin(s) > p.lean_done_margin_m:
                 self.phase, self.lam = "extend", 0.0
                 self.start = (np.array(s.q), _com_rel(s)[0])
             else:
