@@ -84,7 +84,7 @@ def test_lean_forward_on_a_tall_body_bends_the_trunk_on_beyond_the_keyframe():
                               body=TALL, floor_friction=0.8).finish()
 
     assert run().label > 0
-    assert run({"lean_forward_beyond": False}).label < 0  # the extrapolated lean alone leaves the COM short
+    assert run({"lean_forward_beyond_deg": {}}).label < 0  # the extrapolated lean alone leaves the COM short
 
 
 def test_feet_that_reached_down_one_at_a_time_end_the_lean_once_the_com_is_over_them():

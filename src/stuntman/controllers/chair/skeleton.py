@@ -104,7 +104,8 @@ class Chair3DParams(K.ChairParams):
     # the feet: a tall body, whose feet stand further ahead of the seat): besides the extrapolated path these
     # joints move on by this much per unit of progress (deg): the trunk bends further and the feet tuck back
     rise_lean_beyond_deg: FrozenMap = FrozenMap({"waist_flexion": 40.0})
-    lean_forward_beyond: bool = True  # lean-forward's lean beyond its keyframe adds rise_lean_beyond_deg too
+    # lean-forward's lean beyond its keyframe: the same, its own amounts (deg per unit of progress beyond 1.0)
+    lean_forward_beyond_deg: FrozenMap = FrozenMap({"waist_flexion": 20.0})
     # rise's extension when a shank touches something (a short body, whose calves meet the seat's front edge as
     # the knees straighten): the knee targets stay flexed by an integral at rise_clear_rate_deg_s (at most
     # rise_clear_max_deg, inside balance's posture tolerance), which keeps the shanks forward, off the edge
@@ -312,9 +313,8 @@ def rise_conditions(p: Chair3DParams) -> tuple[Condition, Condition, Condition, 
     return pre, k.shared.balance_pre, k.common_perf & k.not_falling_back, None
 
 
-def _beyond_vector(info, p: Chair3DParams) -> np.ndarray:
-    """``rise_lean_beyond_deg`` as a per-hinge vector (rad; a name without side applies to both sides)."""
-    m = p.rise_lean_beyond_deg
+def _beyond_vector(info, m) -> np.ndarray:
+    """A ``*_beyond_deg`` map as a per-hinge vector (rad; a name without side applies to both sides)."""
     return np.array([math.radians(m.get(n, m.get(n.removesuffix("_l").removesuffix("_r"), 0.0)))
                      for n in info.hinges])
 
@@ -476,7 +476,7 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
         the lean (sustaining) until ``rise`` takes over. While both feet hang above the floor (a short body on
         the seat: neither foot touching for ``rise_hang_s``) it does not lean on but points the feet down
         (``rise_reach_*``, as ``rise``) until they touch. Beyond its keyframe (a tall body) the trunk bends on
-        by ``rise_lean_beyond_deg`` as in ``rise`` (``lean_forward_beyond``).
+        by ``lean_forward_beyond_deg`` (as ``rise`` by ``rise_lean_beyond_deg``).
 
     Pre-conditions
         ``R(q_t)``: commanded ("lean-forward"). ``C_e``: seated. ``C_b``: |COM vel| < ``slow_com_speed_m_s``.
@@ -494,7 +494,7 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
     Parameters
         ``Chair3DParams`` (file ``lean-forward-3d.json``): ``rise_lean_deg``, ``rise_lean_rate_per_s``,
         ``lean_hold_margin_m``, ``lean_back_off_margin_m``, ``lean_progress_max``, ``rise_hang_s``,
-        ``rise_reach_*``, ``rise_lean_beyond_deg``, ``lean_forward_beyond``, ``stiff_gains``.
+        ``rise_reach_*``, ``lean_forward_beyond_deg``, ``stiff_gains``.
 
     Source
         Paper section 6.3 (the 2D sequence's lean-forward).
@@ -514,7 +514,7 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
 
     def __init__(self, info, params=None):
         super().__init__(info, params)
-        self.q_beyond = _beyond_vector(info, self.params)
+        self.q_beyond = _beyond_vector(info, self.params.lean_forward_beyond_deg)
 
     def on_activate(self, s) -> None:
         super().on_activate(s)
@@ -531,8 +531,7 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
             self.lam = max(0.0, self.lam - self.lean_rate * CONTROL_DT_S)
         self._blend(self.q0, self.q_lean, self.lam)
         if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
-            if self.params.lean_forward_beyond:
-                self.target += (self.lam - 1.0) * self.q_beyond
+            self.target += (self.lam - 1.0) * self.q_beyond
             np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
         self._apply_reach()
         return Command("pd", self.target, *self.stiff)
@@ -607,7 +606,7 @@ class Rise3D(_Chair3DController, K._RiseBase):
         self.start = (self.q_stand.copy(), p.stand_ref_ahead_m)
         self.clear = 0.0  # the knees' flexion (rad) keeping the shanks off the seat's edge
         self.i_knee = [self.idx["knee_flexion_l"], self.idx["knee_flexion_r"]]
-        self.q_beyond = _beyond_vector(info, p)
+        self.q_beyond = _beyond_vector(info, p.rise_lean_beyond_deg)
 
     def _feet_ok(self, s) -> bool:
         """Extension may go on: the COM and the capture point are over the feet with a margin."""
