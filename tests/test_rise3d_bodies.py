@@ -97,3 +97,15 @@ def test_feet_that_reached_down_one_at_a_time_end_the_lean_once_the_com_is_over_
     ep = PerturbedStart("rise", KIND, np.random.default_rng(ss), PerturbationBounds(), body=bf.character_kwargs(),
                         floor_friction=bf.friction).finish()
     assert ep.label > 0, ep.reason
+
+
+def test_lean_forward_holds_once_the_com_is_over_feet_still_reaching_down():
+    # trial 39 of `evaluate lean-forward --vary --seed 1` (a 1.61 m, 68 kg woman): her feet touched on and off,
+    # so the margin inside them was never known and the lean went on until she toppled forward off the seat
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    ss = np.random.SeedSequence(1).spawn(40)[39]
+    bf = BodyFloorDistribution().sample_for(ss)
+    ep = PerturbedStart("lean-forward", KIND, np.random.default_rng(ss), PerturbationBounds(),
+                        body=bf.character_kwargs(), floor_friction=bf.friction).finish()
+    assert ep.label > 0, ep.reason

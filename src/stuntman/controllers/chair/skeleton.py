@@ -475,7 +475,8 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
         ``lean_hold_margin_m``, stops there and backs off beyond ``lean_back_off_margin_m``, so it holds
         the lean (sustaining) until ``rise`` takes over. While both feet hang above the floor (a short body on
         the seat: neither foot touching for ``rise_hang_s``) it does not lean on but points the feet down
-        (``rise_reach_*``, as ``rise``) until they touch. Beyond its keyframe (a tall body) the trunk bends on
+        (``rise_reach_*``, as ``rise``) until they touch; while they reach and are not both down, the margin
+        it holds at is the COM's inside the stance (ankle positions). Beyond its keyframe (a tall body) the trunk bends on
         by ``lean_forward_beyond_deg`` (as ``rise`` by ``rise_lean_beyond_deg``).
 
     Pre-conditions
@@ -523,6 +524,8 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
     def step(self, s) -> Command:
         """``_LeanForwardBase``'s lean, which does not advance while both feet hang (they reach down)."""
         margin = self._feet_margin(s)
+        if self.reach > 0.0 and margin == -math.inf:  # feet reaching down, not both on the floor yet: the lean
+            margin = _stance_margin(s)  # holds once the COM is over the stance they will stand on
         may_lean = self._reach_update(s)
         if margin < self.hold_margin:
             if may_lean:
