@@ -95,7 +95,8 @@ class RolloverParams(Params):
     roll_free_flex_deg: float = 60.0  # shoulder flexion of the arm being drawn out
     # "sweep": an arm left overhead after the landing (shoulder flexion above ``straight_shoulder_flex_deg``) that
     # comes down less than ``roll_sweep_progress_deg`` in ``roll_sweep_stall_s`` (too weak to lever the chest up
-    # over it, the direct way down), or while the waist is twisted past ``straight_waist_rot_max_deg``, is swept
+    # over it, the direct way down), or while the waist has been twisted past ``roll_sweep_twist_deg`` for
+    # ``roll_sweep_twist_s``, is swept
     # along the floor instead: abducted to ``roll_sweep_abd_deg`` (out sideways, flexion held), then its flexion
     # brought down there, then "land" again (gains ``roll_sweep_gains``)
     roll_sweep_stall_s: float = 0.5
@@ -103,6 +104,8 @@ class RolloverParams(Params):
     roll_sweep_abd_deg: float = 90.0
     roll_sweep_out_tol_deg: float = 20.0  # out sideways: abduction within this of roll_sweep_abd_deg
     roll_sweep_max_s: float = 3.0
+    roll_sweep_twist_deg: float = 15.0  # "twisted" (the second trigger): |waist rotation| above this ...
+    roll_sweep_twist_s: float = 0.2  # ... for this long
     roll_sweep_gains: tuple[GainRow, ...] = (GainRow("*", 4.0, 0.15),)
     # "spread": at rest with a hip adducted past ``straight_hip_abd_deg`` (legs crossing), that leg is abducted to
     # ``roll_spread_abd_deg`` (gains ``roll_sweep_gains``) until it is ``roll_spread_done_deg`` inside the limit, then
@@ -179,7 +182,8 @@ class Rollover(KeyframeFSM):
         If it comes to rest lying on an arm (shoulder adducted under the trunk), "free" draws that arm
         out sideways (``roll_free_*``, soft gains) and lands again. An arm still above the post-condition's
         shoulder flexion that stops coming down (less than ``roll_sweep_progress_deg`` in
-        ``roll_sweep_stall_s``), or while the waist is twisted past ``straight_waist_rot_max_deg`` (the arm
+        ``roll_sweep_stall_s``), or while the waist has been twisted past ``roll_sweep_twist_deg`` for
+        ``roll_sweep_twist_s`` (the arm
         dragged along the floor turns the chest), is swept out sideways along the floor ("sweep": abducted to
         ``roll_sweep_abd_deg``), brought down there ("sweep_down") and the body lands again. At rest with a hip
         adducted past ``straight_hip_abd_deg`` (a leg across), "spread" abducts that leg to
@@ -253,7 +257,8 @@ class Rollover(KeyframeFSM):
         self.sweep_arms: list[str] = []
         self.flex_above = math.radians(p.straight_shoulder_flex_deg[1])
         self.arm_ref: dict[str, tuple[float, float]] = {}  # arm -> (shoulder flexion, time) of its last progress
-        self.twist_max = math.radians(p.straight_waist_rot_max_deg)
+        self.twist_max = math.radians(p.roll_sweep_twist_deg)
+        self.twist_since: float | None = None  # since when the waist has been twisted past roll_sweep_twist_deg
         self.q_spread = self.q_land.copy()
         self.spread_legs: list[str] = []
         self.adducted_below = math.radians(p.straight_hip_abd_deg[0])
@@ -292,7 +297,12 @@ class Rollover(KeyframeFSM):
         ``roll_sweep_progress_deg`` in the last ``roll_sweep_stall_s`` (progress is tracked per arm)."""
         p = self.params
         out = []
-        twisted = abs(float(s.q[self.idx["waist_rotation"]])) > self.twist_max
+        if abs(float(s.q[self.idx["waist_rotation"]])) > self.twist_max:
+            if self.twist_since is None or self.twist_since < self.t_phase:
+                self.twist_since = s.t
+        else:
+            self.twist_since = None
+        twisted = self.twist_since is not None and s.t - self.twist_since > p.roll_sweep_twist_s
         for x in "lr":
             f = float(s.q[self.idx[f"shoulder_flexion_{x}"]])
             ref = self.arm_ref.get(x)
