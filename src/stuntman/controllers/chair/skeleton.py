@@ -93,6 +93,24 @@ class Chair3DParams(K.ChairParams):
     sit_gate_m: float = 0.04  # lowering pauses while the COM is further than this behind its reference (m) ...
     sit_lateral_gate_m: float = 0.04  # ... or the sideways capture point further than this from the feet's middle
     rise_gate_m: float = 0.02  # rising pauses unless the COM and the capture point are this far inside the feet
+    # the lean of rise and of lean-forward on a seat that is high for the body (its feet hang a centimetre or two
+    # above the floor): once neither foot has touched the ground for rise_hang_s, the lean does not advance and
+    # the ankles point the feet further down (an integral at rise_reach_rate_deg_s, at most rise_reach_max_deg;
+    # it eases off at the same rate once both feet are down); a body whose feet rest on the floor is untouched
+    rise_hang_s: float = 0.1
+    rise_reach_rate_deg_s: float = 40.0
+    rise_reach_max_deg: float = 30.0
+    # rise's lean beyond its keyframe (progress above 1.0, up to lean_progress_max, while the COM is not yet over
+    # the feet: a tall body, whose feet stand further ahead of the seat): besides the extrapolated path these
+    # joints move on by this much per unit of progress (deg): the trunk bends further and the feet tuck back
+    rise_lean_beyond_deg: FrozenMap = FrozenMap({"waist_flexion": 40.0})
+    # lean-forward's lean beyond its keyframe: the same, its own amounts (deg per unit of progress beyond 1.0)
+    lean_forward_beyond_deg: FrozenMap = FrozenMap({"waist_flexion": 20.0})
+    # rise's extension when a shank touches something (a short body, whose calves meet the seat's front edge as
+    # the knees straighten): the knee targets stay flexed by an integral at rise_clear_rate_deg_s (at most
+    # rise_clear_max_deg, inside balance's posture tolerance), which keeps the shanks forward, off the edge
+    rise_clear_rate_deg_s: float = 20.0
+    rise_clear_max_deg: float = 10.0
     # --- frontal plane (the sagittal ankle COP law and hip strategy: ChairParams) ---
     lateral_ky_rad_per_m: float = 3.0  # hip ab/adduction offset per m of lateral COM offset (rad/m), as in balance
     lateral_kv_rad_s_per_m: float = 0.8  # per m/s
@@ -217,6 +235,12 @@ def _stance_width(s) -> float:
     return math.hypot(al[0] - ar[0], al[1] - ar[1])
 
 
+def _stance_margin(s) -> float:
+    """``_feet_margin`` from the ankle positions alone, whichever feet touch."""
+    d, l, _, _ = _com_rel(s)
+    return min(d - s.info.foot_heel_x, s.info.foot_toe_x - d, 0.5 * _stance_width(s) - abs(l))
+
+
 def _feet_margin(s) -> float:
     """Signed distance (m) of the COM's projection inside the feet's area: along the heading between the
     heels and the toes, sideways between the ankles (from the ankle positions and the foot geometry, so
@@ -289,6 +313,12 @@ def rise_conditions(p: Chair3DParams) -> tuple[Condition, Condition, Condition, 
     return pre, k.shared.balance_pre, k.common_perf & k.not_falling_back, None
 
 
+def _beyond_vector(info, m) -> np.ndarray:
+    """A ``*_beyond_deg`` map as a per-hinge vector (rad; a name without side applies to both sides)."""
+    return np.array([math.radians(m.get(n, m.get(n.removesuffix("_l").removesuffix("_r"), 0.0)))
+                     for n in info.hinges])
+
+
 # --- the controllers ---------------------------------------------------------------------------------------
 class _Chair3DController(K._ChairBase):
     """Shared machinery (chair.common) in the heading frame, plus frontal-plane balance and a time budget
@@ -328,6 +358,27 @@ class _Chair3DController(K._ChairBase):
                 self.budget_lifted_by = lifted_by
         self.i_abd = [self.idx["hip_abduction_l"], self.idx["hip_abduction_r"]]
         self.i_inv = [self.idx["ankle_inversion_l"], self.idx["ankle_inversion_r"]]
+        self.reach = 0.0  # the ankles' extra plantarflexion (rad) reaching hanging feet down to the floor
+        self.hang_s = 0.0  # how long (s) neither foot has touched the ground
+
+    def _reach_update(self, s) -> bool:
+        """Update the feet's reach (``rise_hang_s``, ``rise_reach_*``); True while the lean may advance (a foot
+        touches, or has touched within ``rise_hang_s``)."""
+        p = self.params
+        rate = math.radians(p.rise_reach_rate_deg_s) * CONTROL_DT_S
+        self.hang_s = 0.0 if (s.foot_contact["l"] or s.foot_contact["r"]) else self.hang_s + CONTROL_DT_S
+        if self.hang_s <= p.rise_hang_s:
+            if s.feet_on_ground:  # both down: the reach eases off again
+                self.reach = max(0.0, self.reach - rate)
+            return True
+        self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + rate)  # both feet hang: reach down
+        return False
+
+    def _apply_reach(self) -> None:
+        """The reach on the ankle targets (plantarflexion)."""
+        if self.reach > 0.0:
+            for i in self.i_ankle:
+                self.target[i] = self._clip(i, self.target[i] - self.reach)
 
     def _com_sagittal(self, s) -> tuple[float, float]:
         d, _, vd, _ = _com_rel(s)
@@ -422,7 +473,11 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
         tucked so the feet come down under the knees). The progress is closed-loop on the COM's margin
         inside the feet's area (heels to toes, between the ankles): it advances while the margin is below
         ``lean_hold_margin_m``, stops there and backs off beyond ``lean_back_off_margin_m``, so it holds
-        the lean (sustaining) until ``rise`` takes over.
+        the lean (sustaining) until ``rise`` takes over. While both feet hang above the floor (a short body on
+        the seat: neither foot touching for ``rise_hang_s``) it does not lean on but points the feet down
+        (``rise_reach_*``, as ``rise``) until they touch; while they reach and are not both down, the margin
+        it holds at is the COM's inside the stance (ankle positions). Beyond its keyframe (a tall body) the trunk bends on
+        by ``lean_forward_beyond_deg`` (as ``rise`` by ``rise_lean_beyond_deg``).
 
     Pre-conditions
         ``R(q_t)``: commanded ("lean-forward"). ``C_e``: seated. ``C_b``: |COM vel| < ``slow_com_speed_m_s``.
@@ -439,7 +494,8 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
 
     Parameters
         ``Chair3DParams`` (file ``lean-forward-3d.json``): ``rise_lean_deg``, ``rise_lean_rate_per_s``,
-        ``lean_hold_margin_m``, ``lean_back_off_margin_m``, ``stiff_gains``.
+        ``lean_hold_margin_m``, ``lean_back_off_margin_m``, ``lean_progress_max``, ``rise_hang_s``,
+        ``rise_reach_*``, ``lean_forward_beyond_deg``, ``stiff_gains``.
 
     Source
         Paper section 6.3 (the 2D sequence's lean-forward).
@@ -457,6 +513,32 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
     def _lean_settings(p) -> tuple:
         return p.rise_lean_deg, p.rise_lean_rate_per_s, p.lean_hold_margin_m, p.lean_back_off_margin_m
 
+    def __init__(self, info, params=None):
+        super().__init__(info, params)
+        self.q_beyond = _beyond_vector(info, self.params.lean_forward_beyond_deg)
+
+    def on_activate(self, s) -> None:
+        super().on_activate(s)
+        self.reach, self.hang_s = 0.0, 0.0
+
+    def step(self, s) -> Command:
+        """``_LeanForwardBase``'s lean, which does not advance while both feet hang (they reach down)."""
+        margin = self._feet_margin(s)
+        if self.reach > 0.0 and margin == -math.inf:  # feet reaching down, not both on the floor yet: the lean
+            margin = _stance_margin(s)  # holds once the COM is over the stance they will stand on
+        may_lean = self._reach_update(s)
+        if margin < self.hold_margin:
+            if may_lean:
+                self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * CONTROL_DT_S)
+        elif margin > self.back_off_margin:
+            self.lam = max(0.0, self.lam - self.lean_rate * CONTROL_DT_S)
+        self._blend(self.q0, self.q_lean, self.lam)
+        if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
+            self.target += (self.lam - 1.0) * self.q_beyond
+            np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
+        self._apply_reach()
+        return Command("pd", self.target, *self.stiff)
+
 
 class Rise3D(_Chair3DController, K._RiseBase):
     """``rise`` [BendToStand] on skeleton3d: from sitting on a chair, lean forward and rise to standing.
@@ -465,13 +547,18 @@ class Rise3D(_Chair3DController, K._RiseBase):
         ``lean``: seated, the targets blend toward ``rise_lean_deg`` (hips and waist flex, arms forward,
         knees tucked so the feet come down flat under the knees) at ``rise_lean_rate_per_s``; the phase
         ends when both feet are on the ground and the COM's projection lies ``lean_done_margin_m`` inside
-        their support polygon (a sensed state; the lean blend only stops it at full lean as a limit).
+        their support polygon (a sensed state; the lean blend only stops it at full lean as a limit). A tall
+        body may lean on beyond the keyframe (``lean_progress_max``, the extra ``rise_lean_beyond_deg``); a
+        short body whose feet hang above the floor (neither foot touching for ``rise_hang_s``) does not lean
+        but points its feet down (``rise_reach_*``) until they touch; its lean also ends once one foot
+        touches with the COM over the stance (the extension waits for the other).
         ``extend``: hips and knees extend through ``rise_mid_deg`` and ``rise_high_deg`` to ``stand``
         (``rise_rate_per_s`` per segment), progressing only while both feet are down and the COM and the
         capture point are ``rise_gate_m`` inside the feet; the ankles drive the COM toward each keyframe's
         reference over the feet, the hip strategy adds trunk lean when it falls behind, and the frontal-plane
-        strategy keeps the COM between the feet. Standing, the ankles balance it until ``balance``'s
-        pre-conditions hold; it then hands over (a transition controller).
+        strategy keeps the COM between the feet. While a shank touches something (a short body's calves at
+        the seat's front edge) the knees stay bent by up to ``rise_clear_max_deg``. Standing, the ankles
+        balance it until ``balance``'s pre-conditions hold; it then hands over (a transition controller).
 
     Pre-conditions
         ``C_e``: seated (pelvis or a thigh on the seat, hip joint over it). ``C_b``: |COM vel| <
@@ -495,6 +582,7 @@ class Rise3D(_Chair3DController, K._RiseBase):
     Parameters
         ``Chair3DParams`` (file ``rise-3d.json``): ``rise_lean_deg``, ``rise_path(p)`` (keyframes and COM
         references), ``rise_lean_rate_per_s``, ``rise_rate_per_s``, ``lean_done_margin_m``, ``rise_gate_m``,
+        ``lean_progress_max``, ``rise_lean_beyond_deg``, ``rise_hang_s``, ``rise_reach_*``, ``rise_clear_*``,
         ``stiff_gains``, ``cop_*``, ``trunk_*``, ``lateral_*``.
 
     Source
@@ -519,6 +607,9 @@ class Rise3D(_Chair3DController, K._RiseBase):
         self.phase, self.lam = "lean", 0.0
         self.q0 = self.q_stand.copy()
         self.start = (self.q_stand.copy(), p.stand_ref_ahead_m)
+        self.clear = 0.0  # the knees' flexion (rad) keeping the shanks off the seat's edge
+        self.i_knee = [self.idx["knee_flexion_l"], self.idx["knee_flexion_r"]]
+        self.q_beyond = _beyond_vector(info, p.rise_lean_beyond_deg)
 
     def _feet_ok(self, s) -> bool:
         """Extension may go on: the COM and the capture point are over the feet with a margin."""
@@ -530,22 +621,41 @@ class Rise3D(_Chair3DController, K._RiseBase):
     def on_activate(self, s) -> None:
         self.phase, self.lam = "lean", 0.0
         self.q0 = np.array(s.q)
+        self.reach = 0.0
+        self.hang_s = 0.0
+        self.clear = 0.0
 
     def step(self, s) -> Command:
         dt = CONTROL_DT_S
         p = self.params
         if self.phase == "lean":
-            if _feet_margin(s) > p.lean_done_margin_m:
+            # feet that had to reach down may touch one at a time: once one does and the COM is over the stance,
+            # the lean ends (the extension then waits for both feet)
+            reached_over = (self.reach > 0.0 and (s.foot_contact["l"] or s.foot_contact["r"])
+                            and _stance_margin(s) > p.lean_done_margin_m)
+            if reached_over or _feet_margin(s) > p.lean_done_margin_m:
                 self.phase, self.lam = "extend", 0.0
                 self.start = (np.array(s.q), _com_rel(s)[0])
             else:
-                self.lam = min(1.0, self.lam + p.rise_lean_rate_per_s * dt)
+                if self._reach_update(s):  # (both feet hanging: reach them down before leaning)
+                    self.lam = min(p.lean_progress_max, self.lam + p.rise_lean_rate_per_s * dt)
                 self._blend(self.q0, self.q_lean, self.lam)
+                if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
+                    self.target += (self.lam - 1.0) * self.q_beyond
+                    np.clip(self.target, self.lo, self.hi, out=self.target)
+                self._apply_reach()
                 return Command("pd", self.target, *self.stiff)
         n = len(self.path)
         if self._feet_ok(s):  # extend only while the COM is safely over the feet
             self.lam = min(float(n), self.lam + p.rise_rate_per_s * dt)
-        return self._follow_path(s)
+        cmd = self._follow_path(s)
+        bi, bc = s.character.body_index, s.body_contact
+        if bc[bi["shank_l"]] or bc[bi["shank_r"]]:  # a calf against the seat's edge: keep the knees bent
+            self.clear = min(math.radians(p.rise_clear_max_deg), self.clear + math.radians(p.rise_clear_rate_deg_s) * dt)
+        if self.clear > 0.0:
+            for i in self.i_knee:
+                self.target[i] = self._clip(i, self.target[i] + self.clear)
+        return cmd
 
 
 _CONDITIONS = {Sit3D: sit_conditions, LeanForward3D: lean_forward_conditions, Rise3D: rise_conditions}
