@@ -194,3 +194,42 @@ def test_small_body_backward_150n_push_recovered_with_heel_braking(monkeypatch, 
     assert "protective-step" in seq and "fall" not in seq and seq[-1] == "balance", (seed, seq)
     assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
     assert c0["audit"]["clean"]
+
+
+def test_ankle_rom_weight_bearing_is_opt_in_and_lets_a_20_deg_forward_lean_be_set_up():
+    """Issue 15 item 4: the ankle dorsiflexion stop is a body parameter (``CharacterConfig.ankle_rom``,
+    characters.joints.ANKLE_DORSIFLEXION_STOP_DEG): "active" (20 deg, the default: the get-ups lean on that
+    stop) or "weight-bearing" (35 deg, the lunge-test data). With the active stop a 20 deg whole-body lean cannot
+    be set up; with the weight-bearing one it can, the soles flat on the floor and the ankles inside their range."""
+    import math
+
+    from stuntman.characters.build import build_character
+    from stuntman.characters.joints import ANKLE_DORSIFLEXION_STOP_DEG, HINGES
+    from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg, max_lean_deg
+    from stuntman.sim.world import World
+
+    row = next(h for h in HINGES if h.name == "ankle_dorsiflexion")
+    assert ANKLE_DORSIFLEXION_STOP_DEG["active"] == row.range_deg[1]
+    assert CharacterConfig("skeleton3d").ankle_rom == "active"
+    for rom in ("active", "weight-bearing"):
+        _, info = build_character("skeleton3d", ankle_rom=rom)
+        i = info.hinges.index("ankle_dorsiflexion_l")
+        assert math.degrees(info.range_rad[i, 1]) == pytest.approx(ANKLE_DORSIFLEXION_STOP_DEG[rom])
+        j = info.hinges.index("knee_flexion_l")
+        assert math.degrees(info.range_rad[j, 1]) == pytest.approx(140.0)  # nothing else changes
+    with pytest.raises(ValueError, match="valid: active, weight-bearing"):
+        build_character("skeleton3d", ankle_rom="lunge")
+    p = ProtectiveStep.default_params()
+    assert max_lean_deg(p) == pytest.approx(15.0) and max_lean_deg(p, "weight-bearing") == pytest.approx(30.0)
+    with pytest.raises(ValueError):
+        lean_pose_deg(20.0, p)
+    cfg = CharacterConfig("skeleton3d", "c0", pose=lean_pose_deg(20.0, p, "weight-bearing"), pitch_deg=20.0,
+                          ankle_rom="weight-bearing")
+    w = World([cfg])
+    w.reset(np.random.default_rng(0))
+    ch = w.characters[0]
+    q = w.data.qpos[ch.hinge_qadr]
+    lo, hi = ch.info.range_rad[:, 0], ch.info.range_rad[:, 1]
+    assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+    k = ch.info.hinges.index("ankle_dorsiflexion_l")
+    assert math.degrees(q[k]) == pytest.approx(25.0, abs=1.0)  # 20 deg lean over the stand pose's 5

@@ -172,20 +172,24 @@ def _geom(body, name: str, gtype, size, pos=(0, 0, 0), fromto=None, bits=BIT_TRU
 
 def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
                     mass_kg: float = anth.REFERENCE_MASS_KG, sex: str = "male",
-                    torque_velocity: bool | None = None) -> tuple[mujoco.MjSpec, CharacterInfo]:
+                    torque_velocity: bool | None = None,
+                    ankle_rom: str = jt.DEFAULT_ANKLE_ROM) -> tuple[mujoco.MjSpec, CharacterInfo]:
     """Build one character as a standalone spec whose root body is ``pelvis`` at the world origin.
 
     The returned spec has actuators (position servos with torque limits) and named keyframes per pose.
     Segments come from de Leva's table for ``sex``; torque limits and default servo gains follow the
     strength scaling law of ``characters.body``. ``torque_velocity`` adds the torque-velocity limit of
     ``characters.torque_velocity`` (a joint damping T0 / w_max per hinge; None: the kind's default,
-    ``characters.torque_velocity.DEFAULT_BY_KIND``: on for the terminator, opt-in for the skeleton). Attach it to a world with ``stuntman.sim.world``.
+    ``characters.torque_velocity.DEFAULT_BY_KIND``: on for the terminator, opt-in for the skeleton). ``ankle_rom``
+    picks the ankle dorsiflexion stop (``characters.joints.ANKLE_DORSIFLEXION_STOP_DEG``: "active", the default,
+    or "weight-bearing"). Attach it to a world with ``stuntman.sim.world``.
     """
     if kind not in KINDS:
         raise ValueError(f"unknown character {kind!r}; valid: {', '.join(KINDS)}")
     if not (1.2 <= height_m <= 2.2 and 30.0 <= mass_kg <= 150.0):
         raise ValueError(f"height {height_m} m / mass {mass_kg} kg outside the adult range "
                          "(1.2-2.2 m, 30-150 kg)")
+    jt.check_ankle_rom(ankle_rom)
     planar = kind == "terminator2d"
     sh = height_m / anth.REFERENCE_HEIGHT_M  # length scale
     S = anth.segments(sex)
@@ -354,7 +358,8 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
         body = bodies[bname]
         pos = [0, 0, head_nod_z] if row.name == "head_flexion" else [0, 0, 0]
         j = body.add_joint(name=jname, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(axis), pos=pos)
-        j.range = [np.deg2rad(row.range_deg[0]), np.deg2rad(row.range_deg[1])]
+        rom = jt.range_deg(row, ankle_rom)
+        j.range = [np.deg2rad(rom[0]), np.deg2rad(rom[1])]
         j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
         j.damping = [JOINT_DAMPING_NMS, 0.0, 0.0]  # linear term only
         j.armature = row.armature * inertia_scale  # scales as the segments' inertia (m h^2)
@@ -362,7 +367,7 @@ def build_character(kind: str, height_m: float = anth.REFERENCE_HEIGHT_M,
         hinges.append(jname)
         t_lo.append(row.torque_nm[0])
         t_hi.append(row.torque_nm[1])
-        ranges.append(np.deg2rad(row.range_deg))
+        ranges.append(np.deg2rad(rom))
     # strength that scales with the body (characters.body): exactly the table for the reference body
     size = body_law.size_scale(height_m, mass_kg)
     t_scale = body_law.time_scale(height_m)

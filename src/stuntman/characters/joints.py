@@ -65,6 +65,37 @@ HINGES: tuple[Hinge, ...] = tuple(Hinge(*row) for row in (
     ("ankle_inversion",    "foot",      (-1, 0, 0),  (-20, 35),   (40, 40),    True,  False, 0.03),
 ))
 
+# Upper stop of ankle dorsiflexion (deg) by how the range is measured: the character builder's ``ankle_rom``.
+#   "active": the table row above (20 deg; non-weight-bearing goniometry, AAOS 1965): the default.
+#   "weight-bearing": the knee-bent weight-bearing lunge test (the tibia's angle from vertical with the heel
+#     down, by inclinometer), whose healthy-adult means lie at about 35-45 deg, well above the non-weight-
+#     bearing value and only moderately correlated with it (K. L. Bennell et al., "Intra-rater and inter-rater
+#     reliability of a weight-bearing lunge measure of ankle dorsiflexion", Aust. J. Physiother. 44(3):175-180,
+#     1998; E. M. Konor et al., "Reliability of three measures of ankle dorsiflexion range of motion", Int. J.
+#     Sports Phys. Ther. 7(3):279-287, 2012; A. Rabin et al., "Weight-bearing ankle dorsiflexion range of
+#     motion - can side-to-side symmetry be assumed?", J. Athl. Train. 50(1):30-35, 2015). 35 deg, the low
+#     end, is taken: the body's weight on the forefoot-loaded ankle of a whole-body lean is the weight-bearing
+#     case (a 32.5 deg lean, Thelen et al. 1997, needs about 37 deg with the stand pose's 5), and the low end
+#     leaves the knee-straight gastrocnemius limit some room. Opt-in: with it as the default fig1 and
+#     supine-rise did not stand again (the get-ups lean on the 20 deg stop; see benchmarks/lean_release.py).
+ANKLE_DORSIFLEXION_STOP_DEG = {"active": 20.0, "weight-bearing": 35.0}
+ANKLE_ROMS = tuple(ANKLE_DORSIFLEXION_STOP_DEG)
+DEFAULT_ANKLE_ROM = "active"
+
+
+def check_ankle_rom(ankle_rom: str) -> str:
+    if ankle_rom not in ANKLE_DORSIFLEXION_STOP_DEG:
+        raise ValueError(f"unknown ankle range of motion {ankle_rom!r}; valid: {', '.join(ANKLE_ROMS)}")
+    return ankle_rom
+
+
+def range_deg(row: Hinge, ankle_rom: str = DEFAULT_ANKLE_ROM) -> tuple[float, float]:
+    """The range of motion (deg) of ``row`` for the ankle range ``ankle_rom`` (one of ``ANKLE_ROMS``): the
+    table's, except the ankle dorsiflexion stop."""
+    if row.name != "ankle_dorsiflexion":
+        return row.range_deg
+    return (row.range_deg[0], ANKLE_DORSIFLEXION_STOP_DEG[check_ankle_rom(ankle_rom)])
+
 SIDES = ("l", "r")
 
 

@@ -62,6 +62,8 @@ class CharacterConfig:
     sex: str = "male"  # de Leva's segment table and the strength factor (characters.body)
     # torque-velocity limits (characters.torque_velocity); None: the kind's default (its DEFAULT_BY_KIND)
     torque_velocity: bool | None = None
+    # ankle dorsiflexion stop (characters.joints.ANKLE_DORSIFLEXION_STOP_DEG): "active" or "weight-bearing"
+    ankle_rom: str = "active"
     x: float = 0.0
     y: float = 0.0
     yaw_deg: float = 0.0
@@ -247,7 +249,8 @@ def build_world_spec(characters: list[CharacterConfig], props: list[PropConfig] 
         _add_prop(spec, p, i, floor_friction, floor_contact)
     infos = []
     for c in characters:
-        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex, torque_velocity_of(c))
+        cspec, info = build_character(c.kind, c.height_m, c.mass_kg, c.sex, torque_velocity_of(c),
+                                      c.ankle_rom)
         frame = wb.add_frame(pos=[0, 0, 0])
         frame.attach_body(cspec.body("pelvis"), f"{c.name}/", "")
         infos.append(info)

@@ -107,7 +107,7 @@ import math
 
 import numpy as np
 
-from stuntman.characters.joints import HINGES
+from stuntman.characters.joints import DEFAULT_ANKLE_ROM, HINGES, range_deg
 from stuntman.characters.poses import STAND_DEG
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
@@ -166,6 +166,9 @@ class ProtectiveStepParams(Params):
     late_drop_speed_m_s: float = 0.3  # after the path, until touch-down, it lowers it further at this speed (m/s)
     max_late_drop_m: float = 0.1  # by at most this much (m)
     reach_frac: float = 0.9995  # inverse kinematics asks for at most this fraction of the full leg length
+    # a stance foot off the floor during the swing is pressed back down where it stood when the swing began
+    # (False: below where it is, so a foot that slid or was kicked away is followed, not brought back)
+    stance_press_at_lift: bool = False
     stance_abd_ff_frac: float = 0.655  # stance hip abduction feed-forward (fraction of body weight x hip half width)
     trunk_gain_rad_per_rad: float = 1.0  # waist target correction per rad of trunk tilt
 
@@ -218,17 +221,17 @@ def swing_gains(p: ProtectiveStepParams) -> tuple[GainRow, ...]:
     return p.gains + p.swing_leg_gains
 
 
-def max_lean_deg(p: ProtectiveStepParams) -> float:
-    """The largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range
-    (characters/joints.py) minus the stand pose's dorsiflexion (deg)."""
-    hi = next(h.range_deg[1] for h in HINGES if h.name == "ankle_dorsiflexion")
+def max_lean_deg(p: ProtectiveStepParams, ankle_rom: str = DEFAULT_ANKLE_ROM) -> float:
+    """The largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range for the
+    body's ``ankle_rom`` (characters/joints.py) minus the stand pose's dorsiflexion (deg)."""
+    hi = next(range_deg(h, ankle_rom)[1] for h in HINGES if h.name == "ankle_dorsiflexion")
     return float(hi) - float(p.stand_deg["ankle_dorsiflexion"])
 
 
-def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams) -> dict[str, float]:
+def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams, ankle_rom: str = DEFAULT_ANKLE_ROM) -> dict[str, float]:
     """The stand pose with the ankles dorsiflexed by ``lean_deg``: with ``pitch_deg=lean_deg`` and the
-    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg(p)``)."""
-    top = max_lean_deg(p)
+    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg(p, ankle_rom)``)."""
+    top = max_lean_deg(p, ankle_rom)
     if not 0.0 <= lean_deg <= top:
         raise ValueError(f"lean {lean_deg} deg outside [0, {top:g}] (the ankle's range)")
     out = dict(p.stand_deg)
@@ -441,6 +444,7 @@ class ProtectiveStep(PhaseMachine, Controller):
         self._go("swing", s)
         self.lifted = False
         self.start = np.array(s.ankle_pos[swing], float)
+        self.stance_at_lift = np.array(s.ankle_pos[self.stance], float)
 
     def _further_step_leg(self, s) -> str | None:
         """After a touch-down: the leg for a further step, or None. A further step is taken when the capture
@@ -584,6 +588,8 @@ class ProtectiveStep(PhaseMachine, Controller):
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
             a_st[2] = L.ankle_h - p.press_m
+            if p.stance_press_at_lift:  # ... where it stood when the swing began (not where it drifts to)
+                a_st[:2] = self.stance_at_lift[:2]
         L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), a_st, level=not s.foot_contact[st])
         self._stance_hip_ff(st)
         self._stance_ankle(s, st)
