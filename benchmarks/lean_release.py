@@ -55,10 +55,11 @@ def _job(job) -> tuple[bool, int]:
     from stuntman.scenarios.base import Scenario
     from stuntman.sim.world import CharacterConfig
 
+    import stuntman.control.params as CP
+    old = getattr(CP, "_lean_release_old", CP.load_default)  # the shipped loader (a job may have replaced it)
+    CP._lean_release_old = old
+    CP.load_default = old
     if overrides:
-        import stuntman.control.params as CP
-        old = getattr(CP, "_lean_release_old", CP.load_default)
-        CP._lean_release_old = old
         p = S.ProtectiveStepParams.from_dict(overrides, base=old(S.ProtectiveStep))
         CP.load_default = lambda c: p if c is S.ProtectiveStep else old(c)
     params = S.ProtectiveStep.default_params()

@@ -83,12 +83,14 @@ def test_nominal_start_just_pushed_back_recovers():
 LEAN_POOL = ["balance", "protective-step", "fall", "default"]
 
 
-@pytest.mark.parametrize("pitch_deg,roll_deg,seed", [(-10.0, 0.0, 0), (-10.0, 0.0, 3), (0.0, 4.0, 0), (0.0, 4.0, 2)])
+@pytest.mark.parametrize("pitch_deg,roll_deg,seed", [(-10.0, 0.0, 0), (-10.0, 0.0, 3), (0.0, 4.0, 0), (0.0, 4.0, 2),
+                                                    (-12.0, 0.0, 0), (0.0, 6.0, 0), (0.0, 6.0, 1)])
 def test_backward_and_sideways_lean_and_release_step_then_stand(pitch_deg, roll_deg, seed):
     """Issue 15 item 4 (partial): released from a whole-body lean over flat feet (the setup of
-    benchmarks/motion_quality.py's lean section), 10 deg backward or 4 deg to the right, the body steps and
-    stands again in balance (with the shipped params, tuning spec protective-step-lean3; these four fell with
-    the former defaults)."""
+    benchmarks/motion_quality.py's lean section and benchmarks/lean_release.py), 10 or 12 deg backward or 4 or 6
+    deg to the right, the body steps and stands again in balance (with the shipped params, tuning spec
+    protective-step-lean3, the first four fell with the former defaults; the last three fell without the side-edge
+    take-over ``com_side_edge_m``: the limp default ran for a poll while the body sagged over the foot's edge)."""
     cfg = CharacterConfig("skeleton3d", "c0", pitch_deg=pitch_deg, roll_deg=roll_deg)
     sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
                   pools={"c0": LEAN_POOL}, script=[])
@@ -233,3 +235,24 @@ def test_ankle_rom_weight_bearing_is_opt_in_and_lets_a_20_deg_forward_lean_be_se
     assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
     k = ch.info.hinges.index("ankle_dorsiflexion_l")
     assert math.degrees(q[k]) == pytest.approx(25.0, abs=1.0)  # 20 deg lean over the stand pose's 5
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_weight_bearing_10_deg_forward_lean_recovered_with_the_catch_lateral_to_the_ankle_line(monkeypatch, seed):
+    """Issue 15 item 4: a 10 deg forward lean released over flat feet (weight-bearing ankle range) ends in a long,
+    staggered step stance whose support is a narrow diagonal; balance's frontal law, which measures the COM from
+    the ankles' midpoint, let the COM drift off that diagonal (0 of 6 seeds stood, benchmarks/lean_release.py).
+    With ``catch_line_lateral`` (opt-in) the catch measures it from the line through the ankles and the body
+    stands again in balance."""
+    from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg
+    _with_protective_step_overrides(monkeypatch, {"catch_line_lateral": True})
+    cfg = CharacterConfig("skeleton3d", "c0", ankle_rom="weight-bearing", pitch_deg=10.0,
+                          pose=lean_pose_deg(10.0, ProtectiveStep.default_params(), "weight-bearing"))
+    sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
+                  pools={"c0": LEAN_POOL}, script=[])
+    r = stuntman.run(sc, seed=seed, write=False)
+    seq = r.sequence()
+    assert seq[0] == "protective-step" and seq[-1] == "balance" and "fall" not in seq, seq
+    c0 = r.summary["characters"]["c0"]
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]

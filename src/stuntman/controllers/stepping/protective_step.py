@@ -35,7 +35,9 @@ Description
     CATCH: both feet down: the ``balance`` law itself (stiff ``stand`` servos, COP control of the
     centre of mass over the new support polygon with both ankles, lateral hip strategy), except that a
     foot rocked off the floor is pressed back down where it stood at touch-down, until the
-    post-condition holds. FURTHER STEP: from the catch, when the capture point (``lookahead_s`` ahead)
+    post-condition holds (opt-in ``catch_line_lateral``, off in the shipped params: the frontal-plane part of that
+    law measures the lateral COM offset from the line through the two ankles instead of their midpoint, which in
+    a staggered stance after a long step is where the narrow support lies). FURTHER STEP: from the catch, when the capture point (``lookahead_s`` ahead)
     lies more than ``restep_margin_m`` outside the support the two soles give where they landed, the COM
     moves faster than ``restep_min_speed_m_s`` and the last foot has carried weight ``restep_delay_s``,
     the foot farther from the capture point swings again (up to ``max_steps`` touch-downs), its target
@@ -46,7 +48,10 @@ Pre-conditions
     (1.5 x the supervisor's poll interval) at its current rate com_vel + com_acc / omega0, or the COM is
     outside it, or the body topples sideways over one foot's edge (trunk rolled more than
     ``tip_tilt_deg`` toward one side, the other ankle ``tip_lift_m`` higher: the COM and capture point
-    can stay inside while this happens); and the capture point is less than ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
+    can stay inside while this happens), or the COM lies less than ``com_side_edge_m`` inside the support's
+    edge to its left or right (a body released from a sideways lean over one foot's outer edge: balance's
+    pre-condition fails on its COM-acceleration test, and without this the limp ``default`` ran until the next
+    poll); and the capture point is less than ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
     the ground, or one on it and the other less than ``lifted_tol_m`` above its standing height (a
     sideways push tips the body onto one foot's outer edge, and balance fails on its COM test, before
     the next poll), nothing else touching. (Weight 16, one above balance: the supervisor polls a
@@ -166,9 +171,6 @@ class ProtectiveStepParams(Params):
     late_drop_speed_m_s: float = 0.3  # after the path, until touch-down, it lowers it further at this speed (m/s)
     max_late_drop_m: float = 0.1  # by at most this much (m)
     reach_frac: float = 0.9995  # inverse kinematics asks for at most this fraction of the full leg length
-    # a stance foot off the floor during the swing is pressed back down where it stood when the swing began
-    # (False: below where it is, so a foot that slid or was kicked away is followed, not brought back)
-    stance_press_at_lift: bool = False
     stance_abd_ff_frac: float = 0.655  # stance hip abduction feed-forward (fraction of body weight x hip half width)
     trunk_gain_rad_per_rad: float = 1.0  # waist target correction per rad of trunk tilt
 
@@ -186,6 +188,10 @@ class ProtectiveStepParams(Params):
     cop_lat_ky_m_per_m: float = 1.5
     cop_lat_kv_s: float = 0.35
     cop_lat_max_m: float = 0.015  # lateral COP within this of the ankle (the contact spheres sit at 0.028 m)
+
+    # the catch's frontal-plane law measures the lateral COM offset from the line through the two ankles (at the
+    # COM's place along the heading), not from their midpoint (False: balance's law as it is)
+    catch_line_lateral: bool = False
 
     # --- more than one step ----------------------------------------------------------------------------
     max_steps: int = 4  # touch-downs at most in one activation (the first step and up to three more)
@@ -208,6 +214,10 @@ class ProtectiveStepParams(Params):
     # inside), the first step is the lifted foot's (else: the leg on the side to which the capture point lies)
     tip_lift_m: float = 0.015  # pre: tipping over a foot's edge: one ankle this much above the other (m) ...
     tip_tilt_deg: float = 6.0  # ... with the trunk tilted more than this (deg)
+    # pre: a step is also needed when the COM lies less than this inside the support's edge to its left or right
+    # (a body released from a sideways lean over one foot's outer edge, not yet moving: neither balance, whose
+    # COM-acceleration test fails, nor the capture point says so, and the body sags for a poll; 0: off) (m)
+    com_side_edge_m: float = 0.0
     reach_m: float = 0.6  # pre: the capture point at most this far beyond the support (m)
     pre_tilt_deg: float = 30.0
     fail_tilt_deg: float = 40.0
@@ -267,7 +277,18 @@ def _needs_step(s, p: "ProtectiveStepParams") -> bool:
     """The capture point is outside the support now or within ``lookahead_s``, or the COM is, or the body is
     tipping over one foot's edge (a step with the lifted foot widens the support again)."""
     return (min(s.capture_margin, _predicted_capture_margin(s, p.lookahead_s), s.support_margin) < 0.0
-            or _tipping(s, p.tip_lift_m, p.tip_tilt_deg))
+            or _tipping(s, p.tip_lift_m, p.tip_tilt_deg)
+            or (p.com_side_edge_m > 0.0 and _com_near_side_edge(s, p.com_side_edge_m)))
+
+
+def _com_near_side_edge(s, edge_m: float) -> bool:
+    """The COM lies less than ``edge_m`` inside the support's edge to its left or right (heading frame): a
+    body released from a sideways lean over one foot's outer edge, not yet moving."""
+    if not s.support:
+        return False
+    c, sn = math.cos(s.heading), math.sin(s.heading)
+    cx, cy = float(s.com[0]), float(s.com[1])
+    return any(signed_distance(s.support, (cx - k * sn * edge_m, cy + k * c * edge_m)) < 0.0 for k in (1.0, -1.0))
 
 
 def _feet_down_or_just_lifted(s, lifted_tol_m: float) -> bool:
@@ -283,8 +304,9 @@ def _feet_down_or_just_lifted(s, lifted_tol_m: float) -> bool:
 
 
 def _needs_step_condition(p: ProtectiveStepParams) -> Condition:
+    side = f";or com_within_{p.com_side_edge_m:g}m_of_side_edge" if p.com_side_edge_m > 0.0 else ""
     return Condition(f"capture_point_leaving_support(now or within {p.lookahead_s:g}s;or com_outside;"
-                     f"or tipping(ankle>{p.tip_lift_m:g}m,roll>{p.tip_tilt_deg:g}deg))", "C_b",
+                     f"or tipping(ankle>{p.tip_lift_m:g}m,roll>{p.tip_tilt_deg:g}deg){side})", "C_b",
                      lambda s, g: _needs_step(s, p))
 
 
@@ -444,7 +466,6 @@ class ProtectiveStep(PhaseMachine, Controller):
         self._go("swing", s)
         self.lifted = False
         self.start = np.array(s.ankle_pos[swing], float)
-        self.stance_at_lift = np.array(s.ankle_pos[self.stance], float)
 
     def _further_step_leg(self, s) -> str | None:
         """After a touch-down: the leg for a further step, or None. A further step is taken when the capture
@@ -537,6 +558,8 @@ class ProtectiveStep(PhaseMachine, Controller):
         pressed back down where it stood at touch-down (balance's stand servos would pull an unloaded foot of a
         wide or long stance in toward the other)."""
         cmd = self.balance.step(s)
+        if self.params.catch_line_lateral:
+            self._catch_lateral_to_line(s)
         fc = s.foot_contact
         if fc["l"] == fc["r"]:
             return cmd
@@ -549,6 +572,39 @@ class ProtectiveStep(PhaseMachine, Controller):
         L.set_leg(t, side, R, L.hip(np.asarray(s.root_pos, float), R, side), a, level=True)
         np.clip(t, L.lo, L.hi, out=t)
         return cmd
+
+    def _catch_lateral_to_line(self, s) -> None:
+        """Balance's frontal-plane law (hip ab/adduction shift and lateral COP under each foot, its own gains and
+        clamps) with the lateral COM offset measured from the line through the two ankles at the COM's place
+        along the heading instead of from their midpoint: in a staggered step stance the support is a narrow
+        diagonal there, and a COM off it but beside the midpoint drifts out while balance sees no error."""
+        bp = self.balance.params
+        t = self.balance.target
+        lo, hi = self.legs.lo, self.legs.hi
+        (lx, ly), (rx, ry) = (self._to_h(s, float(s.ankle_pos[k][0]), float(s.ankle_pos[k][1])) for k in "lr")
+        cx, cy = self._to_h(s, float(s.com[0]), float(s.com[1]))
+        _, vy = self._to_h(s, float(s.com_vel[0]), float(s.com_vel[1]))
+        # the line's reference at the COM, blended in with the stagger (none for feet side by side, all of it from
+        # one foot length of stagger on: there the midpoint is the reference, as in balance)
+        foot_len = self.legs.toe - self.legs.heel
+        k = clamp((abs(lx - rx) - 0.5 * foot_len) / (0.5 * foot_len), 0.0, 1.0)
+        y_ref = 0.5 * (ly + ry)
+        if k > 0.0:
+            u = clamp((cx - rx) / (lx - rx), 0.0, 1.0)
+            y_ref += k * (ry + u * (ly - ry) - y_ref)
+        dy = cy - y_ref
+        w = clamp(bp.lateral_ky_rad_per_m * dy + bp.lateral_kv_rad_s_per_m * vy, -bp.max_hip_offset_rad,
+                  bp.max_hip_offset_rad)
+        cop_y = clamp(cop_offset_m(dy, vy, bp.lateral_cop_ky_m_per_m, bp.lateral_cop_kv_s),
+                      -bp.lateral_cop_max_m, bp.lateral_cop_max_m)
+        tau = 0.5 * self.weight_n * cop_y
+        q_stand = self.balance.q_stand
+        for sign, k in ((1.0, "l"), (-1.0, "r")):
+            i = self.legs.j[k]["hip_abduction"]
+            t[i] = min(hi[i], max(lo[i], q_stand[i] + sign * w))
+            i = self.legs.j[k]["ankle_inversion"]
+            t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], sign * tau, self.balance.kp[i],
+                                                      self.balance.kv[i])))
 
     # --- the FSM --------------------------------------------------------------------------------------------
     def step(self, s) -> Command:
@@ -588,8 +644,6 @@ class ProtectiveStep(PhaseMachine, Controller):
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
             a_st[2] = L.ankle_h - p.press_m
-            if p.stance_press_at_lift:  # ... where it stood when the swing began (not where it drifts to)
-                a_st[:2] = self.stance_at_lift[:2]
         L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), a_st, level=not s.foot_contact[st])
         self._stance_hip_ff(st)
         self._stance_ankle(s, st)
