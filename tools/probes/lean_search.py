@@ -4,7 +4,8 @@
 
 Each candidate: uniform draws in ``RANGES`` (booleans: a coin), scored by benchmarks/lean_release.py's runs
 (recovered = standing in balance at 5 s, clean audit) over ``SET`` x seeds; prints one JSON line per candidate
-(its overrides, recovered per direction and angle, total). Candidate 0 is the shipped params.
+(its overrides, recovered per direction and angle, total). Candidate 0 is the shipped params. (One try,
+2026-12-21, 6 candidates with two fields since removed: none came near the shipped params' 20 of 36.)
 """
 from __future__ import annotations
 
@@ -19,10 +20,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 
 RANGES = {"swing_time_s": (0.15, 0.30), "step_gain_m_per_m": (1.0, 2.4), "restep_gain_m_per_m": (0.8, 2.0),
-          "restep_margin_m": (0.03, 0.12), "restep_min_speed_m_s": (0.03, 0.3), "catch_extend_lead_deg": (0.0, 30.0),
+          "restep_margin_m": (0.03, 0.12), "restep_min_speed_m_s": (0.03, 0.3), "com_side_edge_m": (0.0, 0.06),
           "touchdown_near_m": (0.03, 0.15), "lift_m": (0.02, 0.08), "swing_knee_deg": (10.0, 50.0),
           "max_step_fwd_m": (0.4, 0.8), "cross_beyond_m": (0.03, 0.15), "stance_drop_m": (0.0, 0.08)}
-BOOLS = ("stance_press_at_lift",)
+BOOLS = ("catch_line_lateral",)
 SET = {"forward": (8, 10, 12, 15, 18, 20), "backward": (10, 12, 15), "sideways": (4, 6, 8)}
 
 

@@ -77,7 +77,8 @@ HINGES: tuple[Hinge, ...] = tuple(Hinge(*row) for row in (
 #     end, is taken: the body's weight on the forefoot-loaded ankle of a whole-body lean is the weight-bearing
 #     case (a 32.5 deg lean, Thelen et al. 1997, needs about 37 deg with the stand pose's 5), and the low end
 #     leaves the knee-straight gastrocnemius limit some room. Opt-in: with it as the default fig1 and
-#     supine-rise did not stand again (the get-ups lean on the 20 deg stop; see benchmarks/lean_release.py).
+#     supine-rise did not stand again (seeds 0-4: 0/5 each, 10/10 with the active stop; the get-ups lean on the
+#     20 deg stop), nor with the stop at 35 deg and the servo targets still clipped at 20 (0/5 each).
 ANKLE_DORSIFLEXION_STOP_DEG = {"active": 20.0, "weight-bearing": 35.0}
 ANKLE_ROMS = tuple(ANKLE_DORSIFLEXION_STOP_DEG)
 DEFAULT_ANKLE_ROM = "active"
