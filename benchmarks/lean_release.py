@@ -5,7 +5,8 @@
 
 The setup of benchmarks/step3d_table.py (``tilt_scenario``): the stand pose, the whole body tilted about the
 ankles over levelled soles (forward: the ankles dorsiflexed by the lean, ``lean_pose_deg``; backward: pitch
--L; sideways: roll +L, to the right), released at t = 0 to the pool balance, protective-step, fall, default for
+-L; sideways: roll +L, to the right, or with ``--side-setup flat`` the legs a parallelogram and both feet flat,
+``flat_side_pose_deg``), released at t = 0 to the pool balance, protective-step, fall, default for
 5 s. Recovered: standing at the end with balance active and a clean audit. The largest angle recovered is the
 largest one reached in at least 5 of 6 seeds (``ceil(5/6 n)``) with every smaller tested angle recovered too
 (issue 15 item 4: forward at least 20 deg, backward and sideways at least 15). ``--ankle-rom`` picks the body's
@@ -47,7 +48,8 @@ def _overrides(sets: list[str]) -> dict:
 
 def _job(job) -> tuple[bool, int]:
     """One lean run: (recovered, touch-downs of the protective step)."""
-    direction, angle, seed, ankle_rom, overrides = job
+    direction, angle, seed, ankle_rom, overrides = job[:5]
+    side_setup = job[5] if len(job) > 5 else "roll"
     import step3d_table as T
 
     import stuntman
@@ -67,13 +69,46 @@ def _job(job) -> tuple[bool, int]:
         kw = dict(pitch_deg=angle, pose=S.lean_pose_deg(angle, params, ankle_rom))
     elif direction == "backward":
         kw = dict(pitch_deg=-angle)
-    else:
+    elif side_setup == "roll":
         kw = dict(roll_deg=angle)
+    else:
+        kw = dict(pose=flat_side_pose_deg(angle))
     cfg = CharacterConfig("skeleton3d", "c0", ankle_rom=ankle_rom, **kw)
     sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
                   pools={"c0": T.POOL}, script=[])
     r = stuntman.run(sc, seed=seed, write=False)
     return T._ok(r), _steps(r)
+
+
+def flat_side_pose_deg(angle_deg: float) -> dict[str, float]:
+    """A sideways lean to the right over two flat feet: the stand pose with the legs a parallelogram (left hip
+    abducted, right hip adducted by the angle; the world levels the soles with the ankles) and the trunk bent to
+    the right by it at the waist. (Rolling the whole body, the ``roll`` setup, lifts the uphill foot: about
+    3 mm per degree, 25 mm at 8 deg.) The COM's lean about the ankles' midpoint comes out a little smaller than
+    the angle (``side_lean_deg``)."""
+    from stuntman.characters.poses import STAND_DEG
+
+    pose = dict(STAND_DEG)
+    pose.update({"hip_abduction_l": angle_deg, "hip_abduction_r": -angle_deg, "waist_lateral": -angle_deg})
+    return pose
+
+
+def side_lean_deg(angle_deg: float, ankle_rom: str) -> float:
+    """The COM's lean to the right about the ankles' midpoint (deg) in the ``flat`` sideways setup."""
+    import math
+
+    import mujoco
+    import numpy as np
+
+    from stuntman.sim.world import CharacterConfig, World
+
+    w = World([CharacterConfig("skeleton3d", "c0", pose=flat_side_pose_deg(angle_deg), ankle_rom=ankle_rom)])
+    w.reset(np.random.default_rng(0))
+    ch, m, d = w.characters[0], w.model, w.data
+    mujoco.mj_forward(m, d)
+    com = d.subtree_com[ch.root_body]
+    mid = 0.5 * sum(d.xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"c0/foot_{k}")] for k in "lr")
+    return math.degrees(math.atan2(mid[1] - com[1], com[2] - mid[2]))
 
 
 def _steps(r) -> int:
@@ -109,6 +144,9 @@ def main(argv=None) -> int:
         ap.add_argument(f"--{d}", type=float, nargs="*", default=list(angles))
     ap.add_argument("--set", nargs="*", default=[], help="protective-step params overrides, field=JSON")
     ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--side-setup", choices=("roll", "flat"), default="roll",
+                    help="sideways lean: roll the whole body (the uphill foot lifts) or legs as a parallelogram, "
+                         "both feet flat (flat_side_pose_deg)")
     a = ap.parse_args(argv)
     overrides = _overrides(a.set)
     top = S.max_lean_deg(S.ProtectiveStep.default_params(), a.ankle_rom)
@@ -118,7 +156,7 @@ def main(argv=None) -> int:
     with ProcessPoolExecutor(a.workers) as ex:
         for d in ANGLES_DEG:
             angles = [x for x in getattr(a, d) if d != "forward" or x <= top]
-            jobs = [(d, float(x), sd, a.ankle_rom, overrides) for x in angles for sd in a.seeds]
+            jobs = [(d, float(x), sd, a.ankle_rom, overrides, a.side_setup) for x in angles for sd in a.seeds]
             out = list(ex.map(_job, jobs))
             res, note = {}, []
             for i, x in enumerate(angles):
@@ -127,6 +165,9 @@ def main(argv=None) -> int:
                 steps = sorted({n for ok, n in rows if ok})
                 note.append(f"{x:g}: {res[x]}/{len(a.seeds)}" + (f" (steps {','.join(map(str, steps))})" if steps else ""))
             best = largest(res, need)
+            if d == "sideways" and a.side_setup == "flat":
+                note.append("COM lean about the ankles: " + ", ".join(
+                    f"{x:g} -> {side_lean_deg(x, a.ankle_rom):.1f}" for x in angles))
             verdict = "ok" if best >= TARGET_DEG[d] else "short"
             print(f"{d:<9} largest recovered ({need}/{len(a.seeds)} seeds) {best:>5g} deg   human "
                   f"{ANCHOR[d]:<36} target >= {TARGET_DEG[d]:g}  {verdict}   {'; '.join(note)}", flush=True)
