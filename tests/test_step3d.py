@@ -256,3 +256,24 @@ def test_weight_bearing_10_deg_forward_lean_recovered_with_the_catch_lateral_to_
     c0 = r.summary["characters"]["c0"]
     assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
     assert c0["audit"]["clean"]
+
+
+@pytest.mark.parametrize("lean_deg,seed", [(10.0, 1), (10.0, 3), (12.0, 2)])
+def test_forward_lean_recovered_with_the_stance_heel_reaching_down(monkeypatch, lean_deg, seed):
+    """Issue 15 item 4, the default body: released from a 10-12 deg forward lean, the rear stance foot rolls onto
+    its toes at the 20 deg dorsiflexion stop during the first swing; the stance leg's target followed the raised
+    ankle, so its knee bent with it (to ~65 deg) and the stance leg buckled (10 deg: 0 of 6 seeds stood,
+    benchmarks/lean_release.py). With ``stance_heel_down`` (opt-in: it costs one 250 N diagonal push of the push
+    table) the stance leg reaches its ankle to the floor and the body steps and stands again."""
+    from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg
+    _with_protective_step_overrides(monkeypatch, {"stance_heel_down": True})
+    cfg = CharacterConfig("skeleton3d", "c0", pitch_deg=lean_deg,
+                          pose=lean_pose_deg(lean_deg, ProtectiveStep.default_params()))
+    sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
+                  pools={"c0": LEAN_POOL}, script=[])
+    r = stuntman.run(sc, seed=seed, write=False)
+    seq = r.sequence()
+    assert seq[0] == "protective-step" and seq[-1] == "balance" and "fall" not in seq, seq
+    c0 = r.summary["characters"]["c0"]
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]

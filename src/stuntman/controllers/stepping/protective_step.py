@@ -24,7 +24,9 @@ Description
     the pelvis drop; a stance foot already tipped off the floor is pressed back onto it, sole level; the
     stance knee lowers the pelvis by ``stance_drop_m`` over the path and, while the swing foot has not
     reached the floor after it, further at ``late_drop_speed_m_s``, up to ``max_late_drop_m``),
-    the waist keeps the trunk vertical, and the stance ankle puts the centre of
+    (opt-in ``stance_heel_down``, off in the shipped params: falling forward, a stance foot rolled onto its
+    toes gets its ankle target at the floor, so the stance leg reaches down instead of bending its knee with the
+    raised ankle), the waist keeps the trunk vertical, and the stance ankle puts the centre of
     pressure (COP) under the COM with feedback, clamped ``swing_cop_margin_m`` inside the foot (no
     push-off; opt-in heel braking, off in the shipped params: while the COM moves backward faster than ``heel_brake_froude`` x
     sqrt(g x leg length), the COP may go back to ``swing_cop_heel_frac`` of the heel's distance behind the
@@ -189,6 +191,10 @@ class ProtectiveStepParams(Params):
     cop_lat_kv_s: float = 0.35
     cop_lat_max_m: float = 0.015  # lateral COP within this of the ankle (the contact spheres sit at 0.028 m)
 
+    # falling forward (the COM moving forward), a stance foot rolled onto its toes during the swing: the stance
+    # leg's target puts its ankle at the floor height (the leg straightens) instead of where the raised ankle is
+    # (the knee bent with it and the stance leg buckled)
+    stance_heel_down: bool = False
     # the catch's frontal-plane law measures the lateral COM offset from the line through the two ankles (at the
     # COM's place along the heading), not from their midpoint (False: balance's law as it is)
     catch_line_lateral: bool = False
@@ -644,6 +650,9 @@ class ProtectiveStep(PhaseMachine, Controller):
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
             a_st[2] = L.ankle_h - p.press_m
+        elif p.stance_heel_down and self._to_h(s, float(s.com_vel[0]), float(s.com_vel[1]))[0] > 0.0:
+            # falling forward, the stance foot rolls onto its toes: the leg reaches its ankle to the floor
+            a_st[2] = L.ankle_h
         L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), a_st, level=not s.foot_contact[st])
         self._stance_hip_ff(st)
         self._stance_ankle(s, st)
