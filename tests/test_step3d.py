@@ -105,7 +105,10 @@ def test_backward_and_sideways_lean_and_release_step_then_stand(pitch_deg, roll_
 
 @pytest.mark.xfail(reason="known gap: from the lean-and-release start (12 deg, held 0.3 s) the COM is "
                           "beyond the toes, the stance foot pivots on its toe contacts, the body yaws "
-                          "during the swing and the catch (0/20; see benchmarks/step3d_table.py lean)",
+                          "during the swing and the catch (0/20; see benchmarks/step3d_table.py lean; still "
+                          "0/10 seeds with com_side_edge_m and the opt-ins stance_heel_down and "
+                          "catch_line_lateral; released with no hold, benchmarks/lean_release.py, 12 deg "
+                          "forward stands in 3/6 seeds, 5/6 with stance_heel_down)",
                    strict=True)
 def test_lean_and_release_recovers():
     from stuntman.learn.episode import run_episode
