@@ -22,6 +22,7 @@ def main() -> None:
     ap.add_argument("--ankle-rom", default="active")
     ap.add_argument("--every", type=float, default=0.05)
     ap.add_argument("--set", nargs="*", default=[])
+    ap.add_argument("--side-setup", default="roll")
     a = ap.parse_args()
     import lean_release as LR
 
@@ -48,7 +49,7 @@ def main() -> None:
         return cmd
 
     S.ProtectiveStep.step = traced
-    ok, steps = LR._job((a.direction, a.angle, a.seed, a.ankle_rom, LR._overrides(a.set)))
+    ok, steps = LR._job((a.direction, a.angle, a.seed, a.ankle_rom, LR._overrides(a.set), a.side_setup))
     print(json.dumps({"recovered": ok, "steps": steps}))
 
 
