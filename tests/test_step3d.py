@@ -83,12 +83,14 @@ def test_nominal_start_just_pushed_back_recovers():
 LEAN_POOL = ["balance", "protective-step", "fall", "default"]
 
 
-@pytest.mark.parametrize("pitch_deg,roll_deg,seed", [(-10.0, 0.0, 0), (-10.0, 0.0, 3), (0.0, 4.0, 0), (0.0, 4.0, 2)])
+@pytest.mark.parametrize("pitch_deg,roll_deg,seed", [(-10.0, 0.0, 0), (-10.0, 0.0, 3), (0.0, 4.0, 0), (0.0, 4.0, 2),
+                                                    (-12.0, 0.0, 0), (0.0, 6.0, 0), (0.0, 6.0, 1)])
 def test_backward_and_sideways_lean_and_release_step_then_stand(pitch_deg, roll_deg, seed):
     """Issue 15 item 4 (partial): released from a whole-body lean over flat feet (the setup of
-    benchmarks/motion_quality.py's lean section), 10 deg backward or 4 deg to the right, the body steps and
-    stands again in balance (with the shipped params, tuning spec protective-step-lean3; these four fell with
-    the former defaults)."""
+    benchmarks/motion_quality.py's lean section and benchmarks/lean_release.py), 10 or 12 deg backward or 4 or 6
+    deg to the right, the body steps and stands again in balance (with the shipped params, tuning spec
+    protective-step-lean3, the first four fell with the former defaults; the last three fell without the side-edge
+    take-over ``com_side_edge_m``: the limp default ran for a poll while the body sagged over the foot's edge)."""
     cfg = CharacterConfig("skeleton3d", "c0", pitch_deg=pitch_deg, roll_deg=roll_deg)
     sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
                   pools={"c0": LEAN_POOL}, script=[])
@@ -103,7 +105,10 @@ def test_backward_and_sideways_lean_and_release_step_then_stand(pitch_deg, roll_
 
 @pytest.mark.xfail(reason="known gap: from the lean-and-release start (12 deg, held 0.3 s) the COM is "
                           "beyond the toes, the stance foot pivots on its toe contacts, the body yaws "
-                          "during the swing and the catch (0/20; see benchmarks/step3d_table.py lean)",
+                          "during the swing and the catch (0/20; see benchmarks/step3d_table.py lean; still "
+                          "0/10 seeds with com_side_edge_m and the opt-ins stance_heel_down and "
+                          "catch_line_lateral; released with no hold, benchmarks/lean_release.py, 12 deg "
+                          "forward stands in 3/6 seeds, 5/6 with stance_heel_down)",
                    strict=True)
 def test_lean_and_release_recovers():
     from stuntman.learn.episode import run_episode
@@ -192,5 +197,86 @@ def test_small_body_backward_150n_push_recovered_with_heel_braking(monkeypatch, 
     seq = r.sequence()
     c0 = r.summary["characters"]["c0"]
     assert "protective-step" in seq and "fall" not in seq and seq[-1] == "balance", (seed, seq)
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]
+
+
+def test_ankle_rom_weight_bearing_is_opt_in_and_lets_a_20_deg_forward_lean_be_set_up():
+    """Issue 15 item 4: the ankle dorsiflexion stop is a body parameter (``CharacterConfig.ankle_rom``,
+    characters.joints.ANKLE_DORSIFLEXION_STOP_DEG): "active" (20 deg, the default: the get-ups lean on that
+    stop) or "weight-bearing" (35 deg, the lunge-test data). With the active stop a 20 deg whole-body lean cannot
+    be set up; with the weight-bearing one it can, the soles flat on the floor and the ankles inside their range."""
+    import math
+
+    from stuntman.characters.build import build_character
+    from stuntman.characters.joints import ANKLE_DORSIFLEXION_STOP_DEG, HINGES
+    from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg, max_lean_deg
+    from stuntman.sim.world import World
+
+    row = next(h for h in HINGES if h.name == "ankle_dorsiflexion")
+    assert ANKLE_DORSIFLEXION_STOP_DEG["active"] == row.range_deg[1]
+    assert CharacterConfig("skeleton3d").ankle_rom == "active"
+    for rom in ("active", "weight-bearing"):
+        _, info = build_character("skeleton3d", ankle_rom=rom)
+        i = info.hinges.index("ankle_dorsiflexion_l")
+        assert math.degrees(info.range_rad[i, 1]) == pytest.approx(ANKLE_DORSIFLEXION_STOP_DEG[rom])
+        j = info.hinges.index("knee_flexion_l")
+        assert math.degrees(info.range_rad[j, 1]) == pytest.approx(140.0)  # nothing else changes
+    with pytest.raises(ValueError, match="valid: active, weight-bearing"):
+        build_character("skeleton3d", ankle_rom="lunge")
+    p = ProtectiveStep.default_params()
+    assert max_lean_deg(p) == pytest.approx(15.0) and max_lean_deg(p, "weight-bearing") == pytest.approx(30.0)
+    with pytest.raises(ValueError):
+        lean_pose_deg(20.0, p)
+    cfg = CharacterConfig("skeleton3d", "c0", pose=lean_pose_deg(20.0, p, "weight-bearing"), pitch_deg=20.0,
+                          ankle_rom="weight-bearing")
+    w = World([cfg])
+    w.reset(np.random.default_rng(0))
+    ch = w.characters[0]
+    q = w.data.qpos[ch.hinge_qadr]
+    lo, hi = ch.info.range_rad[:, 0], ch.info.range_rad[:, 1]
+    assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+    k = ch.info.hinges.index("ankle_dorsiflexion_l")
+    assert math.degrees(q[k]) == pytest.approx(25.0, abs=1.0)  # 20 deg lean over the stand pose's 5
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_weight_bearing_10_deg_forward_lean_recovered_with_the_catch_lateral_to_the_ankle_line(monkeypatch, seed):
+    """Issue 15 item 4: a 10 deg forward lean released over flat feet (weight-bearing ankle range) ends in a long,
+    staggered step stance whose support is a narrow diagonal; balance's frontal law, which measures the COM from
+    the ankles' midpoint, let the COM drift off that diagonal (0 of 6 seeds stood, benchmarks/lean_release.py).
+    With ``catch_line_lateral`` (opt-in) the catch measures it from the line through the ankles and the body
+    stands again in balance."""
+    from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg
+    _with_protective_step_overrides(monkeypatch, {"catch_line_lateral": True})
+    cfg = CharacterConfig("skeleton3d", "c0", ankle_rom="weight-bearing", pitch_deg=10.0,
+                          pose=lean_pose_deg(10.0, ProtectiveStep.default_params(), "weight-bearing"))
+    sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
+                  pools={"c0": LEAN_POOL}, script=[])
+    r = stuntman.run(sc, seed=seed, write=False)
+    seq = r.sequence()
+    assert seq[0] == "protective-step" and seq[-1] == "balance" and "fall" not in seq, seq
+    c0 = r.summary["characters"]["c0"]
+    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
+    assert c0["audit"]["clean"]
+
+
+@pytest.mark.parametrize("lean_deg,seed", [(10.0, 1), (10.0, 3), (12.0, 2)])
+def test_forward_lean_recovered_with_the_stance_heel_reaching_down(monkeypatch, lean_deg, seed):
+    """Issue 15 item 4, the default body: released from a 10-12 deg forward lean, the rear stance foot rolls onto
+    its toes at the 20 deg dorsiflexion stop during the first swing; the stance leg's target followed the raised
+    ankle, so its knee bent with it (to ~65 deg) and the stance leg buckled (10 deg: 0 of 6 seeds stood,
+    benchmarks/lean_release.py). With ``stance_heel_down`` (opt-in: it costs one 250 N diagonal push of the push
+    table) the stance leg reaches its ankle to the floor and the body steps and stands again."""
+    from stuntman.controllers.stepping.protective_step import ProtectiveStep, lean_pose_deg
+    _with_protective_step_overrides(monkeypatch, {"stance_heel_down": True})
+    cfg = CharacterConfig("skeleton3d", "c0", pitch_deg=lean_deg,
+                          pose=lean_pose_deg(lean_deg, ProtectiveStep.default_params()))
+    sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
+                  pools={"c0": LEAN_POOL}, script=[])
+    r = stuntman.run(sc, seed=seed, write=False)
+    seq = r.sequence()
+    assert seq[0] == "protective-step" and seq[-1] == "balance" and "fall" not in seq, seq
+    c0 = r.summary["characters"]["c0"]
     assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
     assert c0["audit"]["clean"]

@@ -24,7 +24,9 @@ Description
     the pelvis drop; a stance foot already tipped off the floor is pressed back onto it, sole level; the
     stance knee lowers the pelvis by ``stance_drop_m`` over the path and, while the swing foot has not
     reached the floor after it, further at ``late_drop_speed_m_s``, up to ``max_late_drop_m``),
-    the waist keeps the trunk vertical, and the stance ankle puts the centre of
+    (opt-in ``stance_heel_down``, off in the shipped params: falling forward, a stance foot rolled onto its
+    toes gets its ankle target at the floor, so the stance leg reaches down instead of bending its knee with the
+    raised ankle), the waist keeps the trunk vertical, and the stance ankle puts the centre of
     pressure (COP) under the COM with feedback, clamped ``swing_cop_margin_m`` inside the foot (no
     push-off; opt-in heel braking, off in the shipped params: while the COM moves backward faster than ``heel_brake_froude`` x
     sqrt(g x leg length), the COP may go back to ``swing_cop_heel_frac`` of the heel's distance behind the
@@ -35,7 +37,9 @@ Description
     CATCH: both feet down: the ``balance`` law itself (stiff ``stand`` servos, COP control of the
     centre of mass over the new support polygon with both ankles, lateral hip strategy), except that a
     foot rocked off the floor is pressed back down where it stood at touch-down, until the
-    post-condition holds. FURTHER STEP: from the catch, when the capture point (``lookahead_s`` ahead)
+    post-condition holds (opt-in ``catch_line_lateral``, off in the shipped params: the frontal-plane part of that
+    law measures the lateral COM offset from the line through the two ankles instead of their midpoint, which in
+    a staggered stance after a long step is where the narrow support lies). FURTHER STEP: from the catch, when the capture point (``lookahead_s`` ahead)
     lies more than ``restep_margin_m`` outside the support the two soles give where they landed, the COM
     moves faster than ``restep_min_speed_m_s`` and the last foot has carried weight ``restep_delay_s``,
     the foot farther from the capture point swings again (up to ``max_steps`` touch-downs), its target
@@ -46,7 +50,10 @@ Pre-conditions
     (1.5 x the supervisor's poll interval) at its current rate com_vel + com_acc / omega0, or the COM is
     outside it, or the body topples sideways over one foot's edge (trunk rolled more than
     ``tip_tilt_deg`` toward one side, the other ankle ``tip_lift_m`` higher: the COM and capture point
-    can stay inside while this happens); and the capture point is less than ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
+    can stay inside while this happens), or the COM lies less than ``com_side_edge_m`` inside the support's
+    edge to its left or right (a body released from a sideways lean over one foot's outer edge: balance's
+    pre-condition fails on its COM-acceleration test, and without this the limp ``default`` ran until the next
+    poll); and the capture point is less than ``reach_m`` beyond it. ``R(q)``: trunk within ``pre_tilt_deg`` of vertical. ``C_e``: both feet on
     the ground, or one on it and the other less than ``lifted_tol_m`` above its standing height (a
     sideways push tips the body onto one foot's outer edge, and balance fails on its COM test, before
     the next poll), nothing else touching. (Weight 16, one above balance: the supervisor polls a
@@ -107,7 +114,7 @@ import math
 
 import numpy as np
 
-from stuntman.characters.joints import HINGES
+from stuntman.characters.joints import DEFAULT_ANKLE_ROM, HINGES, range_deg
 from stuntman.characters.poses import STAND_DEG
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
@@ -184,6 +191,14 @@ class ProtectiveStepParams(Params):
     cop_lat_kv_s: float = 0.35
     cop_lat_max_m: float = 0.015  # lateral COP within this of the ankle (the contact spheres sit at 0.028 m)
 
+    # falling forward (the COM moving forward), a stance foot rolled onto its toes during the swing: the stance
+    # leg's target puts its ankle at the floor height (the leg straightens) instead of where the raised ankle is
+    # (the knee bent with it and the stance leg buckled)
+    stance_heel_down: bool = False
+    # the catch's frontal-plane law measures the lateral COM offset from the line through the two ankles (at the
+    # COM's place along the heading), not from their midpoint (False: balance's law as it is)
+    catch_line_lateral: bool = False
+
     # --- more than one step ----------------------------------------------------------------------------
     max_steps: int = 4  # touch-downs at most in one activation (the first step and up to three more)
     restep_margin_m: float = 0.085  # after touch-down, a further step when the capture point lies this far
@@ -205,6 +220,10 @@ class ProtectiveStepParams(Params):
     # inside), the first step is the lifted foot's (else: the leg on the side to which the capture point lies)
     tip_lift_m: float = 0.015  # pre: tipping over a foot's edge: one ankle this much above the other (m) ...
     tip_tilt_deg: float = 6.0  # ... with the trunk tilted more than this (deg)
+    # pre: a step is also needed when the COM lies less than this inside the support's edge to its left or right
+    # (a body released from a sideways lean over one foot's outer edge, not yet moving: neither balance, whose
+    # COM-acceleration test fails, nor the capture point says so, and the body sags for a poll; 0: off) (m)
+    com_side_edge_m: float = 0.0
     reach_m: float = 0.6  # pre: the capture point at most this far beyond the support (m)
     pre_tilt_deg: float = 30.0
     fail_tilt_deg: float = 40.0
@@ -218,17 +237,17 @@ def swing_gains(p: ProtectiveStepParams) -> tuple[GainRow, ...]:
     return p.gains + p.swing_leg_gains
 
 
-def max_lean_deg(p: ProtectiveStepParams) -> float:
-    """The largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range
-    (characters/joints.py) minus the stand pose's dorsiflexion (deg)."""
-    hi = next(h.range_deg[1] for h in HINGES if h.name == "ankle_dorsiflexion")
+def max_lean_deg(p: ProtectiveStepParams, ankle_rom: str = DEFAULT_ANKLE_ROM) -> float:
+    """The largest forward lean over flat feet that can be set up: the ankle's dorsiflexion range for the
+    body's ``ankle_rom`` (characters/joints.py) minus the stand pose's dorsiflexion (deg)."""
+    hi = next(range_deg(h, ankle_rom)[1] for h in HINGES if h.name == "ankle_dorsiflexion")
     return float(hi) - float(p.stand_deg["ankle_dorsiflexion"])
 
 
-def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams) -> dict[str, float]:
+def lean_pose_deg(lean_deg: float, p: ProtectiveStepParams, ankle_rom: str = DEFAULT_ANKLE_ROM) -> dict[str, float]:
     """The stand pose with the ankles dorsiflexed by ``lean_deg``: with ``pitch_deg=lean_deg`` and the
-    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg(p)``)."""
-    top = max_lean_deg(p)
+    "stand" placement the body leans forward by that angle over flat feet (up to ``max_lean_deg(p, ankle_rom)``)."""
+    top = max_lean_deg(p, ankle_rom)
     if not 0.0 <= lean_deg <= top:
         raise ValueError(f"lean {lean_deg} deg outside [0, {top:g}] (the ankle's range)")
     out = dict(p.stand_deg)
@@ -264,7 +283,18 @@ def _needs_step(s, p: "ProtectiveStepParams") -> bool:
     """The capture point is outside the support now or within ``lookahead_s``, or the COM is, or the body is
     tipping over one foot's edge (a step with the lifted foot widens the support again)."""
     return (min(s.capture_margin, _predicted_capture_margin(s, p.lookahead_s), s.support_margin) < 0.0
-            or _tipping(s, p.tip_lift_m, p.tip_tilt_deg))
+            or _tipping(s, p.tip_lift_m, p.tip_tilt_deg)
+            or (p.com_side_edge_m > 0.0 and _com_near_side_edge(s, p.com_side_edge_m)))
+
+
+def _com_near_side_edge(s, edge_m: float) -> bool:
+    """The COM lies less than ``edge_m`` inside the support's edge to its left or right (heading frame): a
+    body released from a sideways lean over one foot's outer edge, not yet moving."""
+    if not s.support:
+        return False
+    c, sn = math.cos(s.heading), math.sin(s.heading)
+    cx, cy = float(s.com[0]), float(s.com[1])
+    return any(signed_distance(s.support, (cx - k * sn * edge_m, cy + k * c * edge_m)) < 0.0 for k in (1.0, -1.0))
 
 
 def _feet_down_or_just_lifted(s, lifted_tol_m: float) -> bool:
@@ -280,8 +310,9 @@ def _feet_down_or_just_lifted(s, lifted_tol_m: float) -> bool:
 
 
 def _needs_step_condition(p: ProtectiveStepParams) -> Condition:
+    side = f";or com_within_{p.com_side_edge_m:g}m_of_side_edge" if p.com_side_edge_m > 0.0 else ""
     return Condition(f"capture_point_leaving_support(now or within {p.lookahead_s:g}s;or com_outside;"
-                     f"or tipping(ankle>{p.tip_lift_m:g}m,roll>{p.tip_tilt_deg:g}deg))", "C_b",
+                     f"or tipping(ankle>{p.tip_lift_m:g}m,roll>{p.tip_tilt_deg:g}deg){side})", "C_b",
                      lambda s, g: _needs_step(s, p))
 
 
@@ -533,6 +564,8 @@ class ProtectiveStep(PhaseMachine, Controller):
         pressed back down where it stood at touch-down (balance's stand servos would pull an unloaded foot of a
         wide or long stance in toward the other)."""
         cmd = self.balance.step(s)
+        if self.params.catch_line_lateral:
+            self._catch_lateral_to_line(s)
         fc = s.foot_contact
         if fc["l"] == fc["r"]:
             return cmd
@@ -545,6 +578,39 @@ class ProtectiveStep(PhaseMachine, Controller):
         L.set_leg(t, side, R, L.hip(np.asarray(s.root_pos, float), R, side), a, level=True)
         np.clip(t, L.lo, L.hi, out=t)
         return cmd
+
+    def _catch_lateral_to_line(self, s) -> None:
+        """Balance's frontal-plane law (hip ab/adduction shift and lateral COP under each foot, its own gains and
+        clamps) with the lateral COM offset measured from the line through the two ankles at the COM's place
+        along the heading instead of from their midpoint: in a staggered step stance the support is a narrow
+        diagonal there, and a COM off it but beside the midpoint drifts out while balance sees no error."""
+        bp = self.balance.params
+        t = self.balance.target
+        lo, hi = self.legs.lo, self.legs.hi
+        (lx, ly), (rx, ry) = (self._to_h(s, float(s.ankle_pos[k][0]), float(s.ankle_pos[k][1])) for k in "lr")
+        cx, cy = self._to_h(s, float(s.com[0]), float(s.com[1]))
+        _, vy = self._to_h(s, float(s.com_vel[0]), float(s.com_vel[1]))
+        # the line's reference at the COM, blended in with the stagger (none for feet side by side, all of it from
+        # one foot length of stagger on: there the midpoint is the reference, as in balance)
+        foot_len = self.legs.toe - self.legs.heel
+        k = clamp((abs(lx - rx) - 0.5 * foot_len) / (0.5 * foot_len), 0.0, 1.0)
+        y_ref = 0.5 * (ly + ry)
+        if k > 0.0:
+            u = clamp((cx - rx) / (lx - rx), 0.0, 1.0)
+            y_ref += k * (ry + u * (ly - ry) - y_ref)
+        dy = cy - y_ref
+        w = clamp(bp.lateral_ky_rad_per_m * dy + bp.lateral_kv_rad_s_per_m * vy, -bp.max_hip_offset_rad,
+                  bp.max_hip_offset_rad)
+        cop_y = clamp(cop_offset_m(dy, vy, bp.lateral_cop_ky_m_per_m, bp.lateral_cop_kv_s),
+                      -bp.lateral_cop_max_m, bp.lateral_cop_max_m)
+        tau = 0.5 * self.weight_n * cop_y
+        q_stand = self.balance.q_stand
+        for sign, k in ((1.0, "l"), (-1.0, "r")):
+            i = self.legs.j[k]["hip_abduction"]
+            t[i] = min(hi[i], max(lo[i], q_stand[i] + sign * w))
+            i = self.legs.j[k]["ankle_inversion"]
+            t[i] = min(hi[i], max(lo[i], torque_target(s.q[i], s.qd[i], sign * tau, self.balance.kp[i],
+                                                      self.balance.kv[i])))
 
     # --- the FSM --------------------------------------------------------------------------------------------
     def step(self, s) -> Command:
@@ -584,6 +650,9 @@ class ProtectiveStep(PhaseMachine, Controller):
         a_st = np.array(s.ankle_pos[st], float)
         if not s.foot_contact[st]:  # a stance foot tipped off the floor is pressed back onto it
             a_st[2] = L.ankle_h - p.press_m
+        elif p.stance_heel_down and self._to_h(s, float(s.com_vel[0]), float(s.com_vel[1]))[0] > 0.0:
+            # falling forward, the stance foot rolls onto its toes: the leg reaches its ankle to the floor
+            a_st[2] = L.ankle_h
         L.set_leg(t, st, Rl, L.hip(hip_st, Rl, st), a_st, level=not s.foot_contact[st])
         self._stance_hip_ff(st)
         self._stance_ankle(s, st)
