@@ -125,12 +125,11 @@ def _steps(r) -> int:
 
 
 def largest(res: dict[float, int], need: int) -> float:
-    best = 0.0
-    for a in sorted(res):
-        if res[a] < need:
-            break
-        best = a
-    return best
+    """The largest angle recovered in at least ``need`` seeds, every smaller tested angle too (motion_quality's
+    rule, so the two benchmarks report the same figure)."""
+    from motion_quality import largest_recovered  # benchmarks/, beside this script
+
+    return largest_recovered(res, need)
 
 
 def main(argv=None) -> int:

@@ -251,14 +251,7 @@ def test_weight_bearing_10_deg_forward_lean_recovered_with_the_catch_lateral_to_
     _with_protective_step_overrides(monkeypatch, {"catch_line_lateral": True})
     cfg = CharacterConfig("skeleton3d", "c0", ankle_rom="weight-bearing", pitch_deg=10.0,
                           pose=lean_pose_deg(10.0, ProtectiveStep.default_params(), "weight-bearing"))
-    sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
-                  pools={"c0": LEAN_POOL}, script=[])
-    r = stuntman.run(sc, seed=seed, write=False)
-    seq = r.sequence()
-    assert seq[0] == "protective-step" and seq[-1] == "balance" and "fall" not in seq, seq
-    c0 = r.summary["characters"]["c0"]
-    assert c0["final"]["standing"] and c0["final"]["bodies_in_contact"] == ["foot_l", "foot_r"], c0["final"]
-    assert c0["audit"]["clean"]
+    _assert_released_lean_recovered(cfg, seed)
 
 
 @pytest.mark.parametrize("lean_deg,seed", [(10.0, 1), (10.0, 3), (12.0, 2)])
@@ -272,6 +265,12 @@ def test_forward_lean_recovered_with_the_stance_heel_reaching_down(monkeypatch, 
     _with_protective_step_overrides(monkeypatch, {"stance_heel_down": True})
     cfg = CharacterConfig("skeleton3d", "c0", pitch_deg=lean_deg,
                           pose=lean_pose_deg(lean_deg, ProtectiveStep.default_params()))
+    _assert_released_lean_recovered(cfg, seed)
+
+
+def _assert_released_lean_recovered(cfg, seed: int) -> None:
+    """Release ``cfg``'s lean with the protective-step pool: protective-step first, balance last, no fall,
+    standing on both feet only, audit clean."""
     sc = Scenario(name="ps-lean", description="lean and release", characters=[cfg], duration_s=5.0,
                   pools={"c0": LEAN_POOL}, script=[])
     r = stuntman.run(sc, seed=seed, write=False)

@@ -28,6 +28,7 @@ import cma
 import numpy as np
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])
+import fall3d_cma  # noqa: E402
 from fall3d_timeline import _CURRENT, _load_default  # noqa: E402  (patches load_default)
 
 import stuntman  # noqa: E402
@@ -55,15 +56,8 @@ SUPPORT_FIELDS = (
 )
 
 
-def _get(p, path):
-    if path.startswith("gains:"):
-        _, table, joint, which = path.split(":")
-        row = next(r for r in getattr(p, table) if r.joint == joint)
-        return row.kp_per_nm if which == "kp" else row.kv_per_nm
-    if "." in path:
-        f, k = path.split(".")
-        return float(getattr(p, f)[k])
-    return float(getattr(p, path))
+def _get(p, path) -> float:
+    return float(fall3d_cma._get(p, path))  # the same field paths as tools/probes/fall3d_cma.py
 
 
 def _set(p, path, v):
