@@ -90,3 +90,35 @@ def test_params_round_trip_and_stay_immutable():
     with pytest.raises(Exception):
         p.fail_tilt_deg = 1.0
     assert Run3D.params_cls is RunParams
+
+
+def test_evaluate_start_is_a_walk_at_speed_where_the_run_pre_holds():
+    """``evaluate run`` starts from the walk at speed (``nominal_start``'s lead-in), not from standing, from
+    which the run is refused: at the hand-over the run's pre-conditions hold, the body moves forward faster
+    than the run's entry speed with only its feet on the ground, and the audit of the lead-in is clean."""
+    from stuntman.learn.episode import PerturbationBounds, PerturbedStart
+
+    spec = Run3D.nominal_start("skeleton3d")
+    assert spec.lead_in is not None and spec.lead_in.controller == "walk"
+    assert spec.goal.command == "run" and int(spec.goal.args[0]) == Run3D.eval_strides
+    ps = PerturbedStart("run", "skeleton3d", np.random.default_rng(3), PerturbationBounds())
+    s = ps.s
+    assert s.t >= spec.lead_in.duration_s - 1e-6
+    ctrl = Run3D(s.info)
+    assert ctrl.preconditions(s, spec.goal) > 0, ctrl.explain_pre(s, spec.goal)
+    assert float(s.com_vel[0]) > 0.8  # walking at speed (the walk's fast command: about 1.1 m/s)
+    assert ps.audit.report()["clean"]
+
+
+def test_run_goal_of_n_strides_issues_the_stop():
+    """A ``run N`` goal (as ``evaluate`` gives) requests the stop at the N-th strike, as ``walk N`` does for
+    steps; without it the run does not stop by itself."""
+    for script, want in ((["1.0 walk", "2.0 speed fast", "3.0 run 3"], True), (SCRIPT, False)):
+        ses = Session(_scenario(script, 4.6), 0, None, (), None, False, None, None)
+        run = ses.sups[0].by_name["run"]
+        stopped_at = None
+        while ses.tick():
+            if run.stop_requested and stopped_at is None:
+                stopped_at = run.strides
+        assert run.strides >= 3, run.strides
+        assert (stopped_at == 3) if want else (stopped_at is None), (script, stopped_at)

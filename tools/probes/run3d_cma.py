@@ -56,6 +56,9 @@ FIELDS = {  # field: (lo, hi)
     "yaw_kp_bwl_per_rad": (0.0, 1.0), "waist_yaw_per_rad": (-1.0, 2.0), "swing_rot_frac": (0.0, 1.5),
     "arm_swing_rad_per_rad": (0.0, 2.5), "roll_kp_bwl_per_rad": (0.5, 3.0), "t_step_min_s": (0.08, 0.25),
     "place_pitch_leg_per_rad": (0.0, 1.5), "heading_follow_frac": (0.0, 0.6), "yaw_push_frac": (0.0, 1.0),
+    # the yaw laws (session 6): grip clamp, swing-rotation and waist gains, arm counter-swing, heading damping
+    "yaw_grip_frac": (0.0, 3.0), "swing_rot_gain_frac": (0.2, 1.5), "arm_yaw_rad_per_rad_s": (-0.3, 0.3),
+    "waist_yaw_kp_frac": (0.3, 2.0), "yaw_kv_bwl_s_per_rad": (0.0, 0.2),
 }
 
 
@@ -168,6 +171,7 @@ def write_params(result: Path, path: Path, measured: str) -> int:
 
 
 def main() -> int:
+    global END_S
     import cma
 
     from stuntman.control.params import load_default
@@ -182,6 +186,9 @@ def main() -> int:
     ap.add_argument("--stop", action="store_true")
     ap.add_argument("--out", default=None)
     ap.add_argument("--start", default=None, help="start from the params of an earlier --out (or .partial) file")
+    ap.add_argument("--set", nargs="*", default=[], metavar="FIELD=JSON",
+                    help="fix fields of the base params (e.g. yaw_free_foot_servo=true), not searched")
+    ap.add_argument("--end", type=float, default=END_S, help="episode end without --stop (s)")
     ap.add_argument("--write-params", nargs=3, metavar=("RESULT", "PARAMS_FILE", "MEASURED"), default=None,
                     help="write the params file from an earlier --out RESULT, with a line of what it measured")
     a = ap.parse_args()
@@ -195,6 +202,9 @@ def main() -> int:
     base = load_default(Run3D)
     if a.start:
         base = base.replace(**json.loads(Path(a.start).read_text())["params"])
+    if a.set:
+        base = base.replace(**{k: json.loads(v) for k, v in (kv.split("=", 1) for kv in a.set)})
+    END_S = a.end
     es = cma.CMAEvolutionStrategy(_encode(base), a.sigma, {"popsize": a.popsize, "seed": a.cma_seed,
                                                             "bounds": [0.0, 1.0], "verbose": -9})
     best = (math.inf, None, None)
@@ -213,11 +223,13 @@ def main() -> int:
         print(f"gen {g} best {best[0]:.2f} gen-min {min(fs):.2f} median {np.median(fs):.2f} "
               f"{time.time() - t0:.0f}s | {best[2]}", flush=True)
         out.with_suffix(".partial.json").write_text(json.dumps(
-            {"score": best[0], "params": best[1], "episodes": best[2], "generation": g}, indent=1))
+            {"score": best[0], "params": {**{k: json.loads(v) for k, v in (kv.split("=", 1) for kv in a.set)}, **best[1]},
+             "episodes": best[2], "generation": g}, indent=1))
     out.write_text(json.dumps({"command": "python tools/probes/run3d_cma.py " + " ".join(
         f"--{k.replace('_', '-')} {v}" for k, v in vars(a).items() if k != "stop" and v is not None)
         + (" --stop" if a.stop else ""),
-        "score": best[0], "params": best[1], "episodes": best[2], "generations": a.generations,
+        "score": best[0], "params": {**{k: json.loads(v) for k, v in (kv.split("=", 1) for kv in a.set)}, **best[1]},
+        "episodes": best[2], "generations": a.generations,
         "popsize": a.popsize, "sigma0": a.sigma, "seeds": a.seeds, "cma_seed": a.cma_seed,
         "wall_s": round(time.time() - t0)}, indent=1))
     return 0

@@ -45,10 +45,25 @@ class Goal:
     args: tuple[str, ...] = ()
 
 
+@dataclasses.dataclass(frozen=True)
+class LeadIn:
+    """How a start state that no pose can give is reached honestly (a run starts from a walk at speed): the
+    character, from its initial configuration, is driven by ``controller`` (activated with ``goal``) for
+    ``duration_s``, which receives ``commands`` as (seconds after its activation, word, args); the
+    perturbation process's push then acts over the lead-in's last ``PerturbationBounds.duration_s`` while
+    that controller keeps driving (no servo target offsets: the lead-in controller holds no pose)."""
+
+    controller: str
+    duration_s: float
+    goal: Goal | None = None
+    commands: tuple[tuple[float, str, tuple[str, ...]], ...] = ()
+
+
 @dataclasses.dataclass
 class StartSpec:
     """A controller's nominal start: the character's initial configuration, the props it needs, the pose
-    the PD servos hold while the perturbation process runs, and the goal (command) it is started with."""
+    the PD servos hold while the perturbation process runs, and the goal (command) it is started with;
+    ``lead_in`` (optional): a controller that drives the character there first (``LeadIn``)."""
 
     character: "object"  # stuntman.sim.world.CharacterConfig
     props: list = dataclasses.field(default_factory=list)  # stuntman.sim.world.PropConfig
@@ -57,6 +72,7 @@ class StartSpec:
     # other characters in the scene (e.g. the one a tackle is aimed at), each run by ``others_controller``
     others: list = dataclasses.field(default_factory=list)  # stuntman.sim.world.CharacterConfig
     others_controller: str = "balance"
+    lead_in: LeadIn | None = None
 
 
 @dataclasses.dataclass

@@ -118,7 +118,7 @@ class PerturbedStart:
         self.magnitude = float(rng.uniform(0.0, bounds.force_max_n))
         self.direction = float(rng.choice([0.0, 180.0])) if ch.info.planar else float(rng.uniform(-180.0, 180.0))
         s = self.suite.update()[0]
-        if self.magnitude > 0:
+        if self.magnitude > 0 and spec.lead_in is None:
             self.perturb.add_push(Push("c0", 0.0, self.magnitude, self.direction, bounds.duration_s), s.heading)
         self.audit = Audit(world)
         self.stepper = Stepper(world, self.perturb, self.audit,
@@ -126,14 +126,38 @@ class PerturbedStart:
         self._bystanders = [ctrl.step for _, ctrl in self.others]
         self.unstable = ""
         try:
-            for _ in range(int(round(bounds.duration_s / CONTROL_DT_S))):  # the sensors are current here
-                self._tick(hold)
-                self.suite.update()
+            if spec.lead_in is not None:
+                self._lead_in(spec.lead_in, bounds)
+            else:
+                for _ in range(int(round(bounds.duration_s / CONTROL_DT_S))):  # the sensors are current here
+                    self._tick(hold)
+                    self.suite.update()
         except FloatingPointError as e:
             self.unstable = str(e)
             self.suite.update()
         self.s = self.suite.sensors[0]
         self.features = features(self.s)
+
+    def _lead_in(self, lead, bounds: PerturbationBounds) -> None:
+        """``StartSpec.lead_in``: its controller drives ``c0`` from the initial state for ``lead.duration_s``
+        (its commands delivered on time); the push starts ``bounds.duration_s`` before the end."""
+        ctrl = creg.make(lead.controller, self.ch.info)
+        ctrl.goal = lead.goal
+        s = self.suite.sensors[0]
+        ctrl.on_activate(s)
+        t0 = s.t
+        commands = sorted(lead.commands)
+        n = int(round(lead.duration_s / CONTROL_DT_S))
+        n_push = n - int(round(bounds.duration_s / CONTROL_DT_S))
+        for i in range(n):
+            if i == n_push and self.magnitude > 0:
+                self.perturb.add_push(Push("c0", s.t, self.magnitude, self.direction, bounds.duration_s), s.heading)
+            while commands and s.t - t0 >= commands[0][0] - 1e-9:
+                _, word, args = commands.pop(0)
+                ctrl.on_command(word, tuple(args))
+            ctrl.pre_tick(s, s.t - t0)
+            self._tick(ctrl)
+            s = self.suite.update()[0]
 
     def _tick(self, cmd_source) -> None:
         """One control tick with ``cmd_source.step`` driving ``c0`` on the sensors as last updated (the

@@ -29,6 +29,17 @@ Description
     ``cruise_speed_sqrt_gl``. Every torque goes through the joints' own servos, clamped to the strength
     table; the root is never actuated.
 
+    Yaw laws (opt-in fields, off in the defaults): ``yaw_grip_frac`` clamps the stance hip's rotation torque
+    to the stance foot's estimated torsional grip (beyond it the foot spins and the torque is lost);
+    ``yaw_free_foot_servo`` servos the stance hip rotation to 0 while the stance foot bounces off the ground
+    (the heading torque would only spin the free leg: seen spinning the foot 60 deg before it landed);
+    ``strike_from_stance`` lets the swing foot's strike count in STANCE when the stance foot is up;
+    ``swing_rot_gain_frac`` and ``waist_yaw_kp_frac`` scale the swing hip's and the waist's rotation gains
+    (their reactions are what the stance foot must hold); ``arm_yaw_rad_per_rad_s`` swings the arms against
+    the pelvis's yaw rate; ``entry_lean_tau_s`` blends the trunk's pitch target from the walk's.
+
+    A goal ``run N`` (as ``evaluate`` gives it) requests the stop at the N-th strike.
+
     ``stop`` (``accepts``): the target speed ramps down by ``speed_ramp_sqrt_gl`` a stride to
     ``stop_speed_sqrt_gl``; at the first strike below ``handover_speed_sqrt_gl`` the run hands its legs to
     the 3D walk's own state machine (an embedded ``walk`` instance, activated with a goal of
@@ -67,7 +78,11 @@ Measured (this machine, ``run.json``; the walk at 1 s, ``speed fast`` at 2 s, ``
     ended standing in ``balance`` on seeds 0, 2 and 4). The falls are trunk tilt: the pelvis yaws 30-70
     deg within a few strides (the stance foot, on its toes in PUSH, spins under the hip rotation's
     torque: two toe spheres give little torsional grip), and the body rolls and pitches from there.
-    ``stuntman evaluate run`` scores 0 %: its nominal start is standing, from which no run can begin.
+    ``stuntman evaluate run`` scores 0/20. Its nominal start (``nominal_start``) is the walk at speed:
+    ``walk`` drives the body from standing for ``LEAD_IN_S`` (``speed fast`` after ``LEAD_IN_FAST_S``), the
+    perturbation push acting over its last 0.3 s (``StartSpec.lead_in``), and the run's pre-conditions hold
+    at the hand-over; the goal is ``run 10`` (then the stop and the walk's stop to balance); 17 of 20
+    fall by trunk tilt within 1-3 s (as the runs above).
     Found by CMA-ES (``tools/probes/run3d_cma.py``; six searches, the last 30 generations of 14 on seeds
     0-2, scored by time run x the fraction of strides with a flight, plus flights and speed); no
     candidate ran the whole 6 s window with flights on every seed.
@@ -86,7 +101,8 @@ import math
 import numpy as np
 
 from stuntman.control import conditions as C
-from stuntman.control.controller import Command, Controller, GainRow, Goal, gain_vectors, torque_target
+from stuntman.control.controller import (Command, Controller, GainRow, Goal, LeadIn, StartSpec, gain_vectors,
+                                         torque_target)
 from stuntman.control.params import FrozenMap, Params
 from stuntman.control.phases import PhaseMachine
 from stuntman.controllers.gait.common import LEFT, OTHER, RIGHT, leg_lengths
@@ -118,6 +134,19 @@ class RunParams(Params):
     heading_follow_frac: float = 0.0  # at each strike the reference heading moves this fraction of the way to the
     # pelvis's heading (0: the heading at activation is held; > 0: the run may drift off it rather than fight it)
     yaw_push_frac: float = 1.0  # in PUSH (the foot on its toes, which spin easily) the heading torque is scaled by this
+    yaw_grip_frac: float = 0.0  # > 0: the stance hip's rotation torque (heading + the swing hip's reaction) is
+    # clamped to this fraction of the stance foot's torsional grip, estimated as m g x the toe spheres' half
+    # spacing (``toe_half_spacing_leg`` L): a torque beyond the grip spins the foot and is lost to the heading
+    # (0: no clamp, the old law)
+    toe_half_spacing_leg: float = 0.05  # half the distance between the toe spheres (x L)
+    yaw_free_foot_servo: bool = False  # True: while the stance foot is off the ground (a bounce in STANCE or
+    # PUSH) its hip rotation servos to 0 instead of carrying the heading torque (which would only spin the leg)
+    strike_from_stance: bool = False  # True: a swing-foot strike counts in STANCE too when the stance foot is up
+    swing_rot_gain_frac: float = 1.0  # the swing hip rotation's gains scaled by this (its reaction on the pelvis
+    # is what the stance foot must hold)
+    arm_yaw_rad_per_rad_s: float = 0.0  # the arms' swing offset (shoulder flexion, left +, right -) per rad/s of
+    # the pelvis's yaw rate: arms swung against a yaw give the rest of the body angular momentum the other way
+    waist_yaw_kp_frac: float = 1.0  # the waist rotation's gains scaled by this
     # --- upper body (degrees; joints not listed are 0) ---
     pose_upper_deg: FrozenMap = FrozenMap({"shoulder_abduction": 11.0, "elbow_flexion": 80.0})
     arm_swing_rad_per_rad: float = 0.8  # shoulder flexion per rad of the opposite thigh's world angle
@@ -156,12 +185,17 @@ class RunParams(Params):
     # --- trunk lean ---
     lean_deg: float = 5.0
     lean_deg_per_sqrt_gl: float = 6.0  # more lean per unit of target speed
+    entry_lean_tau_s: float = 0.0  # > 0: the trunk's pitch target starts at the walk's pitch at activation and
+    # moves to the run's lean with this time constant (0: the run's lean at once, the old law; the walk leans
+    # ~10-14 deg further forward, and the jump pitched the trunk back in the first flight)
     # --- speed schedule (units of sqrt(g L)) ---
     cruise_speed_sqrt_gl: float = 1.15
     speed_ramp_sqrt_gl: float = 0.08  # the target moves this much a stride
     stop_speed_sqrt_gl: float = 0.4  # after stop the target ramps down to this ...
     handover_speed_sqrt_gl: float = 0.45  # ... and the walk takes the legs at the first strike below this ...
     walk_steps_before_stop: int = 4  # ... and walks this many steps before its own stop
+    handover_walk_speed: str = ""  # the walk's speed command at the hand-over ("": none, its nominal speed;
+    # "fast": the speed it walked at before the run)
     # --- state machine ---
     t_step_min_s: float = 0.12  # a swing-foot contact counts as a strike only after this long in the stride
     t_step_max_s: float = 0.6  # safeguard: a strike is forced after this long
@@ -207,6 +241,11 @@ class Run3D(PhaseMachine, Controller):
     accepts = ("stop",)
     sustaining = False  # after the stop it hands over to balance, whose pre it meets
     params_cls = RunParams
+    eval_horizon_s = 30.0
+    eval_strides = 10  # strides the evaluation goal asks for (then the stop, as a ``run N`` goal gives)
+    LEAD_IN_S = 2.0  # evaluation's lead-in: the walk from standing ...
+    LEAD_IN_FAST_S = 1.0  # ... with "speed fast" this long after it began (as ``run-3d``: walk, fast 1 s later,
+    # run 1 s after that)
     SGN = {LEFT: 1.0, RIGHT: -1.0}  # + y side (a sign per side, not a tunable)
 
     pre, post, perf = conditions(RunParams())
@@ -237,6 +276,7 @@ class Run3D(PhaseMachine, Controller):
         self.k_pitch = (p.torso_kp_bwl_per_rad * bwl, p.torso_kv_bwl_s_per_rad * bwl)
         self.k_roll = (p.roll_kp_bwl_per_rad * bwl, p.roll_kv_bwl_s_per_rad * bwl)
         self.k_yaw = (p.yaw_kp_bwl_per_rad * bwl, p.yaw_kv_bwl_s_per_rad * bwl)
+        self.yaw_grip_nm = p.yaw_grip_frac * info.mass_kg * GRAVITY * p.toe_half_spacing_leg * self.L
         self._build_gains(info)
         self.target = np.zeros(info.nu)
         self.walk = W.Walk3D(info)  # the walk's own state machine for the way down after "stop"
@@ -259,6 +299,12 @@ class Run3D(PhaseMachine, Controller):
             kp, kv = kp.copy(), kv.copy()
             for i, (a, b) in rows:
                 kp[i], kv[i] = a * strength[i], b * strength[i]
+            if p.swing_rot_gain_frac != 1.0:
+                kp[self.i_rot[sw]] *= p.swing_rot_gain_frac
+                kv[self.i_rot[sw]] *= p.swing_rot_gain_frac
+            if p.waist_yaw_kp_frac != 1.0:
+                kp[self.i_wr] *= p.waist_yaw_kp_frac
+                kv[self.i_wr] *= p.waist_yaw_kp_frac
             kp.setflags(write=False)
             kv.setflags(write=False)
             self.gains[st] = (kp, kv)
@@ -278,12 +324,35 @@ class Run3D(PhaseMachine, Controller):
         self.strike_times: list[float] = []
         self.walking = False  # the embedded walk has the legs (after the stop)
         self.trail_abd = 0.0  # FLIGHT: the hip ab/adduction target of the leg that pushed off (rad)
+        self.stride_goal = None  # a goal of N strides issues the stop after N strikes
+        self.lean_offset = 0.0  # rad: the entry's pitch-target offset (``entry_lean_tau_s``), decaying to 0
+
+    @classmethod
+    def nominal_start(cls, kind: str) -> StartSpec:
+        """Walking at speed: from standing, the ``walk`` (lead-in) walks ``LEAD_IN_S`` with ``speed fast``
+        after ``LEAD_IN_FAST_S``, the push acting over its last part; the goal asks for ``eval_strides``
+        strides, then the stop (down through the walk's stop to balance)."""
+        from stuntman.sim.world import CharacterConfig
+
+        return StartSpec(CharacterConfig(kind=kind, name="c0"), goal=Goal(cls.name, (str(cls.eval_strides),)),
+                         lead_in=LeadIn("walk", cls.LEAD_IN_S, Goal("walk"),
+                                        ((cls.LEAD_IN_FAST_S, "speed", ("fast",)),)))
 
     def on_activate(self, s) -> None:
         self._reset()
+        g = self.goal
+        if g is not None and g.args:  # "run N": N strides, then the stop
+            try:
+                self.stride_goal = int(g.args[0])
+            except ValueError:
+                self.stride_goal = None
         self.heading_ref = s.heading
         v = self._fwd(self.heading_ref, s.com_vel)[0]
         self.v_target = v / self.v_unit
+        p = self.params
+        if p.entry_lean_tau_s > 0.0:
+            self.lean_offset = W.trunk_angles(s)[0] - math.radians(p.lean_deg + p.lean_deg_per_sqrt_gl * self.v_target)
+            self.lean_decay = math.exp(-CONTROL_DT_S / p.entry_lean_tau_s)
         # the stance leg: the foot that is down (both: the one ahead, which carries the body next)
         fl, fr = s.foot_contact[LEFT], s.foot_contact[RIGHT]
         if fl and fr:
@@ -316,6 +385,8 @@ class Run3D(PhaseMachine, Controller):
     def _on_strike(self, s) -> None:
         p = self.params
         self.strides += 1
+        if self.stride_goal is not None and self.strides >= self.stride_goal:
+            self.stop_requested = True
         self.flights.append(self.flight_s)
         self.strike_times.append(s.t)
         self.flight_s = 0.0
@@ -339,6 +410,8 @@ class Run3D(PhaseMachine, Controller):
         w = self.walk
         w.goal = Goal("walk", (str(n),)) if n > 0 else Goal("walk")
         w.on_activate(s)
+        if self.params.handover_walk_speed:
+            w.on_command("speed", (self.params.handover_walk_speed,))
         w.stop_requested = n <= 0
         w.stance = self.stance
         w.phase, w.t_phase, w.t_step = "lift", s.t, s.t
@@ -383,6 +456,8 @@ class Run3D(PhaseMachine, Controller):
         sgn = self.SGN
         pitch, roll = W.trunk_angles(s)
         pitch_rate, roll_rate, yaw_rate = self._rates(s, pitch, roll)
+        if self.lean_offset:
+            self.lean_offset *= self.lean_decay
         q, qd = s.q, s.qd
         tgt = self.target
         tgt[:] = self.q_upper
@@ -390,7 +465,8 @@ class Run3D(PhaseMachine, Controller):
         c_st, c_sw = s.foot_contact[st], s.foot_contact[sw]
         # --- transitions (sensed) ---
         dt_step = t - self.t_step
-        if dt_step >= p.t_step_min_s and (c_sw or dt_step >= p.t_step_max_s) and self.phase != "stance":
+        late = self.phase != "stance" or (p.strike_from_stance and not c_st)
+        if dt_step >= p.t_step_min_s and (c_sw or dt_step >= p.t_step_max_s) and late:
             self._on_strike(s)
             if self.walking:
                 return self.walk.step(s)
@@ -446,7 +522,7 @@ class Run3D(PhaseMachine, Controller):
             tgt[self.i_knee[st]] = math.radians(p.push_knee_deg if push else p.stance_knee_deg)
             tgt[self.i_ankle[st]] = math.radians(p.push_ankle_deg if push else p.stance_ankle_deg)
             tgt[self.i_inv[st]] = 0.0
-            lean = math.radians(p.lean_deg + p.lean_deg_per_sqrt_gl * self.v_target)
+            lean = math.radians(p.lean_deg + p.lean_deg_per_sqrt_gl * self.v_target) + self.lean_offset
             tau_pitch = self.k_pitch[0] * (lean - pitch) - self.k_pitch[1] * pitch_rate
             tau_roll = -self.k_roll[0] * roll - self.k_roll[1] * roll_rate
             dyaw = math.remainder(self.heading_ref - s.heading, 2 * math.pi)
@@ -458,12 +534,20 @@ class Run3D(PhaseMachine, Controller):
             tau_r = self._servo_torque(self.i_rot[sw], q, qd, kp, kv)
             tgt[js_h] = torque_target(q[js_h], qd[js_h], tau_pitch - tau_f, kp[js_h], kv[js_h])
             tgt[js_a] = torque_target(q[js_a], qd[js_a], -sgn[st] * tau_roll + tau_a, kp[js_a], kv[js_a])
-            tgt[js_r] = torque_target(q[js_r], qd[js_r], sgn[st] * tau_yaw + tau_r, kp[js_r], kv[js_r])
+            tau_rot = sgn[st] * tau_yaw + tau_r
+            if self.yaw_grip_nm > 0.0:
+                tau_rot = max(-self.yaw_grip_nm, min(self.yaw_grip_nm, tau_rot))
+            if p.yaw_free_foot_servo and not c_st:
+                tgt[js_r] = 0.0
+            else:
+                tgt[js_r] = torque_target(q[js_r], qd[js_r], tau_rot, kp[js_r], kv[js_r])
             hip_targets = (tgt[js_h], tgt[js_a], tgt[js_r])
         if p.waist_yaw_per_rad:
             tgt[self.i_wr] = p.waist_yaw_per_rad * math.remainder(s.heading - self.heading_ref, 2 * math.pi)
+        arm_yaw = p.arm_yaw_rad_per_rad_s * yaw_rate if p.arm_yaw_rad_per_rad_s else 0.0
         for side in (LEFT, RIGHT):  # arms swing opposite to the legs
-            tgt[self.i_shoulder[side]] = p.arm_swing_rad_per_rad * (q[self.i_hip[OTHER[side]]] - p_pelvis)
+            tgt[self.i_shoulder[side]] = (p.arm_swing_rad_per_rad * (q[self.i_hip[OTHER[side]]] - p_pelvis)
+                                          + sgn[side] * arm_yaw)
         np.clip(tgt, self.lo, self.hi, out=tgt)
         if hip_targets is not None:  # the stance hip's torque targets are not clipped to the joint range
             # (a clip near a limit would cut the torque the trunk and heading need; the servo's torque is
