@@ -122,3 +122,52 @@ def test_run_goal_of_n_strides_issues_the_stop():
                 stopped_at = run.strides
         assert run.strides >= 3, run.strides
         assert (stopped_at == 3) if want else (stopped_at is None), (script, stopped_at)
+
+
+def test_yaw_laws_clamp_the_stance_rotation_torque_to_the_grip_and_free_a_lifted_foot():
+    """With ``yaw_grip_frac`` the stance hip's rotation servo never asks for more torque than the stance
+    foot's estimated torsional grip (m g x ``toe_half_spacing_leg`` L x the fraction); with
+    ``yaw_free_foot_servo`` a stance foot off the ground has its hip rotation servoed to 0 (no heading
+    torque into a free leg). Checked on every command of a run from the walk (seed 0)."""
+    p = RunParams().replace(yaw_grip_frac=0.5, yaw_free_foot_servo=True)
+    seen = {"grip": 0, "free": 0}
+    orig_step = Run3D.step
+
+    def step(self, s):
+        cmd = orig_step(self, s)
+        if self.walking or self.params != p:
+            return cmd
+        st = self.stance
+        j = self.i_rot[st]
+        if self.phase in ("stance", "push"):
+            if s.foot_contact[st]:
+                tau = cmd.kp[j] * (cmd.target[j] - s.q[j]) - cmd.kv[j] * s.qd[j]
+                assert abs(tau) <= self.yaw_grip_nm * (1 + 1e-9) + 1e-9, (tau, self.yaw_grip_nm)
+                seen["grip"] += 1
+            else:
+                assert cmd.target[j] == 0.0
+                seen["free"] += 1
+        return cmd
+
+    orig_init = Run3D.__init__
+
+    def init(self, info, params=None):
+        orig_init(self, info, p if params is None else params)
+
+    Run3D.step, Run3D.__init__ = step, init
+    try:
+        _trace(0, SCRIPT, 4.4)
+    finally:
+        Run3D.step, Run3D.__init__ = orig_step, orig_init
+    assert seen["grip"] > 20, seen
+    assert 0.0 < RunParams().toe_half_spacing_leg < 0.2
+
+
+def test_a_fast_walk_with_both_feet_up_at_the_command_may_start_the_run():
+    """Seed 6: at the ``run`` command the fast walk has both feet off the ground for a tick; with
+    ``entry_airborne_ok`` (run.json) the run takes over (in FLIGHT) instead of being refused for C_e."""
+    assert Run3D.default_params().entry_airborne_ok
+    r, rows = _trace(6, SCRIPT, 3.3)
+    assert r.sequence()[:3] == ["balance", "walk", "run"], r.events
+    assert len(rows) > 0
+    assert not RunParams().entry_airborne_ok  # the field's default keeps the old pre (a foot down)

@@ -151,12 +151,16 @@ def write_params(result: Path, path: Path, measured: str) -> int:
     from stuntman.control.params import write_params_file
     from stuntman.tuning.search import git_commit
 
+    import re
+
     res = json.loads(result.read_text())
     p = make_params(res["params"])
+    m = re.search(r"--end ([0-9.]+)", res["command"])
+    end_s = float(m.group(1)) if m else END_S
     prov = {"command": res["command"], "git_commit": git_commit(),
             "objective": {"minimise": "mean over the episodes of -10 (T / T_window) (n_flight / n) - 0.3 n_flight "
                                       "- min(3.2, v_late) (tools/probes/run3d_cma.py: score)",
-                          "episode": f"skeleton3d: 1.0 walk, 2.0 speed fast, {RUN_T_S} run, end {END_S} s"},
+                          "episode": f"skeleton3d: 1.0 walk, 2.0 speed fast, {RUN_T_S} run, end {end_s:g} s"},
             "distribution": {"character": "skeleton3d", "body": "default (1.74 m, 73 kg, male)",
                              "start": "standing, then the walk", "perturbations": "none"},
             "seeds": {"cma": res["cma_seed"], "episodes": res["seeds"]},

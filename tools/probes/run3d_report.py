@@ -1,5 +1,5 @@
 """Per-seed report of the 3D ``run`` (skeleton3d): running time before a fall, strides, flights, mean and
-peak speed, the pelvis's largest yaw from the run's heading, and (``--stop``) the stop's outcome.
+peak speed, the pelvis's largest yaw from the run's reference heading and its largest heading change since activation, and (``--stop``) the stop's outcome.
 
     python tools/probes/run3d_report.py --seeds 0 1 2 3 4 [--stop] [--end 13] [--params FILE.json]
 
@@ -39,18 +39,21 @@ def episode(seed: int, params=None, run_t: float = 3.0, stop_t: float | None = N
         R.Run3D.__init__ = orig
     sup, s = ses.sups[0], ses.sensors.sensors[0]
     run = sup.by_name["run"]
-    rows = []  # (t, com x, com y, speed along the run's heading, yaw error deg, running (not walking))
+    rows = []  # (t, com x, com y, pelvis yaw from the run's reference (deg), running (not walking), heading
+    # change since activation (deg))
+    h0 = None
     while ses.tick():
         if sup.active is run:
-            v = math.hypot(float(s.com_vel[0]), float(s.com_vel[1]))
+            h0 = s.heading if h0 is None else h0
             yaw = math.degrees(math.remainder(s.heading - run.heading_ref, 2 * math.pi))
-            rows.append((s.t, float(s.com[0]), float(s.com[1]), v, yaw, 0.0 if run.walking else 1.0))
+            drift = math.degrees(math.remainder(s.heading - h0, 2 * math.pi))
+            rows.append((s.t, float(s.com[0]), float(s.com[1]), yaw, 0.0 if run.walking else 1.0, drift))
     rec = ses.finish()
     seq = rec.sequence()
     if not rows:
         return {"seed": seed, "ran": False, "seq": seq}
     a = np.array(rows)
-    runa = a[a[:, 5] > 0]
+    runa = a[a[:, 4] > 0]
     failed = any(e["event"] == "failure" and e["controller"] == "run" for e in rec.events)
     t_run = float(runa[-1, 0] - runa[0, 0])
     d = math.hypot(runa[-1, 1] - runa[0, 1], runa[-1, 2] - runa[0, 2])
@@ -64,7 +67,8 @@ def episode(seed: int, params=None, run_t: float = 3.0, stop_t: float | None = N
             "strides": run.strides, "flights_40ms": sum(f >= 0.04 for f in fl),
             "mean_flight_s": round(float(np.mean(fl)) if fl else 0.0, 3),
             "mean_speed_m_s": round(d / max(t_run, 1e-6), 2), "peak_speed_m_s": round(pk, 2),
-            "max_abs_yaw_deg": round(float(np.max(np.abs(runa[:, 4]))), 1),
+            "max_abs_yaw_deg": round(float(np.max(np.abs(runa[:, 3]))), 1),
+            "max_abs_heading_change_deg": round(float(np.max(np.abs(runa[:, 5]))), 1),
             "walked_after_stop": bool(run.walking), "standing_end": bool(s.standing), "end_active": seq[-1]}
 
 

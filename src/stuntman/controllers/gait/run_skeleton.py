@@ -50,7 +50,8 @@ Description
 Pre-conditions
     ``R(q_t)``: the user commanded ``run``. ``C_b``: the COM moves forward faster than
     ``entry_speed_sqrt_gl`` sqrt(g L) (walking at speed). ``C_e``: only the feet touch the ground, at
-    least one of them. ``R(q)``: trunk within ``entry_tilt_deg`` of upright, pelvis above
+    least one of them (with ``entry_airborne_ok``: or neither, a fast walk's tick with both feet up; the run
+    then starts in FLIGHT). ``R(q)``: trunk within ``entry_tilt_deg`` of upright, pelvis above
     ``entry_pelvis_frac`` of its standing height.
 
 Post-conditions (checked only after ``stop`` was received)
@@ -67,25 +68,30 @@ Parameters
     leg length per rad, the stride's keyframes (degrees), the placement law (dimensionless, in leg lengths
     and sqrt(g L)), the speed schedule and the thresholds; all named there with units.
 
-Measured (this machine, ``run.json``; the walk at 1 s, ``speed fast`` at 2 s, ``run`` at 3 s)
-    It runs, but not far and not fast enough: not the 3 m/s the issue asks. Seeds 0-4 without a stop:
-    4.4 / 3.5 / 2.0 / 2.8 / 1.4 s of running before a fall (17 / 10 / 5 / 8 / 5 strides; 13 / 9 / 5 / 8 / 4
-    of them with at least 40 ms with neither foot on the ground; mean sensed flight 0.07 / 0.09 / 0.12 /
-    0.08 / 0.08 s a stride), mean COM speed 1.85 / 1.56 / 1.09 / 1.31 / 0.94 m/s (seed 0 reaches 2.56 m/s
-    over the second half of its run; the walk before it: about 1.1); every audit clean. ``run-3d``
-    (``stop`` 2 s after ``run``): 0 of seeds 0-4 end standing (the run falls while slowing or in the
-    walk's first steps after the hand-over; with an earlier, flightless parameter set the same hand-over
-    ended standing in ``balance`` on seeds 0, 2 and 4). The falls are trunk tilt: the pelvis yaws 30-70
-    deg within a few strides (the stance foot, on its toes in PUSH, spins under the hip rotation's
-    torque: two toe spheres give little torsional grip), and the body rolls and pitches from there.
+Measured (this machine, ``run.json``; the walk at 1 s, ``speed fast`` at 2 s, ``run`` at 3 s;
+``tools/probes/run3d_report.py``)
+    It runs, but not far and not fast enough: not the 3 m/s the issue asks, nor 20 strides on every seed.
+    Seeds 0-9 without a stop: 3.2 / 3.3 / 5.9 / 1.8 / 2.4 / 1.5 / 0.4 / 4.5 / 2.4 / 1.4 s of running before
+    a fall (11 / 11 / 20 / 7 / 8 / 4 / 2 / 17 / 8 / 4 strides, most with at least 40 ms of flight; mean
+    sensed flight 0.06-0.13 s a stride), mean COM speed 0.8-2.1 m/s (seed 2: 2.09, peak 3.06 m/s over
+    0.5 s; the walk before it: about 1.1); every audit clean. (Session 5's parameters, without the yaw
+    laws: 22.1 s and 72 strides over the same seeds, vs 27.0 s and 92, faster on average but falling
+    sooner; seed 6 was refused, the walk having both feet up for a tick at the command:
+    ``entry_airborne_ok``.) ``run-3d`` (``stop`` 2 s after ``run``): 0 of seeds 0-4 end standing (the
+    run falls while slowing, or in the walk's first steps after the hand-over, which it reaches on seeds 0
+    and 2). The falls are trunk tilt, most with the pelvis yawed 20-80 deg from the run's heading (the
+    stance foot, on its toes in PUSH, spins under the hip rotation's torque: two toe spheres give little
+    torsional grip); the yaw laws (grip clamp on, free-foot servo, strike from stance, re-tuned) moved the
+    median largest yaw from the reference from 58 to 36 deg (the reference now follows half the pelvis's
+    heading a stride, was 0.28) and the median heading change from 79 to 48 deg, but did not remove it.
     ``stuntman evaluate run`` scores 0/20. Its nominal start (``nominal_start``) is the walk at speed:
     ``walk`` drives the body from standing for ``LEAD_IN_S`` (``speed fast`` after ``LEAD_IN_FAST_S``), the
     perturbation push acting over its last 0.3 s (``StartSpec.lead_in``), and the run's pre-conditions hold
-    at the hand-over; the goal is ``run 10`` (then the stop and the walk's stop to balance); 17 of 20
+    at the hand-over; the goal is ``run 10`` (then the stop and the walk's stop to balance); 15 of 20
     fall by trunk tilt within 1-3 s (as the runs above).
-    Found by CMA-ES (``tools/probes/run3d_cma.py``; six searches, the last 30 generations of 14 on seeds
-    0-2, scored by time run x the fraction of strides with a flight, plus flights and speed); no
-    candidate ran the whole 6 s window with flights on every seed.
+    Found by CMA-ES (``tools/probes/run3d_cma.py``; six searches in session 5, two in session 6 with the
+    yaw laws' fields, the last on seeds 0 1 2 4 5, scored by time run x the fraction of strides with a
+    flight, plus flights and speed); no candidate ran the whole 7 s window with flights on every seed.
 
 Source
     Paper section 6.3 (Table 1 lists walking; running is this project's addition); SIMBICON (Yin et al.,
@@ -204,6 +210,8 @@ class RunParams(Params):
     entry_speed_sqrt_gl: float = 0.3  # pre: the COM moves forward faster than this
     entry_tilt_deg: float = 25.0
     entry_pelvis_frac: float = 0.8
+    entry_airborne_ok: bool = False  # True: C_e is only "nothing but the feet touches" (a fast walk's brief tick
+    # with both feet up may start the run, in FLIGHT with the foot behind as the one that pushed off)
     fail_tilt_deg: float = 40.0
     fail_pelvis_frac: float = 0.6
     hip_half_width_leg: float = 0.104  # lateral distance of each hip joint from the pelvis centre (x L)
@@ -225,7 +233,9 @@ def conditions(p: RunParams) -> tuple[C.Condition, C.Condition, C.Condition]:
     upright = C.trunk_tilt_below(p.entry_tilt_deg)
     tall = C.Condition(f"pelvis>{p.entry_pelvis_frac:g}*standing", "R(q)",
                        lambda s, g: s.pelvis_height > p.entry_pelvis_frac * s.info.standing_pelvis_height_m)
-    pre = C.commanded("run") & moving & on_feet & C.only_feet_touch() & upright & tall
+    pre = C.commanded("run") & moving & C.only_feet_touch() & upright & tall
+    if not p.entry_airborne_ok:
+        pre = C.commanded("run") & moving & on_feet & C.only_feet_touch() & upright & tall
     post = B.Balance.pre & C.standing()
     not_down = C.Condition(f"pelvis>{p.fail_pelvis_frac:g}*standing", "R(q)",
                            lambda s, g: s.pelvis_height > p.fail_pelvis_frac * s.info.standing_pelvis_height_m)
@@ -355,12 +365,16 @@ class Run3D(PhaseMachine, Controller):
             self.lean_decay = math.exp(-CONTROL_DT_S / p.entry_lean_tau_s)
         # the stance leg: the foot that is down (both: the one ahead, which carries the body next)
         fl, fr = s.foot_contact[LEFT], s.foot_contact[RIGHT]
+        ref = self.heading_ref
+        xl, xr = self._fwd(ref, s.ankle_pos[LEFT])[0], self._fwd(ref, s.ankle_pos[RIGHT])[0]
         if fl and fr:
-            ref = self.heading_ref
-            xl, xr = self._fwd(ref, s.ankle_pos[LEFT])[0], self._fwd(ref, s.ankle_pos[RIGHT])[0]
             self.stance = LEFT if xl > xr else RIGHT
-        else:
+        elif fl or fr:
             self.stance = LEFT if fl else RIGHT
+        else:  # airborne (``entry_airborne_ok``): the foot behind pushed off, the one ahead lands next
+            self.stance = LEFT if xl < xr else RIGHT
+            self.phase = "flight"
+            self.trail_abd = float(s.q[self.i_abd[self.stance]])
         self.t_phase = self.t_step = s.t
 
     def on_command(self, word: str, args: tuple[str, ...] = ()) -> None:
