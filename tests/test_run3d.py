@@ -19,9 +19,9 @@ from stuntman.sim.world import CharacterConfig
 POOL = ["balance", "walk", "run", "default"]
 SCRIPT = ["1.0 walk", "2.0 speed fast", "3.0 run"]
 FLIGHT_MIN_S = 0.04  # a flight: no foot contact for at least this long (two control ticks)
-FLIGHTS_MIN = 3  # flights in the 2 s of running (seed 0: 3 of at least 40 ms, 5 in all)
-SPEED_MIN_M_S = 0.9  # mean COM speed over them (seed 0: 1.1 m/s, no faster than the walk before it: the
-# run does not reach the issue's 3 m/s; this checks that it runs forward, not how fast)
+FLIGHTS_MIN = 3  # flights in the 3 s of running (seed 0: 4 of at least 40 ms, 5 in all)
+SPEED_MIN_M_S = 0.9  # mean COM speed over them (seed 0: 1.33 m/s, a little faster than the walk before it:
+# the run does not reach the issue's 3 m/s; this checks that it runs forward, not how fast)
 
 
 def _scenario(script, duration):
@@ -29,7 +29,7 @@ def _scenario(script, duration):
                     duration_s=duration, pools={"c0": list(POOL)}, script=list(script))
 
 
-def _trace(seed, script=SCRIPT, duration=5.2):
+def _trace(seed, script=SCRIPT, duration=6.2):
     """Run the session; per control tick while ``run`` is active: (t, COM x, left contact, right contact),
     and the finished run (its record: events, audit)."""
     ses = Session(_scenario(script, duration), seed, None, (), None, False, None, None)
@@ -54,13 +54,13 @@ def _flights(rows) -> list[float]:
 
 
 def test_run_from_the_walk_has_flight_phases_and_speed_with_a_clean_audit():
-    """Seed 0: the run takes over from the walk and, for the 2 s it is given, does not fall, leaves the
+    """Seed 0: the run takes over from the walk and, for the 3 s it is given, does not fall, leaves the
     ground again and again (both feet off for at least FLIGHT_MIN_S) and moves forward."""
     r, rows = _trace(0)
     assert r.sequence()[:3] == ["balance", "walk", "run"], r.events
     assert r.summary["characters"]["c0"]["audit"]["clean"]
     assert not [e for e in r.events if e["event"] == "failure"], r.events
-    assert rows[-1, 0] - rows[0, 0] > 2.0  # the run held to the end (it began at about 3.1 s)
+    assert rows[-1, 0] - rows[0, 0] > 3.0  # the run held to the end (it began at about 3.1 s)
     flights = [f for f in _flights(rows) if f >= FLIGHT_MIN_S]
     assert len(flights) >= FLIGHTS_MIN, _flights(rows)
     v = (rows[-1, 1] - rows[0, 1]) / (rows[-1, 0] - rows[0, 0])  # mean COM speed while running
@@ -171,3 +171,14 @@ def test_a_fast_walk_with_both_feet_up_at_the_command_may_start_the_run():
     assert r.sequence()[:3] == ["balance", "walk", "run"], r.events
     assert len(rows) > 0
     assert not RunParams().entry_airborne_ok  # the field's default keeps the old pre (a foot down)
+
+
+def test_run_3d_seed_3_stops_through_the_walk_into_balance():
+    """``run-3d`` seed 3 (the one seed of 0-9 that does so far): the run slows after ``stop``, hands its
+    legs to the walk, whose stop ends standing, and ``balance`` takes over (the scenario's sequence)."""
+    import stuntman
+
+    r = stuntman.run("run-3d", seed=3, write=False)
+    c0 = r.summary["characters"]["c0"]
+    assert c0["sequence"] == ["balance", "walk", "run", "balance"], c0["sequence"]
+    assert c0["audit"]["clean"]
