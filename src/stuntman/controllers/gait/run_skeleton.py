@@ -70,27 +70,24 @@ Parameters
 
 Measured (this machine, ``run.json``; the walk at 1 s, ``speed fast`` at 2 s, ``run`` at 3 s;
 ``tools/probes/run3d_report.py``)
-    It runs, but not far and not fast enough: not the 3 m/s the issue asks, nor 20 strides on every seed.
-    Seeds 0-9 without a stop: 5.0 / 5.1 / 1.5 / 6.6 / 3.4 / 4.9 / 1.9 / 2.2 / 3.1 / 1.9 s of running before
-    a fall (17 / 19 / 3 / 21 / 10 / 17 / 6 / 7 / 12 / 6 strides; 9 / 15 / 2 / 14 / 8 / 12 / 3 / 6 / 10 / 5
-    of them with at least 40 ms of flight, mean sensed flight 0.03-0.11 s a stride), mean COM speed
-    0.7-1.8 m/s (peak over 0.5 s: 3.07 m/s on seed 1, 2.95 on seed 5; the walk before it: about 1.1);
-    every audit clean. (Session 5's parameters, without the yaw laws: 22.1 s and 72 strides over the same
-    seeds, vs 35.6 s and 118; seed 6 was refused, the walk having both feet up for a tick at the command:
-    ``entry_airborne_ok``.) ``run-3d`` (``stop`` 2 s after ``run``): seed 3 of 0-9 ends standing in
-    ``balance`` through the walk's stop (session 5: 0 of 0-4); the others fall while slowing or in the
-    walk's first steps after the hand-over. The falls are trunk tilt, most with the pelvis yawed 20-95 deg
-    from the run's heading (the stance foot, on its toes in PUSH, spins under the hip rotation's torque:
-    two toe spheres give little torsional grip); the yaw laws (grip clamp on, free-foot servo, strike from
-    stance, re-tuned) moved the median largest yaw from the reference from 58 to 47 deg (the reference now
-    follows half the pelvis's heading a stride, was 0.28), but did not remove it.
+    It runs, but not fast enough: not the 3 m/s the issue asks, and not 20 strides on every seed. Seeds
+    0-9 without a stop: 4.8 / 4.9 / 7.1 / 6.4 / 0.9 / 9.2 / 4.2 / 6.5 / 3.3 / 7.5 s of running before a fall
+    (18 / 18 / 23 / 24 / 2 / 32 / 12 / 21 / 10 / 26 strides; 10 / 12 / 9 / 14 / 1 / 20 / 7 / 16 / 5 / 14 of
+    them with at least 40 ms of flight, mean sensed flight 0.03-0.10 s a stride), mean COM speed 1.2-2.0
+    m/s (peak over 0.5 s: 3.13 m/s on seed 5; the walk before it: about 1.1); every audit clean.
+    (Session 5's parameters, without the yaw laws: 22.1 s and 72 strides over the same seeds, vs 54.7 s
+    and 186; seed 6 was refused, the walk having both feet up for a tick at the command:
+    ``entry_airborne_ok``.) The pelvis's largest yaw from the run's heading: median 24 deg (session 5: 58;
+    the reference now follows half the pelvis's heading a stride, was 0.28). ``run-3d`` (``stop`` 2 s after
+    ``run``): on 9 of seeds 0-9 the run slows and hands its legs to the walk, but 0 of 10 end standing: the
+    walk's first steps after the hand-over (at about 1.3 m/s) fall. The falls are trunk tilt.
     ``stuntman evaluate run`` scores 0/20. Its nominal start (``nominal_start``) is the walk at speed:
     ``walk`` drives the body from standing for ``LEAD_IN_S`` (``speed fast`` after ``LEAD_IN_FAST_S``), the
     perturbation push acting over its last 0.3 s (``StartSpec.lead_in``), and the run's pre-conditions hold
-    at the hand-over; the goal is ``run 10`` (then the stop and the walk's stop to balance); 18 of 20
+    at the hand-over; the goal is ``run 10`` (then the stop and the walk's stop to balance); 16 of 20
     fall by trunk tilt within 1-3 s (as the runs above).
-    Found by CMA-ES (``tools/probes/run3d_cma.py``; six searches in session 5, three in session 6 with the
-    yaw laws' fields, the last on seeds 0 1 3 4 7, scored by time run x the fraction of strides with a
+    Found by CMA-ES (``tools/probes/run3d_cma.py``; six searches in session 5, four in session 6 with the
+    yaw laws' fields, the last on seeds 2 6 7 9 1, scored by time run x the fraction of strides with a
     flight, plus flights and speed); no candidate ran the whole 7 s window with flights on every seed.
 
 Source
