@@ -63,8 +63,10 @@ def test_lunge_law_follows_the_leg_and_the_reference_keeps_its_params():
 
     ref = KneelToStandLunge(_info())
     assert ref.law is ref.params
-    small = KneelToStandLunge(_info(1.60, 55.0, "female"))
-    f = body_scale.factors(_info(1.60, 55.0, "female"))
+    # a small male body: the pure scaling law (a female body adds the lunge's female_adjust on top, which
+    # tests/test_kneeling.py checks)
+    small = KneelToStandLunge(_info(1.60, 55.0, "male"))
+    f = body_scale.factors(_info(1.60, 55.0, "male"))
     p = small.params
     assert small.law.foot_ahead_m == pytest.approx(p.foot_ahead_m * f["leg"])
     assert small.law.drive_speed_m_s == pytest.approx(p.drive_speed_m_s * math.sqrt(f["leg"]))
