@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from stuntman.characters import anthropometry as anth
 from stuntman.control import conditions as C
 from stuntman.control.conditions import Condition
 from stuntman.control.controller import Command, GainRow
@@ -97,6 +98,17 @@ class Chair2DParams(K.ChairParams):
     # too, about 3.6-4.0 s after sit began; a body short for the seat keeps sliding until about 4.6 s), which
     # is harmless seated; with slow_com_speed_m_s (0.1) a command arriving then was refused and lost
     lean_pre_com_speed_m_s: float = 0.2
+    # --- a seat that is high for the body (a short body's feet hang above the floor from the 0.45 m seat) ---
+    # lean-forward's lean: once neither foot has touched the ground for rise_hang_s since it took over, the
+    # lean does not advance and the ankles point the feet down (an integral at rise_reach_rate_deg_s, at most
+    # rise_reach_max_deg, 0 = off; it eases off at the same rate once both feet are down) ...
+    rise_hang_s: float = 0.1
+    rise_reach_rate_deg_s: float = 40.0
+    rise_reach_max_deg: float = 45.0
+    # ... only on a body whose lower leg (shank + the sole below the ankle) is shorter than the seat's height
+    # plus this (m): the seat is high for it (the reference body's lower leg is 0.502 m, 5.2 cm more than the
+    # 0.45 m seat: the law is off for it; on drawn bodies it is on from about 1.73 m down)
+    reach_seat_clearance_m: float = 0.05
 
 
 def rise_path(p: Chair2DParams) -> tuple:
@@ -216,12 +228,60 @@ class _ChairController(K._ChairBase):
             owner = next(c for c in type(self).__mro__ if c in _CONDITIONS)
             self.adopt_conditions(owner, _CONDITIONS[owner](p))
         self.i_waist = [self.idx["waist_flexion"]]
+        # shank (the body's own segment table, scaled to its height) + the sole below the ankle (m)
+        self.lower_leg_m = (anth.segments(info.sex)["shank"].length_m * info.height_m / anth.REFERENCE_HEIGHT_M
+                            + info.foot_sole_z)
+        self.reach_armed = False
+        self._reach_reset()
 
     def _com_sagittal(self, s) -> tuple[float, float]:
         return float(s.com[0]) - float(s.ankle_mid[0]), float(s.com_vel[0])
 
     def _feet_margin(self, s) -> float:
         return _feet_margin(s)
+
+    def _reach_arm(self, s) -> None:
+        """Arm the reach (see ``reach_seat_clearance_m``) for the chair in the scene, and reset it."""
+        ch = K.chair_prop(s)
+        self.reach_armed = (ch is not None and ch.seat_height_m is not None
+                            and ch.seat_height_m + self.params.reach_seat_clearance_m > self.lower_leg_m)
+        self._reach_reset()
+
+    def _reach_reset(self) -> None:
+        self.reach = 0.0  # the ankles' extra plantarflexion (rad) reaching hanging feet down to the floor
+        self.hang_s = 0.0  # how long (s) neither foot has touched the ground since the activation
+        self.touched = False  # a foot has touched the ground since the activation
+
+    def _reach_update(self, s) -> bool:
+        """Update the feet's reach (``rise_hang_s``, ``reach_seat_clearance_m``, ``rise_reach_*``); True while the
+        lean may advance (the reach is not armed, a foot has touched, or the feet have hung less than
+        ``rise_hang_s``)."""
+        if not self.reach_armed:
+            return True
+        p = self.params
+        rate = math.radians(p.rise_reach_rate_deg_s) * CONTROL_DT_S
+        if s.foot_contact["l"] or s.foot_contact["r"]:
+            self.hang_s, self.touched = 0.0, True
+        elif not self.touched:  # feet that came down once and lift again (a bounce) are no hanging feet
+            self.hang_s += CONTROL_DT_S
+        if self.hang_s <= p.rise_hang_s:
+            if s.feet_on_ground:  # both down: the reach eases off again
+                self.reach = max(0.0, self.reach - rate)
+            return True
+        self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + rate)  # both feet hang: reach down
+        return False
+
+    def _apply_reach(self) -> None:
+        """The reach on the ankle targets (plantarflexion)."""
+        if self.reach > 0.0:
+            for i in self.i_ankle:
+                self.target[i] = self._clip(i, self.target[i] - self.reach)
+
+
+def _stance_margin(s) -> float:
+    """``_feet_margin`` from the ankle positions alone, whichever feet touch."""
+    dx = float(s.com[0]) - float(s.ankle_mid[0])
+    return min(dx - s.info.foot_heel_x, s.info.foot_toe_x - dx)
 
 
 class Sit(_ChairController, K._SitBase):
@@ -288,7 +348,10 @@ class LeanForward(_ChairController, K._LeanForwardBase):
         knees tucked so the feet come down under the seat's front edge). The progress is closed-loop on the
         COM's margin inside the feet's [heel, toe] interval: it advances while the margin is below
         ``lean_target_margin_m``, stops there and backs off beyond ``lean_back_off_margin_m``, so it holds
-        the lean (sustaining) until ``rise`` takes over.
+        the lean (sustaining) until ``rise`` takes over. On a seat high for the body (its lower leg shorter
+        than the seat's height plus ``reach_seat_clearance_m``), while neither foot has touched the floor for
+        ``rise_hang_s`` the lean does not advance and the ankles point the feet down (``rise_reach_*``); until
+        both are down the margin is then measured from the ankle positions.
 
     Pre-conditions
         ``R(q_t)``: commanded ("lean-forward"). ``C_e``: seated. ``C_b``: |COM vel| < ``lean_pre_com_speed_m_s``
@@ -305,7 +368,8 @@ class LeanForward(_ChairController, K._LeanForwardBase):
 
     Parameters
         ``Chair2DParams`` (file ``lean-forward-2d.json``): ``lean_deg``, ``lean_rate_per_s``,
-        ``lean_target_margin_m``, ``lean_back_off_margin_m``, ``stiff_gains``.
+        ``lean_target_margin_m``, ``lean_back_off_margin_m``, ``lean_progress_max``, ``rise_hang_s``,
+        ``rise_reach_*``, ``reach_seat_clearance_m``, ``stiff_gains``.
 
     Source
         Paper section 6.3 (the 2D sequence's lean-forward).
@@ -325,6 +389,28 @@ class LeanForward(_ChairController, K._LeanForwardBase):
     @staticmethod
     def _lean_settings(p) -> tuple:
         return p.lean_deg, p.lean_rate_per_s, p.lean_target_margin_m, p.lean_back_off_margin_m
+
+    def on_activate(self, s) -> None:
+        super().on_activate(s)
+        self._reach_arm(s)
+
+    def step(self, s) -> Command:
+        """``_LeanForwardBase``'s lean, which does not advance while both feet hang (they reach down); after a
+        reach, with the feet not both down, the margin is measured from the ankle positions."""
+        margin = self._feet_margin(s)
+        may_lean = self._reach_update(s)
+        if self.reach > 0.0 and not s.feet_on_ground:
+            margin = _stance_margin(s)
+        if margin < self.hold_margin:
+            if may_lean:
+                self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * CONTROL_DT_S)
+        elif margin > self.back_off_margin:
+            self.lam = max(0.0, self.lam - self.lean_rate * CONTROL_DT_S)
+        self._blend(self.q0, self.q_lean, self.lam)
+        if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
+            np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
+        self._apply_reach()
+        return Command("pd", self.target, *self.stiff)
 
 
 class Rise(_ChairController, K._RiseBase):
