@@ -48,3 +48,39 @@ def test_the_reach_is_not_armed_for_the_reference_body():
     ep, seen = _lean(None)
     assert ep.label > 0, ep.reason
     assert not seen["armed"] and seen["reach"] == 0.0
+
+
+def _vary_trial(controller, seed, trial, params=None):
+    """Trial ``trial`` of ``evaluate CONTROLLER --character terminator2d --vary --seed SEED`` (40 trials)."""
+    from stuntman.learn.variation import BodyFloorDistribution
+
+    ss = np.random.SeedSequence(seed).spawn(40)[trial]
+    bf = BodyFloorDistribution().sample_for(ss)
+    st = PerturbedStart(controller, KIND, np.random.default_rng(ss), PerturbationBounds(), params=params,
+                        body=bf.character_kwargs(), floor_friction=bf.friction)
+    seen = {"clear": 0.0}
+
+    def on_tick(ctrl, s):
+        seen["clear"] = max(seen["clear"], ctrl.clear)
+
+    return st.finish(on_tick), seen
+
+
+def test_rise_on_a_high_seat_ends_the_seat_off_lean_once_the_com_is_over_the_toes():
+    # trial 22 of `evaluate rise --vary --seed 0` (a 1.66 m, 74 kg man): he starts on his toes with the COM over
+    # them; leaning on through the seat-off keyframe toppled him forward
+    ep, _ = _vary_trial("rise", 0, 22)
+    assert ep.label > 0, ep.reason
+    assert ep.audit_clean
+    ep_off, _ = _vary_trial("rise", 0, 22, {"rise_over_stance_margin_m": 1.0})
+    assert ep_off.label < 0
+
+
+def test_rise_keeps_the_knees_bent_while_a_calf_touches_the_seat_edge():
+    # trial 24 (a 1.73 m, 79 kg woman): standing up from her toes, her calves stay against the seat's front edge
+    # (only the feet may touch at the end) unless the knees stay a little bent
+    ep, seen = _vary_trial("rise", 0, 24)
+    assert ep.label > 0, ep.reason
+    assert seen["clear"] > 0.0
+    ep_off, _ = _vary_trial("rise", 0, 24, {"rise_clear_max_deg": 0.0})
+    assert ep_off.label < 0

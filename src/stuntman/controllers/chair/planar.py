@@ -109,6 +109,16 @@ class Chair2DParams(K.ChairParams):
     # plus this (m): the seat is high for it (the reference body's lower leg is 0.502 m, 5.2 cm more than the
     # 0.45 m seat: the law is off for it; on drawn bodies it is on from about 1.73 m down)
     reach_seat_clearance_m: float = 0.05
+    # rise on such a seat (armed as the reach): its start finds the body on its toes, the COM already over the
+    # stance and often moving forward; once a foot touches with the COM this far inside the stance (heel..toe
+    # from the ankle positions) the seat-off lean ends where it is (its COM reference no further ahead than
+    # rise_seat_off_ref_m) and the extension begins (waiting, as always, for both feet and the COM)
+    rise_over_stance_margin_m: float = 0.03
+    # rise's extension while a shank touches something (a short body's calves meet the seat's front edge as the
+    # knees straighten): the knee targets stay flexed by an integral at rise_clear_rate_deg_s (at most
+    # rise_clear_max_deg, inside balance's posture tolerance), which keeps the shanks forward, off the edge
+    rise_clear_rate_deg_s: float = 20.0
+    rise_clear_max_deg: float = 10.0
 
 
 def rise_path(p: Chair2DParams) -> tuple:
@@ -422,8 +432,12 @@ class Rise(_ChairController, K._RiseBase):
         ``rise_mid_deg`` and ``rise_high_deg`` to ``stand`` (``rise_rate_per_s`` per segment). Extension
         only progresses while both feet are down and the COM and the capture point are ``rise_gate_m``
         inside the feet; the ankles drive the COM toward each keyframe's reference over the feet and the hip
-        strategy adds trunk lean when it falls behind. Standing, the ankles balance it until ``balance``'s
-        pre-conditions hold; it then hands over (a transition controller).
+        strategy adds trunk lean when it falls behind. On a seat high for the body (its lower leg shorter
+        than the seat's height plus ``reach_seat_clearance_m``: it starts on its toes), the seat-off lean ends
+        where it is once a foot touches with the COM ``rise_over_stance_margin_m`` inside the stance. While a
+        shank touches something (a short body's calves at the seat's front edge) the knees stay bent by up
+        to ``rise_clear_max_deg``. Standing, the ankles balance it until ``balance``'s pre-conditions hold; it
+        then hands over (a transition controller).
 
     Pre-conditions
         Seated, both feet on the ground, the COM inside the feet's [heel, toe] interval by
@@ -444,8 +458,8 @@ class Rise(_ChairController, K._RiseBase):
 
     Parameters
         ``Chair2DParams`` (file ``rise-2d.json``): ``rise_path(p)`` (keyframes and COM references),
-        ``rise_lean_rate_per_s``, ``rise_rate_per_s``, ``rise_gate_m``, ``stiff_gains``, ``cop_*``, ``trunk_*``,
-        thresholds.
+        ``rise_lean_rate_per_s``, ``rise_rate_per_s``, ``rise_gate_m``, ``reach_seat_clearance_m``,
+        ``rise_over_stance_margin_m``, ``rise_clear_*``, ``stiff_gains``, ``cop_*``, ``trunk_*``, thresholds.
 
     Source
         Paper section 6.3 (the 2D sequence's rise) and Appendix A.
@@ -469,6 +483,9 @@ class Rise(_ChairController, K._RiseBase):
     def __init__(self, info, params=None):
         super().__init__(info, params)
         self.lam, self.start = 0.0, (self.q_stand.copy(), self.params.stand_ref_ahead_m)
+        self.path_seat_off = self.path[0]
+        self.clear = 0.0  # the knees' flexion (rad) keeping the shanks off the seat's edge
+        self.i_knee = [self.idx["knee_flexion_l"], self.idx["knee_flexion_r"]]
 
     def _feet_ok(self, s) -> bool:
         """Extension may go on: the COM and the capture point are over the feet with a margin."""
@@ -484,6 +501,9 @@ class Rise(_ChairController, K._RiseBase):
         self.lam = 0.0  # progress along the path: segment index + fraction
         dx = float(s.com[0]) - float(s.ankle_mid[0])
         self.start = (np.array(s.q), dx)
+        self.path[0] = self.path_seat_off
+        self._reach_arm(s)
+        self.clear = 0.0
 
     def step(self, s) -> Command:
         dt = CONTROL_DT_S
@@ -492,9 +512,22 @@ class Rise(_ChairController, K._RiseBase):
         seg = min(int(self.lam), n - 1)
         if seg == 0:  # lean further forward over the feet, knees still
             self.lam = min(float(n), self.lam + p.rise_lean_rate_per_s * dt)
+            if (self.reach_armed and (s.foot_contact["l"] or s.foot_contact["r"])
+                    and _stance_margin(s) > p.rise_over_stance_margin_m):  # on a high seat, already over the feet
+                dx = float(s.com[0]) - float(s.ankle_mid[0])
+                self.path[0] = (np.array(s.q), min(p.rise_seat_off_ref_m, dx))
+                self.lam = 1.0
         elif self._feet_ok(s):  # extend only while the COM is safely over the feet
             self.lam = min(float(n), self.lam + p.rise_rate_per_s * dt)
-        return self._follow_path(s)
+        cmd = self._follow_path(s)
+        bi, bc = s.character.body_index, s.body_contact
+        if bc[bi["shank_l"]] or bc[bi["shank_r"]]:  # a calf against the seat's edge: keep the knees bent
+            self.clear = min(math.radians(p.rise_clear_max_deg),
+                             self.clear + math.radians(p.rise_clear_rate_deg_s) * dt)
+        if self.clear > 0.0:
+            for i in self.i_knee:
+                self.target[i] = self._clip(i, self.target[i] + self.clear)
+        return cmd
 
 
 _CONDITIONS = {Sit: sit_conditions, LeanForward: lean_forward_conditions, Rise: rise_conditions}
