@@ -198,6 +198,34 @@ class _ChairBase(Controller):
     controller with a seated nominal start sets ``_start_pose``."""
 
     builtin = False
+    # the hanging feet's reach (``_reach_advance``): True where feet that touched once and lift again (a bounce)
+    # no longer count as hanging (the 2D chair); False: any tick without a foot contact counts (the 3D chair)
+    _reach_remembers_touch = False
+
+    def _reach_advance(self, s) -> bool:
+        """The reach of feet that hang from the seat, for a family whose params have ``rise_hang_s``,
+        ``rise_reach_rate_deg_s`` and ``rise_reach_max_deg`` and whose controller keeps ``reach``, ``hang_s``
+        (and ``touched``): while neither foot has touched the ground for ``rise_hang_s`` the ankles point the
+        feet down (``reach`` grows to ``rise_reach_max_deg``) and the lean may not advance; once both feet are
+        down the reach eases off. Returns whether the lean may advance."""
+        p = self.params
+        rate = math.radians(p.rise_reach_rate_deg_s) * CONTROL_DT_S
+        if s.foot_contact["l"] or s.foot_contact["r"]:
+            self.hang_s, self.touched = 0.0, True
+        elif not (self._reach_remembers_touch and self.touched):
+            self.hang_s += CONTROL_DT_S
+        if self.hang_s <= p.rise_hang_s:
+            if s.feet_on_ground:  # both down: the reach eases off again
+                self.reach = max(0.0, self.reach - rate)
+            return True
+        self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + rate)  # both feet hang: reach down
+        return False
+
+    def _apply_reach(self) -> None:
+        """The reach on the ankle targets (plantarflexion)."""
+        if self.reach > 0.0:
+            for i in self.i_ankle:
+                self.target[i] = self._clip(i, self.target[i] - self.reach)
 
     @classmethod
     def _start_pose(cls, p) -> tuple:

@@ -227,6 +227,8 @@ def _com_over_feet(p: Chair2DParams) -> Condition:
 class _ChairController(K._ChairBase):
     """Shared machinery (chair.common) in the plane: the COM relative to the ankles along x."""
 
+    _reach_remembers_touch = True  # a bounce after the first touch is no hanging (K._ChairBase._reach_advance)
+
     builtin = False
     characters = CHARACTERS
     params_cls = Chair2DParams
@@ -268,24 +270,7 @@ class _ChairController(K._ChairBase):
         ``rise_hang_s``)."""
         if not self.reach_armed:
             return True
-        p = self.params
-        rate = math.radians(p.rise_reach_rate_deg_s) * CONTROL_DT_S
-        if s.foot_contact["l"] or s.foot_contact["r"]:
-            self.hang_s, self.touched = 0.0, True
-        elif not self.touched:  # feet that came down once and lift again (a bounce) are no hanging feet
-            self.hang_s += CONTROL_DT_S
-        if self.hang_s <= p.rise_hang_s:
-            if s.feet_on_ground:  # both down: the reach eases off again
-                self.reach = max(0.0, self.reach - rate)
-            return True
-        self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + rate)  # both feet hang: reach down
-        return False
-
-    def _apply_reach(self) -> None:
-        """The reach on the ankle targets (plantarflexion)."""
-        if self.reach > 0.0:
-            for i in self.i_ankle:
-                self.target[i] = self._clip(i, self.target[i] - self.reach)
+        return self._reach_advance(s)  # (chair.common; feet that came down once and lift again do not hang)
 
 
 def _stance_margin(s) -> float:

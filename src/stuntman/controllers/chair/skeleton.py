@@ -364,21 +364,7 @@ class _Chair3DController(K._ChairBase):
     def _reach_update(self, s) -> bool:
         """Update the feet's reach (``rise_hang_s``, ``rise_reach_*``); True while the lean may advance (a foot
         touches, or has touched within ``rise_hang_s``)."""
-        p = self.params
-        rate = math.radians(p.rise_reach_rate_deg_s) * CONTROL_DT_S
-        self.hang_s = 0.0 if (s.foot_contact["l"] or s.foot_contact["r"]) else self.hang_s + CONTROL_DT_S
-        if self.hang_s <= p.rise_hang_s:
-            if s.feet_on_ground:  # both down: the reach eases off again
-                self.reach = max(0.0, self.reach - rate)
-            return True
-        self.reach = min(math.radians(p.rise_reach_max_deg), self.reach + rate)  # both feet hang: reach down
-        return False
-
-    def _apply_reach(self) -> None:
-        """The reach on the ankle targets (plantarflexion)."""
-        if self.reach > 0.0:
-            for i in self.i_ankle:
-                self.target[i] = self._clip(i, self.target[i] - self.reach)
+        return self._reach_advance(s)  # (chair.common)
 
     def _com_sagittal(self, s) -> tuple[float, float]:
         d, _, vd, _ = _com_rel(s)
