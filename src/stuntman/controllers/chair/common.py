@@ -399,16 +399,30 @@ class _LeanForwardBase(_ChairBase):
         self.lam = 0.0
         self.q0 = np.array(s.q)
 
+    def _lean_inputs(self, s) -> tuple[float, bool]:
+        """(the COM's margin the lean is held at, whether the lean may advance this tick); a family module
+        may measure the margin otherwise or pause the lean (feet that hang from the seat reach down first)."""
+        return self._feet_margin(s), True
+
+    def _beyond_keyframe(self) -> None:
+        """Targets beyond the keyframe (progress above 1), before they are clipped to the joint ranges."""
+
+    def _finish_targets(self) -> None:
+        """Last changes to the tick's targets (the feet's reach)."""
+
     def step(self, s) -> Command:
         dt = CONTROL_DT_S
-        margin = self._feet_margin(s)
+        margin, may_lean = self._lean_inputs(s)
         if margin < self.hold_margin:
-            self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * dt)
+            if may_lean:
+                self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * dt)
         elif margin > self.back_off_margin:
             self.lam = max(0.0, self.lam - self.lean_rate * dt)
         self._blend(self.q0, self.q_lean, self.lam)
         if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
+            self._beyond_keyframe()
             np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
+        self._finish_targets()
         return Command("pd", self.target, *self.stiff)
 
 

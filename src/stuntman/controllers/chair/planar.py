@@ -389,23 +389,17 @@ class LeanForward(_ChairController, K._LeanForwardBase):
         super().on_activate(s)
         self._reach_arm(s)
 
-    def step(self, s) -> Command:
-        """``_LeanForwardBase``'s lean, which does not advance while both feet hang (they reach down); after a
-        reach, with the feet not both down, the margin is measured from the ankle positions."""
+    def _lean_inputs(self, s) -> tuple[float, bool]:
+        """``_LeanForwardBase``'s lean does not advance while both feet hang (they reach down); after a reach,
+        with the feet not both down, the margin is measured from the ankle positions."""
         margin = self._feet_margin(s)
         may_lean = self._reach_update(s)
         if self.reach > 0.0 and not s.feet_on_ground:
             margin = _stance_margin(s)
-        if margin < self.hold_margin:
-            if may_lean:
-                self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * CONTROL_DT_S)
-        elif margin > self.back_off_margin:
-            self.lam = max(0.0, self.lam - self.lean_rate * CONTROL_DT_S)
-        self._blend(self.q0, self.q_lean, self.lam)
-        if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
-            np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
+        return margin, may_lean
+
+    def _finish_targets(self) -> None:
         self._apply_reach()
-        return Command("pd", self.target, *self.stiff)
 
 
 class Rise(_ChairController, K._RiseBase):

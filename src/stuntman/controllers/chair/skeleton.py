@@ -507,23 +507,18 @@ class LeanForward3D(_Chair3DController, K._LeanForwardBase):
         super().on_activate(s)
         self.reach, self.hang_s = 0.0, 0.0
 
-    def step(self, s) -> Command:
-        """``_LeanForwardBase``'s lean, which does not advance while both feet hang (they reach down)."""
+    def _lean_inputs(self, s) -> tuple[float, bool]:
+        """``_LeanForwardBase``'s lean does not advance while both feet hang (they reach down)."""
         margin = self._feet_margin(s)
         if self.reach > 0.0 and margin == -math.inf:  # feet reaching down, not both on the floor yet: the lean
             margin = _stance_margin(s)  # holds once the COM is over the stance they will stand on
-        may_lean = self._reach_update(s)
-        if margin < self.hold_margin:
-            if may_lean:
-                self.lam = min(self.params.lean_progress_max, self.lam + self.lean_rate * CONTROL_DT_S)
-        elif margin > self.back_off_margin:
-            self.lam = max(0.0, self.lam - self.lean_rate * CONTROL_DT_S)
-        self._blend(self.q0, self.q_lean, self.lam)
-        if self.lam > 1.0:  # beyond the keyframe: the extrapolated targets stay inside the joint ranges
-            self.target += (self.lam - 1.0) * self.q_beyond
-            np.clip(self.target, self.range_lo, self.range_hi, out=self.target)
+        return margin, self._reach_update(s)
+
+    def _beyond_keyframe(self) -> None:
+        self.target += (self.lam - 1.0) * self.q_beyond
+
+    def _finish_targets(self) -> None:
         self._apply_reach()
-        return Command("pd", self.target, *self.stiff)
 
 
 class Rise3D(_Chair3DController, K._RiseBase):
